@@ -1,0 +1,113 @@
+"""Exceptions raised by parallel_adaptive.
+
+Every error the library raises on purpose derives from
+:class:`ParallelAdaptiveError`, so a caller can catch the whole family at once.
+Subclasses carry the offending values as attributes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+def _listing(names: Iterable[str]) -> str:
+    return ", ".join(str(name) for name in names)
+
+
+class ParallelAdaptiveError(Exception):
+    """Base class of every error raised by parallel_adaptive."""
+
+
+class DescriptionError(ParallelAdaptiveError):
+    """A robot description (URDF or sidecar) is missing or malformed.
+
+    Attributes:
+        path: File the problem was found in.
+        key: Sidecar key (dotted path) the problem concerns, if any.
+    """
+
+    def __init__(self, path, message: str, key: str | None = None):
+        self.path = str(path)
+        self.key = key
+        where = f"{self.path}" + (f", key '{key}'" if key else "")
+        super().__init__(f"{where}: {message}")
+
+
+class NameNotFoundError(ParallelAdaptiveError, KeyError):
+    """A joint, frame, link, parameter or robot name does not exist.
+
+    Attributes:
+        kind: What was looked up ("joint", "frame", "parameter", ...).
+        name: The name that was not found.
+        valid: The names that do exist.
+    """
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str], where: str = ""):
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        place = f" in {where}" if where else ""
+        message = f'{kind.capitalize()} "{name}" is not{place}; {kind}s are: {_listing(self.valid)}'
+        super().__init__(message)
+
+    def __str__(self) -> str:  # KeyError would quote the message otherwise
+        return self.args[0]
+
+
+class MobilityError(ParallelAdaptiveError):
+    """The mechanism's mobility does not match its actuators."""
+
+    def __init__(self, mobility: int, n_actuated: int, nv: int, rank: int):
+        self.mobility = mobility
+        self.n_actuated = n_actuated
+        super().__init__(
+            f"the mechanism has mobility {mobility} (nv = {nv} minus constraint rank {rank}) "
+            f"but {n_actuated} actuated joint(s); list exactly {mobility} actuated joint(s) "
+            "or change the closures"
+        )
+
+
+class InvalidInputError(ParallelAdaptiveError, ValueError):
+    """An array argument has the wrong shape or holds NaN or infinite values."""
+
+
+class ConvergenceError(ParallelAdaptiveError):
+    """An iterative solver (forward or inverse kinematics) did not converge.
+
+    Attributes:
+        residual: Norm of the residual when the solver stopped.
+        iterations: Iterations performed.
+    """
+
+    def __init__(self, message: str, residual: float, iterations: int):
+        self.residual = residual
+        self.iterations = iterations
+        super().__init__(message)
+
+
+class UnreachableTargetError(ConvergenceError):
+    """An inverse-kinematics target lies outside the reachable workspace."""
+
+
+class SingularityError(ParallelAdaptiveError):
+    """A configuration is at (or too near) a singularity.
+
+    Attributes:
+        kind: "parallel" (A_p loses rank) or "task" (J_T loses rank).
+        sigma_min: Smallest singular value found.
+        q: The configuration, in Pinocchio order.
+    """
+
+    def __init__(self, kind: str, sigma_min: float, q, tolerance: float):
+        self.kind = kind
+        self.sigma_min = float(sigma_min)
+        self.q = q
+        matrix = "A_p" if kind == "parallel" else "J_T"
+        super().__init__(
+            f"{kind} singularity: sigma_min({matrix}) = {sigma_min:.3e} < {tolerance:.1e} "
+            f"at q = {[round(float(x), 6) for x in q]}"
+        )
+
+
+class ParametrizationError(ParallelAdaptiveError):
+    """A parameter does not enter a model in the structure assumed for it."""

@@ -1,0 +1,378 @@
+"""Closed-loop kinematics, generic over any :class:`~parallel_adaptive.ParallelRobot`.
+
+Free functions in Pinocchio's style: ``f(robot, data, ...)``, where ``robot`` holds
+the constants and ``data`` is a ``pin.Data`` of ``robot.model`` used as scratch.
+
+Conventions (see ``docs/kinematics.md``):
+
+* A closure's translation rows compare the two frames' origins in the world frame;
+  its rotation rows compare their orientations in the second frame's local frame.
+* ``A v = 0`` on the mechanism; ``A = [A_d A_p]`` by active / passive columns.
+* ``P = [I; -A_p⁺ A_d]`` (rows in Pinocchio order), ``v = P v_a``.
+* ``A_p (Ṗ w)_p = -Ȧ (P w)``, ``(Ṗ w)_a = 0``.
+* ``J_T = J_x P`` with ``J_x`` the task rows of the end-effector's
+  LOCAL_WORLD_ALIGNED frame Jacobian.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import (
+    ConvergenceError,
+    InvalidInputError,
+    ParallelAdaptiveError,
+    SingularityError,
+    UnreachableTargetError,
+)
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: Closure residual that forward and inverse kinematics must reach.
+FK_TOLERANCE = 1e-12
+FK_MAX_ITERATIONS = 60
+
+
+# -- input checks --------------------------------------------------------------
+def check_vector(value, size: int, name: str) -> np.ndarray:
+    """A finite float vector of the given size, or a clear error."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise InvalidInputError(f"{name} must be an array of {size} numbers, got {value!r}") from error
+    if array.shape != (size,):
+        raise InvalidInputError(f"{name} must have shape ({size},), got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InvalidInputError(f"{name} holds NaN or infinite values: {array}")
+    return array
+
+
+def check_finite_scalar(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating) or not math.isfinite(value):
+        raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def check_configuration(robot, q) -> np.ndarray:
+    return check_vector(q, robot.model.nq, "q")
+
+
+# -- shared evaluations -------------------------------------------------------
+def _jacobians(robot, data, q) -> None:
+    """Forward kinematics, frame placements and joint Jacobians at q."""
+    pin.computeJointJacobians(robot.model, data, q)
+    pin.updateFramePlacements(robot.model, data)
+
+
+def _frame_jacobian(robot, data, frame_id: int) -> np.ndarray:
+    return pin.getFrameJacobian(robot.model, data, frame_id, LWA)
+
+
+def _closure_rows(robot, data, closure, J1, J2) -> np.ndarray:
+    """Rows of A for one closure, from the two frames' LWA Jacobians."""
+    rows = []
+    if closure.translation_rows:
+        rows.append((J1[:3] - J2[:3])[list(closure.translation_rows)])
+    if closure.rotation_rows:
+        R2 = data.oMf[closure.frame_ids[1]].rotation
+        rows.append((R2.T @ (J1[3:] - J2[3:]))[list(closure.rotation_rows)])
+    return np.vstack(rows)
+
+
+def _residual_rows(data, closure) -> np.ndarray:
+    f1, f2 = closure.frame_ids
+    M1, M2 = data.oMf[f1], data.oMf[f2]
+    parts = []
+    if closure.translation_rows:
+        parts.append((M1.translation - M2.translation)[list(closure.translation_rows)])
+    if closure.rotation_rows:
+        R = M2.rotation.T @ M1.rotation
+        if closure.axis is None:
+            error = pin.log3(R)
+        else:
+            a = np.zeros(3)
+            a[closure.axis] = 1.0
+            error = np.cross(a, R @ a)
+        parts.append(error[list(closure.rotation_rows)])
+    return np.concatenate(parts)
+
+
+def constraint_residual(robot, data, q) -> np.ndarray:
+    """Closure errors at q (n_constraints,)."""
+    q = check_configuration(robot, q)
+    pin.framesForwardKinematics(robot.model, data, q)
+    return _residual_at_current(robot, data)
+
+
+def _residual_at_current(robot, data) -> np.ndarray:
+    if not robot.closures:
+        return np.zeros(0)
+    return np.concatenate([_residual_rows(data, c) for c in robot.closures])
+
+
+def _constraint_jacobian_at_current(robot, data) -> np.ndarray:
+    if not robot.closures:
+        return np.zeros((0, robot.model.nv))
+    blocks = []
+    for closure in robot.closures:
+        J1 = _frame_jacobian(robot, data, closure.frame_ids[0])
+        J2 = _frame_jacobian(robot, data, closure.frame_ids[1])
+        blocks.append(_closure_rows(robot, data, closure, J1, J2))
+    return np.vstack(blocks)
+
+
+def constraint_jacobian(robot, data, q) -> np.ndarray:
+    """Constraint Jacobian A(q) (n_constraints, nv)."""
+    q = check_configuration(robot, q)
+    _jacobians(robot, data, q)
+    return _constraint_jacobian_at_current(robot, data)
+
+
+def _constraint_drift_at_current(robot, data, v, u) -> np.ndarray:
+    """Ȧ(q, v) u, after _jacobians and computeJointJacobiansTimeVariation at (q, v)."""
+    if not robot.closures:
+        return np.zeros(0)
+    parts = []
+    for closure in robot.closures:
+        f1, f2 = closure.frame_ids
+        J1, J2 = _frame_jacobian(robot, data, f1), _frame_jacobian(robot, data, f2)
+        dJ1 = pin.getFrameJacobianTimeVariation(robot.model, data, f1, LWA)
+        dJ2 = pin.getFrameJacobianTimeVariation(robot.model, data, f2, LWA)
+        if closure.translation_rows:
+            parts.append(((dJ1[:3] - dJ2[:3]) @ u)[list(closure.translation_rows)])
+        if closure.rotation_rows:
+            R2 = data.oMf[f2].rotation
+            omega2 = J2[3:] @ v
+            relative = (J1[3:] - J2[3:]) @ u
+            rate = R2.T @ ((dJ1[3:] - dJ2[3:]) @ u - np.cross(omega2, relative))
+            parts.append(rate[list(closure.rotation_rows)])
+    return np.concatenate(parts)
+
+
+# -- dependency matrix ----------------------------------------------------------
+class _PassiveSolve:
+    """SVD of A_p: the pseudo-inverse and σ_min, computed once."""
+
+    def __init__(self, robot, A: np.ndarray, q):
+        Ap = A[:, robot.idx_v_passive]
+        if Ap.shape[1] == 0:
+            self.sigma_min = math.inf
+            self.pinv = np.zeros((0, A.shape[0]))
+            return
+        U, s, Vt = np.linalg.svd(Ap, full_matrices=False)
+        self.sigma_min = float(s[-1]) if s.size == Ap.shape[1] else 0.0
+        if self.sigma_min < robot.singularity_tolerance:
+            raise SingularityError("parallel", self.sigma_min, np.array(q, dtype=float), robot.singularity_tolerance)
+        self.pinv = (Vt.T / s) @ U.T  # A_p⁺ (n_p, m)
+
+
+def _dependency_from(robot, A: np.ndarray, solve: _PassiveSolve) -> np.ndarray:
+    nv, na = robot.model.nv, robot.n_active
+    P = np.zeros((nv, na))
+    P[robot.idx_v_active, np.arange(na)] = 1.0
+    if robot.idx_v_passive.size:
+        P[robot.idx_v_passive] = -solve.pinv @ A[:, robot.idx_v_active]
+    return P
+
+
+def dependency_matrix(robot, data, q) -> np.ndarray:
+    """P(q) (nv, n_active). Raises SingularityError at a parallel singularity."""
+    A = constraint_jacobian(robot, data, q)
+    return _dependency_from(robot, A, _PassiveSolve(robot, A, q))
+
+
+def dependency_matrix_time_variation(robot, data, q, v_active, w) -> np.ndarray:
+    """Ṗ w (nv,) along the motion of active velocity v_active."""
+    q = check_configuration(robot, q)
+    v_active = check_vector(v_active, robot.n_active, "v_active")
+    w = check_vector(w, robot.n_active, "w")
+    _jacobians(robot, data, q)
+    A = _constraint_jacobian_at_current(robot, data)
+    solve = _PassiveSolve(robot, A, q)
+    P = _dependency_from(robot, A, solve)
+    v = P @ v_active
+    pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
+    return _dependency_rate(robot, data, solve, v, P @ w)
+
+
+def _dependency_rate(robot, data, solve, v, u) -> np.ndarray:
+    result = np.zeros(robot.model.nv)
+    if robot.idx_v_passive.size:
+        result[robot.idx_v_passive] = -solve.pinv @ _constraint_drift_at_current(robot, data, v, u)
+    return result
+
+
+# -- task space -------------------------------------------------------------------
+def _require_end_effector(robot) -> None:
+    if robot.ee_frame_id is None:
+        raise ParallelAdaptiveError(
+            f"robot '{robot.name}' has no end-effector; add 'end_effector: {{frame: ..., task: [...]}}' to its sidecar"
+        )
+
+
+def _task_values(robot, data) -> np.ndarray:
+    M = data.oMf[robot.ee_frame_id]
+    R = M.rotation
+    values = []
+    for name in robot.task_coordinates:
+        if name == "x":
+            values.append(M.translation[0])
+        elif name == "y":
+            values.append(M.translation[1])
+        elif name == "z":
+            values.append(M.translation[2])
+        elif name == "roll":
+            values.append(math.atan2(R[2, 1], R[1, 1]))
+        elif name == "pitch":
+            values.append(math.atan2(R[0, 2], R[0, 0]))
+        else:
+            values.append(math.atan2(R[1, 0], R[0, 0]))
+    return np.array(values)
+
+
+def _task_error(robot, x, x_target) -> np.ndarray:
+    error = x - x_target
+    for i, name in enumerate(robot.task_coordinates):
+        if name in ("roll", "pitch", "yaw"):
+            error[i] = math.remainder(error[i], 2.0 * math.pi)
+    return error
+
+
+def end_effector(robot, data, q) -> np.ndarray:
+    """Task coordinates x(q) (task_dim,)."""
+    _require_end_effector(robot)
+    q = check_configuration(robot, q)
+    pin.framesForwardKinematics(robot.model, data, q)
+    return _task_values(robot, data)
+
+
+def task_jacobian(robot, data, q) -> np.ndarray:
+    """J_T(q) (task_dim, n_active)."""
+    _require_end_effector(robot)
+    q = check_configuration(robot, q)
+    _jacobians(robot, data, q)
+    A = _constraint_jacobian_at_current(robot, data)
+    P = _dependency_from(robot, A, _PassiveSolve(robot, A, q))
+    return _frame_jacobian(robot, data, robot.ee_frame_id)[robot.task_rows] @ P
+
+
+def task_jacobian_time_variation(robot, data, q, v_active) -> np.ndarray:
+    """J̇_T v_active (task_dim,)."""
+    _require_end_effector(robot)
+    q = check_configuration(robot, q)
+    v_active = check_vector(v_active, robot.n_active, "v_active")
+    _jacobians(robot, data, q)
+    A = _constraint_jacobian_at_current(robot, data)
+    solve = _PassiveSolve(robot, A, q)
+    P = _dependency_from(robot, A, solve)
+    v = P @ v_active
+    pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
+    Pdot_v = _dependency_rate(robot, data, solve, v, v)
+    rows = robot.task_rows
+    Jx = _frame_jacobian(robot, data, robot.ee_frame_id)[rows]
+    dJx = pin.getFrameJacobianTimeVariation(robot.model, data, robot.ee_frame_id, LWA)[rows]
+    return dJx @ v + Jx @ Pdot_v
+
+
+def singularity_margins(robot, data, q):
+    """σ_min of A_p and of J_T at q."""
+    from .robot import SingularityMargins
+
+    q = check_configuration(robot, q)
+    _jacobians(robot, data, q)
+    A = _constraint_jacobian_at_current(robot, data)
+    Ap = A[:, robot.idx_v_passive]
+    if Ap.shape[1] == 0:
+        parallel = math.inf
+    else:
+        s = np.linalg.svd(Ap, compute_uv=False)
+        parallel = float(s[-1]) if s.size == Ap.shape[1] else 0.0
+    task = math.nan
+    if robot.ee_frame_id is not None and parallel > 0:
+        U, s, Vt = np.linalg.svd(Ap, full_matrices=False) if Ap.shape[1] else (None, None, None)
+        P = np.zeros((robot.model.nv, robot.n_active))
+        P[robot.idx_v_active, np.arange(robot.n_active)] = 1.0
+        if Ap.shape[1]:
+            P[robot.idx_v_passive] = -((Vt.T / s) @ U.T) @ A[:, robot.idx_v_active]
+        JT = _frame_jacobian(robot, data, robot.ee_frame_id)[robot.task_rows] @ P
+        task = float(np.linalg.svd(JT, compute_uv=False)[-1]) if JT.size else math.nan
+    return SingularityMargins(parallel=parallel, task=task)
+
+
+# -- forward and inverse kinematics ---------------------------------------------
+def forward_kinematics(robot, data, q_active, q_guess) -> np.ndarray:
+    """Newton's method on the passive coordinates; see ParallelRobot.forward_kinematics."""
+    model = robot.model
+    q_active = check_vector(q_active, robot.n_active, "q_active")
+    q = check_configuration(robot, q_guess).copy()
+    q[robot.idx_q_active] = q_active
+    passive = robot.idx_v_passive
+    residual = math.inf
+    for iteration in range(FK_MAX_ITERATIONS):
+        _jacobians(robot, data, q)
+        r = _residual_at_current(robot, data)
+        residual = float(np.max(np.abs(r))) if r.size else 0.0
+        if residual <= FK_TOLERANCE:
+            A = _constraint_jacobian_at_current(robot, data)
+            _PassiveSolve(robot, A, q)  # raises at a parallel singularity
+            return q
+        if not math.isfinite(residual):
+            break
+        Ap = _constraint_jacobian_at_current(robot, data)[:, passive]
+        step = np.linalg.lstsq(Ap, -r, rcond=None)[0]
+        # damp large steps so that Newton stays in the basin of the guess
+        largest = float(np.max(np.abs(step)))
+        if largest > 0.5:
+            step *= 0.5 / largest
+        dv = np.zeros(model.nv)
+        dv[passive] = step
+        q = pin.integrate(model, q, dv)
+    raise ConvergenceError(
+        f"forward kinematics of '{robot.name}' did not converge: closure residual {residual:.3e} > "
+        f"{FK_TOLERANCE:.0e} after {FK_MAX_ITERATIONS} iterations at q_active = {list(np.round(q_active, 6))}; "
+        "the active coordinates may be outside the workspace, or the guess too far",
+        residual,
+        FK_MAX_ITERATIONS,
+    )
+
+
+def inverse_kinematics(robot, data, x, q_guess) -> np.ndarray:
+    """Newton's method on all coordinates, closures and task together."""
+    _require_end_effector(robot)
+    model = robot.model
+    x = check_vector(x, robot.task_dim, "x")
+    q = check_configuration(robot, q_guess).copy()
+    rows = robot.task_rows
+    residual = math.inf
+    best = math.inf
+    stalled = 0
+    for iteration in range(FK_MAX_ITERATIONS * 2):
+        _jacobians(robot, data, q)
+        r = np.concatenate([_residual_at_current(robot, data), _task_error(robot, _task_values(robot, data), x)])
+        residual = float(np.max(np.abs(r)))
+        if residual <= FK_TOLERANCE:
+            A = _constraint_jacobian_at_current(robot, data)
+            _PassiveSolve(robot, A, q)
+            return q
+        if not math.isfinite(residual):
+            break
+        stalled = stalled + 1 if residual > 0.999 * best else 0
+        best = min(best, residual)
+        if stalled > 15:
+            break
+        J = np.vstack([_constraint_jacobian_at_current(robot, data), _frame_jacobian(robot, data, robot.ee_frame_id)[rows]])
+        step = np.linalg.lstsq(J, -r, rcond=None)[0]
+        largest = float(np.max(np.abs(step)))
+        if largest > 0.3:
+            step *= 0.3 / largest
+        q = pin.integrate(model, q, step)
+    raise UnreachableTargetError(
+        f"inverse kinematics of '{robot.name}': target x = {list(np.round(x, 6))} is not reached "
+        f"(residual {residual:.3e} > {FK_TOLERANCE:.0e}); it is likely outside the workspace of this "
+        "assembly mode",
+        residual,
+        iteration + 1,
+    )

@@ -1,0 +1,666 @@
+"""ParallelRobot: a Pinocchio tree, its loop closures, actuation and parameters.
+
+:func:`load_robot` reads a description (:mod:`parallel_adaptive.description`),
+checks each URDF with yourdfpy, builds one Pinocchio tree, applies a parameter set
+and checks the mechanism's mobility. The kinematics themselves live in
+:mod:`parallel_adaptive.kinematics`; the methods here are thin, documented entry
+points to them.
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+import contextlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import yourdfpy
+
+from . import kinematics as kin
+from .description import RobotDescription, load_description
+from .exceptions import DescriptionError, MobilityError, NameNotFoundError, ParallelAdaptiveError
+
+#: Folder of the robots shipped with the project.
+ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
+
+_TASK_ROWS = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
+_ROW_INDEX = {"tx": 0, "ty": 1, "tz": 2, "rx": 3, "ry": 4, "rz": 5}
+
+
+@dataclass(frozen=True)
+class Closure:
+    """A compiled loop closure.
+
+    Attributes:
+        name: Closure name from the sidecar.
+        frames: Names of the two frames.
+        frame_ids: Their Pinocchio frame ids.
+        translation_rows: World axes (0, 1, 2) whose translation is constrained.
+        rotation_rows: Axes of the second frame (0, 1, 2) whose rotation is constrained.
+        kind: Closure type from the sidecar.
+        axis: Hinge axis (0, 1, 2) of a revolute closure, in the second frame.
+    """
+
+    name: str
+    frames: tuple[str, str]
+    frame_ids: tuple[int, int]
+    translation_rows: tuple[int, ...]
+    rotation_rows: tuple[int, ...]
+    kind: str
+    axis: int | None
+
+    @property
+    def dim(self) -> int:
+        """Number of constrained directions."""
+        return len(self.translation_rows) + len(self.rotation_rows)
+
+
+@dataclass(frozen=True)
+class ConstraintJacobianSplit:
+    """The constraint Jacobian split by columns: ``A = [A_d A_p]`` up to ordering.
+
+    Attributes:
+        active: ``A_d``, columns of the active velocities, ordered as ``active_joints``.
+            Shape (n_constraints, n_active).
+        passive: ``A_p``, columns of the passive velocities in Pinocchio order.
+            Shape (n_constraints, n_passive_dofs).
+    """
+
+    active: np.ndarray
+    passive: np.ndarray
+
+
+@dataclass(frozen=True)
+class SingularityMargins:
+    """Distances to singularities at one configuration.
+
+    Attributes:
+        parallel: σ_min of ``A_p`` (type II, parallel singularity when 0). ``inf``
+            for a mechanism without closures.
+        task: σ_min of ``J_T`` (type I / serial singularity when 0).
+    """
+
+    parallel: float
+    task: float
+
+
+def _quiet(function, *args, **kwargs):
+    """Call yourdfpy, which prints to stdout on malformed XML, without the noise."""
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        return function(*args, **kwargs)
+
+
+def check_urdf(path: Path) -> yourdfpy.URDF:
+    """Parse and validate a URDF with yourdfpy before Pinocchio sees it."""
+    try:
+        urdf = _quiet(yourdfpy.URDF.load, str(path), build_scene_graph=False, load_meshes=False)
+    except Exception as error:  # yourdfpy raises ValueError, KeyError, lxml errors...
+        raise DescriptionError(path, f"malformed URDF ({type(error).__name__}: {error})") from error
+    if not _quiet(urdf.validate):
+        problems = "; ".join(str(e) for e in urdf.errors)
+        raise DescriptionError(path, f"invalid URDF: {problems}")
+    return urdf
+
+
+def _compose(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
+    """One URDF XML string holding the main tree and every leg."""
+    checked = []
+    if description.urdf is not None:
+        main = check_urdf(description.urdf)
+        checked.append(main)
+        if not description.legs:
+            return description.urdf.read_text(), checked
+        robot = copy.deepcopy(main.robot)
+        root = main.base_link
+    else:
+        robot = yourdfpy.Robot(name=description.name, links=[yourdfpy.Link(name="base")])
+        root = "base"
+    for index, leg in enumerate(description.legs):
+        urdf = check_urdf(leg.urdf)
+        checked.append(urdf)
+        part = copy.deepcopy(urdf.robot)
+        for link in part.links:
+            link.name = leg.prefix + link.name
+        for joint in part.joints:
+            joint.name = leg.prefix + joint.name
+            joint.parent = leg.prefix + joint.parent
+            joint.child = leg.prefix + joint.child
+        parent = leg.parent or root
+        if parent not in {link.name for link in robot.links}:
+            raise NameNotFoundError("link", parent, [link.name for link in robot.links], f"legs[{index}].parent")
+        origin = pin.SE3(pin.rpy.rpyToMatrix(np.array(leg.rpy)), np.array(leg.xyz)).homogeneous
+        mount = yourdfpy.Joint(
+            name=leg.joint_name,
+            type=leg.joint_type,
+            parent=parent,
+            child=leg.prefix + urdf.base_link,
+            origin=origin,
+            axis=np.array(leg.axis) if leg.joint_type != "fixed" else None,
+            limit=yourdfpy.Limit(effort=0.0, velocity=0.0, lower=-np.pi, upper=np.pi)
+            if leg.joint_type != "fixed"
+            else None,
+        )
+        robot.links.extend(part.links)
+        robot.joints.append(mount)
+        robot.joints.extend(part.joints)
+        robot.materials.extend(m for m in part.materials if m.name not in {x.name for x in robot.materials})
+    xml = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False).write_xml_string()
+    if isinstance(xml, bytes):
+        xml = xml.decode()
+    return xml, checked
+
+
+def _link_inertias(model: pin.Model, urdfs: list[yourdfpy.URDF], description: RobotDescription) -> dict:
+    """Each link's own inertia, expressed in the frame of the joint that carries it."""
+    inertial = {}
+    for urdf, prefix in zip(
+        urdfs, ([""] if description.urdf is not None else []) + [leg.prefix for leg in description.legs], strict=True
+    ):
+        for link in urdf.robot.links:
+            if link.inertial is not None and link.inertial.mass:
+                origin = link.inertial.origin if link.inertial.origin is not None else np.eye(4)
+                placement = pin.SE3(origin[:3, :3], origin[:3, 3])
+                local = pin.Inertia(
+                    float(link.inertial.mass),
+                    np.zeros(3),
+                    np.asarray(link.inertial.inertia, dtype=float)
+                    if link.inertial.inertia is not None
+                    else np.zeros((3, 3)),
+                )
+                inertial[prefix + link.name] = placement.act(local)
+    result = {}
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.name in inertial:
+            result[frame.name] = (frame.parentJoint, frame.placement.act(inertial[frame.name]))
+    return result
+
+
+def rod_inertia(mass: float, start: np.ndarray, end: np.ndarray) -> pin.Inertia:
+    """Inertia of a uniform slender rod of ``mass`` [kg] from ``start`` to ``end`` [m].
+
+    The centre of mass is the midpoint; the rotational inertia about it is
+    ``m L² / 12 (I − u uᵀ)`` with ``u`` the rod's unit direction (zero about the axis).
+    """
+    axis = end - start
+    length = float(np.linalg.norm(axis))
+    u = axis / length
+    inertia = mass * length**2 / 12.0 * (np.eye(3) - np.outer(u, u))
+    return pin.Inertia(mass, 0.5 * (start + end), inertia)
+
+
+def _move_frame(model: pin.Model, frame_id: int, axis: int, value: float) -> None:
+    """Set one translation component of a frame's placement, carrying the frames
+    attached through it (the link of a fixed joint, for instance) along."""
+    frame = model.frames[frame_id]
+    old = frame.placement.copy()
+    new = old.copy()
+    new.translation[axis] = value
+    shift = new * old.inverse()
+    moved = {frame_id}
+    for index in range(frame_id, len(model.frames)):
+        f = model.frames[index]
+        if index == frame_id or (f.parentFrame in moved and f.parentJoint == frame.parentJoint):
+            moved.add(index)
+            f.placement = shift * f.placement
+            model.frames[index] = f
+
+
+class _Blueprint:
+    """What a description compiles to before any parameter set is applied."""
+
+    def __init__(self, description: RobotDescription):
+        self.description = description
+        xml, urdfs = _compose(description)
+        try:
+            model = pin.buildModelFromXML(xml)
+        except Exception as error:
+            raise DescriptionError(description.urdf or description.path, f"Pinocchio cannot build the model: {error}") from error
+        self.link_inertias = _link_inertias(model, urdfs, description)
+        self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
+        if description.gravity is not None:
+            model.gravity = pin.Motion(np.array(description.gravity), np.zeros(3))
+        for spec in description.frames:
+            if not model.existFrame(spec.parent):
+                raise NameNotFoundError("frame", spec.parent, [f.name for f in model.frames], description.path.name)
+            parent = model.frames[model.getFrameId(spec.parent)]
+            local = pin.SE3(pin.rpy.rpyToMatrix(np.array(spec.rpy)), np.array(spec.xyz))
+            model.addFrame(
+                pin.Frame(spec.name, parent.parentJoint, model.getFrameId(spec.parent), parent.placement * local,
+                          pin.FrameType.OP_FRAME)
+            )
+        self.model = model
+        self.urdf_parameters = {name: self._read_parameter(name) for name in description.parameters}
+
+    # -- parameter bindings -------------------------------------------------
+    def _target(self, model: pin.Model, binding, name: str):
+        """("joint", joint id) for a moving joint, ("frame", frame id) for a frame or fixed joint."""
+        where = f"{self.description.path.name}, parameter '{name}'"
+        if binding.kind == "joint":
+            if model.existJointName(binding.target):
+                return "joint", model.getJointId(binding.target)
+            fixed = [f.name for f in model.frames if f.type == pin.FrameType.FIXED_JOINT]
+            if binding.target in fixed:
+                return "frame", model.getFrameId(binding.target, pin.FrameType.FIXED_JOINT)
+            raise NameNotFoundError("joint", binding.target, list(model.names)[1:] + fixed, where)
+        if not model.existFrame(binding.target):
+            raise NameNotFoundError("frame", binding.target, [f.name for f in model.frames], where)
+        return "frame", model.getFrameId(binding.target)
+
+    def _read_parameter(self, name: str) -> float:
+        values = []
+        for binding in self.description.parameters[name]:
+            kind, index = self._target(self.model, binding, name)
+            placement = self.model.jointPlacements[index] if kind == "joint" else self.model.frames[index].placement
+            values.append(placement.translation[binding.axis] / binding.scale)
+        if max(values) - min(values) > 1e-9 * max(1.0, abs(values[0])):
+            raise DescriptionError(
+                self.description.path,
+                f"the placements bound to '{name}' disagree in the URDF: {values}",
+                f"parameters.{name}",
+            )
+        return float(values[0])
+
+    def build(self, lengths: dict[str, float], masses: dict[str, float]) -> pin.Model:
+        """A model with the given lengths [m] and link masses [kg] applied."""
+        model = pin.Model(self.model)
+        for name, value in lengths.items():
+            for binding in self.description.parameters[name]:
+                kind, index = self._target(model, binding, name)
+                if kind == "joint":
+                    placement = model.jointPlacements[index].copy()
+                    placement.translation[binding.axis] = binding.scale * value
+                    model.jointPlacements[index] = placement
+                else:
+                    _move_frame(model, index, binding.axis, binding.scale * value)
+        inertias = [pin.Inertia.Zero() for _ in range(model.njoints)]
+        rods = {rod.link: rod for rod in self.description.rods}
+        for link, (joint, inertia) in self.link_inertias.items():
+            mass = masses.get(link, inertia.mass)
+            if link in rods:
+                start, end = self.rod_points(model, rods[link])
+                inertia = rod_inertia(mass, start, end)
+            elif inertia.mass > 0:
+                inertia = pin.Inertia(mass, inertia.lever, inertia.inertia * (mass / inertia.mass))
+            inertias[joint] = inertias[joint] + inertia
+        for link in rods:
+            if link not in self.link_inertias:
+                if link not in self.link_names:
+                    raise NameNotFoundError("link", link, self.link_names, f"{self.description.path.name}, rods")
+                if link not in masses:
+                    raise DescriptionError(
+                        self.description.path, f"rod '{link}' has no mass in the URDF nor in the parameter set", "rods"
+                    )
+                joint = model.frames[model.getFrameId(link)].parentJoint
+                start, end = self.rod_points(model, rods[link])
+                inertias[joint] = inertias[joint] + rod_inertia(masses[link], start, end)
+        for joint in range(model.njoints):
+            model.inertias[joint] = inertias[joint]
+        return model
+
+    def rod_points(self, model: pin.Model, rod) -> tuple[np.ndarray, np.ndarray]:
+        """End points of a rod in the frame of the joint that carries its link."""
+        where = f"{self.description.path.name}, rod '{rod.link}'"
+        if not model.existFrame(rod.link):
+            raise NameNotFoundError("link", rod.link, self.link_names, where)
+        joint = model.frames[model.getFrameId(rod.link)].parentJoint
+        points = []
+        for name in (rod.start, rod.end):
+            if not model.existFrame(name):
+                raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
+            frame = model.frames[model.getFrameId(name)]
+            if frame.parentJoint == joint:
+                points.append(frame.placement.translation.copy())
+            elif model.parents[frame.parentJoint] == joint and np.allclose(frame.placement.translation, 0.0):
+                points.append(model.jointPlacements[frame.parentJoint].translation.copy())
+            else:
+                raise DescriptionError(
+                    self.description.path,
+                    f"rod '{rod.link}' runs from '{rod.start}' to '{rod.end}', but '{name}' is not a point of "
+                    f"link '{rod.link}' (give a frame on the link or the origin of a child joint)",
+                    f"rods.{rod.link}",
+                )
+        if np.linalg.norm(points[1] - points[0]) < 1e-9:
+            raise DescriptionError(self.description.path, f"rod '{rod.link}' has zero length", f"rods.{rod.link}")
+        return points[0], points[1]
+
+
+class ParallelRobot:
+    """A closed-chain robot: a Pinocchio tree plus loop closures and actuation.
+
+    Build one with :func:`load_robot`. The object is the *model* in Pinocchio's sense:
+    what is constant about the robot. Its methods use an internal ``pin.Data``
+    scratch buffer, so one robot must not be shared between threads; make a
+    :meth:`copy` per thread.
+
+    Attributes:
+        name: Robot name.
+        description: The sidecar's validated content.
+        model: The Pinocchio tree (all legs, closures open).
+        active_joints: Actuated joint names, in the sidecar's order.
+        passive_joints: Non-actuated joint names with degrees of freedom, in Pinocchio order.
+        closures: Compiled loop closures.
+        task_coordinates: Names of the task coordinates, e.g. ``("x", "y")``.
+        parameters: Current kinematic parameter values [m], by name.
+        masses: Current link masses [kg], by link name.
+        parameter_set: Name of the parameter set applied, or ``"custom"``.
+    """
+
+    def __init__(self, blueprint: _Blueprint, lengths: dict, masses: dict, parameter_set: str):
+        description = blueprint.description
+        self._blueprint = blueprint
+        self.description = description
+        self.name = description.name
+        self.parameters = dict(lengths)
+        self.masses = dict(masses)
+        self.parameter_set = parameter_set
+        self.model = blueprint.build(lengths, masses)
+        self.data = self.model.createData()
+        model = self.model
+        where = description.path.name
+        joint_names = [model.names[j] for j in range(1, model.njoints)]
+        for name in description.actuated:
+            if not model.existJointName(name):
+                raise NameNotFoundError("joint", name, joint_names, where)
+            joint = model.joints[model.getJointId(name)]
+            if joint.nv != 1 or joint.nq != 1:
+                raise DescriptionError(
+                    description.path, f'actuated joint "{name}" must have one degree of freedom, it has {joint.nv}',
+                    "actuated",
+                )
+        self.active_joints = tuple(description.actuated)
+        self.passive_joints = tuple(
+            n for n in joint_names if n not in self.active_joints and model.joints[model.getJointId(n)].nv > 0
+        )
+        self.idx_q_active = np.array([model.joints[model.getJointId(n)].idx_q for n in self.active_joints], dtype=int)
+        self.idx_v_active = np.array([model.joints[model.getJointId(n)].idx_v for n in self.active_joints], dtype=int)
+        passive = []
+        for n in self.passive_joints:
+            joint = model.joints[model.getJointId(n)]
+            passive.extend(range(joint.idx_v, joint.idx_v + joint.nv))
+        self.idx_v_passive = np.array(passive, dtype=int)
+        self.closures = tuple(self._compile_closure(spec) for spec in description.closures)
+        self.n_constraints = sum(c.dim for c in self.closures)
+        self.ee_frame_id = None
+        self.task_coordinates = tuple(description.task)
+        if description.end_effector is not None:
+            if not model.existFrame(description.end_effector):
+                raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
+            self.ee_frame_id = model.getFrameId(description.end_effector)
+        self.task_rows = np.array([_TASK_ROWS[t] for t in self.task_coordinates], dtype=int)
+        self.singularity_tolerance = 1e-7
+        self._default_q = None
+        q0 = self.default_configuration()
+        self._check_mobility(q0)
+
+    # -- construction helpers ----------------------------------------------
+    def _compile_closure(self, spec) -> Closure:
+        model = self.model
+        where = f"{self.description.path.name}, closure '{spec.name}'"
+        ids = []
+        for name in spec.frames:
+            if not model.existFrame(name):
+                raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
+            ids.append(model.getFrameId(name))
+        j1, j2 = (model.frames[i].parentJoint for i in ids)
+        if j1 == j2:
+            raise DescriptionError(
+                self.description.path,
+                f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' of the same body "
+                f"(both move with joint '{model.names[j1]}'); a closure joins two different branches",
+                "closures",
+            )
+        moving_ancestor = (j1 != 0 and j1 in model.supports[j2]) or (j2 != 0 and j2 in model.supports[j1])
+        if moving_ancestor:
+            raise DescriptionError(
+                self.description.path,
+                f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' on the same branch "
+                f"(joint '{model.names[min(j1, j2)]}' carries both); a closure joins two different branches",
+                "closures",
+            )
+        rows = [_ROW_INDEX[r] for r in spec.rows]
+        return Closure(
+            name=spec.name,
+            frames=tuple(spec.frames),
+            frame_ids=tuple(ids),
+            translation_rows=tuple(r for r in rows if r < 3),
+            rotation_rows=tuple(r - 3 for r in rows if r >= 3),
+            kind=spec.kind,
+            axis=spec.axis,
+        )
+
+    def _check_mobility(self, q: np.ndarray) -> None:
+        A = kin.constraint_jacobian(self, self.data, q)
+        if A.shape[0]:
+            s = np.linalg.svd(A, compute_uv=False)
+            rank = int(np.sum(s > 1e-9 * max(1.0, s[0])))
+        else:
+            rank = 0
+        mobility = self.model.nv - rank
+        if mobility != len(self.active_joints):
+            raise MobilityError(mobility, len(self.active_joints), self.model.nv, rank)
+
+    # -- sizes ----------------------------------------------------------------
+    @property
+    def n_active(self) -> int:
+        """Number of actuated joints (= degrees of freedom of the mechanism)."""
+        return len(self.active_joints)
+
+    @property
+    def task_dim(self) -> int:
+        """Number of task coordinates."""
+        return len(self.task_coordinates)
+
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    def __repr__(self) -> str:
+        return (
+            f"ParallelRobot({self.name!r}, parameters={self.parameter_set!r}, active={list(self.active_joints)}, "
+            f"nv={self.nv}, closures={[c.name for c in self.closures]}, task={list(self.task_coordinates)})"
+        )
+
+    # -- copies ----------------------------------------------------------------
+    def copy(self) -> ParallelRobot:
+        """An independent robot with the same parameters (its own scratch data)."""
+        return ParallelRobot(self._blueprint, self.parameters, self.masses, self.parameter_set)
+
+    def with_parameters(self, lengths: dict | None = None, masses: dict | None = None, **changes) -> ParallelRobot:
+        """A copy with some lengths [m] or link masses [kg] changed.
+
+        Args:
+            lengths: Kinematic parameter values by name, e.g. ``{"l11": 0.19}``.
+            masses: Link masses by link name, e.g. ``{"AB": 0.2}``.
+            **changes: Either kind by name: ``robot.with_parameters(l11=0.19, AB=0.2)``.
+
+        Raises:
+            NameNotFoundError: A name is neither a kinematic parameter nor a link.
+            InvalidInputError: A value is not a positive finite number.
+        """
+        new_lengths = dict(self.parameters)
+        new_masses = dict(self.masses)
+        links = self._blueprint.link_names
+        items = [(k, v, "length") for k, v in (lengths or {}).items()]
+        items += [(k, v, "mass") for k, v in (masses or {}).items()]
+        for key, value in changes.items():
+            items.append((key, value, "length" if key in self.parameters else "mass"))
+        for key, value, kind in items:
+            kin.check_finite_scalar(value, key)
+            if kind == "length":
+                if key not in self.parameters:
+                    raise NameNotFoundError("parameter", key, self.parameters, self.name)
+                new_lengths[key] = float(value)
+            else:
+                if key not in links:
+                    raise NameNotFoundError(
+                        "parameter", key, sorted(self.parameters) + links, f"{self.name} (lengths or link masses)"
+                    )
+                if value <= 0:
+                    raise kin.InvalidInputError(f"mass of link '{key}' must be positive, got {value}")
+                new_masses[key] = float(value)
+        return ParallelRobot(self._blueprint, new_lengths, new_masses, "custom")
+
+    # -- kinematics (see parallel_adaptive.kinematics) ---------------------------
+    def default_configuration(self) -> np.ndarray:
+        """An assembled configuration in the default assembly mode (Pinocchio order)."""
+        if self._default_q is None:
+            q = pin.neutral(self.model)
+            for name, angle in self.description.initial_guess.items():
+                if not self.model.existJointName(name):
+                    raise NameNotFoundError(
+                        "joint", name, list(self.model.names)[1:], f"{self.description.path.name}, initial_guess"
+                    )
+                joint = self.model.joints[self.model.getJointId(name)]
+                if joint.nq != 1:
+                    raise DescriptionError(
+                        self.description.path, f'initial_guess sets one angle, but joint "{name}" has nq = {joint.nq}',
+                        "initial_guess",
+                    )
+                q[joint.idx_q] = angle
+            self._default_q = kin.forward_kinematics(self, self.data, q[self.idx_q_active], q)
+        return self._default_q.copy()
+
+    def forward_kinematics(self, q_active, q_guess=None) -> np.ndarray:
+        """Assemble the mechanism: full ``q`` (Pinocchio order) from active coordinates.
+
+        Newton's method on the passive coordinates, started from ``q_guess`` (the
+        default configuration if None) so that the assembly mode of the guess is kept.
+
+        Args:
+            q_active: Active joint coordinates, ordered as ``active_joints`` [rad or m].
+            q_guess: Starting configuration (nq,).
+
+        Raises:
+            ConvergenceError: The closure residual did not reach 1e-12.
+            SingularityError: The solution is at a parallel singularity.
+        """
+        q_guess = self.default_configuration() if q_guess is None else q_guess
+        return kin.forward_kinematics(self, self.data, q_active, q_guess)
+
+    def inverse_kinematics(self, x, q_guess=None) -> np.ndarray:
+        """Full ``q`` that places the end-effector at task coordinates ``x``.
+
+        Raises:
+            UnreachableTargetError: No assembled configuration reaches ``x`` from the guess.
+        """
+        q_guess = self.default_configuration() if q_guess is None else q_guess
+        return kin.inverse_kinematics(self, self.data, x, q_guess)
+
+    def end_effector(self, q) -> np.ndarray:
+        """Task coordinates ``x`` of the end-effector (task_dim,) [m, rad]."""
+        return kin.end_effector(self, self.data, q)
+
+    def constraint_residual(self, q) -> np.ndarray:
+        """Closure errors (n_constraints,): translations [m] in the world, rotations [rad]."""
+        return kin.constraint_residual(self, self.data, q)
+
+    def constraint_jacobian(self, q) -> np.ndarray:
+        """Constraint Jacobian ``A`` (n_constraints, nv), with ``A v = 0`` on the mechanism."""
+        return kin.constraint_jacobian(self, self.data, q)
+
+    def constraint_jacobian_split(self, q) -> ConstraintJacobianSplit:
+        """``A_d`` (active columns) and ``A_p`` (passive columns) of the constraint Jacobian."""
+        A = kin.constraint_jacobian(self, self.data, q)
+        return ConstraintJacobianSplit(active=A[:, self.idx_v_active], passive=A[:, self.idx_v_passive])
+
+    def dependency_matrix(self, q) -> np.ndarray:
+        """Dependency matrix ``P`` (nv, n_active) with ``v = P v_active`` (paper eq. 2)."""
+        return kin.dependency_matrix(self, self.data, q)
+
+    def dependency_matrix_time_variation(self, q, v_active, w) -> np.ndarray:
+        """``Ṗ w`` (nv,) along the motion with active velocity ``v_active``."""
+        return kin.dependency_matrix_time_variation(self, self.data, q, v_active, w)
+
+    def task_jacobian(self, q) -> np.ndarray:
+        """Task Jacobian ``J_T`` (task_dim, n_active) with ``ẋ = J_T v_active`` (paper eq. 1)."""
+        return kin.task_jacobian(self, self.data, q)
+
+    def task_jacobian_time_variation(self, q, v_active) -> np.ndarray:
+        """``J̇_T v_active`` (task_dim,): the task acceleration at zero active acceleration."""
+        return kin.task_jacobian_time_variation(self, self.data, q, v_active)
+
+    def singularity_margins(self, q) -> SingularityMargins:
+        """σ_min of ``A_p`` and of ``J_T`` at ``q`` (no error is raised near zero)."""
+        return kin.singularity_margins(self, self.data, q)
+
+    def velocity(self, q, v_active) -> np.ndarray:
+        """Full velocity ``v = P v_active`` (nv,)."""
+        return self.dependency_matrix(q) @ kin.check_vector(v_active, self.n_active, "v_active")
+
+
+def find_sidecar(name_or_path: str | Path) -> Path:
+    """Resolve a robot name in robots/ or a path to a sidecar (or its folder)."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.is_file():
+        return path
+    if path.is_dir():
+        candidates = sorted(path.glob("*.yaml")) + sorted(path.glob("*.yml"))
+        for c in candidates:
+            if c.stem in (path.name, "robot", "sidecar"):
+                return c
+        if len(candidates) == 1:
+            return candidates[0]
+        raise DescriptionError(path, "the folder holds no single sidecar; name the YAML file")
+    folder = ROBOTS_DIR / str(name_or_path)
+    if folder.is_dir():
+        return find_sidecar(folder)
+    available = sorted(p.name for p in ROBOTS_DIR.iterdir() if p.is_dir()) if ROBOTS_DIR.is_dir() else []
+    raise NameNotFoundError("robot", str(name_or_path), available, "robots/ (or give a path to a sidecar)")
+
+
+_BLUEPRINTS: dict[Path, tuple[float, _Blueprint]] = {}
+
+
+def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> ParallelRobot:
+    """Load a robot from robots/<name>/ or from any sidecar path.
+
+    Args:
+        name_or_path: A robot name in robots/ (``"five_bar"``), a sidecar path, or a
+            folder holding one sidecar.
+        parameters: Name of the parameter set to apply. When the sidecar defines no
+            sets, or for ``None``, the URDF's own values are used.
+
+    Returns:
+        The robot, assembled and checked for mobility.
+
+    Raises:
+        DescriptionError: Files or keys are missing or malformed.
+        NameNotFoundError: A joint, frame, link, parameter set or robot is unknown.
+        MobilityError: The mobility does not match the actuators.
+    """
+    path = find_sidecar(name_or_path).resolve()
+    mtime = path.stat().st_mtime if path.exists() else 0.0
+    cached = _BLUEPRINTS.get(path)
+    if cached is None or cached[0] != mtime:
+        blueprint = _Blueprint(load_description(path))
+        _BLUEPRINTS[path] = (mtime, blueprint)
+    else:
+        blueprint = cached[1]
+    description = blueprint.description
+    lengths = dict(blueprint.urdf_parameters)
+    masses = {link: inertia.mass for link, (_, inertia) in blueprint.link_inertias.items()}
+    if parameters is None or not description.parameter_sets:
+        set_name = "urdf"
+    else:
+        if parameters not in description.parameter_sets:
+            raise NameNotFoundError("parameter set", parameters, description.parameter_sets, description.path.name)
+        values = description.parameter_sets[parameters]
+        lengths.update(values.lengths)
+        for link in values.masses:
+            if link not in blueprint.link_names:
+                raise NameNotFoundError(
+                    "link", link, blueprint.link_names, f"{description.path.name}, parameter_sets.{parameters}.masses"
+                )
+        masses.update(values.masses)
+        set_name = parameters
+    try:
+        return ParallelRobot(blueprint, lengths, masses, set_name)
+    except ParallelAdaptiveError:
+        raise
