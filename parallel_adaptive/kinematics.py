@@ -131,25 +131,35 @@ def constraint_jacobian(robot, data, q) -> np.ndarray:
     return _constraint_jacobian_at_current(robot, data)
 
 
-def _constraint_drift_at_current(robot, data, v, u) -> np.ndarray:
-    """Ȧ(q, v) u, after _jacobians and computeJointJacobiansTimeVariation at (q, v)."""
+def constraint_jacobian_rate_at_current(robot, data, v) -> np.ndarray:
+    """Ȧ(q, v) (n_constraints, nv), after the Jacobians and their time variation at (q, v).
+
+    Translation rows: the difference of the frames' LOCAL_WORLD_ALIGNED Jacobian time
+    variations. Rotation rows, expressed in the second frame that rotates at ω2:
+    ``R2ᵀ (ΔJ̇_ω − [ω2]ₓ ΔJ_ω)``.
+    """
+    nv = robot.model.nv
     if not robot.closures:
-        return np.zeros(0)
-    parts = []
+        return np.zeros((0, nv))
+    blocks = []
     for closure in robot.closures:
         f1, f2 = closure.frame_ids
-        J1, J2 = _frame_jacobian(robot, data, f1), _frame_jacobian(robot, data, f2)
         dJ1 = pin.getFrameJacobianTimeVariation(robot.model, data, f1, LWA)
         dJ2 = pin.getFrameJacobianTimeVariation(robot.model, data, f2, LWA)
         if closure.translation_rows:
-            parts.append(((dJ1[:3] - dJ2[:3]) @ u)[list(closure.translation_rows)])
+            blocks.append((dJ1[:3] - dJ2[:3])[list(closure.translation_rows)])
         if closure.rotation_rows:
+            J1, J2 = _frame_jacobian(robot, data, f1), _frame_jacobian(robot, data, f2)
             R2 = data.oMf[f2].rotation
             omega2 = J2[3:] @ v
-            relative = (J1[3:] - J2[3:]) @ u
-            rate = R2.T @ ((dJ1[3:] - dJ2[3:]) @ u - np.cross(omega2, relative))
-            parts.append(rate[list(closure.rotation_rows)])
-    return np.concatenate(parts)
+            rate = R2.T @ ((dJ1[3:] - dJ2[3:]) - pin.skew(omega2) @ (J1[3:] - J2[3:]))
+            blocks.append(rate[list(closure.rotation_rows)])
+    return np.vstack(blocks)
+
+
+def _constraint_drift_at_current(robot, data, v, u) -> np.ndarray:
+    """Ȧ(q, v) u."""
+    return constraint_jacobian_rate_at_current(robot, data, v) @ u
 
 
 # -- dependency matrix ----------------------------------------------------------
