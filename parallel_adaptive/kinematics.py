@@ -342,7 +342,7 @@ def forward_kinematics(robot, data, q_active, q_guess) -> np.ndarray:
         q = pin.integrate(model, q, dv)
     raise ConvergenceError(
         f"forward kinematics of '{robot.name}' did not converge: closure residual {residual:.3e} > "
-        f"{FK_TOLERANCE:.0e} after {FK_MAX_ITERATIONS} iterations at q_active = {list(np.round(q_active, 6))}; "
+        f"{FK_TOLERANCE:.0e} after {FK_MAX_ITERATIONS} iterations at q_active = {np.round(q_active, 6).tolist()}; "
         "the active coordinates may be outside the workspace, or the guess too far",
         residual,
         FK_MAX_ITERATIONS,
@@ -380,7 +380,7 @@ def inverse_kinematics(robot, data, x, q_guess) -> np.ndarray:
             step *= 0.3 / largest
         q = pin.integrate(model, q, step)
     raise UnreachableTargetError(
-        f"inverse kinematics of '{robot.name}': target x = {list(np.round(x, 6))} is not reached "
+        f"inverse kinematics of '{robot.name}': target x = {np.round(x, 6).tolist()} is not reached "
         f"(residual {residual:.3e} > {FK_TOLERANCE:.0e}); it is likely outside the workspace of this "
         "assembly mode",
         residual,

@@ -105,6 +105,12 @@ def check_urdf(path: Path) -> yourdfpy.URDF:
     return urdf
 
 
+def _root_link(robot: yourdfpy.Robot) -> str:
+    """The link no joint has as child (``URDF.base_link`` is None without a scene graph)."""
+    children = {joint.child for joint in robot.joints}
+    return next(link.name for link in robot.links if link.name not in children)
+
+
 def _compose(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
     """One URDF XML string holding the main tree and every leg."""
     checked = []
@@ -114,7 +120,7 @@ def _compose(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
         if not description.legs:
             return description.urdf.read_text(), checked
         robot = copy.deepcopy(main.robot)
-        root = main.base_link
+        root = _root_link(main.robot)
     else:
         robot = yourdfpy.Robot(name=description.name, links=[yourdfpy.Link(name="base")])
         root = "base"
@@ -136,7 +142,7 @@ def _compose(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
             name=leg.joint_name,
             type=leg.joint_type,
             parent=parent,
-            child=leg.prefix + urdf.base_link,
+            child=leg.prefix + _root_link(urdf.robot),
             origin=origin,
             axis=np.array(leg.axis) if leg.joint_type != "fixed" else None,
             limit=yourdfpy.Limit(effort=0.0, velocity=0.0, lower=-np.pi, upper=np.pi)
@@ -278,6 +284,9 @@ class _Blueprint:
         inertias = [pin.Inertia.Zero() for _ in range(model.njoints)]
         rods = {rod.link: rod for rod in self.description.rods}
         for link, (joint, inertia) in self.link_inertias.items():
+            # a body behind a fixed joint moves with it when a length is changed
+            body = model.getFrameId(link, pin.FrameType.BODY)
+            inertia = (model.frames[body].placement * self.model.frames[body].placement.inverse()).act(inertia)
             mass = masses.get(link, inertia.mass)
             if link in rods:
                 start, end = self.rod_points(model, rods[link])
@@ -348,7 +357,7 @@ class ParallelRobot:
         parameter_set: Name of the parameter set applied, or ``"custom"``.
     """
 
-    def __init__(self, blueprint: _Blueprint, lengths: dict, masses: dict, parameter_set: str):
+    def __init__(self, blueprint: _Blueprint, lengths: dict, masses: dict, parameter_set: str, check: bool = True):
         description = blueprint.description
         self._blueprint = blueprint
         self.description = description
@@ -392,8 +401,8 @@ class ParallelRobot:
         self.task_rows = np.array([_TASK_ROWS[t] for t in self.task_coordinates], dtype=int)
         self.singularity_tolerance = 1e-7
         self._default_q = None
-        q0 = self.default_configuration()
-        self._check_mobility(q0)
+        if check:
+            self._check_mobility(self.default_configuration())
 
     # -- construction helpers ----------------------------------------------
     def _compile_closure(self, spec) -> Closure:
@@ -453,6 +462,14 @@ class ParallelRobot:
         """Number of task coordinates."""
         return len(self.task_coordinates)
 
+    def with_gravity(self, gravity) -> ParallelRobot:
+        """A copy with another gravity vector [m/s²] in the world frame."""
+        gravity = kin.check_vector(gravity, 3, "gravity")
+        robot = self.copy()
+        robot.model.gravity = pin.Motion(gravity, np.zeros(3))
+        robot.data = robot.model.createData()
+        return robot
+
     @property
     def nq(self) -> int:
         return self.model.nq
@@ -468,6 +485,17 @@ class ParallelRobot:
         )
 
     # -- copies ----------------------------------------------------------------
+    def variant(self, lengths: dict[str, float]) -> ParallelRobot:
+        """A copy with other lengths, for evaluations at a given state only.
+
+        Unlike :meth:`with_parameters` it does not assemble a default configuration
+        nor check mobility, so it works for lengths at which the default guess does
+        not assemble (the sample points of regressor lifting).
+        """
+        values = dict(self.parameters)
+        values.update(lengths)
+        return ParallelRobot(self._blueprint, values, self.masses, "custom", check=False)
+
     def copy(self) -> ParallelRobot:
         """An independent robot with the same parameters (its own scratch data)."""
         return ParallelRobot(self._blueprint, self.parameters, self.masses, self.parameter_set)

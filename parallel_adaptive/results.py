@@ -1,0 +1,181 @@
+"""SimulationResult: the recorded run, saved atomically as .npz."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .exceptions import ParallelAdaptiveError
+
+_ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
+
+
+class ResultFileError(ParallelAdaptiveError):
+    """A result file is missing or is not a parallel_adaptive result."""
+
+
+@dataclass
+class SimulationResult:
+    """A recorded closed-loop run; every array is time-major.
+
+    Attributes:
+        t: Sample times (T,) [s].
+        q: Full configurations (T, nq), Pinocchio order.
+        v: Full velocities (T, nv).
+        x: End-effector task coordinates (T, task_dim) [m, rad].
+        x_dot: Task velocities (T, task_dim).
+        x_desired: Reference positions (T, task_dim), or None without a reference.
+        tau: Active torques applied from each sample on (T, n_active) [N m].
+        energy: Total mechanical energy (T,) [J], when recorded.
+        estimates: Controller state (T, n_state), for adaptive controllers.
+        status: ``"completed"``, ``"singularity"``, ``"assembly_failed"`` or ``"diverged"``.
+        message: Why the run stopped early, empty when completed.
+        meta: Robot name, parameter set, joint names, dt, controller, ...
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    x: np.ndarray
+    x_dot: np.ndarray
+    tau: np.ndarray
+    x_desired: np.ndarray | None = None
+    energy: np.ndarray | None = None
+    estimates: np.ndarray | None = None
+    status: str = "completed"
+    message: str = ""
+    meta: dict = field(default_factory=dict)
+    _count: int = 0
+
+    # -- recording --------------------------------------------------------------
+    @classmethod
+    def allocate(cls, robot, n_records: int, with_reference: bool, controller=None, dt=None,
+                 control_period=None, energy: bool = False) -> SimulationResult:
+        """Preallocated arrays for ``n_records`` samples."""
+        n_state = int(np.size(getattr(controller, "state", np.zeros(0)))) if hasattr(controller, "compute") else 0
+        meta = {
+            "robot": robot.name,
+            "parameter_set": robot.parameter_set,
+            "parameters": robot.parameters,
+            "masses": robot.masses,
+            "active_joints": list(robot.active_joints),
+            "task_coordinates": list(robot.task_coordinates),
+            "sidecar": robot.description.path.name,
+            "dt": dt,
+            "control_period": control_period,
+            "controller": getattr(controller, "name", type(controller).__name__),
+        }
+        if hasattr(controller, "describe"):
+            meta["controller_settings"] = controller.describe()
+        m = robot.task_dim
+        return cls(
+            t=np.empty(n_records),
+            q=np.empty((n_records, robot.nq)),
+            v=np.empty((n_records, robot.nv)),
+            x=np.empty((n_records, m)),
+            x_dot=np.empty((n_records, m)),
+            tau=np.empty((n_records, robot.n_active)),
+            x_desired=np.empty((n_records, m)) if with_reference else None,
+            energy=np.empty(n_records) if energy else None,
+            estimates=np.empty((n_records, n_state)) if n_state else None,
+            meta=meta,
+        )
+
+    def record(self, measurement, tau, sample=None, controller=None, energy=None) -> None:
+        i = self._count
+        self.t[i] = measurement.t
+        self.q[i] = measurement.q
+        self.v[i] = measurement.v
+        self.x[i] = measurement.x
+        self.x_dot[i] = measurement.x_dot
+        self.tau[i] = tau
+        if self.x_desired is not None and sample is not None:
+            self.x_desired[i] = sample.position
+        if self.energy is not None and energy is not None:
+            self.energy[i] = energy
+        if self.estimates is not None and controller is not None:
+            self.estimates[i] = controller.state
+        self._count = i + 1
+
+    def finish(self, status: str, message: str) -> SimulationResult:
+        """Trim to the recorded samples and set the final status."""
+        n = self._count
+        for name in _ARRAYS:
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, value[:n])
+        self.status = status
+        self.message = message
+        return self
+
+    # -- summary ------------------------------------------------------------------
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed"
+
+    @property
+    def error(self) -> np.ndarray:
+        """Task error ``x − x_d`` (T, task_dim); requires a reference."""
+        if self.x_desired is None:
+            raise ParallelAdaptiveError("this run has no reference, so no task error")
+        return self.x - self.x_desired
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def __repr__(self) -> str:
+        end = f"{self.t[-1]:.3f} s" if len(self) else "empty"
+        return f"SimulationResult({self.meta.get('robot')!r}, {len(self)} samples to {end}, status={self.status!r})"
+
+    # -- files ---------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write an .npz file atomically (temporary file, then rename)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {name: getattr(self, name) for name in _ARRAYS if getattr(self, name) is not None}
+        header = {"status": self.status, "message": self.message, "meta": self.meta, "format": 1}
+        arrays["header"] = np.array(json.dumps(header, default=_jsonable))
+        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.part")
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                np.savez_compressed(stream, **arrays)
+            os.replace(temporary, path)
+        except BaseException:
+            if os.path.exists(temporary):
+                os.unlink(temporary)
+            raise
+        return path
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return str(value)
+
+
+def load_result(path: str | Path) -> SimulationResult:
+    """Read a result written by :meth:`SimulationResult.save`."""
+    path = Path(path)
+    if not path.is_file():
+        raise ResultFileError(f"{path}: no such result file")
+    try:
+        with np.load(path, allow_pickle=False) as content:
+            header = json.loads(str(content["header"]))
+            arrays = {name: content[name] for name in _ARRAYS if name in content.files}
+    except (OSError, ValueError, KeyError) as error:
+        raise ResultFileError(f"{path}: not a parallel_adaptive result file ({error})") from error
+    result = SimulationResult(
+        **{name: arrays.get(name) for name in _ARRAYS}, status=header["status"], message=header["message"],
+        meta=header["meta"],
+    )
+    result._count = len(result.t)
+    return result

@@ -1,0 +1,268 @@
+"""Closed-loop plant simulation: integrate a robot under a controller's torques.
+
+The plant's state is the active coordinates and velocities ``(q_a, v_a)``; at every
+evaluation the passive coordinates are re-solved by Newton's method (warm-started),
+so the closures hold to 1e-12 at every step by construction. The default integrator
+is fixed-step RK4; ``integrator="solve_ivp"`` uses scipy's adaptive integrators over
+each control period instead.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from . import dynamics as dyn
+from . import kinematics as kin
+from .exceptions import ConvergenceError, InvalidInputError, ParallelAdaptiveError, SingularityError
+from .results import SimulationResult
+
+
+@dataclass
+class Measurement:
+    """What a controller measures at a sampling instant.
+
+    Attributes:
+        t: Time [s].
+        q: Full configuration (nq,), Pinocchio order.
+        v: Full velocity (nv,).
+        x: End-effector task coordinates (task_dim,), empty without an end-effector.
+        x_dot: Their rates (task_dim,).
+    """
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    x: np.ndarray
+    x_dot: np.ndarray
+    extras: dict = field(default_factory=dict)
+
+
+class ClosedLoopPlant:
+    """The true mechanism: closed-loop forward dynamics and an RK4 step.
+
+    Args:
+        robot: The robot that plays the real mechanism (its parameters are the truth).
+    """
+
+    def __init__(self, robot):
+        self.robot = robot
+        self.data = robot.model.createData()
+
+    def assemble(self, q_active, q_guess) -> np.ndarray:
+        """Full configuration for active coordinates, warm-started at q_guess."""
+        return kin.forward_kinematics(self.robot, self.data, q_active, q_guess)
+
+    def acceleration(self, q, v_active, tau) -> np.ndarray:
+        """Active acceleration at an assembled configuration."""
+        return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau)
+
+    def step(self, q, v_active, tau, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step of length dt with the torque held constant.
+
+        Returns:
+            The new full configuration and active velocity.
+        """
+        ia = self.robot.idx_q_active
+        qa = q[ia]
+        k1v = v_active
+        k1a = self.acceleration(q, v_active, tau)
+        q2 = self.assemble(qa + 0.5 * dt * k1v, q)
+        k2v = v_active + 0.5 * dt * k1a
+        k2a = self.acceleration(q2, k2v, tau)
+        q3 = self.assemble(qa + 0.5 * dt * k2v, q2)
+        k3v = v_active + 0.5 * dt * k2a
+        k3a = self.acceleration(q3, k3v, tau)
+        q4 = self.assemble(qa + dt * k3v, q3)
+        k4v = v_active + dt * k3a
+        k4a = self.acceleration(q4, k4v, tau)
+        qa_new = qa + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        va_new = v_active + dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
+        return self.assemble(qa_new, q4), va_new
+
+    def step_solve_ivp(self, q, v_active, tau, dt: float, method: str = "DOP853", rtol=1e-10, atol=1e-12):
+        """The same step with scipy's adaptive integrator."""
+        from scipy.integrate import solve_ivp
+
+        n = self.robot.n_active
+        guess = [q]
+
+        def rhs(_t, y):
+            guess[0] = self.assemble(y[:n], guess[0])
+            return np.concatenate([y[n:], self.acceleration(guess[0], y[n:], tau)])
+
+        y0 = np.concatenate([q[self.robot.idx_q_active], v_active])
+        solution = solve_ivp(rhs, (0.0, dt), y0, method=method, rtol=rtol, atol=atol)
+        if not solution.success:
+            raise ConvergenceError(f"solve_ivp failed: {solution.message}", math.nan, 0)
+        y = solution.y[:, -1]
+        return self.assemble(y[:n], guess[0]), y[n:]
+
+    def measure(self, t: float, q, v_active) -> Measurement:
+        """Full state and end-effector pose and rate."""
+        robot = self.robot
+        P = kin.dependency_matrix(robot, self.data, q)  # also leaves FK and Jacobians in data
+        v = P @ v_active
+        if robot.ee_frame_id is None:
+            return Measurement(t, q.copy(), v, np.zeros(0), np.zeros(0))
+        x = kin._task_values(robot, self.data)
+        J = pin.getFrameJacobian(robot.model, self.data, robot.ee_frame_id, kin.LWA)[robot.task_rows]
+        return Measurement(t, q.copy(), v, x, J @ v)
+
+    def energy(self, q, v) -> float:
+        kinetic, potential = dyn.mechanical_energy(self.robot, self.data, q, v)
+        return kinetic + potential
+
+
+def _evaluate_reference(reference, t):
+    if reference is None:
+        return None
+    if hasattr(reference, "evaluate"):
+        return reference.evaluate(t)
+    raise InvalidInputError(
+        f"reference must have an evaluate(t) method returning a ReferenceSample, got {type(reference).__name__}"
+    )
+
+
+def simulate(
+    robot,
+    controller,
+    reference=None,
+    duration: float = 5.0,
+    dt: float = 1e-3,
+    q_active0=None,
+    v_active0=None,
+    q0=None,
+    integrator: str = "rk4",
+    control_period: float | None = None,
+    record_every: int = 1,
+    progress: bool | None = None,
+    record_energy: bool = False,
+) -> SimulationResult:
+    """Integrate the closed-loop robot under the torques of a controller.
+
+    Args:
+        robot: The true mechanism.
+        controller: A callable ``f(t, q, v) -> τ_active`` (full coordinates in,
+            torques ordered as ``robot.active_joints`` out), or a controller object
+            with ``reset(robot, measurement, reference)`` and
+            ``compute(measurement, reference_sample) -> ControlOutput``.
+        reference: Optional task reference with ``evaluate(t)``; recorded as
+            ``x_desired`` and passed to controller objects.
+        duration: Simulated time [s].
+        dt: Plant integration step [s].
+        q_active0: Initial active coordinates; the default configuration if None.
+        v_active0: Initial active velocity; rest if None.
+        q0: Initial full configuration (assembled), instead of ``q_active0``: it
+            fixes the assembly mode to start in.
+        integrator: ``"rk4"`` (fixed step) or ``"solve_ivp"`` (DOP853 per step).
+        control_period: Sampling period of the control law [s] with zero-order hold;
+            ``dt`` if None. Must be a multiple of ``dt``.
+        record_every: Record one plant step in this many.
+        progress: Show a progress bar; by default only for runs of 10 000 steps or more.
+        record_energy: Record the total mechanical energy [J] in ``result.energy``.
+
+    Returns:
+        The recorded run. A run that meets a singularity, a failed assembly or a NaN
+        stops cleanly: ``result.status`` says why and every sample up to then is kept.
+    """
+    for name, value in (("duration", duration), ("dt", dt)):
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise InvalidInputError(f"{name} must be a positive number, got {value!r}")
+    if integrator not in ("rk4", "solve_ivp"):
+        raise InvalidInputError(f"integrator must be 'rk4' or 'solve_ivp', got {integrator!r}")
+    if not isinstance(record_every, int) or record_every < 1:
+        raise InvalidInputError(f"record_every must be a positive integer, got {record_every!r}")
+    control_period = dt if control_period is None else control_period
+    hold = control_period / dt
+    if not (control_period > 0 and abs(hold - round(hold)) < 1e-9 and round(hold) >= 1):
+        raise InvalidInputError(f"control_period ({control_period}) must be a positive multiple of dt ({dt})")
+    hold = int(round(hold))
+
+    plant = ClosedLoopPlant(robot)
+    q = robot.default_configuration()
+    if q0 is not None:
+        if q_active0 is not None:
+            raise InvalidInputError("give q_active0 or q0, not both")
+        q0 = kin.check_configuration(robot, q0)
+        q = plant.assemble(q0[robot.idx_q_active], q0)
+    elif q_active0 is not None:
+        q = plant.assemble(kin.check_vector(q_active0, robot.n_active, "q_active0"), q)
+    v_active = np.zeros(robot.n_active) if v_active0 is None else kin.check_vector(
+        v_active0, robot.n_active, "v_active0"
+    ).copy()
+    stateful = hasattr(controller, "compute")
+    if not stateful and not callable(controller):
+        raise InvalidInputError(f"controller must be callable f(t, q, v) or have compute(), got {controller!r}")
+
+    n_steps = int(round(duration / dt))
+    result = SimulationResult.allocate(
+        robot, n_records=n_steps // record_every + 1, with_reference=reference is not None,
+        controller=controller, dt=dt, control_period=control_period, energy=record_energy,
+    )
+    measurement = plant.measure(0.0, q, v_active)
+    if stateful:
+        controller.reset(robot, measurement, reference)
+    tau = np.zeros(robot.n_active)
+    show = progress if progress is not None else n_steps >= 10_000
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_steps, desc=f"simulate {robot.name}", unit="step", file=sys.stderr, mininterval=0.5)
+    status, message = "completed", ""
+    step = 0
+    try:
+        while True:
+            t = step * dt
+            if step % hold == 0 or step == n_steps:
+                sample = _evaluate_reference(reference, t)
+                if stateful:
+                    output = controller.compute(measurement, sample)
+                    tau = np.asarray(output.tau, dtype=float)
+                    controller.advance(output, control_period)
+                else:
+                    tau = np.asarray(controller(t, measurement.q, measurement.v), dtype=float)
+                if tau.shape != (robot.n_active,):
+                    raise InvalidInputError(
+                        f"the controller returned torques of shape {tau.shape}, expected ({robot.n_active},)"
+                    )
+            if step % record_every == 0:
+                result.record(measurement, tau, sample if reference is not None else None,
+                              controller if stateful else None,
+                              plant.energy(measurement.q, measurement.v) if record_energy else None)
+            if step == n_steps:
+                break
+            if not np.all(np.isfinite(tau)):
+                status, message = "diverged", f"non-finite torque at t = {t:.4f} s: {tau}"
+                break
+            if integrator == "rk4":
+                q, v_active = plant.step(measurement.q, v_active, tau, dt)
+            else:
+                q, v_active = plant.step_solve_ivp(measurement.q, v_active, tau, dt)
+            if not np.all(np.isfinite(v_active)):
+                status, message = "diverged", f"non-finite velocity at t = {(step + 1) * dt:.4f} s"
+                break
+            step += 1
+            measurement = plant.measure(step * dt, q, v_active)
+            if bar is not None:
+                bar.update(1)
+    except SingularityError as error:
+        status, message = "singularity", f"t = {step * dt:.4f} s: {error}"
+    except ConvergenceError as error:
+        margin = kin.singularity_margins(robot, plant.data, measurement.q).parallel
+        status, message = "assembly_failed", (
+            f"t = {step * dt:.4f} s: {error}; sigma_min(A_p) at the last assembled state = {margin:.3e}"
+        )
+    except (np.linalg.LinAlgError, FloatingPointError) as error:
+        status, message = "diverged", f"t = {step * dt:.4f} s: {error}"
+    except ParallelAdaptiveError:
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return result.finish(status, message)
