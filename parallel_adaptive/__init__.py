@@ -12,21 +12,32 @@ from .exceptions import (
     SingularityError,
     UnreachableTargetError,
 )
+from .parametrization import LinearParametrization
+from .references import Circle, ReferenceSample, SetPoint
+from .results import SimulationResult, load_result
 from .robot import ParallelRobot, load_robot
+from .simulation import simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Circle",
     "ConvergenceError",
     "DescriptionError",
     "InvalidInputError",
+    "LinearParametrization",
     "MobilityError",
     "NameNotFoundError",
     "ParallelAdaptiveError",
     "ParallelRobot",
     "ParametrizationError",
+    "ReferenceSample",
+    "SetPoint",
+    "SimulationResult",
     "SingularityError",
     "UnreachableTargetError",
     "__version__",
+    "load_result",
     "load_robot",
+    "simulate",
 ]
