@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 import scipy.linalg
 
 from . import dynamics as dyn
@@ -40,6 +41,25 @@ from .exceptions import (
     SingularityError,
 )
 from .regressors import closed_loop_slotine_li
+
+@dataclass
+class ParametrizationEvaluation:
+    """State-dependent quantities shared by the regressors of one control step.
+
+    Attributes:
+        q, v, v_active: The measured state.
+        states: Closed-loop kinematics of each sample model.
+        jacobian_basis: ``[J_0, …, J_k]`` (k+1, task_dim, n_active), or None.
+        jacobian_rate_basis: Their time derivatives along the motion, same shape.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    v_active: np.ndarray
+    states: list
+    jacobian_basis: np.ndarray | None
+    jacobian_rate_basis: np.ndarray | None
+
 
 _DYNAMIC_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
@@ -399,6 +419,15 @@ class LinearParametrization:
         B[np.arange(rank), self.base_columns] = 1.0
         B[:, dependent] = K[order]
         self.base_map = B  # θ1 = B θ_lifted
+        # Y1 = Σ_s Y_SL,s G_s: lifting and base selection folded into one matrix per sample
+        n_pi = len(self.inertial_names)
+        self._base_maps = []
+        for s_index, Phi in enumerate(self._inertia_maps):
+            G = np.zeros((Phi.shape[0], rank))
+            for col, lifted in enumerate(self.base_columns):
+                k, p = divmod(int(lifted), n_pi)
+                G[:, col] = self._vandermonde_inverse[k, s_index] * Phi[:, p]
+            self._base_maps.append(G)
         self.dynamic_parameter_names = [self._base_name(i) for i in range(rank)]
         return rank, residual
 
@@ -507,37 +536,72 @@ class LinearParametrization:
                 )
         return q, v
 
-    def lifted_dynamic_regressor(self, q, v, w, w_dot) -> np.ndarray:
-        """Lifted regressor (n_active, n_lifted) at the measured state."""
+    def evaluate(self, q, v) -> ParametrizationEvaluation:
+        """Everything that depends on the measured state only, computed once.
+
+        One closed-loop evaluation per sample model: its ``P`` and ``Ṗ`` (along the
+        measured ``v``), then the affine task-Jacobian basis and its time variation.
+        The regressors for any (w, ẇ) follow from it without further kinematics.
+        """
         q, v = self._check_state(q, v)
+        va = v[self.robot.idx_v_active]
+        states, jacobians, rates = [], [], []
+        frame = self.robot.ee_frame_id
+        for sample in self._samples:
+            state = dyn.closed_loop_state(sample.robot, sample.data, q, va, v=v)
+            states.append(state)
+            if frame is not None:
+                rows = self.robot.task_rows
+                Jx = pin.getFrameJacobian(sample.robot.model, sample.data, frame, kin.LWA)[rows]
+                dJx = pin.getFrameJacobianTimeVariation(sample.robot.model, sample.data, frame, kin.LWA)[rows]
+                jacobians.append(Jx @ state.P)
+                rates.append(dJx @ state.P + Jx @ state.Pdot)
+        if frame is None:
+            basis = rate_basis = None
+        else:
+            basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
+            rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
+        return ParametrizationEvaluation(q=q, v=v, v_active=va, states=states, jacobian_basis=basis,
+                                         jacobian_rate_basis=rate_basis)
+
+    def _sample_regressors(self, evaluation, w, w_dot):
         w = kin.check_vector(w, self.robot.n_active, "w")
         w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
-        va = v[self.robot.idx_v_active]
-        samples = []
-        for sample, Phi in zip(self._samples, self._inertia_maps, strict=True):
-            state = dyn.closed_loop_state(sample.robot, sample.data, q, va, v=v)
-            samples.append(closed_loop_slotine_li(sample.robot, sample.data, state, w, w_dot) @ Phi)
+        for sample, state in zip(self._samples, evaluation.states, strict=True):
+            yield closed_loop_slotine_li(sample.robot, sample.data, state, w, w_dot)
+
+    def lifted_dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
+        """Lifted regressor (n_active, n_lifted) at the measured state."""
+        evaluation = evaluation or self.evaluate(q, v)
+        samples = [Y @ Phi for Y, Phi in zip(self._sample_regressors(evaluation, w, w_dot), self._inertia_maps,
+                                                strict=True)]
         coefficients = np.tensordot(self._vandermonde_inverse, np.array(samples), axes=(1, 0))  # (K, na, nπ)
         return np.concatenate(list(coefficients), axis=1)
 
-    def dynamic_regressor(self, q, v, w, w_dot) -> np.ndarray:
+    def dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
         """Base-parameter regressor ``Y1`` (n_active, n_dynamic).
 
         ``Y1 @ dynamic_parameters(truth) = M1 ẇ + C1 w + G1`` of the true robot at
         its measured state (q, v), for any reference (w, ẇ) (n_active,).
+        Pass ``evaluation = self.evaluate(q, v)`` to reuse the state's kinematics.
         """
-        return self.lifted_dynamic_regressor(q, v, w, w_dot)[:, self.base_columns]
+        evaluation = evaluation or self.evaluate(q, v)
+        Y = None
+        for Y_sample, G in zip(self._sample_regressors(evaluation, w, w_dot), self._base_maps, strict=True):
+            Y = Y_sample @ G if Y is None else Y + Y_sample @ G
+        return Y
 
-    def task_jacobian_basis(self, q) -> np.ndarray:
+    def task_jacobian_basis(self, q, v=None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``."""
+        kin._require_end_effector(self.robot)
         q = kin.check_configuration(self.robot, q)
-        values = np.array([kin.task_jacobian(s.robot, s.data, q) for s in self._samples])
-        return np.tensordot(self._affine_pinv, values, axes=(1, 0))
+        v = np.zeros(self.robot.nv) if v is None else v
+        return self.evaluate(q, v).jacobian_basis
 
-    def kinematic_regressor(self, q, v_active) -> np.ndarray:
+    def kinematic_regressor(self, q, v_active, evaluation=None) -> np.ndarray:
         """``Y7`` (task_dim, n_kinematic) with ``J_T v_a = Y7 θ7 (+ J_0 v_a)``."""
         v_active = kin.check_vector(v_active, self.robot.n_active, "v_active")
-        basis = self.task_jacobian_basis(q)
+        basis = evaluation.jacobian_basis if evaluation is not None else self.task_jacobian_basis(q)
         return np.einsum("imn,n->mi", basis[1:], v_active)
 
     def task_jacobian(self, q, theta7) -> np.ndarray:
