@@ -334,7 +334,7 @@ def forward_kinematics(robot, data, q_active, q_guess) -> np.ndarray:
         Ap = _constraint_jacobian_at_current(robot, data)[:, passive]
         step = np.linalg.lstsq(Ap, -r, rcond=None)[0]
         # damp large steps so that Newton stays in the basin of the guess
-        largest = float(np.max(np.abs(step)))
+        largest = float(np.max(np.abs(step), initial=0.0))  # no passive joint: empty step
         if largest > 0.5:
             step *= 0.5 / largest
         dv = np.zeros(model.nv)

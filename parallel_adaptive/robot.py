@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import io
 import contextlib
+import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +22,14 @@ import yourdfpy
 
 from . import kinematics as kin
 from .description import RobotDescription, load_description
-from .exceptions import DescriptionError, MobilityError, NameNotFoundError, ParallelAdaptiveError
+from .exceptions import (
+    ConvergenceError,
+    DescriptionError,
+    MobilityError,
+    NameNotFoundError,
+    ParallelAdaptiveError,
+    SingularityError,
+)
 
 #: Folder of the robots shipped with the project.
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
@@ -95,6 +103,10 @@ def _quiet(function, *args, **kwargs):
 
 def check_urdf(path: Path) -> yourdfpy.URDF:
     """Parse and validate a URDF with yourdfpy before Pinocchio sees it."""
+    try:  # yourdfpy recovers from broken XML and fails later with an unrelated message
+        ElementTree.parse(path)
+    except ElementTree.ParseError as error:
+        raise DescriptionError(path, f"malformed URDF XML ({error})") from error
     try:
         urdf = _quiet(yourdfpy.URDF.load, str(path), build_scene_graph=False, load_meshes=False)
     except Exception as error:  # yourdfpy raises ValueError, KeyError, lxml errors...
@@ -226,6 +238,8 @@ class _Blueprint:
             raise DescriptionError(description.urdf or description.path, f"Pinocchio cannot build the model: {error}") from error
         self.link_inertias = _link_inertias(model, urdfs, description)
         self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
+        #: Links whose mass can be set: those with an inertia in the URDF, and rods.
+        self.massive_links = sorted(set(self.link_inertias) | {rod.link for rod in description.rods})
         if description.gravity is not None:
             model.gravity = pin.Motion(np.array(description.gravity), np.zeros(3))
         for spec in description.frames:
@@ -402,7 +416,13 @@ class ParallelRobot:
         self.singularity_tolerance = 1e-7
         self._default_q = None
         if check:
-            self._check_mobility(self.default_configuration())
+            try:
+                q0 = self.default_configuration()
+            except (ConvergenceError, SingularityError):
+                # too many or too few actuators make the assembly fail first: name that cause
+                self._check_mobility(self._initial_guess())
+                raise
+            self._check_mobility(q0)
 
     # -- construction helpers ----------------------------------------------
     def _compile_closure(self, spec) -> Closure:
@@ -509,12 +529,12 @@ class ParallelRobot:
             **changes: Either kind by name: ``robot.with_parameters(l11=0.19, AB=0.2)``.
 
         Raises:
-            NameNotFoundError: A name is neither a kinematic parameter nor a link.
+            NameNotFoundError: A name is neither a kinematic parameter nor a link with a mass.
             InvalidInputError: A value is not a positive finite number.
         """
         new_lengths = dict(self.parameters)
         new_masses = dict(self.masses)
-        links = self._blueprint.link_names
+        links = self._blueprint.massive_links
         items = [(k, v, "length") for k, v in (lengths or {}).items()]
         items += [(k, v, "mass") for k, v in (masses or {}).items()]
         for key, value in changes.items():
@@ -539,21 +559,26 @@ class ParallelRobot:
     def default_configuration(self) -> np.ndarray:
         """An assembled configuration in the default assembly mode (Pinocchio order)."""
         if self._default_q is None:
-            q = pin.neutral(self.model)
-            for name, angle in self.description.initial_guess.items():
-                if not self.model.existJointName(name):
-                    raise NameNotFoundError(
-                        "joint", name, list(self.model.names)[1:], f"{self.description.path.name}, initial_guess"
-                    )
-                joint = self.model.joints[self.model.getJointId(name)]
-                if joint.nq != 1:
-                    raise DescriptionError(
-                        self.description.path, f'initial_guess sets one angle, but joint "{name}" has nq = {joint.nq}',
-                        "initial_guess",
-                    )
-                q[joint.idx_q] = angle
+            q = self._initial_guess()
             self._default_q = kin.forward_kinematics(self, self.data, q[self.idx_q_active], q)
         return self._default_q.copy()
+
+    def _initial_guess(self) -> np.ndarray:
+        """The neutral configuration with the sidecar's initial_guess angles set."""
+        q = pin.neutral(self.model)
+        for name, angle in self.description.initial_guess.items():
+            if not self.model.existJointName(name):
+                raise NameNotFoundError(
+                    "joint", name, list(self.model.names)[1:], f"{self.description.path.name}, initial_guess"
+                )
+            joint = self.model.joints[self.model.getJointId(name)]
+            if joint.nq != 1:
+                raise DescriptionError(
+                    self.description.path, f'initial_guess sets one angle, but joint "{name}" has nq = {joint.nq}',
+                    "initial_guess",
+                )
+            q[joint.idx_q] = angle
+        return q
 
     def forward_kinematics(self, q_active, q_guess=None) -> np.ndarray:
         """Assemble the mechanism: full ``q`` (Pinocchio order) from active coordinates.
@@ -682,10 +707,9 @@ def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> P
         values = description.parameter_sets[parameters]
         lengths.update(values.lengths)
         for link in values.masses:
-            if link not in blueprint.link_names:
-                raise NameNotFoundError(
-                    "link", link, blueprint.link_names, f"{description.path.name}, parameter_sets.{parameters}.masses"
-                )
+            if link not in blueprint.massive_links:
+                where = f"{description.path.name}, parameter_sets.{parameters}.masses"
+                raise NameNotFoundError("link", link, blueprint.massive_links, where)
         masses.update(values.masses)
         set_name = parameters
     try:
