@@ -1,0 +1,382 @@
+"""Every bad input gets a clear error of the ParallelAdaptiveError family.
+
+Broken descriptions are written to a temporary folder: the five-bar's URDF is
+copied and its sidecar edited. Messages are checked, since users read them.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from conftest import ROBOTS_DIR, shipped_robot
+
+from parallel_adaptive import (
+    ConvergenceError,
+    DescriptionError,
+    InvalidInputError,
+    MobilityError,
+    NameNotFoundError,
+    ParallelAdaptiveError,
+    SingularityError,
+    UnreachableTargetError,
+    load_robot,
+)
+
+FIVE_BAR = ROBOTS_DIR / "five_bar"
+SIDECAR = yaml.safe_load((FIVE_BAR / "five_bar.yaml").read_text())
+
+
+@pytest.fixture
+def write_sidecar(tmp_path):
+    """write_sidecar(edit=None, text=None) -> path of an edited five-bar sidecar in tmp_path."""
+    shutil.copy(FIVE_BAR / "five_bar.urdf", tmp_path / "five_bar.urdf")
+
+    def write(edit=None, text=None):
+        path = tmp_path / "five_bar.yaml"
+        if text is None:
+            content = yaml.safe_load(yaml.safe_dump(SIDECAR))
+            if edit is not None:
+                edit(content)
+            text = yaml.safe_dump(content, sort_keys=False)
+        path.write_text(text)
+        return path
+
+    return write
+
+
+@pytest.fixture
+def five_bar():
+    return shipped_robot("five_bar")
+
+
+def test_the_family_has_one_base():
+    for error in (
+        ConvergenceError,
+        DescriptionError,
+        InvalidInputError,
+        MobilityError,
+        NameNotFoundError,
+        SingularityError,
+        UnreachableTargetError,
+    ):
+        assert issubclass(error, ParallelAdaptiveError)
+
+
+def test_the_unedited_copy_loads(write_sidecar):
+    robot = load_robot(write_sidecar())
+    assert robot.name == "five_bar" and robot.n_active == 2
+
+
+# -- files -------------------------------------------------------------------------
+def test_missing_urdf_file(write_sidecar):
+    path = write_sidecar(lambda d: d.update(urdf="missing.urdf"))
+    with pytest.raises(
+        DescriptionError, match=r"five_bar\.yaml, key 'urdf': file missing\.urdf does not exist"
+    ) as info:
+        load_robot(path)
+    assert info.value.key == "urdf"
+
+
+def test_missing_sidecar(tmp_path):
+    with pytest.raises(DescriptionError, match=r"nothere\.yaml: the sidecar file does not exist"):
+        load_robot(tmp_path / "nothere.yaml")
+
+
+@pytest.mark.parametrize(
+    "corrupt",
+    [
+        pytest.param(lambda text: text[: len(text) // 2], id="truncated"),
+        pytest.param(lambda text: text.replace("</link>", "</lnk>", 1), id="mismatched-tag"),
+        pytest.param(lambda text: text.replace("</robot>", ""), id="unclosed-root"),
+    ],
+)
+def test_malformed_urdf_xml(write_sidecar, tmp_path, corrupt):
+    (tmp_path / "broken.urdf").write_text(corrupt((FIVE_BAR / "five_bar.urdf").read_text()))
+    path = write_sidecar(lambda d: d.update(urdf="broken.urdf"))
+    with pytest.raises(DescriptionError, match=r"broken\.urdf: malformed URDF XML \(.*line \d+, column \d+\)"):
+        load_robot(path)
+
+
+def test_malformed_yaml(write_sidecar):
+    path = write_sidecar(text="name: five_bar\nurdf: five_bar.urdf\nactuated: [A, E\n")
+    with pytest.raises(
+        DescriptionError,
+        match=r"five_bar\.yaml: malformed YAML at line 4, column 1: expected ',' or "
+        r"'\]', but got '<stream end>' \(while parsing a flow sequence at line 3, "
+        r"column 11\)$",
+    ) as info:
+        load_robot(path)
+    assert "\n" not in str(info.value)
+
+
+def test_sidecar_that_is_not_a_mapping(write_sidecar):
+    path = write_sidecar(text="- A\n- E\n")
+    with pytest.raises(DescriptionError, match="the sidecar must be a YAML mapping"):
+        load_robot(path)
+
+
+def test_unknown_top_level_key(write_sidecar):
+    path = write_sidecar(lambda d: d.update(actuators=["A", "E"]))
+    with pytest.raises(DescriptionError, match=r"unknown key\(s\) \['actuators'\]; valid keys: actuated, "):
+        load_robot(path)
+
+
+# -- names -------------------------------------------------------------------------
+def test_unknown_actuated_joint_lists_the_joints(write_sidecar):
+    path = write_sidecar(lambda d: d.update(actuated=["A", "Ex"]))
+    with pytest.raises(
+        NameNotFoundError, match=r'^Joint "Ex" is not in five_bar\.yaml; joints are: A, B, D, E$'
+    ) as info:
+        load_robot(path)
+    assert (info.value.kind, info.value.name, info.value.valid) == ("joint", "Ex", ["A", "B", "D", "E"])
+
+
+def test_unknown_closure_frame(write_sidecar):
+    path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "Cx"]))
+    with pytest.raises(
+        NameNotFoundError, match=r"""Frame "Cx" is not in five_bar\.yaml, closure 'C'; frames are: .*C_right"""
+    ):
+        load_robot(path)
+
+
+def test_closure_frames_on_the_same_body(write_sidecar):
+    path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "BC"]))
+    with pytest.raises(
+        DescriptionError, match=r"closure 'C' joins frames 'C' and 'BC' of the same body \(both move with joint 'B'\)"
+    ):
+        load_robot(path)
+
+
+def test_closure_frames_on_the_same_branch(write_sidecar):
+    path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "AB"]))
+    with pytest.raises(DescriptionError, match=r"closure 'C' joins frames 'C' and 'AB' on the same branch"):
+        load_robot(path)
+
+
+def test_closure_of_a_frame_with_itself(write_sidecar):
+    path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "C"]))
+    with pytest.raises(DescriptionError, match=r'a closure joins two different frames, got "C" twice'):
+        load_robot(path)
+
+
+def test_unknown_robot_name():
+    with pytest.raises(
+        NameNotFoundError, match=r'^Robot "nope" is not in robots/ .*; robots are: .*double_pendulum, five_bar'
+    ):
+        load_robot("nope")
+
+
+def test_unknown_parameter_set():
+    with pytest.raises(
+        NameNotFoundError,
+        match=r'^Parameter set "bogus" is not in five_bar\.yaml; parameter sets are: actual, nominal$',
+    ):
+        load_robot("five_bar", "bogus")
+
+
+def test_unknown_parameter_in_with_parameters(five_bar):
+    with pytest.raises(
+        NameNotFoundError, match=r'^Parameter "l99" is not in five_bar .*; parameters are: .*l0, l11, l12'
+    ) as info:
+        five_bar.with_parameters(l99=0.1)
+    assert "AB" in info.value.valid  # link masses are valid names too
+
+
+def test_unknown_length_in_with_parameters(five_bar):
+    with pytest.raises(
+        NameNotFoundError, match=r'^Parameter "AB" is not in five_bar; parameters are: l0, l11, l12, l21, l22$'
+    ):
+        five_bar.with_parameters(lengths={"AB": 0.2})
+
+
+def test_mass_of_a_massless_link_is_refused(five_bar):
+    """Link C has no inertia and no rod: a mass for it would be silently ignored."""
+    with pytest.raises(NameNotFoundError, match=r'Parameter "C" is not in five_bar') as info:
+        five_bar.with_parameters(C=0.5)
+    assert "C" not in info.value.valid and "base" not in info.value.valid
+
+
+def test_parameter_set_mass_of_a_massless_link_is_refused(write_sidecar):
+    path = write_sidecar(lambda d: d["parameter_sets"]["actual"]["masses"].update(C=0.1))
+    with pytest.raises(
+        NameNotFoundError,
+        match=r'^Link "C" is not in five_bar\.yaml, parameter_sets\.actual\.masses; '
+        r"links are: AB, BC, CD, DE$",
+    ):
+        load_robot(path)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), "0.2"])
+def test_non_finite_parameter_value(five_bar, value):
+    with pytest.raises(InvalidInputError, match=r"^l11 must be a finite number, got "):
+        five_bar.with_parameters(l11=value)
+
+
+def test_non_positive_mass(five_bar):
+    with pytest.raises(InvalidInputError, match=r"mass of link 'AB' must be positive, got -1\.0"):
+        five_bar.with_parameters(AB=-1.0)
+
+
+# -- mobility ----------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("actuated", "closures", "mobility"),
+    [
+        pytest.param(["A"], None, 2, id="one-actuator"),
+        pytest.param(["A", "B", "E"], None, 2, id="three-actuators"),
+        pytest.param(["A", "B", "E", "D"], None, 2, id="all-actuated"),
+        pytest.param(["A", "E"], [], 4, id="no-closure"),
+    ],
+)
+def test_mobility_mismatch(write_sidecar, actuated, closures, mobility):
+    def edit(d):
+        d["actuated"] = actuated
+        if closures is not None:
+            d["closures"] = closures
+
+    path = write_sidecar(edit)
+    rank = 4 - mobility
+    message = (
+        rf"the mechanism has mobility {mobility} \(nv = 4 minus constraint rank {rank}\) but {len(actuated)} "
+        rf"actuated joint\(s\); list exactly {mobility} actuated joint\(s\)"
+    )
+    with pytest.raises(MobilityError, match=message) as info:
+        load_robot(path)
+    assert (info.value.mobility, info.value.n_actuated) == (mobility, len(actuated))
+
+
+# -- arrays ------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("q_active", "message"),
+    [
+        ([np.nan, 1.0], r"^q_active holds NaN or infinite values"),
+        ([np.inf, 1.0], r"^q_active holds NaN or infinite values"),
+        ([1.0, 1.0, 1.0], r"^q_active must have shape \(2,\), got shape \(3,\)$"),
+        (np.ones((2, 1)), r"^q_active must have shape \(2,\), got shape \(2, 1\)$"),
+        ("ab", r"^q_active must be an array of 2 numbers, got 'ab'$"),
+    ],
+)
+def test_bad_arrays_to_forward_kinematics(five_bar, q_active, message):
+    with pytest.raises(InvalidInputError, match=message):
+        five_bar.forward_kinematics(q_active)
+
+
+def test_bad_guess_to_forward_kinematics(five_bar):
+    with pytest.raises(InvalidInputError, match=r"^q must have shape \(4,\), got shape \(3,\)$"):
+        five_bar.forward_kinematics([1.7, 1.0], np.zeros(3))
+
+
+@pytest.mark.parametrize(
+    ("q", "message"),
+    [
+        ([np.nan, 0.0, 0.0, 0.0], r"^q holds NaN or infinite values"),
+        ([0.0, -np.inf, 0.0, 0.0], r"^q holds NaN or infinite values"),
+        (np.zeros(3), r"^q must have shape \(4,\), got shape \(3,\)$"),
+        (np.zeros((4, 4)), r"^q must have shape \(4,\), got shape \(4, 4\)$"),
+    ],
+)
+def test_bad_arrays_to_task_jacobian(five_bar, q, message):
+    with pytest.raises(InvalidInputError, match=message):
+        five_bar.task_jacobian(q)
+
+
+def test_bad_velocity_to_time_variation(five_bar):
+    q = five_bar.default_configuration()
+    with pytest.raises(InvalidInputError, match=r"^v_active must have shape \(2,\), got shape \(3,\)$"):
+        five_bar.task_jacobian_time_variation(q, np.zeros(3))
+    with pytest.raises(InvalidInputError, match=r"^w holds NaN or infinite values"):
+        five_bar.dependency_matrix_time_variation(q, np.zeros(2), [np.nan, 0.0])
+
+
+# -- solvers -----------------------------------------------------------------------
+def test_unreachable_inverse_kinematics_target(five_bar):
+    with pytest.raises(
+        UnreachableTargetError, match=r"^inverse kinematics of 'five_bar': target x = \[5\.0, 5\.0\] is not reached"
+    ) as info:
+        five_bar.inverse_kinematics([5.0, 5.0])
+    assert info.value.residual > 1.0
+
+
+def test_forward_kinematics_outside_the_workspace(five_bar):
+    """A at 180° and E at 0° put B and D 0.6 m apart, farther than l12 + l22 = 0.39 m."""
+    with pytest.raises(
+        ConvergenceError,
+        match=r"^forward kinematics of 'five_bar' did not converge: closure residual .* "
+        r"at q_active = \[3\.141593, 0\.0\]; the active coordinates may be outside",
+    ) as info:
+        five_bar.forward_kinematics([np.pi, 0.0])
+    assert type(info.value) is ConvergenceError
+    assert info.value.residual > 1e-3 and info.value.iterations > 0
+
+
+def singular_five_bar():
+    """Nominal five-bar (all links 0.2 m, |AE| = 0.2 m) with B, C, D collinear.
+
+    With θ1 = 120° and θ4 = 60°, B = (-0.1, 0.1√3) and D = (0.3, 0.1√3) are
+    0.4 m = l12 + l22 apart: the distal links are aligned along +x and C is the
+    midpoint (0.1, 0.1√3). So q_B = 0 - 120° and q_D = 180° - 60°.
+    """
+    robot = load_robot("five_bar", "nominal")
+    q = np.radians([120.0, -120.0, 60.0, 120.0])
+    assert np.max(np.abs(robot.constraint_residual(q))) < 1e-15
+    return robot, q
+
+
+@pytest.mark.parametrize("method", ["dependency_matrix", "task_jacobian", "forward_kinematics"])
+def test_parallel_singularity(method):
+    robot, q = singular_five_bar()
+    call = {
+        "dependency_matrix": lambda: robot.dependency_matrix(q),
+        "task_jacobian": lambda: robot.task_jacobian(q),
+        "forward_kinematics": lambda: robot.forward_kinematics(q[robot.idx_q_active], q),
+    }[method]
+    with pytest.raises(
+        SingularityError, match=r"^parallel singularity: sigma_min\(A_p\) = .* < 1\.0e-07 at q = \[2\.094395, "
+    ) as info:
+        call()
+    assert info.value.kind == "parallel"
+    assert 0.0 <= info.value.sigma_min < 1e-12
+    np.testing.assert_allclose(info.value.q, q)
+
+
+def test_singularity_margins_report_without_raising():
+    robot, q = singular_five_bar()
+    assert robot.singularity_margins(q).parallel < 1e-12
+    assert robot.singularity_margins(robot.default_configuration()).parallel > 1e-3
+
+
+# -- command line ------------------------------------------------------------------
+def test_cli_unknown_robot_exits_2_with_one_line():
+    result = subprocess.run(
+        [sys.executable, "-m", "parallel_adaptive", "info", "nope"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 2
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert re.match(r'^error: Robot "nope" is not in robots/.*; robots are: .*five_bar', lines[0])
+
+
+def test_cli_malformed_sidecar_exits_2_with_one_line(write_sidecar):
+    path = write_sidecar(text="name: five_bar\nactuated: [A, E\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "parallel_adaptive", "info", str(path)], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 2
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert re.match(r"^error: .*five_bar\.yaml: malformed YAML at line 3, column 1: ", lines[0])
+
+
+def test_cli_info_prints_the_robot():
+    result = subprocess.run(
+        [sys.executable, "-m", "parallel_adaptive", "info", "five_bar"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr
+    assert re.search(r"^DOF\s+2\s", result.stdout, re.MULTILINE)
+    assert re.search(r"^active\s+A, E$", result.stdout, re.MULTILINE)
