@@ -1,6 +1,7 @@
 """parallel_adaptive: closed-chain robots from URDF, their kinematics, dynamics and
 adaptive control, built on Pinocchio."""
 
+from .controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
 from .exceptions import (
     ConvergenceError,
     DescriptionError,
@@ -11,23 +12,29 @@ from .exceptions import (
     ParametrizationError,
     SingularityError,
     UnreachableTargetError,
+    ViewerError,
 )
 from .parametrization import LinearParametrization
 from .references import Circle, ReferenceSample, SetPoint
 from .results import SimulationResult, load_result
 from .robot import ParallelRobot, load_robot
 from .simulation import simulate
+from .visualization import Viewer
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "AdaptiveBackstepping",
+    "AdaptiveJacobian",
     "Circle",
+    "ComputedTorque",
     "ConvergenceError",
     "DescriptionError",
     "InvalidInputError",
     "LinearParametrization",
     "MobilityError",
     "NameNotFoundError",
+    "PDGravity",
     "ParallelAdaptiveError",
     "ParallelRobot",
     "ParametrizationError",
@@ -36,6 +43,8 @@ __all__ = [
     "SimulationResult",
     "SingularityError",
     "UnreachableTargetError",
+    "Viewer",
+    "ViewerError",
     "__version__",
     "load_result",
     "load_robot",

@@ -36,6 +36,7 @@ class SimulationResult:
         status: ``"completed"``, ``"singularity"``, ``"assembly_failed"`` or ``"diverged"``.
         message: Why the run stopped early, empty when completed.
         meta: Robot name, parameter set, joint names, dt, controller, ...
+        signals: Named controller signals (T, n) such as ``"e"`` and ``"rho"``.
     """
 
     t: np.ndarray
@@ -50,6 +51,7 @@ class SimulationResult:
     status: str = "completed"
     message: str = ""
     meta: dict = field(default_factory=dict)
+    signals: dict = field(default_factory=dict)
     _count: int = 0
 
     # -- recording --------------------------------------------------------------
@@ -86,8 +88,13 @@ class SimulationResult:
             meta=meta,
         )
 
-    def record(self, measurement, tau, sample=None, controller=None, energy=None) -> None:
+    def record(self, measurement, tau, sample=None, estimates=None, energy=None, signals=None) -> None:
         i = self._count
+        if signals:
+            for name, value in signals.items():
+                if name not in self.signals:
+                    self.signals[name] = np.full((self.t.shape[0], np.size(value)), np.nan)
+                self.signals[name][i] = value
         self.t[i] = measurement.t
         self.q[i] = measurement.q
         self.v[i] = measurement.v
@@ -98,8 +105,8 @@ class SimulationResult:
             self.x_desired[i] = sample.position
         if self.energy is not None and energy is not None:
             self.energy[i] = energy
-        if self.estimates is not None and controller is not None:
-            self.estimates[i] = controller.state
+        if self.estimates is not None and estimates is not None:
+            self.estimates[i] = estimates
         self._count = i + 1
 
     def finish(self, status: str, message: str) -> SimulationResult:
@@ -109,6 +116,7 @@ class SimulationResult:
             value = getattr(self, name)
             if value is not None:
                 setattr(self, name, value[:n])
+        self.signals = {name: value[:n] for name, value in self.signals.items()}
         self.status = status
         self.message = message
         return self
@@ -141,6 +149,7 @@ class SimulationResult:
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in _ARRAYS if getattr(self, name) is not None}
         header = {"status": self.status, "message": self.message, "meta": self.meta, "format": 1}
+        arrays.update({f"signal_{name}": value for name, value in self.signals.items()})
         arrays["header"] = np.array(json.dumps(header, default=_jsonable))
         handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.part")
         try:
@@ -171,11 +180,12 @@ def load_result(path: str | Path) -> SimulationResult:
         with np.load(path, allow_pickle=False) as content:
             header = json.loads(str(content["header"]))
             arrays = {name: content[name] for name in _ARRAYS if name in content.files}
+            signals = {name[7:]: content[name] for name in content.files if name.startswith("signal_")}
     except (OSError, ValueError, KeyError) as error:
         raise ResultFileError(f"{path}: not a parallel_adaptive result file ({error})") from error
     result = SimulationResult(
         **{name: arrays.get(name) for name in _ARRAYS}, status=header["status"], message=header["message"],
-        meta=header["meta"],
+        meta=header["meta"], signals=signals,
     )
     result._count = len(result.t)
     return result

@@ -118,6 +118,30 @@ class ClosedLoopPlant:
         return kinetic + potential
 
 
+def _noise_model(spec, robot, seed):
+    """A function that adds white noise to a Measurement, or None."""
+    if not spec:
+        return None
+    if not isinstance(spec, dict) or set(spec) - {"q", "v", "x", "x_dot"}:
+        raise InvalidInputError(
+            f"sensor_noise must map some of q, v, x, x_dot to standard deviations, got {spec!r}"
+        )
+    for name, sigma in spec.items():
+        if not (isinstance(sigma, int | float) and math.isfinite(sigma) and sigma >= 0):
+            raise InvalidInputError(f"sensor_noise['{name}'] must be a non-negative number, got {sigma!r}")
+    rng = np.random.default_rng(seed)
+
+    def add(measurement):
+        noisy = {}
+        for name in ("q", "v", "x", "x_dot"):
+            value = getattr(measurement, name)
+            sigma = spec.get(name, 0.0)
+            noisy[name] = value + sigma * rng.standard_normal(value.shape) if sigma else value
+        return Measurement(measurement.t, noisy["q"], noisy["v"], noisy["x"], noisy["x_dot"])
+
+    return add
+
+
 def _evaluate_reference(reference, t):
     if reference is None:
         return None
@@ -142,6 +166,9 @@ def simulate(
     record_every: int = 1,
     progress: bool | None = None,
     record_energy: bool = False,
+    sensor_noise: dict | None = None,
+    torque_limit=None,
+    seed: int | None = None,
 ) -> SimulationResult:
     """Integrate the closed-loop robot under the torques of a controller.
 
@@ -165,6 +192,11 @@ def simulate(
         record_every: Record one plant step in this many.
         progress: Show a progress bar; by default only for runs of 10 000 steps or more.
         record_energy: Record the total mechanical energy [J] in ``result.energy``.
+        sensor_noise: Standard deviations of white measurement noise seen by the
+            controller, by signal: ``{"q": 1e-4, "v": 1e-3, "x": 1e-5, "x_dot": 1e-4}``.
+            The recorded states are the true ones.
+        torque_limit: Symmetric torque saturation [N m], scalar or per actuator.
+        seed: Seed of the noise generator.
 
     Returns:
         The recorded run. A run that meets a singularity, a failed assembly or a NaN
@@ -177,7 +209,10 @@ def simulate(
         raise InvalidInputError(f"integrator must be 'rk4' or 'solve_ivp', got {integrator!r}")
     if not isinstance(record_every, int) or record_every < 1:
         raise InvalidInputError(f"record_every must be a positive integer, got {record_every!r}")
-    control_period = dt if control_period is None else control_period
+    stateful = hasattr(controller, "compute")
+    if control_period is None:
+        control_period = max(dt, getattr(controller, "period", dt)) if stateful else dt
+        control_period = dt * max(1, round(control_period / dt))
     hold = control_period / dt
     if not (control_period > 0 and abs(hold - round(hold)) < 1e-9 and round(hold) >= 1):
         raise InvalidInputError(f"control_period ({control_period}) must be a positive multiple of dt ({dt})")
@@ -195,10 +230,15 @@ def simulate(
     v_active = np.zeros(robot.n_active) if v_active0 is None else kin.check_vector(
         v_active0, robot.n_active, "v_active0"
     ).copy()
-    stateful = hasattr(controller, "compute")
     if not stateful and not callable(controller):
         raise InvalidInputError(f"controller must be callable f(t, q, v) or have compute(), got {controller!r}")
 
+    noise = _noise_model(sensor_noise, robot, seed)
+    limit = None
+    if torque_limit is not None:
+        limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (robot.n_active,)).copy()
+        if not np.all(limit > 0):
+            raise InvalidInputError(f"torque_limit must be positive, got {torque_limit!r}")
     n_steps = int(round(duration / dt))
     result = SimulationResult.allocate(
         robot, n_records=n_steps // record_every + 1, with_reference=reference is not None,
@@ -207,6 +247,7 @@ def simulate(
     measurement = plant.measure(0.0, q, v_active)
     if stateful:
         controller.reset(robot, measurement, reference)
+    output = None
     tau = np.zeros(robot.n_active)
     show = progress if progress is not None else n_steps >= 10_000
     bar = None
@@ -221,20 +262,25 @@ def simulate(
             t = step * dt
             if step % hold == 0 or step == n_steps:
                 sample = _evaluate_reference(reference, t)
+                seen = noise(measurement) if noise is not None else measurement
                 if stateful:
-                    output = controller.compute(measurement, sample)
+                    record_state = controller.state.copy()
+                    output = controller.compute(seen, sample)
                     tau = np.asarray(output.tau, dtype=float)
                     controller.advance(output, control_period)
                 else:
-                    tau = np.asarray(controller(t, measurement.q, measurement.v), dtype=float)
+                    tau = np.asarray(controller(t, seen.q, seen.v), dtype=float)
+                if limit is not None:
+                    tau = np.clip(tau, -limit, limit)
                 if tau.shape != (robot.n_active,):
                     raise InvalidInputError(
                         f"the controller returned torques of shape {tau.shape}, expected ({robot.n_active},)"
                     )
             if step % record_every == 0:
                 result.record(measurement, tau, sample if reference is not None else None,
-                              controller if stateful else None,
-                              plant.energy(measurement.q, measurement.v) if record_energy else None)
+                              record_state if stateful else None,
+                              plant.energy(measurement.q, measurement.v) if record_energy else None,
+                              output.signals if output is not None else None)
             if step == n_steps:
                 break
             if not np.all(np.isfinite(tau)):

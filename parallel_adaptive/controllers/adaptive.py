@@ -1,0 +1,216 @@
+"""Adaptive task-space controllers for uncertain kinematics and dynamics.
+
+* :class:`AdaptiveBackstepping`: Zou & Schueller, eqs. (13)–(26).
+* :class:`AdaptiveJacobian`: Cheah, Liu & Slotine (IJRR 2006), the paper's contrast.
+
+Both use a :class:`~parallel_adaptive.LinearParametrization`: the estimated Jacobian
+``Ĵ_T = J_0 + Σ θ̂7_i J_i``, ``Y7 = [J_i v_a]`` and the base-parameter Slotine–Li
+regressor ``Y1``. The reference velocity ``q̇_r = Ĵ_T⁻¹(ẋ_d − α e)`` has the exact
+derivative
+
+    q̈_r = Ĵ_T⁻¹ (ẍ_d − α ė − (dĴ_T/dt) q̇_r),
+    dĴ_T/dt = J̇_0 + Σ θ̂7_i J̇_i + Σ (dθ̂7_i/dt) J_i,
+
+with ``J̇_i`` the time variations along the measured motion and ``dθ̂7/dt`` the
+current adaptation rate, so no past samples are differentiated.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import InvalidInputError
+from .base import ControlOutput, Controller, Projection, check_gain, check_gain_matrix, solve_task_jacobian
+
+
+class _AdaptiveTaskController(Controller):
+    """Shared state handling, estimated Jacobian and exact reference acceleration."""
+
+    def __init__(self, parametrization, theta1_0=None, theta7_0=None, projection=None,
+                 jacobian_tolerance: float = 1e-6):
+        super().__init__()
+        robot = parametrization.robot
+        if robot.ee_frame_id is None:
+            raise InvalidInputError(f"robot '{robot.name}' has no end-effector to control")
+        if robot.task_dim != robot.n_active:
+            raise InvalidInputError(
+                f"task-space control needs as many task coordinates as actuators: '{robot.name}' has "
+                f"{robot.task_dim} and {robot.n_active}"
+            )
+        self.parametrization = parametrization
+        self.robot = robot
+        nominal1 = parametrization.dynamic_parameters(robot)
+        nominal7 = parametrization.kinematic_parameters(robot)
+        self.theta1_0 = nominal1 if theta1_0 is None else self._vector(theta1_0, nominal1.size, "theta1_0")
+        self.theta7_0 = nominal7 if theta7_0 is None else self._vector(theta7_0, nominal7.size, "theta7_0")
+        self.n1 = self.theta1_0.size
+        self.projection = self._projection(projection, nominal1, nominal7)
+        self.jacobian_tolerance = jacobian_tolerance
+        self.state = np.concatenate([self.theta1_0, self.theta7_0])
+
+    @staticmethod
+    def _vector(value, size, name):
+        array = np.asarray(value, dtype=float)
+        if array.shape != (size,) or not np.all(np.isfinite(array)):
+            raise InvalidInputError(f"{name} must be a finite vector of length {size}, got shape {array.shape}")
+        return array.copy()
+
+    @staticmethod
+    def _projection(projection, nominal1, nominal7):
+        if projection is None:
+            return None
+        if isinstance(projection, int | float):
+            check_gain(projection, "projection")
+            return Projection.around(np.concatenate([nominal1, nominal7]), float(projection))
+        if isinstance(projection, Projection):
+            return projection
+        raise InvalidInputError("projection must be None, a relative width (e.g. 0.5) or a Projection")
+
+    @property
+    def theta1(self) -> np.ndarray:
+        """Dynamic parameter estimates θ̂1 (base parameters)."""
+        return self.state[: self.n1]
+
+    @property
+    def theta7(self) -> np.ndarray:
+        """Kinematic parameter estimates θ̂7."""
+        return self.state[self.n1:]
+
+    def reset(self, robot, measurement, reference) -> None:
+        super().reset(robot, measurement, reference)
+        if robot.description.path != self.robot.description.path or robot.nv != self.robot.nv:
+            raise InvalidInputError(
+                f"the controller was built for '{self.robot.name}' and cannot drive '{robot.name}'"
+            )
+        if reference is None:
+            raise InvalidInputError(f"{self.name} needs a reference (SetPoint, Circle, ...)")
+        self.state = np.concatenate([self.theta1_0, self.theta7_0])
+
+    def advance(self, output: ControlOutput, period: float) -> None:
+        super().advance(output, period)
+        if self.projection is not None:
+            self.state = self.projection.apply(self.state)
+
+    def _kinematics(self, measurement, sample, alpha: float, theta7_rate_of):
+        """Common part: e, ė, Ĵ_T, Y7, q̇_r, dθ̂7/dt, q̈_r, and the shared evaluation."""
+        par = self.parametrization
+        evaluation = par.evaluate(measurement.q, measurement.v)
+        basis, rates = evaluation.jacobian_basis, evaluation.jacobian_rate_basis
+        theta7 = self.theta7
+        v_active = evaluation.v_active
+        e = measurement.x - sample.position
+        e_dot = measurement.x_dot - sample.velocity
+        J_hat = basis[0] + np.tensordot(theta7, basis[1:], axes=1)
+        Y7 = np.einsum("imn,n->mi", basis[1:], v_active)
+        qr_dot = solve_task_jacobian(J_hat, sample.velocity - alpha * e, self.jacobian_tolerance, measurement.q)
+        theta7_rate = theta7_rate_of(Y7, e, e_dot)
+        J_hat_dot = rates[0] + np.tensordot(theta7, rates[1:], axes=1) + np.tensordot(theta7_rate, basis[1:], axes=1)
+        qr_ddot = solve_task_jacobian(
+            J_hat, sample.acceleration - alpha * e_dot - J_hat_dot @ qr_dot, self.jacobian_tolerance, measurement.q
+        )
+        return evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, theta7_rate
+
+
+class AdaptiveBackstepping(_AdaptiveTaskController):
+    """The adaptive backstepping controller of Zou & Schueller, eqs. (13)–(26).
+
+    .. code-block:: text
+
+        e = x − x_d,   q̇_d = Ĵ_T⁻¹ (ẋ_d − k1 e),   ρ = q̇_a − q̇_d
+        τ = Y1(q, q̇, q̇_d, q̈_d) θ̂1 − Ĵ_Tᵀ e − k2 ρ
+        dθ̂1/dt = −(1/β1) Y1ᵀ ρ,     dθ̂7/dt = (1/β2) Y7ᵀ e
+
+    With ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²``, ``V̇ = −k1|e|² − k2|ρ|²``.
+
+    Args:
+        parametrization: Regressors and the nominal robot (initial estimates).
+        k1, k2: Task-error and velocity-error gains (positive).
+        beta1, beta2: Adaptation weights of θ1 and θ7 (positive; larger is slower).
+        theta1_0, theta7_0: Initial estimates; the nominal robot's parameters if None.
+        projection: Optional box bounds on the estimates: a relative width around
+            the nominal values (e.g. ``0.5``) or a :class:`Projection`. Off by default.
+        jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
+    """
+
+    name = "backstepping"
+
+    def __init__(self, parametrization, k1=1.0, k2=1.0, beta1=1.0, beta2=1.0, theta1_0=None, theta7_0=None,
+                 projection=None, jacobian_tolerance: float = 1e-6):
+        self.k1, self.k2 = check_gain(k1, "k1"), check_gain(k2, "k2")
+        self.beta1, self.beta2 = check_gain(beta1, "beta1"), check_gain(beta2, "beta2")
+        super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
+
+    def compute(self, measurement, sample) -> ControlOutput:
+        evaluation, e, e_dot, J_hat, Y7, qd_dot, qd_ddot, theta7_rate = self._kinematics(
+            measurement, sample, self.k1, lambda Y7, e, e_dot: (Y7.T @ e) / self.beta2
+        )
+        rho = evaluation.v_active - qd_dot
+        Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qd_dot, qd_ddot,
+                                                    evaluation=evaluation)
+        tau = Y1 @ self.theta1 - J_hat.T @ e - self.k2 * rho
+        theta1_rate = -(Y1.T @ rho) / self.beta1
+        return ControlOutput(
+            tau=tau,
+            state_derivative=np.concatenate([theta1_rate, theta7_rate]),
+            signals={"e": e, "rho": rho, "qd_dot": qd_dot, "qd_ddot": qd_ddot},
+        )
+
+    def describe(self) -> dict:
+        return {"name": self.name, "k1": self.k1, "k2": self.k2, "beta1": self.beta1, "beta2": self.beta2,
+                "projection": self.projection is not None}
+
+
+class AdaptiveJacobian(_AdaptiveTaskController):
+    """Adaptive Jacobian tracking control of Cheah, Liu & Slotine (IJRR 2006).
+
+    .. code-block:: text
+
+        q̇_r = Ĵ⁻¹ (ẋ_d − α Δx),   s = q̇_a − q̇_r
+        τ = −Ĵᵀ (K_v Δẋ + K_p Δx) − K s + Y1(q, q̇, q̇_r, q̈_r) θ̂_d
+        dθ̂_d/dt = −L_d Y1ᵀ s,      dθ̂_k/dt = L_k Y7ᵀ (K_v Δẋ + K_p Δx)
+
+    With ``K_v = 0``, ``K_p = I``, ``α = k1``, ``K = k2``, ``L_d = I/β1``, ``L_k = I/β2``
+    this is the backstepping law; the defaults below (``K_v = 0.5``) make it a
+    genuine contrast, with the remaining gains matched to the paper's (all 1).
+
+    Args:
+        parametrization: Regressors and the nominal robot.
+        alpha: Task-error gain of the reference velocity.
+        kp, kv: Task stiffness and damping (scalar, vector or matrix; kv may be 0).
+        k: Velocity-error gain K.
+        ld, lk: Adaptation gains of θ_d and θ_k (scalars; ``1/β``).
+        theta1_0, theta7_0, projection, jacobian_tolerance: As for AdaptiveBackstepping.
+    """
+
+    name = "adaptive-jacobian"
+
+    def __init__(self, parametrization, alpha=1.0, kp=1.0, kv=0.5, k=1.0, ld=1.0, lk=1.0, theta1_0=None,
+                 theta7_0=None, projection=None, jacobian_tolerance: float = 1e-6):
+        m = parametrization.robot.task_dim
+        self.alpha = check_gain(alpha, "alpha")
+        self.kp = check_gain_matrix(kp, m, "kp")
+        self.kv = check_gain_matrix(kv, m, "kv", allow_zero=True)
+        self.k = check_gain(k, "k")
+        self.ld, self.lk = check_gain(ld, "ld"), check_gain(lk, "lk")
+        super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
+
+    def compute(self, measurement, sample) -> ControlOutput:
+        def theta7_rate(Y7, e, e_dot):
+            return self.lk * (Y7.T @ (self.kv @ e_dot + self.kp @ e))
+
+        evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, rate7 = self._kinematics(
+            measurement, sample, self.alpha, theta7_rate
+        )
+        s = evaluation.v_active - qr_dot
+        Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qr_dot, qr_ddot,
+                                                    evaluation=evaluation)
+        tau = -J_hat.T @ (self.kv @ e_dot + self.kp @ e) - self.k * s + Y1 @ self.theta1
+        rate1 = -self.ld * (Y1.T @ s)
+        return ControlOutput(
+            tau=tau, state_derivative=np.concatenate([rate1, rate7]),
+            signals={"e": e, "rho": s, "qd_dot": qr_dot, "qd_ddot": qr_ddot},
+        )
+
+    def describe(self) -> dict:
+        return {"name": self.name, "alpha": self.alpha, "kp": self.kp.tolist(), "kv": self.kv.tolist(),
+                "k": self.k, "ld": self.ld, "lk": self.lk, "projection": self.projection is not None}

@@ -1,0 +1,126 @@
+"""The controller interface and the machinery the adaptive laws share.
+
+A controller maps a :class:`~parallel_adaptive.simulation.Measurement` and a
+:class:`~parallel_adaptive.references.ReferenceSample` to a :class:`ControlOutput`:
+active torques and the time derivative of its internal state (the parameter
+estimates). :func:`~parallel_adaptive.simulate` samples it with a zero-order hold
+and integrates the state over each control period with :meth:`Controller.advance`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError
+
+
+@dataclass
+class ControlOutput:
+    """One evaluation of a control law.
+
+    Attributes:
+        tau: Active torques (n_active,), ordered as ``robot.active_joints`` [N m].
+        state_derivative: Time derivative of the controller state (n_state,).
+        signals: Named intermediate signals to record (e.g. ``"rho"``).
+    """
+
+    tau: np.ndarray
+    state_derivative: np.ndarray
+    signals: dict = field(default_factory=dict)
+
+
+class Controller:
+    """Base class: no state, ``compute`` to be provided.
+
+    Attributes:
+        name: Short name used in results and tables.
+        period: Default sampling period [s] (1 kHz).
+        state: Internal state vector (parameter estimates), possibly empty.
+    """
+
+    name = "controller"
+    period = 1e-3
+
+    def __init__(self):
+        self.state = np.zeros(0)
+        self.time = 0.0
+
+    def reset(self, robot, measurement, reference) -> None:
+        """Called by simulate() before the first sample."""
+        self.time = measurement.t
+
+    def compute(self, measurement, sample) -> ControlOutput:
+        raise NotImplementedError
+
+    def advance(self, output: ControlOutput, period: float) -> None:
+        """Integrate the state over one control period (zero-order hold)."""
+        if self.state.size:
+            self.state = self.state + period * output.state_derivative
+        self.time += period
+
+    def describe(self) -> dict:
+        return {"name": self.name}
+
+    def __call__(self, t, q, v):  # pragma: no cover - convenience
+        raise ParallelAdaptiveError(f"{self.name} is a stateful controller; pass it to simulate()")
+
+
+def check_gain(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
+        raise InvalidInputError(f"gain {name} must be a positive number, got {value!r}")
+    return float(value)
+
+
+def check_gain_matrix(value, size: int, name: str, allow_zero: bool = False) -> np.ndarray:
+    """A gain given as a scalar, a vector (diagonal) or a matrix; symmetric PD (or PSD)."""
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 0:
+        array = float(array) * np.eye(size)
+    elif array.ndim == 1:
+        array = np.diag(array)
+    if array.shape != (size, size) or not np.all(np.isfinite(array)):
+        raise InvalidInputError(f"gain {name} must be a scalar, a {size}-vector or a {size}x{size} matrix")
+    eigenvalues = np.linalg.eigvalsh(0.5 * (array + array.T))
+    if (eigenvalues.min() < 0) if allow_zero else (eigenvalues.min() <= 0):
+        kind = "positive semi-definite" if allow_zero else "positive definite"
+        raise InvalidInputError(f"gain {name} must be {kind}, its eigenvalues are {eigenvalues}")
+    return array
+
+
+def solve_task_jacobian(J: np.ndarray, rhs: np.ndarray, tolerance: float, q) -> np.ndarray:
+    """``J⁻¹ rhs`` (or the least-squares solution) with a clear error near a singularity."""
+    s = np.linalg.svd(J, compute_uv=False)
+    sigma = float(s[-1]) if s.size else 0.0
+    if sigma < tolerance:
+        raise SingularityError("task", sigma, np.asarray(q, dtype=float), tolerance)
+    if J.shape[0] == J.shape[1]:
+        return np.linalg.solve(J, rhs)
+    return np.linalg.lstsq(J, rhs, rcond=None)[0]
+
+
+class Projection:
+    """Box bounds on parameter estimates, applied after each integration step.
+
+    Args:
+        lower: Lower bounds (n,).
+        upper: Upper bounds (n,).
+    """
+
+    def __init__(self, lower, upper):
+        self.lower = np.asarray(lower, dtype=float)
+        self.upper = np.asarray(upper, dtype=float)
+        if self.lower.shape != self.upper.shape or np.any(self.lower > self.upper):
+            raise InvalidInputError("projection bounds must have the same shape with lower <= upper")
+
+    @classmethod
+    def around(cls, nominal, relative: float) -> Projection:
+        """Bounds ``nominal ± relative |nominal|`` (a small absolute floor for zeros)."""
+        nominal = np.asarray(nominal, dtype=float)
+        width = relative * np.maximum(np.abs(nominal), 1e-3 * max(np.abs(nominal).max(), 1e-12))
+        return cls(nominal - width, nominal + width)
+
+    def apply(self, values: np.ndarray) -> np.ndarray:
+        return np.clip(values, self.lower, self.upper)
