@@ -38,3 +38,16 @@ parameter_sets:
     masses: {AB: 0.2, BC: 0.2, CD: 0.2, DE: 0.2}
 # Default assembly mode: both elbows outward (B left of line AC, D right of line EC).
 initial_guess: {A: 100 deg, B: -70 deg, E: 60 deg, D: 60 deg}
+# The paper's two scenarios (Section 4.2). The paper prints the circle with centre
+# y = 0, on the base line; it is moved to y = 0.25 m, inside the workspace.
+scenarios:
+  default: setpoint
+  adaptation: {uncertain: [l11, l21], inertia: rods, nominal: nominal}
+  setpoint:
+    reference: {type: setpoint, x: [0.1, 0.28]}
+    start: {A: 100 deg, E: 60 deg}
+    duration: 20.0
+  circle:
+    reference: {type: circle, center: [0.10, 0.25], radius: 0.05, omega: 1.0}
+    start: reference
+    duration: 20.0
