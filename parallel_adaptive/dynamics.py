@@ -45,7 +45,7 @@ class ClosedLoopState:
     sigma_min: float
 
 
-def closed_loop_state(robot, data, q, v_active, v=None) -> ClosedLoopState:
+def closed_loop_state(robot, data, q, v_active, v=None, check: bool = True) -> ClosedLoopState:
     """FK, Jacobians and their time variation, ``A``, ``P`` and ``Ṗ`` at (q, v_a).
 
     After this call ``data`` holds the joint placements, frame placements, joint
@@ -56,19 +56,25 @@ def closed_loop_state(robot, data, q, v_active, v=None) -> ClosedLoopState:
         v_active: Active velocity (n_active,).
         v: Full velocity to use for the time variations; ``P v_active`` when None.
             Pass the measured velocity to evaluate a model at a state it does not
-            own (regressor lifting).
+            own (regressor lifting): one Pinocchio pass then gives everything.
+        check: Validate inputs and check σ_min(A_p) (SingularityError). Internal
+            fast paths whose state is already checked pass False.
     """
     model = robot.model
-    q = kin.check_configuration(robot, q)
-    v_active = kin.check_vector(v_active, robot.n_active, "v_active")
-    pin.computeJointJacobians(model, data, q)
+    if check:
+        q = kin.check_configuration(robot, q)
+        v_active = kin.check_vector(v_active, robot.n_active, "v_active")
+    if v is None:
+        pin.computeJointJacobians(model, data, q)
+    else:
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
     pin.updateFramePlacements(model, data)
     A = kin._constraint_jacobian_at_current(robot, data)
-    solve = kin._PassiveSolve(robot, A, q)
+    solve = kin._PassiveSolve(robot, A, q, check=check)
     P = kin._dependency_from(robot, A, solve)
     if v is None:
         v = P @ v_active
-    pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
     Pdot = np.zeros_like(P)
     if robot.idx_v_passive.size:
         Adot = kin.constraint_jacobian_rate_at_current(robot, data, v)

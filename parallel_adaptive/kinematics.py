@@ -164,13 +164,23 @@ def _constraint_drift_at_current(robot, data, v, u) -> np.ndarray:
 
 # -- dependency matrix ----------------------------------------------------------
 class _PassiveSolve:
-    """SVD of A_p: the pseudo-inverse and σ_min, computed once."""
+    """Solves with A_p: its pseudo-inverse and σ_min, computed once.
 
-    def __init__(self, robot, A: np.ndarray, q):
+    With ``check`` (the default), an SVD gives σ_min and raises a SingularityError
+    below ``robot.singularity_tolerance``. Without it, a square A_p is inverted
+    directly (LU) and σ_min is not computed (NaN): the fast path for evaluations
+    whose state has already been checked.
+    """
+
+    def __init__(self, robot, A: np.ndarray, q, check: bool = True):
         Ap = A[:, robot.idx_v_passive]
         if Ap.shape[1] == 0:
             self.sigma_min = math.inf
             self.pinv = np.zeros((0, A.shape[0]))
+            return
+        if not check and Ap.shape[0] == Ap.shape[1]:
+            self.sigma_min = math.nan
+            self.pinv = np.linalg.inv(Ap)
             return
         U, s, Vt = np.linalg.svd(Ap, full_matrices=False)
         self.sigma_min = float(s[-1]) if s.size == Ap.shape[1] else 0.0
@@ -313,26 +323,45 @@ def singularity_margins(robot, data, q):
 
 
 # -- forward and inverse kinematics ---------------------------------------------
-def forward_kinematics(robot, data, q_active, q_guess) -> np.ndarray:
-    """Newton's method on the passive coordinates; see ParallelRobot.forward_kinematics."""
+def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool = True) -> np.ndarray:
+    """Newton's method on the passive coordinates; see ParallelRobot.forward_kinematics.
+
+    The residual alone is evaluated after each step (forward kinematics of frames);
+    Jacobians only when another step is needed. ``check_singularity=False`` skips the
+    final σ_min(A_p) check, for callers that check the returned state themselves.
+    """
     model = robot.model
     q_active = check_vector(q_active, robot.n_active, "q_active")
     q = check_configuration(robot, q_guess).copy()
     q[robot.idx_q_active] = q_active
     passive = robot.idx_v_passive
+    square = passive.size == robot.n_constraints
     residual = math.inf
+    have_jacobians = False
     for iteration in range(FK_MAX_ITERATIONS):
-        _jacobians(robot, data, q)
+        if iteration == 0:
+            _jacobians(robot, data, q)
+            have_jacobians = True
+        else:
+            pin.framesForwardKinematics(model, data, q)
+            have_jacobians = False
         r = _residual_at_current(robot, data)
-        residual = float(np.max(np.abs(r))) if r.size else 0.0
+        residual = float(np.max(np.abs(r), initial=0.0))
         if residual <= FK_TOLERANCE:
-            A = _constraint_jacobian_at_current(robot, data)
-            _PassiveSolve(robot, A, q)  # raises at a parallel singularity
+            if check_singularity:
+                if not have_jacobians:
+                    _jacobians(robot, data, q)
+                _PassiveSolve(robot, _constraint_jacobian_at_current(robot, data), q)  # raises at a singularity
             return q
         if not math.isfinite(residual):
             break
+        if not have_jacobians:
+            _jacobians(robot, data, q)
         Ap = _constraint_jacobian_at_current(robot, data)[:, passive]
-        step = np.linalg.lstsq(Ap, -r, rcond=None)[0]
+        try:
+            step = np.linalg.solve(Ap, -r) if square else np.linalg.lstsq(Ap, -r, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            step = np.linalg.lstsq(Ap, -r, rcond=None)[0]
         # damp large steps so that Newton stays in the basin of the guess
         largest = float(np.max(np.abs(step), initial=0.0))  # no passive joint: empty step
         if largest > 0.5:

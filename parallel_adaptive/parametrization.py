@@ -548,7 +548,7 @@ class LinearParametrization:
         states, jacobians, rates = [], [], []
         frame = self.robot.ee_frame_id
         for sample in self._samples:
-            state = dyn.closed_loop_state(sample.robot, sample.data, q, va, v=v)
+            state = dyn.closed_loop_state(sample.robot, sample.data, q, va, v=v, check=False)
             states.append(state)
             if frame is not None:
                 rows = self.robot.task_rows

@@ -53,36 +53,48 @@ class ClosedLoopPlant:
         self.robot = robot
         self.data = robot.model.createData()
 
-    def assemble(self, q_active, q_guess) -> np.ndarray:
+    def assemble(self, q_active, q_guess, check_singularity: bool = True) -> np.ndarray:
         """Full configuration for active coordinates, warm-started at q_guess."""
-        return kin.forward_kinematics(self.robot, self.data, q_active, q_guess)
+        return kin.forward_kinematics(self.robot, self.data, q_active, q_guess, check_singularity)
 
     def acceleration(self, q, v_active, tau) -> np.ndarray:
         """Active acceleration at an assembled configuration."""
         return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau)
 
+    def _derivative(self, q, v_active, tau):
+        """Active acceleration and the dependency matrix (for the next stage's guess)."""
+        state = dyn.closed_loop_state(self.robot, self.data, q, v_active, check=True)
+        return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau, state=state), state.P
+
+    def _stage(self, q, P, delta_active):
+        """Assemble after moving the actives by delta_active, from a first-order guess."""
+        guess = pin.integrate(self.robot.model, q, P @ delta_active)
+        return self.assemble(guess[self.robot.idx_q_active], guess, check_singularity=False)
+
     def step(self, q, v_active, tau, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of length dt with the torque held constant.
+
+        Each stage's configuration is re-assembled by Newton's method from a
+        first-order guess ``q ⊕ P Δq_a``; each stage's dynamics checks σ_min(A_p).
 
         Returns:
             The new full configuration and active velocity.
         """
-        ia = self.robot.idx_q_active
-        qa = q[ia]
         k1v = v_active
-        k1a = self.acceleration(q, v_active, tau)
-        q2 = self.assemble(qa + 0.5 * dt * k1v, q)
+        k1a, P1 = self._derivative(q, v_active, tau)
+        q2 = self._stage(q, P1, 0.5 * dt * k1v)
         k2v = v_active + 0.5 * dt * k1a
-        k2a = self.acceleration(q2, k2v, tau)
-        q3 = self.assemble(qa + 0.5 * dt * k2v, q2)
+        k2a, P2 = self._derivative(q2, k2v, tau)
+        q3 = self._stage(q, P2, 0.5 * dt * k2v)
         k3v = v_active + 0.5 * dt * k2a
-        k3a = self.acceleration(q3, k3v, tau)
-        q4 = self.assemble(qa + dt * k3v, q3)
+        k3a, P3 = self._derivative(q3, k3v, tau)
+        q4 = self._stage(q, P3, dt * k3v)
         k4v = v_active + dt * k3a
-        k4a = self.acceleration(q4, k4v, tau)
-        qa_new = qa + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        k4a, _ = self._derivative(q4, k4v, tau)
+        delta = dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
         va_new = v_active + dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
-        return self.assemble(qa_new, q4), va_new
+        q_new = self._stage(q, P3, delta)
+        return q_new, va_new
 
     def step_solve_ivp(self, q, v_active, tau, dt: float, method: str = "DOP853", rtol=1e-10, atol=1e-12):
         """The same step with scipy's adaptive integrator."""
