@@ -66,6 +66,8 @@ class SimulationResult:
             "parameters": robot.parameters,
             "masses": robot.masses,
             "active_joints": list(robot.active_joints),
+            "idx_q_active": [int(i) for i in robot.idx_q_active],
+            "idx_v_active": [int(i) for i in robot.idx_v_active],
             "task_coordinates": list(robot.task_coordinates),
             "sidecar": robot.description.path.name,
             "dt": dt,
@@ -132,6 +134,12 @@ class SimulationResult:
         if self.x_desired is None:
             raise ParallelAdaptiveError("this run has no reference, so no task error")
         return self.x - self.x_desired
+
+    def metrics(self, truth=None, parametrization=None, **options):
+        """Error, torque and parameter-error summary; see :func:`parallel_adaptive.metrics.compute_metrics`."""
+        from .metrics import compute_metrics
+
+        return compute_metrics(self, truth, parametrization, **options)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
