@@ -409,6 +409,7 @@ class LinearParametrization:
         independent = nonzero[pivots[:rank]]
         dependent = nonzero[pivots[rank:]]
         K = np.linalg.lstsq(W[:, independent], W[:, dependent], rcond=None)[0]  # W_dep = W_ind K
+        K[np.abs(K) < 1e-9 * max(1.0, float(np.abs(K).max(initial=0.0)))] = 0.0  # round-off, not relations
         residual = 0.0
         if dependent.size:
             residual = float(np.abs(W[:, independent] @ K - W[:, dependent]).max() / np.abs(W).max())
