@@ -1,0 +1,384 @@
+"""The closed-loop plant and simulate(), on the five-bar, against physical laws.
+
+* Energy: with zero torque the mechanism is conservative, so the total mechanical
+  energy (computed by Pinocchio from the recorded q, v) must stay constant up to the
+  integrator's error, with gravity off and on.
+* Closures: every recorded configuration closes the loops.
+* Gravity compensation: torques equal to ``G1`` hold the robot still (the static
+  balance of the reduced model), also with ``G1`` computed independently from the
+  centre-of-mass Jacobian (virtual work).
+* RK4 converges to scipy's adaptive DOP853 at fourth order in ``dt``.
+* Runs that meet a singularity or a NaN stop cleanly and keep their samples;
+  results survive a save/load round trip and are written atomically.
+
+The free five-bar started from the default (upright, elbows out) configuration
+reaches a parallel singularity within a second, so the long runs start in the
+hanging-down assembly, a stable equilibrium under gravity.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import shipped_robot
+
+from parallel_adaptive import InvalidInputError, SetPoint, load_result, simulate
+from parallel_adaptive import dynamics as dyn
+from parallel_adaptive import results as results_module
+from parallel_adaptive.results import ResultFileError
+
+DURATION = 5.0  # [s]
+DT = 1e-3  # [s]
+V_ACTIVE0 = np.array([0.5, -0.3])  # [rad/s]
+ENERGY_TOLERANCE = 1e-6  # relative drift
+CLOSURE_TOLERANCE = 1e-10  # [m]
+
+
+def zero_torque(t, q, v):
+    return np.zeros(2)
+
+
+@pytest.fixture(scope="module")
+def five_bar():
+    return shipped_robot("five_bar")
+
+
+@pytest.fixture(scope="module")
+def hanging_q0(five_bar):
+    """The hanging-down assembly: both proximal links below the base, elbows out."""
+    return five_bar.forward_kinematics(np.radians([-100, -80]), q_guess=np.radians([-100, 70, -80, -70]))
+
+
+@pytest.fixture(scope="module")
+def free_run(five_bar, hanging_q0):
+    robot = five_bar.with_gravity([0.0, 0.0, 0.0])
+    result = simulate(
+        robot,
+        zero_torque,
+        duration=DURATION,
+        dt=DT,
+        q0=hanging_q0,
+        v_active0=V_ACTIVE0,
+        record_energy=True,
+        progress=False,
+    )
+    return robot, result
+
+
+@pytest.fixture(scope="module")
+def gravity_run(five_bar, hanging_q0):
+    result = simulate(
+        five_bar,
+        zero_torque,
+        duration=DURATION,
+        dt=DT,
+        q0=hanging_q0,
+        v_active0=V_ACTIVE0,
+        record_energy=True,
+        progress=False,
+    )
+    return five_bar, result
+
+
+def recorded_energies(robot, result) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic and potential energy recomputed by Pinocchio from the recorded q, v."""
+    data = robot.model.createData()
+    pairs = zip(result.q, result.v, strict=True)
+    kinetic = np.array([pin.computeKineticEnergy(robot.model, data, q, v) for q, v in pairs])
+    potential = np.array([pin.computePotentialEnergy(robot.model, data, q) for q in result.q])
+    return kinetic, potential
+
+
+# -- energy ------------------------------------------------------------------------
+def test_energy_is_conserved_without_gravity(free_run):
+    robot, result = free_run
+    assert result.status == "completed", result.message
+    assert len(result) == round(DURATION / DT) + 1
+    assert result.t[-1] == pytest.approx(DURATION)
+    kinetic, potential = recorded_energies(robot, result)
+    assert np.allclose(result.energy, kinetic + potential, rtol=1e-12, atol=0.0)
+    assert np.all(potential == 0.0)
+    # normalisation: max|E - E0| / max|E|, E = T (gravity off) is positive
+    energy = result.energy
+    drift = np.abs(energy - energy[0]).max() / np.abs(energy).max()
+    assert drift <= ENERGY_TOLERANCE, f"relative energy drift {drift:.3e} over {DURATION} s"
+    # the run is not trivially still: the mechanism moves over a sizeable range
+    qa = result.q[:, robot.idx_q_active]
+    assert np.ptp(qa, axis=0).min() > 0.5
+
+
+def test_energy_is_conserved_with_gravity(gravity_run):
+    robot, result = gravity_run
+    assert result.status == "completed", result.message
+    kinetic, potential = recorded_energies(robot, result)
+    energy = result.energy
+    assert np.allclose(energy, kinetic + potential, rtol=1e-12, atol=1e-15)
+    drift = np.abs(energy - energy[0])
+    # normalisation 1 (as for gravity off): max|E - E0| / max|E|
+    assert drift.max() / np.abs(energy).max() <= ENERGY_TOLERANCE
+    # normalisation 2, stricter and independent of the potential's datum:
+    # max|E - E0| / max T, the largest kinetic energy of the run
+    assert drift.max() / kinetic.max() <= ENERGY_TOLERANCE, (
+        f"energy drift {drift.max():.3e} J vs max kinetic energy {kinetic.max():.3e} J"
+    )
+    # energy flows between kinetic and potential: the check is not vacuous
+    assert np.ptp(kinetic) > 0.5 * kinetic.max()
+
+
+@pytest.mark.parametrize("which", ["free_run", "gravity_run"])
+def test_closures_hold_at_every_sample(which, request):
+    robot, result = request.getfixturevalue(which)
+    worst = max(float(np.abs(robot.constraint_residual(q)).max()) for q in result.q)
+    assert worst <= CLOSURE_TOLERANCE, f"closure residual {worst:.3e} m"
+
+
+def test_hanging_assembly_is_a_stable_equilibrium(gravity_run, hanging_q0):
+    """Under gravity the hanging run oscillates around, and stays near, its start."""
+    robot, result = gravity_run
+    qa = result.q[:, robot.idx_q_active]
+    assert np.abs(qa - hanging_q0[robot.idx_q_active]).max() < 1.0
+
+
+# -- gravity compensation ------------------------------------------------------------
+def test_gravity_compensation_holds_the_robot(five_bar):
+    robot = five_bar
+    data = robot.model.createData()
+    zero = np.zeros(robot.n_active)
+
+    def compensate(t, q, v):
+        return dyn.reduced_dynamics(robot, data, q, zero).G1
+
+    result = simulate(robot, compensate, duration=2.0, dt=DT, progress=False)
+    assert result.status == "completed", result.message
+    qa = result.q[:, robot.idx_q_active]
+    assert np.abs(qa - qa[0]).max() < 1e-6
+    assert np.allclose(qa[0], robot.default_configuration()[robot.idx_q_active], rtol=0.0, atol=1e-12)
+
+
+def test_gravity_compensation_from_centre_of_mass_jacobian_holds_the_robot(five_bar):
+    """Virtual work: G1 = -m_total (J_com P)ᵀ g, computed without RNEA or the library's G1."""
+    robot = five_bar
+    data = robot.model.createData()
+    model = robot.model
+    total_mass = sum(inertia.mass for inertia in model.inertias)
+    gravity = model.gravity.linear
+
+    def compensate(t, q, v):
+        J_com = pin.jacobianCenterOfMass(model, data, q)
+        return -total_mass * (J_com @ robot.dependency_matrix(q)).T @ gravity
+
+    G1 = dyn.reduced_dynamics(robot, data, robot.default_configuration(), np.zeros(2)).G1
+    assert np.allclose(compensate(0.0, robot.default_configuration(), None), G1, rtol=1e-12, atol=1e-14)
+    result = simulate(robot, compensate, duration=2.0, dt=DT, progress=False)
+    assert result.status == "completed", result.message
+    qa = result.q[:, robot.idx_q_active]
+    assert np.abs(qa - qa[0]).max() < 1e-6
+
+
+def test_without_compensation_the_robot_falls(five_bar):
+    """The compensation tests have teeth: zero torque moves the upright robot."""
+    result = simulate(five_bar, zero_torque, duration=0.2, dt=DT, progress=False)
+    qa = result.q[:, five_bar.idx_q_active]
+    assert np.abs(qa[-1] - qa[0]).max() > 1e-2
+
+
+# -- integrators ---------------------------------------------------------------------
+def test_rk4_matches_solve_ivp_and_converges_at_fourth_order(five_bar, hanging_q0):
+    kwargs = dict(duration=0.2, q0=hanging_q0, v_active0=V_ACTIVE0, progress=False)
+    reference = simulate(five_bar, zero_torque, dt=DT, integrator="solve_ivp", **kwargs)
+    rk4 = simulate(five_bar, zero_torque, dt=DT, **kwargs)
+    assert reference.status == rk4.status == "completed"
+    assert np.array_equal(reference.t, rk4.t)
+    velocity_scale = max(1.0, float(np.abs(reference.v).max()))
+    assert np.abs(rk4.q - reference.q).max() <= 1e-8
+    assert np.abs(rk4.v - reference.v).max() <= 1e-8 * velocity_scale
+    # order 4: halving dt divides the final-state error by about 16
+    errors = []
+    for dt in (4e-3, 2e-3):
+        run = simulate(five_bar, zero_torque, dt=dt, **kwargs)
+        errors.append(np.abs(run.v[-1] - reference.v[-1]).max())
+    errors.append(np.abs(rk4.v[-1] - reference.v[-1]).max())
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    assert all(10.0 < r < 24.0 for r in ratios), f"errors {errors}, ratios {ratios}"
+
+
+# -- runs that stop early -------------------------------------------------------------
+def assert_consistent_lengths(result) -> None:
+    n = len(result)
+    for field in dataclasses.fields(result):
+        value = getattr(result, field.name)
+        if isinstance(value, np.ndarray):
+            assert value.shape[0] == n, f"{field.name} has {value.shape[0]} samples, t has {n}"
+
+
+def test_run_into_a_singularity_stops_cleanly(five_bar):
+    robot = five_bar.with_gravity([0.0, 0.0, 0.0])
+    duration = 2.0
+    result = simulate(robot, zero_torque, duration=duration, dt=DT, v_active0=[1.0, -0.5], progress=False)
+    assert result.status in ("singularity", "assembly_failed")
+    assert not result.completed
+    assert result.message
+    assert_consistent_lengths(result)
+    assert 1 < len(result) < round(duration / DT) + 1
+    assert result.t[-1] < duration
+    assert np.allclose(np.diff(result.t), DT)
+    # every kept sample is a valid, assembled state
+    assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.v))
+    assert max(float(np.abs(robot.constraint_residual(q)).max()) for q in result.q) <= CLOSURE_TOLERANCE
+    # and the run did approach a parallel singularity
+    margins = [robot.singularity_margins(q).parallel for q in result.q]
+    assert margins[-1] < 0.1 * margins[0]
+
+
+def test_nan_torque_stops_the_run_as_diverged(five_bar):
+    def controller(t, q, v):
+        return np.array([np.nan, 0.0]) if t >= 0.05 - 1e-12 else np.zeros(2)
+
+    result = simulate(five_bar, controller, duration=0.2, dt=DT, progress=False)
+    assert result.status == "diverged"
+    assert "non-finite torque" in result.message
+    assert_consistent_lengths(result)
+    assert len(result) == 51  # t = 0, 1 ms, ..., 50 ms
+    assert result.t[-1] == pytest.approx(0.05)
+    assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau[:-1]))
+    assert np.isnan(result.tau[-1, 0])
+
+
+# -- bad inputs --------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(dt=0.0), r"dt must be a positive number, got 0\.0"),
+        (dict(dt=-1e-3), r"dt must be a positive number"),
+        (dict(duration=0.0), r"duration must be a positive number, got 0\.0"),
+        (dict(duration=-1.0), r"duration must be a positive number"),
+        (dict(dt=float("nan")), r"dt must be a positive number"),
+        (dict(control_period=1.5e-3), r"control_period \(0\.0015\) must be a positive multiple of dt \(0\.001\)"),
+        (dict(control_period=0.0), r"control_period .* must be a positive multiple of dt"),
+        (dict(integrator="euler"), r"integrator must be 'rk4' or 'solve_ivp', got 'euler'"),
+        (dict(v_active0=[0.0, 0.0, 0.0]), r"v_active0 must have shape \(2,\)"),
+    ],
+)
+def test_bad_inputs_raise_invalid_input(five_bar, kwargs, message):
+    arguments = dict(duration=0.01, dt=DT, progress=False)
+    arguments.update(kwargs)
+    with pytest.raises(InvalidInputError, match=message):
+        simulate(five_bar, zero_torque, **arguments)
+
+
+def test_controller_returning_the_wrong_shape_raises_invalid_input(five_bar):
+    with pytest.raises(InvalidInputError, match=r"the controller returned torques of shape \(3,\), expected \(2,\)"):
+        simulate(five_bar, lambda t, q, v: np.zeros(3), duration=0.01, dt=DT, progress=False)
+
+
+def test_control_period_holds_the_torque(five_bar):
+    """With a 5 ms control period the controller is sampled every fifth step."""
+    calls = []
+
+    def controller(t, q, v):
+        calls.append(t)
+        return np.zeros(2)
+
+    simulate(five_bar, controller, duration=0.02, dt=DT, control_period=5e-3, progress=False)
+    assert np.allclose(calls, [0.0, 0.005, 0.01, 0.015, 0.02])
+
+
+# -- result files ----------------------------------------------------------------------
+def assert_results_equal(loaded, original) -> None:
+    for field in dataclasses.fields(original):
+        if field.name.startswith("_"):
+            continue
+        a, b = getattr(loaded, field.name), getattr(original, field.name)
+        if isinstance(b, np.ndarray) or isinstance(a, np.ndarray):
+            assert a is not None and b is not None, field.name
+            assert a.shape == b.shape and np.array_equal(a, b, equal_nan=True), field.name
+        elif isinstance(b, dict) and any(isinstance(x, np.ndarray) for x in b.values()):
+            assert set(a) == set(b), field.name
+            for key in b:
+                assert np.array_equal(a[key], b[key], equal_nan=True), f"{field.name}[{key}]"
+        else:
+            assert a == b, f"{field.name}: {a!r} != {b!r}"
+
+
+@pytest.fixture(scope="module")
+def short_result(five_bar):
+    return simulate(
+        five_bar, zero_torque, reference=SetPoint([0.1, 0.28]), duration=0.03, dt=DT, record_energy=True, progress=False
+    )
+
+
+def test_save_load_round_trip(short_result, tmp_path):
+    path = short_result.save(tmp_path / "run.npz")
+    assert path == tmp_path / "run.npz"
+    loaded = load_result(path)
+    assert_results_equal(loaded, short_result)
+    assert loaded.status == "completed" and loaded.message == ""
+    assert loaded.meta["robot"] == "five_bar" and loaded.meta["dt"] == DT
+    assert len(loaded) == len(short_result)
+    assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]
+    assert not [name for name in os.listdir(tmp_path) if name.endswith(".part")]
+
+
+def test_save_adds_the_suffix(short_result, tmp_path):
+    path = short_result.save(tmp_path / "sub" / "run")
+    assert path == tmp_path / "sub" / "run.npz" and path.is_file()
+
+
+def test_stopped_run_round_trip_keeps_status_and_message(five_bar, tmp_path):
+    def controller(t, q, v):
+        return np.full(2, np.nan) if t > 0.005 else np.zeros(2)
+
+    result = simulate(five_bar, controller, duration=0.02, dt=DT, progress=False)
+    assert result.status == "diverged"
+    loaded = load_result(result.save(tmp_path / "stopped.npz"))
+    assert_results_equal(loaded, result)
+    assert loaded.status == "diverged" and loaded.message == result.message
+
+
+def test_save_writes_a_temporary_file_then_renames_it(short_result, tmp_path, monkeypatch):
+    renames = []
+    real_replace = os.replace
+
+    def spy(source, destination):
+        renames.append((str(source), str(destination)))
+        real_replace(source, destination)
+
+    monkeypatch.setattr(results_module.os, "replace", spy)
+    path = short_result.save(tmp_path / "run.npz")
+    assert len(renames) == 1
+    source, destination = renames[0]
+    assert destination == str(path)
+    assert os.path.dirname(source) == str(tmp_path) and source.endswith(".part")
+    assert not os.path.exists(source)
+
+
+def test_failed_save_leaves_the_previous_file_and_no_part_file(short_result, tmp_path, monkeypatch):
+    path = short_result.save(tmp_path / "run.npz")
+    before = path.read_bytes()
+
+    def broken(stream, **arrays):
+        stream.write(b"half a file")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(results_module.np, "savez_compressed", broken)
+    with pytest.raises(OSError, match="disk full"):
+        short_result.save(path)
+    assert path.read_bytes() == before
+    assert sorted(os.listdir(tmp_path)) == ["run.npz"]
+
+
+def test_load_result_rejects_files_that_are_not_results(tmp_path):
+    with pytest.raises(ResultFileError, match="no such result file"):
+        load_result(tmp_path / "missing.npz")
+    text = tmp_path / "notes.npz"
+    text.write_text("not an archive")
+    with pytest.raises(ResultFileError, match="not a parallel_adaptive result file"):
+        load_result(text)
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, t=np.zeros(3))
+    with pytest.raises(ResultFileError, match="not a parallel_adaptive result file"):
+        load_result(foreign)
