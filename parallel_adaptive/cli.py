@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 
-from .exceptions import ParallelAdaptiveError
+from .exceptions import InvalidInputError, ParallelAdaptiveError
 
 
 def _info(args) -> int:
@@ -46,6 +46,68 @@ def _info(args) -> int:
     return 0
 
 
+def _simulate(args) -> int:
+    from .reproduce import run
+    from .robot import load_robot
+    from .scenarios import load_scenario
+
+    if args.duration is not None and not args.duration > 0:
+        raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
+    truth = load_robot(args.robot, parameters=args.parameters)
+    scenario = load_scenario(truth, args.scenario)
+    item = run(truth, scenario, args.controller, args.duration)
+    path = item.result.save(args.out)
+    print(f"run          {truth.name} / {scenario.name} / {args.controller}  (plant '{truth.parameter_set}', "
+          f"model '{scenario.adaptation.nominal}'), {item.wall_time:.1f} s wall time")
+    print(item.metrics.summary())
+    print(f"saved        {path}")
+    if args.plot:
+        from .plotting import plot_result
+
+        print(f"plot         {plot_result(item.result, path.with_suffix('.png'), name=args.controller)}")
+    if not item.result.completed:
+        print(f"warning: the run stopped early: {item.result.message}", file=sys.stderr)
+    return 0
+
+
+def _reproduce(args) -> int:
+    from .reproduce import format_metrics_table, format_metrics_text, metrics_rows, reproduce
+
+    if args.duration is not None and not args.duration > 0:
+        raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
+    runs = reproduce(args.out, args.duration, log=lambda line: print(line, flush=True))
+    rows = metrics_rows([(r.scenario, r.controller, r.metrics) for r in runs])
+    print()
+    print(format_metrics_text(rows) if not args.markdown else format_metrics_table(rows), end="")
+    print(f"\nwritten to   {args.out}/ (figures fig*.png, metrics.csv, metrics.md, metrics.json, runs *.npz)")
+    return 0
+
+
+def _add_run_commands(commands) -> None:
+    """The ``simulate`` and ``reproduce`` commands."""
+    from .reproduce import CONTROLLERS
+
+    simulate = commands.add_parser("simulate", help="simulate a scenario of a robot with a controller; print metrics")
+    simulate.add_argument("robot", help="robot name in robots/ or path to a sidecar")
+    simulate.add_argument("--controller", choices=CONTROLLERS, default="backstepping",
+                          help="control law (default: backstepping); the controller knows only the scenario's "
+                               "nominal parameter set")
+    simulate.add_argument("--scenario", default=None, help="scenario of the sidecar (default: its scenarios.default)")
+    simulate.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the scenario's)")
+    simulate.add_argument("--out", required=True, help="result file to write (.npz)")
+    simulate.add_argument("--plot", action="store_true", help="also write an overview figure next to it (.png)")
+    simulate.add_argument("--parameters", default="actual", help="parameter set of the true plant (default: actual)")
+    simulate.set_defaults(run=_simulate)
+    reproduce = commands.add_parser(
+        "reproduce", help="the paper's comparison: five-bar set point and circle, backstepping and its contrast"
+    )
+    reproduce.add_argument("--out", default="results", help="output folder (default: results/)")
+    reproduce.add_argument("--duration", type=float, default=None,
+                           help="simulated time of every run [s] (default: each scenario's)")
+    reproduce.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    reproduce.set_defaults(run=_reproduce)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m parallel_adaptive", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -53,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("robot", help="robot name in robots/ or path to a sidecar")
     info.add_argument("--parameters", default="actual", help="parameter set (default: actual)")
     info.set_defaults(run=_info)
+    _add_run_commands(commands)
     return parser
 
 

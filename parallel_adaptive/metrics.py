@@ -24,7 +24,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from . import dynamics as dyn
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, ParallelAdaptiveError
 
 #: Error threshold of the settling time [m].
 SETTLING_TOLERANCE = 1e-3
@@ -63,6 +63,10 @@ class Metrics:
         theta1_initial_error_norm, theta7_initial_error_norm: The same norms at t = 0.
         lyapunov_initial, lyapunov_final: V at the first and last sample (with the
             truth, ρ recorded and β1, β2 known), else NaN.
+        rate_variation: Total variation of each active rate (n_active,) [rad/s]: how
+            much the joint velocities oscillate (paper Figs. 9–10, 18–19).
+        speed_variation: Total variation of the end-effector speed |ẋ| [m/s] (Figs. 6, 15).
+        joints: Names of the active joints, the order of the per-joint arrays.
     """
 
     controller: str
@@ -92,6 +96,9 @@ class Metrics:
     theta7_initial_error_norm: float = math.nan
     lyapunov_initial: float = math.nan
     lyapunov_final: float = math.nan
+    rate_variation: np.ndarray | None = None
+    speed_variation: float = math.nan
+    joints: tuple[str, ...] = ()
 
     def as_dict(self) -> dict:
         """Plain Python values (lists for arrays), ready for JSON or CSV."""
@@ -101,9 +108,70 @@ class Metrics:
             out[item.name] = value.tolist() if isinstance(value, np.ndarray) else value
         return out
 
+    def summary(self) -> str:
+        """A few lines for a terminal."""
+        joints = self.joints or tuple(f"a{i + 1}" for i in range(len(self.rms_torque)))
+
+        def per_joint(values, spec):
+            return ", ".join(f"{name} {value:{spec}}" for name, value in zip(joints, values, strict=True))
+
+        lines = [
+            f"status             {self.status}   ({self.duration:.3f} s recorded)",
+            f"rms |e|            {1e3 * self.rms_error:.4g} mm   (last 20 %: {1e3 * self.rms_error_final:.4g} mm)",
+            f"max |e|            {1e3 * self.max_error:.4g} mm   (final: {1e3 * self.final_error:.4g} mm)",
+            f"{f'settling to {1e3 * self.settling_tolerance:g} mm':<19}{self.settling_time:.4g} s",
+            f"integral |e| dt    {1e3 * self.integral_error:.4g} mm s",
+            f"rms torque         {per_joint(self.rms_torque, '.4g')} N m   (all: {self.rms_torque_all:.4g})",
+            f"peak |torque|      {per_joint(self.peak_torque, '.4g')} N m",
+            f"torque variation   {per_joint(self.torque_variation, '.4g')} N m"
+            f"   (sum: {self.torque_variation_all:.4g})",
+        ]
+        if self.rate_variation is not None:
+            lines.append(f"rate variation     {per_joint(self.rate_variation, '.4g')} rad/s   "
+                         f"(speed |ẋ|: {self.speed_variation:.4g} m/s)")
+        if self.theta7_error is not None:
+            lines += [
+                f"|θ̃7|               {1e3 * self.theta7_initial_error_norm:.4g} -> "
+                f"{1e3 * self.theta7_error_norm:.4g} mm"
+                f"   (relative {self.theta7_relative_error:.3g})",
+                f"|θ̃1|               {self.theta1_initial_error_norm:.4g} -> {self.theta1_error_norm:.4g}"
+                f"   (relative {self.theta1_relative_error:.3g})",
+            ]
+        if not math.isnan(self.lyapunov_initial):
+            lines.append(f"Lyapunov V         {self.lyapunov_initial:.4g} -> {self.lyapunov_final:.4g}")
+        return "\n".join(lines)
+
     def __repr__(self) -> str:
         return (f"Metrics({self.controller!r}, rms |e| = {self.rms_error:.4g} m, settling = "
                 f"{self.settling_time:.4g} s, rms τ = {self.rms_torque_all:.4g} N m)")
+
+
+def active_indices(result) -> tuple[np.ndarray, np.ndarray]:
+    """Columns of q and v that hold the active coordinates, in ``meta["active_joints"]`` order."""
+    meta = result.meta
+    if "idx_q_active" in meta and "idx_v_active" in meta:
+        return np.asarray(meta["idx_q_active"], dtype=int), np.asarray(meta["idx_v_active"], dtype=int)
+    from .robot import load_robot
+
+    robot = load_robot(meta["robot"], parameters=meta.get("parameter_set"))
+    return robot.idx_q_active, robot.idx_v_active
+
+
+def total_variation(values: np.ndarray) -> np.ndarray:
+    """Σ_k |y(k+1) − y(k)| along the first axis."""
+    values = np.asarray(values, dtype=float)
+    if len(values) < 2:
+        return np.zeros(values.shape[1:])
+    return np.abs(np.diff(values, axis=0)).sum(axis=0)
+
+
+def _rate_variation(result) -> np.ndarray | None:
+    """Total variation of the active rates, None when the result does not say which columns they are."""
+    try:
+        columns = active_indices(result)[1]
+    except (KeyError, ParallelAdaptiveError):
+        return None
+    return total_variation(result.v[:, columns])
 
 
 def error_norm(result) -> np.ndarray:
@@ -223,7 +291,7 @@ def compute_metrics(result, truth=None, parametrization=None, beta1: float | Non
     norm = error_norm(result)
     final = _final_window(t)
     tau = np.asarray(result.tau, dtype=float)
-    variation = np.abs(np.diff(tau, axis=0)).sum(axis=0) if len(tau) > 1 else np.zeros(tau.shape[1])
+    variation = total_variation(tau)
     values = dict(
         controller=str(result.meta.get("controller", "")),
         status=result.status,
@@ -242,6 +310,9 @@ def compute_metrics(result, truth=None, parametrization=None, beta1: float | Non
         rms_torque_all=float(_rms(tau)),
         peak_torque_all=float(np.max(np.abs(tau))),
         torque_variation_all=float(variation.sum()),
+        rate_variation=_rate_variation(result),
+        speed_variation=float(total_variation(np.linalg.norm(result.x_dot, axis=1))),
+        joints=tuple(result.meta.get("active_joints") or ()),
     )
     if truth is not None and parametrization is not None and result.estimates is not None:
         error1, error7 = parameter_errors(result, truth, parametrization)
