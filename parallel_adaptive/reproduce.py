@@ -217,6 +217,6 @@ def write_metrics_table(entries: Iterable[tuple[str, str, Metrics]], out_dir) ->
         writer.writeheader()
         writer.writerows(rows)
     md_path.write_text(format_metrics_table(rows))
-    full = [{"scenario": s, "controller": c, **m.as_dict()} for s, c, m in entries]
+    full = [{"scenario": s, **m.as_dict(), "controller": c} for s, c, m in entries]
     json_path.write_text(json.dumps(full, indent=1, default=str) + "\n")
     return [csv_path, md_path, json_path]
