@@ -40,6 +40,7 @@ from .exceptions import (
     ParametrizationError,
     SingularityError,
 )
+from .evaluation import ClosedLoopEvaluator
 from .regressors import closed_loop_slotine_li
 
 @dataclass
@@ -138,11 +139,12 @@ def _monomial_name(names, exponent) -> str:
 
 
 class _SamplePoint:
-    """A model at fixed sample lengths, with its own Pinocchio data."""
+    """A model at fixed sample lengths, with its own Pinocchio data and evaluator."""
 
     def __init__(self, robot, lengths: dict[str, float]):
         self.robot = robot.variant(lengths)
         self.data = self.robot.model.createData()
+        self.evaluator = ClosedLoopEvaluator(self.robot, self.data)
 
 
 class LinearParametrization:
@@ -540,10 +542,30 @@ class LinearParametrization:
     def evaluate(self, q, v) -> ParametrizationEvaluation:
         """Everything that depends on the measured state only, computed once.
 
-        One closed-loop evaluation per sample model: its ``P`` and ``Ṗ`` (along the
-        measured ``v``), then the affine task-Jacobian basis and its time variation.
-        The regressors for any (w, ẇ) follow from it without further kinematics.
+        One closed-loop evaluation per sample model (:class:`ClosedLoopEvaluator`):
+        its ``P`` and ``Ṗ`` along the measured ``v``, and the task Jacobian and its
+        time variation, fitted into the affine basis ``J_0 + Σ ℓ_i J_i``. The
+        regressors for any (w, ẇ) follow from it without further kinematics.
         """
+        q, v = self._check_state(q, v)
+        va = v[self.robot.idx_v_active]
+        states, jacobians, rates = [], [], []
+        for sample in self._samples:
+            P, Pdot, J, Jdot = sample.evaluator.evaluate(q, v)
+            states.append(dyn.ClosedLoopState(q=q, v=v, v_active=va, P=P, Pdot=Pdot, sigma_min=float("nan")))
+            jacobians.append(J)
+            rates.append(Jdot)
+        if self.robot.ee_frame_id is None:
+            basis = rate_basis = None
+        else:
+            basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
+            rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
+        return ParametrizationEvaluation(q=q, v=v, v_active=va, states=states, jacobian_basis=basis,
+                                         jacobian_rate_basis=rate_basis)
+
+    def evaluate_reference(self, q, v) -> ParametrizationEvaluation:
+        """The straightforward path of :meth:`evaluate` (closed_loop_state per sample,
+        separate Jacobian calls), kept to check the fast one."""
         q, v = self._check_state(q, v)
         va = v[self.robot.idx_v_active]
         states, jacobians, rates = [], [], []
@@ -557,9 +579,8 @@ class LinearParametrization:
                 dJx = pin.getFrameJacobianTimeVariation(sample.robot.model, sample.data, frame, kin.LWA)[rows]
                 jacobians.append(Jx @ state.P)
                 rates.append(dJx @ state.P + Jx @ state.Pdot)
-        if frame is None:
-            basis = rate_basis = None
-        else:
+        basis = rate_basis = None
+        if frame is not None:
             basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
             rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
         return ParametrizationEvaluation(q=q, v=v, v_active=va, states=states, jacobian_basis=basis,

@@ -3,7 +3,8 @@
 * :func:`slotine_li_regressor`: ``Y_SL(q, v, w_r, a_r)`` with
   ``Y_SL π = M a_r + C(q, v) w_r + g`` for the Christoffel ``C``, by polarization of
   ``pin.computeJointTorqueRegressor``:
-  ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``.
+  ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``, evaluated in two
+  calls (see the function).
 * :func:`dynamic_regressor`: its closed-loop projection
   ``Y1 = Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)``, so that
   ``Y1 π = M1 ẇ + C1 w + G1`` (paper Property 3, with ``w = q̇_d``).
@@ -21,8 +22,20 @@ from . import dynamics as dyn
 from . import kinematics as kin
 
 
+_HALF_SQRT_HALF = 0.5 / np.sqrt(2.0)
+
+
 def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
     """Tree regressor (nv, 10 n_bodies) of ``M a_r + C(q, v) w_r + g``.
+
+    ``Y(q, u, a)`` (Pinocchio's torque regressor) is affine in ``a`` and quadratic in
+    ``u``; ``C(q, v) w_r`` is the symmetric bilinear form ``B(v, w_r)`` of that
+    quadratic. Polarization in two calls instead of the textbook three:
+
+    .. code-block:: text
+
+        2 Y(q, (v + w)/(2√2), a/2) − Y(q, (v − w)/2, 0)
+          = M a + ¼ [c(v + w) − c(v − w)] + (2 − 1) g = M a + B(v, w) + g
 
     Args:
         q: Configuration (nq,).
@@ -30,6 +43,14 @@ def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
         w_r: Reference velocity (nv,).
         a_r: Reference acceleration (nv,).
     """
+    Y = 2.0 * pin.computeJointTorqueRegressor(model, data, q, _HALF_SQRT_HALF * (v + w_r), 0.5 * a_r)
+    Y -= pin.computeJointTorqueRegressor(model, data, q, 0.5 * (v - w_r), np.zeros(model.nv))
+    return Y
+
+
+def slotine_li_regressor_reference(model, data, q, v, w_r, a_r) -> np.ndarray:
+    """The textbook three-call polarization, kept to check the two-call form:
+    ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``."""
     zero = np.zeros(model.nv)
     Y = pin.computeJointTorqueRegressor(model, data, q, zero, a_r).copy()
     Y += 0.25 * pin.computeJointTorqueRegressor(model, data, q, v + w_r, zero)

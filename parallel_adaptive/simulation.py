@@ -18,6 +18,7 @@ import pinocchio as pin
 
 from . import dynamics as dyn
 from . import kinematics as kin
+from .evaluation import ClosedLoopEvaluator
 from .exceptions import ConvergenceError, InvalidInputError, ParallelAdaptiveError, SingularityError
 from .results import SimulationResult
 
@@ -52,6 +53,7 @@ class ClosedLoopPlant:
     def __init__(self, robot):
         self.robot = robot
         self.data = robot.model.createData()
+        self.evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
 
     def assemble(self, q_active, q_guess, check_singularity: bool = True) -> np.ndarray:
         """Full configuration for active coordinates, warm-started at q_guess."""
@@ -61,9 +63,9 @@ class ClosedLoopPlant:
         """Active acceleration at an assembled configuration."""
         return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau)
 
-    def _derivative(self, q, v_active, tau):
+    def _derivative(self, q, v_active, tau, check: bool = False):
         """Active acceleration and the dependency matrix (for the next stage's guess)."""
-        state = dyn.closed_loop_state(self.robot, self.data, q, v_active, check=True)
+        state = dyn.closed_loop_state(self.robot, self.data, q, v_active, check=check)
         return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau, state=state), state.P
 
     def _stage(self, q, P, delta_active):
@@ -75,13 +77,14 @@ class ClosedLoopPlant:
         """One RK4 step of length dt with the torque held constant.
 
         Each stage's configuration is re-assembled by Newton's method from a
-        first-order guess ``q ⊕ P Δq_a``; each stage's dynamics checks σ_min(A_p).
+        first-order guess ``q ⊕ P Δq_a``. σ_min(A_p) is checked at the step's start
+        (a SingularityError stops the run there).
 
         Returns:
             The new full configuration and active velocity.
         """
         k1v = v_active
-        k1a, P1 = self._derivative(q, v_active, tau)
+        k1a, P1 = self._derivative(q, v_active, tau, check=True)
         q2 = self._stage(q, P1, 0.5 * dt * k1v)
         k2v = v_active + 0.5 * dt * k1a
         k2a, P2 = self._derivative(q2, k2v, tau)
@@ -115,15 +118,15 @@ class ClosedLoopPlant:
         return self.assemble(y[:n], guess[0]), y[n:]
 
     def measure(self, t: float, q, v_active) -> Measurement:
-        """Full state and end-effector pose and rate."""
+        """Full state and end-effector pose and rate (σ_min(A_p) is checked)."""
         robot = self.robot
-        P = kin.dependency_matrix(robot, self.data, q)  # also leaves FK and Jacobians in data
+        evaluator = self.evaluator
+        # the velocity only enters time variations, unused here: one pass at v = 0
+        P, _, J_T, _ = evaluator.evaluate(q, np.zeros(robot.nv), check=True)
         v = P @ v_active
-        if robot.ee_frame_id is None:
+        if J_T is None:
             return Measurement(t, q.copy(), v, np.zeros(0), np.zeros(0))
-        x = kin._task_values(robot, self.data)
-        J = pin.getFrameJacobian(robot.model, self.data, robot.ee_frame_id, kin.LWA)[robot.task_rows]
-        return Measurement(t, q.copy(), v, x, J @ v)
+        return Measurement(t, q.copy(), v, kin._task_values(robot, evaluator.data), J_T @ v_active)
 
     def energy(self, q, v) -> float:
         kinetic, potential = dyn.mechanical_energy(self.robot, self.data, q, v)

@@ -1,0 +1,120 @@
+"""The per-step fast path: closed-loop kinematics of one state in one pass.
+
+:class:`ClosedLoopEvaluator` binds a robot and a ``pin.Data`` and precomputes every
+index it needs, so that one call gives ``P``, ``Ṗ`` and, if asked, the task
+Jacobian and its time variation, with one Pinocchio kinematics pass and each frame
+Jacobian (and its time variation) fetched once. It computes the same quantities as
+:func:`parallel_adaptive.dynamics.closed_loop_state` (the straightforward path, kept
+for comparison; the tests check that both agree to 1e-12).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import SingularityError
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class ClosedLoopEvaluator:
+    """Fast evaluation of ``A``, ``Ȧ``, ``P``, ``Ṗ`` (and ``J_T``, ``J̇_T``) at (q, v).
+
+    Args:
+        robot: The robot whose model is evaluated.
+        data: A ``pin.Data`` of ``robot.model`` reserved for this evaluator.
+        task: Also compute ``J_T`` and ``J̇_T`` (robots with an end-effector).
+    """
+
+    def __init__(self, robot, data=None, task: bool = True):
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData() if data is None else data
+        self.nv = robot.model.nv
+        self.na = robot.n_active
+        self.ia = robot.idx_v_active
+        self.ip = robot.idx_v_passive
+        self.tolerance = robot.singularity_tolerance
+        self.closures = []
+        for closure in robot.closures:
+            self.closures.append(
+                (
+                    closure.frame_ids[0],
+                    closure.frame_ids[1],
+                    np.array(closure.translation_rows, dtype=int),
+                    np.array(closure.rotation_rows, dtype=int) + 3,
+                    np.array(closure.rotation_rows, dtype=int),
+                )
+            )
+        self.m = robot.n_constraints
+        self.square = self.ip.size == self.m
+        self.task = task and robot.ee_frame_id is not None
+        self.ee = robot.ee_frame_id
+        self.task_rows = robot.task_rows
+        self._A = np.zeros((self.m, self.nv))
+        self._Adot = np.zeros((self.m, self.nv))
+        self._P = np.zeros((self.nv, self.na))
+        self._P[self.ia, np.arange(self.na)] = 1.0
+
+    def _constraints(self, v):
+        """A and Ȧ at the kinematics already in data (one fetch per frame)."""
+        model, data = self.model, self.data
+        A, Adot = self._A, self._Adot
+        row = 0
+        for f1, f2, trans, rot_full, rot in self.closures:
+            J1 = pin.getFrameJacobian(model, data, f1, _LWA)
+            J2 = pin.getFrameJacobian(model, data, f2, _LWA)
+            dJ1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
+            dJ2 = pin.getFrameJacobianTimeVariation(model, data, f2, _LWA)
+            n = trans.size
+            if n:
+                A[row:row + n] = J1[trans] - J2[trans]
+                Adot[row:row + n] = dJ1[trans] - dJ2[trans]
+                row += n
+            k = rot.size
+            if k:
+                R2t = data.oMf[f2].rotation.T
+                dJw = J1[3:] - J2[3:]
+                omega2 = J2[3:] @ v
+                A[row:row + k] = (R2t @ dJw)[rot]
+                Adot[row:row + k] = (R2t @ ((dJ1[3:] - dJ2[3:]) - pin.skew(omega2) @ dJw))[rot]
+                row += k
+        return A, Adot
+
+    def evaluate(self, q, v, check: bool = False):
+        """``P``, ``Ṗ`` and, with ``task``, ``J_T`` and ``J̇_T`` at the measured (q, v).
+
+        Args:
+            q: Configuration (nq,).
+            v: Full velocity (nv,) along which the time variations are taken.
+            check: Compute σ_min(A_p) and raise SingularityError below tolerance.
+
+        Returns:
+            ``(P, Pdot, J_T, J_T_dot)``; the last two are None without ``task``.
+            Arrays are fresh (safe to keep).
+        """
+        model, data = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        P = self._P.copy()
+        Pdot = np.zeros((self.nv, self.na))
+        if self.m:
+            A, Adot = self._constraints(v)
+            Ap = A[:, self.ip]
+            if check:
+                sigma = np.linalg.svd(Ap, compute_uv=False)
+                sigma_min = float(sigma[-1]) if sigma.size == self.ip.size else 0.0
+                if sigma_min < self.tolerance:
+                    raise SingularityError("parallel", sigma_min, np.array(q, dtype=float), self.tolerance)
+            if self.square:
+                Ap_inv = np.linalg.inv(Ap)
+            else:
+                Ap_inv = np.linalg.pinv(Ap)
+            P[self.ip] = -Ap_inv @ A[:, self.ia]
+            Pdot[self.ip] = -Ap_inv @ (Adot @ P)
+        if not self.task:
+            return P, Pdot, None, None
+        Jx = pin.getFrameJacobian(model, data, self.ee, _LWA)[self.task_rows]
+        dJx = pin.getFrameJacobianTimeVariation(model, data, self.ee, _LWA)[self.task_rows]
+        return P, Pdot, Jx @ P, dJx @ P + Jx @ Pdot
