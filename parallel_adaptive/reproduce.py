@@ -49,11 +49,12 @@ class Run:
     wall_time: float
 
 
-def make_controller(kind: str, truth, scenario):
+def make_controller(kind: str, truth, scenario, options: dict | None = None):
     """A controller of the given kind that knows only the scenario's nominal model.
 
     Gains are the controller's defaults unless the scenario gives some (``gains``
-    in the sidecar, by controller name).
+    in the sidecar, by controller name); ``options`` (keyword arguments of the
+    controller's class, e.g. ``{"projection": 0.5, "k1": 2.0}``) override both.
 
     Returns:
         ``(controller, parametrization)``; the parametrization is None for the
@@ -66,6 +67,7 @@ def make_controller(kind: str, truth, scenario):
         raise NameNotFoundError("controller", kind, list(CONTROLLERS), "parallel_adaptive")
     nominal = scenario.nominal_robot(truth)
     gains = dict((getattr(scenario, "gains", None) or {}).get(kind, {}))
+    gains.update(options or {})
     if kind == "computed-torque":
         return ComputedTorque(nominal, **gains), None
     if kind == "pd-gravity":
