@@ -46,6 +46,61 @@ def _info(args) -> int:
     return 0
 
 
+def _plain_motion(path: str):
+    """The arrays t, q (and x_desired) of an npz file, or None when it has no t and q."""
+    from types import SimpleNamespace
+
+    try:
+        with np.load(path, allow_pickle=False) as arrays:
+            fields = {name: arrays[name] for name in ("t", "q", "x_desired") if name in arrays.files}
+    except (OSError, ValueError) as error:
+        raise InvalidInputError(f"cannot read {path}: {error}") from error
+    return SimpleNamespace(**fields) if "t" in fields and "q" in fields else None
+
+
+def _load_motion(path: str, robot):
+    """A motion to replay: a result read by ``pa.load_result``, or any npz with arrays t and q."""
+    import parallel_adaptive
+
+    loader = getattr(parallel_adaptive, "load_result", None)
+    if loader is None:
+        motion = _plain_motion(path)
+        if motion is None:
+            raise InvalidInputError(f"{path} has no arrays t and q; a motion needs t (T,) and q (T, nq)")
+        return motion
+    try:
+        motion = loader(path)
+    except ParallelAdaptiveError:
+        motion = _plain_motion(path)
+        if motion is None:
+            raise
+        return motion
+    recorded = getattr(motion, "meta", {}).get("robot")
+    if recorded is not None and recorded != robot.name:
+        raise InvalidInputError(f"{path} was recorded with robot '{recorded}', not '{robot.name}'")
+    return motion
+
+
+def _view(args) -> int:
+    from .robot import load_robot
+    from .visualization import Viewer
+
+    robot = load_robot(args.robot, parameters=args.parameters)
+    motion = _load_motion(args.result, robot) if args.result else None
+    with Viewer(robot, host=args.host, port=args.port, open=args.open) as viewer:
+        if viewer.busy_ports:
+            busy = ", ".join(str(port) for port in viewer.busy_ports)
+            print(f"port(s) {busy} in use; serving on port {viewer.port}")
+        if motion is not None:
+            viewer.play(motion, speed=args.speed)
+        print(f"viewer       {viewer.url()}  (Ctrl-C to stop)", flush=True)
+        try:
+            viewer.wait()
+        except KeyboardInterrupt:
+            return 0
+    return 0
+
+
 def _simulate(args) -> int:
     from .reproduce import run
     from .robot import load_robot
@@ -116,6 +171,17 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--parameters", default="actual", help="parameter set (default: actual)")
     info.set_defaults(run=_info)
     _add_run_commands(commands)
+    view = commands.add_parser("view", help="show a robot (and replay a result) in the browser with meshcat")
+    view.add_argument("robot", help="robot name in robots/ or path to a sidecar")
+    view.add_argument("result", nargs="?", help="result file (.npz with t and q) to replay")
+    view.add_argument("--parameters", default="actual", help="parameter set (default: actual)")
+    view.add_argument("--host", default="127.0.0.1",
+                      help="address to serve on (default: 127.0.0.1, this machine only; another address exposes "
+                           "the viewer, unauthenticated, to the network)")
+    view.add_argument("--port", type=int, default=None, help="web port (default: the first free one from 7000)")
+    view.add_argument("--speed", type=float, default=1.0, help="replay speed (default: 1)")
+    view.add_argument("--open", action="store_true", help="open the page in the web browser")
+    view.set_defaults(run=_view)
     return parser
 
 

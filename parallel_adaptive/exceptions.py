@@ -111,3 +111,17 @@ class SingularityError(ParallelAdaptiveError):
 
 class ParametrizationError(ParallelAdaptiveError):
     """A parameter does not enter a model in the structure assumed for it."""
+
+
+class ViewerError(ParallelAdaptiveError):
+    """The viewer's web server could not start, or stopped answering.
+
+    Attributes:
+        host: Address the web server binds (or was to bind).
+        port: Port asked for; None when the first free one was to be picked.
+    """
+
+    def __init__(self, message: str, host: str | None = None, port: int | None = None):
+        self.host = host
+        self.port = port
+        super().__init__(message)
