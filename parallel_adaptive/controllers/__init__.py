@@ -1,7 +1,7 @@
 """Controllers: the paper's adaptive backstepping, its contrast, and baselines."""
 
 from .adaptive import AdaptiveBackstepping, AdaptiveJacobian
-from .base import ControlOutput, Controller, Projection
+from .base import Controller, ControlOutput, Projection
 from .model_based import ComputedTorque, PDGravity
 
 __all__ = [

@@ -20,7 +20,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..exceptions import InvalidInputError
-from .base import ControlOutput, Controller, Projection, check_gain, check_gain_matrix, solve_task_jacobian
+from .base import (
+    Controller,
+    ControlOutput,
+    Projection,
+    check_gain,
+    check_gain_matrix,
+    check_reference,
+    solve_task_jacobian,
+)
 
 
 class _AdaptiveTaskController(Controller):
@@ -82,8 +90,7 @@ class _AdaptiveTaskController(Controller):
             raise InvalidInputError(
                 f"the controller was built for '{self.robot.name}' and cannot drive '{robot.name}'"
             )
-        if reference is None:
-            raise InvalidInputError(f"{self.name} needs a reference (SetPoint, Circle, ...)")
+        check_reference(robot, reference, measurement.q, self.name)
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
 
     def advance(self, output: ControlOutput, period: float) -> None:
@@ -100,11 +107,14 @@ class _AdaptiveTaskController(Controller):
         v_active = evaluation.v_active
         e = measurement.x - sample.position
         e_dot = measurement.x_dot - sample.velocity
-        J_hat = basis[0] + np.tensordot(theta7, basis[1:], axes=1)
-        Y7 = np.einsum("imn,n->mi", basis[1:], v_active)
+        J_hat = basis[0] + (theta7 @ basis[1:].reshape(theta7.size, -1)).reshape(basis.shape[1:])
+        Y7 = (basis[1:] @ v_active).T  # (task_dim, k): column i is J_i v_a
         qr_dot = solve_task_jacobian(J_hat, sample.velocity - alpha * e, self.jacobian_tolerance, measurement.q)
         theta7_rate = theta7_rate_of(Y7, e, e_dot)
-        J_hat_dot = rates[0] + np.tensordot(theta7, rates[1:], axes=1) + np.tensordot(theta7_rate, basis[1:], axes=1)
+        k = theta7.size
+        J_hat_dot = rates[0] + ((theta7 @ rates[1:].reshape(k, -1)) + (theta7_rate @ basis[1:].reshape(k, -1))).reshape(
+            basis.shape[1:]
+        )
         qr_ddot = solve_task_jacobian(
             J_hat, sample.acceleration - alpha * e_dot - J_hat_dot @ qr_dot, self.jacobian_tolerance, measurement.q
         )

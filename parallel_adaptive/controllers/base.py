@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError
+from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
+from ..references import SetPoint
 
 
 @dataclass
@@ -66,6 +67,35 @@ class Controller:
 
     def __call__(self, t, q, v):  # pragma: no cover - convenience
         raise ParallelAdaptiveError(f"{self.name} is a stateful controller; pass it to simulate()")
+
+
+def check_reference(robot, reference, q, controller: str = "task-space control") -> None:
+    """A task reference a controller can follow on ``robot``, starting from ``q``.
+
+    Its dimension must be the task's, and a :class:`SetPoint` must be reachable:
+    inverse kinematics from ``q`` (so in the starting assembly mode) must converge.
+
+    Raises:
+        InvalidInputError: No reference, or one of the wrong dimension.
+        UnreachableTargetError: The set point lies outside the workspace.
+    """
+    if reference is None:
+        raise InvalidInputError(f"{controller} needs a reference (SetPoint, Circle, ...)")
+    dim = getattr(reference, "dim", robot.task_dim)
+    if dim != robot.task_dim:
+        raise InvalidInputError(
+            f"the reference has {dim} coordinates, the task of '{robot.name}' has {robot.task_dim} "
+            f"({', '.join(robot.task_coordinates)})"
+        )
+    if isinstance(reference, SetPoint):
+        try:
+            robot.inverse_kinematics(reference.target, q)
+        except UnreachableTargetError as error:
+            raise UnreachableTargetError(
+                f"set point {np.round(reference.target, 6).tolist()} is outside the workspace of '{robot.name}' "
+                f"(no assembled configuration reaches it from the start); choose a target inside it. {error}",
+                error.residual, error.iterations,
+            ) from error
 
 
 def check_gain(value, name: str) -> float:

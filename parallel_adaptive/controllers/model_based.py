@@ -8,7 +8,7 @@ import pinocchio as pin
 from .. import dynamics as dyn
 from .. import kinematics as kin
 from ..exceptions import InvalidInputError
-from .base import ControlOutput, Controller, check_gain, solve_task_jacobian
+from .base import Controller, ControlOutput, check_gain, check_reference, solve_task_jacobian
 
 
 class _ModelController(Controller):
@@ -26,8 +26,7 @@ class _ModelController(Controller):
         super().reset(robot, measurement, reference)
         if robot.description.path != self.robot.description.path or robot.nv != self.robot.nv:
             raise InvalidInputError(f"the controller was built for '{self.robot.name}', not '{robot.name}'")
-        if reference is None:
-            raise InvalidInputError(f"{self.name} needs a reference (SetPoint, Circle, ...)")
+        check_reference(robot, reference, measurement.q, self.name)
 
     def _model(self, measurement):
         """Reduced dynamics, J_T and J̇_T v_a of the controller's model at the measured state."""

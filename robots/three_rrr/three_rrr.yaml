@@ -88,3 +88,15 @@ initial_guess:
   leg3_active: 56.25 deg
   leg3_elbow: -112.5 deg
   platform_mount: 56.25 deg
+# Default scenario: a set point 2 and 3 cm from the default platform centre and
+# 3 degrees of yaw (0.05 rad) away, reached from the default configuration at rest.
+# The controllers adapt the three proximal lengths; their model is the nominal set
+# with every mass 10 % heavier. The paper's gains (beta1 = beta2 = k1 = k2 = 1)
+# suit this robot: backstepping stays below 1 mm (and 1 mrad) from t = 3.5 s on.
+scenarios:
+  default: setpoint
+  adaptation: {uncertain: [l1_1, l1_2, l1_3], inertia: rods, nominal: nominal, mass_error: 0.1}
+  setpoint:
+    reference: {type: setpoint, x: [0.02, 0.03, 0.05]}
+    start: {leg1_active: 56.25 deg, leg2_active: 56.25 deg, leg3_active: 56.25 deg}
+    duration: 12.0

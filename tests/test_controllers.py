@@ -1,0 +1,318 @@
+"""Closed-loop behaviour of the controllers, against physical laws and oracles.
+
+* Five-bar set point (scenario ``setpoint``: true plant ``actual``, estimates from
+  ``nominal``, rods, uncertain l11 and l21, the paper's gains β1 = β2 = k1 = k2 = 1):
+  the error falls below 1 mm, and the Lyapunov function of the paper
+  ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²`` (θ̃ = truth − estimate, the truth
+  from the parametrization applied to the true robot) never increases and
+  loses exactly ``∫ (k1|e|² + k2|ρ|²) dt``. One 10 s run serves these tests.
+* The contrast controller (adaptive Jacobian) converges as well.
+* The exact ``q̈_d`` matches a central difference of ``q̇_d`` along a run sampled at
+  10 kHz, so that the zero-order hold hardly matters.
+* Computed torque with the exact model tracks the five-bar circle; its residual
+  error is the zero-order hold's: first order in the control period, and the
+  Richardson extrapolation to continuous control is below 1e-6 m.
+* The default scenario of every robot that has one converges.
+* Bad inputs give clear errors; a reference that leaves the workspace stops the
+  run cleanly; parameter projection keeps the estimates in their box.
+
+Runs use the default plant step dt = 1 ms with control at 1 kHz unless stated.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+import pytest
+from conftest import ROBOT_NAMES, shipped_robot
+
+from parallel_adaptive import (
+    AdaptiveBackstepping,
+    AdaptiveJacobian,
+    Circle,
+    ComputedTorque,
+    InvalidInputError,
+    LinearParametrization,
+    SetPoint,
+    UnreachableTargetError,
+    simulate,
+)
+from parallel_adaptive.dynamics import reduced_dynamics
+from parallel_adaptive.scenarios import load_scenario, scenario_names
+
+CONVERGED = 1e-3  # |e| that counts as converged [m] (m and rad mixed for the 3-RRR)
+FIVE_BAR_DURATION = 10.0  # [s]; |e| < 1 mm from t ≈ 3.6 s on
+#: Default-scenario runs: every robot reaches 1 mm at t ≈ 3.5-3.7 s with the paper's
+#: gains; the five-bar reuses its 10 s run.
+SCENARIO_DURATION = {"five_bar": FIVE_BAR_DURATION}
+DEFAULT_SCENARIO_DURATION = 5.0  # [s]
+SCENARIO_ROBOTS = [name for name in ROBOT_NAMES if scenario_names(shipped_robot(name))]
+
+
+@cache
+def parametrization(name: str, scenario: str | None = None) -> LinearParametrization:
+    """The parametrization a scenario prescribes, built on its nominal robot."""
+    actual = shipped_robot(name)
+    chosen = load_scenario(actual, scenario)
+    adaptation = chosen.adaptation
+    return LinearParametrization(chosen.nominal_robot(actual), uncertain=list(adaptation.uncertain),
+                                 inertia=adaptation.inertia)
+
+
+@cache
+def backstepping_run(name: str, duration: float, scenario: str | None = None):
+    """Backstepping with the paper's gains on a scenario of a robot; the true plant is ``actual``."""
+    actual = shipped_robot(name)
+    chosen = load_scenario(actual, scenario)
+    controller = AdaptiveBackstepping(parametrization(name, scenario), k1=1.0, k2=1.0, beta1=1.0, beta2=1.0)
+    result = simulate(actual, controller, chosen.reference, duration, q0=chosen.initial_configuration(actual),
+                      progress=False)
+    return controller, result
+
+
+def error_norm(result) -> np.ndarray:
+    return np.linalg.norm(result.error, axis=1)
+
+
+def settling_time(result, threshold: float = CONVERGED) -> float:
+    """First time from which |e| stays below threshold (inf if it never does)."""
+    above = np.flatnonzero(error_norm(result) >= threshold)
+    if above.size == 0:
+        return 0.0
+    return float(result.t[above[-1] + 1]) if above[-1] + 1 < len(result) else np.inf
+
+
+# -- five-bar set point: convergence and the Lyapunov function ----------------------
+@pytest.fixture(scope="module")
+def five_bar_run():
+    return backstepping_run("five_bar", FIVE_BAR_DURATION, "setpoint")
+
+
+@pytest.fixture(scope="module")
+def lyapunov(five_bar_run):
+    """V(t) at every recorded sample, and the dissipation k1|e|² + k2|ρ|² there."""
+    controller, result = five_bar_run
+    actual = shipped_robot("five_bar")
+    par = controller.parametrization
+    theta1 = par.dynamic_parameters(actual)
+    theta7 = par.kinematic_parameters(actual)
+    data = actual.model.createData()
+    e, rho = result.signals["e"], result.signals["rho"]
+    V = np.empty(len(result))
+    for i, q in enumerate(result.q):
+        M1 = reduced_dynamics(actual, data, q, result.v[i, actual.idx_v_active]).M1
+        error1 = theta1 - result.estimates[i, : par.n_dynamic]
+        error7 = theta7 - result.estimates[i, par.n_dynamic:]
+        V[i] = 0.5 * (e[i] @ e[i] + rho[i] @ M1 @ rho[i] + controller.beta1 * error1 @ error1
+                      + controller.beta2 * error7 @ error7)
+    dissipation = controller.k1 * np.sum(e * e, axis=1) + controller.k2 * np.sum(rho * rho, axis=1)
+    return V, dissipation
+
+
+def test_five_bar_set_point_reaches_one_millimetre(five_bar_run):
+    _, result = five_bar_run
+    assert result.completed, result.message
+    assert error_norm(result)[0] > 0.03
+    assert settling_time(result) < FIVE_BAR_DURATION
+    assert error_norm(result)[-1] < CONVERGED
+
+
+def test_five_bar_recorded_error_is_the_task_error(five_bar_run):
+    _, result = five_bar_run
+    np.testing.assert_allclose(result.signals["e"], result.error, atol=1e-15)
+
+
+def test_lyapunov_function_never_increases(lyapunov):
+    """V̇ = −k1|e|² − k2|ρ|² ≤ 0. The law is sampled at 1 kHz with a zero-order hold,
+    which changes each decrement by a few percent of itself (not its sign); V is
+    evaluated on states whose loops close to 1e-12, which perturbs it by ~1e-13 of
+    V0. So a step may not raise V by more than 1e-9 V0."""
+    V, _ = lyapunov
+    assert np.max(np.diff(V)) <= 1e-9 * V[0]
+    assert V[-1] < 0.5 * V[0]
+
+
+def test_lyapunov_function_loses_the_dissipated_energy(lyapunov, five_bar_run):
+    """V(0) − V(T) = ∫ (k1|e|² + k2|ρ|²) dt (trapezoid rule). Measured: 0.6 %
+    apart, the zero-order hold's share; 2 % allowed."""
+    V, dissipation = lyapunov
+    _, result = five_bar_run
+    dissipated = np.sum(0.5 * (dissipation[1:] + dissipation[:-1]) * np.diff(result.t))
+    assert V[0] - V[-1] == pytest.approx(dissipated, rel=0.02)
+
+
+def test_adaptive_jacobian_contrast_converges():
+    """Cheah-Liu-Slotine with K_v = 0.5 and the other gains at 1 (the defaults) on the
+    same set point: |e| < 1 mm from t ≈ 3.6 s on, like backstepping."""
+    actual = shipped_robot("five_bar")
+    scenario = load_scenario(actual, "setpoint")
+    controller = AdaptiveJacobian(parametrization("five_bar", "setpoint"))
+    result = simulate(actual, controller, scenario.reference, FIVE_BAR_DURATION,
+                      q0=scenario.initial_configuration(actual), progress=False)
+    assert result.completed, result.message
+    assert settling_time(result) < FIVE_BAR_DURATION
+    assert error_norm(result)[-1] < CONVERGED
+
+
+# -- the exact reference acceleration ---------------------------------------------------
+@pytest.mark.parametrize("scenario", ["setpoint", "circle"])
+def test_reference_acceleration_is_the_derivative_of_the_reference_velocity(scenario):
+    """q̈_d against a central difference of the recorded q̇_d, control and plant at
+    10 kHz. Between samples the estimates move linearly (zero-order hold of their
+    rates) and q̇_d depends on (q, θ̂7, t) only, so the difference is exact up to
+    its O(h²) truncation and the O(h) kinks of θ̂7's path at the samples. Measured:
+    7e-5 (set point) and 5e-6 (circle) of max |q̈_d|; 1e-3 allowed. Dropping the
+    dθ̂7/dt term of q̈_d gives 2.6e-2 on the set point."""
+    actual = shipped_robot("five_bar")
+    chosen = load_scenario(actual, scenario)
+    h = 1e-4
+    controller = AdaptiveBackstepping(parametrization("five_bar", "setpoint"))
+    result = simulate(actual, controller, chosen.reference, 0.2, dt=h, control_period=h,
+                      q0=chosen.initial_configuration(actual), progress=False)
+    assert result.completed, result.message
+    qd_dot, qd_ddot = result.signals["qd_dot"], result.signals["qd_ddot"]
+    difference = (qd_dot[2:] - qd_dot[:-2]) / (2.0 * h)
+    assert np.max(np.abs(difference - qd_ddot[1:-1])) <= 1e-3 * np.max(np.abs(qd_ddot))
+
+
+# -- computed torque with the exact model -------------------------------------------------
+def test_computed_torque_tracks_the_circle_up_to_the_hold():
+    """Exact model, kp = 100, kd = 20, starting on the circle with its velocity (no
+    transient). In continuous time e'' + kd e' + kp e = 0 and e stays 0; what
+    remains is the zero-order hold's error, first order in the control period h
+    (2.5e-5 m at 1 kHz on this circle). Halving h must halve it, and the Richardson
+    extrapolation 2 e(h/2) − e(h) to continuous control (measured 4e-8 m) must be
+    below 1e-6 m."""
+    actual = shipped_robot("five_bar")
+    circle = load_scenario(actual, "circle")
+    q0 = circle.initial_configuration(actual)
+    v0 = np.linalg.solve(actual.task_jacobian(q0), circle.reference.evaluate(0.0).velocity)
+    errors = {}
+    for h in (1e-3, 5e-4):
+        result = simulate(actual, ComputedTorque(actual, kp=100.0, kd=20.0), circle.reference, 1.0, dt=h,
+                          control_period=h, q0=q0, v_active0=v0, record_every=round(1e-3 / h), progress=False)
+        assert result.completed, result.message
+        errors[h] = result.error
+    coarse, fine = np.linalg.norm(errors[1e-3], axis=1), np.linalg.norm(errors[5e-4], axis=1)
+    assert coarse.max() < 3e-5
+    ratio = fine[100:] / coarse[100:]  # from t = 0.1 s, once the error has built up
+    assert 0.45 < ratio.min() and ratio.max() < 0.55
+    assert np.linalg.norm(2.0 * errors[5e-4] - errors[1e-3], axis=1).max() < 1e-6
+
+
+# -- every robot's default scenario -------------------------------------------------------
+@pytest.mark.parametrize("name", SCENARIO_ROBOTS)
+def test_default_scenario_converges(name):
+    """Backstepping with the paper's gains (β1 = β2 = k1 = k2 = 1) reaches the default
+    set point of each robot; measured settling to 1 mm at 3.5-3.7 s everywhere."""
+    duration = SCENARIO_DURATION.get(name, DEFAULT_SCENARIO_DURATION)
+    scenario = load_scenario(shipped_robot(name)).name
+    _, result = backstepping_run(name, duration, scenario)
+    assert result.completed, result.message
+    assert error_norm(result)[0] > 10 * CONVERGED
+    assert settling_time(result) < duration
+    assert np.all(np.isfinite(result.estimates))
+
+
+# -- bad inputs ---------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "gains, message",
+    [
+        ({"k1": 0}, "gain k1 must be a positive number, got 0"),
+        ({"beta1": -1}, "gain beta1 must be a positive number, got -1"),
+        ({"k2": float("nan")}, "gain k2 must be a positive number, got nan"),
+        ({"beta2": True}, "gain beta2 must be a positive number, got True"),
+    ],
+)
+def test_non_positive_gains_are_refused(gains, message):
+    with pytest.raises(InvalidInputError, match=f"^{message}$"):
+        AdaptiveBackstepping(parametrization("five_bar", "setpoint"), **gains)
+
+
+def test_non_positive_contrast_gains_are_refused():
+    with pytest.raises(InvalidInputError, match="^gain alpha must be a positive number, got 0$"):
+        AdaptiveJacobian(parametrization("five_bar", "setpoint"), alpha=0)
+    with pytest.raises(InvalidInputError, match=r"^gain kv must be positive semi-definite, its eigenvalues are "):
+        AdaptiveJacobian(parametrization("five_bar", "setpoint"), kv=-1.0)
+
+
+def _controllers(actual):
+    return [AdaptiveBackstepping(parametrization("five_bar", "setpoint")), ComputedTorque(actual)]
+
+
+@pytest.mark.parametrize("which", [0, 1], ids=["backstepping", "computed-torque"])
+def test_unreachable_set_point_is_refused_at_the_start(which):
+    actual = shipped_robot("five_bar")
+    controller = _controllers(actual)[which]
+    with pytest.raises(UnreachableTargetError, match=(
+        r"^set point \[0\.1, 0\.5\] is outside the workspace of 'five_bar' \(no assembled configuration reaches "
+        r"it from the start\); choose a target inside it\. inverse kinematics of 'five_bar': "
+    )):
+        simulate(actual, controller, SetPoint([0.1, 0.5]), 1.0, progress=False)
+
+
+def test_reference_of_the_wrong_dimension_is_refused():
+    actual = shipped_robot("five_bar")
+    with pytest.raises(InvalidInputError, match=r"^the reference has 3 coordinates, the task of 'five_bar' has 2 "
+                                                r"\(x, y\)$"):
+        simulate(actual, AdaptiveBackstepping(parametrization("five_bar", "setpoint")), SetPoint([0.1, 0.2, 0.0]),
+                 1.0, progress=False)
+
+
+def test_missing_reference_is_refused():
+    actual = shipped_robot("five_bar")
+    with pytest.raises(InvalidInputError, match=r"^backstepping needs a reference \(SetPoint, Circle, \.\.\.\)$"):
+        simulate(actual, AdaptiveBackstepping(parametrization("five_bar", "setpoint")), None, 1.0, progress=False)
+
+
+def test_reference_that_leaves_the_workspace_stops_the_run_cleanly():
+    """The circle of radius 0.15 m about (0.1, 0.25) starts inside the true five-bar's
+    workspace and leaves it at t ≈ 0.165 s, when |x_d| exceeds l11 + l12 = 0.37 m
+    (the left arm stretched out). The run stops there with a status and a message,
+    keeping every sample up to then."""
+    actual = shipped_robot("five_bar")
+    circle = Circle([0.1, 0.25], 0.15, omega=1.0)
+    t = np.linspace(0.0, 1.0, 100_001)
+    desired = np.array([circle.evaluate(s).position for s in t[::100]])
+    reach = actual.parameters["l11"] + actual.parameters["l12"]
+    exit_time = t[::100][np.argmax(np.linalg.norm(desired, axis=1) > reach)]
+    assert 0.1 < exit_time < 0.2
+    q0 = actual.inverse_kinematics(circle.evaluate(0.0).position)
+    result = simulate(actual, AdaptiveBackstepping(parametrization("five_bar", "setpoint")), circle, 1.0, q0=q0,
+                      progress=False)
+    assert result.status in ("singularity", "assembly_failed")
+    assert result.message.startswith("t = ")
+    assert exit_time - 0.02 < result.t[-1] < exit_time + 0.1
+    assert len(result) == round(result.t[-1] / 1e-3) + 1
+    assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))
+
+
+@pytest.mark.parametrize("which", [0, 1], ids=["backstepping", "computed-torque"])
+def test_controller_for_another_robot_is_refused(which):
+    three_rrr = shipped_robot("three_rrr")
+    controller = _controllers(shipped_robot("five_bar"))[which]
+    with pytest.raises(InvalidInputError, match=r"^the controller was built for 'five_bar'.* 'three_rrr'$"):
+        simulate(three_rrr, controller, SetPoint([0.0, 0.0, 0.0]), 0.01, progress=False)
+
+
+# -- parameter projection -----------------------------------------------------------------
+def test_projection_keeps_the_estimates_in_their_box():
+    """projection = 0.3: every estimate within nominal ± 30 % |nominal|. The box binds:
+    the parameter m[AB] l11 − m[CD] l11 is 0 nominally (equal masses), so its box is
+    the floor width 0.3e-3 max|θ̂|, and the unconstrained law drives it to −1.1e-3
+    within a second. Projecting on a box that holds the truth keeps convergence."""
+    actual = shipped_robot("five_bar")
+    scenario = load_scenario(actual, "setpoint")
+    par = parametrization("five_bar", "setpoint")
+    controller = AdaptiveBackstepping(par, projection=0.3)
+    truth = np.concatenate([par.dynamic_parameters(actual), par.kinematic_parameters(actual)])
+    lower, upper = controller.projection.lower, controller.projection.upper
+    assert np.all((lower <= truth) & (truth <= upper))
+    result = simulate(actual, controller, scenario.reference, 4.0, q0=scenario.initial_configuration(actual),
+                      progress=False)
+    assert result.completed, result.message
+    estimates = np.vstack([result.estimates, controller.state])
+    assert np.all((lower <= estimates) & (estimates <= upper))
+    assert np.any((estimates == lower) | (estimates == upper))
+    assert error_norm(result)[-1] < CONVERGED
