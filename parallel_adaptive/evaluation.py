@@ -56,6 +56,9 @@ class ClosedLoopEvaluator:
         self._Adot = np.zeros((self.m, self.nv))
         self._P = np.zeros((self.nv, self.na))
         self._P[self.ia, np.arange(self.na)] = 1.0
+        #: σ_min(A_p) and the sign of det(A_p) at the last checked evaluation
+        self.sigma_min = float("nan")
+        self.orientation = 0.0
 
     def _constraints(self, v):
         """A and Ȧ at the kinematics already in data (one fetch per frame)."""
@@ -105,8 +108,11 @@ class ClosedLoopEvaluator:
             if check:
                 sigma = np.linalg.svd(Ap, compute_uv=False)
                 sigma_min = float(sigma[-1]) if sigma.size == self.ip.size else 0.0
+                self.sigma_min = sigma_min
                 if sigma_min < self.tolerance:
                     raise SingularityError("parallel", sigma_min, np.array(q, dtype=float), self.tolerance)
+                if self.square:
+                    self.orientation = float(np.sign(np.linalg.det(Ap)))
             if self.square:
                 Ap_inv = np.linalg.inv(Ap)
             else:

@@ -98,15 +98,15 @@ class SingularityError(ParallelAdaptiveError):
         q: The configuration, in Pinocchio order.
     """
 
-    def __init__(self, kind: str, sigma_min: float, q, tolerance: float):
+    def __init__(self, kind: str, sigma_min: float, q, tolerance: float, reason: str | None = None):
         self.kind = kind
         self.sigma_min = float(sigma_min)
         self.q = q
         matrix = "A_p" if kind == "parallel" else "J_T"
-        super().__init__(
-            f"{kind} singularity: sigma_min({matrix}) = {sigma_min:.3e} < {tolerance:.1e} "
-            f"at q = {[round(float(x), 6) for x in q]}"
-        )
+        where = f"at q = {[round(float(x), 6) for x in q]}"
+        if reason is None:
+            reason = f"sigma_min({matrix}) = {sigma_min:.3e} < {tolerance:.1e}"
+        super().__init__(f"{kind} singularity: {reason} {where}")
 
 
 class ParametrizationError(ParallelAdaptiveError):

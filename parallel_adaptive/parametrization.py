@@ -558,8 +558,10 @@ class LinearParametrization:
         if self.robot.ee_frame_id is None:
             basis = rate_basis = None
         else:
-            basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
-            rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
+            shape = (self._affine_pinv.shape[0],) + jacobians[0].shape
+            K = len(jacobians)
+            basis = (self._affine_pinv @ np.reshape(jacobians, (K, -1))).reshape(shape)
+            rate_basis = (self._affine_pinv @ np.reshape(rates, (K, -1))).reshape(shape)
         return ParametrizationEvaluation(q=q, v=v, v_active=va, states=states, jacobian_basis=basis,
                                          jacobian_rate_basis=rate_basis)
 

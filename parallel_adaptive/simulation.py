@@ -43,6 +43,40 @@ class Measurement:
     extras: dict = field(default_factory=dict)
 
 
+class _TreeDynamics:
+    """Pinocchio's constrained forward dynamics of the tree with the closures."""
+
+    def __init__(self, robot):
+        model = robot.model
+        self.model = model
+        self.data = model.createData()
+        self.idx_v_active = robot.idx_v_active
+        self.models = pin.StdVec_RigidConstraintModel()
+        self.datas = pin.StdVec_RigidConstraintData()
+        for closure in robot.closures:
+            f1, f2 = (model.frames[i] for i in closure.frame_ids)
+            kind = pin.ContactType.CONTACT_6D if closure.rotation_rows else pin.ContactType.CONTACT_3D
+            constraint = pin.RigidConstraintModel(kind, model, f1.parentJoint, f1.placement, f2.parentJoint,
+                                                  f2.placement, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            self.models.append(constraint)
+            self.datas.append(constraint.createData())
+        # a planar closure written as a 3D contact has a zero row: the proximal
+        # iterations (mu > 0) handle the rank deficiency and converge to round-off
+        self.settings = pin.ProximalSettings(1e-13, 1e-13, 1e-9, 30)
+        if len(self.models):
+            pin.initConstraintDynamics(model, self.data, self.models, self.datas)
+
+    def torques(self, tau_active) -> np.ndarray:
+        tau = np.zeros(self.model.nv)
+        tau[self.idx_v_active] = tau_active
+        return tau
+
+    def acceleration(self, q, v, tau) -> np.ndarray:
+        if not len(self.models):
+            return pin.aba(self.model, self.data, q, v, tau)
+        return pin.constraintDynamics(self.model, self.data, q, v, tau, self.models, self.datas, self.settings)
+
+
 class ClosedLoopPlant:
     """The true mechanism: closed-loop forward dynamics and an RK4 step.
 
@@ -54,6 +88,7 @@ class ClosedLoopPlant:
         self.robot = robot
         self.data = robot.model.createData()
         self.evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
+        self._tree = _TreeDynamics(robot)
 
     def assemble(self, q_active, q_guess, check_singularity: bool = True) -> np.ndarray:
         """Full configuration for active coordinates, warm-started at q_guess."""
@@ -98,6 +133,39 @@ class ClosedLoopPlant:
         va_new = v_active + dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
         q_new = self._stage(q, P3, delta)
         return q_new, va_new
+
+    def step_projected(self, q, v_active, tau, dt: float, v=None) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step on the tree's (q, v) with the closure forces, then a projection.
+
+        The accelerations are Pinocchio's ``constraintDynamics`` (the tree with the
+        closures as bilateral constraints); after the step the passive coordinates
+        are re-solved by Newton's method (the closure holds to 1e-12) and the
+        velocity is projected, ``v = P v_a``. The same solution as :meth:`step` to
+        the integrator's order, at a fraction of the cost.
+
+        Args:
+            v: The full velocity at q, ``P v_active`` if None.
+        """
+        model = self.robot.model
+        if v is None:
+            v = kin.dependency_matrix(self.robot, self.data, q) @ v_active
+        tau_full = self._tree.torques(tau)
+        acceleration = self._tree.acceleration
+        h = 0.5 * dt
+        a1 = acceleration(q, v, tau_full)
+        q2 = pin.integrate(model, q, h * v)
+        v2 = v + h * a1
+        a2 = acceleration(q2, v2, tau_full)
+        q3 = pin.integrate(model, q, h * v2)
+        v3 = v + h * a2
+        a3 = acceleration(q3, v3, tau_full)
+        q4 = pin.integrate(model, q, dt * v3)
+        v4 = v + dt * a3
+        a4 = acceleration(q4, v4, tau_full)
+        q_new = pin.integrate(model, q, (dt / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
+        v_new = v + (dt / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        q_new = self.assemble(q_new[self.robot.idx_q_active], q_new, check_singularity=False)
+        return q_new, v_new[self.robot.idx_v_active]
 
     def step_solve_ivp(self, q, v_active, tau, dt: float, method: str = "DOP853", rtol=1e-10, atol=1e-12):
         """The same step with scipy's adaptive integrator."""
@@ -201,7 +269,11 @@ def simulate(
         v_active0: Initial active velocity; rest if None.
         q0: Initial full configuration (assembled), instead of ``q_active0``: it
             fixes the assembly mode to start in.
-        integrator: ``"rk4"`` (fixed step) or ``"solve_ivp"`` (DOP853 per step).
+        integrator: ``"rk4"``: fixed-step RK4 on the tree with Pinocchio's constrained
+            dynamics, passive coordinates re-solved after every step (the default);
+            ``"rk4-reduced"``: RK4 on the active coordinates with the reduced
+            dynamics, passive coordinates re-solved at every stage (the
+            straightforward path); ``"solve_ivp"``: scipy's DOP853 over each step.
         control_period: Sampling period of the control law [s] with zero-order hold;
             ``dt`` if None. Must be a multiple of ``dt``.
         record_every: Record one plant step in this many.
@@ -220,8 +292,8 @@ def simulate(
     for name, value in (("duration", duration), ("dt", dt)):
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             raise InvalidInputError(f"{name} must be a positive number, got {value!r}")
-    if integrator not in ("rk4", "solve_ivp"):
-        raise InvalidInputError(f"integrator must be 'rk4' or 'solve_ivp', got {integrator!r}")
+    if integrator not in ("rk4", "rk4-reduced", "solve_ivp"):
+        raise InvalidInputError(f"integrator must be 'rk4', 'rk4-reduced' or 'solve_ivp', got {integrator!r}")
     if not isinstance(record_every, int) or record_every < 1:
         raise InvalidInputError(f"record_every must be a positive integer, got {record_every!r}")
     stateful = hasattr(controller, "compute")
@@ -260,6 +332,7 @@ def simulate(
         controller=controller, dt=dt, control_period=control_period, energy=record_energy,
     )
     measurement = plant.measure(0.0, q, v_active)
+    orientation = plant.evaluator.orientation
     if stateful:
         controller.reset(robot, measurement, reference)
     output = None
@@ -302,6 +375,8 @@ def simulate(
                 status, message = "diverged", f"non-finite torque at t = {t:.4f} s: {tau}"
                 break
             if integrator == "rk4":
+                q, v_active = plant.step_projected(measurement.q, v_active, tau, dt, v=measurement.v)
+            elif integrator == "rk4-reduced":
                 q, v_active = plant.step(measurement.q, v_active, tau, dt)
             else:
                 q, v_active = plant.step_solve_ivp(measurement.q, v_active, tau, dt)
@@ -310,6 +385,14 @@ def simulate(
                 break
             step += 1
             measurement = plant.measure(step * dt, q, v_active)
+            if plant.evaluator.orientation != orientation:
+                # det(A_p) changed sign: the step went through a parallel singularity,
+                # where the closed-loop model (and the real mechanism's control) breaks down
+                raise SingularityError(
+                    "parallel", plant.evaluator.sigma_min, q, robot.singularity_tolerance,
+                    reason=f"det(A_p) changed sign during the step before t = {step * dt:.4f} s, the assembly "
+                    f"mode was lost (sigma_min(A_p) = {plant.evaluator.sigma_min:.3e} after it)",
+                )
             if bar is not None:
                 bar.update(1)
     except SingularityError as error:

@@ -259,7 +259,7 @@ def test_nan_torque_stops_the_run_as_diverged(five_bar):
         (dict(dt=float("nan")), r"dt must be a positive number"),
         (dict(control_period=1.5e-3), r"control_period \(0\.0015\) must be a positive multiple of dt \(0\.001\)"),
         (dict(control_period=0.0), r"control_period .* must be a positive multiple of dt"),
-        (dict(integrator="euler"), r"integrator must be 'rk4' or 'solve_ivp', got 'euler'"),
+        (dict(integrator="euler"), r"integrator must be 'rk4', 'rk4-reduced' or 'solve_ivp', got 'euler'"),
         (dict(v_active0=[0.0, 0.0, 0.0]), r"v_active0 must have shape \(2,\)"),
     ],
 )

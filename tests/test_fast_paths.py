@@ -1,0 +1,91 @@
+"""Each optimised per-step path against the straightforward path it replaces.
+
+The fast paths must give the same numbers: to 1e-12 for single evaluations, and to
+the integrator's accuracy for the two plants over a run.
+"""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import parallel_adaptive as pa
+from parallel_adaptive import dynamics as dyn
+from parallel_adaptive import regressors as rg
+from parallel_adaptive.evaluation import ClosedLoopEvaluator
+from parallel_adaptive.simulation import ClosedLoopPlant
+
+ROBOTS = ["five_bar", "three_rrr", "delta", "double_pendulum"]
+
+
+def _state(robot, seed=0):
+    rng = np.random.default_rng(seed)
+    q0 = robot.default_configuration()
+    q = robot.forward_kinematics(q0[robot.idx_q_active] + rng.uniform(-0.05, 0.05, robot.n_active), q0)
+    v_active = rng.normal(size=robot.n_active)
+    return q, v_active, robot.velocity(q, v_active)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_evaluator_matches_closed_loop_state(name):
+    robot = pa.load_robot(name)
+    q, v_active, v = _state(robot)
+    P, Pdot, J_T, J_T_dot = ClosedLoopEvaluator(robot).evaluate(q, v, check=True)
+    state = dyn.closed_loop_state(robot, robot.model.createData(), q, v_active)
+    assert np.abs(P - state.P).max() <= 1e-12 * max(1.0, np.abs(state.P).max())
+    assert np.abs(Pdot - state.Pdot).max() <= 1e-12 * max(1.0, np.abs(state.Pdot).max())
+    if robot.task_dim:
+        assert np.abs(J_T - robot.task_jacobian(q)).max() <= 1e-12
+        assert np.abs(J_T_dot @ v_active - robot.task_jacobian_time_variation(q, v_active)).max() <= 1e-12
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_two_call_polarization_matches_three_call(name):
+    robot = pa.load_robot(name)
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(1)
+    q = pin.randomConfiguration(model) if name != "double_pendulum" else rng.uniform(-1, 1, model.nq)
+    v, w, a = rng.normal(size=(3, model.nv))
+    fast = rg.slotine_li_regressor(model, data, q, v, w, a)
+    slow = rg.slotine_li_regressor_reference(model, data, q, v, w, a)
+    assert np.abs(fast - slow).max() <= 1e-12 * max(1.0, np.abs(slow).max())
+
+
+@pytest.mark.parametrize("name", ["five_bar", "three_rrr"])
+def test_parametrization_fast_evaluation_matches_reference(name):
+    robot = pa.load_robot(name, "nominal")
+    uncertain = [p for p in robot.parameters if p.startswith(("l11", "l21", "l1_"))]
+    par = pa.LinearParametrization(robot, uncertain)
+    q, v_active, v = _state(pa.load_robot(name))
+    fast, slow = par.evaluate(q, v), par.evaluate_reference(q, v)
+    assert np.abs(fast.jacobian_basis - slow.jacobian_basis).max() <= 1e-12
+    assert np.abs(fast.jacobian_rate_basis - slow.jacobian_rate_basis).max() <= 1e-12
+    w, w_dot = np.random.default_rng(2).normal(size=(2, robot.n_active))
+    Y_fast = par.dynamic_regressor(q, v, w, w_dot, evaluation=fast)
+    Y_slow = par.lifted_dynamic_regressor(q, v, w, w_dot, evaluation=slow)[:, par.base_columns]
+    assert np.abs(Y_fast - Y_slow).max() <= 1e-12 * max(1.0, np.abs(Y_slow).max())
+
+
+@pytest.mark.parametrize("name", ["five_bar", "delta"])
+def test_projected_plant_step_matches_reduced_step(name):
+    robot = pa.load_robot(name)
+    q, v_active, v = _state(robot, seed=3)
+    plant = ClosedLoopPlant(robot)
+    tau = 0.05 * np.random.default_rng(4).normal(size=robot.n_active)
+    q_reduced, v_reduced = plant.step(q, v_active, tau, 1e-3)
+    q_projected, v_projected = plant.step_projected(q, v_active, tau, 1e-3, v=v)
+    # both are fourth-order one-step methods: one step differs by O(dt^5)
+    assert np.abs(pin.difference(robot.model, q_reduced, q_projected)).max() <= 1e-10
+    assert np.abs(v_reduced - v_projected).max() <= 1e-8
+    assert np.abs(robot.constraint_residual(q_projected)).max() <= 1e-12
+
+
+def test_projected_and_reduced_plants_agree_over_a_run():
+    robot = pa.load_robot("five_bar")
+    hanging = robot.forward_kinematics(np.radians([-100, -80]), q_guess=np.radians([-100, 70, -80, -70]))
+    kwargs = dict(duration=1.0, dt=1e-3, q0=hanging, v_active0=[0.5, -0.3], progress=False)
+    projected = pa.simulate(robot, lambda t, q, v: np.zeros(2), integrator="rk4", **kwargs)
+    reduced = pa.simulate(robot, lambda t, q, v: np.zeros(2), integrator="rk4-reduced", **kwargs)
+    assert projected.completed and reduced.completed
+    # two different fourth-order methods: they agree to their own global error (~1e-9 after 1 s)
+    assert np.abs(projected.q - reduced.q).max() <= 1e-8
+    assert np.abs(projected.v - reduced.v).max() <= 1e-7
