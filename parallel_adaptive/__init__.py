@@ -1,6 +1,7 @@
 """parallel_adaptive: closed-chain robots from URDF, their kinematics, dynamics and
 adaptive control, built on Pinocchio."""
 
+from .campaigns import run_campaign
 from .controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
 from .exceptions import (
     ConvergenceError,
@@ -48,5 +49,6 @@ __all__ = [
     "__version__",
     "load_result",
     "load_robot",
+    "run_campaign",
     "simulate",
 ]

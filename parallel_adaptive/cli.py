@@ -163,6 +163,13 @@ def _add_run_commands(commands) -> None:
     reproduce.set_defaults(run=_reproduce)
 
 
+def _add_campaign_command(commands) -> None:
+    """The ``campaign`` command (robustness campaigns, parallel_adaptive.campaigns)."""
+    from .campaigns.command import add_campaign_command
+
+    add_campaign_command(commands)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m parallel_adaptive", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -171,6 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--parameters", default="actual", help="parameter set (default: actual)")
     info.set_defaults(run=_info)
     _add_run_commands(commands)
+    _add_campaign_command(commands)
     view = commands.add_parser("view", help="show a robot (and replay a result) in the browser with meshcat")
     view.add_argument("robot", help="robot name in robots/ or path to a sidecar")
     view.add_argument("result", nargs="?", help="result file (.npz with t and q) to replay")

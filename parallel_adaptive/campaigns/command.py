@@ -1,0 +1,74 @@
+"""The ``campaign`` command: ``python -m parallel_adaptive campaign ROBOT --runs N ...``."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from .spec import SYNTAX
+
+_EXAMPLE = ("example: python -m parallel_adaptive campaign five_bar --runs 20 --controller backstepping "
+            "adaptive-jacobian --perturb lengths=0.05,masses=0.1 --noise q=1e-4,v=1e-3 --duration 5 --out campaign/")
+
+
+def add_campaign_command(commands) -> None:
+    """Add the ``campaign`` sub-command to an argparse sub-parsers object."""
+    from ..reproduce import CONTROLLERS
+
+    parser = commands.add_parser(
+        "campaign", help="robustness campaign: controllers on drawn robots, noise and faults; CSV, report, figures",
+        description="Monte-Carlo over parameter errors, noise and faults. Every run is recorded in OUT/runs.csv "
+                    "as it finishes; the same command on the same OUT resumes an interrupted campaign.",
+        epilog=_EXAMPLE,
+    )
+    parser.add_argument("robot", help="robot name in robots/ or path to a sidecar")
+    parser.add_argument("--runs", type=int, required=True, help="number of draws (each controller runs on each)")
+    parser.add_argument("--controller", nargs="+", default=["backstepping"], metavar="NAME[:OPTION=VALUE,...]",
+                        help=f"one or more controllers, all on the same draws; NAME in {', '.join(CONTROLLERS)}, "
+                             "options are keyword arguments of its class, e.g. backstepping:projection=0.5 "
+                             "(default: backstepping)")
+    parser.add_argument("--scenario", default=None, help="scenario of the sidecar (default: its scenarios.default)")
+    parser.add_argument("--perturb", default=None, metavar="SPEC", help=f"drawn robots: {SYNTAX['perturb']} "
+                        "(default: none, the plant is the nominal set)")
+    parser.add_argument("--noise", default=None, metavar="SPEC", help=f"measurement noise: {SYNTAX['noise']}")
+    parser.add_argument("--fault", default=None, metavar="SPEC", help=f"actuator fault: {SYNTAX['fault']}")
+    parser.add_argument("--torque-limit", default=None, metavar="LIMIT", help=SYNTAX["torque_limit"])
+    parser.add_argument("--duration", type=float, default=None, help="simulated time per run [s] "
+                        "(default: the scenario's)")
+    parser.add_argument("--seed", type=int, default=0, help="campaign seed (default: 0)")
+    parser.add_argument("--around", default=None, metavar="SET", help="parameter set the draws centre on "
+                        "(default: the scenario's nominal set)")
+    parser.add_argument("--tolerance", type=float, default=1e-3, help="success: final |e| below this [m] "
+                        "(default: 1e-3)")
+    parser.add_argument("--executor", default="local", metavar="local|serial|dask://HOST:PORT",
+                        help="where runs execute (default: local, a process pool sized to the cores)")
+    parser.add_argument("--workers", type=int, default=None, help="processes of the local pool (default: cores)")
+    parser.add_argument("--out", required=True, help="output folder: campaign.json, runs.csv, report.md, *.png")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(run=run_command)
+
+
+def run_command(args) -> int:
+    from .run import run_campaign
+
+    try:
+        result = run_campaign(
+            args.robot, args.runs, args.controller, args.scenario, perturb=args.perturb, noise=args.noise,
+            fault=args.fault, torque_limit=args.torque_limit, duration=args.duration, seed=args.seed,
+            around=args.around, tolerance=args.tolerance, out_dir=args.out, executor=args.executor,
+            workers=args.workers, progress=not args.quiet, log=lambda line: print(line, flush=True),
+        )
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are in {args.out}/runs.csv; the same command resumes the campaign",
+              file=sys.stderr)
+        return 130
+    for label in result.spec.labels:
+        rows = result.of(label)
+        completed = [row for row in rows if row["status"] == "completed"]
+        rms = sorted(row["rms_error"] for row in completed)
+        median = f"{1e3 * rms[len(rms) // 2]:.3g} mm" if rms and not math.isnan(rms[len(rms) // 2]) else "–"
+        print(f"{label:<32} success {sum(r['success'] for r in rows)}/{len(rows)}, completed "
+              f"{len(completed)}/{len(rows)}, median rms |e| {median}")
+    print(f"written to   {args.out}/ (runs.csv, report.md, {len(result.figures)} figures); "
+          f"{result.executed} runs executed, {result.skipped} already done")
+    return 0

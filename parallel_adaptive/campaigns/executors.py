@@ -1,0 +1,145 @@
+"""Where campaign runs execute: in this process, a local process pool, any
+``concurrent.futures.Executor``, or a Dask ``distributed`` cluster.
+
+A run is the module-level function :func:`~.runner.run_one` of picklable
+arguments, so the executors need nothing but the package (and the robot files,
+found by name in robots/ or at the same path) on their workers.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .errors import ExecutorError
+
+#: Seconds to wait for a Dask scheduler (and for its first worker) before giving up.
+CONNECT_TIMEOUT = 5.0
+_DASK_SCHEMES = ("dask://", "tcp://")
+
+
+def available_cores() -> int:
+    """Cores this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+@dataclass
+class ExecutorHandle:
+    """An executor and how to let go of it.
+
+    Attributes:
+        executor: Something with ``submit`` returning ``concurrent.futures.Future``;
+            None to run in this process, one run after another.
+        description: For logs and the report (``"local pool of 2 processes"``).
+        close: Called once at the end with ``cancel=True`` after an interruption.
+    """
+
+    executor: cf.Executor | None
+    description: str
+    close: Callable[[bool], None]
+
+
+def _no_close(cancel: bool) -> None:
+    return None
+
+
+def _shutdown(executor: cf.Executor) -> Callable[[bool], None]:
+    def close(cancel: bool) -> None:
+        if cancel:
+            try:
+                executor.shutdown(wait=False, cancel_futures=True)
+            except TypeError:  # executors without cancel_futures
+                executor.shutdown(wait=False)
+        else:
+            executor.shutdown(wait=True)
+
+    return close
+
+
+def _is_dask_client(value) -> bool:
+    return type(value).__name__ == "Client" and type(value).__module__.startswith("distributed")
+
+
+def open_executor(executor=None, workers: int | None = None, n_tasks: int | None = None,
+                  connect_timeout: float = CONNECT_TIMEOUT) -> ExecutorHandle:
+    """Resolve the ``executor`` argument of :func:`~parallel_adaptive.run_campaign`.
+
+    Args:
+        executor: ``None`` or ``"local"`` (a process pool of ``workers`` processes, the
+            cores by default), ``"serial"`` (this process), ``"dask://HOST:PORT"`` (a
+            Dask scheduler), a ``distributed.Client``, or any
+            ``concurrent.futures.Executor`` (used as is, not shut down).
+        workers: Size of the local pool.
+        n_tasks: Runs to execute; the local pool is not made larger than this.
+        connect_timeout: Seconds to reach a Dask scheduler and find a worker [s].
+
+    Raises:
+        ExecutorError: Unknown executor, Dask not installed, or a scheduler that does
+            not answer (or has no worker) within ``connect_timeout``.
+    """
+    if executor is None or executor == "local":
+        size = workers or available_cores()
+        if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+            raise ExecutorError(f"workers must be a positive integer, got {workers!r}")
+        size = min(size, n_tasks) if n_tasks else size
+        pool = cf.ProcessPoolExecutor(max_workers=size, mp_context=multiprocessing.get_context("spawn"))
+        return ExecutorHandle(pool, f"local pool of {size} process{'es' if size > 1 else ''}", _shutdown(pool))
+    if executor == "serial":
+        return ExecutorHandle(None, "this process (serial)", _no_close)
+    if isinstance(executor, str) and executor.startswith(_DASK_SCHEMES):
+        return _dask(executor, connect_timeout)
+    if _is_dask_client(executor):
+        return ExecutorHandle(executor.get_executor(pure=False), f"Dask cluster at {executor.scheduler.address}",
+                              _no_close)
+    if isinstance(executor, cf.Executor):
+        return ExecutorHandle(executor, type(executor).__name__, _no_close)
+    raise ExecutorError(
+        f"unknown executor {executor!r}; use 'local', 'serial', 'dask://HOST:PORT', a distributed.Client "
+        "or a concurrent.futures.Executor"
+    )
+
+
+def _dask(text: str, timeout: float) -> ExecutorHandle:
+    """A client of the Dask scheduler at ``dask://HOST:PORT`` (or ``tcp://HOST:PORT``)."""
+    address = "tcp://" + text.split("://", 1)[1]
+    host, _, port = address[len("tcp://"):].rpartition(":")
+    if not host or not port.isdigit():
+        raise ExecutorError(f"executor {text!r}: expected dask://HOST:PORT, e.g. dask://127.0.0.1:8786", address)
+    try:
+        import distributed
+    except ImportError as error:
+        raise ExecutorError(
+            f"executor {text!r} needs Dask's distributed package; install it with pip install "
+            "'parallel_adaptive[dask]' (or pip install 'dask[distributed]')", address,
+        ) from error
+    try:
+        client = distributed.Client(address, timeout=timeout, set_as_default=False)
+    except Exception as error:  # OSError, TimeoutError, CommClosedError, ...
+        raise ExecutorError(
+            f"no Dask scheduler answered at {address} within {timeout:g} s ({type(error).__name__}); start one "
+            f"with 'dask scheduler --host {host} --port {port}' and workers with 'dask worker {address}', "
+            "or use --executor local", address,
+        ) from error
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except Exception as error:
+        client.close()
+        raise ExecutorError(
+            f"the Dask scheduler at {address} has no worker after {timeout:g} s; start some with "
+            f"'dask worker {address}'", address,
+        ) from error
+    executor = client.get_executor(pure=False)
+    count = len(client.scheduler_info().get("workers", {}))
+
+    def close(cancel: bool) -> None:
+        try:
+            executor.shutdown(wait=not cancel)
+        finally:
+            client.close()
+
+    return ExecutorHandle(executor, f"Dask cluster at {address} ({count} worker{'s' if count != 1 else ''})", close)

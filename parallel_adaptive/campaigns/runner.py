@@ -1,0 +1,191 @@
+"""One campaign run: draw a robot, noise and faults from the run's seed, simulate, summarise.
+
+:func:`run_one` is the task every executor runs. It is a module-level function of a
+:class:`~.spec.CampaignSpec`, a run id and a controller label, so it pickles by
+name; it loads the robot from its name or path in the worker and never raises: a
+run that fails records its status and reason in its row.
+
+Seeds: run ``i`` of a campaign with seed ``s`` has the seed
+``SeedSequence(s, spawn_key=(i,)).generate_state(1, uint64)[0]``, recorded in its
+row. From that seed alone, :func:`draw_run` spawns five independent streams
+(lengths, masses, noise, fault, torque limit), so the draws of one kind do not
+shift when another kind is switched on, and every controller of the campaign sees
+the same robot and the same noise on the same run.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import ConvergenceError, SingularityError, UnreachableTargetError
+
+#: Columns every row has first, in this order.
+RUN_COLUMNS = ("run", "controller", "seed", "status", "success", "reason")
+#: Metrics recorded per run (fields of :class:`~parallel_adaptive.metrics.Metrics`, SI units:
+#: m, s, N m), then the largest estimate norms relative to the initial (nominal) ones.
+METRIC_COLUMNS = (
+    "duration", "final_error", "rms_error", "max_error", "rms_error_final", "max_error_final", "settling_time",
+    "integral_error", "rms_torque_all", "peak_torque_all", "torque_variation_all", "theta1_error_norm",
+    "theta1_relative_error", "theta7_error_norm", "theta7_relative_error", "lyapunov_initial", "lyapunov_final",
+    "theta1_max_ratio", "theta7_max_ratio",
+)
+
+
+def run_seed(campaign_seed: int, run_id: int) -> int:
+    """The seed of one run, derived from the campaign seed and the run id."""
+    sequence = np.random.SeedSequence(campaign_seed, spawn_key=(run_id,))
+    return int(sequence.generate_state(1, np.uint64)[0])
+
+
+@dataclass(frozen=True)
+class Draw:
+    """What one run draws.
+
+    Attributes:
+        lengths: Every length of the true robot [m].
+        masses: Every link mass of the true robot [kg].
+        noise_seed: Seed of the measurement noise (``simulate``'s ``seed``).
+        fault_time, fault_gain: The fault, NaN without one.
+        torque_limit: The saturation [N m], NaN without one.
+    """
+
+    lengths: dict
+    masses: dict
+    noise_seed: int
+    fault_time: float = math.nan
+    fault_gain: float = math.nan
+    torque_limit: float = math.nan
+
+    def columns(self, spec) -> dict:
+        """The drawn values under their CSV column names."""
+        values = {f"length_{k}": v for k, v in self.lengths.items()}
+        values.update({f"mass_{k}": v for k, v in self.masses.items()})
+        if spec.fault is not None:
+            values.update(fault_time=self.fault_time, fault_gain=self.fault_gain)
+        if spec.torque_limit is not None:
+            values["torque_limit"] = self.torque_limit
+        return values
+
+
+def draw_columns(spec, robot) -> list[str]:
+    """Names of the drawn-value columns of a campaign on ``robot``."""
+    columns = [f"length_{k}" for k in robot.parameters] + [f"mass_{k}" for k in robot.masses]
+    if spec.fault is not None:
+        columns += ["fault_time", "fault_gain"]
+    if spec.torque_limit is not None:
+        columns.append("torque_limit")
+    return columns
+
+
+def columns(spec, robot) -> list[str]:
+    """Every CSV column of a campaign, in order."""
+    return [*RUN_COLUMNS, *draw_columns(spec, robot), *METRIC_COLUMNS, "wall_time"]
+
+
+def draw_run(spec, base, seed: int) -> Draw:
+    """The run's robot parameters, noise seed, fault and torque limit, from its seed alone."""
+    lengths_sequence, masses_sequence, noise_sequence, fault_sequence, limit_sequence = (
+        np.random.SeedSequence(seed).spawn(5)
+    )
+    lengths_rng, masses_rng = np.random.default_rng(lengths_sequence), np.random.default_rng(masses_sequence)
+    fault_rng, limit_rng = np.random.default_rng(fault_sequence), np.random.default_rng(limit_sequence)
+    perturb = spec.perturb
+    lengths = {name: float(value * (1.0 + perturb.width(name, "length") * lengths_rng.uniform(-1.0, 1.0)))
+               for name, value in base.parameters.items()}
+    masses = {name: float(value * (1.0 + perturb.width(name, "mass") * masses_rng.uniform(-1.0, 1.0)))
+              for name, value in base.masses.items()}
+    values = {}
+    if spec.fault is not None:
+        values.update(fault_time=spec.fault.time.draw(fault_rng), fault_gain=spec.fault.gain.draw(fault_rng))
+    if spec.torque_limit is not None:
+        values["torque_limit"] = spec.torque_limit.draw(limit_rng)
+    noise_seed = int(noise_sequence.generate_state(1, np.uint64)[0])
+    return Draw(lengths=lengths, masses=masses, noise_seed=noise_seed, **values)
+
+
+def _status_of(error: Exception) -> str:
+    if isinstance(error, SingularityError):
+        return "singularity"
+    if isinstance(error, UnreachableTargetError):
+        return "unreachable"
+    if isinstance(error, ConvergenceError):
+        return "assembly_failed"
+    return "error"
+
+
+def _estimate_ratios(result, n1: int) -> tuple[float, float]:
+    """max_t |θ̂1(t)| / |θ̂1(0)| and the same for θ̂7 (NaN without estimates)."""
+    estimates = result.estimates
+    if estimates is None or len(estimates) == 0:
+        return math.nan, math.nan
+    ratios = []
+    for block in (estimates[:, :n1], estimates[:, n1:]):
+        start = np.linalg.norm(block[0]) if block.size else 0.0
+        ratios.append(float(np.linalg.norm(block, axis=1).max() / start) if start > 0 else math.nan)
+    return ratios[0], ratios[1]
+
+
+def simulate_run(spec, run_id: int, label: str):
+    """Draw and simulate one run.
+
+    Returns:
+        ``(row, result)``: the run's CSV row (plain Python values) and its
+        :class:`~parallel_adaptive.SimulationResult` (None when it failed before
+        simulating). Failures are in the row, never raised.
+    """
+    from ..faults import ActuatorFault
+    from ..metrics import compute_metrics
+    from ..reproduce import make_controller
+    from ..robot import load_robot
+    from ..scenarios import load_scenario
+    from ..simulation import simulate
+
+    start = time.perf_counter()
+    seed = run_seed(spec.seed, run_id)
+    row = {"run": run_id, "controller": label, "seed": seed, "status": "error", "success": False, "reason": ""}
+    row.update({name: math.nan for name in METRIC_COLUMNS})
+    result = None
+    stage = "loading the robot"
+    try:
+        base = load_robot(spec.robot, parameters=spec.around)
+        draw = draw_run(spec, base, seed)
+        row.update(draw.columns(spec))
+        stage = "building the drawn robot"
+        truth = base.with_parameters(lengths=draw.lengths, masses=draw.masses)
+        scenario = load_scenario(truth, spec.scenario)
+        stage = "assembling the start"
+        q0 = scenario.initial_configuration(truth)
+        stage = "building the controller"
+        choice = spec.controller(label)
+        controller, parametrization = make_controller(choice.kind, truth, scenario, dict(choice.options))
+        if spec.fault is not None:
+            gains = {joint: draw.fault_gain for joint in (spec.fault.joints or truth.active_joints)}
+            controller = ActuatorFault(controller, draw.fault_time, gains)
+        stage = "simulation"
+        result = simulate(
+            truth, controller, scenario.reference, spec.duration, spec.dt, q0=q0, progress=False,
+            sensor_noise=dict(spec.noise) or None, seed=draw.noise_seed,
+            torque_limit=None if spec.torque_limit is None else draw.torque_limit,
+        )
+        stage = "metrics"
+        metrics = compute_metrics(result, truth, parametrization, settling_tolerance=spec.tolerance)
+        n1 = parametrization.dynamic_parameters(truth).size if parametrization is not None else 0
+        row.update({name: float(getattr(metrics, name)) for name in METRIC_COLUMNS[:-2]})
+        row["theta1_max_ratio"], row["theta7_max_ratio"] = _estimate_ratios(result, n1)
+        row["status"], row["reason"] = result.status, result.message
+        row["success"] = bool(result.completed and metrics.final_error < spec.tolerance)
+    except Exception as error:  # a failed run is recorded, never raised
+        row["status"] = _status_of(error)
+        row["reason"] = f"{stage}: {type(error).__name__}: {error}"
+    row["reason"] = " ".join(str(row["reason"]).split())[:500]
+    row["wall_time"] = time.perf_counter() - start
+    return row, result
+
+
+def run_one(spec, run_id: int, label: str) -> dict:
+    """The CSV row of one run (the task sent to executors)."""
+    return simulate_run(spec, run_id, label)[0]
