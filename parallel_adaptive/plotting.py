@@ -95,6 +95,19 @@ def _draw_series(axes, results: dict, quantity: str, joint: int = 0, log: bool =
     axes.grid(True, alpha=0.3)
 
 
+def _limit_log_axis(axes, results: dict) -> None:
+    """Keep a log axis of |e| readable: a run that starts on its reference has |e(0)| ≈ 1e-14."""
+    floor = []
+    for result in results.values():
+        values, _ = _series(result, "error")
+        late = values[result.t >= result.t[0] + 0.02 * (result.t[-1] - result.t[0])]
+        late = late[np.isfinite(late) & (late > 0)]
+        if late.size:
+            floor.append(late.min())
+    if floor:
+        axes.set_ylim(bottom=0.5 * min(floor))
+
+
 def _save(figure, path: Path, dpi: int) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=dpi)
@@ -147,6 +160,7 @@ def plot_paper_figures(results: dict, scenario_name: str, out_dir, first: int | 
             linear, logarithmic = figure.subplots(2, 1, sharex=True)
             _draw_series(linear, results, "error")
             _draw_series(logarithmic, results, "error", log=True)
+            _limit_log_axis(logarithmic, results)
             linear.set_xlabel("")
             logarithmic.set_ylabel("|e| [mm], log scale")
             axes = linear
@@ -176,6 +190,8 @@ def plot_result(result, path, name: str | None = None, dpi: int = 100) -> Path:
     else:
         grid[0, 0].set_axis_off()
     _draw_series(grid[0, 1], single, "error", log=result.x_desired is not None)
+    if result.x_desired is not None:
+        _limit_log_axis(grid[0, 1], single)
     _draw_series(grid[0, 2], single, "speed")
     labels = {"q": "active coordinates [rad]", "qdot": "active rates [rad/s]", "torque": "torques τ [N m]"}
     for cell, quantity in zip(grid[1], labels, strict=True):
