@@ -40,7 +40,7 @@ from .exceptions import (
     ParametrizationError,
     SingularityError,
 )
-from .evaluation import ClosedLoopEvaluator
+from .batched import SampleBatch
 from .regressors import closed_loop_slotine_li
 
 @dataclass
@@ -49,7 +49,7 @@ class ParametrizationEvaluation:
 
     Attributes:
         q, v, v_active: The measured state.
-        states: Closed-loop kinematics of each sample model.
+        P, Pdot: Dependency matrix and its rate of each sample model (K, nv, n_active).
         jacobian_basis: ``[J_0, …, J_k]`` (k+1, task_dim, n_active), or None.
         jacobian_rate_basis: Their time derivatives along the motion, same shape.
     """
@@ -57,7 +57,8 @@ class ParametrizationEvaluation:
     q: np.ndarray
     v: np.ndarray
     v_active: np.ndarray
-    states: list
+    P: np.ndarray
+    Pdot: np.ndarray
     jacobian_basis: np.ndarray | None
     jacobian_rate_basis: np.ndarray | None
 
@@ -139,12 +140,11 @@ def _monomial_name(names, exponent) -> str:
 
 
 class _SamplePoint:
-    """A model at fixed sample lengths, with its own Pinocchio data and evaluator."""
+    """A model at fixed sample lengths, with its own Pinocchio data."""
 
     def __init__(self, robot, lengths: dict[str, float]):
         self.robot = robot.variant(lengths)
         self.data = self.robot.model.createData()
-        self.evaluator = ClosedLoopEvaluator(self.robot, self.data)
 
 
 class LinearParametrization:
@@ -269,9 +269,12 @@ class LinearParametrization:
         self._vandermonde_inverse = np.linalg.inv(V)  # coefficients = Vinv @ samples
         self._samples = [_SamplePoint(self.robot, dict(zip(self.uncertain, p, strict=True))) for p in points]
         self._inertia_maps = [self._inertia_map(s.robot) for s in self._samples]
+        self._batch = SampleBatch([s.robot for s in self._samples], [s.data for s in self._samples],
+                                  None, None)
         # affine fit of J_T over the same samples: J_T(ℓ) = J_0 + Σ ℓ_i J_i
         affine = np.hstack([np.ones((len(points), 1)), points])
         self._affine_pinv = np.linalg.pinv(affine)  # (k+1, K)
+        self._batch.affine_pinv = self._affine_pinv
         monomial_names = [_monomial_name(self.uncertain, e) for e in self.exponents]
         self.lifted_names = [
             f"{inertial}*{mono}" if mono else inertial for mono in monomial_names for inertial in self.inertial_names
@@ -431,6 +434,7 @@ class LinearParametrization:
                 k, p = divmod(int(lifted), n_pi)
                 G[:, col] = self._vandermonde_inverse[k, s_index] * Phi[:, p]
             self._base_maps.append(G)
+        self._batch.set_base_maps(self._base_maps)
         self.dynamic_parameter_names = [self._base_name(i) for i in range(rank)]
         return rank, residual
 
@@ -542,39 +546,27 @@ class LinearParametrization:
     def evaluate(self, q, v) -> ParametrizationEvaluation:
         """Everything that depends on the measured state only, computed once.
 
-        One closed-loop evaluation per sample model (:class:`ClosedLoopEvaluator`):
-        its ``P`` and ``Ṗ`` along the measured ``v``, and the task Jacobian and its
-        time variation, fitted into the affine basis ``J_0 + Σ ℓ_i J_i``. The
+        One Pinocchio kinematics pass per sample model, then ``P``, ``Ṗ`` and the
+        affine task-Jacobian basis ``J_0 + Σ ℓ_i J_i`` with its time variation, for
+        all samples at once (:class:`~parallel_adaptive.batched.SampleBatch`). The
         regressors for any (w, ẇ) follow from it without further kinematics.
         """
         q, v = self._check_state(q, v)
-        va = v[self.robot.idx_v_active]
-        states, jacobians, rates = [], [], []
-        for sample in self._samples:
-            P, Pdot, J, Jdot = sample.evaluator.evaluate(q, v)
-            states.append(dyn.ClosedLoopState(q=q, v=v, v_active=va, P=P, Pdot=Pdot, sigma_min=float("nan")))
-            jacobians.append(J)
-            rates.append(Jdot)
-        if self.robot.ee_frame_id is None:
-            basis = rate_basis = None
-        else:
-            shape = (self._affine_pinv.shape[0],) + jacobians[0].shape
-            K = len(jacobians)
-            basis = (self._affine_pinv @ np.reshape(jacobians, (K, -1))).reshape(shape)
-            rate_basis = (self._affine_pinv @ np.reshape(rates, (K, -1))).reshape(shape)
-        return ParametrizationEvaluation(q=q, v=v, v_active=va, states=states, jacobian_basis=basis,
-                                         jacobian_rate_basis=rate_basis)
+        P, Pdot, basis, rate_basis = self._batch.evaluate(q, v)
+        return ParametrizationEvaluation(q=q, v=v, v_active=v[self.robot.idx_v_active], P=P, Pdot=Pdot,
+                                         jacobian_basis=basis, jacobian_rate_basis=rate_basis)
 
     def evaluate_reference(self, q, v) -> ParametrizationEvaluation:
-        """The straightforward path of :meth:`evaluate` (closed_loop_state per sample,
-        separate Jacobian calls), kept to check the fast one."""
+        """The straightforward path of :meth:`evaluate`: ``closed_loop_state`` and
+        separate Jacobian calls for each sample, kept to check the fast one."""
         q, v = self._check_state(q, v)
         va = v[self.robot.idx_v_active]
-        states, jacobians, rates = [], [], []
+        Ps, Pdots, jacobians, rates = [], [], [], []
         frame = self.robot.ee_frame_id
         for sample in self._samples:
             state = dyn.closed_loop_state(sample.robot, sample.data, q, va, v=v, check=False)
-            states.append(state)
+            Ps.append(state.P)
+            Pdots.append(state.Pdot)
             if frame is not None:
                 rows = self.robot.task_rows
                 Jx = pin.getFrameJacobian(sample.robot.model, sample.data, frame, kin.LWA)[rows]
@@ -585,13 +577,16 @@ class LinearParametrization:
         if frame is not None:
             basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
             rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
-        return ParametrizationEvaluation(q=q, v=v, v_active=va, states=states, jacobian_basis=basis,
-                                         jacobian_rate_basis=rate_basis)
+        return ParametrizationEvaluation(q=q, v=v, v_active=va, P=np.array(Ps), Pdot=np.array(Pdots),
+                                         jacobian_basis=basis, jacobian_rate_basis=rate_basis)
 
     def _sample_regressors(self, evaluation, w, w_dot):
+        """``P_sᵀ Y_SL,s`` of each sample (straightforward path)."""
         w = kin.check_vector(w, self.robot.n_active, "w")
         w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
-        for sample, state in zip(self._samples, evaluation.states, strict=True):
+        for s, sample in enumerate(self._samples):
+            state = dyn.ClosedLoopState(q=evaluation.q, v=evaluation.v, v_active=evaluation.v_active,
+                                        P=evaluation.P[s], Pdot=evaluation.Pdot[s], sigma_min=float("nan"))
             yield closed_loop_slotine_li(sample.robot, sample.data, state, w, w_dot)
 
     def lifted_dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
@@ -610,10 +605,9 @@ class LinearParametrization:
         Pass ``evaluation = self.evaluate(q, v)`` to reuse the state's kinematics.
         """
         evaluation = evaluation or self.evaluate(q, v)
-        Y = None
-        for Y_sample, G in zip(self._sample_regressors(evaluation, w, w_dot), self._base_maps, strict=True):
-            Y = Y_sample @ G if Y is None else Y + Y_sample @ G
-        return Y
+        w = kin.check_vector(w, self.robot.n_active, "w")
+        w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
+        return self._batch.regressor(evaluation.q, evaluation.v, evaluation.P, evaluation.Pdot, w, w_dot)
 
     def task_jacobian_basis(self, q, v=None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``."""
