@@ -22,6 +22,7 @@ def _info(args) -> int:
     margins = robot.singularity_margins(q)
     model = robot.model
     print(f"robot        {robot.name}  ({robot.description.path.name}, parameters '{robot.parameter_set}')")
+    print(f"summary      {robot.description.summary or '-'}")
     print(f"DOF          {robot.n_active}  (tree: nq = {model.nq}, nv = {model.nv}, constraints = {robot.n_constraints})")
     print(f"active       {', '.join(robot.active_joints)}")
     print(f"passive      {', '.join(robot.passive_joints) or '-'}")

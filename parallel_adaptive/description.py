@@ -162,6 +162,7 @@ class RobotDescription:
     initial_guess: dict[str, float]
     scenarios: dict[str, Any] = field(default_factory=dict)
     text: str = ""
+    summary: str = ""  # the sidecar's `description`, on one line
 
 
 def parse_angle(value: Any, path: Path, key: str) -> float:
@@ -240,7 +241,7 @@ def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
     if kind == "planar_point":
         plane = item.get("plane", "xy")
         if plane not in ("xy", "yz", "xz", "zx"):
-            raise DescriptionError(path, f"plane must be one of xy, yz, xz, got {plane!r}", f"{key}.plane")
+            raise DescriptionError(path, f"plane must be one of xy, yz, xz, zx, got {plane!r}", f"{key}.plane")
         rows = tuple("t" + c for c in sorted(plane))
     elif kind == "point":
         rows = ("tx", "ty", "tz")
@@ -369,9 +370,27 @@ def load_description(path: str | Path) -> RobotDescription:
             path, f"unknown key(s) {sorted(unknown)}; valid keys: {', '.join(sorted(_TOP_LEVEL_KEYS))}"
         )
     gepetto = "closed_loop" in content or "name_mot" in content
+    if gepetto:
+        mixed = sorted({"actuated", "closures"} & set(content))
+        if mixed:
+            raise DescriptionError(
+                path,
+                f"{' and '.join(mixed)} cannot be given with closed_loop/name_mot (the example-parallel-robots "
+                "convention); use one convention: actuated and closures, or name_mot, closed_loop and type",
+                mixed[0],
+            )
+    elif "type" in content:
+        raise DescriptionError(
+            path,
+            "type belongs to the example-parallel-robots convention (with closed_loop and name_mot); "
+            "give each closure's type inside its item of closures",
+            "type",
+        )
 
     # --- the URDF tree
     urdf = None
+    if "source" in content and "urdf" in content:
+        raise DescriptionError(path, "give one of urdf and source, not both", "source")
     if "source" in content:
         source = _mapping(content["source"], path, "source")
         if set(source) != {"example_robot_data"}:
@@ -392,7 +411,9 @@ def load_description(path: str | Path) -> RobotDescription:
             )
         joint_type = item.get("joint", "fixed")
         if joint_type not in ("fixed", "revolute", "prismatic", "continuous"):
-            raise DescriptionError(path, f"joint must be fixed, revolute or prismatic, got {joint_type!r}", f"{key}.joint")
+            raise DescriptionError(
+                path, f"joint must be fixed, revolute, prismatic or continuous, got {joint_type!r}", f"{key}.joint"
+            )
         prefix = item.get("prefix", f"leg{index + 1}_")
         legs.append(
             LegSpec(
@@ -523,5 +544,6 @@ def load_description(path: str | Path) -> RobotDescription:
         initial_guess=guess,
         scenarios=_mapping(content.get("scenarios"), path, "scenarios"),
         text=text,
+        summary=" ".join(str(content.get("description") or "").split()),
     )
 
