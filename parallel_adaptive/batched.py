@@ -55,15 +55,34 @@ class SampleBatch:
         self._P0 = np.zeros((self.K, self.nv, self.na))
         self._P0[:, self.ia, np.arange(self.na)] = 1.0
         self._zero = np.zeros(self.nv)
+        self.anchors = list(range(self.K))
+        self.mix = None
 
     def set_base_maps(self, base_maps) -> None:
         self.G = np.vstack(base_maps)
+
+    def use_affine_kinematics(self, points: np.ndarray) -> None:
+        """Evaluate the kinematics of only k+1 anchor models.
+
+        At measured (q, v) the frame Jacobians and their time variations are affine
+        in the lengths (the rotations are measured; lengths only move joint
+        origins), so ``A``, ``Ȧ`` and the end-effector rows of every sample follow
+        from k+1 anchor samples: ``X_s = [1 ℓ_s] [1 ℓ_anchor]⁻¹ X_anchor``.
+
+        Args:
+            points: Sample lengths (K, k), in the order of the sample models.
+        """
+        k = points.shape[1]
+        affine = np.hstack([np.ones((self.K, 1)), points])
+        self.anchors = list(range(k + 1))
+        self.mix = affine @ np.linalg.inv(affine[: k + 1])  # (K, k+1)
 
     def evaluate(self, q, v):
         """``P``, ``Ṗ`` (K, nv, na) and the task-Jacobian bases (k+1, task_dim, na)."""
         A, Adot, Jx, dJx = self._A, self._Adot, self._Jx, self._dJx
         rows = self.task_rows
-        for s, (model, data) in enumerate(zip(self.models, self.datas, strict=True)):
+        for s in self.anchors:
+            model, data = self.models[s], self.datas[s]
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
             pin.updateFramePlacements(model, data)
             row = 0
@@ -87,6 +106,13 @@ class SampleBatch:
             if self.ee is not None:
                 Jx[s] = pin.getFrameJacobian(model, data, self.ee, _LWA)[rows]
                 dJx[s] = pin.getFrameJacobianTimeVariation(model, data, self.ee, _LWA)[rows]
+        if self.mix is not None:
+            n = len(self.anchors)
+            A = (self.mix @ A[:n].reshape(n, -1)).reshape(A.shape)
+            Adot = (self.mix @ Adot[:n].reshape(n, -1)).reshape(Adot.shape)
+            if self.ee is not None:
+                Jx = (self.mix @ Jx[:n].reshape(n, -1)).reshape(Jx.shape)
+                dJx = (self.mix @ dJx[:n].reshape(n, -1)).reshape(dJx.shape)
         P = self._P0.copy()
         Pdot = np.zeros_like(P)
         if self.m:

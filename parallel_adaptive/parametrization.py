@@ -196,6 +196,7 @@ class LinearParametrization:
             if residual > 1e-8:
                 self._raise_not_polynomial(residual)
         lifting_residual = self._lifting_residual()
+        self._enable_affine_kinematics()
         kinematic_residual, offset, nonlinear = self._check_kinematics()
         if nonlinear:
             raise ParametrizationError(
@@ -275,6 +276,7 @@ class LinearParametrization:
         affine = np.hstack([np.ones((len(points), 1)), points])
         self._affine_pinv = np.linalg.pinv(affine)  # (k+1, K)
         self._batch.affine_pinv = self._affine_pinv
+        self._sample_points = points
         monomial_names = [_monomial_name(self.uncertain, e) for e in self.exponents]
         self.lifted_names = [
             f"{inertial}*{mono}" if mono else inertial for mono in monomial_names for inertial in self.inertial_names
@@ -325,6 +327,25 @@ class LinearParametrization:
             scale = max(np.abs(direct).max(), 1e-12)
             worst = max(worst, float(np.abs(predicted - direct.ravel()).max() / scale))
         return worst
+
+    def _enable_affine_kinematics(self) -> None:
+        """Use k+1 anchor models for the per-step kinematics when that is exact.
+
+        Checked on fresh random states against the evaluation of every sample model;
+        kept off (every sample evaluated) when the lengths move frames in a way that
+        is not affine at measured angles.
+        """
+        rng = np.random.default_rng(self._rng_seed + 5)
+        states = self._random_states(2, rng)
+        full = [self._batch.evaluate(s.q, s.v) for s in states]
+        self._batch.use_affine_kinematics(self._sample_points)
+        for state, reference in zip(states, full, strict=True):
+            fast = self._batch.evaluate(state.q, state.v)
+            for a, b in zip(fast, reference, strict=True):
+                if a is not None and np.abs(a - b).max() > 1e-10 * max(1.0, np.abs(b).max()):
+                    self._batch.anchors = list(range(self._batch.K))
+                    self._batch.mix = None
+                    return
 
     # -- random states for checks ------------------------------------------------
     @dataclass
