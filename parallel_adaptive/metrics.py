@@ -36,6 +36,9 @@ FINAL_FRACTION = 0.2
 class Metrics:
     """Summary of one run. Errors are the Euclidean norm ``|e| = |x − x_d|``.
 
+    The norm runs over every task coordinate, so for a task that holds an angle
+    (a 3-RRR's x, y, φ) it adds metres and radians, as the controllers' ``e`` does.
+
     Attributes:
         controller: Controller name from the result.
         status: The run's status (``"completed"``, ``"diverged"``, ...).
