@@ -564,15 +564,18 @@ class LinearParametrization:
                 )
         return q, v
 
-    def evaluate(self, q, v) -> ParametrizationEvaluation:
+    def evaluate(self, q, v, check: bool = True) -> ParametrizationEvaluation:
         """Everything that depends on the measured state only, computed once.
 
         One Pinocchio kinematics pass per sample model, then ``P``, ``Ṗ`` and the
         affine task-Jacobian basis ``J_0 + Σ ℓ_i J_i`` with its time variation, for
         all samples at once (:class:`~parallel_adaptive.batched.SampleBatch`). The
         regressors for any (w, ẇ) follow from it without further kinematics.
+        ``check=False`` skips the input checks (shapes, finiteness, closure residual)
+        for callers that feed assembled states, such as the controllers in a loop.
         """
-        q, v = self._check_state(q, v)
+        if check:
+            q, v = self._check_state(q, v)
         P, Pdot, basis, rate_basis = self._batch.evaluate(q, v)
         return ParametrizationEvaluation(q=q, v=v, v_active=v[self.robot.idx_v_active], P=P, Pdot=Pdot,
                                          jacobian_basis=basis, jacobian_rate_basis=rate_basis)
@@ -618,16 +621,17 @@ class LinearParametrization:
         coefficients = np.tensordot(self._vandermonde_inverse, np.array(samples), axes=(1, 0))  # (K, na, nπ)
         return np.concatenate(list(coefficients), axis=1)
 
-    def dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
+    def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True) -> np.ndarray:
         """Base-parameter regressor ``Y1`` (n_active, n_dynamic).
 
         ``Y1 @ dynamic_parameters(truth) = M1 ẇ + C1 w + G1`` of the true robot at
         its measured state (q, v), for any reference (w, ẇ) (n_active,).
         Pass ``evaluation = self.evaluate(q, v)`` to reuse the state's kinematics.
         """
-        evaluation = evaluation or self.evaluate(q, v)
-        w = kin.check_vector(w, self.robot.n_active, "w")
-        w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
+        evaluation = evaluation or self.evaluate(q, v, check=check)
+        if check:
+            w = kin.check_vector(w, self.robot.n_active, "w")
+            w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
         return self._batch.regressor(evaluation.q, evaluation.v, evaluation.P, evaluation.Pdot, w, w_dot)
 
     def task_jacobian_basis(self, q, v=None) -> np.ndarray:

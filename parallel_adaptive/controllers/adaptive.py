@@ -27,7 +27,7 @@ from .base import (
     check_gain,
     check_gain_matrix,
     check_reference,
-    solve_task_jacobian,
+    inverse_task_jacobian,
 )
 
 
@@ -101,7 +101,8 @@ class _AdaptiveTaskController(Controller):
     def _kinematics(self, measurement, sample, alpha: float, theta7_rate_of):
         """Common part: e, ė, Ĵ_T, Y7, q̇_r, dθ̂7/dt, q̈_r, and the shared evaluation."""
         par = self.parametrization
-        evaluation = par.evaluate(measurement.q, measurement.v)
+        # simulate() measures assembled states; skip the public API's manifold check
+        evaluation = par.evaluate(measurement.q, measurement.v, check=False)
         basis, rates = evaluation.jacobian_basis, evaluation.jacobian_rate_basis
         theta7 = self.theta7
         v_active = evaluation.v_active
@@ -109,15 +110,14 @@ class _AdaptiveTaskController(Controller):
         e_dot = measurement.x_dot - sample.velocity
         J_hat = basis[0] + (theta7 @ basis[1:].reshape(theta7.size, -1)).reshape(basis.shape[1:])
         Y7 = (basis[1:] @ v_active).T  # (task_dim, k): column i is J_i v_a
-        qr_dot = solve_task_jacobian(J_hat, sample.velocity - alpha * e, self.jacobian_tolerance, measurement.q)
+        J_hat_inv = inverse_task_jacobian(J_hat, self.jacobian_tolerance, measurement.q)
+        qr_dot = J_hat_inv @ (sample.velocity - alpha * e)
         theta7_rate = theta7_rate_of(Y7, e, e_dot)
         k = theta7.size
         J_hat_dot = rates[0] + ((theta7 @ rates[1:].reshape(k, -1)) + (theta7_rate @ basis[1:].reshape(k, -1))).reshape(
             basis.shape[1:]
         )
-        qr_ddot = solve_task_jacobian(
-            J_hat, sample.acceleration - alpha * e_dot - J_hat_dot @ qr_dot, self.jacobian_tolerance, measurement.q
-        )
+        qr_ddot = J_hat_inv @ (sample.acceleration - alpha * e_dot - J_hat_dot @ qr_dot)
         return evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, theta7_rate
 
 
@@ -156,7 +156,7 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
         )
         rho = evaluation.v_active - qd_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qd_dot, qd_ddot,
-                                                    evaluation=evaluation)
+                                                    evaluation=evaluation, check=False)
         tau = Y1 @ self.theta1 - J_hat.T @ e - self.k2 * rho
         theta1_rate = -(Y1.T @ rho) / self.beta1
         return ControlOutput(
@@ -213,7 +213,7 @@ class AdaptiveJacobian(_AdaptiveTaskController):
         )
         s = evaluation.v_active - qr_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qr_dot, qr_ddot,
-                                                    evaluation=evaluation)
+                                                    evaluation=evaluation, check=False)
         tau = -J_hat.T @ (self.kv @ e_dot + self.kp @ e) - self.k * s + Y1 @ self.theta1
         rate1 = -self.ld * (Y1.T @ s)
         return ControlOutput(

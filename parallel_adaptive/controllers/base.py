@@ -120,6 +120,15 @@ def check_gain_matrix(value, size: int, name: str, allow_zero: bool = False) -> 
     return array
 
 
+def inverse_task_jacobian(J: np.ndarray, tolerance: float, q) -> np.ndarray:
+    """``J⁻¹`` of a square task Jacobian, with a clear error near a singularity."""
+    U, s, Vt = np.linalg.svd(J)
+    sigma = float(s[-1]) if s.size else 0.0
+    if sigma < tolerance:
+        raise SingularityError("task", sigma, np.asarray(q, dtype=float), tolerance)
+    return (Vt.T / s) @ U.T
+
+
 def solve_task_jacobian(J: np.ndarray, rhs: np.ndarray, tolerance: float, q) -> np.ndarray:
     """``J⁻¹ rhs`` (or the least-squares solution) with a clear error near a singularity."""
     s = np.linalg.svd(J, compute_uv=False)
