@@ -53,12 +53,17 @@ class SimulationResult:
     meta: dict = field(default_factory=dict)
     signals: dict = field(default_factory=dict)
     _count: int = 0
+    _empty: object = field(default=None, repr=False, compare=False)
 
     # -- recording --------------------------------------------------------------
     @classmethod
     def allocate(cls, robot, n_records: int, with_reference: bool, controller=None, dt=None,
-                 control_period=None, energy: bool = False) -> SimulationResult:
-        """Preallocated arrays for ``n_records`` samples."""
+                 control_period=None, energy: bool = False, directory: Path | None = None) -> SimulationResult:
+        """Preallocated arrays for ``n_records`` samples.
+
+        With ``directory``, every array is a memory-mapped ``.npy`` file there,
+        written as the run goes: a long run's samples live on disk, not in memory.
+        """
         n_state = int(np.size(getattr(controller, "state", np.zeros(0)))) if hasattr(controller, "compute") else 0
         meta = {
             "robot": robot.name,
@@ -77,25 +82,38 @@ class SimulationResult:
         if hasattr(controller, "describe"):
             meta["controller_settings"] = controller.describe()
         m = robot.task_dim
-        return cls(
-            t=np.empty(n_records),
-            q=np.empty((n_records, robot.nq)),
-            v=np.empty((n_records, robot.nv)),
-            x=np.empty((n_records, m)),
-            x_dot=np.empty((n_records, m)),
-            tau=np.empty((n_records, robot.n_active)),
-            x_desired=np.empty((n_records, m)) if with_reference else None,
-            energy=np.empty(n_records) if energy else None,
-            estimates=np.empty((n_records, n_state)) if n_state else None,
+        if directory is None:
+            empty = _empty_in_memory
+        else:
+            directory = Path(directory)
+            directory.mkdir(parents=True, exist_ok=True)
+            meta["stream_directory"] = str(directory)
+
+            def empty(name, shape):
+                return np.lib.format.open_memmap(directory / f"{name}.npy", mode="w+", dtype=float, shape=shape)
+
+        result = cls(
+            t=empty("t", (n_records,)),
+            q=empty("q", (n_records, robot.nq)),
+            v=empty("v", (n_records, robot.nv)),
+            x=empty("x", (n_records, m)),
+            x_dot=empty("x_dot", (n_records, m)),
+            tau=empty("tau", (n_records, robot.n_active)),
+            x_desired=empty("x_desired", (n_records, m)) if with_reference else None,
+            energy=empty("energy", (n_records,)) if energy else None,
+            estimates=empty("estimates", (n_records, n_state)) if n_state else None,
             meta=meta,
         )
+        result._empty = empty
+        return result
 
     def record(self, measurement, tau, sample=None, estimates=None, energy=None, signals=None) -> None:
         i = self._count
         if signals:
             for name, value in signals.items():
                 if name not in self.signals:
-                    self.signals[name] = np.full((self.t.shape[0], np.size(value)), np.nan)
+                    self.signals[name] = self._empty(f"signal_{name}", (self.t.shape[0], np.size(value)))
+                    self.signals[name][:] = np.nan
                 self.signals[name][i] = value
         self.t[i] = measurement.t
         self.q[i] = measurement.q
@@ -169,6 +187,10 @@ class SimulationResult:
                 os.unlink(temporary)
             raise
         return path
+
+
+def _empty_in_memory(name, shape):
+    return np.empty(shape)
 
 
 def _jsonable(value):

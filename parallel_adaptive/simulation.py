@@ -10,8 +10,10 @@ each control period instead.
 from __future__ import annotations
 
 import math
+import shutil
 import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -20,7 +22,7 @@ from . import dynamics as dyn
 from . import kinematics as kin
 from .evaluation import ClosedLoopEvaluator
 from .exceptions import ConvergenceError, InvalidInputError, ParallelAdaptiveError, SingularityError
-from .results import SimulationResult
+from .results import SimulationResult, load_result
 
 
 @dataclass
@@ -252,6 +254,7 @@ def simulate(
     sensor_noise: dict | None = None,
     torque_limit=None,
     seed: int | None = None,
+    stream_to: str | None = None,
 ) -> SimulationResult:
     """Integrate the closed-loop robot under the torques of a controller.
 
@@ -284,6 +287,10 @@ def simulate(
             The recorded states are the true ones.
         torque_limit: Symmetric torque saturation [N m], scalar or per actuator.
         seed: Seed of the noise generator.
+        stream_to: Path of an ``.npz`` file: the samples are written as the run goes
+            to memory-mapped files in ``<stream_to>.parts/`` (so a long run does not
+            hold them in memory), then packed into the ``.npz`` (atomically) and the
+            parts removed. The returned result is read back from that file.
 
     Returns:
         The recorded run. A run that meets a singularity, a failed assembly or a NaN
@@ -327,9 +334,13 @@ def simulate(
         if not np.all(limit > 0):
             raise InvalidInputError(f"torque_limit must be positive, got {torque_limit!r}")
     n_steps = int(round(duration / dt))
+    parts = None
+    if stream_to is not None:
+        stream_to = Path(stream_to).with_suffix(".npz")
+        parts = stream_to.with_name(stream_to.name + ".parts")
     result = SimulationResult.allocate(
         robot, n_records=n_steps // record_every + 1, with_reference=reference is not None,
-        controller=controller, dt=dt, control_period=control_period, energy=record_energy,
+        controller=controller, dt=dt, control_period=control_period, energy=record_energy, directory=parts,
     )
     measurement = plant.measure(0.0, q, v_active)
     orientation = plant.evaluator.orientation
@@ -409,4 +420,11 @@ def simulate(
     finally:
         if bar is not None:
             bar.close()
-    return result.finish(status, message)
+    result = result.finish(status, message)
+    if parts is None:
+        return result
+    result.meta.pop("stream_directory", None)
+    path = result.save(stream_to)
+    del result  # close the memory maps before removing their files
+    shutil.rmtree(parts, ignore_errors=True)
+    return load_result(path)

@@ -382,3 +382,14 @@ def test_load_result_rejects_files_that_are_not_results(tmp_path):
     np.savez(foreign, t=np.zeros(3))
     with pytest.raises(ResultFileError, match="not a parallel_adaptive result file"):
         load_result(foreign)
+
+
+def test_stream_to_writes_the_run_as_it_goes_and_matches_in_memory(five_bar, tmp_path):
+    hanging = five_bar.forward_kinematics(np.radians([-100, -80]), q_guess=np.radians([-100, 70, -80, -70]))
+    kwargs = dict(duration=0.2, dt=DT, q0=hanging, v_active0=[0.5, -0.3], progress=False, record_every=2)
+    in_memory = simulate(five_bar, zero_torque, **kwargs)
+    streamed = simulate(five_bar, zero_torque, stream_to=tmp_path / "run", **kwargs)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]  # the parts folder is gone
+    assert len(streamed) == len(in_memory) == 51
+    for name in ("t", "q", "v", "x", "tau"):
+        assert np.array_equal(getattr(streamed, name), getattr(in_memory, name))
