@@ -390,6 +390,6 @@ def test_stream_to_writes_the_run_as_it_goes_and_matches_in_memory(five_bar, tmp
     in_memory = simulate(five_bar, zero_torque, **kwargs)
     streamed = simulate(five_bar, zero_torque, stream_to=tmp_path / "run", **kwargs)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]  # the parts folder is gone
-    assert len(streamed) == len(in_memory) == 51
+    assert len(streamed) == len(in_memory) == 101  # 200 steps, every second one and the last
     for name in ("t", "q", "v", "x", "tau"):
         assert np.array_equal(getattr(streamed, name), getattr(in_memory, name))
