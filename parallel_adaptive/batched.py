@@ -17,6 +17,14 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _C1 = 0.5 / np.sqrt(2.0)
 
 
+def _index(rows):
+    """A slice for contiguous rows (a view, no copy), else an index array."""
+    rows = list(rows)
+    if rows and rows == list(range(rows[0], rows[-1] + 1)):
+        return slice(rows[0], rows[-1] + 1)
+    return np.array(rows, dtype=int)
+
+
 class SampleBatch:
     """Stacked evaluation of K sample models of one robot structure.
 
@@ -40,7 +48,8 @@ class SampleBatch:
         self.m = reference.n_constraints
         self.square = self.ip.size == self.m
         self.closures = [
-            (c.frame_ids[0], c.frame_ids[1], np.array(c.translation_rows, dtype=int), np.array(c.rotation_rows, dtype=int))
+            (c.frame_ids[0], c.frame_ids[1], _index(c.translation_rows), np.array(c.rotation_rows, dtype=int),
+             len(c.translation_rows))
             for c in reference.closures
         ]
         self.ee = reference.ee_frame_id
@@ -86,12 +95,11 @@ class SampleBatch:
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
             pin.updateFramePlacements(model, data)
             row = 0
-            for f1, f2, trans, rot in self.closures:
+            for f1, f2, trans, rot, n in self.closures:
                 J1 = pin.getFrameJacobian(model, data, f1, _LWA)
                 J2 = pin.getFrameJacobian(model, data, f2, _LWA)
                 dJ1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
                 dJ2 = pin.getFrameJacobianTimeVariation(model, data, f2, _LWA)
-                n = trans.size
                 if n:
                     A[s, row:row + n] = J1[trans] - J2[trans]
                     Adot[s, row:row + n] = dJ1[trans] - dJ2[trans]
@@ -138,12 +146,21 @@ class SampleBatch:
         return PtY.transpose(1, 0, 2).reshape(self.na, -1) @ self.G
 
     def tree_regressors(self, q, v, w_r, a_r) -> np.ndarray:
-        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies)."""
-        Ys = None
+        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies).
+
+        The two-call polarization of :func:`parallel_adaptive.regressors.slotine_li_regressor`,
+        with the call arguments of all samples formed at once.
+        """
+        first_velocity = _C1 * (v + w_r)  # (K, nv)
+        first_acceleration = 0.5 * a_r
+        second_velocity = 0.5 * (v - w_r)
+        zero = self._zero
+        first = second = None
         for s, (model, data) in enumerate(zip(self.models, self.datas, strict=True)):
-            Y = 2.0 * pin.computeJointTorqueRegressor(model, data, q, _C1 * (v + w_r[s]), 0.5 * a_r[s])
-            Y -= pin.computeJointTorqueRegressor(model, data, q, 0.5 * (v - w_r[s]), self._zero)
-            if Ys is None:
-                Ys = np.empty((self.K,) + Y.shape)
-            Ys[s] = Y
-        return Ys
+            Ya = pin.computeJointTorqueRegressor(model, data, q, first_velocity[s], first_acceleration[s])
+            if first is None:
+                first = np.empty((self.K,) + Ya.shape)
+                second = np.empty_like(first)
+            first[s] = Ya
+            second[s] = pin.computeJointTorqueRegressor(model, data, q, second_velocity[s], zero)
+        return 2.0 * first - second
