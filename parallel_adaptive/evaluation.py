@@ -104,19 +104,7 @@ class ClosedLoopEvaluator:
         Pdot = np.zeros((self.nv, self.na))
         if self.m:
             A, Adot = self._constraints(v)
-            Ap = A[:, self.ip]
-            if check:
-                sigma = np.linalg.svd(Ap, compute_uv=False)
-                sigma_min = float(sigma[-1]) if sigma.size == self.ip.size else 0.0
-                self.sigma_min = sigma_min
-                if sigma_min < self.tolerance:
-                    raise SingularityError("parallel", sigma_min, np.array(q, dtype=float), self.tolerance)
-                if self.square:
-                    self.orientation = float(np.sign(np.linalg.det(Ap)))
-            if self.square:
-                Ap_inv = np.linalg.inv(Ap)
-            else:
-                Ap_inv = np.linalg.pinv(Ap)
+            Ap_inv = self._passive_inverse(A, q, check)
             P[self.ip] = -Ap_inv @ A[:, self.ia]
             Pdot[self.ip] = -Ap_inv @ (Adot @ P)
         if not self.task:
@@ -124,3 +112,42 @@ class ClosedLoopEvaluator:
         Jx = pin.getFrameJacobian(model, data, self.ee, _LWA)[self.task_rows]
         dJx = pin.getFrameJacobianTimeVariation(model, data, self.ee, _LWA)[self.task_rows]
         return P, Pdot, Jx @ P, dJx @ P + Jx @ Pdot
+
+    def evaluate_positions(self, q, check: bool = True):
+        """``P`` and ``J_T`` only (no time variations): what a measurement needs."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        P = self._P.copy()
+        if self.m:
+            A = self._A
+            row = 0
+            for f1, f2, trans, rot_full, rot in self.closures:
+                J1 = pin.getFrameJacobian(model, data, f1, _LWA)
+                J2 = pin.getFrameJacobian(model, data, f2, _LWA)
+                n = trans.size
+                if n:
+                    A[row:row + n] = J1[trans] - J2[trans]
+                    row += n
+                k = rot.size
+                if k:
+                    A[row:row + k] = (data.oMf[f2].rotation.T @ (J1[3:] - J2[3:]))[rot]
+                    row += k
+            P[self.ip] = -self._passive_inverse(A, q, check) @ A[:, self.ia]
+        if not self.task:
+            return P, None
+        return P, pin.getFrameJacobian(model, data, self.ee, _LWA)[self.task_rows] @ P
+
+    def _passive_inverse(self, A, q, check: bool):
+        """``A_p⁻¹`` (or ``A_p⁺``); with ``check``, σ_min and the sign of det(A_p)."""
+        Ap = A[:, self.ip]
+        if not check:
+            return np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)
+        U, sigma, Vt = np.linalg.svd(Ap, full_matrices=False)
+        sigma_min = float(sigma[-1]) if sigma.size == self.ip.size else 0.0
+        self.sigma_min = sigma_min
+        if sigma_min < self.tolerance:
+            raise SingularityError("parallel", sigma_min, np.array(q, dtype=float), self.tolerance)
+        if self.square:
+            self.orientation = float(np.sign(np.linalg.det(Ap)))
+        return (Vt.T / sigma) @ U.T

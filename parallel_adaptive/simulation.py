@@ -191,8 +191,7 @@ class ClosedLoopPlant:
         """Full state and end-effector pose and rate (σ_min(A_p) is checked)."""
         robot = self.robot
         evaluator = self.evaluator
-        # the velocity only enters time variations, unused here: one pass at v = 0
-        P, _, J_T, _ = evaluator.evaluate(q, np.zeros(robot.nv), check=True)
+        P, J_T = evaluator.evaluate_positions(q, check=True)
         v = P @ v_active
         if J_T is None:
             return Measurement(t, q.copy(), v, np.zeros(0), np.zeros(0))
