@@ -94,10 +94,10 @@ def _view(args) -> int:
             print(f"port(s) {busy} in use; serving on port {viewer.port}")
         if motion is not None:
             viewer.play(motion, speed=args.speed)
-        print(f"viewer       {viewer.url()}  (Ctrl-C to stop)", flush=True)
         try:
+            print(f"viewer       {viewer.url()}  (Ctrl-C to stop)", flush=True)
             viewer.wait()
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # the way to stop: not an error
             return 0
     return 0
 
