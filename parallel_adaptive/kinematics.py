@@ -369,12 +369,20 @@ def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool =
         dv = np.zeros(model.nv)
         dv[passive] = step
         q = pin.integrate(model, q, dv)
+    iterations = iteration + 1
+    where = f"after {iterations} iteration{'s' * (iterations != 1)} at q_active = {np.round(q_active, 6).tolist()}"
+    if not math.isfinite(residual):
+        message = (
+            f"the closure residual became non-finite ({residual}) {where}; "
+            "check that the lengths and placements of the model are finite"
+        )
+    else:
+        message = (
+            f"closure residual {residual:.3e} > {FK_TOLERANCE:.0e} {where}; "
+            "the active coordinates may be outside the workspace, or the guess too far"
+        )
     raise ConvergenceError(
-        f"forward kinematics of '{robot.name}' did not converge: closure residual {residual:.3e} > "
-        f"{FK_TOLERANCE:.0e} after {FK_MAX_ITERATIONS} iterations at q_active = {np.round(q_active, 6).tolist()}; "
-        "the active coordinates may be outside the workspace, or the guess too far",
-        residual,
-        FK_MAX_ITERATIONS,
+        f"forward kinematics of '{robot.name}' did not converge: {message}", residual, iterations
     )
 
 
@@ -408,10 +416,18 @@ def inverse_kinematics(robot, data, x, q_guess) -> np.ndarray:
         if largest > 0.3:
             step *= 0.3 / largest
         q = pin.integrate(model, q, step)
+    if not math.isfinite(residual):
+        reason = (
+            f": the residual became non-finite ({residual}) after {iteration + 1} iteration"
+            f"{'s' * (iteration != 0)}; check that the lengths and placements of the model are finite"
+        )
+    else:
+        reason = (
+            f" (residual {residual:.3e} > {FK_TOLERANCE:.0e}); it is likely outside the workspace of this "
+            "assembly mode"
+        )
     raise UnreachableTargetError(
-        f"inverse kinematics of '{robot.name}': target x = {np.round(x, 6).tolist()} is not reached "
-        f"(residual {residual:.3e} > {FK_TOLERANCE:.0e}); it is likely outside the workspace of this "
-        "assembly mode",
+        f"inverse kinematics of '{robot.name}': target x = {np.round(x, 6).tolist()} is not reached{reason}",
         residual,
         iteration + 1,
     )

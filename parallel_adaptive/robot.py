@@ -253,6 +253,7 @@ class _Blueprint:
             )
         self.model = model
         self.urdf_parameters = {name: self._read_parameter(name) for name in description.parameters}
+        self._check_urdf_parameter_set()
 
     # -- parameter bindings -------------------------------------------------
     def _target(self, model: pin.Model, binding, name: str):
@@ -278,10 +279,32 @@ class _Blueprint:
         if max(values) - min(values) > 1e-9 * max(1.0, abs(values[0])):
             raise DescriptionError(
                 self.description.path,
-                f"the placements bound to '{name}' disagree in the URDF: {values}",
+                f"the placements bound to '{name}' disagree in the URDF: {[float(v) for v in values]}",
                 f"parameters.{name}",
             )
         return float(values[0])
+
+    def _check_urdf_parameter_set(self) -> None:
+        """The URDF's values of the parameters are those of ``urdf_parameter_set``."""
+        description = self.description
+        set_name = description.urdf_parameter_set
+        if set_name is None:
+            return
+        for name, value in description.parameter_sets[set_name].lengths.items():
+            in_urdf = self.urdf_parameters[name]
+            if abs(in_urdf - value) > 1e-9 * max(1.0, abs(value)):
+                generator = description.path.parent / "generate.py"
+                fix = (
+                    f"run {generator.parent.name}/generate.py to write the URDF from that set"
+                    if generator.is_file()
+                    else "write the URDF from that set, or correct the set"
+                )
+                raise DescriptionError(
+                    description.path,
+                    f"parameter '{name}' is {in_urdf:.12g} in the URDF but {value:.12g} in the set "
+                    f"'{set_name}' the URDF was written from; {fix}",
+                    "urdf_parameter_set",
+                )
 
     def build(self, lengths: dict[str, float], masses: dict[str, float]) -> pin.Model:
         """A model with the given lengths [m] and link masses [kg] applied."""
@@ -390,7 +413,9 @@ class ParallelRobot:
             joint = model.joints[model.getJointId(name)]
             if joint.nv != 1 or joint.nq != 1:
                 raise DescriptionError(
-                    description.path, f'actuated joint "{name}" must have one degree of freedom, it has {joint.nv}',
+                    description.path,
+                    f'actuated joint "{name}" has nq = {joint.nq}, nv = {joint.nv}; actuated joints must be '
+                    "revolute or prismatic, with one coordinate (nq = nv = 1; a continuous joint has nq = 2)",
                     "actuated",
                 )
         self.active_joints = tuple(description.actuated)
@@ -418,9 +443,17 @@ class ParallelRobot:
         if check:
             try:
                 q0 = self.default_configuration()
-            except (ConvergenceError, SingularityError):
+            except (ConvergenceError, SingularityError) as error:
                 # too many or too few actuators make the assembly fail first: name that cause
-                self._check_mobility(self._initial_guess())
+                rank = self._generic_constraint_rank()
+                mobility = model.nv - rank
+                if mobility != self.n_active:
+                    raise MobilityError(mobility, self.n_active, model.nv, rank) from error
+                error.args = (
+                    f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
+                    f"does not assemble from the initial_guess of {where}: change initial_guess (away from singular "
+                    "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
+                )
                 raise
             self._check_mobility(q0)
 
@@ -460,16 +493,52 @@ class ParallelRobot:
             axis=spec.axis,
         )
 
-    def _check_mobility(self, q: np.ndarray) -> None:
+    def _constraint_rank(self, q: np.ndarray) -> int:
+        """Rank of ``A`` at ``q``: its singular values above ``1e-9 × max(1, σ_max)``."""
         A = kin.constraint_jacobian(self, self.data, q)
-        if A.shape[0]:
-            s = np.linalg.svd(A, compute_uv=False)
-            rank = int(np.sum(s > 1e-9 * max(1.0, s[0])))
-        else:
-            rank = 0
+        if not A.shape[0]:
+            return 0
+        s = np.linalg.svd(A, compute_uv=False)
+        return int(np.sum(s > 1e-9 * max(1.0, s[0])))
+
+    def _check_mobility(self, q: np.ndarray) -> None:
+        rank = self._constraint_rank(q)
         mobility = self.model.nv - rank
         if mobility != len(self.active_joints):
             raise MobilityError(mobility, len(self.active_joints), self.model.nv, rank)
+
+    def _generic_constraint_rank(self, samples: int = 8) -> int:
+        """Rank of ``A`` at generic assembled configurations, whatever the actuation.
+
+        The rank drops at singular configurations (a leg stretched straight) and is
+        largest at generic ones, so this is the largest rank at configurations where
+        the loops close, found by Newton on every coordinate from the initial guess
+        and from random perturbations of it (±1 per coordinate, fixed seed). When
+        none closes, the largest rank at those starting points themselves.
+        """
+        rng = np.random.default_rng(0)
+        guess = self._initial_guess()
+        starts = [guess] + [
+            pin.integrate(self.model, guess, rng.uniform(-1.0, 1.0, self.model.nv)) for _ in range(samples)
+        ]
+        closed = [q for q in (self._close_loops(q) for q in starts) if q is not None]
+        return max(self._constraint_rank(q) for q in closed or starts)
+
+    def _close_loops(self, q: np.ndarray) -> np.ndarray | None:
+        """A configuration near ``q`` where the loops close, moving every joint; None if Newton fails."""
+        for _ in range(kin.FK_MAX_ITERATIONS):
+            r = kin.constraint_residual(self, self.data, q)
+            residual = float(np.max(np.abs(r), initial=0.0))
+            if residual <= 1e-10:
+                return q
+            if not np.isfinite(residual):
+                return None
+            step = np.linalg.lstsq(kin.constraint_jacobian(self, self.data, q), -r, rcond=None)[0]
+            largest = float(np.max(np.abs(step)))
+            if largest > 0.5:
+                step *= 0.5 / largest
+            q = pin.integrate(self.model, q, step)
+        return None
 
     # -- sizes ----------------------------------------------------------------
     @property

@@ -127,6 +127,101 @@ def test_unknown_top_level_key(write_sidecar):
         load_robot(path)
 
 
+def example_parallel_robots_convention(d):
+    """The five-bar's actuation and closure written as in example-parallel-robots."""
+    del d["actuated"], d["closures"]
+    d.update(name_mot=["A", "E"], closed_loop=[["C", "C_right"]], type=["3d"])
+
+
+def test_example_parallel_robots_convention_loads(write_sidecar):
+    robot = load_robot(write_sidecar(example_parallel_robots_convention))
+    assert robot.active_joints == ("A", "E") and robot.closures[0].name == "closed_loop0"
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        ({"actuated": ["A", "E"]}, r"actuated cannot be given"),
+        ({"closures": SIDECAR["closures"]}, r"closures cannot be given"),
+        ({"actuated": ["A", "E"], "closures": SIDECAR["closures"]}, r"actuated and closures cannot be given"),
+    ],
+)
+def test_two_conventions_at_once(write_sidecar, extra, message):
+    path = write_sidecar(lambda d: (example_parallel_robots_convention(d), d.update(extra)))
+    with pytest.raises(
+        DescriptionError,
+        match=rf"key '{sorted(extra)[0]}': {message} with closed_loop/name_mot \(the example-parallel-robots "
+        r"convention\); use one convention: actuated and closures, or name_mot, closed_loop and type$",
+    ):
+        load_robot(path)
+
+
+def test_type_outside_the_example_parallel_robots_convention(write_sidecar):
+    path = write_sidecar(lambda d: d.update(type=["3d"]))
+    with pytest.raises(
+        DescriptionError,
+        match=r"key 'type': type belongs to the example-parallel-robots convention \(with closed_loop and "
+        r"name_mot\); give each closure's type inside its item of closures$",
+    ):
+        load_robot(path)
+
+
+def test_both_urdf_and_source(write_sidecar):
+    path = write_sidecar(lambda d: d.update(source={"example_robot_data": "double_pendulum"}))
+    with pytest.raises(DescriptionError, match=r"key 'source': give one of urdf and source, not both$"):
+        load_robot(path)
+
+
+def test_plane_error_lists_every_accepted_plane(write_sidecar):
+    path = write_sidecar(lambda d: d["closures"][0].update(plane="xw"))
+    with pytest.raises(
+        DescriptionError,
+        match=r"key 'closures\[0\]\.plane': plane must be one of xy, yz, xz, zx, "
+        r"got 'xw'$",
+    ):
+        load_robot(path)
+
+
+def test_leg_joint_error_lists_every_accepted_type(write_sidecar):
+    path = write_sidecar(lambda d: d.update(legs=[{"urdf": "five_bar.urdf", "joint": "ball"}]))
+    with pytest.raises(
+        DescriptionError,
+        match=r"key 'legs\[0\]\.joint': joint must be fixed, revolute, prismatic or continuous, got 'ball'$",
+    ):
+        load_robot(path)
+
+
+def test_disagreeing_placements_print_plain_numbers(write_sidecar):
+    path = write_sidecar(lambda d: d["parameters"].update(l11=[{"joint": "B"}, {"joint": "D"}]))
+    with pytest.raises(
+        DescriptionError,
+        match=r"key 'parameters\.l11': the placements bound to 'l11' disagree in the URDF: "
+        r"\[0\.18, 0\.21\]$",
+    ):
+        load_robot(path)
+
+
+@pytest.mark.parametrize(
+    ("generator", "fix"),
+    [
+        (True, r"run \w+/generate\.py to write the URDF from that set"),
+        (False, "write the URDF from that set, or correct the set"),
+    ],
+    ids=["with-generate.py", "without"],
+)
+def test_urdf_that_was_not_written_from_its_parameter_set(write_sidecar, tmp_path, generator, fix):
+    """five_bar.urdf is written from the set "actual"; "nominal" has l0 = 0.1 m, not 0.105 m."""
+    if generator:
+        shutil.copy(FIVE_BAR / "generate.py", tmp_path / "generate.py")
+    path = write_sidecar(lambda d: d.update(urdf_parameter_set="nominal"))
+    with pytest.raises(
+        DescriptionError,
+        match=rf"key 'urdf_parameter_set': parameter 'l0' is 0\.105 in the URDF but 0\.1 in the set 'nominal' "
+        rf"the URDF was written from; {fix}$",
+    ):
+        load_robot(path)
+
+
 # -- names -------------------------------------------------------------------------
 def test_unknown_actuated_joint_lists_the_joints(write_sidecar):
     path = write_sidecar(lambda d: d.update(actuated=["A", "Ex"]))
@@ -156,6 +251,22 @@ def test_closure_frames_on_the_same_body(write_sidecar):
 def test_closure_frames_on_the_same_branch(write_sidecar):
     path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "AB"]))
     with pytest.raises(DescriptionError, match=r"closure 'C' joins frames 'C' and 'AB' on the same branch"):
+        load_robot(path)
+
+
+def test_continuous_actuated_joint(write_sidecar, tmp_path):
+    urdf = (
+        (FIVE_BAR / "five_bar.urdf")
+        .read_text()
+        .replace('<joint name="A" type="revolute">', '<joint name="A" type="continuous">')
+    )
+    (tmp_path / "continuous.urdf").write_text(urdf)
+    path = write_sidecar(lambda d: d.update(urdf="continuous.urdf"))
+    with pytest.raises(
+        DescriptionError,
+        match=r"""key 'actuated': actuated joint "A" has nq = 2, nv = 1; actuated joints must be revolute or """
+        r"prismatic, with one coordinate \(nq = nv = 1; a continuous joint has nq = 2\)$",
+    ):
         load_robot(path)
 
 
@@ -250,6 +361,31 @@ def test_mobility_mismatch(write_sidecar, actuated, closures, mobility):
     assert (info.value.mobility, info.value.n_actuated) == (mobility, len(actuated))
 
 
+@pytest.mark.parametrize(
+    ("actuated", "mobility"),
+    [pytest.param(["A"], 2, id="one-actuator"), pytest.param(["A", "B", "E"], 2, id="three-actuators")],
+)
+def test_mobility_mismatch_from_a_singular_guess(write_sidecar, actuated, mobility):
+    """With all legs stretched straight the rank of A drops to 1; the mobility is still 2."""
+    path = write_sidecar(lambda d: d.update(actuated=actuated, initial_guess={"A": 0.0}))
+    with pytest.raises(MobilityError, match=r"mobility 2 \(nv = 4 minus constraint rank 2\)") as info:
+        load_robot(path)
+    assert (info.value.mobility, info.value.n_actuated) == (mobility, len(actuated))
+
+
+def test_singular_guess_with_the_right_actuators(write_sidecar):
+    """A = 0 with every other angle zero stretches both legs along the base: Newton cannot start."""
+    path = write_sidecar(lambda d: d.update(initial_guess={"A": 0.0}))
+    with pytest.raises(
+        ConvergenceError,
+        match=r"^forward kinematics of 'five_bar' did not converge: .*; the actuated joints match the mobility "
+        r"\(2\), but the default configuration does not assemble from the initial_guess of five_bar\.yaml: "
+        r"change initial_guess \(away from singular poses such as a leg stretched straight, nearer an assembly "
+        r"in the mode wanted\)$",
+    ):
+        load_robot(path)
+
+
 # -- arrays ------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("q_active", "message"),
@@ -312,6 +448,39 @@ def test_forward_kinematics_outside_the_workspace(five_bar):
         five_bar.forward_kinematics([np.pi, 0.0])
     assert type(info.value) is ConvergenceError
     assert info.value.residual > 1e-3 and info.value.iterations > 0
+    assert f"after {info.value.iterations} iterations" in str(info.value)
+
+
+def five_bar_with_a_nan_placement(five_bar):
+    robot = five_bar.copy()
+    joint = robot.model.getJointId("B")
+    placement = robot.model.jointPlacements[joint].copy()
+    placement.translation[0] = np.nan
+    robot.model.jointPlacements[joint] = placement
+    return robot
+
+
+def test_forward_kinematics_with_a_non_finite_residual(five_bar):
+    robot = five_bar_with_a_nan_placement(five_bar)
+    with pytest.raises(
+        ConvergenceError,
+        match=r"^forward kinematics of 'five_bar' did not converge: the closure residual became non-finite \(nan\) "
+        r"after 1 iteration at q_active = \[1\.7, 1\.0\]; check that the lengths and placements of the model "
+        r"are finite$",
+    ) as info:
+        robot.forward_kinematics([1.7, 1.0], five_bar.default_configuration())
+    assert info.value.iterations == 1
+
+
+def test_inverse_kinematics_with_a_non_finite_residual(five_bar):
+    robot = five_bar_with_a_nan_placement(five_bar)
+    with pytest.raises(
+        UnreachableTargetError,
+        match=r"^inverse kinematics of 'five_bar': target x = \[0\.1, 0\.28\] is not reached: the residual became "
+        r"non-finite \(nan\) after 1 iteration; check that",
+    ) as info:
+        robot.inverse_kinematics([0.1, 0.28], five_bar.default_configuration())
+    assert info.value.iterations == 1
 
 
 def singular_five_bar():
@@ -380,3 +549,4 @@ def test_cli_info_prints_the_robot():
     assert result.returncode == 0, result.stderr
     assert re.search(r"^DOF\s+2\s", result.stdout, re.MULTILINE)
     assert re.search(r"^active\s+A, E$", result.stdout, re.MULTILINE)
+    assert re.search(r"^summary\s+Planar five-bar linkage \(paper Fig\. 1\), two actuated", result.stdout, re.MULTILINE)
