@@ -111,7 +111,12 @@ def _simulate(args) -> int:
         raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
     truth = load_robot(args.robot, parameters=args.parameters)
     scenario = load_scenario(truth, args.scenario)
-    item = run(truth, scenario, args.controller, args.duration)
+    viewer, on_sample = _live_view(truth, scenario, args) if args.meshcat else (None, None)
+    try:
+        item = run(truth, scenario, args.controller, args.duration, on_sample=on_sample)
+    finally:
+        if viewer is not None:
+            viewer.close()
     path = item.result.save(args.out)
     print(f"run          {truth.name} / {scenario.name} / {args.controller}  (plant '{truth.parameter_set}', "
           f"model '{scenario.adaptation.nominal}'), {item.wall_time:.1f} s wall time")
@@ -124,6 +129,32 @@ def _simulate(args) -> int:
     if not item.result.completed:
         print(f"warning: the run stopped early: {item.result.message}", file=sys.stderr)
     return 0
+
+
+def _live_view(robot, scenario, args):
+    """A viewer and a callback that shows the run as it is computed (30 frames per
+    simulated second), with the scenario's target or path."""
+    import numpy as np
+
+    from .references import SetPoint
+    from .visualization import Viewer
+
+    viewer = Viewer(robot, host=args.host, port=args.port)
+    print(f"meshcat      {viewer.url()}  (live view of the run)", flush=True)
+    reference = scenario.reference
+    if isinstance(reference, SetPoint):
+        viewer.show_target(reference.target)
+    else:
+        duration = args.duration or scenario.duration
+        viewer.show_path(np.array([reference.evaluate(t).position for t in np.linspace(0.0, duration, 400)]))
+    last = [-1.0]
+
+    def on_sample(measurement, sample):
+        if measurement.t - last[0] >= 1.0 / 30.0:
+            last[0] = measurement.t
+            viewer.display(measurement.q)
+
+    return viewer, on_sample
 
 
 def _reproduce(args) -> int:
@@ -153,6 +184,12 @@ def _add_run_commands(commands) -> None:
     simulate.add_argument("--out", required=True, help="result file to write (.npz)")
     simulate.add_argument("--plot", action="store_true", help="also write an overview figure next to it (.png)")
     simulate.add_argument("--parameters", default="actual", help="parameter set of the true plant (default: actual)")
+    simulate.add_argument("--meshcat", action="store_true",
+                          help="stream the run live to a meshcat view in the browser (prints its URL)")
+    simulate.add_argument("--host", default="127.0.0.1",
+                          help="address of the live view (default 127.0.0.1; another address exposes it to the "
+                               "network, without authentication)")
+    simulate.add_argument("--port", type=int, default=None, help="port of the live view (default: first free from 7000)")
     simulate.set_defaults(run=_simulate)
     reproduce = commands.add_parser(
         "reproduce", help="the paper's comparison: five-bar set point and circle, backstepping and its contrast"

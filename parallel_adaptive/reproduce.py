@@ -79,14 +79,15 @@ def make_controller(kind: str, truth, scenario, options: dict | None = None):
     return AdaptiveJacobian(parametrization, **gains), parametrization
 
 
-def run(truth, scenario, kind: str, duration: float | None = None, progress: bool | None = None) -> Run:
+def run(truth, scenario, kind: str, duration: float | None = None, progress: bool | None = None,
+        on_sample=None) -> Run:
     """Simulate one scenario with one controller (plant = ``truth``) and summarise it."""
     from .simulation import simulate
 
     controller, parametrization = make_controller(kind, truth, scenario)
     start = time.perf_counter()
     result = simulate(truth, controller, scenario.reference, duration or scenario.duration, PLANT_STEP,
-                      q0=scenario.initial_configuration(truth), progress=progress)
+                      q0=scenario.initial_configuration(truth), progress=progress, on_sample=on_sample)
     wall_time = time.perf_counter() - start
     result.meta["scenario"] = scenario.name
     metrics = compute_metrics(result, truth, parametrization)

@@ -254,6 +254,7 @@ def simulate(
     torque_limit=None,
     seed: int | None = None,
     stream_to: str | None = None,
+    on_sample=None,
 ) -> SimulationResult:
     """Integrate the closed-loop robot under the torques of a controller.
 
@@ -290,6 +291,9 @@ def simulate(
             to memory-mapped files in ``<stream_to>.parts/`` (so a long run does not
             hold them in memory), then packed into the ``.npz`` (atomically) and the
             parts removed. The returned result is read back from that file.
+        on_sample: Called as ``on_sample(measurement, reference_sample)`` at every
+            recorded sample (a live view, a logger); ``reference_sample`` is None
+            without a reference.
 
     Returns:
         The recorded run. A run that meets a singularity, a failed assembly or a NaN
@@ -379,6 +383,8 @@ def simulate(
                               record_state if stateful else None,
                               plant.energy(measurement.q, measurement.v) if record_energy else None,
                               output.signals if output is not None else None)
+                if on_sample is not None:
+                    on_sample(measurement, sample if reference is not None else None)
             if step == n_steps:
                 break
             if not np.all(np.isfinite(tau)):

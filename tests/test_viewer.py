@@ -312,3 +312,18 @@ def test_browser_draws_the_robot_and_follows_display(viewer, five_bar, tmp_path)
     moved = rod_pixels(second)
     assert moved[60:540, 100:700].sum() > 2000
     assert (mask ^ moved).sum() > 1000
+
+
+def test_cli_simulate_streams_live_to_meshcat_and_leaves_no_server(tmp_path):
+    port = free_port()
+    out = tmp_path / "live.npz"
+    run = subprocess.run(
+        [sys.executable, "-m", "parallel_adaptive", "simulate", "five_bar", "--duration", "0.1",
+         "--out", str(out), "--meshcat", "--port", str(port)],
+        capture_output=True, text=True, timeout=180,
+    )
+    assert run.returncode == 0, run.stderr
+    assert f"http://127.0.0.1:{port}" in run.stdout
+    assert pa.load_result(out).completed
+    with socket.socket() as probe:  # the live view's server is gone: the port is free again
+        probe.bind(("127.0.0.1", port))
