@@ -23,13 +23,16 @@ def _info(args) -> int:
     model = robot.model
     print(f"robot        {robot.name}  ({robot.description.path.name}, parameters '{robot.parameter_set}')")
     print(f"summary      {robot.description.summary or '-'}")
-    print(f"DOF          {robot.n_active}  (tree: nq = {model.nq}, nv = {model.nv}, constraints = {robot.n_constraints})")
+    sizes = f"tree: nq = {model.nq}, nv = {model.nv}, constraints = {robot.n_constraints}"
+    print(f"DOF          {robot.n_active}  ({sizes})")
     print(f"active       {', '.join(robot.active_joints)}")
     print(f"passive      {', '.join(robot.passive_joints) or '-'}")
     if robot.closures:
         for closure in robot.closures:
-            rows = [f"t{'xyz'[r]}" for r in closure.translation_rows] + [f"r{'xyz'[r]}" for r in closure.rotation_rows]
-            print(f"closure      {closure.name}: {closure.frames[0]} = {closure.frames[1]}  ({closure.kind}: {' '.join(rows)})")
+            rows = [f"t{'xyz'[r]}" for r in closure.translation_rows]
+            rows += [f"r{'xyz'[r]}" for r in closure.rotation_rows]
+            joined = f"{closure.frames[0]} = {closure.frames[1]}"
+            print(f"closure      {closure.name}: {joined}  ({closure.kind}: {' '.join(rows)})")
     else:
         print("closures     none (serial: P = I)")
     if robot.task_dim:
@@ -189,7 +192,8 @@ def _add_run_commands(commands) -> None:
     simulate.add_argument("--host", default="127.0.0.1",
                           help="address of the live view (default 127.0.0.1; another address exposes it to the "
                                "network, without authentication)")
-    simulate.add_argument("--port", type=int, default=None, help="port of the live view (default: first free from 7000)")
+    simulate.add_argument("--port", type=int, default=None,
+                          help="port of the live view (default: the first free one from 7000)")
     simulate.set_defaults(run=_simulate)
     reproduce = commands.add_parser(
         "reproduce", help="the paper's comparison: five-bar set point and circle, backstepping and its contrast"

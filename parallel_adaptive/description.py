@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 from .exceptions import DescriptionError
@@ -236,7 +235,9 @@ def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
         raise DescriptionError(path, f'a closure joins two different frames, got "{frames[0]}" twice', f"{key}.frames")
     kind = item.get("type", "point")
     if kind not in CLOSURE_TYPES:
-        raise DescriptionError(path, f"unknown closure type {kind!r}; types are: {', '.join(CLOSURE_TYPES)}", f"{key}.type")
+        raise DescriptionError(
+            path, f"unknown closure type {kind!r}; types are: {', '.join(CLOSURE_TYPES)}", f"{key}.type"
+        )
     axis = None
     if kind == "planar_point":
         plane = item.get("plane", "xy")
@@ -250,7 +251,9 @@ def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
     elif kind == "revolute":
         name = item.get("axis", "z")
         if name not in _AXES:
-            raise DescriptionError(path, f"the hinge axis must be x, y or z of the second frame, got {name!r}", f"{key}.axis")
+            raise DescriptionError(
+                path, f"the hinge axis must be x, y or z of the second frame, got {name!r}", f"{key}.axis"
+            )
         axis = _AXES[name]
         rows = ("tx", "ty", "tz") + tuple("r" + c for c in "xyz" if c != name)
     else:

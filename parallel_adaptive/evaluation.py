@@ -43,7 +43,6 @@ class ClosedLoopEvaluator:
                     closure.frame_ids[0],
                     closure.frame_ids[1],
                     np.array(closure.translation_rows, dtype=int),
-                    np.array(closure.rotation_rows, dtype=int) + 3,
                     np.array(closure.rotation_rows, dtype=int),
                 )
             )
@@ -65,7 +64,7 @@ class ClosedLoopEvaluator:
         model, data = self.model, self.data
         A, Adot = self._A, self._Adot
         row = 0
-        for f1, f2, trans, rot_full, rot in self.closures:
+        for f1, f2, trans, rot in self.closures:
             J1 = pin.getFrameJacobian(model, data, f1, _LWA)
             J2 = pin.getFrameJacobian(model, data, f2, _LWA)
             dJ1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
@@ -122,7 +121,7 @@ class ClosedLoopEvaluator:
         if self.m:
             A = self._A
             row = 0
-            for f1, f2, trans, rot_full, rot in self.closures:
+            for f1, f2, trans, rot in self.closures:
                 J1 = pin.getFrameJacobian(model, data, f1, _LWA)
                 J2 = pin.getFrameJacobian(model, data, f2, _LWA)
                 n = trans.size

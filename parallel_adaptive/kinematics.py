@@ -410,7 +410,9 @@ def inverse_kinematics(robot, data, x, q_guess) -> np.ndarray:
         best = min(best, residual)
         if stalled > 15:
             break
-        J = np.vstack([_constraint_jacobian_at_current(robot, data), _frame_jacobian(robot, data, robot.ee_frame_id)[rows]])
+        J = np.vstack(
+            [_constraint_jacobian_at_current(robot, data), _frame_jacobian(robot, data, robot.ee_frame_id)[rows]]
+        )
         step = np.linalg.lstsq(J, -r, rcond=None)[0]
         largest = float(np.max(np.abs(step)))
         if largest > 0.3:

@@ -33,6 +33,7 @@ import scipy.linalg
 
 from . import dynamics as dyn
 from . import kinematics as kin
+from .batched import SampleBatch
 from .exceptions import (
     ConvergenceError,
     InvalidInputError,
@@ -40,8 +41,8 @@ from .exceptions import (
     ParametrizationError,
     SingularityError,
 )
-from .batched import SampleBatch
 from .regressors import closed_loop_slotine_li
+
 
 @dataclass
 class ParametrizationEvaluation:

@@ -21,7 +21,6 @@ import pinocchio as pin
 from . import dynamics as dyn
 from . import kinematics as kin
 
-
 _HALF_SQRT_HALF = 0.5 / np.sqrt(2.0)
 
 

@@ -9,9 +9,9 @@ points to them.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import io
-import contextlib
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
@@ -235,7 +235,9 @@ class _Blueprint:
         try:
             model = pin.buildModelFromXML(xml)
         except Exception as error:
-            raise DescriptionError(description.urdf or description.path, f"Pinocchio cannot build the model: {error}") from error
+            raise DescriptionError(
+                description.urdf or description.path, f"Pinocchio cannot build the model: {error}"
+            ) from error
         self.link_inertias = _link_inertias(model, urdfs, description)
         self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
         #: Links whose mass can be set: those with an inertia in the URDF, and rods.

@@ -25,7 +25,7 @@ CROSS_RADIUS = 0.012  # they are modelled as small solid spheres [m]
 def _same(values: dict, names, what: str) -> float:
     numbers = [values[n] for n in names]
     if max(numbers) - min(numbers) > 1e-12:
-        raise SystemExit(f"one leg URDF holds one {what}, but the set gives {dict(zip(names, numbers))}")
+        raise SystemExit(f"one leg URDF holds one {what}, but the set gives {dict(zip(names, numbers, strict=True))}")
     return numbers[0]
 
 

@@ -23,7 +23,7 @@ LEG_ANGLES = (math.pi, 5.0 * math.pi / 3.0, math.pi / 3.0)  # base joints on the
 def _same(values: dict, names, what: str) -> float:
     numbers = [values[n] for n in names]
     if max(numbers) - min(numbers) > 1e-12:
-        raise SystemExit(f"one leg URDF holds one {what}, but the set gives {dict(zip(names, numbers))}")
+        raise SystemExit(f"one leg URDF holds one {what}, but the set gives {dict(zip(names, numbers, strict=True))}")
     return numbers[0]
 
 
