@@ -83,11 +83,8 @@ class ActuatorFault:
 
     def describe(self) -> dict:
         settings = dict(self.controller.describe()) if hasattr(self.controller, "describe") else {"name": self.name}
-        gains = self._gain_vector if self._gain_vector is not None else self.gains
-        settings["fault"] = {
-            "time": self.time,
-            "gains": dict(gains) if isinstance(gains, Mapping) else np.asarray(gains).tolist(),
-        }
+        gains = dict(self.gains) if isinstance(self.gains, Mapping) else self.gains.tolist()
+        settings["fault"] = {"time": self.time, "gains": gains}  # as given: simulate records this before reset
         return settings
 
     def __repr__(self) -> str:

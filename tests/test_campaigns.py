@@ -1,0 +1,368 @@
+"""Robustness campaigns: seeds, draws, resuming, failures, spec errors, executors, report.
+
+Every run simulates 0.05 s of the five-bar's set point, so a campaign of a few runs
+takes seconds; the executors are compared bit for bit on the CSV values.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import importlib.util
+import json
+import math
+import re
+import socket
+
+import numpy as np
+import pytest
+
+import parallel_adaptive as pa
+from parallel_adaptive import campaigns
+from parallel_adaptive.campaigns import (
+    CampaignFolderError,
+    CampaignSpecError,
+    ExecutorError,
+    make_spec,
+    run_campaign,
+    run_seed,
+    simulate_run,
+)
+from parallel_adaptive.cli import main
+from parallel_adaptive.faults import ActuatorFault
+
+DURATION = 0.05  # [s] of simulated time per run
+#: Every kind of draw: lengths and masses, noise, a fault at a drawn time, a drawn torque limit.
+FULL = dict(perturb="lengths=0.05,masses=0.1", noise="q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4",
+            fault="t=0.01..0.03,gain=0.5,joint=A", torque_limit="1.5..3")
+CONTROLLERS = ("backstepping", "adaptive-jacobian:projection=0.5")
+HAS_DASK = importlib.util.find_spec("distributed") is not None
+
+
+def _campaign(runs=2, controllers=CONTROLLERS, executor="serial", **options):
+    settings = dict(FULL, duration=DURATION, seed=7, progress=False, executor=executor)
+    settings.update(options)
+    return run_campaign("five_bar", runs, controllers, **settings)
+
+
+def _values(rows):
+    """Rows without the wall time (the only column that may differ between executions)."""
+    return [{k: v for k, v in row.items() if k != "wall_time"} for row in rows]
+
+
+def _same_bits(rows_a, rows_b) -> None:
+    """Equal rows, floats compared bit for bit (NaN equal to NaN)."""
+    assert len(rows_a) == len(rows_b)
+    for a, b in zip(_values(rows_a), _values(rows_b), strict=True):
+        assert a.keys() == b.keys()
+        for key in a:
+            if isinstance(a[key], float):
+                assert np.float64(a[key]).tobytes() == np.float64(b[key]).tobytes(), (key, a[key], b[key])
+            else:
+                assert a[key] == b[key], key
+
+
+@pytest.fixture(scope="module")
+def serial_rows():
+    """The reference campaign: 2 draws x 2 controllers in this process."""
+    return _campaign().rows
+
+
+# -- seeds and draws ------------------------------------------------------------------
+def test_run_seed_is_seed_sequence_of_campaign_seed_and_run_id():
+    expected = np.random.SeedSequence(7, spawn_key=(3,)).generate_state(1, np.uint64)[0]
+    assert run_seed(7, 3) == int(expected)
+    assert len({run_seed(7, i) for i in range(50)}) == 50
+    assert run_seed(7, 3) != run_seed(8, 3)
+
+
+def test_rows_hold_run_seed_draws_status_and_metrics(serial_rows):
+    assert [(row["run"], row["controller"]) for row in serial_rows] == [
+        (0, CONTROLLERS[0]), (0, CONTROLLERS[1]), (1, CONTROLLERS[0]), (1, CONTROLLERS[1])]
+    for row in serial_rows:
+        assert row["seed"] == run_seed(7, row["run"])
+        assert row["status"] == "completed" and row["reason"] == ""
+        assert 0.01 <= row["fault_time"] <= 0.03 and row["fault_gain"] == 0.5
+        assert 1.5 <= row["torque_limit"] <= 3.0
+        assert math.isclose(row["duration"], DURATION)
+        assert row["success"] == (row["final_error"] < 1e-3)
+        assert row["peak_torque_all"] <= row["torque_limit"] + 1e-12
+        assert row["theta1_max_ratio"] >= 1.0 and row["theta7_max_ratio"] >= 1.0  # t = 0 is in the max
+        assert row["theta1_max_drift"] > 0.0
+    # both controllers see the same robot, fault and limit on the same run
+    for a, b in zip(serial_rows[::2], serial_rows[1::2], strict=True):
+        drawn = [k for k in a if k.startswith(("length_", "mass_", "fault_", "torque_limit"))]
+        assert {k: a[k] for k in drawn} == {k: b[k] for k in drawn}
+
+
+def test_draws_stay_within_their_widths_and_named_widths_override():
+    spec = make_spec("five_bar", 1, perturb="lengths=0.05,masses=0.1,l0=0,AB=0.5", duration=DURATION)
+    base = pa.load_robot("five_bar", parameters="nominal")
+    for run_id in range(20):
+        draw = campaigns.draw_run(spec, base, run_seed(0, run_id))
+        assert draw.lengths["l0"] == base.parameters["l0"]
+        for name in ("l11", "l12", "l21", "l22"):
+            assert abs(draw.lengths[name] / base.parameters[name] - 1) <= 0.05
+        for link in ("BC", "CD", "DE"):
+            assert abs(draw.masses[link] / base.masses[link] - 1) <= 0.1
+        assert abs(draw.masses["AB"] / base.masses["AB"] - 1) <= 0.5
+
+
+def test_same_seed_same_rows_and_each_run_reproducible_alone(serial_rows):
+    _same_bits(_campaign().rows, serial_rows)
+    spec = make_spec("five_bar", 2, CONTROLLERS, duration=DURATION, seed=7, **FULL)
+    row, result = simulate_run(spec, 1, CONTROLLERS[1])
+    _same_bits([row], [serial_rows[3]])
+    assert result.completed and result.meta["controller_settings"]["fault"]["gains"] == {"A": 0.5}
+    other = _campaign(seed=8).rows
+    assert other[0]["length_l11"] != serial_rows[0]["length_l11"]
+
+
+# -- executors ------------------------------------------------------------------------
+def test_local_process_pool_gives_the_same_bits(serial_rows):
+    result = _campaign(executor="local", workers=2)
+    assert result.executor == "local pool of 2 processes"
+    _same_bits(result.rows, serial_rows)
+
+
+def test_any_concurrent_futures_executor_works(serial_rows):
+    with cf.ThreadPoolExecutor(max_workers=1) as executor:
+        result = _campaign(executor=executor)
+    assert result.executor == "ThreadPoolExecutor"
+    _same_bits(result.rows, serial_rows)
+
+
+@pytest.mark.skipif(not HAS_DASK, reason="dask.distributed is not installed (pip install '.[dask]')")
+def test_dask_cluster_gives_the_same_bits(serial_rows):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        result = _campaign(executor="dask://" + address[len("tcp://"):])
+    assert result.executor.startswith(f"Dask cluster at {address} (2 workers")
+    _same_bits(result.rows, serial_rows)
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.mark.skipif(not HAS_DASK, reason="dask.distributed is not installed (pip install '.[dask]')")
+def test_unreachable_scheduler_fails_fast_naming_the_address():
+    port = _free_port()
+    with pytest.raises(ExecutorError, match=re.escape(f"no Dask scheduler answered at tcp://127.0.0.1:{port} "
+                                                      "within 1 s")) as caught:
+        _campaign(runs=1, executor=f"dask://127.0.0.1:{port}", connect_timeout=1.0)
+    assert caught.value.address == f"tcp://127.0.0.1:{port}"
+
+
+class _LosingExecutor(cf.ThreadPoolExecutor):
+    """An executor that loses the runs of draw 1 (as a crashed worker would)."""
+
+    def submit(self, fn, *args, **kwargs):
+        if args[1] == 1:
+            future = cf.Future()
+            future.set_exception(cf.process.BrokenProcessPool("worker died"))
+            return future
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_runs_lost_by_the_executor_are_not_recorded_and_are_done_on_resume(tmp_path, serial_rows):
+    with _LosingExecutor(max_workers=1) as executor, pytest.raises(
+            ExecutorError, match=r"^2 run\(s\) were not done because the executor failed .*worker died\); the 2 "
+            r"finished ones are kept in .*runs.csv: run the same campaign again to do the rest$"):
+        _campaign(executor=executor, out_dir=tmp_path)
+    result = _campaign(out_dir=tmp_path)
+    assert (result.executed, result.skipped) == (2, 2)
+    _same_bits(result.rows, serial_rows)
+
+
+# -- nothing lost: resume, interruption, failures ---------------------------------------
+def test_resume_skips_finished_runs_and_completes_the_rest(tmp_path, serial_rows):
+    first = _campaign(runs=1, out_dir=tmp_path)
+    assert (first.executed, first.skipped) == (2, 0)
+    second = _campaign(runs=2, out_dir=tmp_path)
+    assert (second.executed, second.skipped) == (2, 2)
+    _same_bits(second.rows, serial_rows)
+    again = _campaign(runs=2, out_dir=tmp_path)
+    assert (again.executed, again.skipped) == (0, 4)
+    assert json.loads((tmp_path / "campaign.json").read_text())["spec"]["runs"] == 2
+
+
+def test_interrupted_campaign_keeps_finished_rows_and_resumes(tmp_path, monkeypatch, serial_rows):
+    calls = []
+
+    def interrupted(spec, run_id, label):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(run_id)
+        return campaigns.run_one(spec, run_id, label)
+
+    monkeypatch.setattr("parallel_adaptive.campaigns.run.run_one", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        _campaign(out_dir=tmp_path)
+    assert len((tmp_path / "runs.csv").read_text().splitlines()) == 2  # header + the finished run
+    monkeypatch.undo()
+    result = _campaign(out_dir=tmp_path)
+    assert (result.executed, result.skipped) == (3, 1)
+    _same_bits(result.rows, serial_rows)
+
+
+def test_a_torn_last_line_is_run_again(tmp_path, serial_rows):
+    _campaign(out_dir=tmp_path)
+    path = tmp_path / "runs.csv"
+    text = path.read_text()
+    path.write_text(text[: len(text) - len(text.splitlines()[-1]) // 2 - 1])
+    result = _campaign(out_dir=tmp_path)
+    assert (result.executed, result.skipped) == (1, 3)
+    _same_bits(result.rows, serial_rows)
+
+
+def test_failed_runs_are_recorded_with_their_reason_and_the_campaign_goes_on(tmp_path):
+    # l0 off by up to 99 %: some draws cannot assemble, the others are refused by the controller's model
+    result = run_campaign("five_bar", 4, "backstepping", perturb="lengths=0,l0=0.99", duration=DURATION,
+                          executor="serial", progress=False, out_dir=tmp_path)
+    assert [row["run"] for row in result.rows] == [0, 1, 2, 3]
+    statuses = {row["status"] for row in result.rows}
+    assert statuses <= {"assembly_failed", "error"} and "assembly_failed" in statuses
+    for row in result.rows:
+        assert not row["success"] and math.isnan(row["rms_error"])
+        assert re.match(r"^(building the drawn robot|simulation): \w+Error: ", row["reason"]), row["reason"]
+    report = (tmp_path / "report.md").read_text()
+    assert "| backstepping | 4 | 0 (0 %) | 0 |" in report
+    assert "building the drawn robot: ConvergenceError: forward kinematics of 'five_bar' did not converge" in report
+
+
+def test_a_huge_fault_stops_the_run_and_is_recorded():
+    result = run_campaign("five_bar", 1, "backstepping", fault="t=0,gain=1000", duration=DURATION,
+                          executor="serial", progress=False)
+    row = result.rows[0]
+    assert row["status"] in ("assembly_failed", "singularity", "diverged")
+    assert row["reason"].startswith("t = ") and not row["success"]
+    assert math.isfinite(row["rms_error"])  # metrics of the samples recorded up to the stop
+
+
+def test_a_folder_of_another_campaign_is_refused(tmp_path):
+    _campaign(runs=1, controllers="backstepping", out_dir=tmp_path)
+    message = (f"{tmp_path} holds a different campaign (perturb: 'lengths=0.1' here, 'lengths=0.05,masses=0.1' "
+               "there; seed: 8 here, 7 there); choose another output folder or repeat that campaign's options to "
+               "resume it")
+    with pytest.raises(CampaignFolderError, match=f"^{re.escape(message)}$") as caught:
+        _campaign(runs=1, controllers="backstepping", out_dir=tmp_path, perturb="lengths=0.1", seed=8)
+    assert caught.value.differences["seed"] == (8, 7)
+    orphan = tmp_path / "orphan"
+    orphan.mkdir()
+    (orphan / "runs.csv").write_text("run,controller\n")
+    with pytest.raises(CampaignFolderError, match="holds a runs.csv but no campaign.json"):
+        _campaign(runs=1, out_dir=orphan)
+
+
+# -- spec errors ----------------------------------------------------------------------
+@pytest.mark.parametrize(("options", "message"), [
+    ({"perturb": "lengths"}, "perturb 'lengths': 'lengths' is not key=value; syntax: lengths=0.05,masses=0.1"),
+    ({"perturb": "lengths=abc"}, "perturb 'lengths=abc': lengths must be a number >= 0 and < 1, got 'abc'"),
+    ({"perturb": "lengths=1.5"}, "perturb 'lengths=1.5': lengths must be a number >= 0 and < 1, got '1.5'"),
+    ({"perturb": "lengths=0.1,lengths=0.2"}, "perturb 'lengths=0.1,lengths=0.2': 'lengths' is given twice"),
+    ({"perturb": "l9=0.1"}, "perturb 'l9=0.1': 'l9' is neither 'lengths', 'masses', a length nor a link of "
+                            "five_bar; lengths: l11, l12, l21, l22, l0; links: AB, BC, DE, CD"),
+    ({"noise": "q=1e-4,w=1"}, "noise 'q=1e-4,w=1': unknown signal 'w'; syntax: q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4"),
+    ({"noise": "q=-1"}, "noise 'q=-1': q must be a number >= 0, got '-1'"),
+    ({"fault": "gain=0.5"}, "fault 'gain=0.5': give both t and gain; syntax: t=5,gain=0.5[,joint=A[+E]]"),
+    ({"fault": "t=1,gain=0.5,joint=C"}, "fault 't=1,gain=0.5,joint=C': 'C' is not an active joint of five_bar; "
+                                        "active joints are: A, E"),
+    ({"fault": "t=2..1,gain=0.5"}, "fault 't=2..1,gain=0.5': the range of t has LOW > HIGH"),
+    ({"fault": "t=1,gain=0.5,when=3"}, "fault 't=1,gain=0.5,when=3': unknown key(s) ['when']"),
+    ({"torque_limit": "0"}, "torque_limit '0': the limit must be a number > 0, got '0'; syntax: 2.0 or LOW..HIGH"),
+    ({"torque_limit": "strong"}, "torque_limit 'strong': the limit must be a number > 0, got 'strong'"),
+    ({"controllers": "lqr"}, "controller 'lqr': unknown controller 'lqr'; syntax: NAME[:option=value,...]"),
+    ({"controllers": "backstepping:gain=2"}, "controller 'backstepping:gain=2': backstepping has no option 'gain'; "
+                                             "its options are: k1, k2, beta1, beta2, projection, jacobian_tolerance"),
+    ({"controllers": ["backstepping", "backstepping"]}, "controller ['backstepping', 'backstepping']: give one or "
+                                                        "more distinct controllers"),
+    ({"runs": 0}, "runs 0: must be an integer >= 1"),
+])
+def test_malformed_specs_raise_clear_errors(options, message):
+    settings = dict(runs=1, controllers="backstepping", duration=DURATION, progress=False, executor="serial")
+    settings.update(options)
+    with pytest.raises(CampaignSpecError, match=f"^{re.escape(message)}"):
+        run_campaign("five_bar", settings.pop("runs"), settings.pop("controllers"), **settings)
+
+
+def test_spec_errors_are_in_the_library_family():
+    assert issubclass(CampaignSpecError, pa.InvalidInputError)
+    assert issubclass(CampaignFolderError, pa.ParallelAdaptiveError)
+    assert issubclass(ExecutorError, pa.ParallelAdaptiveError)
+
+
+def test_spec_round_trips_through_campaign_json_text():
+    spec = make_spec("five_bar", 3, CONTROLLERS, duration=DURATION, seed=4, **FULL)
+    assert campaigns.CampaignSpec.from_dict(spec.to_dict()) == spec
+    assert spec.to_dict()["noise"] == "q=0.0001,v=0.001,x=1e-05,x_dot=0.0001"
+    assert spec.to_dict()["fault"] == "t=0.01..0.03,gain=0.5,joint=A"
+
+
+# -- actuator fault -------------------------------------------------------------------
+def test_actuator_fault_scales_the_delivered_torque_from_its_time_on():
+    robot = pa.load_robot("five_bar")
+    reference = pa.SetPoint([0.1, 0.28])
+
+    def run(controller):
+        return pa.simulate(robot, controller, reference, 0.02, 1e-3, progress=False)
+
+    healthy = run(pa.PDGravity(robot))
+    faulty = run(ActuatorFault(pa.PDGravity(robot), time=0.01, gains={"E": 0.25}))
+    before = healthy.t < 0.01 - 1e-12
+    np.testing.assert_array_equal(faulty.tau[before], healthy.tau[before])
+    first = int(np.flatnonzero(~before)[0])  # same state as the healthy run, so gain x its command
+    np.testing.assert_array_equal(faulty.tau[first], healthy.tau[first] * np.array([1.0, 0.25]))
+    assert faulty.meta["controller_settings"]["fault"] == {"time": 0.01, "gains": {"E": 0.25}}
+    with pytest.raises(pa.NameNotFoundError, match='Active joint "B" is not in five_bar'):
+        run(ActuatorFault(pa.PDGravity(robot), time=0.0, gains={"B": 0.5}))
+    with pytest.raises(pa.InvalidInputError, match=r"fault gains must be finite numbers >= 0, got \[-1.0\]"):
+        ActuatorFault(pa.PDGravity(robot), time=0.0, gains=-1)
+
+
+# -- report and command line ------------------------------------------------------------
+def test_report_and_figures(tmp_path):
+    result = _campaign(out_dir=tmp_path)
+    text = result.report.read_text()
+    for heading in ("# Campaign: five_bar / setpoint", "## Outcomes", "## Distributions", "## Paired comparison",
+                    "## Failed runs"):
+        assert heading in text
+    assert f"| {CONTROLLERS[0]} vs {CONTROLLERS[1]} | 2 |" in text
+    names = {path.name for path in result.figures}
+    assert names == {"success_rate.png", "settling_time.png", "rms_error.png", "peak_torque.png",
+                     "parameter_errors.png", "paired_rms_error.png"}
+    for path in result.figures:
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"]({path.name})" in text
+
+
+def test_campaign_command(tmp_path, capsys):
+    out = tmp_path / "campaign"
+    argv = ["campaign", "five_bar", "--runs", "1", "--controller", "backstepping", "adaptive-jacobian",
+            "--perturb", "lengths=0.05", "--noise", "x=1e-5", "--fault", "t=0.02,gain=0.5", "--torque-limit", "2",
+            "--duration", str(DURATION), "--executor", "serial", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "written to" in printed and "2 runs executed, 0 already done" in printed
+    assert {p.name for p in out.iterdir()} >= {"campaign.json", "runs.csv", "report.md", "success_rate.png"}
+    assert main(argv) == 0
+    assert "0 runs executed, 2 already done" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("option", "value", "start"), [
+    ("--perturb", "lengths=0.1,x", "error: perturb 'lengths=0.1,x': 'x' is not key=value"),
+    ("--noise", "q=big", "error: noise 'q=big': q must be a number >= 0, got 'big'"),
+    ("--fault", "t=5,gain=0.5,joint=Z", "error: fault 't=5,gain=0.5,joint=Z': 'Z' is not an active joint"),
+    ("--torque-limit", "-2", "error: torque_limit '-2': the limit must be a number > 0"),
+    ("--executor", "ray://127.0.0.1:1", "error: unknown executor 'ray://127.0.0.1:1'"),
+])
+def test_command_errors_are_one_line_and_exit_2(tmp_path, capsys, option, value, start):
+    argv = ["campaign", "five_bar", "--runs", "1", "--duration", str(DURATION), option, value, "--out",
+            str(tmp_path / "out"), "--quiet"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(start) and err.count("\n") == 1
