@@ -209,13 +209,19 @@ def dependency_matrix_time_variation(robot, data, q, v_active, w) -> np.ndarray:
     q = check_configuration(robot, q)
     v_active = check_vector(v_active, robot.n_active, "v_active")
     w = check_vector(w, robot.n_active, "w")
+    solve, P, v = _motion(robot, data, q, v_active)
+    return _dependency_rate(robot, data, solve, v, P @ w)
+
+
+def _motion(robot, data, q, v_active):
+    """A_p's solve, P and v = P v_a, with the Jacobians' time variations at (q, v) in data."""
     _jacobians(robot, data, q)
     A = _constraint_jacobian_at_current(robot, data)
     solve = _PassiveSolve(robot, A, q)
     P = _dependency_from(robot, A, solve)
     v = P @ v_active
     pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
-    return _dependency_rate(robot, data, solve, v, P @ w)
+    return solve, P, v
 
 
 def _dependency_rate(robot, data, solve, v, u) -> np.ndarray:
@@ -284,12 +290,7 @@ def task_jacobian_time_variation(robot, data, q, v_active) -> np.ndarray:
     _require_end_effector(robot)
     q = check_configuration(robot, q)
     v_active = check_vector(v_active, robot.n_active, "v_active")
-    _jacobians(robot, data, q)
-    A = _constraint_jacobian_at_current(robot, data)
-    solve = _PassiveSolve(robot, A, q)
-    P = _dependency_from(robot, A, solve)
-    v = P @ v_active
-    pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
+    solve, P, v = _motion(robot, data, q, v_active)
     Pdot_v = _dependency_rate(robot, data, solve, v, v)
     rows = robot.task_rows
     Jx = _frame_jacobian(robot, data, robot.ee_frame_id)[rows]
