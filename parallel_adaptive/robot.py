@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import importlib.util
 import io
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
@@ -31,8 +32,19 @@ from .exceptions import (
     SingularityError,
 )
 
+def _robots_dir() -> Path:
+    """The shipped robots: robots/ of a source checkout, else the installed copy."""
+    checkout = Path(__file__).resolve().parent.parent / "robots"
+    if checkout.is_dir():
+        return checkout
+    spec = importlib.util.find_spec("parallel_adaptive_robots")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(next(iter(spec.submodule_search_locations)))
+    return checkout
+
+
 #: Folder of the robots shipped with the project.
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
+ROBOTS_DIR = _robots_dir()
 
 _TASK_ROWS = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
 _ROW_INDEX = {"tx": 0, "ty": 1, "tz": 2, "rx": 3, "ry": 4, "rz": 5}
