@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assembled_configurations
+from conftest import ROBOT_NAMES, assembled_configurations, shipped_robot
 
 H = 1e-6  # finite-difference step
 FD_TOLERANCE = 1e-6  # relative
@@ -214,3 +214,18 @@ def test_inverse_kinematics_round_trip(robot):
         if robot.task_dim == robot.n_active:
             active = pin.difference(model, q, q_ik)[robot.idx_v_active]
             np.testing.assert_allclose(active, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_constraint_jacobian_split_is_the_active_and_passive_columns(name):
+    robot = shipped_robot(name)
+    q = robot.default_configuration()
+    A = robot.constraint_jacobian(q)
+    split = robot.constraint_jacobian_split(q)
+    assert split.active.shape == (robot.n_constraints, robot.n_active)
+    assert split.passive.shape == (robot.n_constraints, robot.idx_v_passive.size)
+    assert np.array_equal(split.active, A[:, robot.idx_v_active])
+    assert np.array_equal(split.passive, A[:, robot.idx_v_passive])
+    if robot.n_constraints:  # A_d v_a + A_p v_p = 0 along P
+        P = robot.dependency_matrix(q)
+        assert np.abs(split.active + split.passive @ P[robot.idx_v_passive]).max() <= 1e-12
