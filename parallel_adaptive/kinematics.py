@@ -327,8 +327,8 @@ def singularity_margins(robot, data, q):
 def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool = True) -> np.ndarray:
     """Newton's method on the passive coordinates; see ParallelRobot.forward_kinematics.
 
-    The residual alone is evaluated after each step (forward kinematics of frames);
-    Jacobians only when another step is needed. ``check_singularity=False`` skips the
+    The residual alone is evaluated first and after each step (forward kinematics of
+    frames); Jacobians only when a step is needed. ``check_singularity=False`` skips the
     final σ_min(A_p) check, for callers that check the returned state themselves.
     """
     model = robot.model
@@ -340,12 +340,9 @@ def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool =
     residual = math.inf
     have_jacobians = False
     for iteration in range(FK_MAX_ITERATIONS):
-        if iteration == 0:
-            _jacobians(robot, data, q)
-            have_jacobians = True
-        else:
-            pin.framesForwardKinematics(model, data, q)
-            have_jacobians = False
+        # the residual alone first: a warm start is often assembled already
+        pin.framesForwardKinematics(model, data, q)
+        have_jacobians = False
         r = _residual_at_current(robot, data)
         residual = float(np.max(np.abs(r), initial=0.0))
         if residual <= FK_TOLERANCE:
