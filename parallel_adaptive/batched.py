@@ -53,7 +53,7 @@ class SampleBatch:
             for c in reference.closures
         ]
         self.ee = reference.ee_frame_id
-        self.task_rows = reference.task_rows
+        self.task_rows = _index(reference.task_rows)
         self.task_dim = reference.task_dim
         self.affine_pinv = affine_pinv
         self.G = None if base_maps is None else np.vstack(base_maps)  # (K·10 n_bodies, r)
