@@ -222,18 +222,23 @@ def test_a_torn_last_line_is_run_again(tmp_path, serial_rows):
 
 
 def test_failed_runs_are_recorded_with_their_reason_and_the_campaign_goes_on(tmp_path):
-    # l0 off by up to 99 %: some draws cannot assemble, the others are refused by the controller's model
+    # l0 off by up to 99 %: the draws with a long base (runs 0 and 3 of seed 0) cannot assemble
     result = run_campaign("five_bar", 4, "backstepping", perturb="lengths=0,l0=0.99", duration=DURATION,
                           executor="serial", progress=False, out_dir=tmp_path)
     assert [row["run"] for row in result.rows] == [0, 1, 2, 3]
-    statuses = {row["status"] for row in result.rows}
-    assert statuses <= {"assembly_failed", "error"} and "assembly_failed" in statuses
-    for row in result.rows:
+    failed = result.failures()
+    assert [row["run"] for row in failed if row["length_l0"] > 0.15] == [0, 3]
+    for row in failed:
         assert not row["success"] and math.isnan(row["rms_error"])
-        assert re.match(r"^(building the drawn robot|simulation): \w+Error: ", row["reason"]), row["reason"]
+        assert re.match(r"^(building the drawn robot|assembling the start|simulation): \w+Error: ", row["reason"])
+    for row in result.rows:
+        if row["length_l0"] > 0.15:
+            assert row["status"] == "assembly_failed"
+            assert row["reason"].startswith("building the drawn robot: ConvergenceError: forward kinematics of "
+                                            "'five_bar' did not converge")
     report = (tmp_path / "report.md").read_text()
-    assert "| backstepping | 4 | 0 (0 %) | 0 |" in report
-    assert "building the drawn robot: ConvergenceError: forward kinematics of 'five_bar' did not converge" in report
+    assert f"| backstepping | 4 | 0 (0 %) | {4 - len(failed)} |" in report
+    assert "| 0 | backstepping | " in report.split("## Failed runs")[1]
 
 
 def test_a_huge_fault_stops_the_run_and_is_recorded():

@@ -11,7 +11,6 @@ and the Wilcoxon signed-rank test of the RMS errors (from 6 pairs on).
 from __future__ import annotations
 
 import itertools
-import math
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,8 @@ DISTRIBUTIONS = (
     ("theta1_relative_error", "final \\|θ̃1\\|/\\|θ1\\|", 1.0, ".3g"),
     ("theta1_max_ratio", "max_t \\|θ̂1\\|/\\|θ̂1(0)\\|", 1.0, ".4g"),
     ("theta7_max_ratio", "max_t \\|θ̂7\\|/\\|θ̂7(0)\\|", 1.0, ".4g"),
+    ("theta1_max_drift", "max_t \\|θ̂1 − θ̂1(0)\\|/\\|θ̂1(0)\\|", 1.0, ".3g"),
+    ("theta7_max_drift", "max_t \\|θ̂7 − θ̂7(0)\\|/\\|θ̂7(0)\\|", 1.0, ".3g"),
 )
 FAILURE_STATUSES = ("diverged", "singularity", "assembly_failed", "unreachable", "error")
 #: Failed runs listed in the report.
@@ -210,23 +211,24 @@ def _figures(spec, groups, out_dir: Path) -> list[Path]:
 
 
 def _paired_figure(groups, path: Path) -> Path:
-    """RMS error of every controller against the first one's, draw by draw."""
+    """Draw by draw, the RMS error of every other controller minus the first one's."""
     (first, reference), *others = groups.items()
-    figure = _figure((4.8, 4.4))
+    figure = _figure((6.4, 3.6))
     axes = figure.add_subplot()
     by_run = {row["run"]: row for row in reference if row["status"] == "completed"}
-    extent = [math.inf, -math.inf]
-    for label, rows in others:
-        pairs = [(1e3 * by_run[row["run"]]["rms_error"], 1e3 * row["rms_error"]) for row in rows
+    for k, (label, rows) in enumerate(others):
+        pairs = [(row["run"], 1e3 * (row["rms_error"] - by_run[row["run"]]["rms_error"])) for row in rows
                  if row["status"] == "completed" and row["run"] in by_run]
         if pairs:
-            x, y = np.array(pairs).T
-            axes.plot(x, y, "o", markersize=4, alpha=0.8, label=label)
-            extent = [min(extent[0], x.min(), y.min()), max(extent[1], x.max(), y.max())]
-    if math.isfinite(extent[0]):
-        axes.plot(extent, extent, color="0.4", linestyle=":", linewidth=1)
-    axes.set_xlabel(f"rms |e| of {first} [mm]")
-    axes.set_ylabel("rms |e| of the other [mm]")
+            run, delta = np.array(pairs).T
+            offset = 0.25 * (k - (len(others) - 1) / 2) / max(1, len(others))
+            axes.plot(run + offset, delta, "o", markersize=4, alpha=0.8, label=label)
+    axes.axhline(0.0, color="0.4", linestyle=":", linewidth=1)
+    from matplotlib.ticker import MaxNLocator
+
+    axes.xaxis.set_major_locator(MaxNLocator(integer=True))
+    axes.set_xlabel("run (draw)")
+    axes.set_ylabel(f"rms |e| − rms |e| of {first} [mm]")
     axes.grid(True, alpha=0.3)
     if others:
         axes.legend(fontsize=8)

@@ -31,7 +31,7 @@ METRIC_COLUMNS = (
     "duration", "final_error", "rms_error", "max_error", "rms_error_final", "max_error_final", "settling_time",
     "integral_error", "rms_torque_all", "peak_torque_all", "torque_variation_all", "theta1_error_norm",
     "theta1_relative_error", "theta7_error_norm", "theta7_relative_error", "lyapunov_initial", "lyapunov_final",
-    "theta1_max_ratio", "theta7_max_ratio",
+    "theta1_max_ratio", "theta7_max_ratio", "theta1_max_drift", "theta7_max_drift",
 )
 
 
@@ -117,16 +117,22 @@ def _status_of(error: Exception) -> str:
     return "error"
 
 
-def _estimate_ratios(result, n1: int) -> tuple[float, float]:
-    """max_t |θ̂1(t)| / |θ̂1(0)| and the same for θ̂7 (NaN without estimates)."""
+def _estimate_bounds(result, n1: int) -> dict:
+    """How far the estimates went, relative to their initial (nominal) values.
+
+    ``theta*_max_ratio = max_t |θ̂(t)| / |θ̂(0)|`` and
+    ``theta*_max_drift = max_t |θ̂(t) − θ̂(0)| / |θ̂(0)|``, per block; NaN without estimates.
+    """
+    values = {f"theta{k}_max_{kind}": math.nan for k in (1, 7) for kind in ("ratio", "drift")}
     estimates = result.estimates
     if estimates is None or len(estimates) == 0:
-        return math.nan, math.nan
-    ratios = []
-    for block in (estimates[:, :n1], estimates[:, n1:]):
-        start = np.linalg.norm(block[0]) if block.size else 0.0
-        ratios.append(float(np.linalg.norm(block, axis=1).max() / start) if start > 0 else math.nan)
-    return ratios[0], ratios[1]
+        return values
+    for k, block in ((1, estimates[:, :n1]), (7, estimates[:, n1:])):
+        start = float(np.linalg.norm(block[0])) if block.size else 0.0
+        if start > 0:
+            values[f"theta{k}_max_ratio"] = float(np.linalg.norm(block, axis=1).max() / start)
+            values[f"theta{k}_max_drift"] = float(np.linalg.norm(block - block[0], axis=1).max() / start)
+    return values
 
 
 def simulate_run(spec, run_id: int, label: str):
@@ -174,8 +180,8 @@ def simulate_run(spec, run_id: int, label: str):
         stage = "metrics"
         metrics = compute_metrics(result, truth, parametrization, settling_tolerance=spec.tolerance)
         n1 = parametrization.dynamic_parameters(truth).size if parametrization is not None else 0
-        row.update({name: float(getattr(metrics, name)) for name in METRIC_COLUMNS[:-2]})
-        row["theta1_max_ratio"], row["theta7_max_ratio"] = _estimate_ratios(result, n1)
+        row.update({name: float(getattr(metrics, name)) for name in METRIC_COLUMNS[:-4]})
+        row.update(_estimate_bounds(result, n1))
         row["status"], row["reason"] = result.status, result.message
         row["success"] = bool(result.completed and metrics.final_error < spec.tolerance)
     except Exception as error:  # a failed run is recorded, never raised

@@ -16,7 +16,6 @@ import io
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 
 from .errors import CampaignFolderError
@@ -29,9 +28,10 @@ _TEXTS = ("controller", "status", "reason")
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    """Write a temporary file beside ``path`` (with the usual permissions), then rename it."""
+    temporary = path.parent / f".{path.name}.{os.getpid()}.part"
     try:
-        with os.fdopen(handle, "w", newline="") as stream:
+        with open(temporary, "w", newline="") as stream:
             stream.write(text)
         os.replace(temporary, path)
     except BaseException:
