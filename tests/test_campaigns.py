@@ -133,15 +133,19 @@ def test_any_concurrent_futures_executor_works(serial_rows):
 
 @pytest.mark.skipif(not HAS_DASK, reason="dask.distributed is not installed (pip install '.[dask]')")
 def test_dask_cluster_gives_the_same_bits(serial_rows):
-    from distributed import LocalCluster
+    from distributed import Client, LocalCluster
 
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None) as cluster:
         address = cluster.scheduler_address
         assert address.startswith("tcp://127.0.0.1:")
         result = _campaign(executor="dask://" + address[len("tcp://"):])
+        with Client(cluster, set_as_default=False) as client:
+            through_client = _campaign(runs=1, executor=client)
     assert result.executor.startswith(f"Dask cluster at {address} (2 workers")
     _same_bits(result.rows, serial_rows)
+    assert through_client.executor == f"Dask cluster at {address}"
+    _same_bits(through_client.rows, serial_rows[:2])
 
 
 def _free_port() -> int:
