@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import statistics
 import sys
 
 from .spec import SYNTAX
@@ -65,8 +66,8 @@ def run_command(args) -> int:
     for label in result.spec.labels:
         rows = result.of(label)
         completed = [row for row in rows if row["status"] == "completed"]
-        rms = sorted(row["rms_error"] for row in completed)
-        median = f"{1e3 * rms[len(rms) // 2]:.3g} mm" if rms and not math.isnan(rms[len(rms) // 2]) else "–"
+        rms = [row["rms_error"] for row in completed if math.isfinite(row["rms_error"])]
+        median = f"{1e3 * statistics.median(rms):.3g} mm" if rms else "–"
         print(f"{label:<32} success {sum(r['success'] for r in rows)}/{len(rows)}, completed "
               f"{len(completed)}/{len(rows)}, median rms |e| {median}")
     print(f"written to   {args.out}/ (runs.csv, report.md, {len(result.figures)} figures); "
