@@ -305,28 +305,25 @@ class LinearParametrization:
         )
 
     def _probe_single(self, name: str) -> float:
+        """How far the dynamics is from a quadratic in one length, the others held.
+
+        A quadratic through three lengths (0.9, 1.0 and 1.1 × nominal) predicts a
+        fourth (1.05 ×); the worst relative miss over a few random states.
+        """
         index = self.uncertain.index(name)
         rng = np.random.default_rng(self._rng_seed + 7)
+        nominal = self.nominal_lengths[index]
         worst = 0.0
         for state in self._random_states(3, rng):
-            values = [state.lengths.copy() for _ in range(3)]
-            scales = (0.9, 1.0, 1.1)
-            outputs = []
-            for value, scale in zip(values, scales, strict=True):
-                value[index] = self.nominal_lengths[index] * scale
-                outputs.append(self._direct_regressor(value, state))
-            # polynomial of degree <= self.degree through 3 points can't be checked with 3; use 4th point
-            value = state.lengths.copy()
-            value[index] = self.nominal_lengths[index] * 1.05
-            direct = self._direct_regressor(value, state)
-            lengths = np.array([self.nominal_lengths[index] * s for s in scales])
-            degree = min(self.degree, 2)
-            coefficients = np.polyfit(lengths, np.array([o.ravel() for o in outputs]), degree)
-            predicted = np.polyval(coefficients, value[index]) if coefficients.ndim == 1 else np.array(
-                [np.polyval(coefficients[:, i], value[index]) for i in range(coefficients.shape[1])]
-            )
-            scale = max(np.abs(direct).max(), 1e-12)
-            worst = max(worst, float(np.abs(predicted - direct.ravel()).max() / scale))
+            def direct(length, state=state):
+                lengths = state.lengths.copy()
+                lengths[index] = length
+                return self._direct_regressor(lengths, state).ravel()
+
+            fit = np.polyfit(nominal * np.array([0.9, 1.0, 1.1]), [direct(nominal * f) for f in (0.9, 1.0, 1.1)], 2)
+            probe = direct(1.05 * nominal)
+            miss = np.abs(np.polyval(fit, 1.05 * nominal) - probe).max()
+            worst = max(worst, float(miss / max(np.abs(probe).max(), 1e-12)))
         return worst
 
     def _enable_affine_kinematics(self) -> None:
