@@ -38,6 +38,7 @@ from parallel_adaptive import (
     UnreachableTargetError,
     simulate,
 )
+from parallel_adaptive.controllers import Projection
 from parallel_adaptive.dynamics import reduced_dynamics
 from parallel_adaptive.scenarios import load_scenario, scenario_names
 
@@ -298,17 +299,18 @@ def test_controller_for_another_robot_is_refused(which):
 
 # -- parameter projection -----------------------------------------------------------------
 def test_projection_keeps_the_estimates_in_their_box():
-    """projection = 0.3: every estimate within nominal ± 30 % |nominal|. The box binds:
-    the parameter m[AB] l11 − m[CD] l11 is 0 nominally (equal masses), so its box is
-    the floor width 0.3e-3 max|θ̂|, and the unconstrained law drives it to −1.1e-3
-    within a second. Projecting on a box that holds the truth keeps convergence."""
+    """A box that holds the truth and the start with a 5 % margin binds (the
+    unconstrained law overshoots it within a second); the estimates never leave it
+    and the set point is still reached, as projecting on a box that holds the truth
+    keeps the Lyapunov argument."""
     actual = shipped_robot("five_bar")
     scenario = load_scenario(actual, "setpoint")
     par = parametrization("five_bar", "setpoint")
-    controller = AdaptiveBackstepping(par, projection=0.3)
     truth = np.concatenate([par.dynamic_parameters(actual), par.kinematic_parameters(actual)])
+    start = AdaptiveBackstepping(par).state
+    box = Projection(np.minimum(truth, start) - 0.05 * np.abs(truth), np.maximum(truth, start) + 0.05 * np.abs(truth))
+    controller = AdaptiveBackstepping(par, projection=box)
     lower, upper = controller.projection.lower, controller.projection.upper
-    assert np.all((lower <= truth) & (truth <= upper))
     result = simulate(actual, controller, scenario.reference, 4.0, q0=scenario.initial_configuration(actual),
                       progress=False)
     assert result.completed, result.message
@@ -316,3 +318,20 @@ def test_projection_keeps_the_estimates_in_their_box():
     assert np.all((lower <= estimates) & (estimates <= upper))
     assert np.any((estimates == lower) | (estimates == upper))
     assert error_norm(result)[-1] < CONVERGED
+
+
+def test_relative_projection_boxes_zero_nominal_parameters_at_their_group_scale():
+    """projection = 0.3 gives every parameter a box of ±30 % of max(|nominal|, the
+    median |nominal| of its group): the five-bar's m[AB]·l11 − m[CD]·l11, zero at the
+    nominal set, gets a box as wide as the other first-order terms', and the true
+    parameters of the actual robot lie inside."""
+    actual = shipped_robot("five_bar")
+    par = parametrization("five_bar", "setpoint")
+    controller = AdaptiveBackstepping(par, projection=0.3)
+    nominal = controller.theta1_0
+    zero = np.flatnonzero(np.abs(nominal) < 1e-12)
+    assert zero.size >= 1
+    width = controller.projection.upper[: nominal.size] - controller.projection.lower[: nominal.size]
+    assert np.all(width[zero] >= 0.6 * np.median(np.abs(nominal[np.abs(nominal) > 0])) - 1e-15)
+    truth = np.concatenate([par.dynamic_parameters(actual), par.kinematic_parameters(actual)])
+    assert np.all((controller.projection.lower <= truth) & (truth <= controller.projection.upper))

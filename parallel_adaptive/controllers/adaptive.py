@@ -69,7 +69,9 @@ class _AdaptiveTaskController(Controller):
             return None
         if isinstance(projection, int | float):
             check_gain(projection, "projection")
-            return Projection.around(np.concatenate([nominal1, nominal7]), float(projection))
+            # each group (dynamic, kinematic) with its own scale for zero nominal values
+            return Projection.concatenate(Projection.around(nominal1, float(projection)),
+                                          Projection.around(nominal7, float(projection)))
         if isinstance(projection, Projection):
             return projection
         raise InvalidInputError("projection must be None, a relative width (e.g. 0.5) or a Projection")

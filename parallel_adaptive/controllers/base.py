@@ -155,11 +155,25 @@ class Projection:
             raise InvalidInputError("projection bounds must have the same shape with lower <= upper")
 
     @classmethod
-    def around(cls, nominal, relative: float) -> Projection:
-        """Bounds ``nominal ± relative |nominal|`` (a small absolute floor for zeros)."""
+    def around(cls, nominal, relative: float, scale: float | None = None) -> Projection:
+        """Bounds ``nominal ± relative · max(|nominal|, scale)``.
+
+        ``scale`` is the typical size of the parameters (by default the median of the
+        non-zero ``|nominal|``): a parameter whose nominal value is zero, such as a
+        base-parameter combination that vanishes when two masses are equal, still
+        gets a box of the group's size instead of none.
+        """
         nominal = np.asarray(nominal, dtype=float)
-        width = relative * np.maximum(np.abs(nominal), 1e-3 * max(np.abs(nominal).max(), 1e-12))
+        if scale is None:
+            magnitudes = np.abs(nominal[nominal != 0.0])
+            scale = float(np.median(magnitudes)) if magnitudes.size else 1.0
+        width = relative * np.maximum(np.abs(nominal), scale)
         return cls(nominal - width, nominal + width)
+
+    @classmethod
+    def concatenate(cls, *projections: Projection) -> Projection:
+        """One box for a state made of several parameter groups."""
+        return cls(np.concatenate([p.lower for p in projections]), np.concatenate([p.upper for p in projections]))
 
     def apply(self, values: np.ndarray) -> np.ndarray:
         return np.clip(values, self.lower, self.upper)
