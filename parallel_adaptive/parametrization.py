@@ -108,6 +108,8 @@ class ParametrizationReport:
         kinematic_residual: Worst relative error of the affine ``J_T`` model.
         kinematic_offset: Largest relative size of ``J_0`` (0 when ``J_T = Y7 θ7`` exactly).
         nonlinear_kinematic: Uncertain parameters that do not enter ``J_T`` affinely.
+        pruned_monomials: Monomials whose coefficients are identically zero, left out
+            of the lifting (one sample model fewer each), e.g. ``("1",)``.
     """
 
     degree: int
@@ -119,6 +121,7 @@ class ParametrizationReport:
     kinematic_residual: float
     kinematic_offset: float
     nonlinear_kinematic: tuple[str, ...]
+    pruned_monomials: tuple[str, ...] = ()
 
 
 def _monomial_exponents(k: int, degree: int) -> list[tuple[int, ...]]:
@@ -205,10 +208,15 @@ class LinearParametrization:
                 f"(relative residual {kinematic_residual:.2e}); they cannot be adapted by Y7"
             )
         rank, reduction_residual = self._reduce(n_samples, rank_tolerance)
+        pruned = self._prune_monomials(n_samples, rank_tolerance)
+        if pruned:
+            rank, reduction_residual = self._reduce(n_samples, rank_tolerance)
+            lifting_residual = max(lifting_residual, self._lifting_residual())
         self.report = ParametrizationReport(
             degree=self.degree, lifting_residual=lifting_residual, n_lifted=len(self.lifted_names), rank=rank,
             rank_tolerance=rank_tolerance, reduction_residual=reduction_residual,
             kinematic_residual=kinematic_residual, kinematic_offset=offset, nonlinear_kinematic=tuple(nonlinear),
+            pruned_monomials=tuple(_monomial_name(self.uncertain, e) or "1" for e in pruned),
         )
 
     # -- construction --------------------------------------------------------------
@@ -262,10 +270,12 @@ class LinearParametrization:
                 best, best_condition = points, condition
         return best
 
-    def _build_lifting(self, degree: int) -> None:
+    def _build_lifting(self, degree: int, exponents=None) -> None:
+        """Sample models, Vandermonde inverse and batch for the given monomials
+        (all monomials of degree ≤ ``degree`` if None)."""
         self.degree = degree
-        self.exponents = _monomial_exponents(len(self.uncertain), degree)
-        rng = np.random.default_rng(self._rng_seed + 1000 * degree)
+        self.exponents = _monomial_exponents(len(self.uncertain), degree) if exponents is None else list(exponents)
+        rng = np.random.default_rng(self._rng_seed + 1000 * degree + len(self.exponents))
         points = self._sample_lengths(len(self.exponents), rng)
         V = np.array([_monomials(p, self.exponents) for p in points])
         self._vandermonde_inverse = np.linalg.inv(V)  # coefficients = Vinv @ samples
@@ -325,6 +335,29 @@ class LinearParametrization:
             miss = np.abs(np.polyval(fit, 1.05 * nominal) - probe).max()
             worst = max(worst, float(miss / max(np.abs(probe).max(), 1e-12)))
         return worst
+
+    def _prune_monomials(self, n_samples: int, tolerance: float) -> list:
+        """Leave out monomials whose lifted columns are identically zero.
+
+        Their coefficient matrices vanish for every state and length (on the stacked
+        random samples of the reduction), so the polynomial has no such term and the
+        interpolation needs one sample model fewer per pruned monomial. The lifting
+        is rebuilt and checked again; nothing is pruned when the check fails or when
+        fewer samples than the affine Jacobian fit needs would remain.
+        """
+        norms = self._column_norms.reshape(len(self.exponents), -1).max(axis=1)
+        zero = [e for e, norm in zip(self.exponents, norms, strict=True) if norm <= tolerance * norms.max()]
+        kept = [e for e in self.exponents if e not in zero]
+        if not zero or len(kept) < len(self.uncertain) + 1:
+            return []
+        full = list(self.exponents)
+        self._build_lifting(self.degree, kept)
+        if self._lifting_residual() > 1e-8:
+            self._build_lifting(self.degree, full)
+            self._enable_affine_kinematics()
+            return []
+        self._enable_affine_kinematics()
+        return zero
 
     def _enable_affine_kinematics(self) -> None:
         """Use k+1 anchor models for the per-step kinematics when that is exact.
@@ -425,6 +458,7 @@ class LinearParametrization:
         rows = [self.lifted_dynamic_regressor(s.q, s.v, s.w, s.w_dot) for s in self._random_states(n_samples, rng)]
         W = np.vstack(rows)
         norms = np.linalg.norm(W, axis=0)
+        self._column_norms = norms
         nonzero = np.flatnonzero(norms > tolerance * norms.max())
         Ws = W[:, nonzero] / norms[nonzero]
         _, R, pivots = scipy.linalg.qr(Ws, mode="economic", pivoting=True)

@@ -321,17 +321,16 @@ def test_projection_keeps_the_estimates_in_their_box():
 
 
 def test_relative_projection_boxes_zero_nominal_parameters_at_their_group_scale():
-    """projection = 0.3 gives every parameter a box of ±30 % of max(|nominal|, the
-    median |nominal| of its group): the five-bar's m[AB]·l11 − m[CD]·l11, zero at the
-    nominal set, gets a box as wide as the other first-order terms', and the true
-    parameters of the actual robot lie inside."""
+    """Projection.around gives every parameter ±relative · max(|nominal|, scale), with
+    scale the median non-zero |nominal|: a parameter whose nominal value is zero (a
+    base-parameter combination that vanishes for equal masses) gets a box of its
+    group's size, not a sliver. With projection = 0.3 the five-bar's true parameters
+    lie inside the controller's box."""
+    box = Projection.around(np.array([0.0, 0.08, 0.08, 0.008]), 0.5)
+    assert np.allclose(box.upper - box.lower, [0.08, 0.08, 0.08, 0.08])
+    assert np.allclose(Projection.around(np.array([0.0, 2.0]), 0.1, scale=1.0).upper, [0.1, 2.2])
     actual = shipped_robot("five_bar")
     par = parametrization("five_bar", "setpoint")
     controller = AdaptiveBackstepping(par, projection=0.3)
-    nominal = controller.theta1_0
-    zero = np.flatnonzero(np.abs(nominal) < 1e-12)
-    assert zero.size >= 1
-    width = controller.projection.upper[: nominal.size] - controller.projection.lower[: nominal.size]
-    assert np.all(width[zero] >= 0.6 * np.median(np.abs(nominal[np.abs(nominal) > 0])) - 1e-15)
     truth = np.concatenate([par.dynamic_parameters(actual), par.kinematic_parameters(actual)])
     assert np.all((controller.projection.lower <= truth) & (truth <= controller.projection.upper))

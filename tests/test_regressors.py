@@ -196,7 +196,10 @@ def test_five_bar_rods_report(parametrization):
     assert report.lifting_residual <= 1e-8
     assert report.kinematic_residual <= 1e-8 and report.kinematic_offset <= 1e-8  # J_T = Y7 θ7 exactly
     assert report.nonlinear_kinematic == ()
-    assert report.n_lifted == 4 * 6  # 4 rod masses × 6 monomials of degree <= 2 in (l11, l21)
+    # 4 rod masses × 6 monomials of degree <= 2 in (l11, l21), less the constant monomial:
+    # every velocity scales with l11 or l21, so no term of the dynamics is free of them
+    assert report.pruned_monomials == ("1",)
+    assert report.n_lifted == 4 * 5
     assert report.rank == par.n_dynamic == len(par.dynamic_parameter_names)
     assert par.kinematic_parameter_names == ["l11", "l21"]
     print(f"\nfive_bar rods: rank {report.rank} of {report.n_lifted}; base parameters:")
