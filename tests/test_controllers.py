@@ -334,3 +334,16 @@ def test_relative_projection_boxes_zero_nominal_parameters_at_their_group_scale(
     controller = AdaptiveBackstepping(par, projection=0.3)
     truth = np.concatenate([par.dynamic_parameters(actual), par.kinematic_parameters(actual)])
     assert np.all((controller.projection.lower <= truth) & (truth <= controller.projection.upper))
+
+
+def test_singular_estimated_jacobian_stops_the_run_with_its_reason():
+    """With θ̂7 = 0 the estimated five-bar Jacobian Ĵ_T = Σ θ̂7_i J_i is zero: the
+    first control sample raises, and simulate records the stop instead of crashing."""
+    actual = shipped_robot("five_bar")
+    scenario = load_scenario(actual, "setpoint")
+    controller = AdaptiveBackstepping(parametrization("five_bar", "setpoint"), theta7_0=[0.0, 0.0])
+    result = simulate(actual, controller, scenario.reference, 0.1, q0=scenario.initial_configuration(actual),
+                      progress=False)
+    assert result.status == "singularity"
+    assert "task singularity: the estimated task Jacobian is singular" in result.message
+    assert len(result) == 0 or np.all(np.isfinite(result.tau))

@@ -121,12 +121,25 @@ def check_gain_matrix(value, size: int, name: str, allow_zero: bool = False) -> 
 
 
 def inverse_task_jacobian(J: np.ndarray, tolerance: float, q) -> np.ndarray:
-    """``J⁻¹`` of a square task Jacobian, with a clear error near a singularity."""
-    U, s, Vt = np.linalg.svd(J)
-    sigma = float(s[-1]) if s.size else 0.0
-    if sigma < tolerance:
-        raise SingularityError("task", sigma, np.asarray(q, dtype=float), tolerance)
-    return (Vt.T / s) @ U.T
+    """``J⁻¹`` of a square task Jacobian, with a clear error near a singularity.
+
+    The guard uses ``1/‖J⁻¹‖_F``, a lower bound of σ_min(J) within a factor √n of it
+    (``‖·‖_2 ≤ ‖·‖_F ≤ √n ‖·‖_2``): one inversion instead of an SVD per step, and an
+    error raised at the latest when σ_min falls below the tolerance.
+    """
+    try:
+        inverse = np.linalg.inv(J)
+    except np.linalg.LinAlgError:
+        inverse = None
+    norm = float(np.sqrt(np.sum(inverse * inverse))) if inverse is not None else np.inf
+    bound = 1.0 / norm if np.isfinite(norm) and norm > 0.0 else 0.0
+    if bound < tolerance:
+        raise SingularityError(
+            "task", bound, np.asarray(q, dtype=float), tolerance,
+            reason=f"the estimated task Jacobian is singular: 1/|J^-1|_F = {bound:.3e} < {tolerance:.1e} "
+            "(a lower bound of its sigma_min)",
+        )
+    return inverse
 
 
 def solve_task_jacobian(J: np.ndarray, rhs: np.ndarray, tolerance: float, q) -> np.ndarray:
