@@ -339,7 +339,7 @@ def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool =
     square = passive.size == robot.n_constraints
     residual = math.inf
     have_jacobians = False
-    for iteration in range(FK_MAX_ITERATIONS):
+    for iteration in range(FK_MAX_ITERATIONS):  # noqa: B007 (the count is reported after the loop)
         # the residual alone first: a warm start is often assembled already
         pin.framesForwardKinematics(model, data, q)
         have_jacobians = False
@@ -394,7 +394,7 @@ def inverse_kinematics(robot, data, x, q_guess) -> np.ndarray:
     residual = math.inf
     best = math.inf
     stalled = 0
-    for iteration in range(FK_MAX_ITERATIONS * 2):
+    for iteration in range(FK_MAX_ITERATIONS * 2):  # noqa: B007 (the count is reported after the loop)
         _jacobians(robot, data, q)
         r = np.concatenate([_residual_at_current(robot, data), _task_error(robot, _task_values(robot, data), x)])
         residual = float(np.max(np.abs(r)))

@@ -32,6 +32,7 @@ from .exceptions import (
     SingularityError,
 )
 
+
 def _robots_dir() -> Path:
     """The shipped robots: robots/ of a source checkout, else the installed copy."""
     checkout = Path(__file__).resolve().parent.parent / "robots"
