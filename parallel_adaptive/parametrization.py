@@ -252,7 +252,7 @@ class LinearParametrization:
             rows = slice(10 * (unit.joint - 1), 10 * unit.joint)
             if unit.kind == "rod":
                 start, end = robot._blueprint.rod_points(model, unit.rod)
-                from .robot import rod_inertia
+                from .blueprint import rod_inertia
 
                 Phi[rows, column] = rod_inertia(1.0, start, end).toDynamicParameters()
             else:
@@ -536,7 +536,7 @@ class LinearParametrization:
             if unit.kind == "rod":
                 values.append(robot.masses[unit.name])
                 start, end = robot._blueprint.rod_points(robot.model, unit.rod)
-                from .robot import rod_inertia
+                from .blueprint import rod_inertia
 
                 inertia = rod_inertia(robot.masses[unit.name], start, end)
                 rod_dynamic[unit.joint] = rod_dynamic.get(unit.joint, 0.0) + inertia.toDynamicParameters()

@@ -1,28 +1,25 @@
 """ParallelRobot: a Pinocchio tree, its loop closures, actuation and parameters.
 
 :func:`load_robot` reads a description (:mod:`parallel_adaptive.description`),
-checks each URDF with yourdfpy, builds one Pinocchio tree, applies a parameter set
-and checks the mechanism's mobility. The kinematics themselves live in
+compiles it to a :class:`~parallel_adaptive.blueprint.Blueprint` (URDFs checked by
+yourdfpy, one Pinocchio tree), applies a parameter set and checks the mechanism's
+mobility. The kinematics themselves live in
 :mod:`parallel_adaptive.kinematics`; the methods here are thin, documented entry
 points to them.
 """
 
 from __future__ import annotations
 
-import contextlib
-import copy
 import importlib.util
-import io
-import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
 
 from . import kinematics as kin
-from .description import RobotDescription, load_description
+from .blueprint import Blueprint
+from .description import load_description
 from .exceptions import (
     ConvergenceError,
     DescriptionError,
@@ -108,286 +105,6 @@ class SingularityMargins:
     task: float
 
 
-def _quiet(function, *args, **kwargs):
-    """Call yourdfpy, which prints to stdout on malformed XML, without the noise."""
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        return function(*args, **kwargs)
-
-
-def check_urdf(path: Path) -> yourdfpy.URDF:
-    """Parse and validate a URDF with yourdfpy before Pinocchio sees it."""
-    try:  # yourdfpy recovers from broken XML and fails later with an unrelated message
-        ElementTree.parse(path)
-    except ElementTree.ParseError as error:
-        raise DescriptionError(path, f"malformed URDF XML ({error})") from error
-    try:
-        urdf = _quiet(yourdfpy.URDF.load, str(path), build_scene_graph=False, load_meshes=False)
-    except Exception as error:  # yourdfpy raises ValueError, KeyError, lxml errors...
-        raise DescriptionError(path, f"malformed URDF ({type(error).__name__}: {error})") from error
-    if not _quiet(urdf.validate):
-        problems = "; ".join(str(e) for e in urdf.errors)
-        raise DescriptionError(path, f"invalid URDF: {problems}")
-    return urdf
-
-
-def _root_link(robot: yourdfpy.Robot) -> str:
-    """The link no joint has as child (``URDF.base_link`` is None without a scene graph)."""
-    children = {joint.child for joint in robot.joints}
-    return next(link.name for link in robot.links if link.name not in children)
-
-
-def _compose(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
-    """One URDF XML string holding the main tree and every leg."""
-    checked = []
-    if description.urdf is not None:
-        main = check_urdf(description.urdf)
-        checked.append(main)
-        if not description.legs:
-            return description.urdf.read_text(), checked
-        robot = copy.deepcopy(main.robot)
-        root = _root_link(main.robot)
-    else:
-        robot = yourdfpy.Robot(name=description.name, links=[yourdfpy.Link(name="base")])
-        root = "base"
-    for index, leg in enumerate(description.legs):
-        urdf = check_urdf(leg.urdf)
-        checked.append(urdf)
-        part = copy.deepcopy(urdf.robot)
-        for link in part.links:
-            link.name = leg.prefix + link.name
-        for joint in part.joints:
-            joint.name = leg.prefix + joint.name
-            joint.parent = leg.prefix + joint.parent
-            joint.child = leg.prefix + joint.child
-        parent = leg.parent or root
-        if parent not in {link.name for link in robot.links}:
-            raise NameNotFoundError("link", parent, [link.name for link in robot.links], f"legs[{index}].parent")
-        origin = pin.SE3(pin.rpy.rpyToMatrix(np.array(leg.rpy)), np.array(leg.xyz)).homogeneous
-        mount = yourdfpy.Joint(
-            name=leg.joint_name,
-            type=leg.joint_type,
-            parent=parent,
-            child=leg.prefix + _root_link(urdf.robot),
-            origin=origin,
-            axis=np.array(leg.axis) if leg.joint_type != "fixed" else None,
-            limit=yourdfpy.Limit(effort=0.0, velocity=0.0, lower=-np.pi, upper=np.pi)
-            if leg.joint_type != "fixed"
-            else None,
-        )
-        robot.links.extend(part.links)
-        robot.joints.append(mount)
-        robot.joints.extend(part.joints)
-        robot.materials.extend(m for m in part.materials if m.name not in {x.name for x in robot.materials})
-    xml = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False).write_xml_string()
-    if isinstance(xml, bytes):
-        xml = xml.decode()
-    return xml, checked
-
-
-def _link_inertias(model: pin.Model, urdfs: list[yourdfpy.URDF], description: RobotDescription) -> dict:
-    """Each link's own inertia, expressed in the frame of the joint that carries it."""
-    inertial = {}
-    for urdf, prefix in zip(
-        urdfs, ([""] if description.urdf is not None else []) + [leg.prefix for leg in description.legs], strict=True
-    ):
-        for link in urdf.robot.links:
-            if link.inertial is not None and link.inertial.mass:
-                origin = link.inertial.origin if link.inertial.origin is not None else np.eye(4)
-                placement = pin.SE3(origin[:3, :3], origin[:3, 3])
-                local = pin.Inertia(
-                    float(link.inertial.mass),
-                    np.zeros(3),
-                    np.asarray(link.inertial.inertia, dtype=float)
-                    if link.inertial.inertia is not None
-                    else np.zeros((3, 3)),
-                )
-                inertial[prefix + link.name] = placement.act(local)
-    result = {}
-    for frame in model.frames:
-        if frame.type == pin.FrameType.BODY and frame.name in inertial:
-            result[frame.name] = (frame.parentJoint, frame.placement.act(inertial[frame.name]))
-    return result
-
-
-def rod_inertia(mass: float, start: np.ndarray, end: np.ndarray) -> pin.Inertia:
-    """Inertia of a uniform slender rod of ``mass`` [kg] from ``start`` to ``end`` [m].
-
-    The centre of mass is the midpoint; the rotational inertia about it is
-    ``m L² / 12 (I − u uᵀ)`` with ``u`` the rod's unit direction (zero about the axis).
-    """
-    axis = end - start
-    length = float(np.linalg.norm(axis))
-    u = axis / length
-    inertia = mass * length**2 / 12.0 * (np.eye(3) - np.outer(u, u))
-    return pin.Inertia(mass, 0.5 * (start + end), inertia)
-
-
-def _move_frame(model: pin.Model, frame_id: int, axis: int, value: float) -> None:
-    """Set one translation component of a frame's placement, carrying the frames
-    attached through it (the link of a fixed joint, for instance) along."""
-    frame = model.frames[frame_id]
-    old = frame.placement.copy()
-    new = old.copy()
-    new.translation[axis] = value
-    shift = new * old.inverse()
-    moved = {frame_id}
-    for index in range(frame_id, len(model.frames)):
-        f = model.frames[index]
-        if index == frame_id or (f.parentFrame in moved and f.parentJoint == frame.parentJoint):
-            moved.add(index)
-            f.placement = shift * f.placement
-            model.frames[index] = f
-
-
-class _Blueprint:
-    """What a description compiles to before any parameter set is applied."""
-
-    def __init__(self, description: RobotDescription):
-        self.description = description
-        xml, urdfs = _compose(description)
-        try:
-            model = pin.buildModelFromXML(xml)
-        except Exception as error:
-            raise DescriptionError(
-                description.urdf or description.path, f"Pinocchio cannot build the model: {error}"
-            ) from error
-        self.link_inertias = _link_inertias(model, urdfs, description)
-        self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
-        #: Links whose mass can be set: those with an inertia in the URDF, and rods.
-        self.massive_links = sorted(set(self.link_inertias) | {rod.link for rod in description.rods})
-        if description.gravity is not None:
-            model.gravity = pin.Motion(np.array(description.gravity), np.zeros(3))
-        for spec in description.frames:
-            if not model.existFrame(spec.parent):
-                raise NameNotFoundError("frame", spec.parent, [f.name for f in model.frames], description.path.name)
-            parent = model.frames[model.getFrameId(spec.parent)]
-            local = pin.SE3(pin.rpy.rpyToMatrix(np.array(spec.rpy)), np.array(spec.xyz))
-            model.addFrame(
-                pin.Frame(spec.name, parent.parentJoint, model.getFrameId(spec.parent), parent.placement * local,
-                          pin.FrameType.OP_FRAME)
-            )
-        self.model = model
-        self.urdf_parameters = {name: self._read_parameter(name) for name in description.parameters}
-        self._check_urdf_parameter_set()
-
-    # -- parameter bindings -------------------------------------------------
-    def _target(self, model: pin.Model, binding, name: str):
-        """("joint", joint id) for a moving joint, ("frame", frame id) for a frame or fixed joint."""
-        where = f"{self.description.path.name}, parameter '{name}'"
-        if binding.kind == "joint":
-            if model.existJointName(binding.target):
-                return "joint", model.getJointId(binding.target)
-            fixed = [f.name for f in model.frames if f.type == pin.FrameType.FIXED_JOINT]
-            if binding.target in fixed:
-                return "frame", model.getFrameId(binding.target, pin.FrameType.FIXED_JOINT)
-            raise NameNotFoundError("joint", binding.target, list(model.names)[1:] + fixed, where)
-        if not model.existFrame(binding.target):
-            raise NameNotFoundError("frame", binding.target, [f.name for f in model.frames], where)
-        return "frame", model.getFrameId(binding.target)
-
-    def _read_parameter(self, name: str) -> float:
-        values = []
-        for binding in self.description.parameters[name]:
-            kind, index = self._target(self.model, binding, name)
-            placement = self.model.jointPlacements[index] if kind == "joint" else self.model.frames[index].placement
-            values.append(placement.translation[binding.axis] / binding.scale)
-        if max(values) - min(values) > 1e-9 * max(1.0, abs(values[0])):
-            raise DescriptionError(
-                self.description.path,
-                f"the placements bound to '{name}' disagree in the URDF: {[float(v) for v in values]}",
-                f"parameters.{name}",
-            )
-        return float(values[0])
-
-    def _check_urdf_parameter_set(self) -> None:
-        """The URDF's values of the parameters are those of ``urdf_parameter_set``."""
-        description = self.description
-        set_name = description.urdf_parameter_set
-        if set_name is None:
-            return
-        for name, value in description.parameter_sets[set_name].lengths.items():
-            in_urdf = self.urdf_parameters[name]
-            if abs(in_urdf - value) > 1e-9 * max(1.0, abs(value)):
-                generator = description.path.parent / "generate.py"
-                fix = (
-                    f"run {generator.parent.name}/generate.py to write the URDF from that set"
-                    if generator.is_file()
-                    else "write the URDF from that set, or correct the set"
-                )
-                raise DescriptionError(
-                    description.path,
-                    f"parameter '{name}' is {in_urdf:.12g} in the URDF but {value:.12g} in the set "
-                    f"'{set_name}' the URDF was written from; {fix}",
-                    "urdf_parameter_set",
-                )
-
-    def build(self, lengths: dict[str, float], masses: dict[str, float]) -> pin.Model:
-        """A model with the given lengths [m] and link masses [kg] applied."""
-        model = pin.Model(self.model)
-        for name, value in lengths.items():
-            for binding in self.description.parameters[name]:
-                kind, index = self._target(model, binding, name)
-                if kind == "joint":
-                    placement = model.jointPlacements[index].copy()
-                    placement.translation[binding.axis] = binding.scale * value
-                    model.jointPlacements[index] = placement
-                else:
-                    _move_frame(model, index, binding.axis, binding.scale * value)
-        inertias = [pin.Inertia.Zero() for _ in range(model.njoints)]
-        rods = {rod.link: rod for rod in self.description.rods}
-        for link, (joint, inertia) in self.link_inertias.items():
-            # a body behind a fixed joint moves with it when a length is changed
-            body = model.getFrameId(link, pin.FrameType.BODY)
-            inertia = (model.frames[body].placement * self.model.frames[body].placement.inverse()).act(inertia)
-            mass = masses.get(link, inertia.mass)
-            if link in rods:
-                start, end = self.rod_points(model, rods[link])
-                inertia = rod_inertia(mass, start, end)
-            elif inertia.mass > 0:
-                inertia = pin.Inertia(mass, inertia.lever, inertia.inertia * (mass / inertia.mass))
-            inertias[joint] = inertias[joint] + inertia
-        for link in rods:
-            if link not in self.link_inertias:
-                if link not in self.link_names:
-                    raise NameNotFoundError("link", link, self.link_names, f"{self.description.path.name}, rods")
-                if link not in masses:
-                    raise DescriptionError(
-                        self.description.path, f"rod '{link}' has no mass in the URDF nor in the parameter set", "rods"
-                    )
-                joint = model.frames[model.getFrameId(link)].parentJoint
-                start, end = self.rod_points(model, rods[link])
-                inertias[joint] = inertias[joint] + rod_inertia(masses[link], start, end)
-        for joint in range(model.njoints):
-            model.inertias[joint] = inertias[joint]
-        return model
-
-    def rod_points(self, model: pin.Model, rod) -> tuple[np.ndarray, np.ndarray]:
-        """End points of a rod in the frame of the joint that carries its link."""
-        where = f"{self.description.path.name}, rod '{rod.link}'"
-        if not model.existFrame(rod.link):
-            raise NameNotFoundError("link", rod.link, self.link_names, where)
-        joint = model.frames[model.getFrameId(rod.link)].parentJoint
-        points = []
-        for name in (rod.start, rod.end):
-            if not model.existFrame(name):
-                raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
-            frame = model.frames[model.getFrameId(name)]
-            if frame.parentJoint == joint:
-                points.append(frame.placement.translation.copy())
-            elif model.parents[frame.parentJoint] == joint and np.allclose(frame.placement.translation, 0.0):
-                points.append(model.jointPlacements[frame.parentJoint].translation.copy())
-            else:
-                raise DescriptionError(
-                    self.description.path,
-                    f"rod '{rod.link}' runs from '{rod.start}' to '{rod.end}', but '{name}' is not a point of "
-                    f"link '{rod.link}' (give a frame on the link or the origin of a child joint)",
-                    f"rods.{rod.link}",
-                )
-        if np.linalg.norm(points[1] - points[0]) < 1e-9:
-            raise DescriptionError(self.description.path, f"rod '{rod.link}' has zero length", f"rods.{rod.link}")
-        return points[0], points[1]
-
-
 class ParallelRobot:
     """A closed-chain robot: a Pinocchio tree plus loop closures and actuation.
 
@@ -409,7 +126,7 @@ class ParallelRobot:
         parameter_set: Name of the parameter set applied, or ``"custom"``.
     """
 
-    def __init__(self, blueprint: _Blueprint, lengths: dict, masses: dict, parameter_set: str, check: bool = True):
+    def __init__(self, blueprint: Blueprint, lengths: dict, masses: dict, parameter_set: str, check: bool = True):
         description = blueprint.description
         self._blueprint = blueprint
         self.description = description
@@ -752,7 +469,7 @@ def find_sidecar(name_or_path: str | Path) -> Path:
     raise NameNotFoundError("robot", str(name_or_path), available, "robots/ (or give a path to a sidecar)")
 
 
-_BLUEPRINTS: dict[Path, tuple[float, _Blueprint]] = {}
+_BLUEPRINTS: dict[Path, tuple[float, Blueprint]] = {}
 
 
 def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> ParallelRobot:
@@ -776,7 +493,7 @@ def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> P
     mtime = path.stat().st_mtime if path.exists() else 0.0
     cached = _BLUEPRINTS.get(path)
     if cached is None or cached[0] != mtime:
-        blueprint = _Blueprint(load_description(path))
+        blueprint = Blueprint(load_description(path))
         _BLUEPRINTS[path] = (mtime, blueprint)
     else:
         blueprint = cached[1]

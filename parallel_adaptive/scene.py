@@ -89,7 +89,7 @@ def robot_size(robot, q) -> float:
 
 def _urdf_visuals(robot):
     """The URDF's visual geometry model, or None when it cannot be built (a missing mesh...)."""
-    from .robot import _compose
+    from .blueprint import _compose
 
     description = robot.description
     urdfs = [description.urdf] if description.urdf is not None else []
