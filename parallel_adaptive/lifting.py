@@ -1,0 +1,368 @@
+"""Lifting over uncertain lengths: how a LinearParametrization is built and checked.
+
+The construction steps of :class:`~parallel_adaptive.LinearParametrization`, kept
+apart from its per-step regressors: the inertial model (rods or general bodies),
+the sample models and the Vandermonde inverse, the degree check, the pruning of
+monomials that vanish, the affine kinematics, the random assembled states used by
+the checks, and the base-parameter reduction (pivoted QR, Gautier & Khalil).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from . import dynamics as dyn
+from .batched import SampleBatch
+from .exceptions import ConvergenceError, ParametrizationError, SingularityError
+from .regressors import closed_loop_slotine_li
+
+_DYNAMIC_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+@dataclass(frozen=True)
+class InertialUnit:
+    """One block of inertial parameters ``π``.
+
+    Attributes:
+        kind: ``"rod"`` (one mass) or ``"body"`` (10 parameters of a joint's body).
+        name: Link name (rod) or body name.
+        joint: Joint id that carries it.
+        rod: The rod spec for a rod.
+    """
+
+    kind: str
+    name: str
+    joint: int
+    rod: object = None
+
+    @property
+    def size(self) -> int:
+        return 1 if self.kind == "rod" else 10
+
+    @property
+    def names(self) -> list[str]:
+        if self.kind == "rod":
+            return [f"m[{self.name}]"]
+        return [f"{n}[{self.name}]" for n in _DYNAMIC_NAMES]
+
+
+def _monomial_exponents(k: int, degree: int) -> list[tuple[int, ...]]:
+    exponents = [e for e in itertools.product(range(degree + 1), repeat=k) if sum(e) <= degree]
+    return sorted(exponents, key=lambda e: (sum(e), tuple(-x for x in e)))
+
+
+def _monomials(values: np.ndarray, exponents) -> np.ndarray:
+    return np.array([np.prod(values ** np.array(e)) for e in exponents])
+
+
+def _monomial_name(names, exponent) -> str:
+    parts = []
+    for name, power in zip(names, exponent, strict=True):
+        if power == 1:
+            parts.append(name)
+        elif power > 1:
+            parts.append(f"{name}^{power}")
+    return "*".join(parts)
+
+
+class _SamplePoint:
+    """A model at fixed sample lengths, with its own Pinocchio data."""
+
+    def __init__(self, robot, lengths: dict[str, float]):
+        self.robot = robot.variant(lengths)
+        self.data = self.robot.model.createData()
+
+
+class LiftingConstruction:
+    """Construction and checks of the lifting (a base of LinearParametrization)."""
+
+    # -- construction --------------------------------------------------------------
+    def _inertial_units(self) -> list[InertialUnit]:
+        robot = self.robot
+        model = robot.model
+        blueprint = robot._blueprint
+        body_name = {}
+        for frame in model.frames:
+            if frame.type.name == "BODY" and frame.parentJoint not in body_name:
+                body_name[frame.parentJoint] = frame.name
+        units = []
+        if self.inertia == "general":
+            for j in range(1, model.njoints):
+                units.append(InertialUnit("body", body_name.get(j, model.names[j]), j))
+            return units
+        rods = {rod.link: rod for rod in robot.description.rods}
+        for rod in robot.description.rods:
+            joint = model.frames[model.getFrameId(rod.link)].parentJoint
+            units.append(InertialUnit("rod", rod.link, joint, rod))
+        others = sorted({joint for link, (joint, inertia) in blueprint.link_inertias.items()
+                         if link not in rods and inertia.mass > 0})
+        for j in others:
+            units.append(InertialUnit("body", body_name.get(j, model.names[j]), j))
+        return units
+
+    def _inertia_map(self, robot) -> np.ndarray:
+        """Φ (10 n_bodies, n_π): dynamic parameters of the tree from π, at robot's lengths."""
+        model = robot.model
+        Phi = np.zeros((10 * (model.njoints - 1), len(self.inertial_names)))
+        column = 0
+        for unit in self.units:
+            rows = slice(10 * (unit.joint - 1), 10 * unit.joint)
+            if unit.kind == "rod":
+                start, end = robot._blueprint.rod_points(model, unit.rod)
+                from .blueprint import rod_inertia
+
+                Phi[rows, column] = rod_inertia(1.0, start, end).toDynamicParameters()
+            else:
+                Phi[rows, column:column + 10] = np.eye(10)
+            column += unit.size
+        return Phi
+
+    def _sample_lengths(self, count: int, rng) -> np.ndarray:
+        best, best_condition = None, math.inf
+        for _ in range(20):
+            points = self.nominal_lengths * (1.0 + self._spread * rng.uniform(-1.0, 1.0, (count, len(self.uncertain))))
+            V = np.array([_monomials(p, self.exponents) for p in points])
+            condition = np.linalg.cond(V)
+            if condition < best_condition:
+                best, best_condition = points, condition
+        return best
+
+    def _build_lifting(self, degree: int, exponents=None) -> None:
+        """Sample models, Vandermonde inverse and batch for the given monomials
+        (all monomials of degree ≤ ``degree`` if None)."""
+        self.degree = degree
+        self.exponents = _monomial_exponents(len(self.uncertain), degree) if exponents is None else list(exponents)
+        rng = np.random.default_rng(self._rng_seed + 1000 * degree + len(self.exponents))
+        points = self._sample_lengths(len(self.exponents), rng)
+        V = np.array([_monomials(p, self.exponents) for p in points])
+        self._vandermonde_inverse = np.linalg.inv(V)  # coefficients = Vinv @ samples
+        self._samples = [_SamplePoint(self.robot, dict(zip(self.uncertain, p, strict=True))) for p in points]
+        self._inertia_maps = [self._inertia_map(s.robot) for s in self._samples]
+        self._batch = SampleBatch([s.robot for s in self._samples], [s.data for s in self._samples],
+                                  None, None)
+        # affine fit of J_T over the same samples: J_T(ℓ) = J_0 + Σ ℓ_i J_i
+        affine = np.hstack([np.ones((len(points), 1)), points])
+        self._affine_pinv = np.linalg.pinv(affine)  # (k+1, K)
+        self._batch.affine_pinv = self._affine_pinv
+        self._sample_points = points
+        monomial_names = [_monomial_name(self.uncertain, e) for e in self.exponents]
+        self.lifted_names = [
+            f"{inertial}*{mono}" if mono else inertial for mono in monomial_names for inertial in self.inertial_names
+        ]
+
+    def _build_lifting_auto(self) -> None:
+        residual = math.inf
+        for degree in (1, 2, 3):
+            self._build_lifting(degree)
+            residual = self._lifting_residual()
+            if residual <= 1e-8:
+                return
+        self._raise_not_polynomial(residual)
+
+    def _raise_not_polynomial(self, residual: float):
+        bad = []
+        for name in self.uncertain:
+            probe = self._probe_single(name)
+            if probe > 1e-8:
+                bad.append(f"{name} (residual {probe:.2e})")
+        names = ", ".join(bad) if bad else ", ".join(self.uncertain) + " (jointly)"
+        raise ParametrizationError(
+            f"uncertain parameter(s) {names} do not enter the dynamics of '{self.robot.name}' as a polynomial of "
+            f"degree <= {self.degree}: the lifted regressor's relative residual is {residual:.2e}"
+        )
+
+    def _probe_single(self, name: str) -> float:
+        """How far the dynamics is from a quadratic in one length, the others held.
+
+        A quadratic through three lengths (0.9, 1.0 and 1.1 × nominal) predicts a
+        fourth (1.05 ×); the worst relative miss over a few random states.
+        """
+        index = self.uncertain.index(name)
+        rng = np.random.default_rng(self._rng_seed + 7)
+        nominal = self.nominal_lengths[index]
+        worst = 0.0
+        for state in self._random_states(3, rng):
+            def direct(length, state=state):
+                lengths = state.lengths.copy()
+                lengths[index] = length
+                return self._direct_regressor(lengths, state).ravel()
+
+            fit = np.polyfit(nominal * np.array([0.9, 1.0, 1.1]), [direct(nominal * f) for f in (0.9, 1.0, 1.1)], 2)
+            probe = direct(1.05 * nominal)
+            miss = np.abs(np.polyval(fit, 1.05 * nominal) - probe).max()
+            worst = max(worst, float(miss / max(np.abs(probe).max(), 1e-12)))
+        return worst
+
+    def _prune_monomials(self, n_samples: int, tolerance: float) -> list:
+        """Leave out monomials whose lifted columns are identically zero.
+
+        Their coefficient matrices vanish for every state and length (on the stacked
+        random samples of the reduction), so the polynomial has no such term and the
+        interpolation needs one sample model fewer per pruned monomial. The lifting
+        is rebuilt and checked again; nothing is pruned when the check fails or when
+        fewer samples than the affine Jacobian fit needs would remain.
+        """
+        norms = self._column_norms.reshape(len(self.exponents), -1).max(axis=1)
+        zero = [e for e, norm in zip(self.exponents, norms, strict=True) if norm <= tolerance * norms.max()]
+        kept = [e for e in self.exponents if e not in zero]
+        if not zero or len(kept) < len(self.uncertain) + 1:
+            return []
+        full = list(self.exponents)
+        self._build_lifting(self.degree, kept)
+        if self._lifting_residual() > 1e-8:
+            self._build_lifting(self.degree, full)
+            self._enable_affine_kinematics()
+            return []
+        self._enable_affine_kinematics()
+        return zero
+
+    def _enable_affine_kinematics(self) -> None:
+        """Use k+1 anchor models for the per-step kinematics when that is exact.
+
+        Checked on fresh random states against the evaluation of every sample model;
+        kept off (every sample evaluated) when the lengths move frames in a way that
+        is not affine at measured angles.
+        """
+        rng = np.random.default_rng(self._rng_seed + 5)
+        states = self._random_states(2, rng)
+        full = [self._batch.evaluate(s.q, s.v) for s in states]
+        self._batch.use_affine_kinematics(self._sample_points)
+        for state, reference in zip(states, full, strict=True):
+            fast = self._batch.evaluate(state.q, state.v)
+            for a, b in zip(fast, reference, strict=True):
+                if a is not None and np.abs(a - b).max() > 1e-10 * max(1.0, np.abs(b).max()):
+                    self._batch.anchors = list(range(self._batch.K))
+                    self._batch.mix = None
+                    return
+
+    # -- random states for checks ------------------------------------------------
+    @dataclass
+    class _State:
+        lengths: np.ndarray
+        q: np.ndarray
+        v: np.ndarray
+        w: np.ndarray
+        w_dot: np.ndarray
+
+    def _random_states(self, count: int, rng):
+        """Assembled states of robots whose uncertain lengths are drawn around nominal."""
+        robot = self.robot
+        states = []
+        attempts = 0
+        while len(states) < count:
+            attempts += 1
+            if attempts > 20 * count:
+                raise ParametrizationError(f"could not draw {count} assembled states of '{robot.name}'")
+            lengths = self.nominal_lengths * (1.0 + 0.1 * rng.uniform(-1.0, 1.0, len(self.uncertain)))
+            try:
+                truth = robot.with_parameters(lengths=dict(zip(self.uncertain, lengths, strict=True)))
+                q0 = truth.default_configuration()
+                q = truth.forward_kinematics(q0[truth.idx_q_active] + rng.uniform(-0.1, 0.1, truth.n_active), q0)
+                v = truth.velocity(q, rng.normal(size=truth.n_active))
+            except (ConvergenceError, SingularityError):
+                continue
+            n = robot.n_active
+            states.append(self._State(lengths, q, v, rng.normal(size=n), rng.normal(size=n)))
+        return states
+
+    def _direct_regressor(self, lengths, state) -> np.ndarray:
+        """``Y1(ℓ) Φ(ℓ)`` evaluated with a model at lengths ℓ (na, n_π)."""
+        sample = _SamplePoint(self.robot, dict(zip(self.uncertain, lengths, strict=True)))
+        st = dyn.closed_loop_state(sample.robot, sample.data, state.q, state.v[self.robot.idx_v_active], v=state.v)
+        return closed_loop_slotine_li(sample.robot, sample.data, st, state.w, state.w_dot) @ self._inertia_map(
+            sample.robot
+        )
+
+    def _lifting_residual(self) -> float:
+        rng = np.random.default_rng(self._rng_seed + 1)
+        worst = 0.0
+        for state in self._random_states(4, rng):
+            lifted = self.lifted_dynamic_regressor(state.q, state.v, state.w, state.w_dot)
+            direct = self._direct_regressor(state.lengths, state)
+            predicted = lifted.reshape(len(lifted), len(self.exponents), -1)
+            predicted = np.einsum("ikp,k->ip", predicted, _monomials(state.lengths, self.exponents))
+            scale = max(np.abs(direct).max(), 1e-300)
+            worst = max(worst, float(np.abs(predicted - direct).max() / scale))
+        return worst
+
+    def _check_kinematics(self):
+        rng = np.random.default_rng(self._rng_seed + 2)
+        worst, offset = 0.0, 0.0
+        nonlinear = []
+        for state in self._random_states(4, rng):
+            basis = self.task_jacobian_basis(state.q)
+            truth = self.robot.variant(dict(zip(self.uncertain, state.lengths, strict=True)))
+            J = truth.task_jacobian(state.q)
+            predicted = basis[0] + np.einsum("i,imn->mn", state.lengths, basis[1:])
+            scale = max(np.abs(J).max(), 1e-300)
+            worst = max(worst, float(np.abs(predicted - J).max() / scale))
+            offset = max(offset, float(np.abs(basis[0]).max() / scale))
+        if worst > 1e-8:
+            for i, name in enumerate(self.uncertain):
+                state = self._random_states(1, rng)[0]
+                basis = self.task_jacobian_basis(state.q)
+                lengths = self.nominal_lengths.copy()
+                lengths[i] *= 1.07
+                J = self.robot.variant(dict(zip(self.uncertain, lengths, strict=True))).task_jacobian(state.q)
+                predicted = basis[0] + np.einsum("i,imn->mn", lengths, basis[1:])
+                if np.abs(predicted - J).max() > 1e-8 * max(np.abs(J).max(), 1e-300):
+                    nonlinear.append(name)
+            nonlinear = nonlinear or list(self.uncertain)
+        return worst, offset, nonlinear
+
+    def _reduce(self, n_samples: int, tolerance: float) -> tuple[int, float]:
+        rng = np.random.default_rng(self._rng_seed + 3)
+        rows = [self.lifted_dynamic_regressor(s.q, s.v, s.w, s.w_dot) for s in self._random_states(n_samples, rng)]
+        W = np.vstack(rows)
+        norms = np.linalg.norm(W, axis=0)
+        self._column_norms = norms
+        nonzero = np.flatnonzero(norms > tolerance * norms.max())
+        Ws = W[:, nonzero] / norms[nonzero]
+        _, R, pivots = scipy.linalg.qr(Ws, mode="economic", pivoting=True)
+        diagonal = np.abs(np.diag(R))
+        rank = int(np.sum(diagonal > tolerance * diagonal[0] * max(Ws.shape)))
+        independent = nonzero[pivots[:rank]]
+        dependent = nonzero[pivots[rank:]]
+        K = np.linalg.lstsq(W[:, independent], W[:, dependent], rcond=None)[0]  # W_dep = W_ind K
+        K[np.abs(K) < 1e-9 * max(1.0, float(np.abs(K).max(initial=0.0)))] = 0.0  # round-off, not relations
+        residual = 0.0
+        if dependent.size:
+            residual = float(np.abs(W[:, independent] @ K - W[:, dependent]).max() / np.abs(W).max())
+        order = np.argsort(independent)
+        self.base_columns = independent[order]
+        n_lifted = W.shape[1]
+        B = np.zeros((rank, n_lifted))
+        B[np.arange(rank), self.base_columns] = 1.0
+        B[:, dependent] = K[order]
+        self.base_map = B  # θ1 = B θ_lifted
+        # Y1 = Σ_s Y_SL,s G_s: lifting and base selection folded into one matrix per sample
+        n_pi = len(self.inertial_names)
+        self._base_maps = []
+        for s_index, Phi in enumerate(self._inertia_maps):
+            G = np.zeros((Phi.shape[0], rank))
+            for col, lifted in enumerate(self.base_columns):
+                k, p = divmod(int(lifted), n_pi)
+                G[:, col] = self._vandermonde_inverse[k, s_index] * Phi[:, p]
+            self._base_maps.append(G)
+        self._batch.set_base_maps(self._base_maps)
+        self.dynamic_parameter_names = [self._base_name(i) for i in range(rank)]
+        return rank, residual
+
+    def _base_name(self, row: int) -> str:
+        terms = []
+        for column in np.flatnonzero(np.abs(self.base_map[row]) > 1e-12):
+            coefficient = self.base_map[row, column]
+            name = self.lifted_names[column]
+            if abs(coefficient - 1.0) < 1e-12:
+                terms.append(f"+ {name}")
+            elif abs(coefficient + 1.0) < 1e-12:
+                terms.append(f"- {name}")
+            else:
+                terms.append(f"{'+' if coefficient > 0 else '-'} {abs(coefficient):.6g}*{name}")
+        text = " ".join(terms)
+        return text[2:] if text.startswith("+ ") else text
