@@ -41,12 +41,10 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import datetime
 import gc
 import json
 import math
 import os
-import platform
 import statistics
 import sys
 import time
@@ -59,7 +57,8 @@ import pinocchio as pin
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from kinematics import PATH_POINTS, active_path, discover_robots  # noqa: E402
-from profiling import git_commit, pinocchio_share, profile_five_bar  # noqa: E402
+from kinematics import environment as kinematics_environment  # noqa: E402
+from profiling import pinocchio_share, profile_five_bar  # noqa: E402
 from tables import ROWS, format_load, format_tables  # noqa: E402
 
 import parallel_adaptive as pa  # noqa: E402
@@ -547,19 +546,9 @@ def evaluate_targets(robots: dict, drift: dict | None, run: dict | None) -> list
 # -- output ------------------------------------------------------------------------------
 def environment() -> dict:
     """The machine, its load and the versions the timings were taken with."""
-    return {
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "cpu_count": os.cpu_count(),
-        "load_average_start": list(os.getloadavg()),
-        "python": platform.python_version(),
-        "pinocchio": pin.__version__,
-        "numpy": np.__version__,
-        "parallel_adaptive": pa.__version__,
-        "git": git_commit(ROOT),
-    }
+    env = kinematics_environment()
+    env["load_average_start"] = list(os.getloadavg())
+    return env
 
 
 def build_parser() -> argparse.ArgumentParser:
