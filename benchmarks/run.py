@@ -66,7 +66,10 @@ from parallel_adaptive import dynamics as dyn  # noqa: E402
 from parallel_adaptive import regressors as rg  # noqa: E402
 from parallel_adaptive.evaluation import ClosedLoopEvaluator  # noqa: E402
 from parallel_adaptive.scenarios import load_scenario, scenario_names  # noqa: E402
-from parallel_adaptive.simulation import ClosedLoopPlant  # noqa: E402
+from parallel_adaptive.simulation import (
+    ClosedLoopPlant,  # noqa: E402
+    _TreeDynamics,  # noqa: E402
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_JSON = ROOT / "benchmarks" / "results" / "run.json"
@@ -181,27 +184,9 @@ class BaumgartePlant:
     """
 
     def __init__(self, robot, kp: float = BAUMGARTE_KP, kd: float = BAUMGARTE_KD):
-        model = robot.model
-        self.model = model
-        self.data = model.createData()
+        self.model = robot.model
         self.idx_v_active = robot.idx_v_active
-        self.constraints = pin.StdVec_RigidConstraintModel()
-        self.constraint_datas = pin.StdVec_RigidConstraintData()
-        corrector = pin.BaumgarteCorrectorParameters(kp, kd)
-        for closure in robot.closures:
-            f1, f2 = (model.frames[i] for i in closure.frame_ids)
-            kind = pin.ContactType.CONTACT_6D if closure.rotation_rows else pin.ContactType.CONTACT_3D
-            constraint = pin.RigidConstraintModel(kind, model, f1.parentJoint, f1.placement, f2.parentJoint,
-                                                  f2.placement, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            constraint.setBaumgarteCorrectorParameters(corrector)
-            self.constraints.append(constraint)
-            self.constraint_datas.append(constraint.createData())
-        self.settings = pin.ProximalSettings(1e-13, 1e-13, 1e-9, 30)
-        pin.initConstraintDynamics(model, self.data, self.constraints, self.constraint_datas)
-
-    def acceleration(self, q, v, tau) -> np.ndarray:
-        return pin.constraintDynamics(self.model, self.data, q, v, tau, self.constraints, self.constraint_datas,
-                                      self.settings)
+        self.acceleration = _TreeDynamics(robot, baumgarte=(kp, kd)).acceleration
 
     def step(self, q, v, tau_active, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of the full state; returns the new (q, v) of the tree."""

@@ -46,9 +46,15 @@ class Measurement:
 
 
 class _TreeDynamics:
-    """Pinocchio's constrained forward dynamics of the tree with the closures."""
+    """Pinocchio's constrained forward dynamics of the tree with the closures.
 
-    def __init__(self, robot):
+    Args:
+        robot: The mechanism.
+        baumgarte: Optional ``(Kp, Kd)`` gains of Baumgarte stabilisation of the
+            closures (none by default: the default plant projects instead).
+    """
+
+    def __init__(self, robot, baumgarte: tuple[float, float] | None = None):
         model = robot.model
         self.model = model
         self.data = model.createData()
@@ -60,6 +66,8 @@ class _TreeDynamics:
             kind = pin.ContactType.CONTACT_6D if closure.rotation_rows else pin.ContactType.CONTACT_3D
             constraint = pin.RigidConstraintModel(kind, model, f1.parentJoint, f1.placement, f2.parentJoint,
                                                   f2.placement, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            if baumgarte is not None:
+                constraint.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(*baumgarte))
             self.models.append(constraint)
             self.datas.append(constraint.createData())
         # a planar closure written as a 3D contact has a zero row: the proximal
