@@ -5,22 +5,25 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .. import dynamics as dyn
-from .. import kinematics as kin
+from ..evaluation import ClosedLoopEvaluator
 from ..exceptions import InvalidInputError
 from .base import Controller, ControlOutput, check_gain, check_reference, solve_task_jacobian
 
 
 class _ModelController(Controller):
-    def __init__(self, robot):
+    """Shared set-up of the fixed-model baselines: gains, a model, one evaluation per step."""
+
+    def __init__(self, robot, kp: float, kd: float):
         super().__init__()
         if robot.ee_frame_id is None or robot.task_dim != robot.n_active:
             raise InvalidInputError(
                 f"task-space control of '{robot.name}' needs an end-effector with as many task coordinates "
                 f"({robot.task_dim}) as actuators ({robot.n_active})"
             )
+        self.kp, self.kd = check_gain(kp, "kp"), check_gain(kd, "kd")
         self.robot = robot
         self.data = robot.model.createData()
+        self.evaluator = ClosedLoopEvaluator(robot)
 
     def reset(self, robot, measurement, reference) -> None:
         super().reset(robot, measurement, reference)
@@ -28,21 +31,17 @@ class _ModelController(Controller):
             raise InvalidInputError(f"the controller was built for '{self.robot.name}', not '{robot.name}'")
         check_reference(robot, reference, measurement.q, self.name)
 
-    def _model(self, measurement):
-        """Reduced dynamics, J_T and J̇_T v_a of the controller's model at the measured state."""
-        robot, data = self.robot, self.data
-        v_active = measurement.v[robot.idx_v_active]
-        reduced = dyn.reduced_dynamics(robot, data, measurement.q, v_active)
-        state = reduced.state
-        frame, rows = robot.ee_frame_id, robot.task_rows
-        # reduced_dynamics ran crba/Coriolis/gravity after the Jacobians; recompute them
-        pin.computeJointJacobiansTimeVariation(robot.model, data, state.q, state.v)
-        pin.updateFramePlacements(robot.model, data)
-        Jx = pin.getFrameJacobian(robot.model, data, frame, kin.LWA)[rows]
-        dJx = pin.getFrameJacobianTimeVariation(robot.model, data, frame, kin.LWA)[rows]
-        J_T = Jx @ state.P
-        drift = dJx @ state.v + Jx @ (state.Pdot @ v_active)
-        return reduced, J_T, drift, v_active
+    def _kinematics(self, measurement):
+        """``P``, ``Ṗ``, ``J_T`` and ``J̇_T v_a`` of the controller's model, in one pass."""
+        P, Pdot, J_T, J_T_dot = self.evaluator.evaluate(measurement.q, measurement.v, check=True)
+        v_active = measurement.v[self.robot.idx_v_active]
+        return P, Pdot, J_T, J_T_dot @ v_active, v_active
+
+    def _errors(self, measurement, sample):
+        return measurement.x - sample.position, measurement.x_dot - sample.velocity
+
+    def describe(self) -> dict:
+        return {"name": self.name, "kp": self.kp, "kd": self.kd}
 
 
 class ComputedTorque(_ModelController):
@@ -58,20 +57,16 @@ class ComputedTorque(_ModelController):
     name = "computed-torque"
 
     def __init__(self, robot, kp: float = 100.0, kd: float = 20.0):
-        super().__init__(robot)
-        self.kp, self.kd = check_gain(kp, "kp"), check_gain(kd, "kd")
+        super().__init__(robot, kp, kd)
 
     def compute(self, measurement, sample) -> ControlOutput:
-        reduced, J_T, drift, v_active = self._model(measurement)
-        e = measurement.x - sample.position
-        e_dot = measurement.x_dot - sample.velocity
+        P, Pdot, J_T, drift, v_active = self._kinematics(measurement)
+        e, e_dot = self._errors(measurement, sample)
         task_acceleration = sample.acceleration - self.kd * e_dot - self.kp * e
         a_active = solve_task_jacobian(J_T, task_acceleration - drift, 1e-9, measurement.q)
-        tau = reduced.M1 @ a_active + reduced.C1 @ v_active + reduced.G1
+        # τ = M1 v̇_a + C1 v_a + G1 = Pᵀ (M a + c + g) with a = P v̇_a + Ṗ v_a: one RNEA
+        tau = P.T @ pin.rnea(self.robot.model, self.data, measurement.q, measurement.v, P @ a_active + Pdot @ v_active)
         return ControlOutput(tau=tau, state_derivative=np.zeros(0), signals={"e": e})
-
-    def describe(self) -> dict:
-        return {"name": self.name, "kp": self.kp, "kd": self.kd}
 
 
 class PDGravity(_ModelController):
@@ -80,15 +75,11 @@ class PDGravity(_ModelController):
     name = "pd-gravity"
 
     def __init__(self, robot, kp: float = 50.0, kd: float = 5.0):
-        super().__init__(robot)
-        self.kp, self.kd = check_gain(kp, "kp"), check_gain(kd, "kd")
+        super().__init__(robot, kp, kd)
 
     def compute(self, measurement, sample) -> ControlOutput:
-        reduced, J_T, _, _ = self._model(measurement)
-        e = measurement.x - sample.position
-        e_dot = measurement.x_dot - sample.velocity
-        tau = -J_T.T @ (self.kp * e + self.kd * e_dot) + reduced.G1
+        P, _, J_T, _, _ = self._kinematics(measurement)
+        e, e_dot = self._errors(measurement, sample)
+        gravity = P.T @ pin.computeGeneralizedGravity(self.robot.model, self.data, measurement.q)
+        tau = -J_T.T @ (self.kp * e + self.kd * e_dot) + gravity
         return ControlOutput(tau=tau, state_derivative=np.zeros(0), signals={"e": e})
-
-    def describe(self) -> dict:
-        return {"name": self.name, "kp": self.kp, "kd": self.kd}
