@@ -37,6 +37,7 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 import numpy as np
 import pinocchio as pin
 

@@ -10,6 +10,7 @@ paper's 14 columns, whether they span the whole regressor, and the linear map
 Run: python benchmarks/paper_theta1.py
 """
 
+import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 import numpy as np
 
 import parallel_adaptive as pa

@@ -47,6 +47,7 @@ import time
 import types
 from pathlib import Path
 
+import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 import numpy as np
 import pinocchio as pin
 

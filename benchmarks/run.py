@@ -56,6 +56,7 @@ import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import checkout  # noqa: F401,E402  (this checkout's parallel_adaptive)
 from kinematics import PATH_POINTS, active_path, discover_robots  # noqa: E402
 from kinematics import environment as kinematics_environment  # noqa: E402
 from profiling import pinocchio_share, profile_five_bar  # noqa: E402
