@@ -1,11 +1,23 @@
 """Lifting's per-step work, batched over the sample models.
 
 The lifted regressor needs the closed-loop kinematics and the Slotine–Li regressor
-of every sample model at the same measured state. Only the Pinocchio calls must be
-made model by model; the linear algebra (``A_p⁻¹``, ``P``, ``Ṗ``, ``J_T``, ``J̇_T``,
-the projection ``Pᵀ Y`` and the base-parameter map) is done for all samples at once
-with stacked arrays, so that its Python overhead is paid once per step instead of
-once per sample.
+of every sample model at the same measured state. Only the Pinocchio calls are made
+model by model; everything else is a few operations on stacked arrays, whatever the
+number of samples, frames and closures:
+
+1. **Frames.** One kinematics pass per evaluated model, then each needed frame's
+   Jacobian and time variation written into one buffer. One constant matrix maps
+   its rows to the closure rows ``A``, ``Ȧ`` and the end-effector rows of all models
+   at once (rotation rows ``R₂ᵀ(ω₁ − ω₂)`` take a few more operations).
+2. **Anchors.** At measured (q, v) these rows are affine in the lengths, so only
+   k+1 anchor models are evaluated and the K samples follow by mixing
+   (:meth:`SampleBatch.use_affine_kinematics`).
+3. **Shared passive block.** When the uncertain lengths do not enter ``A_p`` (for
+   example proximal lengths, which only move the active columns), ``A_p`` is the
+   same for every sample and is inverted once instead of K times.
+4. **Regressor.** ``Σ_s P_sᵀ Y_SL,s G_s`` with the Slotine–Li regressors of all
+   samples by polarization (two Pinocchio calls each), the lifting and the
+   base-parameter selection folded into one matrix ``G``.
 """
 
 from __future__ import annotations
@@ -13,16 +25,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .linalg import inverse
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_C1 = 0.5 / np.sqrt(2.0)
 
 
-def _index(rows):
-    """A slice for contiguous rows (a view, no copy), else an index array."""
-    rows = list(rows)
-    if rows and rows == list(range(rows[0], rows[-1] + 1)):
-        return slice(rows[0], rows[-1] + 1)
-    return np.array(rows, dtype=int)
+def _skew_rows() -> np.ndarray:
+    """E (3, 9) with ``(ω @ E).reshape(3, 3) = [ω]×``."""
+    return np.array([pin.skew(axis).ravel() for axis in np.eye(3)])
 
 
 class SampleBatch:
@@ -47,30 +57,83 @@ class SampleBatch:
         self.ip = reference.idx_v_passive
         self.m = reference.n_constraints
         self.square = self.ip.size == self.m
-        self.closures = [
-            (c.frame_ids[0], c.frame_ids[1], _index(c.translation_rows), np.array(c.rotation_rows, dtype=int),
-             len(c.translation_rows))
-            for c in reference.closures
-        ]
         self.ee = reference.ee_frame_id
-        self.task_rows = _index(reference.task_rows)
-        self.task_dim = reference.task_dim
+        self.task_dim = reference.task_dim if self.ee is not None else 0
         self.affine_pinv = affine_pinv
-        self.G = None if base_maps is None else np.vstack(base_maps)  # (K·10 n_bodies, r)
-        self._A = np.zeros((self.K, self.m, self.nv))
-        self._Adot = np.zeros((self.K, self.m, self.nv))
-        self._Jx = np.zeros((self.K, self.task_dim, self.nv))
-        self._dJx = np.zeros((self.K, self.task_dim, self.nv))
-        self._P0 = np.zeros((self.K, self.nv, self.na))
-        self._P0[:, self.ia, np.arange(self.na)] = 1.0
+        self.G = None
+        if base_maps is not None:
+            self.set_base_maps(base_maps)
+        self._build_rows(reference)
+        # twins without gravity: Y(q, (v + w)/2, a) − Y₀(q, (v − w)/2, 0) = M a + C(q, v) w + g
+        self._twins = []
+        for model in self.models:
+            twin = pin.Model(model)
+            twin.gravity = pin.Motion.Zero()
+            self._twins.append((twin, twin.createData()))
         self._zero = np.zeros(self.nv)
-        self.anchors = list(range(self.K))
-        self.mix = None
+        self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]
+        self.use_all_samples()
+
+    # -- configuration -------------------------------------------------------------
+    def _build_rows(self, robot) -> None:
+        """Frames to fetch and the constant map from their Jacobians to the rows."""
+        frames: list[int] = []
+
+        def slot(frame: int) -> int:
+            if frame not in frames:
+                frames.append(frame)
+            return frames.index(frame)
+
+        translation, pairs, rotation_rows, order = [], [], [], []
+        n_translation = sum(len(c.translation_rows) for c in robot.closures)
+        for closure in robot.closures:
+            s1, s2 = slot(closure.frame_ids[0]), slot(closure.frame_ids[1])
+            for r in closure.translation_rows:
+                order.append(len(translation))
+                translation.append((s1, s2, r))
+            if closure.rotation_rows:
+                for r in closure.rotation_rows:
+                    order.append(n_translation + len(rotation_rows))
+                    rotation_rows.append(3 * len(pairs) + r)
+                pairs.append((s1, s2))
+        task_rows = list(robot.task_rows) if self.ee is not None else []
+        ee = slot(self.ee) if self.ee is not None else None
+        n_rotation = 3 * len(pairs)
+        D = np.zeros((n_translation + n_rotation + len(task_rows), 6 * len(frames)))
+        for i, (s1, s2, r) in enumerate(translation):
+            D[i, 6 * s1 + r] += 1.0
+            D[i, 6 * s2 + r] -= 1.0
+        for c, (s1, s2) in enumerate(pairs):
+            for r in range(3):
+                D[n_translation + 3 * c + r, 6 * s1 + 3 + r] += 1.0
+                D[n_translation + 3 * c + r, 6 * s2 + 3 + r] -= 1.0
+        for i, r in enumerate(task_rows):
+            D[n_translation + n_rotation + i, 6 * ee + r] = 1.0
+        self.frames = frames
+        self._D = D
+        self._n_translation, self._n_rotation = n_translation, n_rotation
+        self._pairs = pairs
+        self._rotation_rows = np.array(rotation_rows, dtype=int)
+        self._order = None if order == list(range(len(order))) else np.array(order, dtype=int)
+        self._E = _skew_rows()
 
     def set_base_maps(self, base_maps) -> None:
-        self.G = np.vstack(base_maps)
+        """The K lifting and base-selection matrices, stacked: ``G`` (K·10 n_bodies, r).
 
-    def use_affine_kinematics(self, points: np.ndarray) -> None:
+        Most rows of ``G`` are zero (a body's columns enter only through the
+        parameters that the base keeps), so only its non-zero rows and the matching
+        regressor columns are multiplied.
+        """
+        self.G = np.vstack(base_maps)
+        rows = np.flatnonzero(np.any(self.G != 0.0, axis=1))
+        self._G_rows = None if rows.size == self.G.shape[0] else rows
+        self._G = self.G if self._G_rows is None else self.G[rows]
+
+    def use_all_samples(self) -> None:
+        """Evaluate the kinematics of every sample model (no anchors, no mixing)."""
+        self._configure(list(range(self.K)), None, self.affine_pinv, shared_passive=False)
+
+    def use_affine_kinematics(self, points: np.ndarray, shared_passive: bool = False) -> None:
         """Evaluate the kinematics of only k+1 anchor models.
 
         At measured (q, v) the frame Jacobians and their time variations are affine
@@ -80,87 +143,134 @@ class SampleBatch:
 
         Args:
             points: Sample lengths (K, k), in the order of the sample models.
+            shared_passive: ``A_p`` and ``Ȧ_p`` do not depend on the lengths
+                (checked by the caller): invert ``A_p`` once for all samples.
         """
         k = points.shape[1]
         affine = np.hstack([np.ones((self.K, 1)), points])
-        self.anchors = list(range(k + 1))
-        self.mix = affine @ np.linalg.inv(affine[: k + 1])  # (K, k+1)
+        anchors = np.linalg.inv(affine[: k + 1])
+        self._configure(list(range(k + 1)), affine @ anchors, anchors, shared_passive and self.m > 0)
 
-    def evaluate(self, q, v):
-        """``P``, ``Ṗ`` (K, nv, na) and the task-Jacobian bases (k+1, task_dim, na)."""
-        A, Adot, Jx, dJx = self._A, self._Adot, self._Jx, self._dJx
-        rows = self.task_rows
-        for s in self.anchors:
-            model, data = self.models[s], self.datas[s]
+    def _configure(self, evaluated, mix, basis_map, shared_passive: bool) -> None:
+        self.anchors = evaluated
+        self.mix = mix  # (K, n) from evaluated models to samples, None if all are evaluated
+        self.basis_map = basis_map  # (k+1, n) from evaluated models' J_T to [J_0 … J_k]
+        self.shared_passive = shared_passive
+        self._pairs_md = [(self.models[s], self.datas[s]) for s in evaluated]
+        self._R2 = [data.oMf[self.frames[s2]].rotation for _, data in self._pairs_md for _, s2 in self._pairs]
+        self._r2_slots = [s2 for _, s2 in self._pairs]
+        # [P | Ṗ] of every sample, active rows fixed: [I | 0]
+        self._dependency = np.zeros((self.K, self.nv, 2 * self.na))
+        self._dependency[:, self.ia, np.arange(self.na)] = 1.0
+
+    # -- per step ------------------------------------------------------------------
+    def _rows(self, q, v):
+        """Closure and end-effector rows of the evaluated models, values and rates.
+
+        Returns ``(A, Jx)``, each (rows, 2, n, nv): index 0 of the second axis is
+        the value, 1 its time variation.
+        """
+        get_J, get_dJ = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation
+        jacobians = []  # ordered (model, frame, value/rate)
+        for model, data in self._pairs_md:
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
             pin.updateFramePlacements(model, data)
-            row = 0
-            for f1, f2, trans, rot, n in self.closures:
-                J1 = pin.getFrameJacobian(model, data, f1, _LWA)
-                J2 = pin.getFrameJacobian(model, data, f2, _LWA)
-                dJ1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
-                dJ2 = pin.getFrameJacobianTimeVariation(model, data, f2, _LWA)
-                if n:
-                    A[s, row:row + n] = J1[trans] - J2[trans]
-                    Adot[s, row:row + n] = dJ1[trans] - dJ2[trans]
-                    row += n
-                k = rot.size
-                if k:
-                    R2t = data.oMf[f2].rotation.T
-                    dJw = J1[3:] - J2[3:]
-                    A[s, row:row + k] = (R2t @ dJw)[rot]
-                    Adot[s, row:row + k] = (R2t @ ((dJ1[3:] - dJ2[3:]) - pin.skew(J2[3:] @ v) @ dJw))[rot]
-                    row += k
-            if self.ee is not None:
-                Jx[s] = pin.getFrameJacobian(model, data, self.ee, _LWA)[rows]
-                dJx[s] = pin.getFrameJacobianTimeVariation(model, data, self.ee, _LWA)[rows]
-        if self.mix is not None:
-            n = len(self.anchors)
-            A = (self.mix @ A[:n].reshape(n, -1)).reshape(A.shape)
-            Adot = (self.mix @ Adot[:n].reshape(n, -1)).reshape(Adot.shape)
-            if self.ee is not None:
-                Jx = (self.mix @ Jx[:n].reshape(n, -1)).reshape(Jx.shape)
-                dJx = (self.mix @ dJx[:n].reshape(n, -1)).reshape(dJx.shape)
-        P = self._P0.copy()
-        Pdot = np.zeros_like(P)
-        if self.m:
-            Ap = A[:, :, self.ip]
-            Ap_inv = np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)
-            P[:, self.ip] = -Ap_inv @ A[:, :, self.ia]
-            Pdot[:, self.ip] = -Ap_inv @ (Adot @ P)
-        basis = rate_basis = None
-        if self.ee is not None:
-            shape = (self.affine_pinv.shape[0], self.task_dim, self.na)
-            J_T = Jx @ P
-            J_T_dot = dJx @ P + Jx @ Pdot
-            basis = (self.affine_pinv @ J_T.reshape(self.K, -1)).reshape(shape)
-            rate_basis = (self.affine_pinv @ J_T_dot.reshape(self.K, -1)).reshape(shape)
-        return P, Pdot, basis, rate_basis
+            for frame in self.frames:
+                jacobians.append(get_J(model, data, frame, _LWA))
+                jacobians.append(get_dJ(model, data, frame, _LWA))
+        n, F = len(self._pairs_md), len(self.frames)
+        # (n, F, 2, 6, nv) -> (F, 6, 2, n, nv): the rows of all frames against all models
+        buffer = np.array(jacobians).reshape(n, F, 2, 6, self.nv).transpose(1, 3, 2, 0, 4)
+        B = (self._D @ buffer.reshape(F * 6, -1)).reshape(-1, 2, n, self.nv)
+        t, r = self._n_translation, self._n_rotation
+        if not r:
+            return B[:t], B[t:]
+        # rotation rows R₂ᵀ(ω₁ − ω₂) and their rates R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂))
+        n, C = len(self.anchors), len(self._pairs)
+        R2t = np.array(self._R2).reshape(n, C, 3, 3).transpose(0, 1, 3, 2)
+        dw = B[t:t + r].reshape(C, 3, 2, n, self.nv).transpose(2, 3, 0, 1, 4)  # (2, n, C, 3, nv)
+        omega2 = buffer[self._r2_slots, 3:, 0].transpose(2, 0, 1, 3) @ v  # (n, C, 3)
+        rates = dw[1] - (omega2 @ self._E).reshape(n, C, 3, 3) @ dw[0]
+        rotation = R2t @ np.stack([dw[0], rates])  # (2, n, C, 3, nv)
+        rotation = rotation.transpose(2, 3, 0, 1, 4).reshape(r, 2, n, self.nv)[self._rotation_rows]
+        A = np.concatenate([B[:t], rotation])
+        if self._order is not None:
+            A = A[self._order]
+        return A, B[t + r:]
 
-    def regressor(self, q, v, P, Pdot, w, w_dot) -> np.ndarray:
+    def evaluate(self, q, v):
+        """``[P | Ṗ]`` of every sample (K, nv, 2 n_active) and the task-Jacobian bases.
+
+        Returns:
+            ``(dependency, basis, rate_basis)``; the bases are (k+1, task_dim,
+            n_active), None without an end-effector. Arrays are fresh.
+        """
+        A, Jx = self._rows(q, v)
+        na, n = self.na, len(self.anchors)
+        if not self.m:
+            dependency = self._dependency.copy()
+        else:
+            dependency = self._dependency_matrices(A, n)
+        if not self.task_dim:
+            return dependency, None, None
+        # [[Jx P, Jx Ṗ], [J̇x P, J̇x Ṗ]] of the evaluated models (the first n samples) in one product
+        products = Jx.transpose(2, 1, 0, 3) @ dependency[:n, None]  # (n, 2, task, 2 na)
+        stacked = products[..., :na]
+        stacked[:, 1] += products[:, 0, :, na:]  # J̇_T = J̇x P + Jx Ṗ
+        bases = (self.basis_map @ stacked.reshape(n, -1)).reshape(-1, 2, self.task_dim, na)
+        return dependency, bases[:, 0], bases[:, 1]
+
+    def _dependency_matrices(self, A, n):
+        """``[P | Ṗ]`` (K, nv, 2 na) of every sample from the rows of the evaluated models.
+
+        ``P_p = −A_p⁻¹ A_a`` and ``Ṗ_p = −A_p⁻¹ (Ȧ P)``; with a shared passive block
+        one ``A_p⁻¹`` serves every sample, else a batched inverse.
+        """
+        na, K, m = self.na, self.K, self.m
+        ia, ip = self.ia, self.ip
+        if self.mix is not None:  # rows of every sample: (m, 2, K, nv)
+            A = (self.mix @ A.transpose(2, 0, 1, 3).reshape(n, -1)).reshape(K, m, 2, self.nv).transpose(1, 2, 0, 3)
+        dependency = self._dependency.copy()  # (K, nv, 2 na)
+        if self.shared_passive:
+            Ap = A[:, 0, 0][:, ip]  # the same for every sample
+            Ap_inv = inverse(Ap) if self.square else None
+            N = -(Ap_inv if Ap_inv is not None else np.linalg.pinv(Ap))
+            Pp = (N @ A[:, 0][:, :, ia].reshape(m, -1)).reshape(-1, K, na)  # (np, K, na)
+            AdP = A[:, 1][:, :, ia].reshape(m, -1) + A[:, 1, 0][:, ip] @ Pp.reshape(Pp.shape[0], -1)
+            dependency[:, ip, :na] = Pp.transpose(1, 0, 2)
+            dependency[:, ip, na:] = (N @ AdP).reshape(-1, K, na).transpose(1, 0, 2)
+            return dependency
+        rows = A.transpose(1, 2, 0, 3)  # (2, K, m, nv)
+        Ap = rows[0][:, :, ip]
+        N = -(np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap))
+        dependency[:, ip, :na] = N @ rows[0][:, :, ia]
+        dependency[:, ip, na:] = N @ (rows[1] @ dependency[:, :, :na])
+        return dependency
+
+    def regressor(self, q, v, dependency, w, w_dot) -> np.ndarray:
         """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r)."""
-        w_r = P @ w  # (K, nv)
-        a_r = P @ w_dot + Pdot @ w
-        Ys = self.tree_regressors(q, v, w_r, a_r)
-        PtY = np.matmul(P.transpose(0, 2, 1), Ys)  # (K, na, 10 n_bodies)
-        return PtY.transpose(1, 0, 2).reshape(self.na, -1) @ self.G
+        na = self.na
+        reference = self._reference
+        reference[0, :na] = 0.5 * w
+        reference[1, :na] = w_dot
+        reference[1, na:] = w
+        signals = reference @ dependency.transpose(0, 2, 1)  # (K, 2, nv): w_r / 2 and a_r = P ẇ + Ṗ w
+        Y = self.tree_regressors(q, 0.5 * v, signals[:, 0], signals[:, 1])
+        PtY = dependency[:, :, :na].transpose(0, 2, 1) @ Y  # (K, na, 10 n_bodies)
+        flat = PtY.transpose(1, 0, 2).reshape(na, -1)
+        return (flat if self._G_rows is None else flat[:, self._G_rows]) @ self._G
 
-    def tree_regressors(self, q, v, w_r, a_r) -> np.ndarray:
+    def tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
         """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies).
 
-        The two-call polarization of :func:`parallel_adaptive.regressors.slotine_li_regressor`,
-        with the call arguments of all samples formed at once.
+        Polarization with a gravity-free twin of each model:
+        ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.
         """
-        first_velocity = _C1 * (v + w_r)  # (K, nv)
-        first_acceleration = 0.5 * a_r
-        second_velocity = 0.5 * (v - w_r)
+        regressor = pin.computeJointTorqueRegressor
+        first = half_v + half_w_r
+        second = half_v - half_w_r
         zero = self._zero
-        first = second = None
-        for s, (model, data) in enumerate(zip(self.models, self.datas, strict=True)):
-            Ya = pin.computeJointTorqueRegressor(model, data, q, first_velocity[s], first_acceleration[s])
-            if first is None:
-                first = np.empty((self.K,) + Ya.shape)
-                second = np.empty_like(first)
-            first[s] = Ya
-            second[s] = pin.computeJointTorqueRegressor(model, data, q, second_velocity[s], zero)
-        return 2.0 * first - second
+        with_gravity = [regressor(model, data, q, first[s], a_r[s])
+                        for s, (model, data) in enumerate(zip(self.models, self.datas, strict=True))]
+        without = [regressor(model, data, q, second[s], zero) for s, (model, data) in enumerate(self._twins)]
+        return np.array(with_gravity) - np.array(without)

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import SingularityError
+from .linalg import inverse_and_orientation, inverse_norm_bound
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -55,9 +56,9 @@ class ClosedLoopEvaluator:
         self._Adot = np.zeros((self.m, self.nv))
         self._P = np.zeros((self.nv, self.na))
         self._P[self.ia, np.arange(self.na)] = 1.0
-        #: σ_min(A_p) and the sign of det(A_p) at the last checked evaluation
-        self.sigma_min = float("nan")
+        #: sign of det(A_p) at the last checked evaluation
         self.orientation = 0.0
+        self._checked = None  # A_p of the last checked evaluation
 
     def _constraints(self, v):
         """A and Ȧ at the kinematics already in data (one fetch per frame)."""
@@ -137,16 +138,29 @@ class ClosedLoopEvaluator:
             return P, None
         return P, pin.getFrameJacobian(model, data, self.ee, _LWA)[self.task_rows] @ P
 
+    @property
+    def sigma_min(self) -> float:
+        """σ_min(A_p) at the last checked evaluation (computed when asked), NaN before one."""
+        if self._checked is None:
+            return float("nan")
+        sigma = np.linalg.svd(self._checked, compute_uv=False)
+        return float(sigma[-1]) if sigma.size == self.ip.size else 0.0
+
     def _passive_inverse(self, A, q, check: bool):
-        """``A_p⁻¹`` (or ``A_p⁺``); with ``check``, σ_min and the sign of det(A_p)."""
+        """``A_p⁻¹`` (or ``A_p⁺``); with ``check``, the singularity test and the sign of det(A_p).
+
+        The test is exact without an SVD per call: ``1/‖A_p⁻¹‖_F ≤ σ_min(A_p)``, so when
+        that bound clears the tolerance so does σ_min; only below it is σ_min computed.
+        """
         Ap = A[:, self.ip]
         if not check:
             return np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)
-        U, sigma, Vt = np.linalg.svd(Ap, full_matrices=False)
-        sigma_min = float(sigma[-1]) if sigma.size == self.ip.size else 0.0
-        self.sigma_min = sigma_min
+        self._checked = Ap.copy()
+        if self.square:
+            inverse, self.orientation = inverse_and_orientation(Ap)
+            if inverse_norm_bound(inverse) >= self.tolerance:
+                return inverse
+        sigma_min = self.sigma_min
         if sigma_min < self.tolerance:
             raise SingularityError("parallel", sigma_min, np.array(q, dtype=float), self.tolerance)
-        if self.square:
-            self.orientation = float(np.sign(np.linalg.det(Ap)))
-        return (Vt.T / sigma) @ U.T
+        return np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)

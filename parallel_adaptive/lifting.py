@@ -143,12 +143,11 @@ class LiftingConstruction:
         self._vandermonde_inverse = np.linalg.inv(V)  # coefficients = Vinv @ samples
         self._samples = [_SamplePoint(self.robot, dict(zip(self.uncertain, p, strict=True))) for p in points]
         self._inertia_maps = [self._inertia_map(s.robot) for s in self._samples]
-        self._batch = SampleBatch([s.robot for s in self._samples], [s.data for s in self._samples],
-                                  None, None)
         # affine fit of J_T over the same samples: J_T(ℓ) = J_0 + Σ ℓ_i J_i
         affine = np.hstack([np.ones((len(points), 1)), points])
         self._affine_pinv = np.linalg.pinv(affine)  # (k+1, K)
-        self._batch.affine_pinv = self._affine_pinv
+        self._batch = SampleBatch([s.robot for s in self._samples], [s.data for s in self._samples],
+                                  self._affine_pinv, None)
         self._sample_points = points
         monomial_names = [_monomial_name(self.uncertain, e) for e in self.exponents]
         self.lifted_names = [
@@ -228,17 +227,28 @@ class LiftingConstruction:
         kept off (every sample evaluated) when the lengths move frames in a way that
         is not affine at measured angles.
         """
+        batch = self._batch
         rng = np.random.default_rng(self._rng_seed + 5)
         states = self._random_states(2, rng)
-        full = [self._batch.evaluate(s.q, s.v) for s in states]
-        self._batch.use_affine_kinematics(self._sample_points)
-        for state, reference in zip(states, full, strict=True):
-            fast = self._batch.evaluate(state.q, state.v)
-            for a, b in zip(fast, reference, strict=True):
-                if a is not None and np.abs(a - b).max() > 1e-10 * max(1.0, np.abs(b).max()):
-                    self._batch.anchors = list(range(self._batch.K))
-                    self._batch.mix = None
-                    return
+        batch.use_all_samples()
+        full = [batch.evaluate(s.q, s.v) for s in states]
+        # A_p and its rate the same for every sample length: the lengths do not enter them
+        shared = True
+        for s in states:
+            A, _ = batch._rows(s.q, s.v)
+            passive = A[..., self.robot.idx_v_passive]
+            scale = max(1.0, float(np.abs(passive).max(initial=0.0)))
+            shared = shared and float(np.abs(passive - passive[:, :, :1]).max(initial=0.0)) <= 1e-12 * scale
+        for shared_passive in ((True, False) if shared else (False,)):
+            batch.use_affine_kinematics(self._sample_points, shared_passive=shared_passive)
+            if all(self._agree(batch.evaluate(s.q, s.v), reference) for s, reference in zip(states, full, strict=True)):
+                return
+        batch.use_all_samples()
+
+    @staticmethod
+    def _agree(fast, reference) -> bool:
+        return all(a is None or np.abs(a - b).max() <= 1e-10 * max(1.0, np.abs(b).max())
+                   for a, b in zip(fast, reference, strict=True))
 
     # -- random states for checks ------------------------------------------------
     @dataclass

@@ -41,7 +41,8 @@ class ParametrizationEvaluation:
 
     Attributes:
         q, v, v_active: The measured state.
-        P, Pdot: Dependency matrix and its rate of each sample model (K, nv, n_active).
+        dependency: ``[P | Ṗ]`` of each sample model (K, nv, 2 n_active); ``P`` and
+            ``Pdot`` are views of its halves.
         jacobian_basis: ``[J_0, …, J_k]`` (k+1, task_dim, n_active), or None.
         jacobian_rate_basis: Their time derivatives along the motion, same shape.
     """
@@ -49,10 +50,19 @@ class ParametrizationEvaluation:
     q: np.ndarray
     v: np.ndarray
     v_active: np.ndarray
-    P: np.ndarray
-    Pdot: np.ndarray
+    dependency: np.ndarray
     jacobian_basis: np.ndarray | None
     jacobian_rate_basis: np.ndarray | None
+
+    @property
+    def P(self) -> np.ndarray:
+        """Dependency matrices of the sample models (K, nv, n_active)."""
+        return self.dependency[:, :, : self.v_active.size]
+
+    @property
+    def Pdot(self) -> np.ndarray:
+        """Their time variations along the measured motion (K, nv, n_active)."""
+        return self.dependency[:, :, self.v_active.size:]
 
 
 @dataclass(frozen=True)
@@ -256,8 +266,8 @@ class LinearParametrization(LiftingConstruction):
         """
         if check:
             q, v = self._check_state(q, v)
-        P, Pdot, basis, rate_basis = self._batch.evaluate(q, v)
-        return ParametrizationEvaluation(q=q, v=v, v_active=v[self.robot.idx_v_active], P=P, Pdot=Pdot,
+        dependency, basis, rate_basis = self._batch.evaluate(q, v)
+        return ParametrizationEvaluation(q=q, v=v, v_active=v[self.robot.idx_v_active], dependency=dependency,
                                          jacobian_basis=basis, jacobian_rate_basis=rate_basis)
 
     def evaluate_reference(self, q, v) -> ParametrizationEvaluation:
@@ -281,7 +291,7 @@ class LinearParametrization(LiftingConstruction):
         if frame is not None:
             basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
             rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
-        return ParametrizationEvaluation(q=q, v=v, v_active=va, P=np.array(Ps), Pdot=np.array(Pdots),
+        return ParametrizationEvaluation(q=q, v=v, v_active=va, dependency=np.concatenate([Ps, Pdots], axis=2),
                                          jacobian_basis=basis, jacobian_rate_basis=rate_basis)
 
     def _sample_regressors(self, evaluation, w, w_dot):
@@ -312,7 +322,7 @@ class LinearParametrization(LiftingConstruction):
         if check:
             w = kin.check_vector(w, self.robot.n_active, "w")
             w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
-        return self._batch.regressor(evaluation.q, evaluation.v, evaluation.P, evaluation.Pdot, w, w_dot)
+        return self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
 
     def task_jacobian_basis(self, q, v=None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``."""

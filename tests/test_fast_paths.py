@@ -50,15 +50,30 @@ def test_two_call_polarization_matches_three_call(name):
     assert np.abs(fast - slow).max() <= 1e-12 * max(1.0, np.abs(slow).max())
 
 
-@pytest.mark.parametrize("name", ["five_bar", "three_rrr"])
-def test_parametrization_fast_evaluation_matches_reference(name):
-    robot = pa.load_robot(name, "nominal")
-    uncertain = [p for p in robot.parameters if p.startswith(("l11", "l21", "l1_"))]
-    par = pa.LinearParametrization(robot, uncertain)
-    q, v_active, v = _state(pa.load_robot(name))
+# (robot, uncertain lengths, whether they leave A_p the same for every sample model)
+LIFTINGS = [
+    ("five_bar", ["l11", "l21"], True),
+    ("five_bar", ["l11", "l12"], False),  # a distal length enters A_p: one inverse per sample
+    ("three_rrr", None, True),
+    ("delta", None, True),  # rotation rows of the closures
+    ("double_pendulum", ["l1"], False),  # no closures
+]
+
+
+@pytest.mark.parametrize(("name", "uncertain", "shared"), LIFTINGS)
+def test_parametrization_fast_evaluation_matches_reference(name, uncertain, shared):
+    robot = pa.load_robot(name, "nominal") if name != "double_pendulum" else pa.load_robot(name)
+    if uncertain is None:
+        uncertain = [p for p in robot.parameters if p.startswith(("l1_", "la_"))]
+    inertia = "rods" if robot.description.rods else "general"
+    par = pa.LinearParametrization(robot, uncertain, inertia=inertia)
+    assert par._batch.shared_passive is shared
+    truth = pa.load_robot(name) if name != "double_pendulum" else robot
+    q, v_active, v = _state(truth)
     fast, slow = par.evaluate(q, v), par.evaluate_reference(q, v)
-    assert np.abs(fast.jacobian_basis - slow.jacobian_basis).max() <= 1e-12
-    assert np.abs(fast.jacobian_rate_basis - slow.jacobian_rate_basis).max() <= 1e-12
+    for a, b in ((fast.P, slow.P), (fast.Pdot, slow.Pdot), (fast.jacobian_basis, slow.jacobian_basis),
+                 (fast.jacobian_rate_basis, slow.jacobian_rate_basis)):
+        assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
     w, w_dot = np.random.default_rng(2).normal(size=(2, robot.n_active))
     Y_fast = par.dynamic_regressor(q, v, w, w_dot, evaluation=fast)
     Y_slow = par.lifted_dynamic_regressor(q, v, w, w_dot, evaluation=slow)[:, par.base_columns]

@@ -76,18 +76,25 @@ def true_torques(truth, q, v_active, w, w_dot) -> np.ndarray:
     return reduced.M1 @ w_dot + reduced.C1 @ w + reduced.G1
 
 
-def worst_errors(par, truth, seed: int = SEED, offset: bool = False) -> tuple[float, float]:
+def worst_errors(par, truth, seed: int = SEED, offset: bool = False, lifted: bool = False) -> tuple[float, float]:
     """Worst relative errors against the truth of ``Y1 θ1`` (torques) and of ``Y7 θ7``
     (task velocities), at the truth's states.
 
     ``offset``: compare ``Y7 θ7 + J_0 v_a`` instead, for uncertain lengths that leave
     a part of ``J_T`` that does not depend on them.
+    ``lifted``: use the lifted regressor and parameters, without the base-parameter
+    reduction (whose relations hold to its ``reduction_residual`` only).
     """
     theta1, theta7 = par.dynamic_parameters(truth), par.kinematic_parameters(truth)
+    lifted_theta = par.lifted_parameters(truth)
     dynamic = kinematic = 0.0
     for q, v, v_active, w, w_dot in truth_states(truth, seed):
         tau = true_torques(truth, q, v_active, w, w_dot)
-        dynamic = max(dynamic, relative_error(par.dynamic_regressor(q, v, w, w_dot) @ theta1, tau))
+        if lifted:
+            predicted = par.lifted_dynamic_regressor(q, v, w, w_dot) @ lifted_theta
+        else:
+            predicted = par.dynamic_regressor(q, v, w, w_dot) @ theta1
+        dynamic = max(dynamic, relative_error(predicted, tau))
         x_dot = truth.task_jacobian(q) @ v_active
         predicted = par.kinematic_regressor(q, v_active) @ theta7
         if offset:
@@ -278,7 +285,9 @@ def test_three_rrr_platform_radius_enters_the_closed_loop_model(parametrization)
 def test_delta_forearm_lengths_enter_through_the_u_joint_crosses(parametrization):
     """Delta with rods: at measured angles the forearm lengths cancel for the rods, but
     not for the small U-joint crosses and terminal bodies (general inertias): the
-    error of a nominal-forearm regressor on the actual robot is proportional to their mass."""
+    error of a nominal-forearm regressor on the actual robot is proportional to their mass.
+    The lifted regressor is used: it is exact to round-off, while the Delta's base
+    reduction holds to about 1e-9 only, the size of the effect at a tenth of the mass."""
     require_robot("delta")
     par = parametrization("delta")
     actual = load_robot("delta", "actual")
@@ -288,8 +297,8 @@ def test_delta_forearm_lengths_enter_through_the_u_joint_crosses(parametrization
         if link not in {u.name for u in par.units if u.kind == "rod"} and link != "platform_plate"
     }
     assert small and all(mass <= 0.05 for mass in small.values())
-    full, _ = worst_errors(par, actual)
-    tenth, _ = worst_errors(par, actual.with_parameters(masses={k: 0.1 * m for k, m in small.items()}))
+    full, _ = worst_errors(par, actual, lifted=True)
+    tenth, _ = worst_errors(par, actual.with_parameters(masses={k: 0.1 * m for k, m in small.items()}), lifted=True)
     assert full > 1e-10, full  # clearly above round-off (about 1e-8 with the URDF masses)
     assert tenth == pytest.approx(0.1 * full, rel=0.3), (full, tenth)
 

@@ -55,6 +55,7 @@ class _AdaptiveTaskController(Controller):
         self.projection = self._projection(projection, nominal1, nominal7)
         self.jacobian_tolerance = jacobian_tolerance
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
+        self._weights = np.ones(1 + self.theta7_0.size)
 
     @staticmethod
     def _vector(value, size, name):
@@ -102,25 +103,24 @@ class _AdaptiveTaskController(Controller):
 
     def _kinematics(self, measurement, sample, alpha: float, theta7_rate_of):
         """Common part: e, ė, Ĵ_T, Y7, q̇_r, dθ̂7/dt, q̈_r, and the shared evaluation."""
-        par = self.parametrization
         # simulate() measures assembled states; skip the public API's manifold check
-        evaluation = par.evaluate(measurement.q, measurement.v, check=False)
+        evaluation = self.parametrization.evaluate(measurement.q, measurement.v, check=False)
         basis, rates = evaluation.jacobian_basis, evaluation.jacobian_rate_basis
-        theta7 = self.theta7
-        v_active = evaluation.v_active
+        weights = self._weights  # [1, θ̂7]
+        weights[1:] = self.state[self.n1:]
+        shape = basis.shape[1:]
         e = measurement.x - sample.position
         e_dot = measurement.x_dot - sample.velocity
-        J_hat = basis[0] + (theta7 @ basis[1:].reshape(theta7.size, -1)).reshape(basis.shape[1:])
-        Y7 = (basis[1:] @ v_active).T  # (task_dim, k): column i is J_i v_a
+        J_hat = (weights @ basis.reshape(weights.size, -1)).reshape(shape)
+        Y7t = basis[1:] @ evaluation.v_active  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
         J_hat_inv = inverse_task_jacobian(J_hat, self.jacobian_tolerance, measurement.q)
         qr_dot = J_hat_inv @ (sample.velocity - alpha * e)
-        theta7_rate = theta7_rate_of(Y7, e, e_dot)
-        k = theta7.size
-        J_hat_dot = rates[0] + ((theta7 @ rates[1:].reshape(k, -1)) + (theta7_rate @ basis[1:].reshape(k, -1))).reshape(
-            basis.shape[1:]
-        )
-        qr_ddot = J_hat_inv @ (sample.acceleration - alpha * e_dot - J_hat_dot @ qr_dot)
-        return evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, theta7_rate
+        theta7_rate = theta7_rate_of(Y7t, e, e_dot)
+        # (dĴ_T/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
+        J_hat_dot_qr = (weights @ rates.reshape(weights.size, -1)).reshape(shape) @ qr_dot
+        J_hat_dot_qr += theta7_rate @ (basis[1:] @ qr_dot)
+        qr_ddot = J_hat_inv @ (sample.acceleration - alpha * e_dot - J_hat_dot_qr)
+        return evaluation, e, e_dot, J_hat, Y7t, qr_dot, qr_ddot, theta7_rate
 
 
 class AdaptiveBackstepping(_AdaptiveTaskController):
@@ -154,16 +154,15 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
 
     def compute(self, measurement, sample) -> ControlOutput:
         evaluation, e, e_dot, J_hat, Y7, qd_dot, qd_ddot, theta7_rate = self._kinematics(
-            measurement, sample, self.k1, lambda Y7, e, e_dot: (Y7.T @ e) / self.beta2
+            measurement, sample, self.k1, lambda Y7t, e, e_dot: (Y7t @ e) * (1.0 / self.beta2)
         )
         rho = evaluation.v_active - qd_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qd_dot, qd_ddot,
                                                     evaluation=evaluation, check=False)
-        tau = Y1 @ self.theta1 - J_hat.T @ e - self.k2 * rho
-        theta1_rate = -(Y1.T @ rho) / self.beta1
+        tau = Y1 @ self.state[:self.n1] - e @ J_hat - self.k2 * rho
         return ControlOutput(
             tau=tau,
-            state_derivative=np.concatenate([theta1_rate, theta7_rate]),
+            state_derivative=np.concatenate([rho @ Y1 * (-1.0 / self.beta1), theta7_rate]),
             signals={"e": e, "rho": rho, "qd_dot": qd_dot, "qd_ddot": qd_ddot},
         )
 
@@ -207,8 +206,8 @@ class AdaptiveJacobian(_AdaptiveTaskController):
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
 
     def compute(self, measurement, sample) -> ControlOutput:
-        def theta7_rate(Y7, e, e_dot):
-            return self.lk * (Y7.T @ (self.kv @ e_dot + self.kp @ e))
+        def theta7_rate(Y7t, e, e_dot):
+            return self.lk * (Y7t @ (self.kv @ e_dot + self.kp @ e))
 
         evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, rate7 = self._kinematics(
             measurement, sample, self.alpha, theta7_rate

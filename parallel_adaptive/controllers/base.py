@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
+from ..linalg import inverse as small_inverse
+from ..linalg import inverse_norm_bound
 from ..references import SetPoint
 
 
@@ -127,12 +129,8 @@ def inverse_task_jacobian(J: np.ndarray, tolerance: float, q) -> np.ndarray:
     (``‖·‖_2 ≤ ‖·‖_F ≤ √n ‖·‖_2``): one inversion instead of an SVD per step, and an
     error raised at the latest when σ_min falls below the tolerance.
     """
-    try:
-        inverse = np.linalg.inv(J)
-    except np.linalg.LinAlgError:
-        inverse = None
-    norm = float(np.sqrt(np.sum(inverse * inverse))) if inverse is not None else np.inf
-    bound = 1.0 / norm if np.isfinite(norm) and norm > 0.0 else 0.0
+    inverse = small_inverse(J)
+    bound = inverse_norm_bound(inverse)
     if bound < tolerance:
         raise SingularityError(
             "task", bound, np.asarray(q, dtype=float), tolerance,

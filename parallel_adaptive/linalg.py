@@ -1,0 +1,46 @@
+"""Small dense linear algebra for the per-step path.
+
+``np.linalg.inv`` spends several microseconds in Python checks before it reaches
+LAPACK, which for the 2×2 to 12×12 matrices of a control step is most of its cost.
+LAPACK's LU factorisation and inversion through SciPy's direct wrappers give the
+same result at about a third of the time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import lapack
+
+_getrf, _getri = lapack.dgetrf, lapack.dgetri
+_ARANGE = np.arange(4096, dtype=np.int32)  # unpermuted LU pivots
+
+
+def inverse(matrix: np.ndarray) -> np.ndarray | None:
+    """Inverse of a small square float matrix, or None if it is exactly singular."""
+    lu, pivots, info = _getrf(matrix)
+    if info != 0:
+        return None
+    result, info = _getri(lu, pivots)
+    return result if info == 0 else None
+
+
+def inverse_and_orientation(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
+    """``(M⁻¹, sign det M)``; ``(None, 0.0)`` if M is exactly singular."""
+    lu, pivots, info = _getrf(matrix)
+    if info != 0:
+        return None, 0.0
+    negative = int(np.count_nonzero(lu.diagonal() < 0.0)) + int(np.count_nonzero(pivots != _ARANGE[: pivots.size]))
+    result, info = _getri(lu, pivots)
+    if info != 0:
+        return None, 0.0
+    return result, -1.0 if negative % 2 else 1.0
+
+
+def inverse_norm_bound(inverse_matrix: np.ndarray | None) -> float:
+    """``1/‖M⁻¹‖_F``: a lower bound of σ_min(M), within a factor √n of it (0 if singular)."""
+    if inverse_matrix is None:
+        return 0.0
+    flat = inverse_matrix.ravel()
+    norm = float(np.sqrt(flat @ flat))
+    return 1.0 / norm if np.isfinite(norm) and norm > 0.0 else 0.0
+
