@@ -85,6 +85,8 @@ def _closure_rows(robot, data, closure, J1, J2) -> np.ndarray:
 def _residual_rows(data, closure) -> np.ndarray:
     f1, f2 = closure.frame_ids
     M1, M2 = data.oMf[f1], data.oMf[f2]
+    if not closure.rotation_rows:
+        return (M1.translation - M2.translation)[closure.translation_index]
     parts = []
     if closure.translation_rows:
         parts.append((M1.translation - M2.translation)[list(closure.translation_rows)])
@@ -108,9 +110,12 @@ def constraint_residual(robot, data, q) -> np.ndarray:
 
 
 def _residual_at_current(robot, data) -> np.ndarray:
-    if not robot.closures:
+    closures = robot.closures
+    if not closures:
         return np.zeros(0)
-    return np.concatenate([_residual_rows(data, c) for c in robot.closures])
+    if len(closures) == 1:
+        return _residual_rows(data, closures[0])
+    return np.concatenate([_residual_rows(data, c) for c in closures])
 
 
 def _constraint_jacobian_at_current(robot, data) -> np.ndarray:
@@ -331,10 +336,19 @@ def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool =
     frames); Jacobians only when a step is needed. ``check_singularity=False`` skips the
     final σ_min(A_p) check, for callers that check the returned state themselves.
     """
-    model = robot.model
     q_active = check_vector(q_active, robot.n_active, "q_active")
     q = check_configuration(robot, q_guess).copy()
     q[robot.idx_q_active] = q_active
+    return solve_passive(robot, data, q, check_singularity)
+
+
+def solve_passive(robot, data, q, check_singularity: bool = True) -> np.ndarray:
+    """The Newton iterations of :func:`forward_kinematics` on an already checked ``q``.
+
+    ``q`` holds the active coordinates and the guess of the passive ones; it may be
+    modified. For callers in a loop that own ``q`` (the plant's projection).
+    """
+    model = robot.model
     passive = robot.idx_v_passive
     square = passive.size == robot.n_constraints
     residual = math.inf
@@ -368,6 +382,7 @@ def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool =
         dv[passive] = step
         q = pin.integrate(model, q, dv)
     iterations = iteration + 1
+    q_active = q[robot.idx_q_active]
     where = f"after {iterations} iteration{'s' * (iterations != 1)} at q_active = {np.round(q_active, 6).tolist()}"
     if not math.isfinite(residual):
         message = (

@@ -10,6 +10,7 @@ points to them.
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
@@ -74,6 +75,14 @@ class Closure:
     def dim(self) -> int:
         """Number of constrained directions."""
         return len(self.translation_rows) + len(self.rotation_rows)
+
+    @functools.cached_property
+    def translation_index(self):
+        """``translation_rows`` as a slice when contiguous (a view), else an index array."""
+        rows = self.translation_rows
+        if rows and rows == tuple(range(rows[0], rows[-1] + 1)):
+            return slice(rows[0], rows[-1] + 1)
+        return np.array(rows, dtype=int)
 
 
 @dataclass(frozen=True)

@@ -174,7 +174,7 @@ class ClosedLoopPlant:
         a4 = acceleration(q4, v4, tau_full)
         q_new = pin.integrate(model, q, (dt / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
         v_new = v + (dt / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        q_new = self.assemble(q_new[self.robot.idx_q_active], q_new, check_singularity=False)
+        q_new = kin.solve_passive(self.robot, self.data, q_new, check_singularity=False)
         return q_new, v_new[self.robot.idx_v_active]
 
     def step_solve_ivp(self, q, v_active, tau, dt: float, method: str = "DOP853", rtol=1e-10, atol=1e-12):
