@@ -395,7 +395,7 @@ def simulate(
                     on_sample(measurement, sample if reference is not None else None)
             if step == n_steps:
                 break
-            if not np.all(np.isfinite(tau)):
+            if not np.isfinite(tau).all():
                 status, message = "diverged", f"non-finite torque at t = {t:.4f} s: {tau}"
                 break
             if integrator == "rk4":
@@ -404,7 +404,7 @@ def simulate(
                 q, v_active = plant.step(measurement.q, v_active, tau, dt)
             else:
                 q, v_active = plant.step_solve_ivp(measurement.q, v_active, tau, dt)
-            if not np.all(np.isfinite(v_active)):
+            if not np.isfinite(v_active).all():
                 status, message = "diverged", f"non-finite velocity at t = {(step + 1) * dt:.4f} s"
                 break
             step += 1
