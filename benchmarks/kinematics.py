@@ -209,6 +209,8 @@ def environment() -> dict:
         "pinocchio": pin.__version__,
         "numpy": np.__version__,
         "parallel_adaptive": pa.__version__,
+        # the timed code is this checkout's (see checkout.py), not an installed copy
+        "imported_from_checkout": Path(pa.__file__).resolve().is_relative_to(ROOT),
         "git": _git_commit(),
     }
 
