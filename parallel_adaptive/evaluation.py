@@ -156,6 +156,7 @@ class ClosedLoopEvaluator:
         if not check:
             return np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)
         self._checked = Ap.copy()
+        inverse = None
         if self.square:
             inverse, self.orientation = inverse_and_orientation(Ap)
             if inverse_norm_bound(inverse) >= self.tolerance:
@@ -163,4 +164,4 @@ class ClosedLoopEvaluator:
         sigma_min = self.sigma_min
         if sigma_min < self.tolerance:
             raise SingularityError("parallel", sigma_min, np.array(q, dtype=float), self.tolerance)
-        return np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)
+        return inverse if inverse is not None else np.linalg.pinv(Ap)

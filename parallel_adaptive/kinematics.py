@@ -85,11 +85,10 @@ def _closure_rows(robot, data, closure, J1, J2) -> np.ndarray:
 def _residual_rows(data, closure) -> np.ndarray:
     f1, f2 = closure.frame_ids
     M1, M2 = data.oMf[f1], data.oMf[f2]
+    translation = (M1.translation - M2.translation)[closure.translation_index]
     if not closure.rotation_rows:
-        return (M1.translation - M2.translation)[closure.translation_index]
-    parts = []
-    if closure.translation_rows:
-        parts.append((M1.translation - M2.translation)[list(closure.translation_rows)])
+        return translation
+    parts = [translation] if closure.translation_rows else []
     if closure.rotation_rows:
         R = M2.rotation.T @ M1.rotation
         if closure.axis is None:
