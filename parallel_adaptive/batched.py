@@ -174,8 +174,7 @@ class SampleBatch:
         jacobians = []  # ordered (model, frame, value/rate)
         for model, data in self._pairs_md:
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
-            pin.updateFramePlacements(model, data)
-            for frame in self.frames:
+            for frame in self.frames:  # each call places its frame (data.oMf) as well
                 jacobians.append(get_J(model, data, frame, _LWA))
                 jacobians.append(get_dJ(model, data, frame, _LWA))
         n, F = len(self._pairs_md), len(self.frames)
