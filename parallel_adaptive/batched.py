@@ -116,18 +116,24 @@ class SampleBatch:
         self._rotation_rows = np.array(rotation_rows, dtype=int)
         self._order = None if order == list(range(len(order))) else np.array(order, dtype=int)
         self._E = _skew_rows()
+        # right factor that orders the columns [active | passive]
+        self._permutation = np.eye(self.nv)[:, np.concatenate([self.ia, self.ip])]
 
     def set_base_maps(self, base_maps) -> None:
         """The K lifting and base-selection matrices, stacked: ``G`` (K·10 n_bodies, r).
 
         Most rows of ``G`` are zero (a body's columns enter only through the
-        parameters that the base keeps), so only its non-zero rows and the matching
-        regressor columns are multiplied.
+        parameters that the base keeps), so only the tree-regressor columns that
+        some sample's ``G_s`` uses are kept, right after the Pinocchio calls.
         """
         self.G = np.vstack(base_maps)
-        rows = np.flatnonzero(np.any(self.G != 0.0, axis=1))
-        self._G_rows = None if rows.size == self.G.shape[0] else rows
-        self._G = self.G if self._G_rows is None else self.G[rows]
+        blocks = self.G.reshape(self.K, -1, self.G.shape[1])
+        used = np.flatnonzero(np.any(blocks != 0.0, axis=(0, 2)))
+        self._columns_used = None if used.size == blocks.shape[1] else used
+        self._G = blocks[:, used].reshape(-1, self.G.shape[1])  # (K · used, r)
+        # Pᵀ Y of every sample, laid out (n_active, K, used) so that it flattens in place
+        self._PtY = np.empty((self.na, self.K, used.size))
+        self._PtY_flat = self._PtY.reshape(self.na, -1)
 
     def use_all_samples(self) -> None:
         """Evaluate the kinematics of every sample model (no anchors, no mixing)."""
@@ -162,6 +168,7 @@ class SampleBatch:
         # [P | Ṗ] of every sample, active rows fixed: [I | 0]
         self._dependency = np.zeros((self.K, self.nv, 2 * self.na))
         self._dependency[:, self.ia, np.arange(self.na)] = 1.0
+        self._anchor_dependency = self._dependency[: len(evaluated)].copy()  # shared passive block only
 
     # -- per step ------------------------------------------------------------------
     def _rows(self, q, v):
@@ -201,50 +208,55 @@ class SampleBatch:
         """``[P | Ṗ]`` of every sample (K, nv, 2 n_active) and the task-Jacobian bases.
 
         Returns:
-            ``(dependency, basis, rate_basis)``; the bases are (k+1, task_dim,
-            n_active), None without an end-effector. Arrays are fresh.
+            ``(dependency, bases)``; ``bases`` stacks ``[J_i, J̇_i]`` for i = 0 … k
+            (k+1, 2, task_dim, n_active), None without an end-effector. Arrays are
+            fresh.
         """
         A, Jx = self._rows(q, v)
         na, n = self.na, len(self.anchors)
         if not self.m:
             dependency = self._dependency.copy()
+            evaluated = dependency[:n]
         else:
-            dependency = self._dependency_matrices(A, n)
+            dependency, evaluated = self._dependency_matrices(A, n)
         if not self.task_dim:
-            return dependency, None, None
-        # [[Jx P, Jx Ṗ], [J̇x P, J̇x Ṗ]] of the evaluated models (the first n samples) in one product
-        products = Jx.transpose(2, 1, 0, 3) @ dependency[:n, None]  # (n, 2, task, 2 na)
+            return dependency, None
+        # [[Jx P, Jx Ṗ], [J̇x P, J̇x Ṗ]] of the evaluated models in one product
+        products = Jx.transpose(2, 1, 0, 3) @ evaluated[:, None]  # (n, 2, task, 2 na)
         stacked = products[..., :na]
         stacked[:, 1] += products[:, 0, :, na:]  # J̇_T = J̇x P + Jx Ṗ
-        bases = (self.basis_map @ stacked.reshape(n, -1)).reshape(-1, 2, self.task_dim, na)
-        return dependency, bases[:, 0], bases[:, 1]
+        return dependency, (self.basis_map @ stacked.reshape(n, -1)).reshape(-1, 2, self.task_dim, na)
 
     def _dependency_matrices(self, A, n):
-        """``[P | Ṗ]`` (K, nv, 2 na) of every sample from the rows of the evaluated models.
+        """``[P | Ṗ]`` (K, nv, 2 na) of every sample, and that of the evaluated models.
 
-        ``P_p = −A_p⁻¹ A_a`` and ``Ṗ_p = −A_p⁻¹ (Ȧ P)``; with a shared passive block
-        one ``A_p⁻¹`` serves every sample, else a batched inverse.
+        ``P_p = −A_p⁻¹ A_a`` and ``Ṗ_p = −A_p⁻¹ (Ȧ P)``. With a shared passive block
+        one ``A_p⁻¹`` serves every model and ``[P | Ṗ]``, then affine in the lengths,
+        is computed for the evaluated models only and mixed into the samples'; else
+        the rows of every sample are mixed first and inverted in a batch.
         """
-        na, K, m = self.na, self.K, self.m
+        na, K, m, nv = self.na, self.K, self.m, self.nv
         ia, ip = self.ia, self.ip
-        if self.mix is not None:  # rows of every sample: (m, 2, K, nv)
-            A = (self.mix @ A.transpose(2, 0, 1, 3).reshape(n, -1)).reshape(K, m, 2, self.nv).transpose(1, 2, 0, 3)
-        dependency = self._dependency.copy()  # (K, nv, 2 na)
         if self.shared_passive:
-            Ap = A[:, 0, 0][:, ip]  # the same for every sample
+            A = (A.reshape(-1, nv) @ self._permutation).reshape(m, 2, n, nv)  # [active | passive] columns
+            Ap = A[:, 0, 0, na:]  # the same for every model
             Ap_inv = inverse(Ap) if self.square else None
             N = -(Ap_inv if Ap_inv is not None else np.linalg.pinv(Ap))
-            Pp = (N @ A[:, 0][:, :, ia].reshape(m, -1)).reshape(-1, K, na)  # (np, K, na)
-            AdP = A[:, 1][:, :, ia].reshape(m, -1) + A[:, 1, 0][:, ip] @ Pp.reshape(Pp.shape[0], -1)
-            dependency[:, ip, :na] = Pp.transpose(1, 0, 2)
-            dependency[:, ip, na:] = (N @ AdP).reshape(-1, K, na).transpose(1, 0, 2)
-            return dependency
+            Pp = N @ A[:, 0, :, :na].reshape(m, -1)  # (np, n na)
+            rate = N @ (A[:, 1, :, :na].reshape(m, -1) + A[:, 1, 0, na:] @ Pp)
+            evaluated = self._anchor_dependency  # (n, nv, 2 na)
+            evaluated[:, ip, :na] = Pp.reshape(-1, n, na).transpose(1, 0, 2)
+            evaluated[:, ip, na:] = rate.reshape(-1, n, na).transpose(1, 0, 2)
+            return (self.mix @ evaluated.reshape(n, -1)).reshape(K, nv, 2 * na), evaluated
+        if self.mix is not None:  # rows of every sample: (m, 2, K, nv)
+            A = (self.mix @ A.transpose(2, 0, 1, 3).reshape(n, -1)).reshape(K, m, 2, nv).transpose(1, 2, 0, 3)
+        dependency = self._dependency.copy()  # (K, nv, 2 na)
         rows = A.transpose(1, 2, 0, 3)  # (2, K, m, nv)
         Ap = rows[0][:, :, ip]
         N = -(np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap))
         dependency[:, ip, :na] = N @ rows[0][:, :, ia]
         dependency[:, ip, na:] = N @ (rows[1] @ dependency[:, :, :na])
-        return dependency
+        return dependency, dependency[:n]
 
     def regressor(self, q, v, dependency, w, w_dot) -> np.ndarray:
         """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r)."""
@@ -255,9 +267,10 @@ class SampleBatch:
         reference[1, na:] = w
         signals = reference @ dependency.transpose(0, 2, 1)  # (K, 2, nv): w_r / 2 and a_r = P ẇ + Ṗ w
         Y = self.tree_regressors(q, 0.5 * v, signals[:, 0], signals[:, 1])
-        PtY = dependency[:, :, :na].transpose(0, 2, 1) @ Y  # (K, na, 10 n_bodies)
-        flat = PtY.transpose(1, 0, 2).reshape(na, -1)
-        return (flat if self._G_rows is None else flat[:, self._G_rows]) @ self._G
+        if self._columns_used is not None:
+            Y = Y[:, :, self._columns_used]
+        np.matmul(dependency[:, :, :na].transpose(0, 2, 1), Y, out=self._PtY.transpose(1, 0, 2))
+        return self._PtY_flat @ self._G
 
     def tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
         """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies).
@@ -272,4 +285,6 @@ class SampleBatch:
         with_gravity = [regressor(model, data, q, first[s], a_r[s])
                         for s, (model, data) in enumerate(zip(self.models, self.datas, strict=True))]
         without = [regressor(model, data, q, second[s], zero) for s, (model, data) in enumerate(self._twins)]
-        return np.array(with_gravity) - np.array(without)
+        Y = np.array(with_gravity)
+        Y -= np.array(without)
+        return Y

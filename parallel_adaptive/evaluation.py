@@ -99,7 +99,7 @@ class ClosedLoopEvaluator:
         """
         model, data = self.model, self.data
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        pin.updateFramePlacements(model, data)
+        # no frame-placement pass: each frame call below places its frame (data.oMf)
         P = self._P.copy()
         Pdot = np.zeros((self.nv, self.na))
         if self.m:
@@ -117,8 +117,7 @@ class ClosedLoopEvaluator:
         """``P`` and ``J_T`` only (no time variations): what a measurement needs."""
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        P = self._P.copy()
+        P = self._P.copy()  # the frame calls below place their frames, the end-effector's included
         if self.m:
             A = self._A
             row = 0

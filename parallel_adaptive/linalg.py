@@ -8,6 +8,8 @@ same result at about a third of the time.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import lapack
 
@@ -40,7 +42,6 @@ def inverse_norm_bound(inverse_matrix: np.ndarray | None) -> float:
     """``1/‖M⁻¹‖_F``: a lower bound of σ_min(M), within a factor √n of it (0 if singular)."""
     if inverse_matrix is None:
         return 0.0
-    flat = inverse_matrix.ravel()
-    norm = float(np.sqrt(flat @ flat))
-    return 1.0 / norm if np.isfinite(norm) and norm > 0.0 else 0.0
+    square = float(np.vdot(inverse_matrix, inverse_matrix))
+    return 1.0 / math.sqrt(square) if 0.0 < square < math.inf else 0.0
 

@@ -43,16 +43,26 @@ class ParametrizationEvaluation:
         q, v, v_active: The measured state.
         dependency: ``[P | Ṗ]`` of each sample model (K, nv, 2 n_active); ``P`` and
             ``Pdot`` are views of its halves.
-        jacobian_basis: ``[J_0, …, J_k]`` (k+1, task_dim, n_active), or None.
-        jacobian_rate_basis: Their time derivatives along the motion, same shape.
+        jacobian_bases: ``[J_i, J̇_i]`` for i = 0 … k (k+1, 2, task_dim, n_active), or
+            None: ``jacobian_basis`` ``[J_0, …, J_k]`` and ``jacobian_rate_basis``
+            (their time derivatives along the motion) are views of its halves.
     """
 
     q: np.ndarray
     v: np.ndarray
     v_active: np.ndarray
     dependency: np.ndarray
-    jacobian_basis: np.ndarray | None
-    jacobian_rate_basis: np.ndarray | None
+    jacobian_bases: np.ndarray | None
+
+    @property
+    def jacobian_basis(self) -> np.ndarray | None:
+        """``[J_0, …, J_k]`` (k+1, task_dim, n_active), or None without an end-effector."""
+        return None if self.jacobian_bases is None else self.jacobian_bases[:, 0]
+
+    @property
+    def jacobian_rate_basis(self) -> np.ndarray | None:
+        """Their time derivatives along the measured motion, same shape."""
+        return None if self.jacobian_bases is None else self.jacobian_bases[:, 1]
 
     @property
     def P(self) -> np.ndarray:
@@ -266,9 +276,8 @@ class LinearParametrization(LiftingConstruction):
         """
         if check:
             q, v = self._check_state(q, v)
-        dependency, basis, rate_basis = self._batch.evaluate(q, v)
-        return ParametrizationEvaluation(q=q, v=v, v_active=v[self.robot.idx_v_active], dependency=dependency,
-                                         jacobian_basis=basis, jacobian_rate_basis=rate_basis)
+        dependency, bases = self._batch.evaluate(q, v)
+        return ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
 
     def evaluate_reference(self, q, v) -> ParametrizationEvaluation:
         """The straightforward path of :meth:`evaluate`: ``closed_loop_state`` and
@@ -287,12 +296,13 @@ class LinearParametrization(LiftingConstruction):
                 dJx = pin.getFrameJacobianTimeVariation(sample.robot.model, sample.data, frame, kin.LWA)[rows]
                 jacobians.append(Jx @ state.P)
                 rates.append(dJx @ state.P + Jx @ state.Pdot)
-        basis = rate_basis = None
+        bases = None
         if frame is not None:
             basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
             rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
+            bases = np.stack([basis, rate_basis], axis=1)
         return ParametrizationEvaluation(q=q, v=v, v_active=va, dependency=np.concatenate([Ps, Pdots], axis=2),
-                                         jacobian_basis=basis, jacobian_rate_basis=rate_basis)
+                                         jacobian_bases=bases)
 
     def _sample_regressors(self, evaluation, w, w_dot):
         """``P_sᵀ Y_SL,s`` of each sample (straightforward path)."""

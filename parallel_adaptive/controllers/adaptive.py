@@ -105,20 +105,20 @@ class _AdaptiveTaskController(Controller):
         """Common part: e, ė, Ĵ_T, Y7, q̇_r, dθ̂7/dt, q̈_r, and the shared evaluation."""
         # simulate() measures assembled states; skip the public API's manifold check
         evaluation = self.parametrization.evaluate(measurement.q, measurement.v, check=False)
-        basis, rates = evaluation.jacobian_basis, evaluation.jacobian_rate_basis
+        bases = evaluation.jacobian_bases  # (k+1, 2, task, n_active): [J_i, J̇_i]
         weights = self._weights  # [1, θ̂7]
         weights[1:] = self.state[self.n1:]
-        shape = basis.shape[1:]
+        # Ĵ_T and J̇_0 + Σ θ̂7_i J̇_i in one product
+        J_hat, J_hat_dot = (weights @ bases.reshape(weights.size, -1)).reshape(bases.shape[1:])
+        basis = bases[1:, 0]
         e = measurement.x - sample.position
         e_dot = measurement.x_dot - sample.velocity
-        J_hat = (weights @ basis.reshape(weights.size, -1)).reshape(shape)
-        Y7t = basis[1:] @ evaluation.v_active  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
+        Y7t = basis @ evaluation.v_active  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
         J_hat_inv = inverse_task_jacobian(J_hat, self.jacobian_tolerance, measurement.q)
         qr_dot = J_hat_inv @ (sample.velocity - alpha * e)
         theta7_rate = theta7_rate_of(Y7t, e, e_dot)
         # (dĴ_T/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
-        J_hat_dot_qr = (weights @ rates.reshape(weights.size, -1)).reshape(shape) @ qr_dot
-        J_hat_dot_qr += theta7_rate @ (basis[1:] @ qr_dot)
+        J_hat_dot_qr = J_hat_dot @ qr_dot + theta7_rate @ (basis @ qr_dot)
         qr_ddot = J_hat_inv @ (sample.acceleration - alpha * e_dot - J_hat_dot_qr)
         return evaluation, e, e_dot, J_hat, Y7t, qr_dot, qr_ddot, theta7_rate
 
