@@ -151,10 +151,10 @@ class ClosedLoopEvaluator:
         The test is exact without an SVD per call: ``1/‖A_p⁻¹‖_F ≤ σ_min(A_p)``, so when
         that bound clears the tolerance so does σ_min; only below it is σ_min computed.
         """
-        Ap = A[:, self.ip]
+        Ap = A[:, self.ip]  # a copy: A is the evaluator's buffer
         if not check:
             return np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)
-        self._checked = Ap.copy()
+        self._checked = Ap
         inverse = None
         if self.square:
             inverse, self.orientation = inverse_and_orientation(Ap)

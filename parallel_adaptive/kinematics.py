@@ -21,6 +21,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from . import linalg
 from .exceptions import (
     ConvergenceError,
     InvalidInputError,
@@ -243,8 +244,13 @@ def _require_end_effector(robot) -> None:
         )
 
 
+_TRANSLATIONS = {"x": 0, "y": 1, "z": 2}
+
+
 def _task_values(robot, data) -> np.ndarray:
     M = data.oMf[robot.ee_frame_id]
+    if all(name in _TRANSLATIONS for name in robot.task_coordinates):
+        return M.translation[[_TRANSLATIONS[name] for name in robot.task_coordinates]]
     R = M.rotation
     values = []
     for name in robot.task_coordinates:
@@ -367,11 +373,11 @@ def solve_passive(robot, data, q, check_singularity: bool = True) -> np.ndarray:
         if not math.isfinite(residual):
             break
         if not have_jacobians:
-            _jacobians(robot, data, q)
+            # the frame Jacobian calls place their frames: no frame-placement pass
+            pin.computeJointJacobians(model, data, q)
         Ap = _constraint_jacobian_at_current(robot, data)[:, passive]
-        try:
-            step = np.linalg.solve(Ap, -r) if square else np.linalg.lstsq(Ap, -r, rcond=None)[0]
-        except np.linalg.LinAlgError:
+        step = linalg.solve(Ap, -r) if square else None
+        if step is None:
             step = np.linalg.lstsq(Ap, -r, rcond=None)[0]
         # damp large steps so that Newton stays in the basin of the guess
         largest = float(np.max(np.abs(step), initial=0.0))  # no passive joint: empty step

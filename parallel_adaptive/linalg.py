@@ -13,7 +13,7 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 
-_getrf, _getri = lapack.dgetrf, lapack.dgetri
+_getrf, _getri, _gesv = lapack.dgetrf, lapack.dgetri, lapack.dgesv
 _ARANGE = np.arange(4096, dtype=np.int32)  # unpermuted LU pivots
 
 
@@ -24,6 +24,12 @@ def inverse(matrix: np.ndarray) -> np.ndarray | None:
         return None
     result, info = _getri(lu, pivots)
     return result if info == 0 else None
+
+
+def solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+    """``M⁻¹ rhs`` for a small square float matrix, or None if M is exactly singular."""
+    _, _, solution, info = _gesv(matrix, rhs)
+    return solution if info == 0 else None
 
 
 def inverse_and_orientation(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
