@@ -35,6 +35,16 @@ def _skew_rows() -> np.ndarray:
     return np.array([pin.skew(axis).ravel() for axis in np.eye(3)])
 
 
+def _same_chain(reference, model, frame: int) -> bool:
+    """Whether ``frame`` sits where it does in ``reference``: the same placement of
+    the frame and of every joint that supports it (so the same kinematics at any q)."""
+    placement = model.frames[frame].placement
+    if not np.array_equal(placement.homogeneous, reference.frames[frame].placement.homogeneous):
+        return False
+    return all(np.array_equal(model.jointPlacements[j].homogeneous, reference.jointPlacements[j].homogeneous)
+               for j in model.supports[model.frames[frame].parentJoint])
+
+
 class SampleBatch:
     """Stacked evaluation of K sample models of one robot structure.
 
@@ -139,31 +149,65 @@ class SampleBatch:
         """Evaluate the kinematics of every sample model (no anchors, no mixing)."""
         self._configure(list(range(self.K)), None, self.affine_pinv, shared_passive=False)
 
-    def use_affine_kinematics(self, points: np.ndarray, shared_passive: bool = False) -> None:
+    def use_affine_kinematics(self, points: np.ndarray, shared_passive: bool = False, anchors=None) -> None:
         """Evaluate the kinematics of only k+1 anchor models.
 
         At measured (q, v) the frame Jacobians and their time variations are affine
         in the lengths (the rotations are measured; lengths only move joint
         origins), so ``A``, ``Ȧ`` and the end-effector rows of every sample follow
-        from k+1 anchor samples: ``X_s = [1 ℓ_s] [1 ℓ_anchor]⁻¹ X_anchor``.
+        from k+1 anchor models: ``X_s = [1 ℓ_s] [1 ℓ_anchor]⁻¹ X_anchor``. A frame
+        that an anchor's lengths do not move (every placement on its chain is the
+        first anchor's) is not fetched again: with anchors that each change one
+        length, most frames are fetched once.
 
         Args:
             points: Sample lengths (K, k), in the order of the sample models.
             shared_passive: ``A_p`` and ``Ȧ_p`` do not depend on the lengths
-                (checked by the caller): invert ``A_p`` once for all samples.
+                (checked by the caller): invert ``A_p`` once for all models, and mix
+                ``[P | Ṗ]``, affine in the lengths as well, from the anchors'.
+            anchors: ``(robots, datas, lengths)`` of k+1 anchor models with their
+                own data; the first k+1 samples if None.
         """
         k = points.shape[1]
         affine = np.hstack([np.ones((self.K, 1)), points])
-        anchors = np.linalg.inv(affine[: k + 1])
-        self._configure(list(range(k + 1)), affine @ anchors, anchors, shared_passive and self.m > 0)
+        if anchors is None:
+            pairs, anchor_points = None, points[: k + 1]
+        else:
+            robots, datas, anchor_points = anchors
+            pairs = [(r.model, d) for r, d in zip(robots, datas, strict=True)]
+        inverse_anchors = np.linalg.inv(np.hstack([np.ones((k + 1, 1)), anchor_points]))
+        shared = shared_passive and self.m > 0
+        # J_T of the anchors (shared) or of every sample, mixed (not shared) to [J_0 … J_k]
+        basis_map = inverse_anchors if shared else self.affine_pinv
+        self._configure(list(range(k + 1)), affine @ inverse_anchors, basis_map, shared, pairs)
 
-    def _configure(self, evaluated, mix, basis_map, shared_passive: bool) -> None:
+    def _configure(self, evaluated, mix, basis_map, shared_passive: bool, pairs=None) -> None:
         self.anchors = evaluated
         self.mix = mix  # (K, n) from evaluated models to samples, None if all are evaluated
-        self.basis_map = basis_map  # (k+1, n) from evaluated models' J_T to [J_0 … J_k]
+        self.basis_map = basis_map  # from the J_T of the evaluated models (or all samples) to [J_0 … J_k]
         self.shared_passive = shared_passive
-        self._pairs_md = [(self.models[s], self.datas[s]) for s in evaluated]
-        self._R2 = [data.oMf[self.frames[s2]].rotation for _, data in self._pairs_md for _, s2 in self._pairs]
+        self._pairs_md = pairs if pairs is not None else [(self.models[s], self.datas[s]) for s in evaluated]
+        # the frames each evaluated model fetches: those its lengths move (all for the first)
+        first = self._pairs_md[0][0]
+        F = len(self.frames)
+        self._fetch = []
+        owner = np.zeros((len(self._pairs_md), F), dtype=int)  # which model's data holds the frame
+        self._reuse = []  # (index in the list of Jacobians, index it repeats)
+        for a, (model, _) in enumerate(self._pairs_md):
+            fetch = []
+            for f, frame in enumerate(self.frames):
+                if a and _same_chain(first, model, frame):
+                    self._reuse += [(2 * (a * F + f) + i, 2 * f + i) for i in (0, 1)]
+                else:
+                    fetch.append((2 * (a * F + f), frame))
+                    owner[a, f] = a
+            self._fetch.append(fetch)
+        self._plan = [(model, data, fetch) for (model, data), fetch in zip(self._pairs_md, self._fetch, strict=True)
+                      if fetch]
+        self._jacobians = [None] * (2 * F * len(self._pairs_md))
+        datas = [data for _, data in self._pairs_md]
+        self._R2 = [datas[owner[a, s2]].oMf[self.frames[s2]].rotation
+                    for a in range(len(self._pairs_md)) for _, s2 in self._pairs]
         self._r2_slots = [s2 for _, s2 in self._pairs]
         # [P | Ṗ] of every sample, active rows fixed: [I | 0]
         self._dependency = np.zeros((self.K, self.nv, 2 * self.na))
@@ -178,12 +222,14 @@ class SampleBatch:
         the value, 1 its time variation.
         """
         get_J, get_dJ = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation
-        jacobians = []  # ordered (model, frame, value/rate)
-        for model, data in self._pairs_md:
+        jacobians = self._jacobians  # ordered (model, frame, value/rate)
+        for model, data, fetch in self._plan:
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
-            for frame in self.frames:  # each call places its frame (data.oMf) as well
-                jacobians.append(get_J(model, data, frame, _LWA))
-                jacobians.append(get_dJ(model, data, frame, _LWA))
+            for i, frame in fetch:  # each call places its frame (data.oMf) as well
+                jacobians[i] = get_J(model, data, frame, _LWA)
+                jacobians[i + 1] = get_dJ(model, data, frame, _LWA)
+        for i, j in self._reuse:  # frames an anchor's lengths do not move
+            jacobians[i] = jacobians[j]
         n, F = len(self._pairs_md), len(self.frames)
         # (n, F, 2, 6, nv) -> (F, 6, 2, n, nv): the rows of all frames against all models
         buffer = np.array(jacobians).reshape(n, F, 2, 6, self.nv).transpose(1, 3, 2, 0, 4)
@@ -213,50 +259,56 @@ class SampleBatch:
             fresh.
         """
         A, Jx = self._rows(q, v)
-        na, n = self.na, len(self.anchors)
-        if not self.m:
-            dependency = self._dependency.copy()
-            evaluated = dependency[:n]
+        na, n, K = self.na, len(self.anchors), self.K
+        if self.shared_passive:
+            dependency, evaluated = self._shared_dependency(A, n)
         else:
-            dependency, evaluated = self._dependency_matrices(A, n)
+            if self.mix is not None:  # the rows of every sample: (rows, 2, K, nv)
+                A, Jx = (self._mixed(X, n) for X in (A, Jx))
+            dependency = self._batched_dependency(A) if self.m else self._dependency.copy()
+            evaluated, n = dependency, K
         if not self.task_dim:
             return dependency, None
-        # [[Jx P, Jx Ṗ], [J̇x P, J̇x Ṗ]] of the evaluated models in one product
+        # [[Jx P, Jx Ṗ], [J̇x P, J̇x Ṗ]] of the evaluated models (or samples) in one product
         products = Jx.transpose(2, 1, 0, 3) @ evaluated[:, None]  # (n, 2, task, 2 na)
         stacked = products[..., :na]
         stacked[:, 1] += products[:, 0, :, na:]  # J̇_T = J̇x P + Jx Ṗ
         return dependency, (self.basis_map @ stacked.reshape(n, -1)).reshape(-1, 2, self.task_dim, na)
 
-    def _dependency_matrices(self, A, n):
-        """``[P | Ṗ]`` (K, nv, 2 na) of every sample, and that of the evaluated models.
+    def _mixed(self, X, n):
+        """Rows (rows, 2, n, nv) of the evaluated models mixed into every sample's."""
+        mixed = self.mix @ X.transpose(2, 0, 1, 3).reshape(n, -1)
+        return mixed.reshape(self.K, X.shape[0], 2, self.nv).transpose(1, 2, 0, 3)
 
-        ``P_p = −A_p⁻¹ A_a`` and ``Ṗ_p = −A_p⁻¹ (Ȧ P)``. With a shared passive block
-        one ``A_p⁻¹`` serves every model and ``[P | Ṗ]``, then affine in the lengths,
-        is computed for the evaluated models only and mixed into the samples'; else
-        the rows of every sample are mixed first and inverted in a batch.
+    def _shared_dependency(self, A, n):
+        """``[P | Ṗ]`` (K, nv, 2 na) of every sample and (n, nv, 2 na) of the anchors.
+
+        ``P_p = −A_p⁻¹ A_a`` and ``Ṗ_p = −A_p⁻¹ (Ȧ P)`` with one ``A_p⁻¹`` for every
+        model; then affine in the lengths, they are mixed into the samples'.
         """
-        na, K, m, nv = self.na, self.K, self.m, self.nv
-        ia, ip = self.ia, self.ip
-        if self.shared_passive:
-            A = (A.reshape(-1, nv) @ self._permutation).reshape(m, 2, n, nv)  # [active | passive] columns
-            Ap = A[:, 0, 0, na:]  # the same for every model
-            Ap_inv = inverse(Ap) if self.square else None
-            N = -(Ap_inv if Ap_inv is not None else np.linalg.pinv(Ap))
-            Pp = N @ A[:, 0, :, :na].reshape(m, -1)  # (np, n na)
-            rate = N @ (A[:, 1, :, :na].reshape(m, -1) + A[:, 1, 0, na:] @ Pp)
-            evaluated = self._anchor_dependency  # (n, nv, 2 na)
-            evaluated[:, ip, :na] = Pp.reshape(-1, n, na).transpose(1, 0, 2)
-            evaluated[:, ip, na:] = rate.reshape(-1, n, na).transpose(1, 0, 2)
-            return (self.mix @ evaluated.reshape(n, -1)).reshape(K, nv, 2 * na), evaluated
-        if self.mix is not None:  # rows of every sample: (m, 2, K, nv)
-            A = (self.mix @ A.transpose(2, 0, 1, 3).reshape(n, -1)).reshape(K, m, 2, nv).transpose(1, 2, 0, 3)
+        na, K, m, nv, ip = self.na, self.K, self.m, self.nv, self.ip
+        A = (A.reshape(-1, nv) @ self._permutation).reshape(m, 2, n, nv)  # [active | passive] columns
+        Ap = A[:, 0, 0, na:]  # the same for every model
+        Ap_inv = inverse(Ap) if self.square else None
+        N = -(Ap_inv if Ap_inv is not None else np.linalg.pinv(Ap))
+        Pp = N @ A[:, 0, :, :na].reshape(m, -1)  # (np, n na)
+        rate = N @ (A[:, 1, :, :na].reshape(m, -1) + A[:, 1, 0, na:] @ Pp)
+        evaluated = self._anchor_dependency  # (n, nv, 2 na)
+        evaluated[:, ip, :na] = Pp.reshape(-1, n, na).transpose(1, 0, 2)
+        evaluated[:, ip, na:] = rate.reshape(-1, n, na).transpose(1, 0, 2)
+        return (self.mix @ evaluated.reshape(n, -1)).reshape(K, nv, 2 * na), evaluated
+
+    def _batched_dependency(self, A):
+        """``[P | Ṗ]`` (K, nv, 2 na) from the rows (m, 2, K, nv) of every sample, one
+        ``A_p⁻¹`` per sample."""
+        na, ia, ip = self.na, self.ia, self.ip
         dependency = self._dependency.copy()  # (K, nv, 2 na)
         rows = A.transpose(1, 2, 0, 3)  # (2, K, m, nv)
         Ap = rows[0][:, :, ip]
         N = -(np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap))
         dependency[:, ip, :na] = N @ rows[0][:, :, ia]
         dependency[:, ip, na:] = N @ (rows[1] @ dependency[:, :, :na])
-        return dependency, dependency[:n]
+        return dependency
 
     def regressor(self, q, v, dependency, w, w_dot) -> np.ndarray:
         """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r)."""

@@ -52,6 +52,7 @@ class ClosedLoopEvaluator:
         self.task = task and robot.ee_frame_id is not None
         self.ee = robot.ee_frame_id
         self.task_rows = robot.task_rows
+        self._positions_plan(robot)
         self._A = np.zeros((self.m, self.nv))
         self._Adot = np.zeros((self.m, self.nv))
         self._P = np.zeros((self.nv, self.na))
@@ -59,6 +60,42 @@ class ClosedLoopEvaluator:
         #: sign of det(A_p) at the last checked evaluation
         self.orientation = 0.0
         self._checked = None  # A_p of the last checked evaluation
+
+    def _positions_plan(self, robot) -> None:
+        """Frames of :meth:`evaluate_positions` and the map from their Jacobians to rows."""
+        frames: list[int] = []
+
+        def slot(frame: int) -> int:
+            if frame not in frames:
+                frames.append(frame)
+            return frames.index(frame)
+
+        translation, order, rotation_slots = [], [], []
+        row = 0
+        for closure in robot.closures:
+            s1, s2 = slot(closure.frame_ids[0]), slot(closure.frame_ids[1])
+            for r in closure.translation_rows:
+                translation.append((s1, s2, r))
+                order.append(row)
+                row += 1
+            if closure.rotation_rows:
+                rotation_slots.append((row, np.array(closure.rotation_rows, dtype=int), s1, s2))
+                row += len(closure.rotation_rows)
+        task = list(robot.task_rows) if self.task else []
+        ee = slot(robot.ee_frame_id) if task else None
+        selection = np.zeros((len(translation) + len(task), len(frames), 6))
+        for i, (s1, s2, r) in enumerate(translation):
+            selection[i, s1, r] += 1.0
+            selection[i, s2, r] -= 1.0
+        for i, r in enumerate(task):
+            selection[len(translation) + i, ee, r] = 1.0
+        self._frames = frames
+        self._selection = selection.reshape(len(selection), -1)
+        self._n_translation = len(translation)
+        # rows of X before the task rows: all of A when every closure row is a translation
+        self._n_rows = len(translation)
+        self._translation_order = np.array(order, dtype=int)
+        self._rotation_slots = rotation_slots
 
     def _constraints(self, v):
         """A and Ȧ at the kinematics already in data (one fetch per frame)."""
@@ -114,28 +151,32 @@ class ClosedLoopEvaluator:
         return P, Pdot, Jx @ P, dJx @ P + Jx @ Pdot
 
     def evaluate_positions(self, q, check: bool = True):
-        """``P`` and ``J_T`` only (no time variations): what a measurement needs."""
+        """``P`` and ``J_T`` only (no time variations): what a measurement needs.
+
+        Each frame's Jacobian is fetched once (the end-effector's may be a closure
+        frame's); one constant matrix gives the translation rows of the closures and
+        the task rows from all of them.
+        """
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
-        P = self._P.copy()  # the frame calls below place their frames, the end-effector's included
+        J = np.array([pin.getFrameJacobian(model, data, frame, _LWA) for frame in self._frames])
+        X = self._selection @ J.reshape(-1, self.nv)  # (translation rows + task rows, nv)
+        P = self._P.copy()
         if self.m:
-            A = self._A
-            row = 0
-            for f1, f2, trans, rot in self.closures:
-                J1 = pin.getFrameJacobian(model, data, f1, _LWA)
-                J2 = pin.getFrameJacobian(model, data, f2, _LWA)
-                n = trans.size
-                if n:
-                    A[row:row + n] = J1[trans] - J2[trans]
-                    row += n
-                k = rot.size
-                if k:
-                    A[row:row + k] = (data.oMf[f2].rotation.T @ (J1[3:] - J2[3:]))[rot]
-                    row += k
+            A = X[: self.m] if not self._rotation_slots else self._with_rotation_rows(X, J)
             P[self.ip] = -self._passive_inverse(A, q, check) @ A[:, self.ia]
         if not self.task:
             return P, None
-        return P, pin.getFrameJacobian(model, data, self.ee, _LWA)[self.task_rows] @ P
+        return P, X[self._n_rows:] @ P
+
+    def _with_rotation_rows(self, X, J):
+        """A with the rotation rows ``R₂ᵀ(ω₁ − ω₂)`` of the closures that have them."""
+        A = self._A
+        A[self._translation_order] = X[: self._n_translation]
+        for row, rows, s1, s2 in self._rotation_slots:
+            R2t = self.data.oMf[self._frames[s2]].rotation.T
+            A[row:row + rows.size] = (R2t @ (J[s1, 3:] - J[s2, 3:]))[rows]
+        return A
 
     @property
     def sigma_min(self) -> float:

@@ -228,6 +228,7 @@ class LiftingConstruction:
         is not affine at measured angles.
         """
         batch = self._batch
+        k = len(self.uncertain)
         rng = np.random.default_rng(self._rng_seed + 5)
         states = self._random_states(2, rng)
         batch.use_all_samples()
@@ -239,8 +240,13 @@ class LiftingConstruction:
             passive = A[..., self.robot.idx_v_passive]
             scale = max(1.0, float(np.abs(passive).max(initial=0.0)))
             shared = shared and float(np.abs(passive - passive[:, :, :1]).max(initial=0.0)) <= 1e-12 * scale
+        # anchors that each change one length from the nominal: a frame that length
+        # does not move is fetched once, from the nominal anchor
+        lengths = np.vstack([self.nominal_lengths, self.nominal_lengths * (1.0 + self._spread * np.eye(k))])
+        self._anchors = [_SamplePoint(self.robot, dict(zip(self.uncertain, point, strict=True))) for point in lengths]
+        anchors = ([a.robot for a in self._anchors], [a.data for a in self._anchors], lengths)
         for shared_passive in ((True, False) if shared else (False,)):
-            batch.use_affine_kinematics(self._sample_points, shared_passive=shared_passive)
+            batch.use_affine_kinematics(self._sample_points, shared_passive=shared_passive, anchors=anchors)
             if all(self._agree(batch.evaluate(s.q, s.v), reference) for s, reference in zip(states, full, strict=True)):
                 return
         batch.use_all_samples()

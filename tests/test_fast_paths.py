@@ -39,6 +39,20 @@ def test_evaluator_matches_closed_loop_state(name):
 
 
 @pytest.mark.parametrize("name", ROBOTS)
+def test_evaluator_positions_match_dependency_matrix_and_task_jacobian(name):
+    robot = pa.load_robot(name)
+    q, _, _ = _state(robot, seed=5)
+    evaluator = ClosedLoopEvaluator(robot)
+    P, J_T = evaluator.evaluate_positions(q, check=True)
+    assert np.abs(P - robot.dependency_matrix(q)).max() <= 1e-12 * max(1.0, np.abs(P).max())
+    if robot.task_dim:
+        assert np.abs(J_T - robot.task_jacobian(q)).max() <= 1e-12
+        # the measured task values come from the end-effector placed by that pass
+        measurement = ClosedLoopPlant(robot).measure(0.0, q, np.zeros(robot.n_active))
+        assert np.abs(measurement.x - robot.end_effector(q)).max() <= 1e-12
+
+
+@pytest.mark.parametrize("name", ROBOTS)
 def test_two_call_polarization_matches_three_call(name):
     robot = pa.load_robot(name)
     model, data = robot.model, robot.model.createData()
