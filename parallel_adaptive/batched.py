@@ -75,6 +75,7 @@ class SampleBatch:
             self.set_base_maps(base_maps)
         self._build_rows(reference)
         # twins without gravity: Y(q, (v + w)/2, a) − Y₀(q, (v − w)/2, 0) = M a + C(q, v) w + g
+        self._samples = list(zip(self.models, self.datas, strict=True))
         self._twins = []
         for model in self.models:
             twin = pin.Model(model)
@@ -331,12 +332,9 @@ class SampleBatch:
         ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.
         """
         regressor = pin.computeJointTorqueRegressor
-        first = half_v + half_w_r
-        second = half_v - half_w_r
         zero = self._zero
-        with_gravity = [regressor(model, data, q, first[s], a_r[s])
-                        for s, (model, data) in enumerate(zip(self.models, self.datas, strict=True))]
-        without = [regressor(model, data, q, second[s], zero) for s, (model, data) in enumerate(self._twins)]
-        Y = np.array(with_gravity)
-        Y -= np.array(without)
+        Y = np.array([regressor(model, data, q, u, a)
+                      for (model, data), u, a in zip(self._samples, half_v + half_w_r, a_r, strict=True)])
+        np.subtract(Y, [regressor(model, data, q, u, zero)
+                        for (model, data), u in zip(self._twins, half_v - half_w_r, strict=True)], out=Y)
         return Y
