@@ -530,10 +530,36 @@ def evaluate_targets(robots: dict, drift: dict | None, run: dict | None) -> list
 
 
 # -- output ------------------------------------------------------------------------------
+def speed_probe(repeat: int = 9) -> float:
+    """CPU µs of a fixed mix of small NumPy operations and Pinocchio calls, median.
+
+    The mix does not use this project (Pinocchio's sample manipulator, 4×4 arrays),
+    so it measures the machine: on a shared machine its time moves with the load of
+    other tenants, and the ratio of a step's time to it compares runs taken at
+    different moments.
+    """
+    model = pin.buildSampleModelManipulator()
+    data = model.createData()
+    q, v, a = pin.neutral(model), np.full(model.nv, 0.1), np.full(model.nv, 0.2)
+    M = np.eye(4) + 0.1
+    x = np.ones(4)
+
+    def mix():
+        for _ in range(5):
+            pin.rnea(model, data, q, v, a)
+        y = x
+        for _ in range(10):
+            y = M @ y - 0.5 * x
+        return y
+
+    return measure(mix, budget=Budget(repeat=repeat, run_time=0.02))[0].cpu_median
+
+
 def environment() -> dict:
     """The machine, its load and the versions the timings were taken with."""
     env = kinematics_environment()
     env["load_average_start"] = list(os.getloadavg())
+    env["speed_probe_start_us"] = speed_probe()
     return env
 
 
@@ -566,6 +592,8 @@ def main(argv=None) -> int:
           f"NumPy {env['numpy']}; commit {commit}")
     print(f"The machine is shared: load average {format_load(env['load_average_start'])} (1, 5, 15 min) at the start. "
           "Targets are judged on CPU time (time.process_time); wall times include waits for a core.")
+    print(f"Speed probe (a fixed mix of small NumPy operations and Pinocchio calls, see speed_probe): "
+          f"{env['speed_probe_start_us']:.1f} µs CPU at the start.")
     print(f"Each measurement: {budget.repeat} runs of about {1e3 * budget.run_time:g} ms after a warm-up; medians.\n")
     started = time.perf_counter()
     report = {"benchmark": "run", "settings": {"repeat": budget.repeat, "run_time_s": budget.run_time, "dt": DT,
@@ -584,9 +612,11 @@ def main(argv=None) -> int:
         report["profile"] = profile_five_bar(number=60 if args.quick else 180)
     report["targets"] = evaluate_targets(report["robots"], report.get("drift"), report.get("closed_loop_run"))
     env["load_average_end"] = list(os.getloadavg())
+    env["speed_probe_end_us"] = speed_probe()
     env["elapsed_s"] = time.perf_counter() - started
     print(format_tables(report))
-    print(f"Load average {format_load(env['load_average_end'])} at the end; {env['elapsed_s']:.0f} s in all.")
+    print(f"Load average {format_load(env['load_average_end'])} and speed probe {env['speed_probe_end_us']:.1f} µs "
+          f"at the end; {env['elapsed_s']:.0f} s in all.")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(report, indent=2, default=float) + "\n")
     print(f"wrote {args.json}")

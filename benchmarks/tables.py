@@ -144,7 +144,11 @@ def main(argv=None) -> int:
     report = json.loads(path.read_text())
     env = report["environment"]
     print(f"{env['date']}, commit {(env['git']['commit'] or '?')[:7]}, {env['cpu_count']} CPUs, load average "
-          f"{format_load(env['load_average_start'])} at the start, {format_load(env['load_average_end'])} at the end\n")
+          f"{format_load(env['load_average_start'])} at the start, {format_load(env['load_average_end'])} at the end")
+    if "speed_probe_start_us" in env:
+        print(f"speed probe {env['speed_probe_start_us']:.1f} µs CPU at the start, "
+              f"{env['speed_probe_end_us']:.1f} at the end")
+    print()
     print(format_tables(report))
     return 0
 
