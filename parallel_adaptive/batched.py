@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .linalg import inverse
+from .linalg import solve
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -125,7 +125,10 @@ class SampleBatch:
         self._n_translation, self._n_rotation = n_translation, n_rotation
         self._pairs = pairs
         self._rotation_rows = np.array(rotation_rows, dtype=int)
-        self._order = None if order == list(range(len(order))) else np.array(order, dtype=int)
+        # the rows of A and of the end-effector in the frame rows X of _frame_rows
+        m = n_translation + len(rotation_rows)
+        self._closure_rows = slice(0, m) if order == list(range(m)) else np.array(order, dtype=int)
+        self._task_rows_in_x = slice(n_translation + n_rotation, None)
         self._E = _skew_rows()
         # right factor that orders the columns [active | passive]
         self._permutation = np.eye(self.nv)[:, np.concatenate([self.ia, self.ip])]
@@ -177,7 +180,7 @@ class SampleBatch:
             robots, datas, anchor_points = anchors
             pairs = [(r.model, d) for r, d in zip(robots, datas, strict=True)]
         inverse_anchors = np.linalg.inv(np.hstack([np.ones((k + 1, 1)), anchor_points]))
-        shared = shared_passive and self.m > 0
+        shared = shared_passive and self.m > 0 and self.square
         # J_T of the anchors (shared) or of every sample, mixed (not shared) to [J_0 … J_k]
         basis_map = inverse_anchors if shared else self.affine_pinv
         self._configure(list(range(k + 1)), affine @ inverse_anchors, basis_map, shared, pairs)
@@ -213,14 +216,61 @@ class SampleBatch:
         # [P | Ṗ] of every sample, active rows fixed: [I | 0]
         self._dependency = np.zeros((self.K, self.nv, 2 * self.na))
         self._dependency[:, self.ia, np.arange(self.na)] = 1.0
-        self._anchor_dependency = self._dependency[: len(evaluated)].copy()  # shared passive block only
+        self._gathers = self._gather_plan(len(evaluated)) if shared_passive else None
+
+    def _gather_plan(self, n: int):
+        """Index maps of the shared-passive evaluation (see :meth:`_shared_evaluation`).
+
+        Every matrix it needs is gathered in one ``take`` from the frame rows ``X``
+        (rows, 2, n, nv), written by the kinematics into a buffer with one trailing
+        zero, and the samples' ``[P | Ṗ]`` in one ``take`` from the mixed solution.
+        """
+        na, nv, K, m, task = self.na, self.nv, self.K, self.m, self.task_dim
+        ia, ip, n_p = self.ia, self.ip, self.ip.size
+        rows = self._D.shape[0]
+        size = rows * 2 * n * nv
+        X = np.arange(size).reshape(rows, 2, n, nv)
+        zero = size  # the trailing zero of the buffer
+        A = X[self._closure_rows]  # (m, 2, n, nv) indices of A and Ȧ
+        J = X[self._task_rows_in_x]  # (task, 2, n, nv)
+        # [[A_p, 0], [Ȧ_p, A_p]] of the first model, and [A_a; Ȧ_a] of every model
+        block = np.full((2 * m, 2 * n_p), zero)
+        block[:m, :n_p] = A[:, 0, 0][:, ip]
+        block[m:, :n_p] = A[:, 1, 0][:, ip]
+        block[m:, n_p:] = A[:, 0, 0][:, ip]
+        rhs = A[:, :, :, ia].transpose(1, 0, 2, 3).reshape(2 * m, n * na)
+        # the solution Z = −[P_p; Ṗ_p] (2 n_p, n na), mixed: W = Z (−mix ⊗ I) (2 n_p, K na)
+        mix = -np.kron(self.mix.T, np.eye(na))
+        solution = np.zeros(2 * n_p * K * na + 2)
+        solution[-1] = 1.0
+        W = np.arange(2 * n_p * K * na).reshape(2, n_p, K, na)
+        dependency = np.full((K, nv, 2 * na), solution.size - 2)  # the zero
+        dependency[:, ia, np.arange(na)] = solution.size - 1  # the one
+        dependency[:, ip, :na] = W[0].transpose(1, 0, 2)
+        dependency[:, ip, na:] = W[1].transpose(1, 0, 2)
+        frame_buffer = np.zeros(size + 1)
+        plan = {"frame_buffer": frame_buffer, "frame_rows": frame_buffer[:-1].reshape(rows, -1),
+                "block": block, "rhs": rhs, "mix": mix, "solution": solution,
+                "mixed": solution[:-2].reshape(2 * n_p, K * na), "dependency": dependency}
+        if task:
+            # [J_T; J̇_T] = [Jx_a; J̇x_a] − [[Jx_p, 0], [J̇x_p, Jx_p]] Z, model by model
+            task_block = np.full((n, 2 * task, 2 * n_p), zero)
+            task_block[:, :task, :n_p] = J[:, 0][..., ip].transpose(1, 0, 2)
+            task_block[:, task:, :n_p] = J[:, 1][..., ip].transpose(1, 0, 2)
+            task_block[:, task:, n_p:] = J[:, 0][..., ip].transpose(1, 0, 2)
+            plan["task_block"] = task_block
+            plan["task_active"] = J[..., ia].transpose(2, 1, 0, 3).reshape(n, 2 * task, na)
+        return plan
 
     # -- per step ------------------------------------------------------------------
-    def _rows(self, q, v):
+    def _frame_rows(self, q, v):
         """Closure and end-effector rows of the evaluated models, values and rates.
 
-        Returns ``(A, Jx)``, each (rows, 2, n, nv): index 0 of the second axis is
-        the value, 1 its time variation.
+        Returns ``X`` (rows, 2, n, nv): index 0 of the second axis is the value, 1
+        its time variation. The closure rows are ``X[_closure_rows]`` (rotation rows
+        already turned into ``R₂ᵀ(ω₁ − ω₂)``), the end-effector rows
+        ``X[_task_rows_in_x]``. With a shared passive block, ``X`` is a view of a
+        buffer that ends with a zero, read by :meth:`_shared_evaluation`.
         """
         get_J, get_dJ = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation
         jacobians = self._jacobians  # ordered (model, frame, value/rate)
@@ -234,22 +284,31 @@ class SampleBatch:
         n, F = len(self._pairs_md), len(self.frames)
         # (n, F, 2, 6, nv) -> (F, 6, 2, n, nv): the rows of all frames against all models
         buffer = np.array(jacobians).reshape(n, F, 2, 6, self.nv).transpose(1, 3, 2, 0, 4)
-        B = (self._D @ buffer.reshape(F * 6, -1)).reshape(-1, 2, n, self.nv)
+        if self._gathers is None:
+            X = (self._D @ buffer.reshape(F * 6, -1)).reshape(-1, 2, n, self.nv)
+        else:
+            out = self._gathers["frame_rows"]
+            np.matmul(self._D, buffer.reshape(F * 6, -1), out=out)
+            X = out.reshape(-1, 2, n, self.nv)
         t, r = self._n_translation, self._n_rotation
         if not r:
-            return B[:t], B[t:]
-        # rotation rows R₂ᵀ(ω₁ − ω₂) and their rates R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂))
-        n, C = len(self.anchors), len(self._pairs)
+            return X
+        # rotation rows R₂ᵀ(ω₁ − ω₂) and their rates R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂)),
+        # written over the angular differences they come from
+        C = len(self._pairs)
         R2t = np.array(self._R2).reshape(n, C, 3, 3).transpose(0, 1, 3, 2)
-        dw = B[t:t + r].reshape(C, 3, 2, n, self.nv).transpose(2, 3, 0, 1, 4)  # (2, n, C, 3, nv)
+        dw = X[t:t + r].reshape(C, 3, 2, n, self.nv).transpose(2, 3, 0, 1, 4)  # (2, n, C, 3, nv)
         omega2 = buffer[self._r2_slots, 3:, 0].transpose(2, 0, 1, 3) @ v  # (n, C, 3)
         rates = dw[1] - (omega2 @ self._E).reshape(n, C, 3, 3) @ dw[0]
         rotation = R2t @ np.stack([dw[0], rates])  # (2, n, C, 3, nv)
-        rotation = rotation.transpose(2, 3, 0, 1, 4).reshape(r, 2, n, self.nv)[self._rotation_rows]
-        A = np.concatenate([B[:t], rotation])
-        if self._order is not None:
-            A = A[self._order]
-        return A, B[t + r:]
+        X[t:t + self._rotation_rows.size] = rotation.transpose(2, 3, 0, 1, 4).reshape(r, 2, n, self.nv)[
+            self._rotation_rows]
+        return X
+
+    def _rows(self, q, v):
+        """``(A, Jx)``, each (rows, 2, n, nv), from :meth:`_frame_rows`."""
+        X = self._frame_rows(q, v)
+        return X[self._closure_rows], X[self._task_rows_in_x]
 
     def evaluate(self, q, v):
         """``[P | Ṗ]`` of every sample (K, nv, 2 n_active) and the task-Jacobian bases.
@@ -259,15 +318,14 @@ class SampleBatch:
             (k+1, 2, task_dim, n_active), None without an end-effector. Arrays are
             fresh.
         """
+        if self.shared_passive:
+            return self._shared_evaluation(self._frame_rows(q, v))
         A, Jx = self._rows(q, v)
         na, n, K = self.na, len(self.anchors), self.K
-        if self.shared_passive:
-            dependency, evaluated = self._shared_dependency(A, n)
-        else:
-            if self.mix is not None:  # the rows of every sample: (rows, 2, K, nv)
-                A, Jx = (self._mixed(X, n) for X in (A, Jx))
-            dependency = self._batched_dependency(A) if self.m else self._dependency.copy()
-            evaluated, n = dependency, K
+        if self.mix is not None:  # the rows of every sample: (rows, 2, K, nv)
+            A, Jx = (self._mixed(X, n) for X in (A, Jx))
+        dependency = self._batched_dependency(A) if self.m else self._dependency.copy()
+        evaluated, n = dependency, K
         if not self.task_dim:
             return dependency, None
         # [[Jx P, Jx Ṗ], [J̇x P, J̇x Ṗ]] of the evaluated models (or samples) in one product
@@ -281,23 +339,29 @@ class SampleBatch:
         mixed = self.mix @ X.transpose(2, 0, 1, 3).reshape(n, -1)
         return mixed.reshape(self.K, X.shape[0], 2, self.nv).transpose(1, 2, 0, 3)
 
-    def _shared_dependency(self, A, n):
-        """``[P | Ṗ]`` (K, nv, 2 na) of every sample and (n, nv, 2 na) of the anchors.
+    def _shared_evaluation(self, X):
+        """``[P | Ṗ]`` of every sample and the task-Jacobian bases, one ``A_p`` for all.
 
-        ``P_p = −A_p⁻¹ A_a`` and ``Ṗ_p = −A_p⁻¹ (Ȧ P)`` with one ``A_p⁻¹`` for every
-        model; then affine in the lengths, they are mixed into the samples'.
+        ``P_p = −A_p⁻¹ A_a`` and ``Ṗ_p = −A_p⁻¹ (Ȧ_a + Ȧ_p P_p)`` of every evaluated
+        model are the solution ``Z = −[P_p; Ṗ_p]`` of one block system
+        ``[[A_p, 0], [Ȧ_p, A_p]] Z = [A_a; Ȧ_a]``. Affine in the lengths, they are
+        mixed into the samples' and scattered into ``[P | Ṗ]`` by index maps; the
+        end-effector rows give ``[J_T; J̇_T] = [Jx_a; J̇x_a] − [[Jx_p, 0], [J̇x_p, Jx_p]] Z``.
         """
-        na, K, m, nv, ip = self.na, self.K, self.m, self.nv, self.ip
-        A = (A.reshape(-1, nv) @ self._permutation).reshape(m, 2, n, nv)  # [active | passive] columns
-        Ap = A[:, 0, 0, na:]  # the same for every model
-        Ap_inv = inverse(Ap) if self.square else None
-        N = -(Ap_inv if Ap_inv is not None else np.linalg.pinv(Ap))
-        Pp = N @ A[:, 0, :, :na].reshape(m, -1)  # (np, n na)
-        rate = N @ (A[:, 1, :, :na].reshape(m, -1) + A[:, 1, 0, na:] @ Pp)
-        evaluated = self._anchor_dependency  # (n, nv, 2 na)
-        evaluated[:, ip, :na] = Pp.reshape(-1, n, na).transpose(1, 0, 2)
-        evaluated[:, ip, na:] = rate.reshape(-1, n, na).transpose(1, 0, 2)
-        return (self.mix @ evaluated.reshape(n, -1)).reshape(K, nv, 2 * na), evaluated
+        plan = self._gathers
+        flat = plan["frame_buffer"]  # X and a trailing zero
+        block, rhs = flat[plan["block"]], flat[plan["rhs"]]
+        Z = solve(block, rhs)
+        if Z is None:  # a singular A_p: the least-squares solution, as pinv would give
+            Z = np.linalg.lstsq(block, rhs, rcond=None)[0]
+        np.matmul(Z, plan["mix"], out=plan["mixed"])
+        dependency = plan["solution"][plan["dependency"]]
+        if not self.task_dim:
+            return dependency, None
+        n = len(self.anchors)
+        Zn = Z.reshape(Z.shape[0], n, self.na).transpose(1, 0, 2)  # (n, 2 n_p, na)
+        jacobians = flat[plan["task_active"]] - flat[plan["task_block"]] @ Zn  # (n, 2 task, na): [J_T; J̇_T]
+        return dependency, (self.basis_map @ jacobians.reshape(n, -1)).reshape(-1, 2, self.task_dim, self.na)
 
     def _batched_dependency(self, A):
         """``[P | Ṗ]`` (K, nv, 2 na) from the rows (m, 2, K, nv) of every sample, one
