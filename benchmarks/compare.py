@@ -16,6 +16,7 @@ they compute the same torques.
 
     python benchmarks/compare.py a27d131
     python benchmarks/compare.py HEAD~3 --robots five_bar delta --rounds 31
+    python benchmarks/compare.py a27d131 --robots five_bar --runs
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ def import_commit(revision: str, directory: Path):
     return commit, importlib.import_module(name)
 
 
-def calls(package, robot_name: str) -> tuple[dict, np.ndarray]:
+def calls(package, robot_name: str, runs: bool = False) -> tuple[dict, np.ndarray]:
     """The timed calls of one version, and its backstepping torque at the test state."""
     scenarios = importlib.import_module(package.__name__ + ".scenarios")
     simulation = importlib.import_module(package.__name__ + ".simulation")
@@ -75,6 +76,9 @@ def calls(package, robot_name: str) -> tuple[dict, np.ndarray]:
         "measurement": lambda: plant.measure(0.0, q, v_active),
         "RK4 plant step": lambda: plant.step_projected(q, v_active, tau, 1e-3, v=measurement.v),
     }
+    if runs:
+        timed["1 s closed loop"] = lambda: package.simulate(robot, package.AdaptiveBackstepping(parametrization),
+                                                            scenario.reference, duration=1.0, dt=1e-3, progress=False)
     return timed, controller.compute(measurement, sample).tau
 
 
@@ -92,27 +96,35 @@ def alternate(old, new, number: int, rounds: int) -> tuple[float, float, float]:
     return statistics.median(times_old), statistics.median(times_new), statistics.median(ratios)
 
 
+def _time(microseconds: float) -> str:
+    return f"{microseconds:7.1f}µs" if microseconds < 1e5 else f"{microseconds * 1e-6:8.3f}s"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("revision", help="the earlier commit (any git revision)")
     parser.add_argument("--robots", nargs="+", default=["five_bar", "three_rrr", "delta"], metavar="NAME")
     parser.add_argument("--rounds", type=int, default=21, help="alternating rounds per call (default: 21)")
     parser.add_argument("--round-time", type=float, default=0.02, help="seconds per round and side (default: 0.02)")
+    parser.add_argument("--runs", action="store_true",
+                        help="also 1 s closed-loop runs of the backstepping controller (7 rounds, one run each)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as directory:
         commit, old_package = import_commit(args.revision, Path(directory))
         print(f"CPU time per call, this checkout against {commit}; {args.rounds} alternating rounds, medians")
         print(f"{'robot':10s} {'call':18s} {commit:>9s} {'now':>9s} {'ratio':>7s}")
         for name in args.robots:
-            old, tau_old = calls(old_package, name)
-            new, tau_new = calls(pa, name)
+            old, tau_old = calls(old_package, name, args.runs)
+            new, tau_new = calls(pa, name, args.runs)
             difference = float(np.abs(tau_old - tau_new).max() / max(1.0, np.abs(tau_old).max()))
             for label in new:
                 start = time.process_time()
                 new[label]()
-                number = max(3, round(args.round_time / max(time.process_time() - start, 1e-6)))
-                a, b, ratio = alternate(old[label], new[label], number, args.rounds)
-                print(f"{name:10s} {label:18s} {a:7.1f}µs {b:7.1f}µs {ratio:6.2f}×")
+                elapsed = time.process_time() - start
+                number = max(1 if elapsed > 0.1 else 3, round(args.round_time / max(elapsed, 1e-6)))
+                rounds = 7 if elapsed > 0.1 else args.rounds
+                a, b, ratio = alternate(old[label], new[label], number, rounds)
+                print(f"{name:10s} {label:18s} {_time(a)} {_time(b)} {ratio:6.2f}×")
             print(f"{name:10s} relative torque difference {difference:.1e}")
     return 0
 
