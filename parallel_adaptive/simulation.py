@@ -45,6 +45,9 @@ class Measurement:
     extras: dict = field(default_factory=dict)
 
 
+_RK4_WEIGHTS = np.array([1.0, 2.0, 2.0, 1.0])
+
+
 class _TreeDynamics:
     """Pinocchio's constrained forward dynamics of the tree with the closures.
 
@@ -163,19 +166,16 @@ class ClosedLoopPlant:
         acceleration = self._tree.acceleration
         h = 0.5 * dt
         a1 = acceleration(q, v, tau_full)
-        q2 = pin.integrate(model, q, h * v)
         v2 = v + h * a1
-        a2 = acceleration(q2, v2, tau_full)
-        q3 = pin.integrate(model, q, h * v2)
+        a2 = acceleration(pin.integrate(model, q, h * v), v2, tau_full)
         v3 = v + h * a2
-        a3 = acceleration(q3, v3, tau_full)
-        q4 = pin.integrate(model, q, dt * v3)
+        a3 = acceleration(pin.integrate(model, q, h * v2), v3, tau_full)
         v4 = v + dt * a3
-        a4 = acceleration(q4, v4, tau_full)
-        q_new = pin.integrate(model, q, (dt / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
-        v_new = v + (dt / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        q_new = kin.solve_passive(self.robot, self.data, q_new, check_singularity=False)
-        return q_new, v_new[self.robot.idx_v_active]
+        a4 = acceleration(pin.integrate(model, q, dt * v3), v4, tau_full)
+        # the RK4 sums of the velocities and the accelerations in one product
+        sums = (dt / 6.0) * _RK4_WEIGHTS @ np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1)
+        q_new = kin.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]), check_singularity=False)
+        return q_new, (v + sums[1])[self.robot.idx_v_active]
 
     def step_solve_ivp(self, q, v_active, tau, dt: float, method: str = "DOP853", rtol=1e-10, atol=1e-12):
         """The same step with scipy's adaptive integrator."""
