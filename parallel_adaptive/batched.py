@@ -10,11 +10,13 @@ number of samples, frames and closures:
    its rows to the closure rows ``A``, ``Ȧ`` and the end-effector rows of all models
    at once (rotation rows ``R₂ᵀ(ω₁ − ω₂)`` take a few more operations).
 2. **Anchors.** At measured (q, v) these rows are affine in the lengths, so only
-   k+1 anchor models are evaluated and the K samples follow by mixing
-   (:meth:`SampleBatch.use_affine_kinematics`).
+   k+1 anchor models are evaluated (the nominal, and one per length changed) and
+   the K samples follow by mixing (:meth:`SampleBatch.use_affine_kinematics`). A
+   frame that an anchor's length does not move is fetched once.
 3. **Shared passive block.** When the uncertain lengths do not enter ``A_p`` (for
-   example proximal lengths, which only move the active columns), ``A_p`` is the
-   same for every sample and is inverted once instead of K times.
+   example proximal lengths, which only move the active columns), ``P_p`` and
+   ``Ṗ_p`` of all anchors solve one block system ``[[A_p, 0], [Ȧ_p, A_p]]``, and
+   every matrix of the step is gathered by constant index maps.
 4. **Regressor.** ``Σ_s P_sᵀ Y_SL,s G_s`` with the Slotine–Li regressors of all
    samples by polarization (two Pinocchio calls each), the lifting and the
    base-parameter selection folded into one matrix ``G``.
@@ -130,8 +132,6 @@ class SampleBatch:
         self._closure_rows = slice(0, m) if order == list(range(m)) else np.array(order, dtype=int)
         self._task_rows_in_x = slice(n_translation + n_rotation, None)
         self._E = _skew_rows()
-        # right factor that orders the columns [active | passive]
-        self._permutation = np.eye(self.nv)[:, np.concatenate([self.ia, self.ip])]
 
     def set_base_maps(self, base_maps) -> None:
         """The K lifting and base-selection matrices, stacked: ``G`` (K·10 n_bodies, r).
