@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from . import kinematics as kin
 from .linalg import solve
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -90,12 +91,8 @@ class SampleBatch:
     # -- configuration -------------------------------------------------------------
     def _build_rows(self, robot) -> None:
         """Frames to fetch and the constant map from their Jacobians to the rows."""
-        frames: list[int] = []
-
-        def slot(frame: int) -> int:
-            if frame not in frames:
-                frames.append(frame)
-            return frames.index(frame)
+        slot = kin.FrameSlots()
+        frames = slot.frames
 
         translation, pairs, rotation_rows, order = [], [], [], []
         n_translation = sum(len(c.translation_rows) for c in robot.closures)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from . import kinematics as kin
 from .exceptions import SingularityError
 from .linalg import inverse_and_orientation, inverse_norm_bound
 
@@ -63,12 +64,8 @@ class ClosedLoopEvaluator:
 
     def _positions_plan(self, robot) -> None:
         """Frames of :meth:`evaluate_positions` and the map from their Jacobians to rows."""
-        frames: list[int] = []
-
-        def slot(frame: int) -> int:
-            if frame not in frames:
-                frames.append(frame)
-            return frames.index(frame)
+        slot = kin.FrameSlots()
+        frames = slot.frames
 
         translation, order, rotation_slots = [], [], []
         row = 0

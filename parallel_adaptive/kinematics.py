@@ -61,6 +61,19 @@ def check_configuration(robot, q) -> np.ndarray:
     return check_vector(q, robot.model.nq, "q")
 
 
+class FrameSlots:
+    """Frame ids in the order of first use: ``slots(frame)`` is the frame's index in
+    ``slots.frames``, appended when new (one fetch per frame, shared by the rows)."""
+
+    def __init__(self):
+        self.frames: list[int] = []
+
+    def __call__(self, frame: int) -> int:
+        if frame not in self.frames:
+            self.frames.append(frame)
+        return self.frames.index(frame)
+
+
 # -- shared evaluations -------------------------------------------------------
 def _jacobians(robot, data, q) -> None:
     """Forward kinematics, frame placements and joint Jacobians at q."""
