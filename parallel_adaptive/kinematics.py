@@ -257,13 +257,11 @@ def _require_end_effector(robot) -> None:
         )
 
 
-_TRANSLATIONS = {"x": 0, "y": 1, "z": 2}
-
-
 def _task_values(robot, data) -> np.ndarray:
     M = data.oMf[robot.ee_frame_id]
-    if all(name in _TRANSLATIONS for name in robot.task_coordinates):
-        return M.translation[[_TRANSLATIONS[name] for name in robot.task_coordinates]]
+    index = robot.task_translation_index
+    if index is not None:  # translations only
+        return M.translation[index]
     R = M.rotation
     values = []
     for name in robot.task_coordinates:

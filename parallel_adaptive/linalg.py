@@ -14,7 +14,6 @@ import numpy as np
 from scipy.linalg import lapack
 
 _getrf, _getri, _gesv = lapack.dgetrf, lapack.dgetri, lapack.dgesv
-_ARANGE = np.arange(4096, dtype=np.int32)  # unpermuted LU pivots
 
 
 def inverse(matrix: np.ndarray) -> np.ndarray | None:
@@ -37,7 +36,9 @@ def inverse_and_orientation(matrix: np.ndarray) -> tuple[np.ndarray | None, floa
     lu, pivots, info = _getrf(matrix)
     if info != 0:
         return None, 0.0
-    negative = int(np.count_nonzero(lu.diagonal() < 0.0)) + int(np.count_nonzero(pivots != _ARANGE[: pivots.size]))
+    # sign det M = (−1)^(row swaps) · Π sign(U_ii); Python loops beat array calls at these sizes
+    negative = sum(1 for d in lu.diagonal().tolist() if d < 0.0)
+    negative += sum(1 for i, p in enumerate(pivots.tolist()) if i != p)
     result, info = _getri(lu, pivots)
     if info != 0:
         return None, 0.0

@@ -179,6 +179,8 @@ class ParallelRobot:
                 raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
             self.ee_frame_id = model.getFrameId(description.end_effector)
         self.task_rows = np.array([_TASK_ROWS[t] for t in self.task_coordinates], dtype=int)
+        #: task_rows when every task coordinate is a translation (x, y, z), else None
+        self.task_translation_index = self.task_rows if np.all(self.task_rows < 3) else None
         self.singularity_tolerance = 1e-7
         self._default_q = None
         if check:
