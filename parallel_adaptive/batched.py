@@ -85,6 +85,7 @@ class SampleBatch:
             twin.gravity = pin.Motion.Zero()
             self._twins.append((twin, twin.createData()))
         self._zero = np.zeros(self.nv)
+        self._Y = np.empty((self.K, self.nv, 10 * (reference.model.njoints - 1)))
         self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]
         self.use_all_samples()
 
@@ -380,22 +381,21 @@ class SampleBatch:
         reference[1, :na] = w_dot
         reference[1, na:] = w
         signals = reference @ dependency.transpose(0, 2, 1)  # (K, 2, nv): w_r / 2 and a_r = P ẇ + Ṗ w
-        Y = self.tree_regressors(q, 0.5 * v, signals[:, 0], signals[:, 1])
+        Y = self._tree_regressors(q, 0.5 * v, signals[:, 0], signals[:, 1])
         if self._columns_used is not None:
             Y = Y[:, :, self._columns_used]
         np.matmul(dependency[:, :, :na].transpose(0, 2, 1), Y, out=self._PtY.transpose(1, 0, 2))
         return self._PtY_flat @ self._G
 
-    def tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
-        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies).
+    def _tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
+        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies), in
+        a buffer that the next call overwrites.
 
         Polarization with a gravity-free twin of each model:
         ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.
         """
-        regressor = pin.computeJointTorqueRegressor
-        zero = self._zero
-        Y = np.array([regressor(model, data, q, u, a)
-                      for (model, data), u, a in zip(self._samples, half_v + half_w_r, a_r, strict=True)])
-        np.subtract(Y, [regressor(model, data, q, u, zero)
-                        for (model, data), u in zip(self._twins, half_v - half_w_r, strict=True)], out=Y)
+        regressor, zero, Y = pin.computeJointTorqueRegressor, self._zero, self._Y
+        for s, ((model, data), (twin, twin_data), first, second, a) in enumerate(
+                zip(self._samples, self._twins, half_v + half_w_r, half_v - half_w_r, a_r, strict=True)):
+            np.subtract(regressor(model, data, q, first, a), regressor(twin, twin_data, q, second, zero), out=Y[s])
         return Y
