@@ -16,13 +16,16 @@ from scipy.linalg import lapack
 _getrf, _getri, _gesv = lapack.dgetrf, lapack.dgetri, lapack.dgesv
 
 
-def inverse(matrix: np.ndarray) -> np.ndarray | None:
-    """Inverse of a small square float matrix, or None if it is exactly singular."""
+def inverse_with_bound(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
+    """``(M⁻¹, 1/‖M⁻¹‖_F)`` of a small square float matrix; ``(None, 0.0)`` if singular."""
     lu, pivots, info = _getrf(matrix)
     if info != 0:
-        return None
+        return None, 0.0
     result, info = _getri(lu, pivots)
-    return result if info == 0 else None
+    if info != 0:
+        return None, 0.0
+    square = float(np.vdot(result, result))
+    return result, (1.0 / math.sqrt(square) if 0.0 < square < math.inf else 0.0)
 
 
 def solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:

@@ -10,6 +10,7 @@ import pytest
 
 import parallel_adaptive as pa
 from parallel_adaptive import dynamics as dyn
+from parallel_adaptive import linalg
 from parallel_adaptive import regressors as rg
 from parallel_adaptive.evaluation import ClosedLoopEvaluator
 from parallel_adaptive.simulation import ClosedLoopPlant
@@ -118,3 +119,22 @@ def test_projected_and_reduced_plants_agree_over_a_run():
     # two different fourth-order methods: they agree to their own global error (~1e-9 after 1 s)
     assert np.abs(projected.q - reduced.q).max() <= 1e-8
     assert np.abs(projected.v - reduced.v).max() <= 1e-7
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 12])
+def test_small_lapack_helpers_match_numpy(n):
+    rng = np.random.default_rng(n)
+    for _ in range(20):  # random matrices: both signs of det, and row swaps in the LU
+        M = rng.normal(size=(n, n))
+        inverse, bound = linalg.inverse_with_bound(M)
+        assert np.abs(inverse - np.linalg.inv(M)).max() <= 1e-10 * np.abs(inverse).max()
+        sigma = np.linalg.svd(M, compute_uv=False)
+        assert bound <= sigma[-1] * (1 + 1e-12) and bound >= sigma[-1] / np.sqrt(n) * (1 - 1e-12)
+        same, orientation = linalg.inverse_and_orientation(M)
+        assert np.array_equal(same, inverse) and orientation == np.sign(np.linalg.det(M))
+        rhs = rng.normal(size=n)
+        assert np.abs(linalg.solve(M, rhs) - np.linalg.solve(M, rhs)).max() <= 1e-10 * max(1.0, np.abs(rhs).max())
+    singular = np.zeros((n, n))
+    assert linalg.inverse_with_bound(singular) == (None, 0.0)
+    assert linalg.inverse_and_orientation(singular) == (None, 0.0)
+    assert linalg.solve(singular, np.ones(n)) is None

@@ -101,7 +101,11 @@ class _AdaptiveTaskController(Controller):
         if self.projection is not None:
             self.state = self.projection.apply(self.state)
 
-    def _kinematics(self, measurement, sample, alpha: float, theta7_rate_of):
+    def _theta7_rate(self, Y7t, e, e_dot):
+        """dθ̂7/dt from ``Y7t`` (k, task_dim) and the task errors."""
+        raise NotImplementedError
+
+    def _kinematics(self, measurement, sample, alpha: float):
         """Common part: e, ė, Ĵ_T, Y7, q̇_r, dθ̂7/dt, q̈_r, and the shared evaluation."""
         # simulate() measures assembled states; skip the public API's manifold check
         evaluation = self.parametrization.evaluate(measurement.q, measurement.v, check=False)
@@ -116,7 +120,7 @@ class _AdaptiveTaskController(Controller):
         Y7t = basis @ evaluation.v_active  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
         J_hat_inv = inverse_task_jacobian(J_hat, self.jacobian_tolerance, measurement.q)
         qr_dot = J_hat_inv @ (sample.velocity - alpha * e)
-        theta7_rate = theta7_rate_of(Y7t, e, e_dot)
+        theta7_rate = self._theta7_rate(Y7t, e, e_dot)
         # (dĴ_T/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
         J_hat_dot_qr = J_hat_dot @ qr_dot + theta7_rate @ (basis @ qr_dot)
         qr_ddot = J_hat_inv @ (sample.acceleration - alpha * e_dot - J_hat_dot_qr)
@@ -152,10 +156,11 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
         self.beta1, self.beta2 = check_gain(beta1, "beta1"), check_gain(beta2, "beta2")
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
 
+    def _theta7_rate(self, Y7t, e, e_dot):
+        return (Y7t @ e) * (1.0 / self.beta2)
+
     def compute(self, measurement, sample) -> ControlOutput:
-        evaluation, e, e_dot, J_hat, Y7, qd_dot, qd_ddot, theta7_rate = self._kinematics(
-            measurement, sample, self.k1, lambda Y7t, e, e_dot: (Y7t @ e) * (1.0 / self.beta2)
-        )
+        evaluation, e, e_dot, J_hat, Y7, qd_dot, qd_ddot, theta7_rate = self._kinematics(measurement, sample, self.k1)
         rho = evaluation.v_active - qd_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qd_dot, qd_ddot,
                                                     evaluation=evaluation, check=False)
@@ -205,13 +210,11 @@ class AdaptiveJacobian(_AdaptiveTaskController):
         self.ld, self.lk = check_gain(ld, "ld"), check_gain(lk, "lk")
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
 
-    def compute(self, measurement, sample) -> ControlOutput:
-        def theta7_rate(Y7t, e, e_dot):
-            return self.lk * (Y7t @ (self.kv @ e_dot + self.kp @ e))
+    def _theta7_rate(self, Y7t, e, e_dot):
+        return self.lk * (Y7t @ (self.kv @ e_dot + self.kp @ e))
 
-        evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, rate7 = self._kinematics(
-            measurement, sample, self.alpha, theta7_rate
-        )
+    def compute(self, measurement, sample) -> ControlOutput:
+        evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, rate7 = self._kinematics(measurement, sample, self.alpha)
         s = evaluation.v_active - qr_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qr_dot, qr_ddot,
                                                     evaluation=evaluation, check=False)

@@ -15,8 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
-from ..linalg import inverse as small_inverse
-from ..linalg import inverse_norm_bound
+from ..linalg import inverse_with_bound
 from ..references import SetPoint
 
 
@@ -129,8 +128,7 @@ def inverse_task_jacobian(J: np.ndarray, tolerance: float, q) -> np.ndarray:
     (``‖·‖_2 ≤ ‖·‖_F ≤ √n ‖·‖_2``): one inversion instead of an SVD per step, and an
     error raised at the latest when σ_min falls below the tolerance.
     """
-    inverse = small_inverse(J)
-    bound = inverse_norm_bound(inverse)
+    inverse, bound = inverse_with_bound(J)
     if bound < tolerance:
         raise SingularityError(
             "task", bound, np.asarray(q, dtype=float), tolerance,
