@@ -497,8 +497,40 @@ def closed_loop_run(duration: float) -> dict:
     }
 
 
-def evaluate_targets(robots: dict, drift: dict | None, run: dict | None) -> list[dict]:
-    """The issue's targets and the measured values (CPU medians)."""
+def step_ratios(names, budget: Budget) -> dict:
+    """Backstepping step of each robot against the five-bar's, timed in alternating runs.
+
+    Robots timed one after the other can meet different speeds of a shared machine;
+    here run 1 of each robot, then run 2 of each, …, and each ratio is the median of
+    the per-run ratios.
+    """
+    calls = {}
+    for name in ["five_bar"] + [n for n in names if n != "five_bar"]:
+        robot = pa.load_robot(name)
+        q = robot.default_configuration()
+        v_active = 0.2 * np.random.default_rng(0).standard_normal(robot.n_active)
+        scenario = load_scenario(robot)
+        adaptation = scenario.adaptation
+        parametrization = pa.LinearParametrization(scenario.nominal_robot(robot), adaptation.uncertain,
+                                                   inertia=adaptation.inertia)
+        measurement = ClosedLoopPlant(robot).measure(0.0, q, v_active)
+        sample = scenario.reference.evaluate(0.0)
+        controller = pa.AdaptiveBackstepping(parametrization)
+        controller.reset(robot, measurement, scenario.reference)
+        calls[name] = lambda c=controller, m=measurement, s=sample: c.compute(m, s)
+    timings = dict(zip(calls, measure(*calls.values(), budget=budget), strict=True))
+    five = timings["five_bar"]
+    return {name: {"ratio_cpu": _ratio(timing, five, "cpu"), "cpu_median": timing.cpu_median,
+                   "five_bar_cpu_median": five.cpu_median}
+            for name, timing in timings.items() if name != "five_bar"}
+
+
+def evaluate_targets(robots: dict, drift: dict | None, run: dict | None, ratios: dict | None = None) -> list[dict]:
+    """The issue's targets and the measured values (CPU medians).
+
+    The ratios of the other robots' steps to the five-bar's come from ``ratios``
+    (alternating runs, :func:`step_ratios`) when given, else from the per-robot tables.
+    """
     targets = []
 
     def add(name, limit, value, unit, ok):
@@ -512,7 +544,10 @@ def evaluate_targets(robots: dict, drift: dict | None, run: dict | None) -> list
         add("five-bar backstepping step", "≤ 100 µs", step, "µs", step <= 100.0)
         add("five-bar RK4 plant step", "≤ 80 µs", plant, "µs", plant <= 80.0)
         for other in ("three_rrr", "delta"):
-            if other in robots:
+            if ratios and other in ratios:
+                ratio = ratios[other]["ratio_cpu"]
+                add(f"{other} backstepping step / five-bar's (alternating runs)", "≤ 3", ratio, "×", ratio <= 3.0)
+            elif other in robots:
                 ratio = robots[other]["timings"]["step_backstepping"]["cpu_median"] / step
                 add(f"{other} backstepping step / five-bar's", "≤ 3", ratio, "×", ratio <= 3.0)
     if drift is not None:
@@ -610,7 +645,11 @@ def main(argv=None) -> int:
         print(f"  runs: done at {time.perf_counter() - started:.0f} s", file=sys.stderr)
     if not args.no_profile:
         report["profile"] = profile_five_bar(number=60 if args.quick else 180)
-    report["targets"] = evaluate_targets(report["robots"], report.get("drift"), report.get("closed_loop_run"))
+    others = [n for n in ("three_rrr", "delta") if n in names]
+    if "five_bar" in names and others:
+        report["step_ratios"] = step_ratios(others, budget)
+    report["targets"] = evaluate_targets(report["robots"], report.get("drift"), report.get("closed_loop_run"),
+                                         report.get("step_ratios"))
     env["load_average_end"] = list(os.getloadavg())
     env["speed_probe_end_us"] = speed_probe()
     env["elapsed_s"] = time.perf_counter() - started

@@ -77,13 +77,15 @@ class SampleBatch:
         if base_maps is not None:
             self.set_base_maps(base_maps)
         self._build_rows(reference)
-        # twins without gravity: Y(q, (v + w)/2, a) − Y₀(q, (v − w)/2, 0) = M a + C(q, v) w + g
+        # twins without gravity: Y(q, (v + w)/2, a) − Y₀(q, (v − w)/2, 0) = M a + C(q, v) w + g.
+        # A twin has the structure of its model and shares its Data (scratch space; the
+        # regressor is copied out by each call): fewer Data objects to keep in cache
         self._samples = list(zip(self.models, self.datas, strict=True))
         self._twins = []
-        for model in self.models:
+        for model, data in self._samples:
             twin = pin.Model(model)
             twin.gravity = pin.Motion.Zero()
-            self._twins.append((twin, twin.createData()))
+            self._twins.append((twin, data))
         self._zero = np.zeros(self.nv)
         self._Y = np.empty((self.K, self.nv, 10 * (reference.model.njoints - 1)))
         self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]

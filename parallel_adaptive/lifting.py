@@ -243,8 +243,10 @@ class LiftingConstruction:
         # anchors that each change one length from the nominal: a frame that length
         # does not move is fetched once, from the nominal anchor
         lengths = np.vstack([self.nominal_lengths, self.nominal_lengths * (1.0 + self._spread * np.eye(k))])
-        self._anchors = [_SamplePoint(self.robot, dict(zip(self.uncertain, point, strict=True))) for point in lengths]
-        anchors = ([a.robot for a in self._anchors], [a.data for a in self._anchors], lengths)
+        self._anchors = [self.robot.variant(dict(zip(self.uncertain, point, strict=True))) for point in lengths]
+        # each anchor works in the Data of a sample model (same structure, scratch space
+        # filled again by the regressor calls after the kinematics): fewer Data in cache
+        anchors = (self._anchors, [s.data for s in self._samples[: k + 1]], lengths)
         for shared_passive in ((True, False) if shared else (False,)):
             batch.use_affine_kinematics(self._sample_points, shared_passive=shared_passive, anchors=anchors)
             if all(self._agree(batch.evaluate(s.q, s.v), reference) for s, reference in zip(states, full, strict=True)):
