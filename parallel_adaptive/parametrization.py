@@ -122,6 +122,9 @@ class LinearParametrization(LiftingConstruction):
         NameNotFoundError: An uncertain name is not a kinematic parameter.
         ParametrizationError: A parameter does not enter polynomially (dynamics) or
             affinely (kinematics); the message names it and gives the residual.
+
+    An instance holds Pinocchio ``Data`` and buffers that every evaluation reuses:
+    give each thread its own (each campaign run builds its own).
     """
 
     def __init__(self, robot, uncertain, inertia: str = "rods", degree: int | None = None, n_samples: int = 40,
