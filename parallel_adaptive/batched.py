@@ -127,6 +127,12 @@ class SampleBatch:
         self._n_translation, self._n_rotation = n_translation, n_rotation
         self._pairs = pairs
         self._rotation_rows = np.array(rotation_rows, dtype=int)
+        # Closures that fix all three rotations: their rows R₂ᵀ(ω₁ − ω₂) can be taken
+        # as ω₁ − ω₂ (world frame, rates ω̇₁ − ω̇₂). P and Ṗ depend only on the null
+        # space of A, and Ṗ_p = −A_p⁻¹ Ȧ P is unchanged when A becomes T A with an
+        # invertible T(q): (T A)˙ P = T Ȧ P since A P = 0.
+        self._world_rotation_rows = bool(pairs) and all(
+            tuple(c.rotation_rows) == (0, 1, 2) for c in robot.closures if c.rotation_rows)
         # the rows of A and of the end-effector in the frame rows X of _frame_rows
         m = n_translation + len(rotation_rows)
         self._closure_rows = slice(0, m) if order == list(range(m)) else np.array(order, dtype=int)
@@ -291,11 +297,21 @@ class SampleBatch:
             np.matmul(self._D, buffer.reshape(F * 6, -1), out=out)
             X = out.reshape(-1, 2, n, self.nv)
         t, r = self._n_translation, self._n_rotation
-        if not r:
+        if not r or self._world_rotation_rows:
             return X
         # rotation rows R₂ᵀ(ω₁ − ω₂) and their rates R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂)),
         # written over the angular differences they come from
         C = len(self._pairs)
+        if self.mix is not None:
+            # anchors: lengths move no rotation, so these rows are the nominal anchor's
+            # for all of them (the construction checks the anchors against every sample)
+            R2t = np.array(self._R2[:C]).transpose(0, 2, 1)
+            dw = X[t:t + r, :, 0].reshape(C, 3, 2, self.nv).transpose(2, 0, 1, 3)  # (2, C, 3, nv)
+            omega2 = buffer[self._r2_slots, 3:, 0, 0] @ v  # (C, 3)
+            rates = dw[1] - (omega2 @ self._E).reshape(C, 3, 3) @ dw[0]
+            rotation = (R2t @ np.stack([dw[0], rates])).transpose(1, 2, 0, 3).reshape(r, 2, 1, self.nv)
+            X[t:t + self._rotation_rows.size] = rotation[self._rotation_rows]
+            return X
         R2t = np.array(self._R2).reshape(n, C, 3, 3).transpose(0, 1, 3, 2)
         dw = X[t:t + r].reshape(C, 3, 2, n, self.nv).transpose(2, 3, 0, 1, 4)  # (2, n, C, 3, nv)
         omega2 = buffer[self._r2_slots, 3:, 0].transpose(2, 0, 1, 3) @ v  # (n, C, 3)

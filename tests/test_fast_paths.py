@@ -95,6 +95,29 @@ def test_parametrization_fast_evaluation_matches_reference(name, uncertain, shar
     assert np.abs(Y_fast - Y_slow).max() <= 1e-12 * max(1.0, np.abs(Y_slow).max())
 
 
+@pytest.mark.parametrize("affine", [True, False])
+def test_rotation_rows_in_the_closure_frame_match_the_world_frame_ones(affine):
+    # the Delta's welds fix all rotations, so the lifting takes their rows in the
+    # world frame; the closure-frame rows R₂ᵀ(ω₁ − ω₂), kept for closures that fix
+    # only some rotations, must give the same P, Ṗ and regressor
+    robot = pa.load_robot("delta", "nominal")
+    par = pa.LinearParametrization(robot, [p for p in robot.parameters if p.startswith("la_")])
+    batch = par._batch
+    assert batch._world_rotation_rows
+    q, _, v = _state(pa.load_robot("delta"))
+    w, w_dot = np.random.default_rng(6).normal(size=(2, robot.n_active))
+    world = par.evaluate(q, v)
+    Y_world = par.dynamic_regressor(q, v, w, w_dot, evaluation=world)
+    batch._world_rotation_rows = False
+    if not affine:
+        batch.use_all_samples()
+    local = par.evaluate(q, v)
+    for a, b in ((world.dependency, local.dependency), (world.jacobian_bases, local.jacobian_bases)):
+        assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
+    Y_local = par.dynamic_regressor(q, v, w, w_dot, evaluation=local)
+    assert np.abs(Y_world - Y_local).max() <= 1e-12 * max(1.0, np.abs(Y_local).max())
+
+
 @pytest.mark.parametrize("name", ["five_bar", "delta"])
 def test_projected_plant_step_matches_reduced_step(name):
     robot = pa.load_robot(name)
