@@ -274,7 +274,8 @@ class SampleBatch:
 
         Returns ``X`` (rows, 2, n, nv): index 0 of the second axis is the value, 1
         its time variation. The closure rows are ``X[_closure_rows]`` (rotation rows
-        already turned into ``R₂ᵀ(ω₁ − ω₂)``), the end-effector rows
+        ``ω₁ − ω₂`` when every rotation closure fixes all three rotations, else
+        turned into ``R₂ᵀ(ω₁ − ω₂)``), the end-effector rows
         ``X[_task_rows_in_x]``. With a shared passive block, ``X`` is a view of a
         buffer that ends with a zero, read by :meth:`_shared_evaluation`.
         """
