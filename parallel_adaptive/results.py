@@ -110,11 +110,13 @@ class SimulationResult:
     def record(self, measurement, tau, sample=None, estimates=None, energy=None, signals=None) -> None:
         i = self._count
         if signals:
+            arrays = self.signals
             for name, value in signals.items():
-                if name not in self.signals:
-                    self.signals[name] = self._empty(f"signal_{name}", (self.t.shape[0], np.size(value)))
-                    self.signals[name][:] = np.nan
-                self.signals[name][i] = value
+                array = arrays.get(name)
+                if array is None:
+                    array = arrays[name] = self._empty(f"signal_{name}", (self.t.shape[0], np.size(value)))
+                    array[:] = np.nan
+                array[i] = value
         self.t[i] = measurement.t
         self.q[i] = measurement.q
         self.v[i] = measurement.v

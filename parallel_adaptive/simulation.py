@@ -234,6 +234,12 @@ def _noise_model(spec, robot, seed):
     return add
 
 
+def _finite(x: np.ndarray) -> bool:
+    """Whether every entry of a short vector is finite (a Python loop over the
+    entries beats two array calls at the sizes of torques and active velocities)."""
+    return all(map(math.isfinite, x.tolist()))
+
+
 def _evaluate_reference(reference, t):
     if reference is None:
         return None
@@ -395,7 +401,7 @@ def simulate(
                     on_sample(measurement, sample if reference is not None else None)
             if step == n_steps:
                 break
-            if not np.isfinite(tau).all():
+            if not _finite(tau):
                 status, message = "diverged", f"non-finite torque at t = {t:.4f} s: {tau}"
                 break
             if integrator == "rk4":
@@ -404,7 +410,7 @@ def simulate(
                 q, v_active = plant.step(measurement.q, v_active, tau, dt)
             else:
                 q, v_active = plant.step_solve_ivp(measurement.q, v_active, tau, dt)
-            if not np.isfinite(v_active).all():
+            if not _finite(v_active):
                 status, message = "diverged", f"non-finite velocity at t = {(step + 1) * dt:.4f} s"
                 break
             step += 1

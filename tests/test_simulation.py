@@ -234,9 +234,10 @@ def test_run_into_a_singularity_stops_cleanly(five_bar):
     assert margins[-1] < 0.1 * margins[0]
 
 
-def test_nan_torque_stops_the_run_as_diverged(five_bar):
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_nan_torque_stops_the_run_as_diverged(five_bar, bad):
     def controller(t, q, v):
-        return np.array([np.nan, 0.0]) if t >= 0.05 - 1e-12 else np.zeros(2)
+        return np.array([0.0, bad]) if t >= 0.05 - 1e-12 else np.zeros(2)
 
     result = simulate(five_bar, controller, duration=0.2, dt=DT, progress=False)
     assert result.status == "diverged"
@@ -245,7 +246,7 @@ def test_nan_torque_stops_the_run_as_diverged(five_bar):
     assert len(result) == 51  # t = 0, 1 ms, ..., 50 ms
     assert result.t[-1] == pytest.approx(0.05)
     assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau[:-1]))
-    assert np.isnan(result.tau[-1, 0])
+    assert not np.isfinite(result.tau[-1, 1])
 
 
 # -- bad inputs --------------------------------------------------------------------------
