@@ -150,7 +150,8 @@ class SampleBatch:
         blocks = self.G.reshape(self.K, -1, self.G.shape[1])
         used = np.flatnonzero(np.any(blocks != 0.0, axis=(0, 2)))
         self._columns_used = None if used.size == blocks.shape[1] else used
-        self._G = blocks[:, used].reshape(-1, self.G.shape[1])  # (K · used, r)
+        # (K · used, r), column-major: BLAS multiplies the few regressor rows by it faster
+        self._G = np.asfortranarray(blocks[:, used].reshape(-1, self.G.shape[1]))
         # Pᵀ Y of every sample, laid out (n_active, K, used) so that it flattens in place
         self._PtY = np.empty((self.na, self.K, used.size))
         self._PtY_flat = self._PtY.reshape(self.na, -1)
