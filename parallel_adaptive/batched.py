@@ -200,22 +200,27 @@ class SampleBatch:
         self._pairs_md = pairs if pairs is not None else [(self.models[s], self.datas[s]) for s in evaluated]
         # the frames each evaluated model fetches: those its lengths move (all for the first)
         first = self._pairs_md[0][0]
-        F = len(self.frames)
+        n, F, nv = len(self._pairs_md), len(self.frames), self.nv
         self._fetch = []
-        owner = np.zeros((len(self._pairs_md), F), dtype=int)  # which model's data holds the frame
-        self._reuse = []  # (index in the list of Jacobians, index it repeats)
+        owner = np.zeros((n, F), dtype=int)  # which model's data holds the frame
+        source = np.zeros((n, F), dtype=int)  # its slot in the list of fetched Jacobians
+        slots = 0
         for a, (model, _) in enumerate(self._pairs_md):
             fetch = []
             for f, frame in enumerate(self.frames):
                 if a and _same_chain(first, model, frame):
-                    self._reuse += [(2 * (a * F + f) + i, 2 * f + i) for i in (0, 1)]
+                    source[a, f], owner[a, f] = source[0, f], 0
                 else:
-                    fetch.append((2 * (a * F + f), frame))
-                    owner[a, f] = a
+                    fetch.append((slots, frame))
+                    source[a, f], owner[a, f] = slots, a
+                    slots += 2  # the Jacobian, then its time variation
             self._fetch.append(fetch)
         self._plan = [(model, data, fetch) for (model, data), fetch in zip(self._pairs_md, self._fetch, strict=True)
                       if fetch]
-        self._jacobians = [None] * (2 * F * len(self._pairs_md))
+        self._jacobians = [None] * slots
+        # one gather from the fetched (slots, 6, nv) to the frame rows' (F·6, 2·n·nv) layout
+        f, row, t, a, col = np.ix_(range(F), range(6), range(2), range(n), range(nv))
+        self._frame_gather = (((source[a, f] + t) * 6 + row) * nv + col).reshape(F * 6, -1)
         datas = [data for _, data in self._pairs_md]
         self._R2 = [datas[owner[a, s2]].oMf[self.frames[s2]].rotation
                     for a in range(len(self._pairs_md)) for _, s2 in self._pairs]
@@ -281,26 +286,26 @@ class SampleBatch:
         buffer that ends with a zero, read by :meth:`_shared_evaluation`.
         """
         get_J, get_dJ = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation
-        jacobians = self._jacobians  # ordered (model, frame, value/rate)
+        jacobians = self._jacobians  # the fetched ones: (model, frame), value then rate
         for model, data, fetch in self._plan:
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
             for i, frame in fetch:  # each call places its frame (data.oMf) as well
                 jacobians[i] = get_J(model, data, frame, _LWA)
                 jacobians[i + 1] = get_dJ(model, data, frame, _LWA)
-        for i, j in self._reuse:  # frames an anchor's lengths do not move
-            jacobians[i] = jacobians[j]
         n, F = len(self._pairs_md), len(self.frames)
-        # (n, F, 2, 6, nv) -> (F, 6, 2, n, nv): the rows of all frames against all models
-        buffer = np.array(jacobians).reshape(n, F, 2, 6, self.nv).transpose(1, 3, 2, 0, 4)
+        # the rows of all frames against all models (F·6, 2·n·nv), a frame that a
+        # model's lengths do not move read from the first model's
+        columns = np.array(jacobians).ravel()[self._frame_gather]
         if self._gathers is None:
-            X = (self._D @ buffer.reshape(F * 6, -1)).reshape(-1, 2, n, self.nv)
+            X = (self._D @ columns).reshape(-1, 2, n, self.nv)
         else:
             out = self._gathers["frame_rows"]
-            np.matmul(self._D, buffer.reshape(F * 6, -1), out=out)
+            np.matmul(self._D, columns, out=out)
             X = out.reshape(-1, 2, n, self.nv)
         t, r = self._n_translation, self._n_rotation
         if not r or self._world_rotation_rows:
             return X
+        buffer = columns.reshape(F, 6, 2, n, self.nv)
         # rotation rows R₂ᵀ(ω₁ − ω₂) and their rates R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂)),
         # written over the angular differences they come from
         C = len(self._pairs)
