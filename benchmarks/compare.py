@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import io
 import statistics
 import subprocess
 import sys
@@ -45,7 +46,7 @@ def import_commit(revision: str, directory: Path):
                             capture_output=True, text=True).stdout.strip()
     archive = subprocess.run(["git", "archive", commit, "parallel_adaptive", "robots"], cwd=ROOT, check=True,
                              capture_output=True).stdout
-    with tarfile.open(fileobj=__import__("io").BytesIO(archive)) as tar:
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(directory, filter="data")
     name = f"parallel_adaptive_{commit}"
     (directory / "parallel_adaptive").rename(directory / name)

@@ -247,6 +247,14 @@ def _comparison(label, fast_name, fast, slow_name, slow, agreement, budget) -> d
     }
 
 
+def scenario_parametrization(robot, scenario_name: str | None = None):
+    """The scenario (its default if None) and its LinearParametrization of the nominal robot."""
+    scenario = load_scenario(robot) if scenario_name is None else load_scenario(robot, scenario_name)
+    adaptation = scenario.adaptation
+    return scenario, pa.LinearParametrization(scenario.nominal_robot(robot), adaptation.uncertain,
+                                              inertia=adaptation.inertia)
+
+
 def benchmark_robot(name: str, budget: Budget) -> dict:
     """Every per-call timing, comparison and Pinocchio share of robots/<name>."""
     robot = pa.load_robot(name)
@@ -310,9 +318,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
     timings["Y1_own"] = measure(lambda: rg.dynamic_regressor(robot, data, q, v, w, w_dot), budget=budget)[0]
 
     # the scenario's parametrization, regressors and controllers
-    scenario = load_scenario(robot)
-    adaptation = scenario.adaptation
-    par = pa.LinearParametrization(scenario.nominal_robot(robot), adaptation.uncertain, inertia=adaptation.inertia)
+    scenario, par = scenario_parametrization(robot)
     evaluation = par.evaluate(q, v)
     timings["Y1_lifted_evaluated"] = measure(
         lambda: par.dynamic_regressor(q, v, w, w_dot, evaluation=evaluation, check=False), budget=budget
@@ -477,9 +483,7 @@ def drift_run(duration: float) -> dict:
 def closed_loop_run(duration: float) -> dict:
     """Wall and CPU time of the five-bar's set point under backstepping, as ``simulate`` runs it."""
     robot = pa.load_robot("five_bar")
-    scenario = load_scenario(robot, "setpoint")
-    adaptation = scenario.adaptation
-    par = pa.LinearParametrization(scenario.nominal_robot(robot), adaptation.uncertain, inertia=adaptation.inertia)
+    scenario, par = scenario_parametrization(robot, "setpoint")
     q0 = scenario.initial_configuration(robot)
     controller = pa.AdaptiveBackstepping(par)
     c0, w0 = time.process_time(), time.perf_counter()
@@ -509,10 +513,7 @@ def step_ratios(names, budget: Budget) -> dict:
         robot = pa.load_robot(name)
         q = robot.default_configuration()
         v_active = 0.2 * np.random.default_rng(0).standard_normal(robot.n_active)
-        scenario = load_scenario(robot)
-        adaptation = scenario.adaptation
-        parametrization = pa.LinearParametrization(scenario.nominal_robot(robot), adaptation.uncertain,
-                                                   inertia=adaptation.inertia)
+        scenario, parametrization = scenario_parametrization(robot)
         measurement = ClosedLoopPlant(robot).measure(0.0, q, v_active)
         sample = scenario.reference.evaluate(0.0)
         controller = pa.AdaptiveBackstepping(parametrization)

@@ -309,22 +309,15 @@ class SampleBatch:
         # rotation rows R₂ᵀ(ω₁ − ω₂) and their rates R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂)),
         # written over the angular differences they come from
         C = len(self._pairs)
-        if self.mix is not None:
-            # anchors: lengths move no rotation, so these rows are the nominal anchor's
-            # for all of them (the construction checks the anchors against every sample)
-            R2t = np.array(self._R2[:C]).transpose(0, 2, 1)
-            dw = X[t:t + r, :, 0].reshape(C, 3, 2, self.nv).transpose(2, 0, 1, 3)  # (2, C, 3, nv)
-            omega2 = buffer[self._r2_slots, 3:, 0, 0] @ v  # (C, 3)
-            rates = dw[1] - (omega2 @ self._E).reshape(C, 3, 3) @ dw[0]
-            rotation = (R2t @ np.stack([dw[0], rates])).transpose(1, 2, 0, 3).reshape(r, 2, 1, self.nv)
-            X[t:t + self._rotation_rows.size] = rotation[self._rotation_rows]
-            return X
-        R2t = np.array(self._R2).reshape(n, C, 3, 3).transpose(0, 1, 3, 2)
-        dw = X[t:t + r].reshape(C, 3, 2, n, self.nv).transpose(2, 3, 0, 1, 4)  # (2, n, C, 3, nv)
-        omega2 = buffer[self._r2_slots, 3:, 0].transpose(2, 0, 1, 3) @ v  # (n, C, 3)
-        rates = dw[1] - (omega2 @ self._E).reshape(n, C, 3, 3) @ dw[0]
-        rotation = R2t @ np.stack([dw[0], rates])  # (2, n, C, 3, nv)
-        X[t:t + self._rotation_rows.size] = rotation.transpose(2, 3, 0, 1, 4).reshape(r, 2, n, self.nv)[
+        # with anchors, lengths move no rotation: the rows are the nominal anchor's for
+        # all of them (the construction checks the anchors against every sample)
+        k = 1 if self.mix is not None else n
+        R2t = np.array(self._R2[:k * C]).reshape(k, C, 3, 3).transpose(0, 1, 3, 2)
+        dw = X[t:t + r, :, :k].reshape(C, 3, 2, k, self.nv).transpose(2, 3, 0, 1, 4)  # (2, k, C, 3, nv)
+        omega2 = buffer[self._r2_slots, 3:, 0, :k].transpose(2, 0, 1, 3) @ v  # (k, C, 3)
+        rates = dw[1] - (omega2 @ self._E).reshape(k, C, 3, 3) @ dw[0]
+        rotation = R2t @ np.stack([dw[0], rates])  # (2, k, C, 3, nv)
+        X[t:t + self._rotation_rows.size] = rotation.transpose(2, 3, 0, 1, 4).reshape(r, 2, k, self.nv)[
             self._rotation_rows]
         return X
 

@@ -38,16 +38,6 @@ class ClosedLoopEvaluator:
         self.ia = robot.idx_v_active
         self.ip = robot.idx_v_passive
         self.tolerance = robot.singularity_tolerance
-        self.closures = []
-        for closure in robot.closures:
-            self.closures.append(
-                (
-                    closure.frame_ids[0],
-                    closure.frame_ids[1],
-                    np.array(closure.translation_rows, dtype=int),
-                    np.array(closure.rotation_rows, dtype=int),
-                )
-            )
         self.m = robot.n_constraints
         self.square = self.ip.size == self.m
         self.task = task and robot.ee_frame_id is not None
@@ -88,36 +78,40 @@ class ClosedLoopEvaluator:
             selection[len(translation) + i, ee, r] = 1.0
         self._frames = frames
         self._selection = selection.reshape(len(selection), -1)
-        self._n_translation = len(translation)
-        # rows of X before the task rows: all of A when every closure row is a translation
-        self._n_rows = len(translation)
+        self._n_translation = len(translation)  # the rows of X before the task rows
         self._translation_order = np.array(order, dtype=int)
         self._rotation_slots = rotation_slots
 
-    def _constraints(self, v):
-        """A and Ȧ at the kinematics already in data (one fetch per frame)."""
-        model, data = self.model, self.data
+    def _frame_jacobians(self, rate: bool):
+        """Each frame's Jacobian (and time variation) once, and the closure translation
+        and task rows ``X`` (and ``Ẋ``) from them by one constant matrix."""
+        model, data, nv = self.model, self.data, self.nv
+        J = np.array([pin.getFrameJacobian(model, data, frame, _LWA) for frame in self._frames])
+        X = self._selection @ J.reshape(-1, nv)
+        if not rate:
+            return J, X, None, None
+        dJ = np.array([pin.getFrameJacobianTimeVariation(model, data, frame, _LWA) for frame in self._frames])
+        return J, X, dJ, self._selection @ dJ.reshape(-1, nv)
+
+    def _closure_rows(self, J, X, dJ=None, Xd=None, v=None):
+        """``A`` (and ``Ȧ`` when the rates are given), with the rotation rows
+        ``R₂ᵀ(ω₁ − ω₂)`` and rates ``R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂))`` of the closures
+        that have them."""
+        m = self.m
+        if not self._rotation_slots:
+            return X[:m], None if Xd is None else Xd[:m]
         A, Adot = self._A, self._Adot
-        row = 0
-        for f1, f2, trans, rot in self.closures:
-            J1 = pin.getFrameJacobian(model, data, f1, _LWA)
-            J2 = pin.getFrameJacobian(model, data, f2, _LWA)
-            dJ1 = pin.getFrameJacobianTimeVariation(model, data, f1, _LWA)
-            dJ2 = pin.getFrameJacobianTimeVariation(model, data, f2, _LWA)
-            n = trans.size
-            if n:
-                A[row:row + n] = J1[trans] - J2[trans]
-                Adot[row:row + n] = dJ1[trans] - dJ2[trans]
-                row += n
-            k = rot.size
-            if k:
-                R2t = data.oMf[f2].rotation.T
-                dJw = J1[3:] - J2[3:]
-                omega2 = J2[3:] @ v
-                A[row:row + k] = (R2t @ dJw)[rot]
-                Adot[row:row + k] = (R2t @ ((dJ1[3:] - dJ2[3:]) - pin.skew(omega2) @ dJw))[rot]
-                row += k
-        return A, Adot
+        A[self._translation_order] = X[: self._n_translation]
+        if Xd is not None:
+            Adot[self._translation_order] = Xd[: self._n_translation]
+        for row, rows, s1, s2 in self._rotation_slots:
+            R2t = self.data.oMf[self._frames[s2]].rotation.T
+            dw = J[s1, 3:] - J[s2, 3:]
+            A[row:row + rows.size] = (R2t @ dw)[rows]
+            if Xd is not None:
+                rate = dJ[s1, 3:] - dJ[s2, 3:] - pin.skew(J[s2, 3:] @ v) @ dw
+                Adot[row:row + rows.size] = (R2t @ rate)[rows]
+        return A, None if Xd is None else Adot
 
     def evaluate(self, q, v, check: bool = False):
         """``P``, ``Ṗ`` and, with ``task``, ``J_T`` and ``J̇_T`` at the measured (q, v).
@@ -131,20 +125,19 @@ class ClosedLoopEvaluator:
             ``(P, Pdot, J_T, J_T_dot)``; the last two are None without ``task``.
             Arrays are fresh (safe to keep).
         """
-        model, data = self.model, self.data
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        # no frame-placement pass: each frame call below places its frame (data.oMf)
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)
+        # no frame-placement pass: each frame call places its frame (data.oMf)
+        J, X, dJ, Xd = self._frame_jacobians(rate=True)
         P = self._P.copy()
         Pdot = np.zeros((self.nv, self.na))
         if self.m:
-            A, Adot = self._constraints(v)
+            A, Adot = self._closure_rows(J, X, dJ, Xd, v)
             Ap_inv = self._passive_inverse(A, q, check)
             P[self.ip] = -Ap_inv @ A[:, self.ia]
             Pdot[self.ip] = -Ap_inv @ (Adot @ P)
         if not self.task:
             return P, Pdot, None, None
-        Jx = pin.getFrameJacobian(model, data, self.ee, _LWA)[self.task_rows]
-        dJx = pin.getFrameJacobianTimeVariation(model, data, self.ee, _LWA)[self.task_rows]
+        Jx, dJx = X[self._n_translation:], Xd[self._n_translation:]
         return P, Pdot, Jx @ P, dJx @ P + Jx @ Pdot
 
     def evaluate_positions(self, q, check: bool = True):
@@ -154,26 +147,15 @@ class ClosedLoopEvaluator:
         frame's); one constant matrix gives the translation rows of the closures and
         the task rows from all of them.
         """
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        J = np.array([pin.getFrameJacobian(model, data, frame, _LWA) for frame in self._frames])
-        X = self._selection @ J.reshape(-1, self.nv)  # (translation rows + task rows, nv)
+        pin.computeJointJacobians(self.model, self.data, q)
+        J, X, _, _ = self._frame_jacobians(rate=False)
         P = self._P.copy()
         if self.m:
-            A = X[: self.m] if not self._rotation_slots else self._with_rotation_rows(X, J)
+            A, _ = self._closure_rows(J, X)
             P[self.ip] = -self._passive_inverse(A, q, check) @ A[:, self.ia]
         if not self.task:
             return P, None
-        return P, X[self._n_rows:] @ P
-
-    def _with_rotation_rows(self, X, J):
-        """A with the rotation rows ``R₂ᵀ(ω₁ − ω₂)`` of the closures that have them."""
-        A = self._A
-        A[self._translation_order] = X[: self._n_translation]
-        for row, rows, s1, s2 in self._rotation_slots:
-            R2t = self.data.oMf[self._frames[s2]].rotation.T
-            A[row:row + rows.size] = (R2t @ (J[s1, 3:] - J[s2, 3:]))[rows]
-        return A
+        return P, X[self._n_translation:] @ P
 
     @property
     def sigma_min(self) -> float:

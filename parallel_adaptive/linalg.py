@@ -16,16 +16,19 @@ from scipy.linalg import lapack
 _getrf, _getri, _gesv = lapack.dgetrf, lapack.dgetri, lapack.dgesv
 
 
-def inverse_with_bound(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
-    """``(M⁻¹, 1/‖M⁻¹‖_F)`` of a small square float matrix; ``(None, 0.0)`` if singular."""
+def _lu_inverse(matrix: np.ndarray):
+    """``(M⁻¹, LU factors, pivots)``; ``(None, None, None)`` if M is exactly singular."""
     lu, pivots, info = _getrf(matrix)
     if info != 0:
-        return None, 0.0
+        return None, None, None
     result, info = _getri(lu, pivots)
-    if info != 0:
-        return None, 0.0
-    square = float(np.vdot(result, result))
-    return result, (1.0 / math.sqrt(square) if 0.0 < square < math.inf else 0.0)
+    return (result, lu, pivots) if info == 0 else (None, None, None)
+
+
+def inverse_with_bound(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
+    """``(M⁻¹, 1/‖M⁻¹‖_F)`` of a small square float matrix; ``(None, 0.0)`` if singular."""
+    result = _lu_inverse(matrix)[0]
+    return result, inverse_norm_bound(result)
 
 
 def solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
@@ -36,15 +39,12 @@ def solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
 
 def inverse_and_orientation(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
     """``(M⁻¹, sign det M)``; ``(None, 0.0)`` if M is exactly singular."""
-    lu, pivots, info = _getrf(matrix)
-    if info != 0:
+    result, lu, pivots = _lu_inverse(matrix)
+    if result is None:
         return None, 0.0
     # sign det M = (−1)^(row swaps) · Π sign(U_ii); Python loops beat array calls at these sizes
     negative = sum(1 for d in lu.diagonal().tolist() if d < 0.0)
     negative += sum(1 for i, p in enumerate(pivots.tolist()) if i != p)
-    result, info = _getri(lu, pivots)
-    if info != 0:
-        return None, 0.0
     return result, -1.0 if negative % 2 else 1.0
 
 
@@ -54,4 +54,3 @@ def inverse_norm_bound(inverse_matrix: np.ndarray | None) -> float:
         return 0.0
     square = float(np.vdot(inverse_matrix, inverse_matrix))
     return 1.0 / math.sqrt(square) if 0.0 < square < math.inf else 0.0
-
