@@ -157,6 +157,28 @@ class ClosedLoopEvaluator:
             return P, None
         return P, X[self._n_translation:] @ P
 
+    def evaluate_velocity(self, q, v_active, check: bool = True):
+        """``v = P v_a`` and, with ``task``, ``ẋ = J_T v_a``: what a measurement needs.
+
+        The same frames and rows as :meth:`evaluate_positions`, but ``P`` and ``J_T``
+        are not formed: ``v_p = −A_p⁻¹ (A v₀)`` with ``v₀`` the velocity with zero
+        passive rates, and ``ẋ = Jx v``. The end-effector's placement is left in
+        ``data.oMf`` (its Jacobian call places it).
+
+        Returns:
+            ``(v, x_dot)``, fresh; ``x_dot`` is None without ``task``.
+        """
+        pin.computeJointJacobians(self.model, self.data, q)
+        J, X, _, _ = self._frame_jacobians(rate=False)
+        v = np.zeros(self.nv)
+        v[self.ia] = v_active
+        if self.m:
+            A, _ = self._closure_rows(J, X)
+            v[self.ip] = self._passive_inverse(A, q, check) @ -(A @ v)
+        if not self.task:
+            return v, None
+        return v, X[self._n_translation:] @ v
+
     @property
     def sigma_min(self) -> float:
         """σ_min(A_p) at the last checked evaluation (computed when asked), NaN before one."""

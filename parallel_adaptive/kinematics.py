@@ -358,6 +358,13 @@ def forward_kinematics(robot, data, q_active, q_guess, check_singularity: bool =
     return solve_passive(robot, data, q, check_singularity)
 
 
+def _max_abs(r: np.ndarray) -> float:
+    """``max |r_i|`` (0 if empty, NaN if any entry is not finite) of a short vector: a
+    Python loop beats ``np.max(np.abs(r))`` at the sizes of closure residuals."""
+    values = r.tolist()
+    return max(map(abs, values), default=0.0) if all(map(math.isfinite, values)) else math.nan
+
+
 def solve_passive(robot, data, q, check_singularity: bool = True) -> np.ndarray:
     """The Newton iterations of :func:`forward_kinematics` on an already checked ``q``.
 
@@ -368,30 +375,26 @@ def solve_passive(robot, data, q, check_singularity: bool = True) -> np.ndarray:
     passive = robot.idx_v_passive
     square = passive.size == robot.n_constraints
     residual = math.inf
-    have_jacobians = False
     for iteration in range(FK_MAX_ITERATIONS):  # noqa: B007 (the count is reported after the loop)
         # the residual alone first: a warm start is often assembled already
         pin.framesForwardKinematics(model, data, q)
-        have_jacobians = False
         r = _residual_at_current(robot, data)
-        residual = float(np.max(np.abs(r), initial=0.0))
+        residual = _max_abs(r)
         if residual <= FK_TOLERANCE:
             if check_singularity:
-                if not have_jacobians:
-                    _jacobians(robot, data, q)
+                _jacobians(robot, data, q)
                 _PassiveSolve(robot, _constraint_jacobian_at_current(robot, data), q)  # raises at a singularity
             return q
         if not math.isfinite(residual):
             break
-        if not have_jacobians:
-            # the frame Jacobian calls place their frames: no frame-placement pass
-            pin.computeJointJacobians(model, data, q)
+        # the frame Jacobian calls place their frames: no frame-placement pass
+        pin.computeJointJacobians(model, data, q)
         Ap = _constraint_jacobian_at_current(robot, data)[:, passive]
         step = linalg.solve(Ap, -r) if square else None
         if step is None:
             step = np.linalg.lstsq(Ap, -r, rcond=None)[0]
         # damp large steps so that Newton stays in the basin of the guess
-        largest = float(np.max(np.abs(step), initial=0.0))  # no passive joint: empty step
+        largest = _max_abs(step)  # no passive joint: empty step
         if largest > 0.5:
             step *= 0.5 / largest
         dv = np.zeros(model.nv)

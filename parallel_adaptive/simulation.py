@@ -62,6 +62,7 @@ class _TreeDynamics:
         self.model = model
         self.data = model.createData()
         self.idx_v_active = robot.idx_v_active
+        self._tau = np.zeros(model.nv)
         self.models = pin.StdVec_RigidConstraintModel()
         self.datas = pin.StdVec_RigidConstraintData()
         for closure in robot.closures:
@@ -80,7 +81,9 @@ class _TreeDynamics:
             pin.initConstraintDynamics(model, self.data, self.models, self.datas)
 
     def torques(self, tau_active) -> np.ndarray:
-        tau = np.zeros(self.model.nv)
+        """The tree's torques (zero on the passive joints), in a buffer that the next
+        call overwrites (Pinocchio copies its inputs)."""
+        tau = self._tau
         tau[self.idx_v_active] = tau_active
         return tau
 
@@ -197,13 +200,11 @@ class ClosedLoopPlant:
 
     def measure(self, t: float, q, v_active) -> Measurement:
         """Full state and end-effector pose and rate (σ_min(A_p) is checked)."""
-        robot = self.robot
         evaluator = self.evaluator
-        P, J_T = evaluator.evaluate_positions(q, check=True)
-        v = P @ v_active
-        if J_T is None:
+        v, x_dot = evaluator.evaluate_velocity(q, v_active, check=True)
+        if x_dot is None:
             return Measurement(t, q.copy(), v, np.zeros(0), np.zeros(0))
-        return Measurement(t, q.copy(), v, kin._task_values(robot, evaluator.data), J_T @ v_active)
+        return Measurement(t, q.copy(), v, kin._task_values(self.robot, evaluator.data), x_dot)
 
     def energy(self, q, v) -> float:
         kinetic, potential = dyn.mechanical_energy(self.robot, self.data, q, v)

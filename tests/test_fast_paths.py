@@ -54,6 +54,19 @@ def test_evaluator_positions_match_dependency_matrix_and_task_jacobian(name):
 
 
 @pytest.mark.parametrize("name", ROBOTS)
+def test_evaluator_velocity_matches_dependency_matrix_and_task_jacobian(name):
+    robot = pa.load_robot(name)
+    q, v_active, _ = _state(robot, seed=6)
+    v, x_dot = ClosedLoopEvaluator(robot).evaluate_velocity(q, v_active, check=True)
+    P = robot.dependency_matrix(q)
+    assert np.abs(v - P @ v_active).max() <= 1e-12 * max(1.0, np.abs(v).max())
+    if robot.task_dim:
+        assert np.abs(x_dot - robot.task_jacobian(q) @ v_active).max() <= 1e-12 * max(1.0, np.abs(x_dot).max())
+    else:
+        assert x_dot is None
+
+
+@pytest.mark.parametrize("name", ROBOTS)
 def test_two_call_polarization_matches_three_call(name):
     robot = pa.load_robot(name)
     model, data = robot.model, robot.model.createData()
