@@ -241,11 +241,12 @@ def _finite(x: np.ndarray) -> bool:
     return all(map(math.isfinite, x.tolist()))
 
 
-def _evaluate_reference(reference, t):
+def _reference_sampler(reference):
+    """``reference.evaluate`` (None without a reference), checked once before a run."""
     if reference is None:
         return None
     if hasattr(reference, "evaluate"):
-        return reference.evaluate(t)
+        return reference.evaluate
     raise InvalidInputError(
         f"reference must have an evaluate(t) method returning a ReferenceSample, got {type(reference).__name__}"
     )
@@ -345,6 +346,7 @@ def simulate(
     if not stateful and not callable(controller):
         raise InvalidInputError(f"controller must be callable f(t, q, v) or have compute(), got {controller!r}")
 
+    evaluate_reference = _reference_sampler(reference)
     noise = _noise_model(sensor_noise, robot, seed)
     limit = None
     if torque_limit is not None:
@@ -352,6 +354,7 @@ def simulate(
         if not np.all(limit > 0):
             raise InvalidInputError(f"torque_limit must be positive, got {torque_limit!r}")
     n_steps = int(round(duration / dt))
+    torque_shape = (robot.n_active,)
     parts = None
     if stream_to is not None:
         stream_to = Path(stream_to).with_suffix(".npz")
@@ -378,7 +381,7 @@ def simulate(
         while True:
             t = step * dt
             if step % hold == 0 or step == n_steps:
-                sample = _evaluate_reference(reference, t)
+                sample = evaluate_reference(t) if evaluate_reference is not None else None
                 seen = noise(measurement) if noise is not None else measurement
                 if stateful:
                     record_state = controller.state.copy()
@@ -389,7 +392,7 @@ def simulate(
                     tau = np.asarray(controller(t, seen.q, seen.v), dtype=float)
                 if limit is not None:
                     tau = np.clip(tau, -limit, limit)
-                if tau.shape != (robot.n_active,):
+                if tau.shape != torque_shape:
                     raise InvalidInputError(
                         f"the controller returned torques of shape {tau.shape}, expected ({robot.n_active},)"
                     )

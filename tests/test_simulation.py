@@ -262,6 +262,8 @@ def test_nan_torque_stops_the_run_as_diverged(five_bar, bad):
         (dict(control_period=0.0), r"control_period .* must be a positive multiple of dt"),
         (dict(integrator="euler"), r"integrator must be 'rk4', 'rk4-reduced' or 'solve_ivp', got 'euler'"),
         (dict(v_active0=[0.0, 0.0, 0.0]), r"v_active0 must have shape \(2,\)"),
+        (dict(reference=object()), r"reference must have an evaluate\(t\) method returning a ReferenceSample, "
+                                   r"got object"),
     ],
 )
 def test_bad_inputs_raise_invalid_input(five_bar, kwargs, message):
