@@ -28,6 +28,8 @@ the robot. See ``docs/visualization.md``.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 import weakref
 import webbrowser
@@ -170,9 +172,26 @@ class Viewer:
         self.close()
 
     def wait(self, poll: float = 0.5) -> None:
-        """Serve until the server stops or the user presses Ctrl-C (KeyboardInterrupt)."""
-        while self.running:
-            time.sleep(poll)
+        """Serve until the server stops or the user presses Ctrl-C (KeyboardInterrupt).
+
+        In the main thread, Ctrl-C only sets a flag while the wait polls the server's
+        process, and KeyboardInterrupt is raised once the wait has left those calls:
+        an interrupt inside them could leave the process handle locked, and closing
+        the viewer would then hang.
+        """
+        if threading.current_thread() is not threading.main_thread():
+            while self.running:
+                time.sleep(poll)
+            return
+        interrupted = threading.Event()
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.set())
+        try:
+            while self.running and not interrupted.wait(poll):
+                pass
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        if interrupted.is_set():
+            raise KeyboardInterrupt
 
     def __repr__(self) -> str:
         state = self.url() if self.running else "closed"
