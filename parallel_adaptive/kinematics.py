@@ -96,23 +96,22 @@ def _closure_rows(robot, data, closure, J1, J2) -> np.ndarray:
     return np.vstack(rows)
 
 
-def _residual_rows(data, closure) -> np.ndarray:
+def _residual_rows(oMf, closure) -> np.ndarray:
+    """Closure errors of one closure from the frame placements ``oMf``."""
     f1, f2 = closure.frame_ids
-    M1, M2 = data.oMf[f1], data.oMf[f2]
+    M1, M2 = oMf[f1], oMf[f2]
     translation = (M1.translation - M2.translation)[closure.translation_index]
     if not closure.rotation_rows:
         return translation
-    parts = [translation] if closure.translation_rows else []
-    if closure.rotation_rows:
-        R = M2.rotation.T @ M1.rotation
-        if closure.axis is None:
-            error = pin.log3(R)
-        else:
-            a = np.zeros(3)
-            a[closure.axis] = 1.0
-            error = np.cross(a, R @ a)
-        parts.append(error[list(closure.rotation_rows)])
-    return np.concatenate(parts)
+    R = M2.actInv(M1).rotation  # R₂ᵀ R₁
+    if closure.axis is None:
+        error = pin.log3(R)
+    else:
+        a = np.zeros(3)
+        a[closure.axis] = 1.0
+        error = np.cross(a, R @ a)
+    error = error[closure.rotation_index]
+    return np.concatenate([translation, error]) if closure.translation_rows else error
 
 
 def constraint_residual(robot, data, q) -> np.ndarray:
@@ -126,9 +125,10 @@ def _residual_at_current(robot, data) -> np.ndarray:
     closures = robot.closures
     if not closures:
         return np.zeros(0)
+    oMf = data.oMf
     if len(closures) == 1:
-        return _residual_rows(data, closures[0])
-    return np.concatenate([_residual_rows(data, c) for c in closures])
+        return _residual_rows(oMf, closures[0])
+    return np.concatenate([_residual_rows(oMf, c) for c in closures])
 
 
 def _constraint_jacobian_at_current(robot, data) -> np.ndarray:

@@ -79,10 +79,18 @@ class Closure:
     @functools.cached_property
     def translation_index(self):
         """``translation_rows`` as a slice when contiguous (a view), else an index array."""
-        rows = self.translation_rows
-        if rows and rows == tuple(range(rows[0], rows[-1] + 1)):
-            return slice(rows[0], rows[-1] + 1)
-        return np.array(rows, dtype=int)
+        return _row_index(self.translation_rows)
+
+    @functools.cached_property
+    def rotation_index(self):
+        """``rotation_rows`` as a slice when contiguous (a view), else an index array."""
+        return _row_index(self.rotation_rows)
+
+
+def _row_index(rows: tuple[int, ...]):
+    if rows and rows == tuple(range(rows[0], rows[-1] + 1)):
+        return slice(rows[0], rows[-1] + 1)
+    return np.array(rows, dtype=int)
 
 
 @dataclass(frozen=True)
