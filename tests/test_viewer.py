@@ -16,6 +16,7 @@ import subprocess
 import sys
 import tempfile
 import textwrap
+import threading
 import time
 from pathlib import Path
 from types import SimpleNamespace
@@ -132,6 +133,19 @@ def test_url_is_on_loopback_and_close_stops_the_server(five_bar):
     assert not view.running
     assert wait_gone(pid)
     view.close()  # a second close is harmless
+
+
+def test_ctrl_c_ends_wait_with_keyboard_interrupt_and_restores_the_handler(viewer):
+    handler = signal.getsignal(signal.SIGINT)
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            viewer.wait(poll=0.05)
+    finally:
+        timer.cancel()
+    assert signal.getsignal(signal.SIGINT) is handler
+    assert viewer.running  # the server keeps serving until the viewer is closed
 
 
 def test_scene_holds_rods_joints_closure_and_end_effector(viewer, five_bar):
