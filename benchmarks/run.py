@@ -480,20 +480,27 @@ def drift_run(duration: float) -> dict:
     return {"duration": duration, "dt": DT, "start_v_active": va0.tolist(), "plants": results}
 
 
-def closed_loop_run(duration: float) -> dict:
-    """Wall and CPU time of the five-bar's set point under backstepping, as ``simulate`` runs it."""
+def closed_loop_run(duration: float, repeat: int = 3) -> dict:
+    """Wall and CPU time of the five-bar's set point under backstepping, as ``simulate``
+    runs it: medians over ``repeat`` runs (one run is one sample of a machine whose
+    speed moves), each run's times kept in ``cpu_runs_s`` and ``wall_runs_s``."""
     robot = pa.load_robot("five_bar")
     scenario, par = scenario_parametrization(robot, "setpoint")
     q0 = scenario.initial_configuration(robot)
-    controller = pa.AdaptiveBackstepping(par)
-    c0, w0 = time.process_time(), time.perf_counter()
-    result = pa.simulate(robot, controller, scenario.reference, duration=duration, dt=DT, q0=q0, progress=False)
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    walls, cpus = [], []
+    for _ in range(repeat):
+        controller = pa.AdaptiveBackstepping(par)
+        c0, w0 = time.process_time(), time.perf_counter()
+        result = pa.simulate(robot, controller, scenario.reference, duration=duration, dt=DT, q0=q0, progress=False)
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
     steps = int(round(duration / DT))
     residual = max(float(np.max(np.abs(robot.constraint_residual(q)))) for q in result.q)
     return {
         "robot": "five_bar", "scenario": scenario.name, "controller": controller.name, "duration": duration,
-        "dt": DT, "control_period": DT, "status": result.status, "wall_s": wall, "cpu_s": cpu,
+        "dt": DT, "control_period": DT, "status": result.status, "repeat": repeat, "wall_s": wall, "cpu_s": cpu,
+        "wall_runs_s": walls, "cpu_runs_s": cpus,
         "real_time_factor_wall": duration / wall, "real_time_factor_cpu": duration / cpu,
         "wall_per_step_us": wall / steps * 1e6, "cpu_per_step_us": cpu / steps * 1e6,
         "final_error": float(np.linalg.norm(result.x[-1] - scenario.reference.evaluate(duration).position)),

@@ -112,7 +112,9 @@ def format_tables(report: dict) -> str:
     if run is not None:
         out.append(f"### {run['duration']:g} s closed-loop run ({run['robot']}, {run['scenario']}, "
                    f"{run['controller']}, 1 kHz control, RK4 plant at 1 ms)\n")
-        out.append(f"{run['status']}: {run['cpu_s']:.2f} s CPU (real-time factor {run['real_time_factor_cpu']:.1f}), "
+        runs = ", ".join(f"{t:.2f}" for t in run.get("cpu_runs_s", [run["cpu_s"]]))
+        out.append(f"{run['status']}: {run['cpu_s']:.2f} s CPU, median of {run.get('repeat', 1)} runs ({runs}; "
+                   f"real-time factor {run['real_time_factor_cpu']:.1f}), "
                    f"{run['wall_s']:.2f} s wall (real-time factor {run['real_time_factor_wall']:.1f}); "
                    f"{run['cpu_per_step_us']:.0f} µs CPU per step; final |e| = {run['final_error']:.1e}, "
                    f"closure residual ≤ {run['closure_residual']:.1e}\n")
