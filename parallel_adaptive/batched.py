@@ -297,10 +297,10 @@ class SampleBatch:
         # model's lengths do not move read from the first model's
         columns = np.array(jacobians).ravel()[self._frame_gather]
         if self._gathers is None:
-            X = (self._D @ columns).reshape(-1, 2, n, self.nv)
+            X = self._D.dot(columns).reshape(-1, 2, n, self.nv)
         else:
             out = self._gathers["frame_rows"]
-            np.matmul(self._D, columns, out=out)
+            np.dot(self._D, columns, out=out)
             X = out.reshape(-1, 2, n, self.nv)
         t, r = self._n_translation, self._n_rotation
         if not r or self._world_rotation_rows:
@@ -348,11 +348,11 @@ class SampleBatch:
         products = Jx.transpose(2, 1, 0, 3) @ evaluated[:, None]  # (n, 2, task, 2 na)
         stacked = products[..., :na]
         stacked[:, 1] += products[:, 0, :, na:]  # J̇_T = J̇x P + Jx Ṗ
-        return dependency, (self.basis_map @ stacked.reshape(n, -1)).reshape(-1, 2, self.task_dim, na)
+        return dependency, self.basis_map.dot(stacked.reshape(n, -1)).reshape(-1, 2, self.task_dim, na)
 
     def _mixed(self, X, n):
         """Rows (rows, 2, n, nv) of the evaluated models mixed into every sample's."""
-        mixed = self.mix @ X.transpose(2, 0, 1, 3).reshape(n, -1)
+        mixed = self.mix.dot(X.transpose(2, 0, 1, 3).reshape(n, -1))
         return mixed.reshape(self.K, X.shape[0], 2, self.nv).transpose(1, 2, 0, 3)
 
     def _shared_evaluation(self, X):
@@ -370,14 +370,14 @@ class SampleBatch:
         Z = solve(block, rhs)
         if Z is None:  # a singular A_p: the least-squares solution, as pinv would give
             Z = np.linalg.lstsq(block, rhs, rcond=None)[0]
-        np.matmul(Z, plan["mix"], out=plan["mixed"])
+        np.dot(Z, plan["mix"], out=plan["mixed"])
         dependency = plan["solution"][plan["dependency"]]
         if not self.task_dim:
             return dependency, None
         n = len(self.anchors)
         Zn = Z.reshape(Z.shape[0], n, self.na).transpose(1, 0, 2)  # (n, 2 n_p, na)
         jacobians = flat[plan["task_active"]] - flat[plan["task_block"]] @ Zn  # (n, 2 task, na): [J_T; J̇_T]
-        return dependency, (self.basis_map @ jacobians.reshape(n, -1)).reshape(-1, 2, self.task_dim, self.na)
+        return dependency, self.basis_map.dot(jacobians.reshape(n, -1)).reshape(-1, 2, self.task_dim, self.na)
 
     def _batched_dependency(self, A):
         """``[P | Ṗ]`` (K, nv, 2 na) from the rows (m, 2, K, nv) of every sample, one
@@ -398,12 +398,12 @@ class SampleBatch:
         reference[0, :na] = 0.5 * w
         reference[1, :na] = w_dot
         reference[1, na:] = w
-        signals = reference @ dependency.transpose(0, 2, 1)  # (K, 2, nv): w_r / 2 and a_r = P ẇ + Ṗ w
-        Y = self._tree_regressors(q, 0.5 * v, signals[:, 0], signals[:, 1])
+        signals = reference.dot(dependency.transpose(0, 2, 1))  # (2, K, nv): w_r / 2 and a_r = P ẇ + Ṗ w
+        Y = self._tree_regressors(q, 0.5 * v, signals[0], signals[1])
         if self._columns_used is not None:
             Y = Y[:, :, self._columns_used]
         np.matmul(dependency[:, :, :na].transpose(0, 2, 1), Y, out=self._PtY.transpose(1, 0, 2))
-        return self._PtY_flat @ self._G
+        return self._PtY_flat.dot(self._G)
 
     def _tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
         """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies), in

@@ -87,11 +87,11 @@ class ClosedLoopEvaluator:
         and task rows ``X`` (and ``Ẋ``) from them by one constant matrix."""
         model, data, nv = self.model, self.data, self.nv
         J = np.array([pin.getFrameJacobian(model, data, frame, _LWA) for frame in self._frames])
-        X = self._selection @ J.reshape(-1, nv)
+        X = self._selection.dot(J.reshape(-1, nv))
         if not rate:
             return J, X, None, None
         dJ = np.array([pin.getFrameJacobianTimeVariation(model, data, frame, _LWA) for frame in self._frames])
-        return J, X, dJ, self._selection @ dJ.reshape(-1, nv)
+        return J, X, dJ, self._selection.dot(dJ.reshape(-1, nv))
 
     def _closure_rows(self, J, X, dJ=None, Xd=None, v=None):
         """``A`` (and ``Ȧ`` when the rates are given), with the rotation rows
@@ -107,10 +107,10 @@ class ClosedLoopEvaluator:
         for row, rows, s1, s2 in self._rotation_slots:
             R2t = self.data.oMf[self._frames[s2]].rotation.T
             dw = J[s1, 3:] - J[s2, 3:]
-            A[row:row + rows.size] = (R2t @ dw)[rows]
+            A[row:row + rows.size] = R2t.dot(dw)[rows]
             if Xd is not None:
-                rate = dJ[s1, 3:] - dJ[s2, 3:] - pin.skew(J[s2, 3:] @ v) @ dw
-                Adot[row:row + rows.size] = (R2t @ rate)[rows]
+                rate = dJ[s1, 3:] - dJ[s2, 3:] - pin.skew(J[s2, 3:].dot(v)).dot(dw)
+                Adot[row:row + rows.size] = R2t.dot(rate)[rows]
         return A, None if Xd is None else Adot
 
     def evaluate(self, q, v, check: bool = False):
@@ -133,12 +133,12 @@ class ClosedLoopEvaluator:
         if self.m:
             A, Adot = self._closure_rows(J, X, dJ, Xd, v)
             Ap_inv = self._passive_inverse(A, q, check)
-            P[self.ip] = -Ap_inv @ A[:, self.ia]
-            Pdot[self.ip] = -Ap_inv @ (Adot @ P)
+            P[self.ip] = -Ap_inv.dot(A[:, self.ia])
+            Pdot[self.ip] = -Ap_inv.dot(Adot.dot(P))
         if not self.task:
             return P, Pdot, None, None
         Jx, dJx = X[self._n_translation:], Xd[self._n_translation:]
-        return P, Pdot, Jx @ P, dJx @ P + Jx @ Pdot
+        return P, Pdot, Jx.dot(P), dJx.dot(P) + Jx.dot(Pdot)
 
     def evaluate_positions(self, q, check: bool = True):
         """``P`` and ``J_T`` only (no time variations): what a measurement needs.
@@ -152,10 +152,10 @@ class ClosedLoopEvaluator:
         P = self._P.copy()
         if self.m:
             A, _ = self._closure_rows(J, X)
-            P[self.ip] = -self._passive_inverse(A, q, check) @ A[:, self.ia]
+            P[self.ip] = -self._passive_inverse(A, q, check).dot(A[:, self.ia])
         if not self.task:
             return P, None
-        return P, X[self._n_translation:] @ P
+        return P, X[self._n_translation:].dot(P)
 
     def evaluate_velocity(self, q, v_active, check: bool = True):
         """``v = P v_a`` and, with ``task``, ``ẋ = J_T v_a``: what a measurement needs.
@@ -174,10 +174,10 @@ class ClosedLoopEvaluator:
         v[self.ia] = v_active
         if self.m:
             A, _ = self._closure_rows(J, X)
-            v[self.ip] = self._passive_inverse(A, q, check) @ -(A @ v)
+            v[self.ip] = self._passive_inverse(A, q, check).dot(-A.dot(v))
         if not self.task:
             return v, None
-        return v, X[self._n_translation:] @ v
+        return v, X[self._n_translation:].dot(v)
 
     @property
     def sigma_min(self) -> float:

@@ -176,7 +176,7 @@ class ClosedLoopPlant:
         v4 = v + dt * a3
         a4 = acceleration(pin.integrate(model, q, dt * v3), v4, tau_full)
         # the RK4 sums of the velocities and the accelerations in one product
-        sums = (dt / 6.0) * _RK4_WEIGHTS @ np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1)
+        sums = ((dt / 6.0) * _RK4_WEIGHTS).dot(np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1))
         q_new = kin.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]), check_singularity=False)
         return q_new, (v + sums[1])[self.robot.idx_v_active]
 

@@ -113,17 +113,17 @@ class _AdaptiveTaskController(Controller):
         weights = self._weights  # [1, θ̂7]
         weights[1:] = self.state[self.n1:]
         # Ĵ_T and J̇_0 + Σ θ̂7_i J̇_i in one product
-        J_hat, J_hat_dot = (weights @ bases.reshape(weights.size, -1)).reshape(bases.shape[1:])
+        J_hat, J_hat_dot = weights.dot(bases.reshape(weights.size, -1)).reshape(bases.shape[1:])
         basis = bases[1:, 0]
         e = measurement.x - sample.position
         e_dot = measurement.x_dot - sample.velocity
-        Y7t = basis @ evaluation.v_active  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
+        Y7t = basis.dot(evaluation.v_active)  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
         J_hat_inv = inverse_task_jacobian(J_hat, self.jacobian_tolerance, measurement.q)
-        qr_dot = J_hat_inv @ (sample.velocity - alpha * e)
+        qr_dot = J_hat_inv.dot(sample.velocity - alpha * e)
         theta7_rate = self._theta7_rate(Y7t, e, e_dot)
         # (dĴ_T/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
-        J_hat_dot_qr = J_hat_dot @ qr_dot + theta7_rate @ (basis @ qr_dot)
-        qr_ddot = J_hat_inv @ (sample.acceleration - alpha * e_dot - J_hat_dot_qr)
+        J_hat_dot_qr = J_hat_dot.dot(qr_dot) + theta7_rate.dot(basis.dot(qr_dot))
+        qr_ddot = J_hat_inv.dot(sample.acceleration - alpha * e_dot - J_hat_dot_qr)
         return evaluation, e, e_dot, J_hat, Y7t, qr_dot, qr_ddot, theta7_rate
 
 
@@ -157,17 +157,17 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
 
     def _theta7_rate(self, Y7t, e, e_dot):
-        return (Y7t @ e) * (1.0 / self.beta2)
+        return Y7t.dot(e) * (1.0 / self.beta2)
 
     def compute(self, measurement, sample) -> ControlOutput:
         evaluation, e, e_dot, J_hat, Y7, qd_dot, qd_ddot, theta7_rate = self._kinematics(measurement, sample, self.k1)
         rho = evaluation.v_active - qd_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qd_dot, qd_ddot,
                                                     evaluation=evaluation, check=False)
-        tau = Y1 @ self.state[:self.n1] - e @ J_hat - self.k2 * rho
+        tau = Y1.dot(self.state[:self.n1]) - e.dot(J_hat) - self.k2 * rho
         return ControlOutput(
             tau=tau,
-            state_derivative=np.concatenate([rho @ Y1 * (-1.0 / self.beta1), theta7_rate]),
+            state_derivative=np.concatenate([rho.dot(Y1) * (-1.0 / self.beta1), theta7_rate]),
             signals={"e": e, "rho": rho, "qd_dot": qd_dot, "qd_ddot": qd_ddot},
         )
 
@@ -211,15 +211,15 @@ class AdaptiveJacobian(_AdaptiveTaskController):
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
 
     def _theta7_rate(self, Y7t, e, e_dot):
-        return self.lk * (Y7t @ (self.kv @ e_dot + self.kp @ e))
+        return self.lk * Y7t.dot(self.kv.dot(e_dot) + self.kp.dot(e))
 
     def compute(self, measurement, sample) -> ControlOutput:
         evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, rate7 = self._kinematics(measurement, sample, self.alpha)
         s = evaluation.v_active - qr_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qr_dot, qr_ddot,
                                                     evaluation=evaluation, check=False)
-        tau = -J_hat.T @ (self.kv @ e_dot + self.kp @ e) - self.k * s + Y1 @ self.theta1
-        rate1 = -self.ld * (Y1.T @ s)
+        tau = -J_hat.T.dot(self.kv.dot(e_dot) + self.kp.dot(e)) - self.k * s + Y1.dot(self.theta1)
+        rate1 = -self.ld * Y1.T.dot(s)
         return ControlOutput(
             tau=tau, state_derivative=np.concatenate([rate1, rate7]),
             signals={"e": e, "rho": s, "qd_dot": qr_dot, "qd_ddot": qr_ddot},
