@@ -133,7 +133,7 @@ class ClosedLoopEvaluator:
         if self.m:
             A, Adot = self._closure_rows(J, X, dJ, Xd, v)
             Ap_inv = self._passive_inverse(A, q, check)
-            P[self.ip] = -Ap_inv.dot(A[:, self.ia])
+            P[self.ip] = -Ap_inv.dot(A.take(self.ia, axis=1))
             Pdot[self.ip] = -Ap_inv.dot(Adot.dot(P))
         if not self.task:
             return P, Pdot, None, None
@@ -152,7 +152,7 @@ class ClosedLoopEvaluator:
         P = self._P.copy()
         if self.m:
             A, _ = self._closure_rows(J, X)
-            P[self.ip] = -self._passive_inverse(A, q, check).dot(A[:, self.ia])
+            P[self.ip] = -self._passive_inverse(A, q, check).dot(A.take(self.ia, axis=1))
         if not self.task:
             return P, None
         return P, X[self._n_translation:].dot(P)
@@ -193,7 +193,7 @@ class ClosedLoopEvaluator:
         The test is exact without an SVD per call: ``1/‖A_p⁻¹‖_F ≤ σ_min(A_p)``, so when
         that bound clears the tolerance so does σ_min; only below it is σ_min computed.
         """
-        Ap = A[:, self.ip]  # a copy: A is the evaluator's buffer
+        Ap = A.take(self.ip, axis=1)  # a copy (A is the evaluator's buffer); take beats A[:, ip]
         if not check:
             return np.linalg.inv(Ap) if self.square else np.linalg.pinv(Ap)
         self._checked = Ap

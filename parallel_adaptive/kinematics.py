@@ -389,7 +389,7 @@ def solve_passive(robot, data, q, check_singularity: bool = True) -> np.ndarray:
             break
         # the frame Jacobian calls place their frames: no frame-placement pass
         pin.computeJointJacobians(model, data, q)
-        Ap = _constraint_jacobian_at_current(robot, data)[:, passive]
+        Ap = _constraint_jacobian_at_current(robot, data).take(passive, axis=1)
         step = linalg.solve(Ap, -r) if square else None
         if step is None:
             step = np.linalg.lstsq(Ap, -r, rcond=None)[0]
