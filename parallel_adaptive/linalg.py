@@ -52,5 +52,6 @@ def inverse_norm_bound(inverse_matrix: np.ndarray | None) -> float:
     """``1/‖M⁻¹‖_F``: a lower bound of σ_min(M), within a factor √n of it (0 if singular)."""
     if inverse_matrix is None:
         return 0.0
-    square = float(np.vdot(inverse_matrix, inverse_matrix))
+    flat = inverse_matrix.ravel(order="K")  # a view of LAPACK's column-major result (vdot would copy it)
+    square = float(flat.dot(flat))
     return 1.0 / math.sqrt(square) if 0.0 < square < math.inf else 0.0
