@@ -88,6 +88,7 @@ class SampleBatch:
             self._twins.append((twin, data))
         self._zero = np.zeros(self.nv)
         self._Y = np.empty((self.K, self.nv, 10 * (reference.model.njoints - 1)))
+        self._Y_rows = list(self._Y)  # one view per sample, made once
         self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]
         self.use_all_samples()
 
@@ -412,8 +413,8 @@ class SampleBatch:
         Polarization with a gravity-free twin of each model:
         ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.
         """
-        regressor, zero, Y = pin.computeJointTorqueRegressor, self._zero, self._Y
-        for s, ((model, data), (twin, twin_data), first, second, a) in enumerate(
-                zip(self._samples, self._twins, half_v + half_w_r, half_v - half_w_r, a_r, strict=True)):
-            np.subtract(regressor(model, data, q, first, a), regressor(twin, twin_data, q, second, zero), out=Y[s])
-        return Y
+        regressor, zero = pin.computeJointTorqueRegressor, self._zero
+        for (model, data), (twin, twin_data), first, second, a, out in zip(
+                self._samples, self._twins, half_v + half_w_r, half_v - half_w_r, a_r, self._Y_rows, strict=True):
+            np.subtract(regressor(model, data, q, first, a), regressor(twin, twin_data, q, second, zero), out=out)
+        return self._Y
