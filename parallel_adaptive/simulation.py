@@ -77,7 +77,8 @@ class _TreeDynamics:
         # a planar closure written as a 3D contact has a zero row: the proximal
         # iterations (mu > 0) handle the rank deficiency and converge to round-off
         self.settings = pin.ProximalSettings(1e-13, 1e-13, 1e-9, 30)
-        if len(self.models):
+        self._free = not len(self.models)  # a tree without closures: plain ABA
+        if not self._free:
             pin.initConstraintDynamics(model, self.data, self.models, self.datas)
 
     def torques(self, tau_active) -> np.ndarray:
@@ -88,7 +89,7 @@ class _TreeDynamics:
         return tau
 
     def acceleration(self, q, v, tau) -> np.ndarray:
-        if not len(self.models):
+        if self._free:
             return pin.aba(self.model, self.data, q, v, tau)
         return pin.constraintDynamics(self.model, self.data, q, v, tau, self.models, self.datas, self.settings)
 
@@ -105,6 +106,7 @@ class ClosedLoopPlant:
         self.data = robot.model.createData()
         self.evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
         self._tree = _TreeDynamics(robot)
+        self._rk4_dt, self._rk4_weights = None, None  # (dt / 6) [1, 2, 2, 1] of the last step's dt
 
     def assemble(self, q_active, q_guess, check_singularity: bool = True) -> np.ndarray:
         """Full configuration for active coordinates, warm-started at q_guess."""
@@ -176,9 +178,13 @@ class ClosedLoopPlant:
         v4 = v + dt * a3
         a4 = acceleration(pin.integrate(model, q, dt * v3), v4, tau_full)
         # the RK4 sums of the velocities and the accelerations in one product
-        sums = ((dt / 6.0) * _RK4_WEIGHTS).dot(np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1))
+        if dt != self._rk4_dt:
+            self._rk4_dt, self._rk4_weights = dt, (dt / 6.0) * _RK4_WEIGHTS
+        sums = self._rk4_weights.dot(np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1))
         q_new = kin.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]), check_singularity=False)
-        return q_new, (v + sums[1])[self.robot.idx_v_active]
+        velocity = sums[1]
+        velocity += v
+        return q_new, velocity[self.robot.idx_v_active]
 
     def step_solve_ivp(self, q, v_active, tau, dt: float, method: str = "DOP853", rtol=1e-10, atol=1e-12):
         """The same step with scipy's adaptive integrator."""
