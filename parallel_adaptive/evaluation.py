@@ -53,7 +53,7 @@ class ClosedLoopEvaluator:
         self._checked = None  # A_p of the last checked evaluation
 
     def _positions_plan(self, robot) -> None:
-        """Frames of :meth:`evaluate_positions` and the map from their Jacobians to rows."""
+        """Frames of the position-level pass (:meth:`_positions_pass`) and the map from their Jacobians to rows."""
         slot = kin.FrameSlots()
         frames = slot.frames
 
@@ -140,19 +140,24 @@ class ClosedLoopEvaluator:
         Jx, dJx = X[self._n_translation:], Xd[self._n_translation:]
         return P, Pdot, Jx.dot(P), dJx.dot(P) + Jx.dot(Pdot)
 
-    def evaluate_positions(self, q, check: bool = True):
-        """``P`` and ``J_T`` only (no time variations): what a measurement needs.
-
-        Each frame's Jacobian is fetched once (the end-effector's may be a closure
-        frame's); one constant matrix gives the translation rows of the closures and
-        the task rows from all of them.
-        """
+    def _positions_pass(self, q, check: bool):
+        """One Jacobian pass at q: the frame rows ``X``, ``A`` and ``A_p⁻¹`` (the last
+        two None without closures). Each frame's Jacobian is fetched once (the
+        end-effector's may be a closure frame's), and one constant matrix gives the
+        translation rows of the closures and the task rows from all of them."""
         pin.computeJointJacobians(self.model, self.data, q)
         J, X, _, _ = self._frame_jacobians(rate=False)
+        if not self.m:
+            return X, None, None
+        A, _ = self._closure_rows(J, X)
+        return X, A, self._passive_inverse(A, q, check)
+
+    def evaluate_positions(self, q, check: bool = True):
+        """``P`` and ``J_T`` only (no time variations)."""
+        X, A, Ap_inv = self._positions_pass(q, check)
         P = self._P.copy()
-        if self.m:
-            A, _ = self._closure_rows(J, X)
-            P[self.ip] = -self._passive_inverse(A, q, check).dot(A.take(self.ia, axis=1))
+        if A is not None:
+            P[self.ip] = -Ap_inv.dot(A.take(self.ia, axis=1))
         if not self.task:
             return P, None
         return P, X[self._n_translation:].dot(P)
@@ -160,21 +165,19 @@ class ClosedLoopEvaluator:
     def evaluate_velocity(self, q, v_active, check: bool = True):
         """``v = P v_a`` and, with ``task``, ``ẋ = J_T v_a``: what a measurement needs.
 
-        The same frames and rows as :meth:`evaluate_positions`, but ``P`` and ``J_T``
-        are not formed: ``v_p = −A_p⁻¹ (A v₀)`` with ``v₀`` the velocity with zero
-        passive rates, and ``ẋ = Jx v``. The end-effector's placement is left in
+        The same pass as :meth:`evaluate_positions`, but ``P`` and ``J_T`` are not
+        formed: ``v_p = −A_p⁻¹ (A v₀)`` with ``v₀`` the velocity with zero passive
+        rates, and ``ẋ = Jx v``. The end-effector's placement is left in
         ``data.oMf`` (its Jacobian call places it).
 
         Returns:
             ``(v, x_dot)``, fresh; ``x_dot`` is None without ``task``.
         """
-        pin.computeJointJacobians(self.model, self.data, q)
-        J, X, _, _ = self._frame_jacobians(rate=False)
+        X, A, Ap_inv = self._positions_pass(q, check)
         v = np.zeros(self.nv)
         v[self.ia] = v_active
-        if self.m:
-            A, _ = self._closure_rows(J, X)
-            v[self.ip] = self._passive_inverse(A, q, check).dot(-A.dot(v))
+        if A is not None:
+            v[self.ip] = Ap_inv.dot(-A.dot(v))
         if not self.task:
             return v, None
         return v, X[self._n_translation:].dot(v)
