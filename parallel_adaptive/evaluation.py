@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from . import kinematics as kin
 from .exceptions import SingularityError
-from .linalg import inverse_and_orientation, inverse_norm_bound
+from .linalg import inverse_bound_orientation
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -202,8 +202,8 @@ class ClosedLoopEvaluator:
         self._checked = Ap
         inverse = None
         if self.square:
-            inverse, self.orientation = inverse_and_orientation(Ap)
-            if inverse_norm_bound(inverse) >= self.tolerance:
+            inverse, bound, self.orientation = inverse_bound_orientation(Ap)
+            if bound >= self.tolerance:
                 return inverse
         sigma_min = self.sigma_min
         if sigma_min < self.tolerance:

@@ -173,4 +173,28 @@ def test_small_lapack_helpers_match_numpy(n):
     singular = np.zeros((n, n))
     assert linalg.inverse_with_bound(singular) == (None, 0.0)
     assert linalg.inverse_and_orientation(singular) == (None, 0.0)
+    assert linalg.inverse_bound_orientation(singular) == (None, 0.0, 0.0)
     assert linalg.solve(singular, np.ones(n)) is None
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_adjugate_inverse_matches_lapack(n):
+    """Up to 3×3 the inverse, its bound and the determinant's sign come from the
+    cofactors; they must be LAPACK's, also close to a singularity."""
+    rng = np.random.default_rng(10 + n)
+    U, _, Vt = np.linalg.svd(rng.normal(size=(n, n)))
+    matrices = [rng.normal(size=(n, n)) for _ in range(50)]
+    matrices += [U @ np.diag(np.geomspace(1.0, sigma, n)) @ Vt for sigma in (1e-3, 1e-6, 1e-9)]
+    for M in matrices:
+        inverse, bound, orientation = linalg.inverse_bound_orientation(M)
+        lapack_inverse, lapack_orientation = linalg._lapack_inverse_and_orientation(M)
+        scale = np.abs(lapack_inverse).max()
+        condition = np.linalg.cond(M)
+        assert np.abs(inverse - lapack_inverse).max() <= 1e-14 * condition * scale
+        assert abs(bound - linalg.inverse_norm_bound(lapack_inverse)) <= 1e-14 * condition * bound
+        assert orientation == lapack_orientation == np.sign(np.linalg.det(M))
+        assert np.array_equal(linalg.inverse_with_bound(M)[0], inverse)
+    # not finite: the LAPACK path decides, as for larger matrices
+    nan = np.full((n, n), np.nan)
+    inverse, bound, _ = linalg.inverse_bound_orientation(nan)
+    assert bound == 0.0 and (inverse is None or np.isnan(inverse).all())
