@@ -29,6 +29,12 @@ def _lu_inverse(matrix: np.ndarray):
     return (result, lu, pivots) if info == 0 else (None, None, None)
 
 
+def _closed_form(matrix: np.ndarray) -> bool:
+    """Square and at most 3 × 3: inverted by :func:`_adjugate_inverse`."""
+    n, m = matrix.shape
+    return n == m and n <= 3
+
+
 def _adjugate_inverse(matrix: np.ndarray):
     """``(M⁻¹, 1/‖M⁻¹‖_F, det M)`` of a 1×1, 2×2 or 3×3 matrix from its cofactors.
 
@@ -73,7 +79,7 @@ def inverse_bound_orientation(matrix: np.ndarray) -> tuple[np.ndarray | None, fl
     ``(None, 0.0, 0.0)`` if M is exactly singular. See :func:`inverse_norm_bound`
     for what the bound says about σ_min.
     """
-    if matrix.shape[0] <= 3:
+    if _closed_form(matrix):
         closed = _adjugate_inverse(matrix)
         if closed is not None:
             inverse, bound, det = closed
@@ -84,7 +90,7 @@ def inverse_bound_orientation(matrix: np.ndarray) -> tuple[np.ndarray | None, fl
 
 def inverse_with_bound(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
     """``(M⁻¹, 1/‖M⁻¹‖_F)`` of a small square float matrix; ``(None, 0.0)`` if singular."""
-    if matrix.shape[0] <= 3:
+    if _closed_form(matrix):
         closed = _adjugate_inverse(matrix)
         if closed is not None:
             return closed[0], closed[1]
