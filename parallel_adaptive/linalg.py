@@ -90,12 +90,8 @@ def inverse_bound_orientation(matrix: np.ndarray) -> tuple[np.ndarray | None, fl
 
 def inverse_with_bound(matrix: np.ndarray) -> tuple[np.ndarray | None, float]:
     """``(M⁻¹, 1/‖M⁻¹‖_F)`` of a small square float matrix; ``(None, 0.0)`` if singular."""
-    if _closed_form(matrix):
-        closed = _adjugate_inverse(matrix)
-        if closed is not None:
-            return closed[0], closed[1]
-    result = _lu_inverse(matrix)[0]
-    return result, inverse_norm_bound(result)
+    inverse, bound, _ = inverse_bound_orientation(matrix)
+    return inverse, bound
 
 
 def solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
