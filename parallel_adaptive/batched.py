@@ -73,7 +73,6 @@ class SampleBatch:
         self.ee = reference.ee_frame_id
         self.task_dim = reference.task_dim if self.ee is not None else 0
         self.affine_pinv = affine_pinv
-        self.G = None
         if base_maps is not None:
             self.set_base_maps(base_maps)
         self._build_rows(reference)
@@ -141,18 +140,24 @@ class SampleBatch:
         self._E = _skew_rows()
 
     def set_base_maps(self, base_maps) -> None:
-        """The K lifting and base-selection matrices, stacked: ``G`` (K·10 n_bodies, r).
+        """The K lifting and base-selection matrices ``G_s``.
 
+        Each is (10 n_bodies, r), or (n_active, 10 n_bodies, r) when every row of
+        the regressor has its own (then ``Y1[i] = Σ_s (P_sᵀ Y_SL,s)[i] G_s[i]``).
         Most rows of ``G`` are zero (a body's columns enter only through the
         parameters that the base keeps), so only the tree-regressor columns that
         some sample's ``G_s`` uses are kept, right after the Pinocchio calls.
         """
-        self.G = np.vstack(base_maps)
-        blocks = self.G.reshape(self.K, -1, self.G.shape[1])
-        used = np.flatnonzero(np.any(blocks != 0.0, axis=(0, 2)))
-        self._columns_used = None if used.size == blocks.shape[1] else used
-        # (K · used, r), column-major: BLAS multiplies the few regressor rows by it faster
-        self._G = np.asfortranarray(blocks[:, used].reshape(-1, self.G.shape[1]))
+        maps = np.array(base_maps)
+        per_row = maps.ndim == 4
+        blocks = maps.transpose(1, 0, 2, 3) if per_row else maps[None]  # (rows, K, 10 n_bodies, r)
+        r = blocks.shape[-1]
+        used = np.flatnonzero(np.any(blocks != 0.0, axis=(0, 1, 3)))
+        self._columns_used = None if used.size == blocks.shape[2] else used
+        gathered = blocks[:, :, used].reshape(blocks.shape[0], -1, r)  # (rows, K · used, r)
+        # column-major: BLAS multiplies the few regressor rows by it faster
+        self._G = np.asfortranarray(gathered[0]) if not per_row else gathered
+        self._per_row = per_row
         # Pᵀ Y of every sample, laid out (n_active, K, used) so that it flattens in place
         self._PtY = np.empty((self.na, self.K, used.size))
         self._PtY_flat = self._PtY.reshape(self.na, -1)
@@ -393,7 +398,8 @@ class SampleBatch:
         return dependency
 
     def regressor(self, q, v, dependency, w, w_dot) -> np.ndarray:
-        """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r)."""
+        """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r), row by row
+        with each row's ``G_s`` when the rows have their own."""
         na = self.na
         reference = self._reference
         reference[0, :na] = 0.5 * w
@@ -404,6 +410,8 @@ class SampleBatch:
         if self._columns_used is not None:
             Y = Y[:, :, self._columns_used]
         np.matmul(dependency[:, :, :na].transpose(0, 2, 1), Y, out=self._PtY.transpose(1, 0, 2))
+        if self._per_row:  # row i with its own G: (na, 1, K · used) @ (na, K · used, r)
+            return np.matmul(self._PtY_flat[:, None], self._G)[:, 0]
         return self._PtY_flat.dot(self._G)
 
     def _tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:

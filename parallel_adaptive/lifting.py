@@ -122,25 +122,46 @@ class LiftingConstruction:
             column += unit.size
         return Phi
 
-    def _sample_lengths(self, count: int, rng) -> np.ndarray:
+    def _sample_lengths(self, count: int, rng, supports) -> np.ndarray:
+        """``count`` sample lengths whose Vandermonde matrices (one per distinct row
+        support) are best conditioned over 20 random draws."""
         best, best_condition = None, math.inf
+        distinct = {tuple(s) for s in supports if len(s)}
         for _ in range(20):
             points = self.nominal_lengths * (1.0 + self._spread * rng.uniform(-1.0, 1.0, (count, len(self.uncertain))))
             V = np.array([_monomials(p, self.exponents) for p in points])
-            condition = np.linalg.cond(V)
+            condition = max((np.linalg.cond(V[:, list(s)]) for s in distinct), default=1.0)
             if condition < best_condition:
                 best, best_condition = points, condition
         return best
 
-    def _build_lifting(self, degree: int, exponents=None) -> None:
-        """Sample models, Vandermonde inverse and batch for the given monomials
-        (all monomials of degree ≤ ``degree`` if None)."""
+    def _build_lifting(self, degree: int, exponents=None, supports=None) -> None:
+        """Sample models, Vandermonde inverses and batch for the given monomials
+        (all monomials of degree ≤ ``degree`` if None).
+
+        ``supports`` lists, per row of the regressor (active joint), the indices of
+        the monomials whose coefficients are not zero in that row (all of them if
+        None). A row needs only as many sample models as its support has monomials,
+        so the lifting takes ``max(largest support, k + 1)`` of them (the affine
+        ``J_T`` fit needs k + 1) and solves one Vandermonde system per row.
+        """
         self.degree = degree
         self.exponents = _monomial_exponents(len(self.uncertain), degree) if exponents is None else list(exponents)
-        rng = np.random.default_rng(self._rng_seed + 1000 * degree + len(self.exponents))
-        points = self._sample_lengths(len(self.exponents), rng)
+        n, n_rows = len(self.exponents), self.robot.n_active
+        full = supports is None
+        supports = [np.arange(n)] * n_rows if full else [np.asarray(s, dtype=int) for s in supports]
+        count = n if full else max(max(s.size for s in supports), len(self.uncertain) + 1)
+        rng = np.random.default_rng(self._rng_seed + 1000 * degree + len(self.exponents) + (0 if full else 7919))
+        points = self._sample_lengths(count, rng, supports)
         V = np.array([_monomials(p, self.exponents) for p in points])
-        self._vandermonde_inverse = np.linalg.inv(V)  # coefficients = Vinv @ samples
+        # coefficients of row i = inverse[i] @ samples of row i; zero outside its support
+        inverse = np.zeros((n_rows, n, count))
+        for i, support in enumerate(supports):
+            if support.size:
+                part = V[:, support]
+                inverse[i, support] = np.linalg.inv(part) if part.shape[0] == part.shape[1] else np.linalg.pinv(part)
+        self._vandermonde_inverse = inverse
+        self._row_supports = None if full else supports
         self._samples = [_SamplePoint(self.robot, dict(zip(self.uncertain, p, strict=True))) for p in points]
         self._inertia_maps = [self._inertia_map(s.robot) for s in self._samples]
         # affine fit of J_T over the same samples: J_T(ℓ) = J_0 + Σ ℓ_i J_i
@@ -219,6 +240,33 @@ class LiftingConstruction:
             return []
         self._enable_affine_kinematics()
         return zero
+
+    def _use_row_supports(self, tolerance: float) -> bool:
+        """Fewer sample models when each row of the regressor uses few monomials.
+
+        Row i of ``Y1(ℓ) Φ(ℓ)`` is the generalized force along active joint i; its
+        polynomial in the lengths often has far fewer terms than the lifting's
+        monomials (on the shipped robots with proximal lengths, only ``ℓ_i`` times
+        an affine function of ``ℓ``). The supports are read from the stacked
+        random samples of the reduction; the lifting is rebuilt with as many sample
+        models as the largest support needs and one Vandermonde system per row,
+        then checked against direct evaluations as at first. The base parameters
+        are kept. Nothing changes when the check fails or no model would be saved.
+        """
+        norms = self._row_norms
+        supports = [np.flatnonzero(row > tolerance * norms.max()) for row in norms]
+        count = max(max(s.size for s in supports), len(self.uncertain) + 1)
+        if count >= len(self.exponents):
+            return False
+        self._build_lifting(self.degree, self.exponents, supports)
+        if self._lifting_residual() > 1e-8:
+            self._build_lifting(self.degree, self.exponents)
+            self._enable_affine_kinematics()
+            self._set_base_maps()
+            return False
+        self._enable_affine_kinematics()
+        self._set_base_maps()
+        return True
 
     def _enable_affine_kinematics(self) -> None:
         """Use k+1 anchor models for the per-step kinematics when that is exact.
@@ -339,6 +387,9 @@ class LiftingConstruction:
         W = np.vstack(rows)
         norms = np.linalg.norm(W, axis=0)
         self._column_norms = norms
+        # (n_active, monomials): the size of each monomial's coefficients in each row
+        stacked = np.array(rows).reshape(len(rows), -1, len(self.exponents), len(self.inertial_names))
+        self._row_norms = np.linalg.norm(stacked, axis=(0, 3))
         nonzero = np.flatnonzero(norms > tolerance * norms.max())
         Ws = W[:, nonzero] / norms[nonzero]
         _, R, pivots = scipy.linalg.qr(Ws, mode="economic", pivoting=True)
@@ -358,18 +409,22 @@ class LiftingConstruction:
         B[np.arange(rank), self.base_columns] = 1.0
         B[:, dependent] = K[order]
         self.base_map = B  # θ1 = B θ_lifted
-        # Y1 = Σ_s Y_SL,s G_s: lifting and base selection folded into one matrix per sample
-        n_pi = len(self.inertial_names)
-        self._base_maps = []
-        for s_index, Phi in enumerate(self._inertia_maps):
-            G = np.zeros((Phi.shape[0], rank))
-            for col, lifted in enumerate(self.base_columns):
-                k, p = divmod(int(lifted), n_pi)
-                G[:, col] = self._vandermonde_inverse[k, s_index] * Phi[:, p]
-            self._base_maps.append(G)
-        self._batch.set_base_maps(self._base_maps)
+        self._set_base_maps()
         self.dynamic_parameter_names = [self._base_name(i) for i in range(rank)]
         return rank, residual
+
+    def _set_base_maps(self) -> None:
+        """``Y1 = Σ_s P_sᵀ Y_SL,s G_s``: the lifting and the base selection folded into
+        one matrix per sample, row by row when the rows have their own supports."""
+        n_pi = len(self.inertial_names)
+        inverse = self._vandermonde_inverse  # (n_active, monomials, K)
+        monomial, parameter = np.divmod(self.base_columns, n_pi)
+        maps = []
+        for s_index, Phi in enumerate(self._inertia_maps):
+            # G[i, :, c] = (V_i⁻¹)_{k s} Φ_s[:, p] for the base column c = (k, p)
+            G = inverse[:, monomial, s_index][:, None, :] * Phi[:, parameter][None]
+            maps.append(G if self._row_supports is not None else G[0])
+        self._batch.set_base_maps(maps)
 
     def _base_name(self, row: int) -> str:
         terms = []

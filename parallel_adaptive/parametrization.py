@@ -91,6 +91,10 @@ class ParametrizationReport:
         nonlinear_kinematic: Uncertain parameters that do not enter ``J_T`` affinely.
         pruned_monomials: Monomials whose coefficients are identically zero, left out
             of the lifting (one sample model fewer each), e.g. ``("1",)``.
+        sample_models: Number of sample models (two torque-regressor calls each per step).
+        row_monomials: Per row of ``Y1`` (active joint), the monomials with non-zero
+            coefficients when the lifting solves one system per row, else None (every
+            row uses every monomial).
     """
 
     degree: int
@@ -103,6 +107,8 @@ class ParametrizationReport:
     kinematic_offset: float
     nonlinear_kinematic: tuple[str, ...]
     pruned_monomials: tuple[str, ...] = ()
+    sample_models: int = 0
+    row_monomials: tuple[tuple[str, ...], ...] | None = None
 
 
 class LinearParametrization(LiftingConstruction):
@@ -117,6 +123,9 @@ class LinearParametrization(LiftingConstruction):
         seed: Seed of the random states used by the checks and the reduction.
         rank_tolerance: Relative singular-value tolerance of the rank decision.
         spread: Relative spread of the lifting's sample lengths around the nominal.
+        row_supports: Solve one Vandermonde system per row of ``Y1``, over the
+            monomials that row uses, with fewer sample models when that is exact
+            (checked). False keeps one system over all monomials.
 
     Raises:
         NameNotFoundError: An uncertain name is not a kinematic parameter.
@@ -128,7 +137,7 @@ class LinearParametrization(LiftingConstruction):
     """
 
     def __init__(self, robot, uncertain, inertia: str = "rods", degree: int | None = None, n_samples: int = 40,
-                 seed: int = 0, rank_tolerance: float = 1e-9, spread: float = 0.25):
+                 seed: int = 0, rank_tolerance: float = 1e-9, spread: float = 0.25, row_supports: bool = True):
         if inertia not in ("rods", "general"):
             raise InvalidInputError(f'inertia must be "rods" or "general", got {inertia!r}')
         uncertain = [uncertain] if isinstance(uncertain, str) else list(uncertain)
@@ -169,11 +178,19 @@ class LinearParametrization(LiftingConstruction):
         if pruned:
             rank, reduction_residual = self._reduce(n_samples, rank_tolerance)
             lifting_residual = max(lifting_residual, self._lifting_residual())
+        if row_supports and self._use_row_supports(rank_tolerance):
+            lifting_residual = max(lifting_residual, self._lifting_residual())
+
+        def name(exponent):
+            return _monomial_name(self.uncertain, exponent) or "1"
+
+        rows = None if self._row_supports is None else tuple(
+            tuple(name(self.exponents[k]) for k in support) for support in self._row_supports)
         self.report = ParametrizationReport(
             degree=self.degree, lifting_residual=lifting_residual, n_lifted=len(self.lifted_names), rank=rank,
             rank_tolerance=rank_tolerance, reduction_residual=reduction_residual,
             kinematic_residual=kinematic_residual, kinematic_offset=offset, nonlinear_kinematic=tuple(nonlinear),
-            pruned_monomials=tuple(_monomial_name(self.uncertain, e) or "1" for e in pruned),
+            pruned_monomials=tuple(name(e) for e in pruned), sample_models=len(self._samples), row_monomials=rows,
         )
 
     # -- sizes and names -----------------------------------------------------------
@@ -321,7 +338,8 @@ class LinearParametrization(LiftingConstruction):
         evaluation = evaluation or self.evaluate(q, v)
         samples = [Y @ Phi for Y, Phi in zip(self._sample_regressors(evaluation, w, w_dot), self._inertia_maps,
                                                 strict=True)]
-        coefficients = np.tensordot(self._vandermonde_inverse, np.array(samples), axes=(1, 0))  # (K, na, nπ)
+        # row i: its monomials' coefficients from its own Vandermonde system (K, na, nπ)
+        coefficients = np.einsum("iks,sip->kip", self._vandermonde_inverse, np.array(samples))
         return np.concatenate(list(coefficients), axis=1)
 
     def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True) -> np.ndarray:

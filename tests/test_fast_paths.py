@@ -13,6 +13,7 @@ from parallel_adaptive import dynamics as dyn
 from parallel_adaptive import linalg
 from parallel_adaptive import regressors as rg
 from parallel_adaptive.evaluation import ClosedLoopEvaluator
+from parallel_adaptive.lifting import _monomial_name
 from parallel_adaptive.simulation import ClosedLoopPlant
 
 ROBOTS = ["five_bar", "three_rrr", "delta", "double_pendulum"]
@@ -106,6 +107,53 @@ def test_parametrization_fast_evaluation_matches_reference(name, uncertain, shar
     Y_fast = par.dynamic_regressor(q, v, w, w_dot, evaluation=fast)
     Y_slow = par.lifted_dynamic_regressor(q, v, w, w_dot, evaluation=slow)[:, par.base_columns]
     assert np.abs(Y_fast - Y_slow).max() <= 1e-12 * max(1.0, np.abs(Y_slow).max())
+
+
+ROW_WISE = {"five_bar": ["l11", "l21"], "three_rrr": ["l1_1", "l1_2", "l1_3"], "delta": ["la_1", "la_2", "la_3"]}
+
+
+@pytest.mark.parametrize("name", sorted(ROW_WISE))
+def test_row_wise_lifting_matches_one_system_over_all_monomials(name):
+    """Row i of ``Y1(ℓ) Φ(ℓ)`` carries only ℓ_i times an affine function of ℓ, so one
+    Vandermonde system per row needs k + 1 sample models instead of one per monomial.
+    Both liftings must give the same regressors, and the torques of the truth's own
+    closed-loop regressor (its model, its inertias)."""
+    uncertain = ROW_WISE[name]
+    robot = pa.load_robot(name, "nominal")
+    rows = pa.LinearParametrization(robot, uncertain)
+    full = pa.LinearParametrization(robot, uncertain, row_supports=False)
+    k = len(uncertain)
+    assert full.report.row_monomials is None and full.report.sample_models == len(full.exponents)
+    assert rows.report.sample_models == k + 1 < full.report.sample_models
+    for i, support in enumerate(rows.report.row_monomials):
+        assert set(support) == {_monomial_name(uncertain, e) for e in rows.exponents if e[i] > 0}
+    assert np.array_equal(rows.base_columns, full.base_columns) and np.array_equal(rows.base_map, full.base_map)
+    rng = np.random.default_rng(8)
+    for _ in range(3):
+        lengths = rows.nominal_lengths * (1.0 + 0.1 * rng.uniform(-1.0, 1.0, k))
+        truth = robot.with_parameters(lengths=dict(zip(uncertain, lengths, strict=True)))
+        q, _, v = _state(truth, seed=int(rng.integers(1000)))
+        w, w_dot = rng.normal(size=(2, robot.n_active))
+        torques = rg.dynamic_regressor(truth, truth.model.createData(), q, v, w, w_dot) @ rg.inertial_parameters(truth)
+        for par in (rows, full):
+            lifted = par.lifted_dynamic_regressor(q, v, w, w_dot) @ par.lifted_parameters(truth)
+            assert np.abs(lifted - torques).max() <= 1e-11 * np.abs(torques).max()
+        Y_rows, Y_full = (par.dynamic_regressor(q, v, w, w_dot) for par in (rows, full))
+        assert np.abs(Y_rows - Y_full).max() <= 1e-11 * np.abs(Y_full).max()
+
+
+def test_row_wise_lifting_falls_back_when_its_check_fails():
+    """Supports read wrongly (row 0 said to use one monomial) fail the check against
+    direct evaluations; the lifting over all monomials is restored as it was."""
+    robot = pa.load_robot("five_bar", "nominal")
+    par = pa.LinearParametrization(robot, ROW_WISE["five_bar"])
+    full = pa.LinearParametrization(robot, ROW_WISE["five_bar"], row_supports=False)
+    par._row_norms[0, 1:] = 0.0
+    assert not par._use_row_supports(1e-9)
+    assert par._row_supports is None and len(par._samples) == full.report.sample_models
+    q, _, v = _state(pa.load_robot("five_bar"))
+    w, w_dot = np.random.default_rng(9).normal(size=(2, robot.n_active))
+    assert np.array_equal(par.dynamic_regressor(q, v, w, w_dot), full.dynamic_regressor(q, v, w, w_dot))
 
 
 @pytest.mark.parametrize("affine", [True, False])
