@@ -338,8 +338,11 @@ class LinearParametrization(LiftingConstruction):
         evaluation = evaluation or self.evaluate(q, v)
         samples = [Y @ Phi for Y, Phi in zip(self._sample_regressors(evaluation, w, w_dot), self._inertia_maps,
                                                 strict=True)]
-        # row i: its monomials' coefficients from its own Vandermonde system (K, na, nπ)
-        coefficients = np.einsum("iks,sip->kip", self._vandermonde_inverse, np.array(samples))
+        inverse = self._vandermonde_inverse  # (na, monomials, K)
+        if self._row_supports is None:  # one system for all rows (K, na, nπ)
+            coefficients = np.tensordot(inverse[0], np.array(samples), axes=(1, 0))
+        else:  # row i: its monomials' coefficients from its own system
+            coefficients = np.einsum("iks,sip->kip", inverse, np.array(samples))
         return np.concatenate(list(coefficients), axis=1)
 
     def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True) -> np.ndarray:
