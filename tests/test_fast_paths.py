@@ -116,8 +116,8 @@ ROW_WISE = {"five_bar": ["l11", "l21"], "three_rrr": ["l1_1", "l1_2", "l1_3"], "
 def test_row_wise_lifting_matches_one_system_over_all_monomials(name):
     """Row i of ``Y1(ℓ) Φ(ℓ)`` carries only ℓ_i times an affine function of ℓ, so one
     Vandermonde system per row needs k + 1 sample models instead of one per monomial.
-    Both liftings must give the same regressors, and the torques of the truth's own
-    closed-loop regressor (its model, its inertias)."""
+    Both liftings must give the torques of the truth's own closed-loop regressor (its
+    model, its inertias), and the same base regressor."""
     uncertain = ROW_WISE[name]
     robot = pa.load_robot(name, "nominal")
     rows = pa.LinearParametrization(robot, uncertain)
@@ -135,9 +135,10 @@ def test_row_wise_lifting_matches_one_system_over_all_monomials(name):
         q, _, v = _state(truth, seed=int(rng.integers(1000)))
         w, w_dot = rng.normal(size=(2, robot.n_active))
         torques = rg.dynamic_regressor(truth, truth.model.createData(), q, v, w, w_dot) @ rg.inertial_parameters(truth)
-        for par in (rows, full):
+        for par in (rows, full):  # about 1e-15 (rows) and 1e-14 (all monomials)
             lifted = par.lifted_dynamic_regressor(q, v, w, w_dot) @ par.lifted_parameters(truth)
-            assert np.abs(lifted - torques).max() <= 1e-11 * np.abs(torques).max()
+            assert np.abs(lifted - torques).max() <= 1e-12 * np.abs(torques).max()
+        # single columns carry the round-off of the larger Vandermonde system (cond ~3e3 against ~80): up to 8e-13
         Y_rows, Y_full = (par.dynamic_regressor(q, v, w, w_dot) for par in (rows, full))
         assert np.abs(Y_rows - Y_full).max() <= 1e-11 * np.abs(Y_full).max()
 
