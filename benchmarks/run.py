@@ -247,12 +247,13 @@ def _comparison(label, fast_name, fast, slow_name, slow, agreement, budget) -> d
     }
 
 
-def scenario_parametrization(robot, scenario_name: str | None = None):
-    """The scenario (its default if None) and its LinearParametrization of the nominal robot."""
+def scenario_parametrization(robot, scenario_name: str | None = None, **options):
+    """The scenario (its default if None) and its LinearParametrization of the nominal
+    robot; ``options`` go to LinearParametrization."""
     scenario = load_scenario(robot) if scenario_name is None else load_scenario(robot, scenario_name)
     adaptation = scenario.adaptation
     return scenario, pa.LinearParametrization(scenario.nominal_robot(robot), adaptation.uncertain,
-                                              inertia=adaptation.inertia)
+                                              inertia=adaptation.inertia, **options)
 
 
 def benchmark_robot(name: str, budget: Budget) -> dict:
@@ -368,6 +369,16 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         lambda: straightforward.dynamic_regressor(q, v, w, w_dot),
         _relative(par.dynamic_regressor(q, v, w, w_dot), straightforward.dynamic_regressor(q, v, w, w_dot)), budget,
     ))
+    # one Vandermonde system per row (fewer sample models) against one over all monomials
+    _, full = scenario_parametrization(robot, row_supports=False)
+    comparisons.append(_comparison(
+        "lifted base Y1 with its evaluation: one system per row",
+        "row_supports=True",
+        lambda: par.dynamic_regressor(q, v, w, w_dot, evaluation=par.evaluate(q, v, check=False), check=False),
+        "row_supports=False (a sample model per monomial)",
+        lambda: full.dynamic_regressor(q, v, w, w_dot, evaluation=full.evaluate(q, v, check=False), check=False),
+        _relative(par.dynamic_regressor(q, v, w, w_dot), full.dynamic_regressor(q, v, w, w_dot)), budget,
+    ))
     w_r, a_r = slow_state.P @ w, slow_state.P @ w_dot + slow_state.Pdot @ w
     comparisons.append(_comparison(
         "Slotine–Li tree regressor (polarization)",
@@ -394,6 +405,15 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         "evaluate_reference, per sample", lambda: slow_controller.compute(measurement, sample),
         _relative(controllers["step_backstepping"].compute(measurement, sample).tau,
                   slow_controller.compute(measurement, sample).tau), budget,
+    ))
+    full_controller = pa.AdaptiveBackstepping(full)
+    full_controller.reset(robot, measurement, scenario.reference)
+    comparisons.append(_comparison(
+        "backstepping step: one system per row",
+        "row_supports=True", steps["step_backstepping"],
+        "row_supports=False", lambda: full_controller.compute(measurement, sample),
+        _relative(controllers["step_backstepping"].compute(measurement, sample).tau,
+                  full_controller.compute(measurement, sample).tau), budget,
     ))
 
     # Pinocchio's share of each step

@@ -212,7 +212,8 @@ class LinearParametrization(LiftingConstruction):
         r = self.report
         return (
             f"LinearParametrization({self.robot.name!r}, uncertain={list(self.uncertain)}, inertia={self.inertia!r}: "
-            f"degree {r.degree}, {r.n_lifted} lifted -> {r.rank} base parameters, {self.n_kinematic} kinematic)"
+            f"degree {r.degree}, {r.sample_models} sample models, {r.n_lifted} lifted -> {r.rank} base parameters, "
+            f"{self.n_kinematic} kinematic)"
         )
 
     # -- parameters of a robot ---------------------------------------------------------
