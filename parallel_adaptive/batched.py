@@ -73,23 +73,61 @@ class SampleBatch:
         self.ee = reference.ee_frame_id
         self.task_dim = reference.task_dim if self.ee is not None else 0
         self.affine_pinv = affine_pinv
+        self._build_rows(reference)
+        self._regressor_tree(list(zip(self.models, self.datas, strict=True)), None)
+        self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]
+        self.use_all_samples()
         if base_maps is not None:
             self.set_base_maps(base_maps)
-        self._build_rows(reference)
-        # twins without gravity: Y(q, (v + w)/2, a) − Y₀(q, (v − w)/2, 0) = M a + C(q, v) w + g.
-        # A twin has the structure of its model and shares its Data (scratch space; the
-        # regressor is copied out by each call): fewer Data objects to keep in cache
-        self._samples = list(zip(self.models, self.datas, strict=True))
+
+    def _regressor_tree(self, samples, kept) -> None:
+        """The models of the torque-regressor calls, with gravity-free twins.
+
+        Twins without gravity: ``Y(q, (v + w)/2, a) − Y₀(q, (v − w)/2, 0) = M a + C(q, v) w + g``.
+        A twin has the structure of its model and shares its Data (scratch space; the
+        regressor is copied out by each call): fewer Data objects to keep in cache.
+        ``kept`` is ``(q indices, v indices)`` of a smaller tree's joints in the full
+        model's vectors, or None for the full tree.
+        """
+        self._samples = samples
         self._twins = []
-        for model, data in self._samples:
+        for model, data in samples:
             twin = pin.Model(model)
             twin.gravity = pin.Motion.Zero()
             self._twins.append((twin, data))
-        self._zero = np.zeros(self.nv)
-        self._Y = np.empty((self.K, self.nv, 10 * (reference.model.njoints - 1)))
+        self._kept = kept
+        nv = samples[0][0].nv
+        self._zero = np.zeros(nv)
+        self._Y = np.empty((self.K, nv, 10 * (samples[0][0].njoints - 1)))
         self._Y_rows = list(self._Y)  # one view per sample, made once
-        self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]
-        self.use_all_samples()
+
+    def _prune_tree(self, used) -> np.ndarray:
+        """Leave out of the torque-regressor calls the joints that support no used body.
+
+        A body's regressor columns are non-zero only in the rows of the joints that
+        support it, and depend only on their motion. So when no used column belongs to
+        a joint's body or to a body below it (a massless end link, a cross of a
+        universal joint whose parameters the base does not keep), the calls are made on
+        a model with those joints locked (``pin.buildReducedModel``): fewer joints,
+        the same used columns. Returns the used columns in the smaller tree's numbering.
+        """
+        model = self.models[0]
+        bodies = {int(c) // 10 + 1 for c in used}
+        needed = sorted({int(j) for b in bodies for j in model.supports[b]} - {0})
+        locked = [j for j in range(1, model.njoints) if j not in set(needed)]
+        if not locked:
+            self._regressor_tree(list(zip(self.models, self.datas, strict=True)), None)
+            return used
+        samples = []
+        for full in self.models:
+            reduced = pin.buildReducedModel(full, locked, pin.neutral(full))
+            samples.append((reduced, reduced.createData()))
+        kept_q = np.concatenate([np.arange(model.idx_qs[j], model.idx_qs[j] + model.nqs[j]) for j in needed])
+        kept_v = np.concatenate([np.arange(model.idx_vs[j], model.idx_vs[j] + model.nvs[j]) for j in needed])
+        self._regressor_tree(samples, (kept_q, kept_v))
+        position = {j: i for i, j in enumerate(needed)}  # body j's block in the smaller tree
+        return np.array([10 * position[int(c) // 10 + 1] + int(c) % 10 for c in used])
+
 
     # -- configuration -------------------------------------------------------------
     def _build_rows(self, robot) -> None:
@@ -146,15 +184,18 @@ class SampleBatch:
         the regressor has its own (then ``Y1[i] = Σ_s (P_sᵀ Y_SL,s)[i] G_s[i]``).
         Most rows of ``G`` are zero (a body's columns enter only through the
         parameters that the base keeps), so only the tree-regressor columns that
-        some sample's ``G_s`` uses are kept, right after the Pinocchio calls.
+        some sample's ``G_s`` uses are kept, right after the Pinocchio calls, and
+        the calls leave out the joints that support no used body
+        (:meth:`_prune_tree`).
         """
         maps = np.array(base_maps)
         per_row = maps.ndim == 4
         blocks = maps.transpose(1, 0, 2, 3) if per_row else maps[None]  # (rows, K, 10 n_bodies, r)
         r = blocks.shape[-1]
         used = np.flatnonzero(np.any(blocks != 0.0, axis=(0, 1, 3)))
-        self._columns_used = None if used.size == blocks.shape[2] else used
         gathered = blocks[:, :, used].reshape(blocks.shape[0], -1, r)  # (rows, K · used, r)
+        used = self._prune_tree(used)
+        self._columns_used = None if used.size == self._Y.shape[2] else used
         # column-major: BLAS multiplies the few regressor rows by it faster
         self._G = np.asfortranarray(gathered[0]) if not per_row else gathered
         self._per_row = per_row
@@ -401,6 +442,9 @@ class SampleBatch:
         """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r), row by row
         with each row's ``G_s`` when the rows have their own."""
         na = self.na
+        if self._kept is not None:  # the joints of the smaller regressor tree
+            kept_q, kept_v = self._kept
+            q, v, dependency = q.take(kept_q), v.take(kept_v), dependency.take(kept_v, axis=1)
         reference = self._reference
         reference[0, :na] = 0.5 * w
         reference[1, :na] = w_dot
