@@ -157,6 +157,23 @@ def test_row_wise_lifting_falls_back_when_its_check_fails():
     assert np.array_equal(par.dynamic_regressor(q, v, w, w_dot), full.dynamic_regressor(q, v, w, w_dot))
 
 
+def test_regressor_calls_leave_out_the_joints_that_support_no_used_body():
+    """No base parameter of the Delta's rods lifting lives on the end links of legs 1
+    and 2: the torque-regressor calls run on a tree without those two joints and must
+    give the regressor of the full trees (the straightforward path)."""
+    robot = pa.load_robot("delta", "nominal")
+    par = pa.LinearParametrization(robot, ROW_WISE["delta"])
+    model = par._batch._samples[0][0]
+    assert model.nv == robot.nv - 2
+    assert {model.names[j] for j in range(1, model.njoints)} == set(robot.model.names[1:]) - {"leg1_wrist_2",
+                                                                                              "leg2_wrist_2"}
+    q, _, v = _state(pa.load_robot("delta"), seed=5)
+    w, w_dot = np.random.default_rng(11).normal(size=(2, robot.n_active))
+    fast = par.dynamic_regressor(q, v, w, w_dot)
+    slow = par.lifted_dynamic_regressor(q, v, w, w_dot, evaluation=par.evaluate_reference(q, v))[:, par.base_columns]
+    assert np.abs(fast - slow).max() <= 1e-12 * np.abs(slow).max()
+
+
 @pytest.mark.parametrize("affine", [True, False])
 def test_rotation_rows_in_the_closure_frame_match_the_world_frame_ones(affine):
     # the Delta's welds fix all rotations, so the lifting takes their rows in the
