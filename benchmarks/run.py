@@ -397,24 +397,20 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         "largest_difference": max(_largest((pin.difference(robot.model, q_slow, q_fast), 0.0)),
                                   _largest((va_fast, va_slow))),
     })
-    slow_controller = pa.AdaptiveBackstepping(straightforward)
-    slow_controller.reset(robot, measurement, scenario.reference)
-    comparisons.append(_comparison(
-        "backstepping step",
-        "evaluate(check=False), batched", steps["step_backstepping"],
-        "evaluate_reference, per sample", lambda: slow_controller.compute(measurement, sample),
-        _relative(controllers["step_backstepping"].compute(measurement, sample).tau,
-                  slow_controller.compute(measurement, sample).tau), budget,
-    ))
-    full_controller = pa.AdaptiveBackstepping(full)
-    full_controller.reset(robot, measurement, scenario.reference)
-    comparisons.append(_comparison(
-        "backstepping step: one system per row",
-        "row_supports=True", steps["step_backstepping"],
-        "row_supports=False", lambda: full_controller.compute(measurement, sample),
-        _relative(controllers["step_backstepping"].compute(measurement, sample).tau,
-                  full_controller.compute(measurement, sample).tau), budget,
-    ))
+    # the backstepping step against a controller on each slower parametrization
+    fast_controller = controllers["step_backstepping"]
+    for label, fast_name, slow_name, slower in (
+        ("backstepping step", "evaluate(check=False), batched", "evaluate_reference, per sample", straightforward),
+        ("backstepping step: one system per row", "row_supports=True", "row_supports=False", full),
+    ):
+        slow_controller = pa.AdaptiveBackstepping(slower)
+        slow_controller.reset(robot, measurement, scenario.reference)
+        comparisons.append(_comparison(
+            label, fast_name, steps["step_backstepping"],
+            slow_name, lambda c=slow_controller: c.compute(measurement, sample),
+            _relative(fast_controller.compute(measurement, sample).tau,
+                      slow_controller.compute(measurement, sample).tau), budget,
+        ))
 
     # Pinocchio's share of each step
     shares = {}
