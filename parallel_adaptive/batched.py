@@ -19,7 +19,9 @@ number of samples, frames and closures:
    every matrix of the step is gathered by constant index maps.
 4. **Regressor.** ``Σ_s P_sᵀ Y_SL,s G_s`` with the Slotine–Li regressors of all
    samples by polarization (two Pinocchio calls each), the lifting and the
-   base-parameter selection folded into one matrix ``G``.
+   base-parameter selection folded into one matrix ``G`` (one per row of the
+   regressor when the lifting solves one Vandermonde system per row). The calls
+   leave out the joints that support no body whose columns ``G`` uses.
 """
 
 from __future__ import annotations
@@ -459,8 +461,9 @@ class SampleBatch:
         return self._PtY_flat.dot(self._G)
 
     def _tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
-        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies), in
-        a buffer that the next call overwrites.
+        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies) of
+        the regressor tree (:meth:`_prune_tree`), in a buffer that the next call
+        overwrites.
 
         Polarization with a gravity-free twin of each model:
         ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.
