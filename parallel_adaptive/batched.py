@@ -454,7 +454,7 @@ class SampleBatch:
         signals = reference.dot(dependency.transpose(0, 2, 1))  # (2, K, nv): w_r / 2 and a_r = P ẇ + Ṗ w
         Y = self._tree_regressors(q, 0.5 * v, signals[0], signals[1])
         if self._columns_used is not None:
-            Y = Y[:, :, self._columns_used]
+            Y = Y.take(self._columns_used, axis=2)  # take beats Y[:, :, used]: 0.6 against 1.7 µs
         np.matmul(dependency[:, :, :na].transpose(0, 2, 1), Y, out=self._PtY.transpose(1, 0, 2))
         if self._per_row:  # row i with its own G: (na, 1, K · used) @ (na, K · used, r)
             return np.matmul(self._PtY_flat[:, None], self._G)[:, 0]
