@@ -117,7 +117,7 @@ class SampleBatch:
         bodies = {int(c) // 10 + 1 for c in used}
         needed = sorted({int(j) for b in bodies for j in model.supports[b]} - {0})
         locked = [j for j in range(1, model.njoints) if j not in set(needed)]
-        if not locked:
+        if not locked or not needed:  # every joint needed, or no column used at all
             self._regressor_tree(list(zip(self.models, self.datas, strict=True)), None)
             return used
         samples = []
