@@ -130,7 +130,6 @@ class SampleBatch:
         position = {j: i for i, j in enumerate(needed)}  # body j's block in the smaller tree
         return np.array([10 * position[int(c) // 10 + 1] + int(c) % 10 for c in used])
 
-
     # -- configuration -------------------------------------------------------------
     def _build_rows(self, robot) -> None:
         """Frames to fetch and the constant map from their Jacobians to the rows."""

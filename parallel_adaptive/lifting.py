@@ -151,6 +151,7 @@ class LiftingConstruction:
         full = supports is None
         supports = [np.arange(n)] * n_rows if full else [np.asarray(s, dtype=int) for s in supports]
         count = n if full else max(max(s.size for s in supports), len(self.uncertain) + 1)
+        # the lifting over all monomials draws its points as it always has; the row-wise one from its own stream
         rng = np.random.default_rng(self._rng_seed + 1000 * degree + len(self.exponents) + (0 if full else 7919))
         points = self._sample_lengths(count, rng, supports)
         V = np.array([_monomials(p, self.exponents) for p in points])
@@ -259,14 +260,12 @@ class LiftingConstruction:
         if count >= len(self.exponents):
             return False
         self._build_lifting(self.degree, self.exponents, supports)
-        if self._lifting_residual() > 1e-8:
+        exact = self._lifting_residual() <= 1e-8
+        if not exact:
             self._build_lifting(self.degree, self.exponents)
-            self._enable_affine_kinematics()
-            self._set_base_maps()
-            return False
         self._enable_affine_kinematics()
         self._set_base_maps()
-        return True
+        return exact
 
     def _enable_affine_kinematics(self) -> None:
         """Use k+1 anchor models for the per-step kinematics when that is exact.
