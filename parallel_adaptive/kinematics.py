@@ -98,18 +98,22 @@ def _closure_rows(robot, data, closure, J1, J2) -> np.ndarray:
 
 def _residual_rows(oMf, closure) -> np.ndarray:
     """Closure errors of one closure from the frame placements ``oMf``."""
-    f1, f2 = closure.frame_ids
-    M1, M2 = oMf[f1], oMf[f2]
-    translation = (M1.translation - M2.translation)[closure.translation_index]
+    M1, M2 = oMf[closure.frame_ids[0]], oMf[closure.frame_ids[1]]
+    return _closure_error(closure, M1.translation, M2.translation, M2.actInv(M1).rotation if closure.rotation_rows
+                          else None)
+
+
+def _closure_error(closure, t1, t2, R) -> np.ndarray:
+    """Closure errors of one closure from its frames' translations and ``R = R₂ᵀR₁``."""
+    translation = (t1 - t2)[closure.translation_index]
     if not closure.rotation_rows:
         return translation
-    R = M2.actInv(M1).rotation  # R₂ᵀ R₁
     if closure.axis is None:
         error = pin.log3(R)
     else:
         a = np.zeros(3)
         a[closure.axis] = 1.0
-        error = np.cross(a, R @ a)
+        error = np.cross(a, R.dot(a))
     error = error[closure.rotation_index]
     return np.concatenate([translation, error]) if closure.translation_rows else error
 
@@ -259,18 +263,24 @@ def _require_end_effector(robot) -> None:
 
 def _task_values(robot, data) -> np.ndarray:
     M = data.oMf[robot.ee_frame_id]
+    if robot.task_translation_index is not None:  # translations only
+        return M.translation[robot.task_translation_index]
+    return _task_from(robot, M.translation, M.rotation)
+
+
+def _task_from(robot, translation, R) -> np.ndarray:
+    """Task coordinates from the end-effector's translation and rotation."""
     index = robot.task_translation_index
-    if index is not None:  # translations only
-        return M.translation[index]
-    R = M.rotation
+    if index is not None:
+        return translation[index]
     values = []
     for name in robot.task_coordinates:
         if name == "x":
-            values.append(M.translation[0])
+            values.append(translation[0])
         elif name == "y":
-            values.append(M.translation[1])
+            values.append(translation[1])
         elif name == "z":
-            values.append(M.translation[2])
+            values.append(translation[2])
         elif name == "roll":
             values.append(math.atan2(R[2, 1], R[1, 1]))
         elif name == "pitch":
@@ -278,6 +288,46 @@ def _task_values(robot, data) -> np.ndarray:
         else:
             values.append(math.atan2(R[1, 0], R[0, 0]))
     return np.array(values)
+
+
+class PlacementViews:
+    """The closure residual and the task values of one ``pin.Data``, read from views.
+
+    ``data.oMf[f].translation`` and ``.rotation`` are NumPy views of the Data's own
+    memory, valid as long as the Data lives, but each fetch through the bindings
+    costs about a microsecond. A loop that reads the same frames after every
+    placement pass (the plant's projection, the measurement) fetches them once
+    here. The views do not keep the Data alive; this object does.
+
+    Args:
+        robot: The robot whose frames are read.
+        data: A ``pin.Data`` of ``robot.model``; read after each placement pass.
+    """
+
+    def __init__(self, robot, data):
+        self.robot = robot
+        self.data = data
+        oMf = data.oMf
+        self._closures = [(closure, *(oMf[f].translation for f in closure.frame_ids),
+                           *(oMf[f].rotation for f in closure.frame_ids)) for closure in robot.closures]
+        self._task = None
+        if robot.ee_frame_id is not None:
+            M = oMf[robot.ee_frame_id]
+            self._task = (M.translation, M.rotation)
+
+    def residual(self) -> np.ndarray:
+        """Closure errors (n_constraints,) at the placements of the last pass."""
+        errors = [_closure_error(closure, t1, t2, R2.T.dot(R1) if closure.rotation_rows else None)
+                  for closure, t1, t2, R1, R2 in self._closures]
+        if len(errors) == 1:
+            return errors[0]
+        return np.concatenate(errors) if errors else np.zeros(0)
+
+    def task_values(self) -> np.ndarray:
+        """End-effector task coordinates at the placements of the last pass."""
+        if self._task is None:
+            _require_end_effector(self.robot)
+        return _task_from(self.robot, *self._task)
 
 
 def _task_error(robot, x, x_target) -> np.ndarray:
@@ -365,11 +415,12 @@ def _max_abs(r: np.ndarray) -> float:
     return max(map(abs, values), default=0.0) if all(map(math.isfinite, values)) else math.nan
 
 
-def solve_passive(robot, data, q, check_singularity: bool = True) -> np.ndarray:
+def solve_passive(robot, data, q, check_singularity: bool = True, views: PlacementViews | None = None) -> np.ndarray:
     """The Newton iterations of :func:`forward_kinematics` on an already checked ``q``.
 
     ``q`` holds the active coordinates and the guess of the passive ones; it may be
-    modified. For callers in a loop that own ``q`` (the plant's projection).
+    modified. For callers in a loop that own ``q`` (the plant's projection), which
+    may pass the :class:`PlacementViews` of ``data`` to read the residual from.
     """
     model = robot.model
     passive = robot.idx_v_passive
@@ -378,7 +429,7 @@ def solve_passive(robot, data, q, check_singularity: bool = True) -> np.ndarray:
     for iteration in range(FK_MAX_ITERATIONS):  # noqa: B007 (the count is reported after the loop)
         # the residual alone first: a warm start is often assembled already
         pin.framesForwardKinematics(model, data, q)
-        r = _residual_at_current(robot, data)
+        r = views.residual() if views is not None else _residual_at_current(robot, data)
         residual = _max_abs(r)
         if residual <= FK_TOLERANCE:
             if check_singularity:

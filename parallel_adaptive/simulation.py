@@ -105,6 +105,9 @@ class ClosedLoopPlant:
         self.robot = robot
         self.data = robot.model.createData()
         self.evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
+        # the frames read after every pass: the projection's closures, the measurement's end-effector
+        self._views = kin.PlacementViews(robot, self.data)
+        self._measured = kin.PlacementViews(robot, self.evaluator.data)
         self._tree = _TreeDynamics(robot)
         self._rk4_dt, self._rk4_weights = None, None  # (dt / 6) [1, 2, 2, 1] of the last step's dt
 
@@ -181,7 +184,8 @@ class ClosedLoopPlant:
         if dt != self._rk4_dt:
             self._rk4_dt, self._rk4_weights = dt, (dt / 6.0) * _RK4_WEIGHTS
         sums = self._rk4_weights.dot(np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1))
-        q_new = kin.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]), check_singularity=False)
+        q_new = kin.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]), check_singularity=False,
+                                  views=self._views)
         velocity = sums[1]
         velocity += v
         return q_new, velocity[self.robot.idx_v_active]
@@ -210,7 +214,7 @@ class ClosedLoopPlant:
         v, x_dot = evaluator.evaluate_velocity(q, v_active, check=True)
         if x_dot is None:
             return Measurement(t, q.copy(), v, np.zeros(0), np.zeros(0))
-        return Measurement(t, q.copy(), v, kin._task_values(self.robot, evaluator.data), x_dot)
+        return Measurement(t, q.copy(), v, self._measured.task_values(), x_dot)
 
     def energy(self, q, v) -> float:
         kinetic, potential = dyn.mechanical_energy(self.robot, self.data, q, v)

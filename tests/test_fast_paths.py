@@ -10,6 +10,7 @@ import pytest
 
 import parallel_adaptive as pa
 from parallel_adaptive import dynamics as dyn
+from parallel_adaptive import kinematics as kin
 from parallel_adaptive import linalg
 from parallel_adaptive import regressors as rg
 from parallel_adaptive.evaluation import ClosedLoopEvaluator
@@ -195,6 +196,26 @@ def test_rotation_rows_in_the_closure_frame_match_the_world_frame_ones(affine):
         assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
     Y_local = par.dynamic_regressor(q, v, w, w_dot, evaluation=local)
     assert np.abs(Y_world - Y_local).max() <= 1e-12 * max(1.0, np.abs(Y_local).max())
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_placement_views_match_the_fetched_placements(name):
+    """The residual and task values read from views made once follow every later pass."""
+    robot = pa.load_robot(name)
+    data = robot.model.createData()
+    views = kin.PlacementViews(robot, data)  # made before any pass
+    q0, _, _ = _state(robot)
+    for q in [q0] + [pin.randomConfiguration(robot.model) for _ in range(20)]:
+        pin.framesForwardKinematics(robot.model, data, q)
+        fresh = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, fresh, q)
+        scale = max(1.0, float(np.abs(kin._residual_at_current(robot, fresh)).max(initial=0.0)))
+        np.testing.assert_allclose(views.residual(), kin._residual_at_current(robot, fresh), rtol=0, atol=1e-12 * scale)
+        if robot.ee_frame_id is not None:
+            np.testing.assert_array_equal(views.task_values(), kin._task_values(robot, fresh))
+    # the assembled state: the residual is round-off, as the straightforward path has it
+    pin.framesForwardKinematics(robot.model, data, q0)
+    assert np.abs(views.residual()).max(initial=0.0) < 1e-12
 
 
 @pytest.mark.parametrize("name", ["five_bar", "delta"])
