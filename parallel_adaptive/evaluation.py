@@ -81,6 +81,8 @@ class ClosedLoopEvaluator:
         self._n_translation = len(translation)  # the rows of X before the task rows
         self._translation_order = np.array(order, dtype=int)
         self._rotation_slots = rotation_slots
+        # R₂ of the rotation closures, views of data.oMf made once (each fetch costs about 1 µs)
+        self._R2 = [self.data.oMf[frames[s2]].rotation for _, _, _, s2 in rotation_slots]
 
     def _frame_jacobians(self, rate: bool):
         """Each frame's Jacobian (and time variation) once, and the closure translation
@@ -104,8 +106,8 @@ class ClosedLoopEvaluator:
         A[self._translation_order] = X[: self._n_translation]
         if Xd is not None:
             Adot[self._translation_order] = Xd[: self._n_translation]
-        for row, rows, s1, s2 in self._rotation_slots:
-            R2t = self.data.oMf[self._frames[s2]].rotation.T
+        for (row, rows, s1, s2), R2 in zip(self._rotation_slots, self._R2, strict=True):
+            R2t = R2.T
             dw = J[s1, 3:] - J[s2, 3:]
             A[row:row + rows.size] = R2t.dot(dw)[rows]
             if Xd is not None:

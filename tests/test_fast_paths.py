@@ -218,6 +218,27 @@ def test_placement_views_match_the_fetched_placements(name):
     assert np.abs(views.residual()).max(initial=0.0) < 1e-12
 
 
+@pytest.mark.parametrize("name", ["three_rrr", "delta"])
+def test_evaluator_closure_rows_follow_every_pass(name):
+    """``A`` and ``Ȧ`` of the evaluator (its second frames' rotations read from views made
+    at construction) against the straightforward rows, at configurations where those
+    rotations are not the identity: the evaluator's P hides a stale R₂ for welds."""
+    robot = pa.load_robot(name)
+    evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
+    data = robot.model.createData()
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q, v = pin.randomConfiguration(robot.model), rng.normal(size=robot.model.nv)
+        pin.computeJointJacobiansTimeVariation(robot.model, evaluator.data, q, v)
+        A, Adot = evaluator._closure_rows(*evaluator._frame_jacobians(rate=True), v)
+        pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
+        pin.updateFramePlacements(robot.model, data)
+        expected = kin.constraint_jacobian(robot, robot.model.createData(), q)
+        expected_rate = kin.constraint_jacobian_rate_at_current(robot, data, v)
+        np.testing.assert_allclose(A, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(Adot, expected_rate, rtol=0, atol=1e-12 * max(1.0, np.abs(expected_rate).max()))
+
+
 @pytest.mark.parametrize("name", ["five_bar", "delta"])
 def test_projected_plant_step_matches_reduced_step(name):
     robot = pa.load_robot(name)
