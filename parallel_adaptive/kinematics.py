@@ -99,8 +99,8 @@ def _closure_rows(robot, data, closure, J1, J2) -> np.ndarray:
 def _residual_rows(oMf, closure) -> np.ndarray:
     """Closure errors of one closure from the frame placements ``oMf``."""
     M1, M2 = oMf[closure.frame_ids[0]], oMf[closure.frame_ids[1]]
-    return _closure_error(closure, M1.translation, M2.translation, M2.actInv(M1).rotation if closure.rotation_rows
-                          else None)
+    R = M2.actInv(M1).rotation if closure.rotation_rows else None  # R₂ᵀ R₁
+    return _closure_error(closure, M1.translation, M2.translation, R)
 
 
 def _closure_error(closure, t1, t2, R) -> np.ndarray:

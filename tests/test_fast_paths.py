@@ -205,7 +205,9 @@ def test_placement_views_match_the_fetched_placements(name):
     data = robot.model.createData()
     views = kin.PlacementViews(robot, data)  # made before any pass
     q0, _, _ = _state(robot)
-    for q in [q0] + [pin.randomConfiguration(robot.model) for _ in range(20)]:
+    rng = np.random.default_rng(4)
+    # unassembled configurations around the assembled one (rotation errors well below π)
+    for q in [q0] + [pin.integrate(robot.model, q0, rng.uniform(-0.5, 0.5, robot.model.nv)) for _ in range(20)]:
         pin.framesForwardKinematics(robot.model, data, q)
         fresh = robot.model.createData()
         pin.framesForwardKinematics(robot.model, fresh, q)
@@ -226,9 +228,11 @@ def test_evaluator_closure_rows_follow_every_pass(name):
     robot = pa.load_robot(name)
     evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
     data = robot.model.createData()
+    q0, _, _ = _state(robot)
     rng = np.random.default_rng(5)
     for _ in range(10):
-        q, v = pin.randomConfiguration(robot.model), rng.normal(size=robot.model.nv)
+        q = pin.integrate(robot.model, q0, rng.uniform(-0.5, 0.5, robot.model.nv))
+        v = rng.normal(size=robot.model.nv)
         pin.computeJointJacobiansTimeVariation(robot.model, evaluator.data, q, v)
         A, Adot = evaluator._closure_rows(*evaluator._frame_jacobians(rate=True), v)
         pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
