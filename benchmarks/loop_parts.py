@@ -8,6 +8,12 @@ part. The replay of the controller uses its state at the end of the run.
 
     python benchmarks/loop_parts.py
     python benchmarks/loop_parts.py --robot delta --duration 1 --repeat 5
+    python benchmarks/loop_parts.py --sweep
+
+With ``--sweep`` it times instead the controller step alone, at the scenario's
+initial state, with 0 kB to 4 MB of other data read between its calls: how much
+the step depends on what the caches hold (CPU time, the reads' own time left
+out; medians of 9 rounds of 300 calls).
 
 All figures are µs of wall time per step (``time.perf_counter``, which the
 timers' own overhead of about 0.2 µs per call adds to), with the speed probe of
@@ -17,9 +23,11 @@ timers' own overhead of about 0.2 µs per call adds to), with the speed probe of
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
 import checkout  # noqa: F401  (this checkout's parallel_adaptive)
+import numpy as np
 import run
 
 import parallel_adaptive as pa
@@ -85,12 +93,47 @@ def measure(robot_name: str, duration: float) -> dict:
     return {"loop": loop, "parts": parts}
 
 
+def sweep(robot_name: str, sizes_kb=(0, 64, 256, 1024, 4096), rounds: int = 9, calls: int = 300) -> dict:
+    """CPU µs per controller step with ``size`` kB of other data read between calls."""
+    robot = pa.load_robot(robot_name)
+    scenario, parametrization = run.scenario_parametrization(robot, "setpoint")
+    q = scenario.initial_configuration(robot)
+    plant = ClosedLoopPlant(robot)
+    measurement = plant.measure(0.0, q, np.zeros(robot.n_active))
+    sample = scenario.reference.evaluate(0.0)
+    controller = pa.AdaptiveBackstepping(parametrization)
+    controller.reset(robot, measurement, scenario.reference)
+    other = {size: np.random.default_rng(0).random(size * 1024 // 8) for size in sizes_kb}
+    clock = time.process_time
+    times = {size: [] for size in sizes_kb}
+    for _ in range(rounds):
+        for size, data in other.items():
+            start, reading = clock(), 0.0
+            for _ in range(calls):
+                controller.compute(measurement, sample)
+                if size:
+                    before = clock()
+                    data.sum()
+                    reading += clock() - before
+            times[size].append((clock() - start - reading) / calls * 1e6)
+    return {size: statistics.median(values) for size, values in times.items()}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="five_bar")
     parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (default: 3)")
     parser.add_argument("--repeat", type=int, default=3, help="runs (default: 3)")
+    parser.add_argument("--sweep", action="store_true",
+                        help="the controller step alone, with other data read between calls")
     args = parser.parse_args(argv)
+    if args.sweep:
+        print(f"{args.robot}, backstepping step alone: CPU µs per call, other data read between calls")
+        print(f"speed probe {run.speed_probe():.1f} µs at the start")
+        for size, microseconds in sweep(args.robot).items():
+            print(f"{size:5d} kB read between calls: {microseconds:7.1f} µs")
+        print(f"speed probe {run.speed_probe():.1f} µs at the end")
+        return 0
     print(f"{args.robot}, setpoint, backstepping: µs per step, in the loop / replayed alone")
     print(f"speed probe {run.speed_probe():.1f} µs at the start")
     labels = [label for label, _, _ in PARTS]
