@@ -75,6 +75,7 @@ class SampleBatch:
         self.ee = reference.ee_frame_id
         self.task_dim = reference.task_dim if self.ee is not None else 0
         self.affine_pinv = affine_pinv
+        self._PtY, self._R2_sources, self._gathers = None, [], None  # set by set_base_maps and _configure
         self._build_rows(reference)
         self._regressor_tree(list(zip(self.models, self.datas, strict=True)), None)
         self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]
@@ -101,7 +102,7 @@ class SampleBatch:
         nv = samples[0][0].nv
         self._zero = np.zeros(nv)
         self._Y = np.empty((self.K, nv, 10 * (samples[0][0].njoints - 1)))
-        self._Y_rows = list(self._Y)  # one view per sample, made once
+        self._make_views()
 
     def _prune_tree(self, used) -> np.ndarray:
         """Leave out of the torque-regressor calls the joints that support no used body.
@@ -202,7 +203,7 @@ class SampleBatch:
         self._per_row = per_row
         # Pᵀ Y of every sample, laid out (n_active, K, used) so that it flattens in place
         self._PtY = np.empty((self.na, self.K, used.size))
-        self._PtY_flat = self._PtY.reshape(self.na, -1)
+        self._make_views()
 
     def use_all_samples(self) -> None:
         """Evaluate the kinematics of every sample model (no anchors, no mixing)."""
@@ -269,14 +270,33 @@ class SampleBatch:
         # one gather from the fetched (slots, 6, nv) to the frame rows' (F·6, 2·n·nv) layout
         f, row, t, a, col = np.ix_(range(F), range(6), range(2), range(n), range(nv))
         self._frame_gather = (((source[a, f] + t) * 6 + row) * nv + col).reshape(F * 6, -1)
-        datas = [data for _, data in self._pairs_md]
-        self._R2 = [datas[owner[a, s2]].oMf[self.frames[s2]].rotation
-                    for a in range(len(self._pairs_md)) for _, s2 in self._pairs]
+        # R₂ of each rotation closure and evaluated model: (the model holding it, frame)
+        self._R2_sources = [(int(owner[a, s2]), self.frames[s2]) for a in range(len(self._pairs_md))
+                            for _, s2 in self._pairs]
         self._r2_slots = [s2 for _, s2 in self._pairs]
         # [P | Ṗ] of every sample, active rows fixed: [I | 0]
         self._dependency = np.zeros((self.K, self.nv, 2 * self.na))
         self._dependency[:, self.ia, np.arange(self.na)] = 1.0
         self._gathers = self._gather_plan(len(evaluated)) if shared_passive else None
+        self._make_views()
+
+    def _make_views(self) -> None:
+        """The views that the per-step path writes through and reads back, made from
+        their buffers: at construction and configuration, and again in a copy. NumPy
+        keeps no view relations across ``copy.deepcopy`` or pickle, and a view of a
+        Data's placements would stay with the original Data."""
+        self._Y_rows = list(self._Y)  # one view per sample
+        if self._PtY is not None:
+            self._PtY_flat = self._PtY.reshape(self.na, -1)
+        self._R2 = [self._pairs_md[a][1].oMf[frame].rotation for a, frame in self._R2_sources]
+        plan = self._gathers
+        if plan is not None:
+            plan["frame_rows"] = plan["frame_buffer"][:-1].reshape(plan["frame_rows_shape"])
+            plan["mixed"] = plan["solution"][:-2].reshape(plan["mixed_shape"])
+
+    def __setstate__(self, state) -> None:
+        self.__dict__.update(state)
+        self._make_views()
 
     def _gather_plan(self, n: int):
         """Index maps of the shared-passive evaluation (see :meth:`_shared_evaluation`).
@@ -309,9 +329,10 @@ class SampleBatch:
         dependency[:, ip, :na] = W[0].transpose(1, 0, 2)
         dependency[:, ip, na:] = W[1].transpose(1, 0, 2)
         frame_buffer = np.zeros(size + 1)
-        plan = {"frame_buffer": frame_buffer, "frame_rows": frame_buffer[:-1].reshape(rows, -1),
+        # frame_rows and mixed, views of frame_buffer and solution, are made by _make_views
+        plan = {"frame_buffer": frame_buffer, "frame_rows_shape": (rows, size // rows),
                 "block": block, "rhs": rhs, "mix": mix, "solution": solution,
-                "mixed": solution[:-2].reshape(2 * n_p, K * na), "dependency": dependency}
+                "mixed_shape": (2 * n_p, K * na), "dependency": dependency}
         if task:
             # [J_T; J̇_T] = [Jx_a; J̇x_a] − [[Jx_p, 0], [J̇x_p, Jx_p]] Z, model by model
             task_block = np.full((n, 2 * task, 2 * n_p), zero)

@@ -51,6 +51,17 @@ class ClosedLoopEvaluator:
         #: sign of det(A_p) at the last checked evaluation
         self.orientation = 0.0
         self._checked = None  # A_p of the last checked evaluation
+        self._make_views()
+
+    def _make_views(self) -> None:
+        """R₂ of the rotation closures, views of ``data.oMf`` made once (each fetch costs
+        about 1 µs), and made again in a copy, whose views would otherwise stay with the
+        original Data."""
+        self._R2 = [self.data.oMf[self._frames[s2]].rotation for _, _, _, s2 in self._rotation_slots]
+
+    def __setstate__(self, state) -> None:
+        self.__dict__.update(state)
+        self._make_views()
 
     def _positions_plan(self, robot) -> None:
         """Frames of the position-level pass (:meth:`_positions_pass`) and the map from their Jacobians to rows."""
@@ -81,8 +92,6 @@ class ClosedLoopEvaluator:
         self._n_translation = len(translation)  # the rows of X before the task rows
         self._translation_order = np.array(order, dtype=int)
         self._rotation_slots = rotation_slots
-        # R₂ of the rotation closures, views of data.oMf made once (each fetch costs about 1 µs)
-        self._R2 = [self.data.oMf[frames[s2]].rotation for _, _, _, s2 in rotation_slots]
 
     def _frame_jacobians(self, rate: bool):
         """Each frame's Jacobian (and time variation) once, and the closure translation

@@ -315,6 +315,10 @@ class PlacementViews:
             M = oMf[robot.ee_frame_id]
             self._task = (M.translation, M.rotation)
 
+    def __reduce__(self):
+        # a copy makes its views of the copied Data (NumPy would copy them detached)
+        return type(self), (self.robot, self.data)
+
     def residual(self) -> np.ndarray:
         """Closure errors (n_constraints,) at the placements of the last pass."""
         errors = [_closure_error(closure, t1, t2, R2.T.dot(R1) if closure.rotation_rows else None)

@@ -21,6 +21,8 @@ Runs use the default plant step dt = 1 ms with control at 1 kHz unless stated.
 
 from __future__ import annotations
 
+import copy
+import pickle
 from functools import cache
 
 import numpy as np
@@ -34,6 +36,7 @@ from parallel_adaptive import (
     ComputedTorque,
     InvalidInputError,
     LinearParametrization,
+    PDGravity,
     SetPoint,
     UnreachableTargetError,
     simulate,
@@ -41,6 +44,7 @@ from parallel_adaptive import (
 from parallel_adaptive.controllers import Projection
 from parallel_adaptive.dynamics import reduced_dynamics
 from parallel_adaptive.scenarios import load_scenario, scenario_names
+from parallel_adaptive.simulation import ClosedLoopPlant
 
 CONVERGED = 1e-3  # |e| that counts as converged [m] (m and rad mixed for the 3-RRR)
 FIVE_BAR_DURATION = 10.0  # [s]; |e| < 1 mm from t ≈ 3.6 s on
@@ -347,3 +351,30 @@ def test_singular_estimated_jacobian_stops_the_run_with_its_reason():
     assert result.status == "singularity"
     assert "task singularity: the estimated task Jacobian is singular" in result.message
     assert len(result) == 0 or np.all(np.isfinite(result.tau))
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+@pytest.mark.parametrize("name", SCENARIO_ROBOTS)
+def test_copied_controllers_compute_what_the_originals_do(name, how):
+    """A controller copied with copy.deepcopy or sent through pickle gives the original's
+    torques at every state. NumPy keeps no view relations across a copy, and the views
+    of a pin.Data's placements would stay with the original Data: the fast path's
+    buffers and views must be made again for the copy."""
+    actual = shipped_robot(name)
+    chosen = load_scenario(actual)
+    par = parametrization(name)
+    plant = ClosedLoopPlant(actual)
+    q0 = chosen.initial_configuration(actual)
+    controllers = [AdaptiveBackstepping(par), AdaptiveJacobian(par), ComputedTorque(actual), PDGravity(actual)]
+    start = plant.measure(0.0, q0, np.zeros(actual.n_active))
+    for controller in controllers:
+        controller.reset(actual, start, chosen.reference)
+    copies = [copy.deepcopy(c) if how == "deepcopy" else pickle.loads(pickle.dumps(c)) for c in controllers]
+    rng = np.random.default_rng(8)
+    for k in range(3):
+        q = actual.forward_kinematics(q0[actual.idx_q_active] + rng.uniform(-0.05, 0.05, actual.n_active), q0)
+        measurement = plant.measure(0.01 * k, q, rng.normal(size=actual.n_active))
+        sample = chosen.reference.evaluate(0.01 * k)
+        for original, copied in zip(controllers, copies, strict=True):
+            np.testing.assert_array_equal(copied.compute(measurement, sample).tau,
+                                          original.compute(measurement, sample).tau, err_msg=original.name)

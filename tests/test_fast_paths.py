@@ -4,6 +4,9 @@ The fast paths must give the same numbers: to 1e-12 for single evaluations, and 
 the integrator's accuracy for the two plants over a run.
 """
 
+import copy
+import pickle
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -198,12 +201,21 @@ def test_rotation_rows_in_the_closure_frame_match_the_world_frame_ones(affine):
     assert np.abs(Y_world - Y_local).max() <= 1e-12 * max(1.0, np.abs(Y_local).max())
 
 
+def _copied(value, how):
+    """``value``, or its copy by ``copy.deepcopy`` or a pickle round trip."""
+    if how == "deepcopy":
+        return copy.deepcopy(value)
+    return pickle.loads(pickle.dumps(value)) if how == "pickle" else value
+
+
+@pytest.mark.parametrize("how", ["original", "deepcopy", "pickle"])
 @pytest.mark.parametrize("name", ROBOTS)
-def test_placement_views_match_the_fetched_placements(name):
-    """The residual and task values read from views made once follow every later pass."""
+def test_placement_views_match_the_fetched_placements(name, how):
+    """The residual and task values read from views made once follow every later pass,
+    in a copy too (its views must be of the copied Data)."""
     robot = pa.load_robot(name)
-    data = robot.model.createData()
-    views = kin.PlacementViews(robot, data)  # made before any pass
+    views = _copied(kin.PlacementViews(robot, robot.model.createData()), how)  # made before any pass
+    data = views.data
     q0, _, _ = _state(robot)
     rng = np.random.default_rng(4)
     # unassembled configurations around the assembled one (rotation errors well below π)
@@ -220,13 +232,15 @@ def test_placement_views_match_the_fetched_placements(name):
     assert np.abs(views.residual()).max(initial=0.0) < 1e-12
 
 
+@pytest.mark.parametrize("how", ["original", "deepcopy", "pickle"])
 @pytest.mark.parametrize("name", ["three_rrr", "delta"])
-def test_evaluator_closure_rows_follow_every_pass(name):
+def test_evaluator_closure_rows_follow_every_pass(name, how):
     """``A`` and ``Ȧ`` of the evaluator (its second frames' rotations read from views made
-    at construction) against the straightforward rows, at configurations where those
-    rotations are not the identity: the evaluator's P hides a stale R₂ for welds."""
+    at construction, or made again in a copy) against the straightforward rows, at
+    configurations where those rotations are not the identity: the evaluator's P hides
+    a stale R₂ for welds."""
     robot = pa.load_robot(name)
-    evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
+    evaluator = _copied(ClosedLoopEvaluator(robot, robot.model.createData()), how)
     data = robot.model.createData()
     q0, _, _ = _state(robot)
     rng = np.random.default_rng(5)
