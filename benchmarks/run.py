@@ -351,15 +351,15 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         "dynamics.closed_loop_state", lambda: dyn.closed_loop_state(robot, data, q, va),
         _largest((fast_state[0], slow_state.P), (fast_state[1], slow_state.Pdot)), budget,
     ))
-    if robot.closures:  # the projection's residual check, after its placement pass
-        views = kin.PlacementViews(robot, data)
-        pin.framesForwardKinematics(robot.model, data, q)
-        comparisons.append(_comparison(
-            "closure residual at placed frames",
-            "PlacementViews.residual", views.residual,
-            "placements fetched", lambda: kin._residual_at_current(robot, data),
-            _largest((views.residual(), kin._residual_at_current(robot, data))), budget,
-        ))
+    # the projection's residual check, after its placement pass (empty without closures)
+    views = kin.PlacementViews(robot, data)
+    pin.framesForwardKinematics(robot.model, data, q)
+    comparisons.append(_comparison(
+        "closure residual at placed frames",
+        "PlacementViews.residual", views.residual,
+        "placements fetched", lambda: kin._residual_at_current(robot, data),
+        _largest((views.residual(), kin._residual_at_current(robot, data))), budget,
+    ))
     slow_evaluation = par.evaluate_reference(q, v)
     comparisons.append(_comparison(
         "lifting evaluation (all sample models)",

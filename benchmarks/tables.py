@@ -70,13 +70,16 @@ def format_tables(report: dict) -> str:
                "CPU times (fast / straightforward median µs)\n")
     out.append("| comparison | fast | straightforward | " + " | ".join(names) + " | largest difference |")
     out.append("|---|---|---|" + "---|" * len(names) + "---|")
-    labels = [c["label"] for c in robots[names[0]]["comparisons"]]
-    for i, label in enumerate(labels):
-        comparisons = [robots[n]["comparisons"][i] for n in names]
-        cells = [f"{c['ratio_cpu']:.1f}× ({c['fast_timing']['cpu_median']:.0f} / "
+    # rows by label, in the order of their first appearance; "—" for a robot without the row
+    by_label = [{c["label"]: c for c in robots[n]["comparisons"]} for n in names]
+    labels = list(dict.fromkeys(label for table in by_label for label in table))
+    for label in labels:
+        comparisons = [table.get(label) for table in by_label]
+        cells = ["—" if c is None else f"{c['ratio_cpu']:.1f}× ({c['fast_timing']['cpu_median']:.0f} / "
                  f"{c['straightforward_timing']['cpu_median']:.0f})" for c in comparisons]
-        difference = max(c["largest_difference"] for c in comparisons)
-        out.append(f"| {label} | {comparisons[0]['fast']} | {comparisons[0]['straightforward']} | "
+        present = [c for c in comparisons if c is not None]
+        difference = max(c["largest_difference"] for c in present)
+        out.append(f"| {label} | {present[0]['fast']} | {present[0]['straightforward']} | "
                    + " | ".join(cells) + f" | {difference:.1e} |")
     out.append("")
     ratios = []
