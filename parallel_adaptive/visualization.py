@@ -177,20 +177,23 @@ class Viewer:
         In the main thread, Ctrl-C only sets a flag while the wait polls the server's
         process, and KeyboardInterrupt is raised once the wait has left those calls:
         an interrupt inside them could leave the process handle locked, and closing
-        the viewer would then hang.
+        the viewer would then hang. The flag takes no lock: a handler that set a
+        ``threading.Event`` would deadlock when Ctrl-C arrived while the main thread
+        held the Event's own lock, as ``Event.wait`` does around its checks. Ctrl-C
+        ends the wait within ``poll`` seconds.
         """
         if threading.current_thread() is not threading.main_thread():
             while self.running:
                 time.sleep(poll)
             return
-        interrupted = threading.Event()
-        previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.set())
+        interrupted = []  # appending takes no lock
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(signum))
         try:
-            while self.running and not interrupted.wait(poll):
-                pass
+            while self.running and not interrupted:
+                time.sleep(poll)  # resumed after the handler; the flag is checked when it ends
         finally:
             signal.signal(signal.SIGINT, previous)
-        if interrupted.is_set():
+        if interrupted:
             raise KeyboardInterrupt
 
     def __repr__(self) -> str:
