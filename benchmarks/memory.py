@@ -5,7 +5,7 @@ RK4 plant at 1 ms) is simulated in a fresh process for each way of keeping its
 samples: in memory, decimated in memory (``record_every``), and streamed to disk
 as the run goes (``stream_to``). Each process reports:
 
-* the size of the result arrays it returns (``nbytes`` of every array);
+* the size of the result arrays it returns (``SimulationResult.nbytes``);
 * the growth of its anonymous memory (``RssAnon`` in ``/proc/self/status``) from
   just before the run, sampled once per simulated second during the run and once
   after it, with the result still held;
@@ -40,13 +40,6 @@ def _status(field: str) -> int:
         if line.startswith(field + ":"):
             return int(line.split()[1]) * 1024
     raise RuntimeError(f"/proc/self/status has no {field}")
-
-
-def _result_bytes(result) -> int:
-    arrays = [getattr(result, name) for name in ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy",
-                                                  "estimates")]
-    arrays += list(result.signals.values())
-    return sum(a.nbytes for a in arrays if a is not None)
 
 
 def measure(mode: str, duration: float) -> dict:
@@ -84,7 +77,7 @@ def measure(mode: str, duration: float) -> dict:
         after = _status("RssAnon")
     return {
         "mode": mode, "duration_s": duration, "record_every": options["record_every"], "status": result.status,
-        "records": len(result.t), "result_mb": _result_bytes(result) / 1e6,
+        "records": len(result.t), "result_mb": result.nbytes / 1e6,
         "anon_during_mb": (largest[0] - anon_before) / 1e6, "anon_after_mb": (after - anon_before) / 1e6,
         "peak_rss_mb": (_status("VmHWM") - peak_before) / 1e6, "cpu_s": cpu,
     }

@@ -263,15 +263,13 @@ def _require_end_effector(robot) -> None:
 
 def _task_values(robot, data) -> np.ndarray:
     M = data.oMf[robot.ee_frame_id]
-    if robot.task_translation_index is not None:  # translations only
-        return M.translation[robot.task_translation_index]
     return _task_from(robot, M.translation, M.rotation)
 
 
 def _task_from(robot, translation, R) -> np.ndarray:
     """Task coordinates from the end-effector's translation and rotation."""
     index = robot.task_translation_index
-    if index is not None:
+    if index is not None:  # translations only
         return translation[index]
     values = []
     for name in robot.task_coordinates:

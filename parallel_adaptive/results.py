@@ -164,6 +164,12 @@ class SimulationResult:
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the result's arrays, signals included."""
+        arrays = [getattr(self, name) for name in _ARRAYS] + list(self.signals.values())
+        return sum(array.nbytes for array in arrays if array is not None)
+
     def __repr__(self) -> str:
         end = f"{self.t[-1]:.3f} s" if len(self) else "empty"
         return f"SimulationResult({self.meta.get('robot')!r}, {len(self)} samples to {end}, status={self.status!r})"
