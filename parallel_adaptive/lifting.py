@@ -4,7 +4,7 @@ The construction steps of :class:`~parallel_adaptive.LinearParametrization`, kep
 apart from its per-step regressors: the inertial model (rods or general bodies),
 the sample models and the Vandermonde inverse, the degree check, the pruning of
 monomials that vanish, the affine kinematics, the random assembled states used by
-the checks, and the base-parameter reduction (pivoted QR, Gautier & Khalil).
+the checks, and the base-parameter reduction (fixed column order, decided at a gap).
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from . import dynamics as dyn
 from .batched import SampleBatch
@@ -68,6 +67,80 @@ def _monomial_name(names, exponent) -> str:
         elif power > 1:
             parts.append(f"{name}^{power}")
     return "*".join(parts)
+
+
+#: Decisions of the reduction must clear this factor on both sides of their tolerance.
+GAP_MARGIN = 100.0
+
+
+@dataclass(frozen=True)
+class Gap:
+    """Where a zero/non-zero decision fell: the largest value judged zero and the
+    smallest judged non-zero (relative values; 0 or inf when a side is empty)."""
+
+    zero: float
+    nonzero: float
+
+    @property
+    def ratio(self) -> float:
+        """``nonzero / zero``: how clearly the two sides are apart (inf if one is empty)."""
+        return math.inf if self.zero == 0.0 else self.nonzero / self.zero
+
+
+@dataclass(frozen=True)
+class RankDecision:
+    """How the base parameters were decided.
+
+    Attributes:
+        rows: Rows of the stacked regressor (random states × active joints).
+        zero_columns: Gap between zero and non-zero lifted column norms, relative to the largest.
+        dependence: Gap between the dependent and independent normalized columns' distances
+            to the span of the columns before them.
+    """
+
+    rows: int
+    zero_columns: Gap
+    dependence: Gap
+
+
+def split_at_gap(values: np.ndarray, tolerance: float, what: str,
+                 margin: float = GAP_MARGIN) -> tuple[np.ndarray, Gap]:
+    """``(values > tolerance, Gap)``, refusing values too close to the tolerance.
+
+    A value within a factor ``margin`` of ``tolerance`` is neither clearly round-off
+    nor clearly structure: which side it falls on could change with the machine.
+
+    Raises:
+        ParametrizationError: Some value lies in ``(tolerance / margin, tolerance · margin)``.
+    """
+    values = np.asarray(values, dtype=float)
+    unclear = np.flatnonzero((values > tolerance / margin) & (values < tolerance * margin))
+    if unclear.size:
+        raise ParametrizationError(
+            f"no clear gap in {what}: {values[unclear[0]]:.2e} lies within a factor {margin:g} of the rank "
+            f"tolerance {tolerance:.1e}; change rank_tolerance, or n_samples or seed for other random states"
+        )
+    keep = values > tolerance
+    return keep, Gap(float(values[~keep].max(initial=0.0)), float(values[keep].min(initial=math.inf)))
+
+
+def _distances_to_preceding_span(columns: np.ndarray, tolerance: float) -> np.ndarray:
+    """Distance of each (unit) column to the span of the columns before it.
+
+    Gram–Schmidt, twice per column, over the columns kept so far (those farther than
+    ``tolerance`` from the span before them): a fixed order, so that which column of
+    a dependent set is kept does not depend on round-off.
+    """
+    basis = np.zeros((columns.shape[0], 0))
+    distances = np.zeros(columns.shape[1])
+    for k in range(columns.shape[1]):
+        residual = columns[:, k].copy()
+        for _ in range(2):
+            residual -= basis @ (basis.T @ residual)
+        distances[k] = float(np.linalg.norm(residual))
+        if distances[k] > tolerance:
+            basis = np.column_stack([basis, residual / distances[k]])
+    return distances
 
 
 class _SamplePoint:
@@ -229,7 +302,8 @@ class LiftingConstruction:
         fewer samples than the affine Jacobian fit needs would remain.
         """
         norms = self._column_norms.reshape(len(self.exponents), -1).max(axis=1)
-        zero = [e for e, norm in zip(self.exponents, norms, strict=True) if norm <= tolerance * norms.max()]
+        nonzero, _ = split_at_gap(norms / max(norms.max(), 1e-300), tolerance, "the monomials' coefficient norms")
+        zero = [e for e, keep in zip(self.exponents, nonzero, strict=True) if not keep]
         kept = [e for e in self.exponents if e not in zero]
         if not zero or len(kept) < len(self.uncertain) + 1:
             return []
@@ -255,7 +329,8 @@ class LiftingConstruction:
         are kept. Nothing changes when the check fails or no model would be saved.
         """
         norms = self._row_norms
-        supports = [np.flatnonzero(row > tolerance * norms.max()) for row in norms]
+        used, _ = split_at_gap(norms / max(norms.max(), 1e-300), tolerance, "the rows' monomial norms")
+        supports = [np.flatnonzero(row) for row in used]
         count = max(max(s.size for s in supports), len(self.uncertain) + 1)
         if count >= len(self.exponents):
             return False
@@ -381,32 +456,47 @@ class LiftingConstruction:
         return worst, offset, nonlinear
 
     def _reduce(self, n_samples: int, tolerance: float) -> tuple[int, float]:
+        """Base parameters: the lifted columns independent of the columns before them.
+
+        The lifted regressor is stacked over seeded random states, with at least twice
+        as many rows as base parameters (more states are drawn until that holds), and
+        its columns normalized. A column is zero, and a normalized column dependent on
+        the columns before it, when its norm (resp. its distance to their span) falls
+        below ``tolerance``; every decision must clear a gap around the tolerance
+        (:func:`split_at_gap`), so that round-off, which differs between machines and
+        BLAS builds, cannot change the count or the columns kept.
+        """
         rng = np.random.default_rng(self._rng_seed + 3)
-        rows = [self.lifted_dynamic_regressor(s.q, s.v, s.w, s.w_dot) for s in self._random_states(n_samples, rng)]
-        W = np.vstack(rows)
-        norms = np.linalg.norm(W, axis=0)
+        states = self._random_states(n_samples, rng)
+        while True:
+            rows = [self.lifted_dynamic_regressor(s.q, s.v, s.w, s.w_dot) for s in states]
+            W = np.vstack(rows)
+            norms = np.linalg.norm(W, axis=0)
+            nonzero, zero_gap = split_at_gap(norms / max(norms.max(), 1e-300), tolerance, "the lifted column norms")
+            nonzero = np.flatnonzero(nonzero)
+            distances = _distances_to_preceding_span(W[:, nonzero] / norms[nonzero], tolerance)
+            independent_mask, rank_gap = split_at_gap(distances, tolerance, "the distances of the lifted columns "
+                                                      "to the span of the columns before them")
+            rank = int(independent_mask.sum())
+            if W.shape[0] >= 2 * rank:
+                break
+            states += self._random_states(-(-2 * rank // self.robot.n_active) - len(states), rng)
         self._column_norms = norms
         # (n_active, monomials): the size of each monomial's coefficients in each row
         stacked = np.array(rows).reshape(len(rows), -1, len(self.exponents), len(self.inertial_names))
         self._row_norms = np.linalg.norm(stacked, axis=(0, 3))
-        nonzero = np.flatnonzero(norms > tolerance * norms.max())
-        Ws = W[:, nonzero] / norms[nonzero]
-        _, R, pivots = scipy.linalg.qr(Ws, mode="economic", pivoting=True)
-        diagonal = np.abs(np.diag(R))
-        rank = int(np.sum(diagonal > tolerance * diagonal[0] * max(Ws.shape)))
-        independent = nonzero[pivots[:rank]]
-        dependent = nonzero[pivots[rank:]]
-        K = np.linalg.lstsq(W[:, independent], W[:, dependent], rcond=None)[0]  # W_dep = W_ind K
+        self.base_columns = nonzero[independent_mask]
+        dependent = nonzero[~independent_mask]
+        self._rank_decision = RankDecision(W.shape[0], zero_gap, rank_gap)
+        K = np.linalg.lstsq(W[:, self.base_columns], W[:, dependent], rcond=None)[0]  # W_dep = W_ind K
         K[np.abs(K) < 1e-9 * max(1.0, float(np.abs(K).max(initial=0.0)))] = 0.0  # round-off, not relations
         residual = 0.0
         if dependent.size:
-            residual = float(np.abs(W[:, independent] @ K - W[:, dependent]).max() / np.abs(W).max())
-        order = np.argsort(independent)
-        self.base_columns = independent[order]
+            residual = float(np.abs(W[:, self.base_columns] @ K - W[:, dependent]).max() / np.abs(W).max())
         n_lifted = W.shape[1]
         B = np.zeros((rank, n_lifted))
         B[np.arange(rank), self.base_columns] = 1.0
-        B[:, dependent] = K[order]
+        B[:, dependent] = K
         self.base_map = B  # θ1 = B θ_lifted
         self._set_base_maps()
         self.dynamic_parameter_names = [self._base_name(i) for i in range(rank)]

@@ -14,7 +14,7 @@ regressor computed with nominal lengths is wrong whenever they are. The remedy i
    solving the Vandermonde system gives every ``Y_k``; the lifted regressor is
    ``[Y_1 … Y_K]`` and its parameters are ``ℓ^{α_k} π``.
 3. Columns that are zero or dependent for every state and every length are
-   removed by a pivoted QR on stacked random samples (Gautier & Khalil), leaving
+   removed in a fixed column order on stacked random samples (Gautier & Khalil), leaving
    base parameters ``θ1 = B θ_lifted``.
 
 ``J_T`` is affine in the uncertain lengths at measured angles:
@@ -31,7 +31,7 @@ import pinocchio as pin
 from . import dynamics as dyn
 from . import kinematics as kin
 from .exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
-from .lifting import LiftingConstruction, _monomial_name, _monomials
+from .lifting import LiftingConstruction, RankDecision, _monomial_name, _monomials
 from .regressors import closed_loop_slotine_li
 
 
@@ -85,6 +85,8 @@ class ParametrizationReport:
         n_lifted: Number of lifted parameters before reduction.
         rank: Number of base parameters (numerical rank of the stacked regressor).
         rank_tolerance: Relative tolerance of that rank decision.
+        rank_decision: The rows stacked and the gaps the decision cleared (its
+            ``zero_columns`` and ``dependence``, each a :class:`~parallel_adaptive.lifting.Gap`).
         reduction_residual: Relative error of expressing dependent columns by base ones.
         kinematic_residual: Worst relative error of the affine ``J_T`` model.
         kinematic_offset: Largest relative size of ``J_0`` (0 when ``J_T = Y7 θ7`` exactly).
@@ -109,6 +111,7 @@ class ParametrizationReport:
     pruned_monomials: tuple[str, ...] = ()
     sample_models: int = 0
     row_monomials: tuple[tuple[str, ...], ...] | None = None
+    rank_decision: RankDecision | None = None
 
 
 class LinearParametrization(LiftingConstruction):
@@ -191,6 +194,7 @@ class LinearParametrization(LiftingConstruction):
             rank_tolerance=rank_tolerance, reduction_residual=reduction_residual,
             kinematic_residual=kinematic_residual, kinematic_offset=offset, nonlinear_kinematic=tuple(nonlinear),
             pruned_monomials=tuple(name(e) for e in pruned), sample_models=len(self._samples), row_monomials=rows,
+            rank_decision=self._rank_decision,
         )
 
     # -- sizes and names -----------------------------------------------------------

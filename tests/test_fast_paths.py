@@ -6,6 +6,7 @@ the integrator's accuracy for the two plants over a run.
 
 import copy
 import pickle
+from fractions import Fraction
 
 import numpy as np
 import pinocchio as pin
@@ -162,15 +163,17 @@ def test_row_wise_lifting_falls_back_when_its_check_fails():
 
 
 def test_regressor_calls_leave_out_the_joints_that_support_no_used_body():
-    """No base parameter of the Delta's rods lifting lives on the end links of legs 1
-    and 2: the torque-regressor calls run on a tree without those two joints and must
-    give the regressor of the full trees (the straightforward path)."""
+    """No base parameter of the Delta's rods lifting lives on the legs' end links
+    (the base columns come first in the lifted order, and the end links' rods are
+    dependent on the others): the torque-regressor calls run on a tree without
+    those joints and must give the regressor of the full trees (the straightforward
+    path)."""
     robot = pa.load_robot("delta", "nominal")
     par = pa.LinearParametrization(robot, ROW_WISE["delta"])
     model = par._batch._samples[0][0]
-    assert model.nv == robot.nv - 2
-    assert {model.names[j] for j in range(1, model.njoints)} == set(robot.model.names[1:]) - {"leg1_wrist_2",
-                                                                                              "leg2_wrist_2"}
+    left_out = set(robot.model.names[1:]) - {model.names[j] for j in range(1, model.njoints)}
+    assert left_out == {"leg1_wrist_2", "leg2_wrist_2", "leg3_wrist_2"}
+    assert model.nv == robot.nv - 3
     q, _, v = _state(pa.load_robot("delta"), seed=5)
     w, w_dot = np.random.default_rng(11).normal(size=(2, robot.n_active))
     fast = par.dynamic_regressor(q, v, w, w_dot)
@@ -303,22 +306,83 @@ def test_small_lapack_helpers_match_numpy(n):
     assert linalg.solve(singular, np.ones(n)) is None
 
 
+def _exact_inverse(M):
+    """The exact inverse and determinant of a float matrix, in rationals."""
+    n = M.shape[0]
+    A = [[Fraction(float(x)) for x in row] + [Fraction(int(i == j)) for j in range(n)] for i, row in enumerate(M)]
+    det = Fraction(1)
+    for k in range(n):  # Gauss–Jordan, exact
+        p = next(i for i in range(k, n) if A[i][k] != 0)
+        if p != k:
+            A[k], A[p] = A[p], A[k]
+            det = -det
+        det *= A[k][k]
+        pivot = A[k][k]
+        A[k] = [x / pivot for x in A[k]]
+        for i in range(n):
+            if i != k and A[i][k] != 0:
+                factor = A[i][k]
+                A[i] = [x - factor * y for x, y in zip(A[i], A[k], strict=True)]
+    return np.array([[float(x) for x in row[n:]] for row in A]), float(det)
+
+
+def _gamma(k):
+    u = np.finfo(float).eps / 2
+    return k * u / (1 - k * u)
+
+
+def _adjugate_error_bound(M, exact_inverse, exact_det):
+    """A rigorous first-order bound on ``|X − M⁻¹|`` for the adjugate inverse X.
+
+    Each 3×3 cofactor ``xy − zw`` is off by at most ``γ₂(|xy| + |zw|)`` (2×2 cofactors
+    are entries, exact); the determinant, expanded along row 0, by at most
+    ``γ₆ Σ_j |m_0j| C⁺_0j`` where ``C⁺`` are the cofactors of ``|M|`` with ``+``
+    (``γ₂ Σ |m_0j||m_1k|`` for 2×2, ``u`` for 1×1); the reciprocal and the products
+    add ``γ₂ |X|``. Then ``|X − M⁻¹| ≤ (δC + |M⁻¹| δdet) / (|det| − δdet) + γ₂ |X|``.
+    """
+    n = M.shape[0]
+    A = np.abs(M)
+    if n == 1:
+        return _gamma(1) * np.abs(exact_inverse) * 1.01
+    if n == 2:
+        cofactor_error = np.zeros((2, 2))
+        det_error = _gamma(2) * (A[0, 0] * A[1, 1] + A[0, 1] * A[1, 0])
+    else:
+        plus = np.empty((3, 3))  # C⁺_ij: the 2×2 minors of |M| with + instead of −
+        for i in range(3):
+            rows = [r for r in range(3) if r != i]
+            for j in range(3):
+                cols = [c for c in range(3) if c != j]
+                plus[i, j] = A[rows[0], cols[0]] * A[rows[1], cols[1]] + A[rows[0], cols[1]] * A[rows[1], cols[0]]
+        cofactor_error = _gamma(2) * plus.T  # the inverse holds the transposed cofactors
+        det_error = _gamma(6) * float(A[0] @ plus[0])
+    denominator = abs(exact_det) - det_error
+    assert denominator > 0  # the bound is meaningful only away from singularity
+    bound = (cofactor_error + np.abs(exact_inverse) * det_error) / denominator
+    return 1.01 * (bound + _gamma(2) * np.abs(exact_inverse) * (1 + bound.max()))
+
+
 @pytest.mark.parametrize("n", [1, 2, 3])
-def test_adjugate_inverse_matches_lapack(n):
+def test_adjugate_inverse_within_its_error_bound(n):
     """Up to 3×3 the inverse, its bound and the determinant's sign come from the
-    cofactors; they must be LAPACK's, also close to a singularity."""
+    cofactors. Against the exact (rational) inverse of the same floats, they must
+    stay within the adjugate's rounding-error bound, also close to a singularity;
+    the LAPACK path must give the exact determinant's sign."""
     rng = np.random.default_rng(10 + n)
     U, _, Vt = np.linalg.svd(rng.normal(size=(n, n)))
     matrices = [rng.normal(size=(n, n)) for _ in range(50)]
     matrices += [U @ np.diag(np.geomspace(1.0, sigma, n)) @ Vt for sigma in (1e-3, 1e-6, 1e-9)]
     for M in matrices:
         inverse, bound, orientation = linalg.inverse_bound_orientation(M)
-        lapack_inverse, lapack_orientation = linalg._lapack_inverse_and_orientation(M)
-        scale = np.abs(lapack_inverse).max()
-        condition = np.linalg.cond(M)
-        assert np.abs(inverse - lapack_inverse).max() <= 1e-14 * condition * scale
-        assert abs(bound - linalg.inverse_norm_bound(lapack_inverse)) <= 1e-14 * condition * bound
-        assert orientation == lapack_orientation == np.sign(np.linalg.det(M))
+        exact, det = _exact_inverse(M)
+        error_bound = _adjugate_error_bound(M, exact, det)
+        assert np.all(np.abs(inverse - exact) <= error_bound)
+        # 1/‖M⁻¹‖_F, from the same cofactors: relative error within the entries' bound
+        exact_bound = 1.0 / np.linalg.norm(exact)
+        relative = np.linalg.norm(error_bound) / np.linalg.norm(exact) + _gamma(12)
+        assert abs(bound - exact_bound) <= 1.01 * relative * exact_bound
+        assert orientation == np.sign(det)
+        assert linalg._lapack_inverse_and_orientation(M)[1] == np.sign(det)
         assert np.array_equal(linalg.inverse_with_bound(M)[0], inverse)
     # not finite: the LAPACK path decides, as for larger matrices
     nan = np.full((n, n), np.nan)

@@ -35,6 +35,7 @@ from parallel_adaptive import (
     regressors,
 )
 from parallel_adaptive import dynamics as dyn
+from parallel_adaptive.lifting import GAP_MARGIN, split_at_gap
 
 N_STATES = 5
 SEED = 57
@@ -250,6 +251,36 @@ def test_rank_matches_an_independent_svd(name, inertia, parametrization):
     assert s[rank - 1] > 1e-6 * s[0], f"singular values around the rank: {s[rank - 3 : rank + 3]}"
     if rank < s.size:
         assert s[rank] < 1e-10 * s[0], f"singular values around the rank: {s[rank - 3 : rank + 3]}"
+
+
+@pytest.mark.parametrize("name, inertia", [*[(n, "rods") for n in sorted(PROXIMAL)], ("five_bar", "general")])
+def test_base_columns_do_not_depend_on_the_random_states(name, inertia, parametrization):
+    """The base parameters are a property of the mechanism: other random states (another
+    seed) must give the same count and the same columns, with both decisions clear
+    of the tolerance by the documented margin. If the choice among dependent columns
+    followed round-off, other states would change it as another machine would."""
+    require_robot(name)
+    par = parametrization(name, inertia)
+    other = LinearParametrization(par.robot, par.uncertain, inertia=inertia, seed=7)
+    assert np.array_equal(other.base_columns, par.base_columns)
+    for report in (par.report, other.report):
+        decision = report.rank_decision
+        assert decision.rows >= 2 * report.rank
+        for gap in (decision.zero_columns, decision.dependence):
+            assert gap.zero <= report.rank_tolerance / GAP_MARGIN
+            assert gap.nonzero >= report.rank_tolerance * GAP_MARGIN
+
+
+def test_rank_decision_without_a_clear_gap_is_refused():
+    """A tolerance inside the spread of the independent columns' distances leaves no
+    clear gap: construction must stop and say what to change."""
+    robot = load_robot("five_bar", "nominal")
+    with pytest.raises(ParametrizationError, match="no clear gap in .* rank tolerance 1.0e-01; change rank_tolerance"):
+        LinearParametrization(robot, ["l11", "l21"], rank_tolerance=0.1)
+    with pytest.raises(ParametrizationError, match="no clear gap"):
+        split_at_gap(np.array([1.0, 1e-9, 1e-14]), 1e-9, "values")
+    keep, gap = split_at_gap(np.array([1.0, 1e-3, 1e-14, 0.0]), 1e-9, "values")
+    assert keep.tolist() == [True, True, False, False] and (gap.zero, gap.nonzero) == (1e-14, 1e-3)
 
 
 @pytest.mark.parametrize("name", ["three_rrr", "delta"])
