@@ -18,3 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     _explicit = [entry for entry in os.environ.get("PYTHONPATH", "").split(os.pathsep) if entry]
     sys.path.insert(1 + len(_explicit), str(ROOT))
+
+# the tests' straightforward implementations, which the benchmarks time against the package
+if str(ROOT / "tests") not in sys.path:
+    sys.path.append(str(ROOT / "tests"))

@@ -59,14 +59,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import checkout  # noqa: F401,E402  (this checkout's parallel_adaptive)
 from kinematics import PATH_POINTS, active_path, discover_robots  # noqa: E402
 from kinematics import environment as kinematics_environment  # noqa: E402
+from oracles import kinematics as kinematics_oracle  # noqa: E402
+from oracles import lifting as lifting_oracle  # noqa: E402
+from oracles import regressors as regressor_oracle  # noqa: E402
 from profiling import pinocchio_share, profile_five_bar  # noqa: E402
 from tables import ROWS, format_load, format_tables  # noqa: E402
 
 import parallel_adaptive as pa  # noqa: E402
+from parallel_adaptive import closed_loop as cl  # noqa: E402
 from parallel_adaptive import dynamics as dyn  # noqa: E402
-from parallel_adaptive import kinematics as kin  # noqa: E402
 from parallel_adaptive import regressors as rg  # noqa: E402
-from parallel_adaptive.evaluation import ClosedLoopEvaluator  # noqa: E402
 from parallel_adaptive.scenarios import load_scenario, scenario_names  # noqa: E402
 from parallel_adaptive.simulation import (
     ClosedLoopPlant,  # noqa: E402
@@ -210,8 +212,8 @@ class BaumgartePlant:
 class StraightforwardParametrization:
     """A parametrization whose per-step calls take the straightforward paths.
 
-    ``evaluate`` is ``evaluate_reference`` (``closed_loop_state`` and separate
-    Jacobian calls for every sample model) and ``dynamic_regressor`` is the lifted
+    ``evaluate`` is the tests' oracle (each sample model's own ``P``, ``Ṗ``, ``J_T``
+    by separate Jacobian calls and SVD) and ``dynamic_regressor`` is the lifted
     regressor of every sample (``lifted_dynamic_regressor``) restricted to the base
     columns. A controller built on it computes the same step as one built on the
     parametrization itself, the slow way.
@@ -224,11 +226,11 @@ class StraightforwardParametrization:
         return getattr(self._parametrization, name)
 
     def evaluate(self, q, v, check: bool = True):
-        return self._parametrization.evaluate_reference(q, v)
+        return lifting_oracle.evaluate(self._parametrization, q, v)
 
     def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True):
         par = self._parametrization
-        evaluation = evaluation or par.evaluate_reference(q, v)
+        evaluation = evaluation or lifting_oracle.evaluate(par, q, v)
         return par.lifted_dynamic_regressor(q, v, w, w_dot, evaluation=evaluation)[:, par.base_columns]
 
 
@@ -261,6 +263,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
     """Every per-call timing, comparison and Pinocchio share of robots/<name>."""
     robot = pa.load_robot(name)
     data = robot.model.createData()
+    closed = robot.create_data()
     rng = np.random.default_rng(0)
     q = robot.default_configuration()
     va = 0.2 * rng.standard_normal(robot.n_active)
@@ -298,7 +301,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         timings["J_T"] = measure(cycle(robot.task_jacobian), budget=budget)[0]
 
     # dynamics and plants
-    timings["forward_dynamics"] = measure(lambda: dyn.forward_dynamics(robot, data, q, va, tau), budget=budget)[0]
+    timings["forward_dynamics"] = measure(lambda: dyn.forward_dynamics(robot, closed, q, va, tau), budget=budget)[0]
     # the plants in alternating runs, for their ratios
     plants = [lambda: plant.step_projected(q, va, tau, DT, v=v), lambda: plant.step(q, va, tau, DT)]
     baumgarte = BaumgartePlant(robot) if robot.closures else None
@@ -317,7 +320,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
             "largest_difference": max(_largest((pin.difference(robot.model, q_b, q_d), 0.0)),
                                       _largest((v_b[robot.idx_v_active], va_d))),
         }
-    timings["Y1_own"] = measure(lambda: rg.dynamic_regressor(robot, data, q, v, w, w_dot), budget=budget)[0]
+    timings["Y1_own"] = measure(lambda: rg.dynamic_regressor(robot, closed, q, v, w, w_dot), budget=budget)[0]
 
     # the scenario's parametrization, regressors and controllers
     scenario, par = scenario_parametrization(robot)
@@ -343,28 +346,29 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
 
     # optimised paths against the straightforward ones
     comparisons = []
-    evaluator = ClosedLoopEvaluator(robot)
-    fast_state, slow_state = evaluator.evaluate(q, v, check=True), dyn.closed_loop_state(robot, data, q, va)
+    fast_state = cl.compute_state(robot, closed, q, v, check=True)
+    slow_P, slow_Pdot = kinematics_oracle.dependency(robot, data, q, v)
     comparisons.append(_comparison(
         "P and Ṗ of a state",
-        "ClosedLoopEvaluator.evaluate", lambda: evaluator.evaluate(q, v, check=True),
-        "dynamics.closed_loop_state", lambda: dyn.closed_loop_state(robot, data, q, va),
-        _largest((fast_state[0], slow_state.P), (fast_state[1], slow_state.Pdot)), budget,
+        "closed_loop.compute_state", lambda: cl.compute_state(robot, closed, q, v, check=True),
+        "straightforward (oracle)", lambda: kinematics_oracle.dependency(robot, data, q, v),
+        _largest((fast_state[0], slow_P), (fast_state[1], slow_Pdot)), budget,
     ))
     # the projection's residual check, after its placement pass (empty without closures)
-    views = kin.PlacementViews(robot, data)
+    cl.compute_placements(robot, closed, q)
     pin.framesForwardKinematics(robot.model, data, q)
     comparisons.append(_comparison(
         "closure residual at placed frames",
-        "PlacementViews.residual", views.residual,
-        "placements fetched", lambda: kin._residual_at_current(robot, data),
-        _largest((views.residual(), kin._residual_at_current(robot, data))), budget,
+        "closure_residual (views)", lambda: cl.closure_residual(robot, closed),
+        "placements fetched", lambda: kinematics_oracle.placed_closure_residual(robot, data),
+        _largest((cl.closure_residual(robot, closed), kinematics_oracle.placed_closure_residual(robot, data))),
+        budget,
     ))
-    slow_evaluation = par.evaluate_reference(q, v)
+    slow_evaluation = lifting_oracle.evaluate(par, q, v)
     comparisons.append(_comparison(
         "lifting evaluation (all sample models)",
         "par.evaluate", lambda: par.evaluate(q, v),
-        "par.evaluate_reference", lambda: par.evaluate_reference(q, v),
+        "oracle, per sample", lambda: lifting_oracle.evaluate(par, q, v),
         _largest((evaluation.P, slow_evaluation.P), (evaluation.Pdot, slow_evaluation.Pdot),
                  *(((evaluation.jacobian_basis, slow_evaluation.jacobian_basis),
                     (evaluation.jacobian_rate_basis, slow_evaluation.jacobian_rate_basis))
@@ -375,7 +379,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         "lifted base Y1 with its evaluation",
         "evaluate(check=False) + dynamic_regressor",
         lambda: par.dynamic_regressor(q, v, w, w_dot, evaluation=par.evaluate(q, v, check=False), check=False),
-        "evaluate_reference + lifted regressor, base columns",
+        "oracle evaluation + lifted regressor, base columns",
         lambda: straightforward.dynamic_regressor(q, v, w, w_dot),
         _relative(par.dynamic_regressor(q, v, w, w_dot), straightforward.dynamic_regressor(q, v, w, w_dot)), budget,
     ))
@@ -389,13 +393,13 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         lambda: full.dynamic_regressor(q, v, w, w_dot, evaluation=full.evaluate(q, v, check=False), check=False),
         _relative(par.dynamic_regressor(q, v, w, w_dot), full.dynamic_regressor(q, v, w, w_dot)), budget,
     ))
-    w_r, a_r = slow_state.P @ w, slow_state.P @ w_dot + slow_state.Pdot @ w
+    w_r, a_r = slow_P @ w, slow_P @ w_dot + slow_Pdot @ w
     comparisons.append(_comparison(
         "Slotine–Li tree regressor (polarization)",
         "2 calls", lambda: rg.slotine_li_regressor(robot.model, data, q, v, w_r, a_r),
-        "3 calls", lambda: rg.slotine_li_regressor_reference(robot.model, data, q, v, w_r, a_r),
+        "3 calls", lambda: regressor_oracle.slotine_li_regressor(robot.model, data, q, v, w_r, a_r),
         _relative(rg.slotine_li_regressor(robot.model, data, q, v, w_r, a_r),
-                  rg.slotine_li_regressor_reference(robot.model, data, q, v, w_r, a_r)), budget,
+                  regressor_oracle.slotine_li_regressor(robot.model, data, q, v, w_r, a_r)), budget,
     ))
     q_fast, va_fast = plant.step_projected(q, va, tau, DT, v=v)
     q_slow, va_slow = plant.step(q, va, tau, DT)
@@ -410,7 +414,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
     # the backstepping step against a controller on each slower parametrization
     fast_controller = controllers["step_backstepping"]
     for label, fast_name, slow_name, slower in (
-        ("backstepping step", "evaluate(check=False), batched", "evaluate_reference, per sample", straightforward),
+        ("backstepping step", "evaluate(check=False), batched", "oracle, per sample", straightforward),
         ("backstepping step: one system per row", "row_supports=True", "row_supports=False", full),
     ):
         slow_controller = pa.AdaptiveBackstepping(slower)

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from . import kinematics as kin
+from .closed_loop import FrameSlots
 from .linalg import solve
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -134,7 +134,7 @@ class SampleBatch:
     # -- configuration -------------------------------------------------------------
     def _build_rows(self, robot) -> None:
         """Frames to fetch and the constant map from their Jacobians to the rows."""
-        slot = kin.FrameSlots()
+        slot = FrameSlots()
         frames = slot.frames
 
         translation, pairs, rotation_rows, order = [], [], [], []

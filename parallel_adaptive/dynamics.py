@@ -10,8 +10,10 @@ Property 2), the tree's ``M a + c(q, v) + g = τ + Aᵀλ`` projected by ``Pᵀ`
 
 where ``C`` is Pinocchio's Christoffel-consistent Coriolis matrix, so that
 ``Ṁ1 − 2 C1`` is skew-symmetric. Everything here is a free function
-``f(robot, data, ...)``; :func:`closed_loop_state` computes the kinematic quantities
-that every other function shares, once per state.
+``f(robot, data, ...)`` with ``data`` from ``robot.create_data()`` (a
+:class:`~parallel_adaptive.closed_loop.ClosedLoopData`); :func:`closed_loop_state`
+gives the kinematic quantities that every other function shares, once per state,
+from :func:`parallel_adaptive.closed_loop.compute_state`.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import kinematics as kin
+from . import closed_loop as cl
+from .kinematics import check_configuration, check_vector
 
 
 @dataclass
@@ -34,7 +37,8 @@ class ClosedLoopState:
         v_active: Active velocity (n_active,).
         P: Dependency matrix (nv, n_active).
         Pdot: Its time derivative along the motion (nv, n_active).
-        sigma_min: σ_min of A_p.
+        sigma_bound: A lower bound of σ_min(A_p) (``1/‖A_p⁻¹‖_F``; σ_min itself
+            when that bound is below the tolerance) if checked, else NaN.
     """
 
     q: np.ndarray
@@ -42,14 +46,14 @@ class ClosedLoopState:
     v_active: np.ndarray
     P: np.ndarray
     Pdot: np.ndarray
-    sigma_min: float
+    sigma_bound: float
 
 
-def closed_loop_state(robot, data, q, v_active, v=None, check: bool = True) -> ClosedLoopState:
-    """FK, Jacobians and their time variation, ``A``, ``P`` and ``Ṗ`` at (q, v_a).
+def closed_loop_state(robot, data: cl.ClosedLoopData, q, v_active, v=None, check: bool = True) -> ClosedLoopState:
+    """``P`` and ``Ṗ`` at (q, v_a), by :func:`~parallel_adaptive.closed_loop.compute_state`.
 
-    After this call ``data`` holds the joint placements, frame placements, joint
-    Jacobians and their time variations at (q, v), ready for other Pinocchio calls.
+    After this call ``data.pin`` holds the joint placements, joint Jacobians and their
+    time variations at (q, v), ready for other Pinocchio calls.
 
     Args:
         q: Assembled configuration (nq,).
@@ -60,26 +64,17 @@ def closed_loop_state(robot, data, q, v_active, v=None, check: bool = True) -> C
         check: Validate inputs and check σ_min(A_p) (SingularityError). Internal
             fast paths whose state is already checked pass False.
     """
-    model = robot.model
     if check:
-        q = kin.check_configuration(robot, q)
-        v_active = kin.check_vector(v_active, robot.n_active, "v_active")
+        q = check_configuration(robot, q)
+        v_active = check_vector(v_active, robot.n_active, "v_active")
+    data.sigma_bound = float("nan")
     if v is None:
-        pin.computeJointJacobians(model, data, q)
+        P, _ = cl.compute_positions(robot, data, q, check=check)
+        v = P.dot(v_active)
+        P, Pdot, _, _ = cl.compute_state(robot, data, q, v)
     else:
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-    pin.updateFramePlacements(model, data)
-    A = kin._constraint_jacobian_at_current(robot, data)
-    solve = kin._PassiveSolve(robot, A, q, check=check)
-    P = kin._dependency_from(robot, A, solve)
-    if v is None:
-        v = P @ v_active
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-    Pdot = np.zeros_like(P)
-    if robot.idx_v_passive.size:
-        Adot = kin.constraint_jacobian_rate_at_current(robot, data, v)
-        Pdot[robot.idx_v_passive] = -solve.pinv @ (Adot @ P)
-    return ClosedLoopState(q=q, v=v, v_active=v_active, P=P, Pdot=Pdot, sigma_min=solve.sigma_min)
+        P, Pdot, _, _ = cl.compute_state(robot, data, q, v, check=check)
+    return ClosedLoopState(q=q, v=v, v_active=v_active, P=P, Pdot=Pdot, sigma_bound=data.sigma_bound)
 
 
 @dataclass(frozen=True)
@@ -104,10 +99,10 @@ def _mass_matrix(model, data, q) -> np.ndarray:
     return np.triu(M) + np.triu(M, 1).T
 
 
-def reduced_dynamics(robot, data, q, v_active) -> ReducedDynamics:
+def reduced_dynamics(robot, data: cl.ClosedLoopData, q, v_active) -> ReducedDynamics:
     """M1, C1 and G1 at (q, v_a)."""
     state = closed_loop_state(robot, data, q, v_active)
-    model = robot.model
+    model, data = robot.model, data.pin
     M = _mass_matrix(model, data, state.q)
     C = pin.computeCoriolisMatrix(model, data, state.q, state.v)
     g = pin.computeGeneralizedGravity(model, data, state.q)
@@ -115,31 +110,32 @@ def reduced_dynamics(robot, data, q, v_active) -> ReducedDynamics:
     return ReducedDynamics(M1=P.T @ M @ P, C1=P.T @ (M @ Pdot + C @ P), G1=P.T @ g, state=state)
 
 
-def inverse_dynamics(robot, data, q, v_active, a_active) -> np.ndarray:
+def inverse_dynamics(robot, data: cl.ClosedLoopData, q, v_active, a_active) -> np.ndarray:
     """Active torques ``τ_a`` that produce active acceleration ``a_active`` at (q, v_a)."""
-    a_active = kin.check_vector(a_active, robot.n_active, "a_active")
+    a_active = check_vector(a_active, robot.n_active, "a_active")
     state = closed_loop_state(robot, data, q, v_active)
     a = state.P @ a_active + state.Pdot @ state.v_active
-    return state.P.T @ pin.rnea(robot.model, data, state.q, state.v, a)
+    return state.P.T @ pin.rnea(robot.model, data.pin, state.q, state.v, a)
 
 
-def forward_dynamics(robot, data, q, v_active, tau_active, state: ClosedLoopState | None = None) -> np.ndarray:
+def forward_dynamics(robot, data: cl.ClosedLoopData, q, v_active, tau_active,
+                     state: ClosedLoopState | None = None) -> np.ndarray:
     """Active acceleration ``v̇_a`` under torques ``tau_active`` at (q, v_a).
 
     ``v̇_a = M1⁻¹ (τ_a − Pᵀ(M Ṗ v_a + c + g))``, with the bias from one RNEA call.
     """
-    tau_active = kin.check_vector(tau_active, robot.n_active, "tau_active")
+    tau_active = check_vector(tau_active, robot.n_active, "tau_active")
     if state is None:
         state = closed_loop_state(robot, data, q, v_active)
-    model = robot.model
+    model, data = robot.model, data.pin
     P = state.P
     bias = P.T @ pin.rnea(model, data, state.q, state.v, state.Pdot @ state.v_active)
     M1 = P.T @ _mass_matrix(model, data, state.q) @ P
     return np.linalg.solve(M1, tau_active - bias)
 
 
-def mechanical_energy(robot, data, q, v) -> tuple[float, float]:
+def mechanical_energy(robot, data: cl.ClosedLoopData, q, v) -> tuple[float, float]:
     """Kinetic and potential energy [J] of the tree at (q, v)."""
-    kinetic = pin.computeKineticEnergy(robot.model, data, q, v)
-    potential = pin.computePotentialEnergy(robot.model, data, q)
+    kinetic = pin.computeKineticEnergy(robot.model, data.pin, q, v)
+    potential = pin.computePotentialEnergy(robot.model, data.pin, q)
     return float(kinetic), float(potential)

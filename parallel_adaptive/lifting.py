@@ -148,7 +148,7 @@ class _SamplePoint:
 
     def __init__(self, robot, lengths: dict[str, float]):
         self.robot = robot.variant(lengths)
-        self.data = self.robot.model.createData()
+        self.data = self.robot.create_data()
 
 
 class LiftingConstruction:
@@ -241,7 +241,7 @@ class LiftingConstruction:
         # affine fit of J_T over the same samples: J_T(ℓ) = J_0 + Σ ℓ_i J_i
         affine = np.hstack([np.ones((len(points), 1)), points])
         self._affine_pinv = np.linalg.pinv(affine)  # (k+1, K)
-        self._batch = SampleBatch([s.robot for s in self._samples], [s.data for s in self._samples],
+        self._batch = SampleBatch([s.robot for s in self._samples], [s.data.pin for s in self._samples],
                                   self._affine_pinv, None)
         self._sample_points = points
         monomial_names = [_monomial_name(self.uncertain, e) for e in self.exponents]
@@ -368,7 +368,7 @@ class LiftingConstruction:
         self._anchors = [self.robot.variant(dict(zip(self.uncertain, point, strict=True))) for point in lengths]
         # each anchor works in the Data of a sample model (same structure, scratch space
         # filled again by the regressor calls after the kinematics): fewer Data in cache
-        anchors = (self._anchors, [s.data for s in self._samples[: k + 1]], lengths)
+        anchors = (self._anchors, [s.data.pin for s in self._samples[: k + 1]], lengths)
         for shared_passive in ((True, False) if shared else (False,)):
             batch.use_affine_kinematics(self._sample_points, shared_passive=shared_passive, anchors=anchors)
             if all(self._agree(batch.evaluate(s.q, s.v), reference) for s, reference in zip(states, full, strict=True)):

@@ -264,7 +264,7 @@ def lyapunov(result, truth, parametrization, beta1: float | None = None, beta2: 
     if result.x_desired is None:
         raise InvalidInputError("the run has no reference, so no task error for V")
     index = np.arange(len(result.t)) if samples is None else np.atleast_1d(np.asarray(samples, dtype=int))
-    data = truth.model.createData()
+    data = truth.create_data()
     e = result.x - result.x_desired
     rho = result.signals["rho"]
     v_active = result.v[:, truth.idx_v_active]

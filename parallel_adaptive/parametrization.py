@@ -26,8 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
+from . import closed_loop as cl
 from . import dynamics as dyn
 from . import kinematics as kin
 from .exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
@@ -156,7 +156,7 @@ class LinearParametrization(LiftingConstruction):
         self.inertia = inertia
         self._rng_seed = seed
         self.nominal_lengths = np.array([robot.parameters[n] for n in self.uncertain])
-        self._data = robot.model.createData()
+        self._data = robot.create_data()
         self.manifold_tolerance = 0.25 * float(np.min(np.abs(self.nominal_lengths))) if uncertain else 1e-6
         self.units = self._inertial_units()
         self.inertial_names = [name for unit in self.units for name in unit.names]
@@ -281,7 +281,8 @@ class LinearParametrization(LiftingConstruction):
         q = kin.check_configuration(robot, q)
         v = kin.check_vector(v, robot.nv, "v")
         if robot.closures:
-            residual = float(np.max(np.abs(kin.constraint_residual(robot, self._data, q))))
+            cl.compute_placements(robot, self._data, q)
+            residual = float(np.max(np.abs(cl.closure_residual(robot, self._data))))
             if residual > self.manifold_tolerance:
                 raise InvalidInputError(
                     f"q is off the mechanism: closure residual {residual:.3e} > {self.manifold_tolerance:.3e} "
@@ -304,38 +305,13 @@ class LinearParametrization(LiftingConstruction):
         dependency, bases = self._batch.evaluate(q, v)
         return ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
 
-    def evaluate_reference(self, q, v) -> ParametrizationEvaluation:
-        """The straightforward path of :meth:`evaluate`: ``closed_loop_state`` and
-        separate Jacobian calls for each sample, kept to check the fast one."""
-        q, v = self._check_state(q, v)
-        va = v[self.robot.idx_v_active]
-        Ps, Pdots, jacobians, rates = [], [], [], []
-        frame = self.robot.ee_frame_id
-        for sample in self._samples:
-            state = dyn.closed_loop_state(sample.robot, sample.data, q, va, v=v, check=False)
-            Ps.append(state.P)
-            Pdots.append(state.Pdot)
-            if frame is not None:
-                rows = self.robot.task_rows
-                Jx = pin.getFrameJacobian(sample.robot.model, sample.data, frame, kin.LWA)[rows]
-                dJx = pin.getFrameJacobianTimeVariation(sample.robot.model, sample.data, frame, kin.LWA)[rows]
-                jacobians.append(Jx @ state.P)
-                rates.append(dJx @ state.P + Jx @ state.Pdot)
-        bases = None
-        if frame is not None:
-            basis = np.tensordot(self._affine_pinv, np.array(jacobians), axes=(1, 0))
-            rate_basis = np.tensordot(self._affine_pinv, np.array(rates), axes=(1, 0))
-            bases = np.stack([basis, rate_basis], axis=1)
-        return ParametrizationEvaluation(q=q, v=v, v_active=va, dependency=np.concatenate([Ps, Pdots], axis=2),
-                                         jacobian_bases=bases)
-
     def _sample_regressors(self, evaluation, w, w_dot):
         """``P_sᵀ Y_SL,s`` of each sample (straightforward path)."""
         w = kin.check_vector(w, self.robot.n_active, "w")
         w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
         for s, sample in enumerate(self._samples):
             state = dyn.ClosedLoopState(q=evaluation.q, v=evaluation.v, v_active=evaluation.v_active,
-                                        P=evaluation.P[s], Pdot=evaluation.Pdot[s], sigma_min=float("nan"))
+                                        P=evaluation.P[s], Pdot=evaluation.Pdot[s], sigma_bound=float("nan"))
             yield closed_loop_slotine_li(sample.robot, sample.data, state, w, w_dot)
 
     def lifted_dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
@@ -365,7 +341,7 @@ class LinearParametrization(LiftingConstruction):
 
     def task_jacobian_basis(self, q, v=None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``."""
-        kin._require_end_effector(self.robot)
+        self.robot.require_end_effector()
         q = kin.check_configuration(self.robot, q)
         v = np.zeros(self.robot.nv) if v is None else v
         return self.evaluate(q, v).jacobian_basis

@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from . import dynamics as dyn
 from . import kinematics as kin
+from .closed_loop import ClosedLoopData
 
 _HALF_SQRT_HALF = 0.5 / np.sqrt(2.0)
 
@@ -29,7 +30,8 @@ def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
 
     ``Y(q, u, a)`` (Pinocchio's torque regressor) is affine in ``a`` and quadratic in
     ``u``; ``C(q, v) w_r`` is the symmetric bilinear form ``B(v, w_r)`` of that
-    quadratic. Polarization in two calls instead of the textbook three:
+    quadratic. Polarization in two calls instead of the textbook three
+    (``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``, the tests' oracle):
 
     .. code-block:: text
 
@@ -47,23 +49,13 @@ def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
     return Y
 
 
-def slotine_li_regressor_reference(model, data, q, v, w_r, a_r) -> np.ndarray:
-    """The textbook three-call polarization, kept to check the two-call form:
-    ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``."""
-    zero = np.zeros(model.nv)
-    Y = pin.computeJointTorqueRegressor(model, data, q, zero, a_r).copy()
-    Y += 0.25 * pin.computeJointTorqueRegressor(model, data, q, v + w_r, zero)
-    Y -= 0.25 * pin.computeJointTorqueRegressor(model, data, q, v - w_r, zero)
-    return Y
-
-
-def closed_loop_slotine_li(robot, data, state: dyn.ClosedLoopState, w, w_dot) -> np.ndarray:
+def closed_loop_slotine_li(robot, data: ClosedLoopData, state: dyn.ClosedLoopState, w, w_dot) -> np.ndarray:
     """``Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)`` from an already evaluated state."""
     P = state.P
-    return P.T @ slotine_li_regressor(robot.model, data, state.q, state.v, P @ w, P @ w_dot + state.Pdot @ w)
+    return P.T @ slotine_li_regressor(robot.model, data.pin, state.q, state.v, P @ w, P @ w_dot + state.Pdot @ w)
 
 
-def dynamic_regressor(robot, data, q, v, w, w_dot) -> np.ndarray:
+def dynamic_regressor(robot, data: ClosedLoopData, q, v, w, w_dot) -> np.ndarray:
     """Closed-loop Slotine–Li regressor (n_active, 10 n_bodies) of the robot's own model.
 
     ``Y1 @ inertial_parameters(robot) = M1 ẇ + C1 w + G1`` at the measured state

@@ -10,7 +10,6 @@ points to them.
 
 from __future__ import annotations
 
-import functools
 import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,17 +17,21 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from . import kinematics as kin
+from . import assembly
+from . import closed_loop as cl
 from .blueprint import Blueprint
+from .closed_loop import ClosedLoopModel, Closure, SingularityMargins
 from .description import load_description
 from .exceptions import (
     ConvergenceError,
     DescriptionError,
+    InvalidInputError,
     MobilityError,
     NameNotFoundError,
     ParallelAdaptiveError,
     SingularityError,
 )
+from .kinematics import check_configuration, check_finite_scalar, check_vector
 
 
 def _robots_dir() -> Path:
@@ -45,52 +48,7 @@ def _robots_dir() -> Path:
 #: Folder of the robots shipped with the project.
 ROBOTS_DIR = _robots_dir()
 
-_TASK_ROWS = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
 _ROW_INDEX = {"tx": 0, "ty": 1, "tz": 2, "rx": 3, "ry": 4, "rz": 5}
-
-
-@dataclass(frozen=True)
-class Closure:
-    """A compiled loop closure.
-
-    Attributes:
-        name: Closure name from the sidecar.
-        frames: Names of the two frames.
-        frame_ids: Their Pinocchio frame ids.
-        translation_rows: World axes (0, 1, 2) whose translation is constrained.
-        rotation_rows: Axes of the second frame (0, 1, 2) whose rotation is constrained.
-        kind: Closure type from the sidecar.
-        axis: Hinge axis (0, 1, 2) of a revolute closure, in the second frame.
-    """
-
-    name: str
-    frames: tuple[str, str]
-    frame_ids: tuple[int, int]
-    translation_rows: tuple[int, ...]
-    rotation_rows: tuple[int, ...]
-    kind: str
-    axis: int | None
-
-    @property
-    def dim(self) -> int:
-        """Number of constrained directions."""
-        return len(self.translation_rows) + len(self.rotation_rows)
-
-    @functools.cached_property
-    def translation_index(self):
-        """``translation_rows`` as a slice when contiguous (a view), else an index array."""
-        return _row_index(self.translation_rows)
-
-    @functools.cached_property
-    def rotation_index(self):
-        """``rotation_rows`` as a slice when contiguous (a view), else an index array."""
-        return _row_index(self.rotation_rows)
-
-
-def _row_index(rows: tuple[int, ...]):
-    if rows and rows == tuple(range(rows[0], rows[-1] + 1)):
-        return slice(rows[0], rows[-1] + 1)
-    return np.array(rows, dtype=int)
 
 
 @dataclass(frozen=True)
@@ -108,27 +66,16 @@ class ConstraintJacobianSplit:
     passive: np.ndarray
 
 
-@dataclass(frozen=True)
-class SingularityMargins:
-    """Distances to singularities at one configuration.
-
-    Attributes:
-        parallel: σ_min of ``A_p`` (type II, parallel singularity when 0). ``inf``
-            for a mechanism without closures.
-        task: σ_min of ``J_T`` (type I / serial singularity when 0).
-    """
-
-    parallel: float
-    task: float
-
-
-class ParallelRobot:
+class ParallelRobot(ClosedLoopModel):
     """A closed-chain robot: a Pinocchio tree plus loop closures and actuation.
 
-    Build one with :func:`load_robot`. The object is the *model* in Pinocchio's sense:
-    what is constant about the robot. Its methods use an internal ``pin.Data``
-    scratch buffer, so one robot must not be shared between threads; make a
-    :meth:`copy` per thread.
+    Build one with :func:`load_robot`. The object is a
+    :class:`~parallel_adaptive.closed_loop.ClosedLoopModel`: what is constant about
+    the robot, which the functions of :mod:`parallel_adaptive.closed_loop` and
+    :mod:`parallel_adaptive.dynamics` take with a data from :meth:`create_data`.
+    Its methods are thin wrappers of those functions on an internal data, so one
+    robot's methods must not be called from two threads at once; functions called
+    with a data per thread may share the robot (see docs/architecture.md).
 
     Attributes:
         name: Robot name.
@@ -152,7 +99,6 @@ class ParallelRobot:
         self.masses = dict(masses)
         self.parameter_set = parameter_set
         self.model = blueprint.build(lengths, masses)
-        self.data = self.model.createData()
         model = self.model
         where = description.path.name
         joint_names = [model.names[j] for j in range(1, model.njoints)]
@@ -178,18 +124,16 @@ class ParallelRobot:
             joint = model.joints[model.getJointId(n)]
             passive.extend(range(joint.idx_v, joint.idx_v + joint.nv))
         self.idx_v_passive = np.array(passive, dtype=int)
-        self.closures = tuple(self._compile_closure(spec) for spec in description.closures)
-        self.n_constraints = sum(c.dim for c in self.closures)
-        self.ee_frame_id = None
-        self.task_coordinates = tuple(description.task)
+        closures = tuple(self._compile_closure(spec) for spec in description.closures)
+        ee_frame_id = None
         if description.end_effector is not None:
             if not model.existFrame(description.end_effector):
                 raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
-            self.ee_frame_id = model.getFrameId(description.end_effector)
-        self.task_rows = np.array([_TASK_ROWS[t] for t in self.task_coordinates], dtype=int)
-        #: task_rows when every task coordinate is a translation (x, y, z), else None
-        self.task_translation_index = self.task_rows if np.all(self.task_rows < 3) else None
-        self.singularity_tolerance = 1e-7
+            ee_frame_id = model.getFrameId(description.end_effector)
+        ClosedLoopModel.__init__(self, self.name, model, closures, self.idx_q_active, self.idx_v_active,
+                                 self.idx_v_passive, ee_frame_id, tuple(description.task))
+        self._data = self.create_data()
+        self.data = self._data.pin  # the pin.Data of the wrappers' data
         self._default_q = None
         if check:
             try:
@@ -246,7 +190,7 @@ class ParallelRobot:
 
     def _constraint_rank(self, q: np.ndarray) -> int:
         """Rank of ``A`` at ``q``: its singular values above ``1e-9 × max(1, σ_max)``."""
-        A = kin.constraint_jacobian(self, self.data, q)
+        A = cl.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
         if not A.shape[0]:
             return 0
         s = np.linalg.svd(A, compute_uv=False)
@@ -272,31 +216,10 @@ class ParallelRobot:
         starts = [guess] + [
             pin.integrate(self.model, guess, rng.uniform(-1.0, 1.0, self.model.nv)) for _ in range(samples)
         ]
-        closed = [q for q in (self._close_loops(q) for q in starts) if q is not None]
+        closed = [q for q in (assembly.close_loops(self, self._data, q) for q in starts) if q is not None]
         return max(self._constraint_rank(q) for q in closed or starts)
 
-    def _close_loops(self, q: np.ndarray) -> np.ndarray | None:
-        """A configuration near ``q`` where the loops close, moving every joint; None if Newton fails."""
-        for _ in range(kin.FK_MAX_ITERATIONS):
-            r = kin.constraint_residual(self, self.data, q)
-            residual = float(np.max(np.abs(r), initial=0.0))
-            if residual <= 1e-10:
-                return q
-            if not np.isfinite(residual):
-                return None
-            step = np.linalg.lstsq(kin.constraint_jacobian(self, self.data, q), -r, rcond=None)[0]
-            largest = float(np.max(np.abs(step)))
-            if largest > 0.5:
-                step *= 0.5 / largest
-            q = pin.integrate(self.model, q, step)
-        return None
-
     # -- sizes ----------------------------------------------------------------
-    @property
-    def n_active(self) -> int:
-        """Number of actuated joints (= degrees of freedom of the mechanism)."""
-        return len(self.active_joints)
-
     @property
     def task_dim(self) -> int:
         """Number of task coordinates."""
@@ -304,19 +227,27 @@ class ParallelRobot:
 
     def with_gravity(self, gravity) -> ParallelRobot:
         """A copy with another gravity vector [m/s²] in the world frame."""
-        gravity = kin.check_vector(gravity, 3, "gravity")
+        gravity = check_vector(gravity, 3, "gravity")
         robot = self.copy()
         robot.model.gravity = pin.Motion(gravity, np.zeros(3))
-        robot.data = robot.model.createData()
+        robot._data = robot.create_data()
+        robot.data = robot._data.pin
         return robot
+
+    def __getstate__(self) -> dict:
+        # the wrappers' data is made again from the copy (its views must see its own pin.Data)
+        state = dict(self.__dict__)
+        del state["_data"], state["data"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._data = self.create_data()
+        self.data = self._data.pin
 
     @property
     def nq(self) -> int:
         return self.model.nq
-
-    @property
-    def nv(self) -> int:
-        return self.model.nv
 
     def __repr__(self) -> str:
         return (
@@ -360,7 +291,7 @@ class ParallelRobot:
         for key, value in changes.items():
             items.append((key, value, "length" if key in self.parameters else "mass"))
         for key, value, kind in items:
-            kin.check_finite_scalar(value, key)
+            check_finite_scalar(value, key)
             if kind == "length":
                 if key not in self.parameters:
                     raise NameNotFoundError("parameter", key, self.parameters, self.name)
@@ -371,7 +302,7 @@ class ParallelRobot:
                         "parameter", key, sorted(self.parameters) + links, f"{self.name} (lengths or link masses)"
                     )
                 if value <= 0:
-                    raise kin.InvalidInputError(f"mass of link '{key}' must be positive, got {value}")
+                    raise InvalidInputError(f"mass of link '{key}' must be positive, got {value}")
                 new_masses[key] = float(value)
         return ParallelRobot(self._blueprint, new_lengths, new_masses, "custom")
 
@@ -380,7 +311,7 @@ class ParallelRobot:
         """An assembled configuration in the default assembly mode (Pinocchio order)."""
         if self._default_q is None:
             q = self._initial_guess()
-            self._default_q = kin.forward_kinematics(self, self.data, q[self.idx_q_active], q)
+            self._default_q = assembly.forward_kinematics(self, self._data, q[self.idx_q_active], q)
         return self._default_q.copy()
 
     def _initial_guess(self) -> np.ndarray:
@@ -415,7 +346,7 @@ class ParallelRobot:
             SingularityError: The solution is at a parallel singularity.
         """
         q_guess = self.default_configuration() if q_guess is None else q_guess
-        return kin.forward_kinematics(self, self.data, q_active, q_guess)
+        return assembly.forward_kinematics(self, self._data, q_active, q_guess)
 
     def inverse_kinematics(self, x, q_guess=None) -> np.ndarray:
         """Full ``q`` that places the end-effector at task coordinates ``x``.
@@ -424,48 +355,64 @@ class ParallelRobot:
             UnreachableTargetError: No assembled configuration reaches ``x`` from the guess.
         """
         q_guess = self.default_configuration() if q_guess is None else q_guess
-        return kin.inverse_kinematics(self, self.data, x, q_guess)
+        self.require_end_effector()
+        x = check_vector(x, self.task_dim, "x")
+        return assembly.inverse_kinematics(self, self._data, x, check_configuration(self, q_guess).copy())
 
     def end_effector(self, q) -> np.ndarray:
         """Task coordinates ``x`` of the end-effector (task_dim,) [m, rad]."""
-        return kin.end_effector(self, self.data, q)
+        self.require_end_effector()
+        cl.compute_placements(self, self._data, check_configuration(self, q))
+        return cl.task_values(self, self._data)
 
     def constraint_residual(self, q) -> np.ndarray:
         """Closure errors (n_constraints,): translations [m] in the world, rotations [rad]."""
-        return kin.constraint_residual(self, self.data, q)
+        cl.compute_placements(self, self._data, check_configuration(self, q))
+        return cl.closure_residual(self, self._data)
 
     def constraint_jacobian(self, q) -> np.ndarray:
         """Constraint Jacobian ``A`` (n_constraints, nv), with ``A v = 0`` on the mechanism."""
-        return kin.constraint_jacobian(self, self.data, q)
+        return cl.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
 
     def constraint_jacobian_split(self, q) -> ConstraintJacobianSplit:
         """``A_d`` (active columns) and ``A_p`` (passive columns) of the constraint Jacobian."""
-        A = kin.constraint_jacobian(self, self.data, q)
+        A = cl.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
         return ConstraintJacobianSplit(active=A[:, self.idx_v_active], passive=A[:, self.idx_v_passive])
 
     def dependency_matrix(self, q) -> np.ndarray:
         """Dependency matrix ``P`` (nv, n_active) with ``v = P v_active`` (paper eq. 2)."""
-        return kin.dependency_matrix(self, self.data, q)
+        return cl.compute_positions(self, self._data, check_configuration(self, q))[0]
 
     def dependency_matrix_time_variation(self, q, v_active, w) -> np.ndarray:
         """``Ṗ w`` (nv,) along the motion with active velocity ``v_active``."""
-        return kin.dependency_matrix_time_variation(self, self.data, q, v_active, w)
+        w = check_vector(w, self.n_active, "w")
+        return self._rates(q, v_active)[0].dot(w)
 
     def task_jacobian(self, q) -> np.ndarray:
         """Task Jacobian ``J_T`` (task_dim, n_active) with ``ẋ = J_T v_active`` (paper eq. 1)."""
-        return kin.task_jacobian(self, self.data, q)
+        self.require_end_effector()
+        return cl.compute_positions(self, self._data, check_configuration(self, q))[1]
 
     def task_jacobian_time_variation(self, q, v_active) -> np.ndarray:
         """``J̇_T v_active`` (task_dim,): the task acceleration at zero active acceleration."""
-        return kin.task_jacobian_time_variation(self, self.data, q, v_active)
+        self.require_end_effector()
+        return self._rates(q, v_active)[1].dot(check_vector(v_active, self.n_active, "v_active"))
 
     def singularity_margins(self, q) -> SingularityMargins:
         """σ_min of ``A_p`` and of ``J_T`` at ``q`` (no error is raised near zero)."""
-        return kin.singularity_margins(self, self.data, q)
+        return cl.singularity_margins(self, self._data, check_configuration(self, q))
 
     def velocity(self, q, v_active) -> np.ndarray:
         """Full velocity ``v = P v_active`` (nv,)."""
-        return self.dependency_matrix(q) @ kin.check_vector(v_active, self.n_active, "v_active")
+        v_active = check_vector(v_active, self.n_active, "v_active")
+        return cl.compute_velocity(self, self._data, check_configuration(self, q), v_active)[0]
+
+    def _rates(self, q, v_active) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(Ṗ, J̇_T)`` along the motion of active velocity ``v_active`` at q."""
+        q = check_configuration(self, q)
+        v = self.velocity(q, v_active)
+        _, Pdot, _, J_T_dot = cl.compute_state(self, self._data, q, v, check=True)
+        return Pdot, J_T_dot
 
 
 def find_sidecar(name_or_path: str | Path) -> Path:

@@ -18,9 +18,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from . import assembly
+from . import closed_loop as cl
 from . import dynamics as dyn
 from . import kinematics as kin
-from .evaluation import ClosedLoopEvaluator
 from .exceptions import ConvergenceError, InvalidInputError, ParallelAdaptiveError, SingularityError
 from .results import SimulationResult, load_result
 
@@ -103,17 +104,14 @@ class ClosedLoopPlant:
 
     def __init__(self, robot):
         self.robot = robot
-        self.data = robot.model.createData()
-        self.evaluator = ClosedLoopEvaluator(robot, robot.model.createData())
-        # the frames read after every pass: the projection's closures, the measurement's end-effector
-        self._views = kin.PlacementViews(robot, self.data)
-        self._measured = kin.PlacementViews(robot, self.evaluator.data)
+        self.data = robot.create_data()  # assembly, projection, reduced dynamics, energy
+        self.measured = robot.create_data()  # the measurement's (its σ_min check and det(A_p) sign)
         self._tree = _TreeDynamics(robot)
         self._rk4_dt, self._rk4_weights = None, None  # (dt / 6) [1, 2, 2, 1] of the last step's dt
 
     def assemble(self, q_active, q_guess, check_singularity: bool = True) -> np.ndarray:
         """Full configuration for active coordinates, warm-started at q_guess."""
-        return kin.forward_kinematics(self.robot, self.data, q_active, q_guess, check_singularity)
+        return assembly.forward_kinematics(self.robot, self.data, q_active, q_guess, check_singularity)
 
     def acceleration(self, q, v_active, tau) -> np.ndarray:
         """Active acceleration at an assembled configuration."""
@@ -169,7 +167,7 @@ class ClosedLoopPlant:
         """
         model = self.robot.model
         if v is None:
-            v = kin.dependency_matrix(self.robot, self.data, q) @ v_active
+            v = cl.compute_positions(self.robot, self.data, kin.check_configuration(self.robot, q))[0] @ v_active
         tau_full = self._tree.torques(tau)
         acceleration = self._tree.acceleration
         h = 0.5 * dt
@@ -184,8 +182,8 @@ class ClosedLoopPlant:
         if dt != self._rk4_dt:
             self._rk4_dt, self._rk4_weights = dt, (dt / 6.0) * _RK4_WEIGHTS
         sums = self._rk4_weights.dot(np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1))
-        q_new = kin.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]), check_singularity=False,
-                                  views=self._views)
+        q_new = assembly.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]),
+                                       check_singularity=False)
         velocity = sums[1]
         velocity += v
         return q_new, velocity[self.robot.idx_v_active]
@@ -210,11 +208,11 @@ class ClosedLoopPlant:
 
     def measure(self, t: float, q, v_active) -> Measurement:
         """Full state and end-effector pose and rate (σ_min(A_p) is checked)."""
-        evaluator = self.evaluator
-        v, x_dot = evaluator.evaluate_velocity(q, v_active, check=True)
+        robot, data = self.robot, self.measured
+        v, x_dot = cl.compute_velocity(robot, data, q, v_active, check=True)
         if x_dot is None:
             return Measurement(t, q.copy(), v, np.zeros(0), np.zeros(0))
-        return Measurement(t, q.copy(), v, self._measured.task_values(), x_dot)
+        return Measurement(t, q.copy(), v, cl.task_values(robot, data), x_dot)
 
     def energy(self, q, v) -> float:
         kinetic, potential = dyn.mechanical_energy(self.robot, self.data, q, v)
@@ -374,7 +372,7 @@ def simulate(
         controller=controller, dt=dt, control_period=control_period, energy=record_energy, directory=parts,
     )
     measurement = plant.measure(0.0, q, v_active)
-    orientation = plant.evaluator.orientation
+    orientation = plant.measured.orientation
     if stateful:
         controller.reset(robot, measurement, reference)
     output = None
@@ -429,20 +427,21 @@ def simulate(
                 break
             step += 1
             measurement = plant.measure(step * dt, q, v_active)
-            if plant.evaluator.orientation != orientation:
+            if plant.measured.orientation != orientation:
                 # det(A_p) changed sign: the step went through a parallel singularity,
                 # where the closed-loop model (and the real mechanism's control) breaks down
+                sigma_min = cl.passive_sigma_min(robot, plant.measured)
                 raise SingularityError(
-                    "parallel", plant.evaluator.sigma_min, q, robot.singularity_tolerance,
+                    "parallel", sigma_min, q, robot.singularity_tolerance,
                     reason=f"det(A_p) changed sign during the step before t = {step * dt:.4f} s, the assembly "
-                    f"mode was lost (sigma_min(A_p) = {plant.evaluator.sigma_min:.3e} after it)",
+                    f"mode was lost (sigma_min(A_p) = {sigma_min:.3e} after it)",
                 )
             if bar is not None:
                 bar.update(1)
     except SingularityError as error:
         status, message = "singularity", f"t = {step * dt:.4f} s: {error}"
     except ConvergenceError as error:
-        margin = kin.singularity_margins(robot, plant.data, measurement.q).parallel
+        margin = cl.singularity_margins(robot, plant.data, measurement.q).parallel
         status, message = "assembly_failed", (
             f"t = {step * dt:.4f} s: {error}; sigma_min(A_p) at the last assembled state = {margin:.3e}"
         )

@@ -102,7 +102,7 @@ def lyapunov(five_bar_run):
     par = controller.parametrization
     theta1 = par.dynamic_parameters(actual)
     theta7 = par.kinematic_parameters(actual)
-    data = actual.model.createData()
+    data = actual.create_data()
     e, rho = result.signals["e"], result.signals["rho"]
     V = np.empty(len(result))
     for i, q in enumerate(result.q):

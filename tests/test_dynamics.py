@@ -22,6 +22,7 @@ import pinocchio as pin
 import pytest
 from conftest import assembled_configurations
 
+import parallel_adaptive as pa
 from parallel_adaptive import dynamics as dyn
 
 N_STATES = 5
@@ -44,7 +45,7 @@ def relative_error(a: np.ndarray, b: np.ndarray) -> float:
 
 # -- inertia matrix ---------------------------------------------------------------
 def test_reduced_inertia_is_symmetric_positive_definite(robot):
-    data = robot.model.createData()
+    data = robot.create_data()
     for q, v_active in random_states(robot):
         M1 = dyn.reduced_dynamics(robot, data, q, v_active).M1
         assert M1.shape == (robot.n_active, robot.n_active)
@@ -53,12 +54,12 @@ def test_reduced_inertia_is_symmetric_positive_definite(robot):
         assert eigenvalues.min() > 1e-9 * eigenvalues.max(), f"M1 not positive definite: eigenvalues {eigenvalues}"
         # the kinetic energy of the tree at v = P v_a is ½ v_aᵀ M1 v_a
         v = robot.velocity(q, v_active)
-        kinetic = pin.computeKineticEnergy(robot.model, data, q, v)
+        kinetic = pin.computeKineticEnergy(robot.model, data.pin, q, v)
         assert abs(kinetic - 0.5 * v_active @ M1 @ v_active) <= 1e-12 * max(kinetic, 1e-300)
 
 
 def test_property_2_reduced_inertia_rate_minus_twice_coriolis_is_skew(robot):
-    data = robot.model.createData()
+    data = robot.create_data()
     for q, v_active in random_states(robot):
         qa = q[robot.idx_q_active]
         q_plus = robot.forward_kinematics(qa + H * v_active, q)
@@ -81,7 +82,7 @@ def test_property_2_reduced_inertia_rate_minus_twice_coriolis_is_skew(robot):
 # -- inverse and forward dynamics ------------------------------------------------------
 def test_inverse_dynamics_inverts_forward_dynamics(robot):
     rng = np.random.default_rng(SEED + 1)
-    data = robot.model.createData()
+    data = robot.create_data()
     for q, v_active in random_states(robot):
         tau = rng.standard_normal(robot.n_active)
         a_active = dyn.forward_dynamics(robot, data, q, v_active, tau)
@@ -92,7 +93,7 @@ def test_inverse_dynamics_inverts_forward_dynamics(robot):
 def test_reduced_model_matches_inverse_dynamics(robot):
     """M1 a + C1 v_a + G1 from reduced_dynamics equals the RNEA-based inverse dynamics."""
     rng = np.random.default_rng(SEED + 2)
-    data = robot.model.createData()
+    data = robot.create_data()
     for q, v_active in random_states(robot):
         a_active = rng.standard_normal(robot.n_active)
         reduced = dyn.reduced_dynamics(robot, data, q, v_active)
@@ -125,7 +126,7 @@ def constraint_models(robot):
 def test_forward_dynamics_matches_pinocchio_constraint_dynamics(robot):
     rng = np.random.default_rng(SEED + 3)
     model = robot.model
-    data = model.createData()
+    data = robot.create_data()
     oracle_data = model.createData()
     models = constraint_models(robot)
     datas = pin.StdVec_RigidConstraintData()
@@ -157,7 +158,7 @@ def test_forward_dynamics_matches_pinocchio_constraint_dynamics(robot):
 def test_gravity_torque_is_the_gradient_of_potential_energy(robot):
     """G1 = ∂U/∂q_a along the assembled motion (a physical law, by finite differences)."""
     rng = np.random.default_rng(SEED + 4)
-    data = robot.model.createData()
+    data = robot.create_data()
     for q, _ in random_states(robot):
         G1 = dyn.reduced_dynamics(robot, data, q, np.zeros(robot.n_active)).G1
         direction = rng.standard_normal(robot.n_active)
@@ -165,18 +166,18 @@ def test_gravity_torque_is_the_gradient_of_potential_energy(robot):
         potential = []
         for sign in (1.0, -1.0):
             q_moved = robot.forward_kinematics(qa + sign * H * direction, q)
-            potential.append(pin.computePotentialEnergy(robot.model, data, q_moved))
+            potential.append(pin.computePotentialEnergy(robot.model, data.pin, q_moved))
         slope = (potential[0] - potential[1]) / (2.0 * H)
         assert abs(slope - G1 @ direction) <= 1e-6 * max(1.0, np.abs(G1).max() * np.abs(direction).max())
 
 
 @pytest.mark.parametrize("robot_name", ["five_bar"])
 def test_forward_dynamics_rejects_wrong_shapes(robot):
-    data = robot.model.createData()
+    data = robot.create_data()
     q = robot.default_configuration()
-    with pytest.raises(dyn.kin.InvalidInputError, match=r"tau_active must have shape \(2,\)"):
+    with pytest.raises(pa.InvalidInputError, match=r"tau_active must have shape \(2,\)"):
         dyn.forward_dynamics(robot, data, q, np.zeros(2), np.zeros(3))
-    with pytest.raises(dyn.kin.InvalidInputError, match=r"a_active must have shape \(2,\)"):
+    with pytest.raises(pa.InvalidInputError, match=r"a_active must have shape \(2,\)"):
         dyn.inverse_dynamics(robot, data, q, np.zeros(2), np.zeros(1))
-    with pytest.raises(dyn.kin.InvalidInputError, match="v_active holds NaN"):
+    with pytest.raises(pa.InvalidInputError, match="v_active holds NaN"):
         dyn.reduced_dynamics(robot, data, q, np.array([np.nan, 0.0]))

@@ -11,13 +11,14 @@ from fractions import Fraction
 import numpy as np
 import pinocchio as pin
 import pytest
+from oracles import kinematics as oracle
+from oracles import lifting as lifting_oracle
+from oracles import regressors as regressor_oracle
 
 import parallel_adaptive as pa
-from parallel_adaptive import dynamics as dyn
-from parallel_adaptive import kinematics as kin
+from parallel_adaptive import closed_loop as cl
 from parallel_adaptive import linalg
 from parallel_adaptive import regressors as rg
-from parallel_adaptive.evaluation import ClosedLoopEvaluator
 from parallel_adaptive.lifting import _monomial_name
 from parallel_adaptive.simulation import ClosedLoopPlant
 
@@ -33,41 +34,49 @@ def _state(robot, seed=0):
 
 
 @pytest.mark.parametrize("name", ROBOTS)
-def test_evaluator_matches_closed_loop_state(name):
+def test_closed_loop_state_matches_the_straightforward_path(name):
     robot = pa.load_robot(name)
     q, v_active, v = _state(robot)
-    P, Pdot, J_T, J_T_dot = ClosedLoopEvaluator(robot).evaluate(q, v, check=True)
-    state = dyn.closed_loop_state(robot, robot.model.createData(), q, v_active)
-    assert np.abs(P - state.P).max() <= 1e-12 * max(1.0, np.abs(state.P).max())
-    assert np.abs(Pdot - state.Pdot).max() <= 1e-12 * max(1.0, np.abs(state.Pdot).max())
+    P, Pdot, J_T, J_T_dot = cl.compute_state(robot, robot.create_data(), q, v, check=True)
+    P_ref, Pdot_ref = oracle.dependency(robot, robot.model.createData(), q, v)
+    assert np.abs(P - P_ref).max() <= 1e-12 * max(1.0, np.abs(P_ref).max())
+    assert np.abs(Pdot - Pdot_ref).max() <= 1e-12 * max(1.0, np.abs(Pdot_ref).max())
     if robot.task_dim:
+        J_ref, J_dot_ref = oracle.task_jacobian(robot, robot.model.createData(), q, v)
+        assert np.abs(J_T - J_ref).max() <= 1e-12
+        assert np.abs(J_T_dot - J_dot_ref).max() <= 1e-12 * max(1.0, np.abs(J_dot_ref).max())
         assert np.abs(J_T - robot.task_jacobian(q)).max() <= 1e-12
         assert np.abs(J_T_dot @ v_active - robot.task_jacobian_time_variation(q, v_active)).max() <= 1e-12
 
 
 @pytest.mark.parametrize("name", ROBOTS)
-def test_evaluator_positions_match_dependency_matrix_and_task_jacobian(name):
+def test_closed_loop_positions_match_the_straightforward_path(name):
     robot = pa.load_robot(name)
     q, _, _ = _state(robot, seed=5)
-    evaluator = ClosedLoopEvaluator(robot)
-    P, J_T = evaluator.evaluate_positions(q, check=True)
-    assert np.abs(P - robot.dependency_matrix(q)).max() <= 1e-12 * max(1.0, np.abs(P).max())
+    P, J_T = cl.compute_positions(robot, robot.create_data(), q, check=True)
+    P_ref, _ = oracle.dependency(robot, robot.model.createData(), q, v_active=np.zeros(robot.n_active))
+    assert np.abs(P - P_ref).max() <= 1e-12 * max(1.0, np.abs(P).max())
+    assert np.abs(robot.dependency_matrix(q) - P_ref).max() <= 1e-12 * max(1.0, np.abs(P).max())
     if robot.task_dim:
-        assert np.abs(J_T - robot.task_jacobian(q)).max() <= 1e-12
+        J_ref, _ = oracle.task_jacobian(robot, robot.model.createData(), q, v_active=np.zeros(robot.n_active))
+        assert np.abs(J_T - J_ref).max() <= 1e-12
         # the measured task values come from the end-effector placed by that pass
         measurement = ClosedLoopPlant(robot).measure(0.0, q, np.zeros(robot.n_active))
-        assert np.abs(measurement.x - robot.end_effector(q)).max() <= 1e-12
+        x_ref = oracle.task_values(robot, robot.model.createData(), q)
+        assert np.abs(measurement.x - x_ref).max() <= 1e-12
+        assert np.abs(robot.end_effector(q) - x_ref).max() <= 1e-12
 
 
 @pytest.mark.parametrize("name", ROBOTS)
-def test_evaluator_velocity_matches_dependency_matrix_and_task_jacobian(name):
+def test_closed_loop_velocity_matches_the_straightforward_path(name):
     robot = pa.load_robot(name)
     q, v_active, _ = _state(robot, seed=6)
-    v, x_dot = ClosedLoopEvaluator(robot).evaluate_velocity(q, v_active, check=True)
-    P = robot.dependency_matrix(q)
+    v, x_dot = cl.compute_velocity(robot, robot.create_data(), q, v_active, check=True)
+    P, _ = oracle.dependency(robot, robot.model.createData(), q, v_active=v_active)
     assert np.abs(v - P @ v_active).max() <= 1e-12 * max(1.0, np.abs(v).max())
     if robot.task_dim:
-        assert np.abs(x_dot - robot.task_jacobian(q) @ v_active).max() <= 1e-12 * max(1.0, np.abs(x_dot).max())
+        J_T, _ = oracle.task_jacobian(robot, robot.model.createData(), q, v_active=v_active)
+        assert np.abs(x_dot - J_T @ v_active).max() <= 1e-12 * max(1.0, np.abs(x_dot).max())
     else:
         assert x_dot is None
 
@@ -80,7 +89,7 @@ def test_two_call_polarization_matches_three_call(name):
     q = pin.randomConfiguration(model) if name != "double_pendulum" else rng.uniform(-1, 1, model.nq)
     v, w, a = rng.normal(size=(3, model.nv))
     fast = rg.slotine_li_regressor(model, data, q, v, w, a)
-    slow = rg.slotine_li_regressor_reference(model, data, q, v, w, a)
+    slow = regressor_oracle.slotine_li_regressor(model, data, q, v, w, a)
     assert np.abs(fast - slow).max() <= 1e-12 * max(1.0, np.abs(slow).max())
 
 
@@ -104,7 +113,7 @@ def test_parametrization_fast_evaluation_matches_reference(name, uncertain, shar
     assert par._batch.shared_passive is shared
     truth = pa.load_robot(name) if name != "double_pendulum" else robot
     q, v_active, v = _state(truth)
-    fast, slow = par.evaluate(q, v), par.evaluate_reference(q, v)
+    fast, slow = par.evaluate(q, v), lifting_oracle.evaluate(par, q, v)
     for a, b in ((fast.P, slow.P), (fast.Pdot, slow.Pdot), (fast.jacobian_basis, slow.jacobian_basis),
                  (fast.jacobian_rate_basis, slow.jacobian_rate_basis)):
         assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
@@ -139,7 +148,8 @@ def test_row_wise_lifting_matches_one_system_over_all_monomials(name):
         truth = robot.with_parameters(lengths=dict(zip(uncertain, lengths, strict=True)))
         q, _, v = _state(truth, seed=int(rng.integers(1000)))
         w, w_dot = rng.normal(size=(2, robot.n_active))
-        torques = rg.dynamic_regressor(truth, truth.model.createData(), q, v, w, w_dot) @ rg.inertial_parameters(truth)
+        data = truth.create_data()
+        torques = rg.dynamic_regressor(truth, data, q, v, w, w_dot) @ rg.inertial_parameters(truth)
         for par in (rows, full):  # about 1e-15 (rows) and 1e-14 (all monomials)
             lifted = par.lifted_dynamic_regressor(q, v, w, w_dot) @ par.lifted_parameters(truth)
             assert np.abs(lifted - torques).max() <= 1e-12 * np.abs(torques).max()
@@ -177,7 +187,8 @@ def test_regressor_calls_leave_out_the_joints_that_support_no_used_body():
     q, _, v = _state(pa.load_robot("delta"), seed=5)
     w, w_dot = np.random.default_rng(11).normal(size=(2, robot.n_active))
     fast = par.dynamic_regressor(q, v, w, w_dot)
-    slow = par.lifted_dynamic_regressor(q, v, w, w_dot, evaluation=par.evaluate_reference(q, v))[:, par.base_columns]
+    evaluation = lifting_oracle.evaluate(par, q, v)
+    slow = par.lifted_dynamic_regressor(q, v, w, w_dot, evaluation=evaluation)[:, par.base_columns]
     assert np.abs(fast - slow).max() <= 1e-12 * np.abs(slow).max()
 
 
@@ -214,50 +225,45 @@ def _copied(value, how):
 @pytest.mark.parametrize("how", ["original", "deepcopy", "pickle"])
 @pytest.mark.parametrize("name", ROBOTS)
 def test_placement_views_match_the_fetched_placements(name, how):
-    """The residual and task values read from views made once follow every later pass,
-    in a copy too (its views must be of the copied Data)."""
+    """The residual and task values read from a data's views, made once, follow every
+    later pass, in a copy too (its views must be of the copied pin.Data)."""
     robot = pa.load_robot(name)
-    views = _copied(kin.PlacementViews(robot, robot.model.createData()), how)  # made before any pass
-    data = views.data
+    data = _copied(robot.create_data(), how)  # made before any pass
     q0, _, _ = _state(robot)
     rng = np.random.default_rng(4)
     # unassembled configurations around the assembled one (rotation errors well below π)
     for q in [q0] + [pin.integrate(robot.model, q0, rng.uniform(-0.5, 0.5, robot.model.nv)) for _ in range(20)]:
-        pin.framesForwardKinematics(robot.model, data, q)
-        fresh = robot.model.createData()
-        pin.framesForwardKinematics(robot.model, fresh, q)
-        scale = max(1.0, float(np.abs(kin._residual_at_current(robot, fresh)).max(initial=0.0)))
-        np.testing.assert_allclose(views.residual(), kin._residual_at_current(robot, fresh), rtol=0, atol=1e-12 * scale)
+        cl.compute_placements(robot, data, q)
+        expected = oracle.closure_residual(robot, robot.model.createData(), q)
+        scale = max(1.0, float(np.abs(expected).max(initial=0.0)))
+        np.testing.assert_allclose(cl.closure_residual(robot, data), expected, rtol=0, atol=1e-12 * scale)
         if robot.ee_frame_id is not None:
-            np.testing.assert_array_equal(views.task_values(), kin._task_values(robot, fresh))
+            np.testing.assert_array_equal(cl.task_values(robot, data), oracle.task_values(robot,
+                                                                                      robot.model.createData(), q))
     # the assembled state: the residual is round-off, as the straightforward path has it
-    pin.framesForwardKinematics(robot.model, data, q0)
-    assert np.abs(views.residual()).max(initial=0.0) < 1e-12
+    cl.compute_placements(robot, data, q0)
+    assert np.abs(cl.closure_residual(robot, data)).max(initial=0.0) < 1e-12
 
 
 @pytest.mark.parametrize("how", ["original", "deepcopy", "pickle"])
 @pytest.mark.parametrize("name", ["three_rrr", "delta"])
-def test_evaluator_closure_rows_follow_every_pass(name, how):
-    """``A`` and ``Ȧ`` of the evaluator (its second frames' rotations read from views made
-    at construction, or made again in a copy) against the straightforward rows, at
-    configurations where those rotations are not the identity: the evaluator's P hides
-    a stale R₂ for welds."""
+def test_closure_rows_follow_every_pass(name, how):
+    """``A`` and ``Ȧ`` of a data (its second frames' rotations read from views made
+    with it, or made again in a copy) against the straightforward rows, at
+    configurations where those rotations are not the identity: P alone hides a
+    stale R₂ for welds."""
     robot = pa.load_robot(name)
-    evaluator = _copied(ClosedLoopEvaluator(robot, robot.model.createData()), how)
-    data = robot.model.createData()
+    data = _copied(robot.create_data(), how)
     q0, _, _ = _state(robot)
     rng = np.random.default_rng(5)
     for _ in range(10):
         q = pin.integrate(robot.model, q0, rng.uniform(-0.5, 0.5, robot.model.nv))
         v = rng.normal(size=robot.model.nv)
-        pin.computeJointJacobiansTimeVariation(robot.model, evaluator.data, q, v)
-        A, Adot = evaluator._closure_rows(*evaluator._frame_jacobians(rate=True), v)
-        pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
-        pin.updateFramePlacements(robot.model, data)
-        expected = kin.constraint_jacobian(robot, robot.model.createData(), q)
-        expected_rate = kin.constraint_jacobian_rate_at_current(robot, data, v)
-        np.testing.assert_allclose(A, expected, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(Adot, expected_rate, rtol=0, atol=1e-12 * max(1.0, np.abs(expected_rate).max()))
+        cl.compute_state(robot, data, q, v)
+        expected = oracle.constraint_jacobian(robot, robot.model.createData(), q)
+        expected_rate = oracle.constraint_jacobian_rate(robot, robot.model.createData(), q, v)
+        np.testing.assert_allclose(data.A, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(data.Adot, expected_rate, rtol=0, atol=1e-12 * max(1.0, np.abs(expected_rate).max()))
 
 
 @pytest.mark.parametrize("name", ["five_bar", "delta"])

@@ -73,7 +73,7 @@ def truth_states(truth, seed: int = SEED):
 
 
 def true_torques(truth, q, v_active, w, w_dot) -> np.ndarray:
-    reduced = dyn.reduced_dynamics(truth, truth.model.createData(), q, v_active)
+    reduced = dyn.reduced_dynamics(truth, truth.create_data(), q, v_active)
     return reduced.M1 @ w_dot + reduced.C1 @ w + reduced.G1
 
 
@@ -131,7 +131,7 @@ def parametrization():
 
 # -- the robot's own regressor ------------------------------------------------------------------
 def test_dynamic_regressor_is_exact_for_the_robots_own_model(robot):
-    data = robot.model.createData()
+    data = robot.create_data()
     pi = regressors.inertial_parameters(robot)
     assert pi.shape == (10 * (robot.model.njoints - 1),)
     for q, v, v_active, w, w_dot in truth_states(robot):
@@ -443,7 +443,7 @@ def test_regressor_inputs_are_checked(parametrization):
     with pytest.raises(InvalidInputError, match=r"theta7 must have shape \(2,\)"):
         par.task_jacobian(q, [0.2])
     with pytest.raises(InvalidInputError, match=r"q must have shape \(4,\)"):
-        regressors.dynamic_regressor(robot, robot.model.createData(), q[:2], v, w, w)
+        regressors.dynamic_regressor(robot, robot.create_data(), q[:2], v, w, w)
 
 
 def test_off_manifold_state_is_rejected(parametrization):

@@ -146,7 +146,7 @@ def test_hanging_assembly_is_a_stable_equilibrium(gravity_run, hanging_q0):
 # -- gravity compensation ------------------------------------------------------------
 def test_gravity_compensation_holds_the_robot(five_bar):
     robot = five_bar
-    data = robot.model.createData()
+    data = robot.create_data()
     zero = np.zeros(robot.n_active)
 
     def compensate(t, q, v):
@@ -162,13 +162,13 @@ def test_gravity_compensation_holds_the_robot(five_bar):
 def test_gravity_compensation_from_centre_of_mass_jacobian_holds_the_robot(five_bar):
     """Virtual work: G1 = -m_total (J_com P)ᵀ g, computed without RNEA or the library's G1."""
     robot = five_bar
-    data = robot.model.createData()
+    data = robot.create_data()
     model = robot.model
     total_mass = sum(inertia.mass for inertia in model.inertias)
     gravity = model.gravity.linear
 
     def compensate(t, q, v):
-        J_com = pin.jacobianCenterOfMass(model, data, q)
+        J_com = pin.jacobianCenterOfMass(model, data.pin, q)
         return -total_mass * (J_com @ robot.dependency_matrix(q)).T @ gravity
 
     G1 = dyn.reduced_dynamics(robot, data, robot.default_configuration(), np.zeros(2)).G1

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..evaluation import ClosedLoopEvaluator
+from .. import closed_loop as cl
 from ..exceptions import InvalidInputError
 from .base import Controller, ControlOutput, check_gain, check_reference, solve_task_jacobian
 
@@ -22,8 +22,7 @@ class _ModelController(Controller):
             )
         self.kp, self.kd = check_gain(kp, "kp"), check_gain(kd, "kd")
         self.robot = robot
-        self.data = robot.model.createData()
-        self.evaluator = ClosedLoopEvaluator(robot)
+        self.data = robot.create_data()
 
     def reset(self, robot, measurement, reference) -> None:
         super().reset(robot, measurement, reference)
@@ -33,7 +32,7 @@ class _ModelController(Controller):
 
     def _kinematics(self, measurement):
         """``P``, ``Ṗ``, ``J_T`` and ``J̇_T v_a`` of the controller's model, in one pass."""
-        P, Pdot, J_T, J_T_dot = self.evaluator.evaluate(measurement.q, measurement.v, check=True)
+        P, Pdot, J_T, J_T_dot = cl.compute_state(self.robot, self.data, measurement.q, measurement.v, check=True)
         v_active = measurement.v[self.robot.idx_v_active]
         return P, Pdot, J_T, J_T_dot @ v_active, v_active
 
@@ -65,7 +64,8 @@ class ComputedTorque(_ModelController):
         task_acceleration = sample.acceleration - self.kd * e_dot - self.kp * e
         a_active = solve_task_jacobian(J_T, task_acceleration - drift, 1e-9, measurement.q)
         # τ = M1 v̇_a + C1 v_a + G1 = Pᵀ (M a + c + g) with a = P v̇_a + Ṗ v_a: one RNEA
-        tau = P.T @ pin.rnea(self.robot.model, self.data, measurement.q, measurement.v, P @ a_active + Pdot @ v_active)
+        a = P @ a_active + Pdot @ v_active
+        tau = P.T @ pin.rnea(self.robot.model, self.data.pin, measurement.q, measurement.v, a)
         return ControlOutput(tau=tau, state_derivative=np.zeros(0), signals={"e": e})
 
 
@@ -80,6 +80,6 @@ class PDGravity(_ModelController):
     def compute(self, measurement, sample) -> ControlOutput:
         P, _, J_T, _, _ = self._kinematics(measurement)
         e, e_dot = self._errors(measurement, sample)
-        gravity = P.T @ pin.computeGeneralizedGravity(self.robot.model, self.data, measurement.q)
+        gravity = P.T @ pin.computeGeneralizedGravity(self.robot.model, self.data.pin, measurement.q)
         tau = -J_T.T @ (self.kp * e + self.kd * e_dot) + gravity
         return ControlOutput(tau=tau, state_derivative=np.zeros(0), signals={"e": e})
