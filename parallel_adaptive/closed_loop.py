@@ -279,7 +279,12 @@ def passive_sigma_min(model: ClosedLoopModel, data: ClosedLoopData) -> float:
         return math.inf
     if data._checked is None:
         return math.nan
-    sigma = np.linalg.svd(data._checked, compute_uv=False)
+    return _sigma_min(model, data._checked)
+
+
+def _sigma_min(model: ClosedLoopModel, Ap: np.ndarray) -> float:
+    """σ_min of ``A_p`` (m, n_p) by SVD; 0 when it has fewer rows than columns."""
+    sigma = np.linalg.svd(Ap, compute_uv=False)
     return float(sigma[-1]) if sigma.size == model.idx_v_passive.size else 0.0
 
 
@@ -318,9 +323,10 @@ def compute_state(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, v
     return P, Pdot, data.J_T, data.J_T_dot
 
 
-def _positions_pass(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, check: bool):
-    """One Jacobian pass at q: the frame rows ``X``, ``A`` and ``A_p⁻¹`` (the last two
-    None without closures)."""
+def _positions_pass(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, check: bool,
+                    inverse: bool = True):
+    """One Jacobian pass at q: the frame rows ``X``, ``A`` and (with ``inverse``)
+    ``A_p⁻¹``; the last two None without closures."""
     pin.computeJointJacobians(model.tree, data.pin, q)
     J, X, _, _ = _frame_jacobians(model, data, rate=False)
     if not model.n_constraints:
@@ -328,7 +334,7 @@ def _positions_pass(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
         return X, None, None
     A, _ = _closure_rows(model, data, J, X)
     data.A = A
-    return X, A, _passive_inverse(model, data, A, q, check)
+    return X, A, _passive_inverse(model, data, A, q, check) if inverse else None
 
 
 def constraint_rows(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray:
@@ -469,20 +475,16 @@ class SingularityMargins:
 
 def singularity_margins(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) -> SingularityMargins:
     """σ_min of ``A_p`` and of ``J_T`` at q, by SVD (no error is raised near zero)."""
-    pin.computeJointJacobians(model.tree, data.pin, q)
-    J, X, _, _ = _frame_jacobians(model, data, rate=False)
-    ip = model.idx_v_passive
-    P = data._P.copy()
+    X, A, _ = _positions_pass(model, data, q, check=False, inverse=False)
     parallel = math.inf
-    if model.n_constraints and ip.size:
-        A, _ = _closure_rows(model, data, J, X)
-        Ap = A.take(ip, axis=1)
-        U, s, Vt = np.linalg.svd(Ap, full_matrices=False)
-        parallel = float(s[-1]) if s.size == ip.size else 0.0
-        if parallel > 0:
-            P[ip] = -((Vt.T / s) @ U.T) @ A.take(model.idx_v_active, axis=1)
+    if A is not None and model.idx_v_passive.size:
+        parallel = _sigma_min(model, A.take(model.idx_v_passive, axis=1))
     if not model.has_task or not parallel > 0:
         return SingularityMargins(parallel=parallel, task=math.nan)
+    P = data._P.copy()
+    if A is not None:
+        P[model.idx_v_passive] = -_passive_inverse(model, data, A, q, check=False).dot(
+            A.take(model.idx_v_active, axis=1))
     J_T = X[model.n_translation:].dot(P)
     task = float(np.linalg.svd(J_T, compute_uv=False)[-1]) if J_T.size else math.nan
     return SingularityMargins(parallel=parallel, task=task)
