@@ -5,7 +5,8 @@ several runs overlaid (Figs. 4–12 for the set point, 13–21 for the circle):
 the path in the plane with the target, the task error norm, the end-effector
 speed, each active coordinate, its rate and its torque. :func:`plot_result` draws
 a one-page overview of a single run. Only ``matplotlib.figure.Figure`` is used (no
-pyplot), so nothing depends on the backend or a display.
+pyplot), so nothing depends on the backend or a display. Every file is written
+atomically (:func:`parallel_adaptive.files.save_figure`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .files import save_figure
 from .metrics import active_indices
 
 #: First figure number of each of the paper's scenarios.
@@ -109,9 +111,7 @@ def _limit_log_axis(axes, results: dict) -> None:
 
 
 def _save(figure, path: Path, dpi: int) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=dpi)
-    return path
+    return save_figure(figure, path, dpi=dpi)
 
 
 def paper_figure_list(joint_names, scenario_name: str, first: int | None = None) -> list[tuple[str, str, int]]:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .exceptions import NameNotFoundError
+from .files import atomic_file, write_text
 from .metrics import Metrics, compute_metrics
 
 #: Controllers the command line and :func:`make_controller` know.
@@ -202,7 +203,7 @@ def format_metrics_text(rows: list[dict]) -> str:
 
 
 def write_metrics_table(entries: Iterable[tuple[str, str, Metrics]], out_dir) -> list[Path]:
-    """Write ``metrics.csv``, ``metrics.md`` and ``metrics.json`` (every field) into ``out_dir``.
+    """Write ``metrics.csv``, ``metrics.md`` and ``metrics.json`` (every field) into ``out_dir``, atomically.
 
     Args:
         entries: ``(scenario, controller, Metrics)`` per run.
@@ -212,14 +213,13 @@ def write_metrics_table(entries: Iterable[tuple[str, str, Metrics]], out_dir) ->
     """
     entries = list(entries)
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     rows = metrics_rows(entries)
     csv_path, md_path, json_path = (out_dir / f"metrics.{suffix}" for suffix in ("csv", "md", "json"))
-    with open(csv_path, "w", newline="") as stream:
+    with atomic_file(csv_path, text=True, newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["scenario", "controller"])
         writer.writeheader()
         writer.writerows(rows)
-    md_path.write_text(format_metrics_table(rows))
+    write_text(md_path, format_metrics_table(rows))
     full = [{"scenario": s, **m.as_dict(), "controller": c} for s, c, m in entries]
-    json_path.write_text(json.dumps(full, indent=1, default=str) + "\n")
+    write_text(json_path, json.dumps(full, indent=1, default=str) + "\n")
     return [csv_path, md_path, json_path]

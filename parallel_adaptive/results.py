@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .exceptions import ParallelAdaptiveError
+from .files import atomic_file
 
 _ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
 
@@ -176,24 +175,23 @@ class SimulationResult:
 
     # -- files ---------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write an .npz file atomically (temporary file, then rename)."""
+        """Write an .npz file atomically (see :func:`parallel_adaptive.files.atomic_file`).
+
+        Returns:
+            The path written (``.npz`` added when missing).
+
+        Raises:
+            OutputError: The file cannot be written; an older file there is kept.
+        """
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in _ARRAYS if getattr(self, name) is not None}
         header = {"status": self.status, "message": self.message, "meta": self.meta, "format": 1}
         arrays.update({f"signal_{name}": value for name, value in self.signals.items()})
         arrays["header"] = np.array(json.dumps(header, default=_jsonable))
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.part")
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                np.savez_compressed(stream, **arrays)
-            os.replace(temporary, path)
-        except BaseException:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
-            raise
+        with atomic_file(path) as stream:
+            np.savez_compressed(stream, **arrays)
         return path
 
 

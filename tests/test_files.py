@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 import os
 import re
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -20,6 +22,7 @@ from conftest import shipped_robot
 
 import parallel_adaptive as pa
 from parallel_adaptive import files
+from parallel_adaptive import reproduce as reproduce_module
 from parallel_adaptive.files import OutputError
 from parallel_adaptive.results import ResultFileError
 
@@ -141,6 +144,37 @@ def test_a_failed_write_keeps_the_old_file_whole(tmp_path):
     assert png.read_bytes() == before and _parts(tmp_path) == []
 
 
+def test_every_writer_renames_a_temporary_file_into_place(saved, tmp_path, monkeypatch, five_bar):
+    from parallel_adaptive.plotting import plot_result
+
+    renames = []
+    real_replace = os.replace
+
+    def spy(source, destination):
+        renames.append((Path(source), Path(destination)))
+        real_replace(source, destination)
+
+    monkeypatch.setattr(files.os, "replace", spy)
+    result = pa.load_result(saved[0])
+    written = [result.save(tmp_path / "run.npz"), plot_result(result, tmp_path / "run.png")]
+    written += reproduce_module.write_metrics_table([("setpoint", "pd", result.metrics(five_bar))], tmp_path)
+    assert [destination for _, destination in renames] == written
+    for source, destination in renames:
+        assert source.parent == destination.parent and re.fullmatch(
+            rf"\.{re.escape(destination.name)}\.pa{os.getpid()}-[0-9a-f]{{8}}-[0-9a-f]+\.part", source.name)
+    assert _parts(tmp_path) == []
+
+
+def test_the_campaign_report_is_written_atomically(tmp_path, monkeypatch):
+    destinations = []
+    real_replace = os.replace
+    monkeypatch.setattr(files.os, "replace", lambda a, b: (destinations.append(Path(b).name), real_replace(a, b)))
+    result = pa.run_campaign("five_bar", 1, "backstepping", duration=0.02, executor="serial", progress=False,
+                             out_dir=tmp_path)
+    assert {"campaign.json", "runs.csv", "report.md", "success_rate.png", "rms_error.png"} <= set(destinations)
+    assert result.report.read_text().startswith("# Campaign: five_bar") and _parts(tmp_path) == []
+
+
 _KILLED_WRITE = """
 import os, sys
 from parallel_adaptive import files
@@ -149,3 +183,19 @@ with files.atomic_file(sys.argv[1], text=True) as stream:
     stream.flush()
     os._exit(9)
 """
+
+
+@pytest.mark.skipif(os.name == "nt", reason="temporary files are only cleaned where processes can be probed")
+def test_a_killed_write_leaves_the_old_file_and_a_part_that_the_next_write_removes(tmp_path, saved):
+    path = files.write_text(tmp_path / "metrics.md", "old\n")
+    killed = subprocess.run([sys.executable, "-c", _KILLED_WRITE, str(path)], cwd=ROOT, timeout=60)
+    assert killed.returncode == 9
+    assert path.read_text() == "old\n"
+    (left,) = _parts(tmp_path)
+    assert left.startswith(".metrics.md.pa")
+    other_host = tmp_path / ".run.npz.pa1-00000000-ab.part"
+    alive = tmp_path / f".run.npz.pa{os.getppid()}-{files._HOST}-ab.part"
+    other_host.write_text("")
+    alive.write_text("")
+    pa.load_result(saved[0]).save(tmp_path / "run.npz")
+    assert _parts(tmp_path) == sorted([other_host.name, alive.name])

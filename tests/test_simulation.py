@@ -28,6 +28,7 @@ from conftest import shipped_robot
 
 from parallel_adaptive import InvalidInputError, SetPoint, load_result, simulate
 from parallel_adaptive import dynamics as dyn
+from parallel_adaptive import files as files_module
 from parallel_adaptive import results as results_module
 from parallel_adaptive.results import ResultFileError
 
@@ -350,7 +351,7 @@ def test_save_writes_a_temporary_file_then_renames_it(short_result, tmp_path, mo
         renames.append((str(source), str(destination)))
         real_replace(source, destination)
 
-    monkeypatch.setattr(results_module.os, "replace", spy)
+    monkeypatch.setattr(files_module.os, "replace", spy)
     path = short_result.save(tmp_path / "run.npz")
     assert len(renames) == 1
     source, destination = renames[0]

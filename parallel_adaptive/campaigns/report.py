@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import save_figure, write_text
+
 #: (column, label, scale to the unit shown, format) of the distributions.
 DISTRIBUTIONS = (
     ("settling_time", "settling time [s]", 1.0, ".3g"),
@@ -120,7 +122,11 @@ def _failures(rows) -> list[str]:
 
 
 def write_report(spec, rows: list[dict], out_dir) -> tuple[Path, list[Path]]:
-    """Write ``report.md`` and the figures into ``out_dir``; returns their paths."""
+    """Write ``report.md`` and the figures into ``out_dir``, each atomically; returns their paths.
+
+    Raises:
+        OutputError: A file cannot be written.
+    """
     out_dir = Path(out_dir)
     groups = _by_controller(spec, rows)
     figures = _figures(spec, groups, out_dir)
@@ -144,8 +150,7 @@ def write_report(spec, rows: list[dict], out_dir) -> tuple[Path, list[Path]]:
                  *_paired(groups), ""]
     text += ["## Failed runs", "", *_failures(rows), "", "## Figures", ""]
     text += [f"![{path.stem.replace('_', ' ')}]({path.name})" for path in figures]
-    path = out_dir / "report.md"
-    path.write_text("\n".join(text) + "\n")
+    path = write_text(out_dir / "report.md", "\n".join(text) + "\n")
     return path, figures
 
 
@@ -174,8 +179,7 @@ def _strip(axes, groups, column, scale, ylabel) -> None:
 
 
 def _save(figure, path: Path) -> Path:
-    figure.savefig(path, dpi=110)
-    return path
+    return save_figure(figure, path, dpi=110)
 
 
 def _figures(spec, groups, out_dir: Path) -> list[Path]:

@@ -18,6 +18,7 @@ import math
 import os
 from pathlib import Path
 
+from ..files import write_text
 from .errors import CampaignFolderError
 
 SPEC_FILE = "campaign.json"
@@ -25,19 +26,6 @@ RUNS_FILE = "runs.csv"
 _FORMAT = 1
 _INTEGERS = ("run", "seed")
 _TEXTS = ("controller", "status", "reason")
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    """Write a temporary file beside ``path`` (with the usual permissions), then rename it."""
-    temporary = path.parent / f".{path.name}.{os.getpid()}.part"
-    try:
-        with open(temporary, "w", newline="") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
 
 
 def _cell(value) -> str:
@@ -101,9 +89,9 @@ class CampaignFolder:
             )
         values = self.spec.to_dict()
         values["runs"] = max(values["runs"], stored_runs)
-        _atomic_write(self.spec_path, json.dumps({"format": _FORMAT, "spec": values}, indent=1) + "\n")
+        write_text(self.spec_path, json.dumps({"format": _FORMAT, "spec": values}, indent=1) + "\n", newline="")
         rows = self._read_rows()
-        _atomic_write(self.runs_path, self._csv_text(rows.values()))
+        write_text(self.runs_path, self._csv_text(rows.values()), newline="")
         return rows
 
     def _check_spec(self) -> int:
