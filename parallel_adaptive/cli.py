@@ -57,25 +57,23 @@ def _plain_motion(path: str):
     try:
         with np.load(path, allow_pickle=False) as arrays:
             fields = {name: arrays[name] for name in ("t", "q", "x_desired") if name in arrays.files}
-    except (OSError, ValueError) as error:
-        raise InvalidInputError(f"cannot read {path}: {error}") from error
+    except Exception as error:  # zipfile, zlib, numpy: a damaged archive
+        raise InvalidInputError(f"cannot read {path}: {type(error).__name__}: {error}") from error
     return SimpleNamespace(**fields) if "t" in fields and "q" in fields else None
 
 
 def _load_motion(path: str, robot):
-    """A motion to replay: a result read by ``pa.load_result``, or any npz with arrays t and q."""
-    import parallel_adaptive
+    """A motion to replay: a result read by ``pa.load_result``, or any npz with arrays t and q.
 
-    loader = getattr(parallel_adaptive, "load_result", None)
-    if loader is None:
-        motion = _plain_motion(path)
-        if motion is None:
-            raise InvalidInputError(f"{path} has no arrays t and q; a motion needs t (T,) and q (T, nq)")
-        return motion
+    Only a readable archive without a result header is read as plain arrays; a
+    damaged or malformed result file is refused with ``load_result``'s error.
+    """
+    from .results import load_result
+
     try:
-        motion = loader(path)
-    except ParallelAdaptiveError:
-        motion = _plain_motion(path)
+        motion = load_result(path)
+    except ParallelAdaptiveError as error:
+        motion = _plain_motion(path) if getattr(error, "foreign", False) else None
         if motion is None:
             raise
         return motion

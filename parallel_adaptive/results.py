@@ -1,4 +1,4 @@
-"""SimulationResult: the recorded run, saved atomically as .npz."""
+"""SimulationResult: the recorded run, saved atomically as .npz and checked when read back."""
 
 from __future__ import annotations
 
@@ -12,10 +12,25 @@ from .exceptions import ParallelAdaptiveError
 from .files import atomic_file
 
 _ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
+#: Version of the file layout that :meth:`SimulationResult.save` writes and :func:`load_result` reads.
+FORMAT = 1
+#: Values of ``SimulationResult.status``.
+STATUSES = ("completed", "singularity", "assembly_failed", "diverged")
 
 
 class ResultFileError(ParallelAdaptiveError):
-    """A result file is missing or is not a parallel_adaptive result."""
+    """A result file is missing, damaged, or is not a parallel_adaptive result.
+
+    Attributes:
+        path: The file.
+        foreign: True for a readable ``.npz`` archive without a result header
+            (another program's arrays), False otherwise.
+    """
+
+    def __init__(self, path, message: str, foreign: bool = False):
+        self.path = str(path)
+        self.foreign = foreign
+        super().__init__(f"{self.path}: {message}")
 
 
 @dataclass
@@ -187,7 +202,7 @@ class SimulationResult:
         if path.suffix != ".npz":
             path = path.with_suffix(".npz")
         arrays = {name: getattr(self, name) for name in _ARRAYS if getattr(self, name) is not None}
-        header = {"status": self.status, "message": self.message, "meta": self.meta, "format": 1}
+        header = {"status": self.status, "message": self.message, "meta": self.meta, "format": FORMAT}
         arrays.update({f"signal_{name}": value for name, value in self.signals.items()})
         arrays["header"] = np.array(json.dumps(header, default=_jsonable))
         with atomic_file(path) as stream:
@@ -208,20 +223,21 @@ def _jsonable(value):
 
 
 def load_result(path: str | Path) -> SimulationResult:
-    """Read a result written by :meth:`SimulationResult.save`."""
+    """Read a result written by :meth:`SimulationResult.save`, checking it whole.
+
+    Raises:
+        ResultFileError: The file is missing, a folder, unreadable, not an ``.npz``
+            archive, damaged (truncated or corrupted), of another format version, or
+            its header or arrays are not those of a result (the message says which).
+    """
+    from ._result_format import read_result_file
+
     path = Path(path)
-    if not path.is_file():
-        raise ResultFileError(f"{path}: no such result file")
-    try:
-        with np.load(path, allow_pickle=False) as content:
-            header = json.loads(str(content["header"]))
-            arrays = {name: content[name] for name in _ARRAYS if name in content.files}
-            signals = {name[7:]: content[name] for name in content.files if name.startswith("signal_")}
-    except (OSError, ValueError, KeyError) as error:
-        raise ResultFileError(f"{path}: not a parallel_adaptive result file ({error})") from error
+    header, arrays, signals = read_result_file(path)
     result = SimulationResult(
         **{name: arrays.get(name) for name in _ARRAYS}, status=header["status"], message=header["message"],
         meta=header["meta"], signals=signals,
     )
     result._count = len(result.t)
     return result
+

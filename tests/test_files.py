@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -23,6 +24,7 @@ from conftest import shipped_robot
 import parallel_adaptive as pa
 from parallel_adaptive import files
 from parallel_adaptive import reproduce as reproduce_module
+from parallel_adaptive.cli import main
 from parallel_adaptive.files import OutputError
 from parallel_adaptive.results import ResultFileError
 
@@ -74,7 +76,156 @@ def _load_error(path) -> str:
     return str(caught.value)
 
 
+# -- malformed result files ---------------------------------------------------------------
+def test_a_saved_result_loads(saved):
+    path, _, _, _ = saved
+    assert pa.load_result(path).completed
+
+
+@pytest.mark.parametrize("size", [0, 1, 3, 30, 200, 1000, -200, -40, -1])
+def test_a_truncated_file_is_named_and_said_damaged(saved, tmp_path, size):
+    _, data, _, _ = saved
+    path = tmp_path / "cut.npz"
+    path.write_bytes(data[:size])
+    message = _load_error(path)
+    assert message.startswith(f"{path}: ")
+    if size == 0:
+        assert message == f"{path}: not a parallel_adaptive result file: the file is empty"
+    elif 0 < size < 4:
+        assert message == f"{path}: not a parallel_adaptive result file: it is not an .npz archive"
+    else:
+        assert message.startswith(f"{path}: the archive is damaged (truncated or corrupted): ")
+
+
+def test_flipped_bytes_raise_the_error_or_load_the_same_result(saved, tmp_path):
+    """A bit flipped anywhere: either the archive's checks catch it, or it changed nothing read."""
+    original, data, _, _ = saved
+    reference = pa.load_result(original)
+    path = tmp_path / "flipped.npz"
+    rng = np.random.default_rng(3)
+    caught = 0
+    for position in rng.choice(len(data), 150, replace=False):
+        damaged = bytearray(data)
+        damaged[position] ^= 1 << int(rng.integers(8))
+        path.write_bytes(bytes(damaged))
+        try:
+            loaded = pa.load_result(path)
+        except ResultFileError as error:
+            assert str(error).startswith(f"{path}: ")
+            caught += 1
+            continue
+        for name in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "energy"):
+            assert np.array_equal(getattr(loaded, name), getattr(reference, name)), (position, name)
+        assert loaded.meta == reference.meta and loaded.status == reference.status
+    assert caught > 100
+
+
+@pytest.mark.parametrize(("kind", "message"), [
+    ("missing", "no such result file"),
+    ("folder", "is a folder, not a result file"),
+    ("text", "not a parallel_adaptive result file: it is not an .npz archive"),
+    ("npy", "not a parallel_adaptive result file: it is not an .npz archive"),
+    ("foreign", "not a parallel_adaptive result file: it has no header array (arrays: q, t)"),
+    ("objects", "not a parallel_adaptive result file: it holds Python objects"),
+])
+def test_files_that_are_not_results(tmp_path, kind, message):
+    path = tmp_path / "thing.npz"
+    if kind == "folder":
+        path.mkdir()
+    elif kind == "text":
+        path.write_text("t, q\n0, 1\n")
+    elif kind == "npy":
+        np.save(tmp_path / "thing.npy", np.zeros(3))
+        (tmp_path / "thing.npy").rename(path)
+    elif kind == "foreign":
+        np.savez(path, t=np.zeros(3), q=np.zeros((3, 4)))
+    elif kind == "objects":
+        np.savez(path, header=np.array([{"a": 1}], dtype=object))
+    assert _load_error(path) == f"{path}: {message}"
+
+
+@pytest.mark.skipif(os.name == "nt" or os.geteuid() == 0, reason="file permissions do not bind this user")
+def test_an_unreadable_file(saved, tmp_path):
+    path = tmp_path / "locked.npz"
+    shutil.copy(saved[0], path)
+    path.chmod(0)
+    assert _load_error(path) == f"{path}: cannot read the result file (Permission denied)"
+
+
 KEYS = "format, message, meta, status"
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda h: h.pop("status"), f"its header lacks status; a result header has {KEYS}"),
+    (lambda h: (h.pop("meta"), h.pop("message")), f"its header lacks message, meta; a result header has {KEYS}"),
+    (lambda h: h.update(notes="x"), f"its header has unknown key(s) notes; a result header has {KEYS}"),
+    (lambda h: h.update(status=3), "header key 'status' must be a string, got 3"),
+    (lambda h: h.update(meta=[1, 2]), "header key 'meta' must be a JSON object, got [1, 2]"),
+    (lambda h: h.update(format="1"), "header key 'format' must be an integer, got '1'"),
+    (lambda h: h.update(format=True), "header key 'format' must be an integer, got True"),
+    (lambda h: h.update(message=None), "header key 'message' must be a string, got None"),
+    (lambda h: h.update(status="fine"), "header status 'fine' is not one of completed, singularity, "
+                                        "assembly_failed, diverged"),
+    (lambda h: h.update(format=2), "format 2 is not supported; this version of parallel_adaptive reads format 1"),
+])
+def test_a_malformed_header_is_named(saved, tmp_path, edit, message):
+    _, _, header, arrays = saved
+    header = json.loads(json.dumps(header))
+    edit(header)
+    path = _written(tmp_path, header, arrays)
+    assert _load_error(path) == f"{path}: {message}"
+
+
+@pytest.mark.parametrize(("header", "message"), [
+    (np.array("{not json"), "its header is not valid JSON (Expecting property name enclosed in double quotes: "
+                            "line 1 column 2 (char 1))"),
+    (np.array("[1, 2]"), "its header is a JSON list, not an object"),
+    (np.array([1.0, 2.0]), "its header is not a JSON text"),
+])
+def test_a_header_that_is_not_a_json_object(saved, tmp_path, header, message):
+    path = tmp_path / "bad.npz"
+    np.savez(path, header=header, **saved[3])
+    assert _load_error(path) == f"{path}: {message}"
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda a: a.pop("tau"), "it lacks the array(s) tau"),
+    (lambda a: a.update(extra=np.zeros(3)), "unknown array(s) extra; a result has t, q, v, x, x_dot, tau, "
+                                            "x_desired, energy, estimates and signal_<name>"),
+    (lambda a: a.update(q=a["q"][:-1]), "array 'q' has 20 samples but t has 21"),
+    (lambda a: a.update(signal_e=a["signal_e"][:5]), "array 'signal_e' has 5 samples but t has 21"),
+    (lambda a: a.update(t=a["t"][:, None]), "array 't' has shape (21, 1), not (samples,)"),
+    (lambda a: a.update(energy=a["energy"][:, None]), "array 'energy' has shape (21, 1), not (samples,)"),
+    (lambda a: a.update(v=a["v"][:, 0]), "array 'v' has shape (21,), not (samples, columns)"),
+    (lambda a: a.update(x_dot=a["x_dot"][:, :1]), "array 'x_dot' has 1 columns but x has 2"),
+    (lambda a: a.update(tau=np.zeros((21, 3))), "array 'tau' has 3 columns but meta 'active_joints' lists 2"),
+    (lambda a: a.update(q=a["q"].astype(str)), "array 'q' holds <U32, not real numbers"),
+    (lambda a: a.update(x=a["x"] > 0), "array 'x' holds bool, not real numbers"),
+    (lambda a: a.update(t=a["t"][::-1].copy()), "t is not finite and increasing (t[1] = 0.019)"),
+    (lambda a: a["t"].__setitem__(4, np.nan), "t is not finite and increasing (t[4] = nan)"),
+])
+def test_inconsistent_arrays_are_named(saved, tmp_path, edit, message):
+    _, _, header, arrays = saved
+    arrays = {name: value.copy() for name, value in arrays.items()}
+    edit(arrays)
+    path = _written(tmp_path, header, arrays)
+    assert _load_error(path) == f"{path}: {message}"
+
+
+def test_view_of_a_damaged_result_is_one_line_and_exit_2(saved, tmp_path, capsys):
+    path = tmp_path / "cut.npz"
+    path.write_bytes(saved[1][:-100])
+    assert main(["view", "five_bar", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: the archive is damaged (truncated or corrupted): ") and err.count("\n") == 1
+
+
+def test_view_refuses_a_malformed_result_instead_of_replaying_its_arrays(saved, tmp_path, capsys):
+    _, _, header, arrays = saved
+    path = _written(tmp_path, {**header, "notes": 1}, arrays)
+    assert main(["view", "five_bar", str(path)]) == 2
+    assert capsys.readouterr().err == f"error: {path}: its header has unknown key(s) notes; a result header has " \
+                                      f"{KEYS}\n"
 
 
 # -- outputs checked before the work ----------------------------------------------------------
