@@ -1,17 +1,21 @@
 """Command line: ``python -m parallel_adaptive COMMAND ...``.
 
 Every error of the library's family is printed as one line on stderr, and the
-program exits with status 2.
+program exits with status 2. Outputs (``--out``) are checked before any work; an
+output that still cannot be written at the end goes, with the ones after it, to a
+new folder in the temporary directory, which the error line names.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from .exceptions import InvalidInputError, ParallelAdaptiveError
+from .files import Outputs, check_output_file, check_output_folder
 
 
 def _info(args) -> int:
@@ -110,6 +114,10 @@ def _simulate(args) -> int:
 
     if args.duration is not None and not args.duration > 0:
         raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
+    out = Path(args.out) if Path(args.out).suffix == ".npz" else Path(args.out).with_suffix(".npz")
+    check_output_file(out, "--out")
+    if args.plot:
+        check_output_file(out.with_suffix(".png"), "--plot")
     truth = load_robot(args.robot, parameters=args.parameters)
     scenario = load_scenario(truth, args.scenario)
     viewer, on_sample = _live_view(truth, scenario, args) if args.meshcat else (None, None)
@@ -118,15 +126,19 @@ def _simulate(args) -> int:
     finally:
         if viewer is not None:
             viewer.close()
-    path = item.result.save(args.out)
     print(f"run          {truth.name} / {scenario.name} / {args.controller}  (plant '{truth.parameter_set}', "
           f"model '{scenario.adaptation.nominal}'), {item.wall_time:.1f} s wall time")
     print(item.metrics.summary())
+    outputs = Outputs(out.parent)
+    path = outputs.write(lambda folder: item.result.save(folder / out.name))
     print(f"saved        {path}")
     if args.plot:
         from .plotting import plot_result
 
-        print(f"plot         {plot_result(item.result, path.with_suffix('.png'), name=args.controller)}")
+        figure = outputs.write(lambda folder: plot_result(item.result, folder / path.with_suffix(".png").name,
+                                                          name=args.controller))
+        print(f"plot         {figure}")
+    outputs.finish()
     if not item.result.completed:
         print(f"warning: the run stopped early: {item.result.message}", file=sys.stderr)
     return 0
@@ -163,6 +175,7 @@ def _reproduce(args) -> int:
 
     if args.duration is not None and not args.duration > 0:
         raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
+    check_output_folder(args.out, "--out")
     runs = reproduce(args.out, args.duration, log=lambda line: print(line, flush=True))
     rows = metrics_rows([(r.scenario, r.controller, r.metrics) for r in runs])
     print()

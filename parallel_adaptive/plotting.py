@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import save_figure
+from .files import check_output_file, check_output_folder, save_figure
 from .metrics import active_indices
 
 #: First figure number of each of the paper's scenarios.
@@ -146,10 +146,13 @@ def plot_paper_figures(results: dict, scenario_name: str, out_dir, first: int | 
         The paths written, in figure order: ``figNN_<scenario>_path.png``, ``_error``,
         ``_speed``, then ``_q_<joint>``, ``_qdot_<joint>``, ``_torque_<joint>`` for
         each active joint.
+
+    Raises:
+        OutputError: ``out_dir`` cannot be written (checked before drawing).
     """
     if not results:
         raise ValueError("plot_paper_figures needs at least one result")
-    out_dir = Path(out_dir)
+    out_dir = check_output_folder(out_dir)
     joint_names = _joint_names(next(iter(results.values())))
     paths = []
     for stem, quantity, joint in paper_figure_list(joint_names, scenario_name, first):
@@ -178,7 +181,18 @@ def plot_paper_figures(results: dict, scenario_name: str, out_dir, first: int | 
 
 
 def plot_result(result, path, name: str | None = None, dpi: int = 100) -> Path:
-    """A one-page overview of one run: path, |e|, |ẋ|, active coordinates, rates, torques."""
+    """A one-page overview of one run: path, |e|, |ẋ|, active coordinates, rates, torques.
+
+    Returns:
+        The PNG file written (``.png`` replaces another suffix).
+
+    Raises:
+        OutputError: The file cannot be written (checked before drawing).
+    """
+    path = Path(path)
+    if path.suffix != ".png":
+        path = path.with_suffix(".png")
+    check_output_file(path)
     name = name or str(result.meta.get("controller", "run"))
     single = {name: result}
     figure = _figure((12.0, 7.0))
@@ -203,7 +217,4 @@ def plot_result(result, path, name: str | None = None, dpi: int = 100) -> Path:
         cell.grid(True, alpha=0.3)
         cell.legend(fontsize=8)
     figure.suptitle(f"{result.meta.get('robot', '')}: {name}, {result.status}", fontsize=11)
-    path = Path(path)
-    if path.suffix != ".png":
-        path = path.with_suffix(".png")
     return _save(figure, path, dpi)

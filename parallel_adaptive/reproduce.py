@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .exceptions import NameNotFoundError
-from .files import atomic_file, write_text
+from .files import Outputs, atomic_file, check_output_folder, write_text
 from .metrics import Metrics, compute_metrics
 
 #: Controllers the command line and :func:`make_controller` know.
@@ -102,7 +102,11 @@ def reproduce(out_dir, duration: float | None = None, scenarios: Iterable[str] =
 
     Writes ``<scenario>_<controller>.npz`` per run, the figure set of
     :func:`~parallel_adaptive.plotting.plot_paper_figures` per scenario, and
-    ``metrics.csv``, ``metrics.md`` and ``metrics.json``.
+    ``metrics.csv``, ``metrics.md`` and ``metrics.json``, each file atomically.
+    ``out_dir`` is checked before the first run. If a write into it still fails
+    later, that output and every later one are written to a new folder in the
+    temporary directory instead (:class:`~parallel_adaptive.files.Outputs`), and
+    the error raised at the end names both.
 
     Args:
         out_dir: Output folder (created).
@@ -111,13 +115,16 @@ def reproduce(out_dir, duration: float | None = None, scenarios: Iterable[str] =
         robot: Robot name or sidecar path; the plant is its ``actual`` set.
         progress: Progress bars of the simulations (see ``simulate``).
         log: Called with one line per finished run.
+
+    Raises:
+        OutputError: ``out_dir`` cannot be written (before any run), or a late write
+            failed (after every run, with the fallback folder in the message).
     """
     from .plotting import plot_paper_figures
     from .robot import load_robot
     from .scenarios import load_scenario
 
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    outputs = Outputs(check_output_folder(out_dir, "output folder"))
     truth = load_robot(robot, parameters="actual")
     runs = []
     for scenario_name in scenarios:
@@ -125,14 +132,16 @@ def reproduce(out_dir, duration: float | None = None, scenarios: Iterable[str] =
         overlay = {}
         for kind in controllers:
             item = run(truth, scenario, kind, duration, progress)
-            item.result.save(out_dir / f"{scenario_name}_{kind}.npz")
+            outputs.write(lambda folder, item=item, name=f"{scenario_name}_{kind}.npz": item.result.save(folder / name))
             overlay[kind] = item.result
             runs.append(item)
             if log is not None:
                 log(f"{scenario_name:<10} {kind:<18} {item.result.t[-1]:.1f} s simulated in "
                     f"{item.wall_time:.0f} s, {item.result.status}")
-        plot_paper_figures(overlay, scenario_name, out_dir)
-    write_metrics_table([(r.scenario, r.controller, r.metrics) for r in runs], out_dir)
+        outputs.write(lambda folder, overlay=overlay, name=scenario_name: plot_paper_figures(overlay, name, folder))
+    entries = [(r.scenario, r.controller, r.metrics) for r in runs]
+    outputs.write(lambda folder: write_metrics_table(entries, folder))
+    outputs.finish()
     return runs
 
 

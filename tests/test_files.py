@@ -237,6 +237,23 @@ def _bad_outputs(tmp_path) -> dict:
             "/dev/null/x": (Path("/dev/null/x.npz"), "/dev/null is not a folder")}
 
 
+@pytest.mark.parametrize("case", ["file as parent", "folder as target", "/dev/null/x"])
+def test_simulate_checks_its_output_before_the_run(tmp_path, capsys, monkeypatch, case):
+    out, reason = _bad_outputs(tmp_path)[case]
+    monkeypatch.setattr(reproduce_module, "run", lambda *a, **k: pytest.fail("the run started"))
+    assert main(["simulate", "five_bar", "--duration", "0.01", "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"error: --out {out}: {reason}\n" and captured.out == ""
+
+
+def test_simulate_checks_the_plot_next_to_the_result(tmp_path, capsys, monkeypatch):
+    (tmp_path / "run.png").mkdir()
+    monkeypatch.setattr(reproduce_module, "run", lambda *a, **k: pytest.fail("the run started"))
+    assert main(["simulate", "five_bar", "--out", str(tmp_path / "run.npz"), "--plot"]) == 2
+    assert capsys.readouterr().err == f"error: --plot {tmp_path / 'run.png'}: is a folder; give the path of a " \
+                                      "file to write\n"
+
+
 @pytest.mark.skipif(os.name == "nt" or os.geteuid() == 0, reason="file permissions do not bind this user")
 def test_an_output_folder_without_permission(tmp_path):
     locked = tmp_path / "locked"
@@ -255,6 +272,59 @@ def test_checks_make_nothing_and_accept_missing_folders(tmp_path):
     (tmp_path / "old.npz").write_text("old")
     files.check_output_file(tmp_path / "old.npz")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.npz"]
+
+
+def test_reproduce_onto_a_file_is_refused_before_any_run(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "results"
+    out.write_text("not a folder")
+    monkeypatch.setattr(reproduce_module, "run", lambda *a, **k: pytest.fail("a run started"))
+    assert main(["reproduce", "--out", str(out)]) == 2
+    assert capsys.readouterr().err == f"error: --out {out}: is not a folder; give a folder\n"
+    with pytest.raises(OutputError, match=re.escape(f"output folder {out / 'x'}: {out} is not a folder")):
+        reproduce_module.reproduce(out / "x")
+
+
+def test_campaign_output_is_checked_before_any_run(tmp_path, capsys):
+    (tmp_path / "afile").write_text("x")
+    out = tmp_path / "afile" / "campaign"
+    argv = ["campaign", "five_bar", "--runs", "1", "--executor", "serial", "--quiet", "--out", str(out)]
+    assert main(argv) == 2
+    assert capsys.readouterr().err == f"error: --out {out}: {tmp_path / 'afile'} is not a folder\n"
+
+
+def test_plots_check_their_folder_before_drawing(saved, tmp_path):
+    from parallel_adaptive.plotting import plot_paper_figures, plot_result
+
+    result = pa.load_result(saved[0])
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(OutputError, match=re.escape(f"{tmp_path / 'afile'} is not a folder")):
+        plot_paper_figures({"run": result}, "setpoint", tmp_path / "afile" / "figures")
+    with pytest.raises(OutputError, match=re.escape("run.png: is a folder")):
+        (tmp_path / "run.png").mkdir()
+        plot_result(result, tmp_path / "run.png")
+
+
+# -- a late write that fails keeps the result ------------------------------------------------
+def test_simulate_keeps_the_run_when_its_folder_goes_during_the_run(tmp_path, temporary_dir, capsys, monkeypatch):
+    folder = tmp_path / "out"
+    folder.mkdir()
+    real_run = reproduce_module.run
+
+    def run_then_break(*args, **kwargs):
+        item = real_run(*args, **kwargs)
+        folder.rmdir()
+        folder.write_text("the folder became a file")
+        return item
+
+    monkeypatch.setattr(reproduce_module, "run", run_then_break)
+    assert main(["simulate", "five_bar", "--duration", "0.02", "--out", str(folder / "run.npz"), "--plot"]) == 2
+    captured = capsys.readouterr()
+    (fallback,) = temporary_dir.iterdir()
+    assert captured.err == (f"error: cannot write {folder / 'run.npz'}: cannot make the folder {folder} (File exists)"
+                            f"; it and the outputs after it were written to {fallback}{os.sep} instead\n")
+    assert f"saved        {fallback / 'run.npz'}" in captured.out and "rms |e|" in captured.out
+    assert pa.load_result(fallback / "run.npz").t[-1] == pytest.approx(0.02)
+    assert (fallback / "run.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_outputs_go_to_the_fallback_from_the_first_failure_on(tmp_path, temporary_dir):

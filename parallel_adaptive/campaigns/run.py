@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import OutputError
 from .errors import ExecutorError
 from .executors import CONNECT_TIMEOUT, open_executor
 from .runner import columns, run_one
@@ -110,6 +111,8 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
     Raises:
         CampaignSpecError: A malformed spec (perturbation, noise, fault, controller...).
         CampaignFolderError: ``out_dir`` holds a different campaign.
+        OutputError: ``out_dir`` cannot be written (checked before any run), or the
+            report could not be written (the runs are kept in ``runs.csv``).
         ExecutorError: The executor cannot be reached, or failed with runs pending
             (the finished ones are kept: run again to complete).
     """
@@ -140,7 +143,11 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
     if folder is not None and report and rows:
         from .report import write_report
 
-        result.report, result.figures = write_report(spec, rows, folder.path)
+        try:
+            result.report, result.figures = write_report(spec, rows, folder.path)
+        except OutputError as error:
+            raise OutputError(error.path, f"{error}; the {len(rows)} finished runs are kept in {folder.runs_path}: "
+                              "the same campaign run again writes the report") from error
     if lost:
         (task, error), count = lost[0], len(lost)
         raise ExecutorError(

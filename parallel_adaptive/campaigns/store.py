@@ -18,7 +18,7 @@ import math
 import os
 from pathlib import Path
 
-from ..files import write_text
+from ..files import check_output_folder, write_text
 from .errors import CampaignFolderError
 
 SPEC_FILE = "campaign.json"
@@ -78,6 +78,7 @@ class CampaignFolder:
         """
         if self.path.exists() and not self.path.is_dir():
             raise CampaignFolderError(self.path, f"{self.path} is a file; --out must be a folder")
+        check_output_folder(self.path, "--out")
         self.path.mkdir(parents=True, exist_ok=True)
         stored_runs = 0
         if self.spec_path.exists():
