@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .exceptions import ParallelAdaptiveError
-from .files import atomic_file
+from .files import OutputError, atomic_file
 
 _ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
 #: Version of the file layout that :meth:`SimulationResult.save` writes and :func:`load_result` reads.
 FORMAT = 1
 #: Values of ``SimulationResult.status``.
-STATUSES = ("completed", "singularity", "assembly_failed", "diverged")
+STATUSES = ("completed", "singularity", "assembly_failed", "diverged", "interrupted")
 
 
 class ResultFileError(ParallelAdaptiveError):
@@ -47,7 +49,8 @@ class SimulationResult:
         tau: Active torques applied from each sample on (T, n_active) [N m].
         energy: Total mechanical energy (T,) [J], when recorded.
         estimates: Controller state (T, n_state), for adaptive controllers.
-        status: ``"completed"``, ``"singularity"``, ``"assembly_failed"`` or ``"diverged"``.
+        status: ``"completed"``, ``"singularity"``, ``"assembly_failed"``, ``"diverged"``, or
+            ``"interrupted"`` (a streamed run that raised; see ``simulate``'s ``stream_to``).
         message: Why the run stopped early, empty when completed.
         meta: Robot name, parameter set, joint names, dt, controller, ...
         signals: Named controller signals (T, n) such as ``"e"`` and ``"rho"``.
@@ -241,3 +244,40 @@ def load_result(path: str | Path) -> SimulationResult:
     result._count = len(result.t)
     return result
 
+
+def pack_streamed(result: SimulationResult, path: Path, parts: Path) -> Path:
+    """Pack a run streamed into ``parts`` (see ``simulate``'s ``stream_to``) into the file ``path``.
+
+    Raises:
+        OutputError: The file cannot be written; the message says that the parts stay.
+    """
+    result.meta.pop("stream_directory", None)
+    try:
+        return result.save(path)
+    except OutputError as error:
+        raise OutputError(error.path, f"{error}; the samples stay in {parts}{os.sep} as .npy files") from error
+
+
+def pack_interrupted(result: SimulationResult, path: Path, parts: Path, t: float, error: BaseException) -> None:
+    """Pack what a streamed run recorded before ``error`` as a result of status "interrupted".
+
+    The parts are removed unless the file cannot be written; ``error`` gets a note
+    (Python 3.11 on) saying where the samples are.
+    """
+    count = result._count
+    note = "no sample was recorded"
+    if count:
+        reason = f"{type(error).__name__} at t = {t:.4f} s" + (f": {error}" if str(error) else "")
+        try:
+            saved = pack_streamed(result.finish("interrupted", reason), path, parts)
+        except OutputError as failure:
+            _add_note(error, f"the samples recorded before it could not be saved: {failure}")
+            return
+        note = f"the {count} samples recorded before it are saved in {saved} (status 'interrupted')"
+    shutil.rmtree(parts, ignore_errors=True)
+    _add_note(error, note)
+
+
+def _add_note(error: BaseException, note: str) -> None:
+    if hasattr(error, "add_note"):  # Python 3.11 on
+        error.add_note(note)

@@ -21,8 +21,9 @@ import pinocchio as pin
 from . import dynamics as dyn
 from . import kinematics as kin
 from .evaluation import ClosedLoopEvaluator
-from .exceptions import ConvergenceError, InvalidInputError, ParallelAdaptiveError, SingularityError
-from .results import SimulationResult, load_result
+from .exceptions import ConvergenceError, InvalidInputError, SingularityError
+from .files import check_output_file
+from .results import SimulationResult, load_result, pack_interrupted, pack_streamed
 
 
 @dataclass
@@ -316,7 +317,12 @@ def simulate(
         stream_to: Path of an ``.npz`` file: the samples are written as the run goes
             to memory-mapped files in ``<stream_to>.parts/`` (so a long run does not
             hold them in memory), then packed into the ``.npz`` (atomically) and the
-            parts removed. The returned result is read back from that file.
+            parts removed. The returned result is read back from that file. When the
+            run raises (Ctrl-C, a controller's error), the samples recorded until
+            then are packed the same way, as a complete result of status
+            ``"interrupted"`` whose message names the error, the parts are removed,
+            and the error is raised with a note saying where the samples are. Only
+            when that file cannot be written do the parts stay (as ``.npy`` files).
         on_sample: Called as ``on_sample(measurement, reference_sample)`` at every
             recorded sample (a live view, a logger); ``reference_sample`` is None
             without a reference.
@@ -367,16 +373,16 @@ def simulate(
     torque_shape = (robot.n_active,)
     parts = None
     if stream_to is not None:
-        stream_to = Path(stream_to).with_suffix(".npz")
+        stream_to = check_output_file(Path(stream_to).with_suffix(".npz"), "stream_to")
         parts = stream_to.with_name(stream_to.name + ".parts")
-    result = SimulationResult.allocate(
-        robot, n_records=n_steps // record_every + 1, with_reference=reference is not None,
-        controller=controller, dt=dt, control_period=control_period, energy=record_energy, directory=parts,
-    )
     measurement = plant.measure(0.0, q, v_active)
     orientation = plant.evaluator.orientation
     if stateful:
         controller.reset(robot, measurement, reference)
+    result = SimulationResult.allocate(
+        robot, n_records=n_steps // record_every + 1, with_reference=reference is not None,
+        controller=controller, dt=dt, control_period=control_period, energy=record_energy, directory=parts,
+    )
     output = None
     tau = np.zeros(robot.n_active)
     show = progress if progress is not None else n_steps >= 10_000
@@ -448,7 +454,9 @@ def simulate(
         )
     except (np.linalg.LinAlgError, FloatingPointError) as error:
         status, message = "diverged", f"t = {step * dt:.4f} s: {error}"
-    except ParallelAdaptiveError:
+    except BaseException as error:
+        if parts is not None:
+            pack_interrupted(result, stream_to, parts, step * dt, error)
         raise
     finally:
         if bar is not None:
@@ -456,8 +464,8 @@ def simulate(
     result = result.finish(status, message)
     if parts is None:
         return result
-    result.meta.pop("stream_directory", None)
-    path = result.save(stream_to)
+    path = pack_streamed(result, stream_to, parts)
     del result  # close the memory maps before removing their files
     shutil.rmtree(parts, ignore_errors=True)
     return load_result(path)
+

@@ -165,7 +165,7 @@ KEYS = "format, message, meta, status"
     (lambda h: h.update(format=True), "header key 'format' must be an integer, got True"),
     (lambda h: h.update(message=None), "header key 'message' must be a string, got None"),
     (lambda h: h.update(status="fine"), "header status 'fine' is not one of completed, singularity, "
-                                        "assembly_failed, diverged"),
+                                        "assembly_failed, diverged, interrupted"),
     (lambda h: h.update(format=2), "format 2 is not supported; this version of parallel_adaptive reads format 1"),
 ])
 def test_a_malformed_header_is_named(saved, tmp_path, edit, message):
@@ -420,3 +420,40 @@ def test_a_killed_write_leaves_the_old_file_and_a_part_that_the_next_write_remov
     alive.write_text("")
     pa.load_result(saved[0]).save(tmp_path / "run.npz")
     assert _parts(tmp_path) == sorted([other_host.name, alive.name])
+
+
+# -- stream_to when the run raises ------------------------------------------------------------
+@pytest.mark.parametrize("error", [RuntimeError("sensor lost"), KeyboardInterrupt()])
+def test_a_streamed_run_that_raises_keeps_its_samples_and_no_parts(five_bar, tmp_path, error):
+    def controller(t, q, v):
+        if t > 0.0105:
+            raise error
+        return np.zeros(2)
+
+    with pytest.raises(type(error)) as caught:
+        pa.simulate(five_bar, controller, duration=0.05, dt=DT, progress=False, stream_to=tmp_path / "run")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]
+    kept = pa.load_result(tmp_path / "run.npz")
+    assert len(kept) == 11 and kept.t[-1] == pytest.approx(0.010)
+    assert kept.status == "interrupted" and not kept.completed
+    reason = f": {error}" if str(error) else ""
+    assert kept.message == f"{type(error).__name__} at t = 0.0110 s{reason}"
+    if sys.version_info >= (3, 11):
+        assert caught.value.__notes__ == [f"the 11 samples recorded before it are saved in {tmp_path / 'run.npz'} "
+                                          "(status 'interrupted')"]
+
+
+def test_a_streamed_run_that_raises_before_any_sample_leaves_nothing(five_bar, tmp_path):
+    def controller(t, q, v):
+        raise RuntimeError("no torque")
+
+    with pytest.raises(RuntimeError, match="no torque"):
+        pa.simulate(five_bar, controller, duration=0.01, dt=DT, progress=False, stream_to=tmp_path / "run.npz")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_stream_to_is_checked_before_the_run(five_bar, tmp_path):
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(OutputError, match=re.escape(f"stream_to {tmp_path / 'afile' / 'run.npz'}: "
+                                                    f"{tmp_path / 'afile'} is not a folder")):
+        pa.simulate(five_bar, zero_torque, duration=0.01, dt=DT, progress=False, stream_to=tmp_path / "afile" / "run")
