@@ -1,22 +1,38 @@
-"""SimulationResult: the recorded run, saved atomically as .npz."""
+"""SimulationResult: the recorded run, saved atomically as .npz and checked when read back."""
 
 from __future__ import annotations
 
 import json
 import os
-import tempfile
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .exceptions import ParallelAdaptiveError
+from .files import OutputError, atomic_file
 
 _ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
+#: Version of the file layout that :meth:`SimulationResult.save` writes and :func:`load_result` reads.
+FORMAT = 1
+#: Values of ``SimulationResult.status``.
+STATUSES = ("completed", "singularity", "assembly_failed", "diverged", "interrupted")
 
 
 class ResultFileError(ParallelAdaptiveError):
-    """A result file is missing or is not a parallel_adaptive result."""
+    """A result file is missing, damaged, or is not a parallel_adaptive result.
+
+    Attributes:
+        path: The file.
+        foreign: True for a readable ``.npz`` archive without a result header
+            (another program's arrays), False otherwise.
+    """
+
+    def __init__(self, path, message: str, foreign: bool = False):
+        self.path = str(path)
+        self.foreign = foreign
+        super().__init__(f"{self.path}: {message}")
 
 
 @dataclass
@@ -33,7 +49,8 @@ class SimulationResult:
         tau: Active torques applied from each sample on (T, n_active) [N m].
         energy: Total mechanical energy (T,) [J], when recorded.
         estimates: Controller state (T, n_state), for adaptive controllers.
-        status: ``"completed"``, ``"singularity"``, ``"assembly_failed"`` or ``"diverged"``.
+        status: ``"completed"``, ``"singularity"``, ``"assembly_failed"``, ``"diverged"``, or
+            ``"interrupted"`` (a streamed run that raised; see ``simulate``'s ``stream_to``).
         message: Why the run stopped early, empty when completed.
         meta: Robot name, parameter set, joint names, dt, controller, ...
         signals: Named controller signals (T, n) such as ``"e"`` and ``"rho"``.
@@ -176,24 +193,23 @@ class SimulationResult:
 
     # -- files ---------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write an .npz file atomically (temporary file, then rename)."""
+        """Write an .npz file atomically (see :func:`parallel_adaptive.files.atomic_file`).
+
+        Returns:
+            The path written (``.npz`` added when missing).
+
+        Raises:
+            OutputError: The file cannot be written; an older file there is kept.
+        """
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in _ARRAYS if getattr(self, name) is not None}
-        header = {"status": self.status, "message": self.message, "meta": self.meta, "format": 1}
+        header = {"status": self.status, "message": self.message, "meta": self.meta, "format": FORMAT}
         arrays.update({f"signal_{name}": value for name, value in self.signals.items()})
         arrays["header"] = np.array(json.dumps(header, default=_jsonable))
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.part")
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                np.savez_compressed(stream, **arrays)
-            os.replace(temporary, path)
-        except BaseException:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
-            raise
+        with atomic_file(path) as stream:
+            np.savez_compressed(stream, **arrays)
         return path
 
 
@@ -210,20 +226,58 @@ def _jsonable(value):
 
 
 def load_result(path: str | Path) -> SimulationResult:
-    """Read a result written by :meth:`SimulationResult.save`."""
+    """Read a result written by :meth:`SimulationResult.save`, checking it whole.
+
+    Raises:
+        ResultFileError: The file is missing, a folder, unreadable, not an ``.npz``
+            archive, damaged (truncated or corrupted), of another format version, or
+            its header or arrays are not those of a result (the message says which).
+    """
+    from ._result_format import read_result_file
+
     path = Path(path)
-    if not path.is_file():
-        raise ResultFileError(f"{path}: no such result file")
-    try:
-        with np.load(path, allow_pickle=False) as content:
-            header = json.loads(str(content["header"]))
-            arrays = {name: content[name] for name in _ARRAYS if name in content.files}
-            signals = {name[7:]: content[name] for name in content.files if name.startswith("signal_")}
-    except (OSError, ValueError, KeyError) as error:
-        raise ResultFileError(f"{path}: not a parallel_adaptive result file ({error})") from error
+    header, arrays, signals = read_result_file(path)
     result = SimulationResult(
         **{name: arrays.get(name) for name in _ARRAYS}, status=header["status"], message=header["message"],
         meta=header["meta"], signals=signals,
     )
     result._count = len(result.t)
     return result
+
+
+def pack_streamed(result: SimulationResult, path: Path, parts: Path) -> Path:
+    """Pack a run streamed into ``parts`` (see ``simulate``'s ``stream_to``) into the file ``path``.
+
+    Raises:
+        OutputError: The file cannot be written; the message says that the parts stay.
+    """
+    result.meta.pop("stream_directory", None)
+    try:
+        return result.save(path)
+    except OutputError as error:
+        raise OutputError(error.path, f"{error}; the samples stay in {parts}{os.sep} as .npy files") from error
+
+
+def pack_interrupted(result: SimulationResult, path: Path, parts: Path, t: float, error: BaseException) -> None:
+    """Pack what a streamed run recorded before ``error`` as a result of status "interrupted".
+
+    The parts are removed unless the file cannot be written; ``error`` gets a note
+    (Python 3.11 on) saying where the samples are.
+    """
+    count = result._count
+    note = "no sample was recorded"
+    if count:
+        reason = f"{type(error).__name__} at t = {t:.4f} s" + (f": {error}" if str(error) else "")
+        try:
+            saved = pack_streamed(result.finish("interrupted", reason), path, parts)
+        except OutputError as failure:
+            _add_note(error, f"the samples recorded before it could not be saved: {failure}")
+            return
+        note = f"the {count} samples recorded before it are saved in {saved} (status 'interrupted')"
+    shutil.rmtree(parts, ignore_errors=True)
+    _add_note(error, note)
+
+
+def _add_note(error: BaseException, note: str) -> None:
+    if hasattr(error, "add_note"):  # Python 3.11 on
+        error.add_note(note)

@@ -18,6 +18,7 @@ import math
 import os
 from pathlib import Path
 
+from ..files import check_output_folder, write_text
 from .errors import CampaignFolderError
 
 SPEC_FILE = "campaign.json"
@@ -25,19 +26,6 @@ RUNS_FILE = "runs.csv"
 _FORMAT = 1
 _INTEGERS = ("run", "seed")
 _TEXTS = ("controller", "status", "reason")
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    """Write a temporary file beside ``path`` (with the usual permissions), then rename it."""
-    temporary = path.parent / f".{path.name}.{os.getpid()}.part"
-    try:
-        with open(temporary, "w", newline="") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
 
 
 def _cell(value) -> str:
@@ -90,6 +78,7 @@ class CampaignFolder:
         """
         if self.path.exists() and not self.path.is_dir():
             raise CampaignFolderError(self.path, f"{self.path} is a file; --out must be a folder")
+        check_output_folder(self.path, "--out")
         self.path.mkdir(parents=True, exist_ok=True)
         stored_runs = 0
         if self.spec_path.exists():
@@ -101,9 +90,9 @@ class CampaignFolder:
             )
         values = self.spec.to_dict()
         values["runs"] = max(values["runs"], stored_runs)
-        _atomic_write(self.spec_path, json.dumps({"format": _FORMAT, "spec": values}, indent=1) + "\n")
+        write_text(self.spec_path, json.dumps({"format": _FORMAT, "spec": values}, indent=1) + "\n", newline="")
         rows = self._read_rows()
-        _atomic_write(self.runs_path, self._csv_text(rows.values()))
+        write_text(self.runs_path, self._csv_text(rows.values()), newline="")
         return rows
 
     def _check_spec(self) -> int:
