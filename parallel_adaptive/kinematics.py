@@ -38,12 +38,36 @@ FK_MAX_ITERATIONS = 60
 
 
 # -- input checks --------------------------------------------------------------
+def short_repr(value, limit: int = 120) -> str:
+    """``repr(value)``, cut to ``limit`` characters for an error message."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _numeric(value) -> bool:
+    """Whether ``value`` holds integers or floats only (no strings, None, booleans)."""
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "iuf"
+    try:
+        return np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):  # ragged sequences
+        return False
+
+
+def check_numbers(value, name: str, expected: str = "numbers") -> np.ndarray:
+    """``value`` as a float array of any shape, or a clear error naming ``name``.
+
+    Strings, None, booleans and ragged sequences are refused (NumPy would turn
+    ``"1.5"`` and ``[True]`` into floats, ``None`` into NaN).
+    """
+    if not _numeric(value):
+        raise InvalidInputError(f"{name} must be {expected}, got {short_repr(value)}")
+    return np.asarray(value, dtype=float)
+
+
 def check_vector(value, size: int, name: str) -> np.ndarray:
     """A finite float vector of the given size, or a clear error."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise InvalidInputError(f"{name} must be an array of {size} numbers, got {value!r}") from error
+    array = check_numbers(value, name, f"an array of {size} numbers")
     if array.shape != (size,):
         raise InvalidInputError(f"{name} must have shape ({size},), got shape {array.shape}")
     if not np.all(np.isfinite(array)):

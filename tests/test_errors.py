@@ -395,6 +395,10 @@ def test_singular_guess_with_the_right_actuators(write_sidecar):
         ([1.0, 1.0, 1.0], r"^q_active must have shape \(2,\), got shape \(3,\)$"),
         (np.ones((2, 1)), r"^q_active must have shape \(2,\), got shape \(2, 1\)$"),
         ("ab", r"^q_active must be an array of 2 numbers, got 'ab'$"),
+        (["0.1", "0.2"], r"^q_active must be an array of 2 numbers, got \['0\.1', '0\.2'\]$"),
+        ([True, False], r"^q_active must be an array of 2 numbers, got \[True, False\]$"),
+        ([None, 1.0], r"^q_active must be an array of 2 numbers, got \[None, 1\.0\]$"),
+        ([[1.0], [1.0, 2.0]], r"^q_active must be an array of 2 numbers, got \[\[1\.0\], \[1\.0, 2\.0\]\]$"),
     ],
 )
 def test_bad_arrays_to_forward_kinematics(five_bar, q_active, message):
