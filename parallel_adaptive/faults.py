@@ -18,8 +18,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .controllers.base import ControlOutput
+from .controllers.base import ControlOutput, check_controller_object, check_output, check_torques
 from .exceptions import InvalidInputError, NameNotFoundError
+from .kinematics import check_numbers
 
 
 class ActuatorFault:
@@ -38,15 +39,23 @@ class ActuatorFault:
             raise InvalidInputError(
                 f"ActuatorFault wraps a controller object with compute(), got {type(controller).__name__}"
             )
+        check_controller_object(controller, "ActuatorFault wraps a controller object; the controller")
         if isinstance(time, bool) or not isinstance(time, int | float) or not math.isfinite(time) or time < 0:
             raise InvalidInputError(f"the fault time must be a non-negative number of seconds, got {time!r}")
         self.controller = controller
         self.time = float(time)
         if isinstance(gains, Mapping):
-            self.gains = {joint: float(_check_gains(gain, f"gain of {joint}")[0]) for joint, gain in gains.items()}
+            self.gains = {_joint_name(joint): _single_gain(gain, joint) for joint, gain in gains.items()}
         else:
-            self.gains = _check_gains(gains, "gains").reshape(np.shape(gains))
+            self.gains = _check_gains(gains, "gains")
+            if np.ndim(gains) > 1:
+                raise InvalidInputError(
+                    f"fault gains must be a scalar, one per active joint or a mapping of joint names to gains, "
+                    f"got shape {np.shape(gains)}"
+                )
+            self.gains = self.gains.reshape(np.shape(gains))
         self._gain_vector = None
+        self._joints = ()
 
     # -- the controller interface, delegated ------------------------------------------
     @property
@@ -67,15 +76,17 @@ class ActuatorFault:
 
     def reset(self, robot, measurement, reference) -> None:
         self._gain_vector = self._resolve(robot)
+        self._joints = tuple(robot.active_joints)
         self.controller.reset(robot, measurement, reference)
 
     def compute(self, measurement, sample) -> ControlOutput:
-        output = self.controller.compute(measurement, sample)
+        output = check_output(self.controller.compute(measurement, sample), self.controller)
         if measurement.t < self.time:
             return output
         if self._gain_vector is None:
             raise InvalidInputError("ActuatorFault.compute called before reset(); pass it to simulate()")
-        tau = self._gain_vector * np.asarray(output.tau, dtype=float)
+        # non-finite torques pass: simulate() stops the run as diverged
+        tau = self._gain_vector * check_torques(output.tau, self._joints, self.controller, measurement.t, finite=False)
         return ControlOutput(tau=tau, state_derivative=output.state_derivative, signals=output.signals)
 
     def advance(self, output: ControlOutput, period: float) -> None:
@@ -111,11 +122,25 @@ class ActuatorFault:
         return self.gains.copy()
 
 
+def _joint_name(joint) -> str:
+    if not isinstance(joint, str):
+        raise InvalidInputError(f"fault gains map active joint names to gains, got the key {joint!r}")
+    return joint
+
+
+def _single_gain(gain, joint: str) -> float:
+    """The gain of one named joint: one number, finite and >= 0."""
+    values = _check_gains(gain, f"gain of {joint}")
+    if np.ndim(gain) != 0:
+        raise InvalidInputError(f"fault gain of {joint} must be one number >= 0, got {gain!r}")
+    return float(values[0])
+
+
 def _check_gains(values, name: str) -> np.ndarray:
     """The gains as a flat float array, each finite and >= 0."""
     try:
-        array = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
-    except (TypeError, ValueError) as error:
+        array = np.atleast_1d(check_numbers(values, name)).ravel()
+    except InvalidInputError as error:
         raise InvalidInputError(f"fault {name} must be numbers >= 0, got {values!r}") from error
     if not (np.all(np.isfinite(array)) and np.all(array >= 0)):
         raise InvalidInputError(f"fault {name} must be finite numbers >= 0, got {array.tolist()}")

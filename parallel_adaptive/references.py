@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exceptions import InvalidInputError
+from .kinematics import check_finite_scalar, check_numbers, short_repr
 
 
 @dataclass(frozen=True)
@@ -31,10 +32,21 @@ class ReferenceSample:
 
 
 def _vector(value, name: str) -> np.ndarray:
-    array = np.atleast_1d(np.asarray(value, dtype=float))
-    if array.ndim != 1 or not np.all(np.isfinite(array)):
-        raise InvalidInputError(f"{name} must be a finite vector, got {value!r}")
-    return array
+    array = np.atleast_1d(check_numbers(value, name, "a vector of task coordinates (numbers)"))
+    if array.ndim != 1 or array.size == 0 or not np.all(np.isfinite(array)):
+        raise InvalidInputError(f"{name} must be a non-empty finite vector, got {short_repr(value)}")
+    return array.copy()
+
+
+def _axes(axes, size: int) -> tuple[int, int]:
+    """Two distinct task-coordinate indices below ``size``."""
+    valid = (isinstance(axes, tuple | list) and len(axes) == 2
+             and all(isinstance(a, int | np.integer) and not isinstance(a, bool) for a in axes))
+    if not valid or not all(0 <= a < size for a in axes) or axes[0] == axes[1]:
+        raise InvalidInputError(
+            f"axes must be two distinct integer indices below {size} (the centre's length), got {short_repr(axes)}"
+        )
+    return int(axes[0]), int(axes[1])
 
 
 class SetPoint:
@@ -72,16 +84,12 @@ class Circle:
 
     def __init__(self, center, radius: float, omega: float = 1.0, phase: float = 0.0, axes=(0, 1)):
         self.center = _vector(center, "center")
-        if not (isinstance(radius, int | float) and math.isfinite(radius) and radius > 0):
+        self.radius = check_finite_scalar(radius, "radius")
+        if self.radius <= 0:
             raise InvalidInputError(f"radius must be a positive number, got {radius!r}")
-        if not math.isfinite(omega) or not math.isfinite(phase):
-            raise InvalidInputError("omega and phase must be finite")
-        if len(axes) != 2 or not all(0 <= a < self.center.size for a in axes) or axes[0] == axes[1]:
-            raise InvalidInputError(f"axes must be two distinct indices below {self.center.size}, got {axes}")
-        self.radius = float(radius)
-        self.omega = float(omega)
-        self.phase = float(phase)
-        self.axes = tuple(axes)
+        self.omega = check_finite_scalar(omega, "omega")
+        self.phase = check_finite_scalar(phase, "phase")
+        self.axes = _axes(axes, self.center.size)
 
     @property
     def dim(self) -> int:

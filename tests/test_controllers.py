@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import pickle
+import re
 from functools import cache
 
 import numpy as np
@@ -299,6 +300,79 @@ def test_controller_for_another_robot_is_refused(which):
     controller = _controllers(shipped_robot("five_bar"))[which]
     with pytest.raises(InvalidInputError, match=r"^the controller was built for 'five_bar'.* 'three_rrr'$"):
         simulate(three_rrr, controller, SetPoint([0.0, 0.0, 0.0]), 0.01, progress=False)
+
+
+def _setpoint_parametrization():
+    return parametrization("five_bar", "setpoint")  # 12 base parameters, 2 lengths
+
+
+@pytest.mark.parametrize("build, message", [
+    (lambda: AdaptiveBackstepping("five_bar"),
+     "AdaptiveBackstepping needs a LinearParametrization(robot, uncertain, ...) of the model it controls, got "
+     "'five_bar'"),
+    (lambda: AdaptiveJacobian(shipped_robot("five_bar")),
+     "AdaptiveJacobian needs a LinearParametrization(robot, uncertain, ...) of the model it controls, got "
+     "ParallelRobot('five_bar', parameters='actual', active=['A', 'E'], nv=4, closures=['C'], task=['x', 'y'])"),
+    (lambda: AdaptiveBackstepping(_setpoint_parametrization(), theta1_0=["1"] * 12),
+     "theta1_0 must be an array of 12 numbers, got ['1', '1', '1', '1', '1', '1', '1', '1', '1', '1', '1', '1']"),
+    (lambda: AdaptiveBackstepping(_setpoint_parametrization(), theta7_0=[0.1]),
+     "theta7_0 must have shape (2,), got shape (1,)"),
+    (lambda: AdaptiveBackstepping(_setpoint_parametrization(), jacobian_tolerance="small"),
+     "jacobian_tolerance must be a positive number, got 'small'"),
+    (lambda: AdaptiveBackstepping(_setpoint_parametrization(), projection=Projection([0.0, 0.0], [1.0, 1.0])),
+     "the projection must bound 14 estimates (12 dynamic, then 2 kinematic), got bounds of shape (2,)"),
+    (lambda: AdaptiveBackstepping(_setpoint_parametrization(), projection="wide"),
+     "projection must be None, a relative width (e.g. 0.5) or a Projection, got 'wide'"),
+    (lambda: AdaptiveJacobian(_setpoint_parametrization(), kp="stiff"),
+     "gain kp must be a finite scalar, a 2-vector or a 2x2 matrix, got 'stiff'"),
+    (lambda: AdaptiveJacobian(_setpoint_parametrization(), kv=[[1.0, 0.0, 0.0]]),
+     "gain kv must be a finite scalar, a 2-vector or a 2x2 matrix, got [[1.0, 0.0, 0.0]]"),
+    (lambda: Projection(["0"], [1.0]), "projection lower bounds must be a vector of numbers, got ['0']"),
+    (lambda: Projection([np.nan], [1.0]), "projection bounds hold NaN (use -inf or inf for an unbounded estimate)"),
+    (lambda: ComputedTorque("five_bar"),
+     "ComputedTorque needs the ParallelRobot whose model it uses (load_robot(...)), got 'five_bar'"),
+    (lambda: PDGravity(shipped_robot("five_bar"), kd="5"), "gain kd must be a positive number, got '5'"),
+])
+def test_bad_controller_arguments_are_named(build, message):
+    with pytest.raises(InvalidInputError, match=f"^{re.escape(message)}$"):
+        build()
+
+
+@pytest.mark.parametrize("build, message", [
+    (lambda: SetPoint(["0.1", "0.2"]), "x must be a vector of task coordinates (numbers), got ['0.1', '0.2']"),
+    (lambda: SetPoint(None), "x must be a vector of task coordinates (numbers), got None"),
+    (lambda: SetPoint([]), "x must be a non-empty finite vector, got []"),
+    (lambda: SetPoint([[0.1, 0.2]]), "x must be a non-empty finite vector, got [[0.1, 0.2]]"),
+    (lambda: Circle([0.0, 0.2], radius="0.05"), "radius must be a finite number, got '0.05'"),
+    (lambda: Circle([0.0, 0.2], radius=True), "radius must be a finite number, got True"),
+    (lambda: Circle([0.0, 0.2], radius=0.05, omega="fast"), "omega must be a finite number, got 'fast'"),
+    (lambda: Circle([0.0, 0.2], radius=0.05, phase=float("nan")), "phase must be a finite number, got nan"),
+    (lambda: Circle([0.0, 0.2], radius=0.05, axes=(0, 0.5)),
+     "axes must be two distinct integer indices below 2 (the centre's length), got (0, 0.5)"),
+    (lambda: Circle([0.0, 0.2], radius=0.05, axes=1),
+     "axes must be two distinct integer indices below 2 (the centre's length), got 1"),
+])
+def test_bad_reference_arguments_are_named(build, message):
+    with pytest.raises(InvalidInputError, match=f"^{re.escape(message)}$"):
+        build()
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(gains=[[0.5, 0.5]]), "fault gains must be a scalar, one per active joint or a mapping of joint names to "
+                               "gains, got shape (1, 2)"),
+    (dict(gains={1: 0.5}), "fault gains map active joint names to gains, got the key 1"),
+    (dict(gains={"A": [0.5, 0.5]}), "fault gain of A must be one number >= 0, got [0.5, 0.5]"),
+    (dict(gains="half"), "fault gains must be numbers >= 0, got 'half'"),
+    (dict(gains=["0.5", "0.5"]), "fault gains must be numbers >= 0, got ['0.5', '0.5']"),
+    (dict(time="1"), "the fault time must be a non-negative number of seconds, got '1'"),
+])
+def test_bad_fault_arguments_are_named(kwargs, message):
+    from parallel_adaptive.faults import ActuatorFault
+
+    arguments = dict(time=0.0, gains=0.5)
+    arguments.update(kwargs)
+    with pytest.raises(InvalidInputError, match=f"^{re.escape(message)}$"):
+        ActuatorFault(PDGravity(shipped_robot("five_bar")), **arguments)
 
 
 # -- parameter projection -----------------------------------------------------------------

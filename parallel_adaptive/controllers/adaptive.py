@@ -17,9 +17,13 @@ current adaptation rate, so no past samples are differentiated.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from .. import kinematics as kin
 from ..exceptions import InvalidInputError
+from ..parametrization import LinearParametrization
 from .base import (
     Controller,
     ControlOutput,
@@ -31,13 +35,23 @@ from .base import (
 )
 
 
+def _robot_of(parametrization, controller: str):
+    """The model robot of a LinearParametrization, or a clear error for anything else."""
+    if not isinstance(parametrization, LinearParametrization):
+        raise InvalidInputError(
+            f"{controller} needs a LinearParametrization(robot, uncertain, ...) of the model it controls, "
+            f"got {kin.short_repr(parametrization)}"
+        )
+    return parametrization.robot
+
+
 class _AdaptiveTaskController(Controller):
     """Shared state handling, estimated Jacobian and exact reference acceleration."""
 
     def __init__(self, parametrization, theta1_0=None, theta7_0=None, projection=None,
                  jacobian_tolerance: float = 1e-6):
         super().__init__()
-        robot = parametrization.robot
+        robot = _robot_of(parametrization, type(self).__name__)
         if robot.ee_frame_id is None:
             raise InvalidInputError(f"robot '{robot.name}' has no end-effector to control")
         if robot.task_dim != robot.n_active:
@@ -49,20 +63,16 @@ class _AdaptiveTaskController(Controller):
         self.robot = robot
         nominal1 = parametrization.dynamic_parameters(robot)
         nominal7 = parametrization.kinematic_parameters(robot)
-        self.theta1_0 = nominal1 if theta1_0 is None else self._vector(theta1_0, nominal1.size, "theta1_0")
-        self.theta7_0 = nominal7 if theta7_0 is None else self._vector(theta7_0, nominal7.size, "theta7_0")
+        self.theta1_0 = nominal1 if theta1_0 is None else kin.check_vector(theta1_0, nominal1.size, "theta1_0").copy()
+        self.theta7_0 = nominal7 if theta7_0 is None else kin.check_vector(theta7_0, nominal7.size, "theta7_0").copy()
         self.n1 = self.theta1_0.size
         self.projection = self._projection(projection, nominal1, nominal7)
-        self.jacobian_tolerance = jacobian_tolerance
+        if not (isinstance(jacobian_tolerance, int | float) and not isinstance(jacobian_tolerance, bool)
+                and math.isfinite(jacobian_tolerance) and jacobian_tolerance > 0):
+            raise InvalidInputError(f"jacobian_tolerance must be a positive number, got {jacobian_tolerance!r}")
+        self.jacobian_tolerance = float(jacobian_tolerance)
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
         self._weights = np.ones(1 + self.theta7_0.size)
-
-    @staticmethod
-    def _vector(value, size, name):
-        array = np.asarray(value, dtype=float)
-        if array.shape != (size,) or not np.all(np.isfinite(array)):
-            raise InvalidInputError(f"{name} must be a finite vector of length {size}, got shape {array.shape}")
-        return array.copy()
 
     @staticmethod
     def _projection(projection, nominal1, nominal7):
@@ -74,8 +84,16 @@ class _AdaptiveTaskController(Controller):
             return Projection.concatenate(Projection.around(nominal1, float(projection)),
                                           Projection.around(nominal7, float(projection)))
         if isinstance(projection, Projection):
+            size = nominal1.size + nominal7.size
+            if projection.lower.shape != (size,):
+                raise InvalidInputError(
+                    f"the projection must bound {size} estimates ({nominal1.size} dynamic, then {nominal7.size} "
+                    f"kinematic), got bounds of shape {projection.lower.shape}"
+                )
             return projection
-        raise InvalidInputError("projection must be None, a relative width (e.g. 0.5) or a Projection")
+        raise InvalidInputError(
+            f"projection must be None, a relative width (e.g. 0.5) or a Projection, got {kin.short_repr(projection)}"
+        )
 
     @property
     def theta1(self) -> np.ndarray:
@@ -202,7 +220,7 @@ class AdaptiveJacobian(_AdaptiveTaskController):
 
     def __init__(self, parametrization, alpha=1.0, kp=1.0, kv=0.5, k=1.0, ld=1.0, lk=1.0, theta1_0=None,
                  theta7_0=None, projection=None, jacobian_tolerance: float = 1e-6):
-        m = parametrization.robot.task_dim
+        m = _robot_of(parametrization, "AdaptiveJacobian").task_dim
         self.alpha = check_gain(alpha, "alpha")
         self.kp = check_gain_matrix(kp, m, "kp")
         self.kv = check_gain_matrix(kv, m, "kv", allow_zero=True)

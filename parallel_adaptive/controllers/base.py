@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import kinematics as kin
 from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
 from ..linalg import inverse_with_bound
 from ..references import SetPoint
@@ -99,6 +100,67 @@ def check_reference(robot, reference, q, controller: str = "task-space control")
             ) from error
 
 
+def controller_name(controller) -> str:
+    """How an error message names a controller: its ``name``, else its function's or class's name."""
+    name = getattr(controller, "name", None)
+    if not isinstance(name, str):
+        name = getattr(controller, "__name__", None) or type(controller).__name__
+    return repr(name)
+
+
+def check_controller_object(controller, who: str = "controller") -> None:
+    """A controller object with everything simulate() calls: ``reset``, ``compute``,
+    ``advance`` and a ``state`` vector, or a clear error."""
+    missing = [name for name in ("reset", "compute", "advance") if not callable(getattr(controller, name, None))]
+    if missing:
+        raise InvalidInputError(
+            f"{who} {controller_name(controller)} lacks {', '.join(missing)}(); a controller object has "
+            "reset(robot, measurement, reference), compute(measurement, sample) -> ControlOutput, "
+            "advance(output, period) and a state vector (subclass parallel_adaptive.controllers.Controller)"
+        )
+    state = getattr(controller, "state", None)
+    if not isinstance(state, np.ndarray) or state.ndim != 1:
+        raise InvalidInputError(
+            f"{who} {controller_name(controller)} has state {kin.short_repr(state)}; it must be a 1-D NumPy "
+            "array (np.zeros(0) without internal state)"
+        )
+
+
+def check_output(output, controller) -> ControlOutput:
+    """What ``controller.compute`` returned, checked to be a :class:`ControlOutput`."""
+    if not isinstance(output, ControlOutput):
+        raise InvalidInputError(
+            f"the controller {controller_name(controller)} returned {kin.short_repr(output)} from compute(); "
+            "it must return a ControlOutput(tau, state_derivative, signals)"
+        )
+    return output
+
+
+def check_torques(value, joints, controller, t: float, finite: bool = True) -> np.ndarray:
+    """A controller's torques as a float vector, one per active joint, or a clear error.
+
+    Args:
+        value: What the controller returned as torques.
+        joints: The robot's active joints, in the torques' order.
+        controller: The controller (named in the message).
+        t: Time of the sample [s].
+        finite: Refuse NaN and infinite torques too.
+    """
+    who = f"the controller {controller_name(controller)}"
+    expected = f"it must return {len(joints)} finite torques, one per active joint ({', '.join(joints)})"
+    try:
+        tau = kin.check_numbers(value, "torques")
+    except InvalidInputError as error:
+        raise InvalidInputError(f"{who} returned {kin.short_repr(value)} at t = {t:g} s; {expected}") from error
+    if tau.shape != (len(joints),):
+        raise InvalidInputError(
+            f"{who} returned torques of shape {tau.shape} at t = {t:g} s ({kin.short_repr(value)}); {expected}"
+        )
+    if finite and not np.all(np.isfinite(tau)):
+        raise InvalidInputError(f"{who} returned non-finite torques {tau.tolist()} at t = {t:g} s; {expected}")
+    return tau
+
+
 def check_gain(value, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
         raise InvalidInputError(f"gain {name} must be a positive number, got {value!r}")
@@ -107,13 +169,14 @@ def check_gain(value, name: str) -> float:
 
 def check_gain_matrix(value, size: int, name: str, allow_zero: bool = False) -> np.ndarray:
     """A gain given as a scalar, a vector (diagonal) or a matrix; symmetric PD (or PSD)."""
-    array = np.asarray(value, dtype=float)
+    expected = f"a finite scalar, a {size}-vector or a {size}x{size} matrix"
+    array = kin.check_numbers(value, f"gain {name}", expected)
     if array.ndim == 0:
         array = float(array) * np.eye(size)
     elif array.ndim == 1:
         array = np.diag(array)
     if array.shape != (size, size) or not np.all(np.isfinite(array)):
-        raise InvalidInputError(f"gain {name} must be a scalar, a {size}-vector or a {size}x{size} matrix")
+        raise InvalidInputError(f"gain {name} must be {expected}, got {kin.short_repr(value)}")
     eigenvalues = np.linalg.eigvalsh(0.5 * (array + array.T))
     if (eigenvalues.min() < 0) if allow_zero else (eigenvalues.min() <= 0):
         kind = "positive semi-definite" if allow_zero else "positive definite"
@@ -158,10 +221,15 @@ class Projection:
     """
 
     def __init__(self, lower, upper):
-        self.lower = np.asarray(lower, dtype=float)
-        self.upper = np.asarray(upper, dtype=float)
-        if self.lower.shape != self.upper.shape or np.any(self.lower > self.upper):
-            raise InvalidInputError("projection bounds must have the same shape with lower <= upper")
+        self.lower = kin.check_numbers(lower, "projection lower bounds", "a vector of numbers")
+        self.upper = kin.check_numbers(upper, "projection upper bounds", "a vector of numbers")
+        if self.lower.ndim != 1 or self.lower.shape != self.upper.shape or np.any(self.lower > self.upper):
+            raise InvalidInputError(
+                f"projection bounds must be two vectors of the same length with lower <= upper, got shapes "
+                f"{self.lower.shape} and {self.upper.shape}"
+            )
+        if np.any(np.isnan(self.lower)) or np.any(np.isnan(self.upper)):
+            raise InvalidInputError("projection bounds hold NaN (use -inf or inf for an unbounded estimate)")
 
     @classmethod
     def around(cls, nominal, relative: float, scale: float | None = None) -> Projection:

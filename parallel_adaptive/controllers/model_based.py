@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .. import kinematics as kin
 from ..evaluation import ClosedLoopEvaluator
 from ..exceptions import InvalidInputError
+from ..robot import ParallelRobot
 from .base import Controller, ControlOutput, check_gain, check_reference, solve_task_jacobian
 
 
@@ -15,6 +17,11 @@ class _ModelController(Controller):
 
     def __init__(self, robot, kp: float, kd: float):
         super().__init__()
+        if not isinstance(robot, ParallelRobot):
+            raise InvalidInputError(
+                f"{type(self).__name__} needs the ParallelRobot whose model it uses (load_robot(...)), "
+                f"got {kin.short_repr(robot)}"
+            )
         if robot.ee_frame_id is None or robot.task_dim != robot.n_active:
             raise InvalidInputError(
                 f"task-space control of '{robot.name}' needs an end-effector with as many task coordinates "
