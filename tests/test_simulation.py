@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +30,8 @@ from conftest import shipped_robot
 from parallel_adaptive import InvalidInputError, SetPoint, load_result, simulate
 from parallel_adaptive import dynamics as dyn
 from parallel_adaptive import results as results_module
+from parallel_adaptive.controllers import Controller, ControlOutput
+from parallel_adaptive.faults import ActuatorFault
 from parallel_adaptive.results import ResultFileError
 
 DURATION = 5.0  # [s]
@@ -264,6 +267,34 @@ def test_nan_torque_stops_the_run_as_diverged(five_bar, bad):
         (dict(v_active0=[0.0, 0.0, 0.0]), r"v_active0 must have shape \(2,\)"),
         (dict(reference=object()), r"reference must have an evaluate\(t\) method returning a ReferenceSample, "
                                    r"got object"),
+        (dict(duration=0.1, dt=1.0), r"^dt \(1\.0 s\) is longer than the duration \(0\.1 s\): the run would take no "
+                                     r"step; give a dt of at most the duration$"),
+        (dict(duration=0.0105), r"^duration \(0\.0105 s\) is not a whole number of steps dt \(0\.001 s\): 10\.5 steps; "
+                                r"give a duration of 0\.01 s or 0\.011 s$"),
+        (dict(duration=float("inf")), r"^duration must be a positive number, got inf$"),
+        (dict(duration=True), r"^duration must be a positive number, got True$"),
+        (dict(dt="1e-3"), r"^dt must be a positive number, got '1e-3'$"),
+        (dict(control_period="5e-3"), r"^control_period must be None or a number of seconds, got '5e-3'$"),
+        (dict(control_period=float("inf")), r"^control_period \(inf\) must be a positive multiple of dt"),
+        (dict(torque_limit=[1.0, 2.0, 3.0]), r"^torque_limit must be a positive number, or 2 of them \(one per active "
+                                             r"joint: A, E\), got shape \(3,\)$"),
+        (dict(torque_limit="strong"), r"^torque_limit must be a positive number, or 2 of them .*, got 'strong'$"),
+        (dict(torque_limit=[1.0, float("nan")]), r"^torque_limit must be .*, got \[1\.0, nan\]$"),
+        (dict(torque_limit=0.0), r"^torque_limit must be .*, got \[0\.0, 0\.0\]$"),
+        (dict(record_every=True), r"^record_every must be a positive integer, got True$"),
+        (dict(progress="no"), r"^progress must be True or False, got 'no'$"),
+        (dict(record_energy=1), r"^record_energy must be True or False, got 1$"),
+        (dict(seed="7"), r"^seed must be None or a non-negative integer, got '7'$"),
+        (dict(sensor_noise=0.1), r"^sensor_noise must be None or a dict mapping some of q, v, x, x_dot to standard "
+                                 r"deviations, got 0\.1$"),
+        (dict(sensor_noise={"q": True}), r"^sensor_noise\['q'\] must be a non-negative number, got True$"),
+        (dict(stream_to=3), r"^stream_to must be None or a file path, got 3$"),
+        (dict(on_sample="print"), r"^on_sample must be None or callable as on_sample\(measurement, reference_sample\), "
+                                  r"got 'print'$"),
+        (dict(q_active0=["a", "b"]), r"^q_active0 must be an array of 2 numbers, got \['a', 'b'\]$"),
+        (dict(reference=SetPoint([0.1, 0.2, 0.3])),
+         r"^the reference SetPoint\(\[0\.1, 0\.2, 0\.3\]\) gives the position array\(\[0\.1, 0\.2, 0\.3\]\) "
+         r"at t = 0 s; it must be 2 finite task coordinates of 'five_bar' \(x, y\)$"),
     ],
 )
 def test_bad_inputs_raise_invalid_input(five_bar, kwargs, message):
@@ -273,9 +304,104 @@ def test_bad_inputs_raise_invalid_input(five_bar, kwargs, message):
         simulate(five_bar, zero_torque, **arguments)
 
 
-def test_controller_returning_the_wrong_shape_raises_invalid_input(five_bar):
-    with pytest.raises(InvalidInputError, match=r"the controller returned torques of shape \(3,\), expected \(2,\)"):
-        simulate(five_bar, lambda t, q, v: np.zeros(3), duration=0.01, dt=DT, progress=False)
+EXPECTED_TORQUES = "it must return 2 finite torques, one per active joint (A, E)"
+
+
+@pytest.mark.parametrize("returned, message", [
+    (np.zeros(3), "returned torques of shape (3,) at t = 0 s (array([0., 0., 0.])); "),
+    ("tau", "returned 'tau' at t = 0 s; "),
+    (None, "returned None at t = 0 s; "),
+    (["a", "b"], "returned ['a', 'b'] at t = 0 s; "),
+    (["1.0", "2.0"], "returned ['1.0', '2.0'] at t = 0 s; "),
+    ([True, False], "returned [True, False] at t = 0 s; "),
+    (1.5, "returned torques of shape () at t = 0 s (1.5); "),
+    ([[0.0, 0.0]], "returned torques of shape (1, 2) at t = 0 s ([[0.0, 0.0]]); "),
+    (np.array([np.nan, 0.0]), "returned non-finite torques [nan, 0.0] at t = 0 s; "),
+])
+def test_a_controller_returning_anything_but_torques_is_named(five_bar, returned, message):
+    def broken(t, q, v):
+        return returned
+
+    expected = f"the controller 'broken' {message}{EXPECTED_TORQUES}"
+    with pytest.raises(InvalidInputError, match=f"^{re.escape(expected)}$"):
+        simulate(five_bar, broken, duration=0.01, dt=DT, torque_limit=1.0, progress=False)
+
+
+def test_a_later_output_of_the_wrong_kind_is_named_with_its_time(five_bar):
+    def late(t, q, v):
+        return np.zeros(2) if t < 0.005 - 1e-12 else [0.0, "x"]
+
+    expected = f"the controller 'late' returned [0.0, 'x'] at t = 0.005 s; {EXPECTED_TORQUES}"
+    with pytest.raises(InvalidInputError, match=f"^{re.escape(expected)}$"):
+        simulate(five_bar, late, duration=0.01, dt=DT, progress=False)
+
+
+def test_integer_torques_are_accepted(five_bar):
+    result = simulate(five_bar, lambda t, q, v: [0, 0], duration=0.005, dt=DT, progress=False)
+    assert result.completed and np.array_equal(result.tau, np.zeros((6, 2)))
+
+
+class _Held(Controller):
+    """A controller object with a given output and period, counting its samples."""
+
+    name = "held"
+
+    def __init__(self, output=None, period=1e-3, state_size=0):
+        super().__init__()
+        self.state = np.zeros(state_size)
+        self.period = period
+        self.output = output
+        self.times = []
+
+    def compute(self, measurement, sample):
+        self.times.append(measurement.t)
+        if self.output is not None:
+            return self.output
+        return ControlOutput(tau=np.zeros(2), state_derivative=np.zeros(self.state.size))
+
+
+@pytest.mark.parametrize("controller, message", [
+    (_Held(output="tau"), "the controller 'held' returned 'tau' from compute(); it must return a "
+                          "ControlOutput(tau, state_derivative, signals)"),
+    (_Held(output=ControlOutput(tau=["a", "b"], state_derivative=np.zeros(0))),
+     f"the controller 'held' returned ['a', 'b'] at t = 0 s; {EXPECTED_TORQUES}"),
+    (_Held(output=ControlOutput(tau=np.zeros(2), state_derivative=np.zeros(2)), state_size=3),
+     "the controller 'held' returned the state derivative array([0., 0.]); it must be 3 finite numbers, one per "
+     "entry of its state (state_derivative must have shape (3,), got shape (2,))"),
+    (_Held(period=1.5e-3), "the period of the controller 'held' (0.0015 s) is not a whole number of steps dt "
+                           "(0.001 s); pass control_period, a multiple of dt"),
+    (_Held(period="fast"), "the controller 'held' has period 'fast'; it must be a positive number of seconds"),
+    (ActuatorFault(_Held(output=ControlOutput(tau="x", state_derivative=np.zeros(0))), time=0.0),
+     f"the controller 'held' returned 'x' at t = 0 s; {EXPECTED_TORQUES}"),
+])
+def test_a_controller_object_with_a_wrong_output_is_named(five_bar, controller, message):
+    with pytest.raises(InvalidInputError, match=f"^{re.escape(message)}$"):
+        simulate(five_bar, controller, duration=0.01, dt=DT, progress=False)
+
+
+def test_an_object_without_the_controller_interface_is_refused(five_bar):
+    class Partial:
+        name = "partial"
+
+        def compute(self, measurement, sample):
+            return ControlOutput(np.zeros(2), np.zeros(0))
+
+    with pytest.raises(InvalidInputError, match=r"^controller 'partial' lacks reset, advance\(\); a controller "):
+        simulate(five_bar, Partial(), duration=0.01, dt=DT, progress=False)
+    with pytest.raises(InvalidInputError, match=r"^robot must be a ParallelRobot \(load_robot\(\.\.\.\)\), got "):
+        simulate("five_bar", zero_torque, duration=0.01, dt=DT, progress=False)
+
+
+def test_a_controller_object_is_sampled_at_its_own_period(five_bar):
+    """Without control_period, a controller object is sampled at its ``period`` (and at the end)."""
+    every_five = _Held(period=5e-3)
+    result = simulate(five_bar, every_five, duration=0.012, dt=DT, progress=False)
+    assert np.allclose(every_five.times, [0.0, 0.005, 0.01, 0.012])
+    assert result.meta["control_period"] == pytest.approx(5e-3)
+    faster_than_the_plant = _Held(period=1e-4)
+    result = simulate(five_bar, faster_than_the_plant, duration=0.003, dt=DT, progress=False)
+    assert np.allclose(faster_than_the_plant.times, [0.0, 0.001, 0.002, 0.003])
+    assert result.meta["control_period"] == DT
 
 
 def test_control_period_holds_the_torque(five_bar):
