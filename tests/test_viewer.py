@@ -306,6 +306,113 @@ def test_cli_view_rejects_a_file_without_motion(tmp_path):
     assert run.stderr.startswith("error: ") and str(path) in run.stderr
 
 
+# -- mesh confinement -------------------------------------------------------------------
+TRIANGLE_STL = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.01 0 0\nvertex 0 0.01 0\nendloop\n" \
+    "endfacet\nendsolid t\n"
+
+
+def robot_with_mesh(root: Path, filename: str, folder: str = "five_bar") -> Path:
+    """A copy of the five-bar in ``root/folder`` whose base link is drawn by the mesh ``filename``."""
+    robot = root / folder
+    shutil.copytree(REPO / "robots" / "five_bar", robot)
+    urdf = robot / "five_bar.urdf"
+    text = urdf.read_text()
+    urdf.write_text(text.replace('<sphere radius="0.008"/>', f'<mesh filename="{filename}"/>', 1))
+    return robot / "five_bar.yaml"
+
+
+def test_a_mesh_inside_the_robot_folder_is_drawn(tmp_path):
+    sidecar = robot_with_mesh(tmp_path, "meshes/base.stl")
+    (sidecar.parent / "meshes").mkdir()
+    (sidecar.parent / "meshes" / "base.stl").write_text(TRIANGLE_STL)
+    parts = scene.robot_parts(pa.load_robot(sidecar))
+    meshes = [part for part in parts if part.shape == "mesh"]
+    assert [Path(part.mesh) for part in meshes] == [(sidecar.parent / "meshes" / "base.stl").resolve()]
+
+
+def test_package_of_the_robot_folder_is_the_robot_folder(tmp_path):
+    sidecar = robot_with_mesh(tmp_path, "package://five_bar/base.stl")
+    (sidecar.parent / "base.stl").write_text(TRIANGLE_STL)
+    parts = scene.robot_parts(pa.load_robot(sidecar))
+    assert [Path(p.mesh) for p in parts if p.shape == "mesh"] == [(sidecar.parent / "base.stl").resolve()]
+
+
+def test_example_robot_data_meshes_are_found_in_its_installed_package():
+    robot = pa.load_robot("double_pendulum")
+    meshes = [Path(p.mesh) for p in scene.robot_parts(robot) if p.shape == "mesh"]
+    assert len(meshes) == 3 and all(m.is_file() for m in meshes)
+    root = scene._example_robot_data_root()
+    assert root is not None and all(m.is_relative_to(root) for m in meshes)
+
+
+def outside_file(tmp_path: Path) -> Path:
+    path = tmp_path / "elsewhere" / "secret.stl"
+    path.parent.mkdir()
+    path.write_text(TRIANGLE_STL)
+    return path
+
+
+@pytest.mark.parametrize("kind", ["parent", "absolute", "file-url", "package-escape", "symlink"])
+def test_a_mesh_outside_the_robot_folder_is_refused(tmp_path, kind):
+    secret = outside_file(tmp_path)
+    filename = {"parent": "../elsewhere/secret.stl", "absolute": str(secret), "file-url": f"file://{secret}",
+                "package-escape": "package://five_bar/../elsewhere/secret.stl", "symlink": "link.stl"}[kind]
+    sidecar = robot_with_mesh(tmp_path, filename)
+    if kind == "symlink":
+        (sidecar.parent / "link.stl").symlink_to(secret)
+    robot = pa.load_robot(sidecar)
+    urdf = (sidecar.parent / "five_bar.urdf").resolve()
+    folder = sidecar.parent.resolve()
+    resolved = secret.resolve()
+    where = f"outside the package folder {folder}" if kind == "package-escape" else "outside the robot's folder"
+    message = (
+        f"{urdf}: link 'base': mesh '{filename}' resolves to {resolved}, {where}; meshes are read only from the "
+        f"robot's folder ({folder}) and from package://five_bar/..., package://{folder.parent.name}/... (the folder "
+        "holding it) and package://example-robot-data/...; copy the mesh into the robot's folder and name it by a "
+        "path relative to the URDF"
+    )
+    with pytest.raises(pa.DescriptionError, match=f"^{re.escape(message)}$"):
+        scene.robot_parts(robot)
+    with pytest.raises(pa.DescriptionError, match="outside"):
+        pa.Viewer(robot, port=free_port())  # refused before any server starts
+
+
+def test_a_package_searched_up_the_tree_is_refused(tmp_path):
+    """package://NAME once found NAME in any folder above the URDF, up to the root."""
+    outside_file(tmp_path)
+    sidecar = robot_with_mesh(tmp_path, "package://elsewhere/secret.stl")
+    with pytest.raises(pa.DescriptionError, match=r"link 'base': mesh 'package://elsewhere/secret\.stl' names the "
+                                                  r"package 'elsewhere', which is not a known one; meshes are read"):
+        scene.robot_parts(pa.load_robot(sidecar))
+
+
+def test_a_mesh_outside_a_leg_urdf_names_the_leg_urdf_and_its_link(tmp_path):
+    robot = tmp_path / "delta"
+    shutil.copytree(REPO / "robots" / "delta", robot)
+    leg = robot / "leg.urdf"
+    leg.write_text(leg.read_text().replace('<sphere radius="0.012"/>', '<mesh filename="../../x.stl"/>', 1))
+    with pytest.raises(pa.DescriptionError, match=f"^{re.escape(str(leg.resolve()))}: link 'leg1_elbow_cross': "
+                                                  r"mesh '\.\./\.\./x\.stl' resolves to .*, outside the robot's"):
+        scene.robot_parts(pa.load_robot(robot / "delta.yaml"))
+
+
+def test_a_missing_mesh_inside_the_folder_draws_the_skeleton_with_a_warning(tmp_path):
+    sidecar = robot_with_mesh(tmp_path, "meshes/missing.stl")
+    with pytest.warns(UserWarning, match=r"missing mesh file\(s\): base: .*missing\.stl\); drawing its joints"):
+        parts = scene.robot_parts(pa.load_robot(sidecar))
+    assert parts and not [part for part in parts if part.shape == "mesh"]
+
+
+def test_cli_view_refuses_a_mesh_outside_with_one_line(tmp_path):
+    outside_file(tmp_path)
+    sidecar = robot_with_mesh(tmp_path, "../elsewhere/secret.stl")
+    run = subprocess.run([sys.executable, "-m", "parallel_adaptive", "view", str(sidecar), "--port", str(free_port())],
+                         capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert run.returncode == 2
+    assert run.stderr.count("\n") == 1 and run.stderr.startswith("error: ")
+    assert "outside the robot's folder" in run.stderr
+
+
 # -- in a browser -------------------------------------------------------------------
 @needs_chromium
 def test_browser_draws_the_robot_and_follows_display(viewer, five_bar, tmp_path):
