@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 import numpy as np
 
@@ -85,13 +86,25 @@ def _load_motion(path: str, robot):
     return motion
 
 
+def _open_viewer(robot, args, open: bool = False):
+    """A Viewer on ``args.host`` and ``args.port``; its warnings (an address reachable
+    from the network, visuals that cannot be loaded) are printed as one line each on stderr."""
+    from .visualization import Viewer
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        viewer = Viewer(robot, host=args.host, port=args.port, open=open)
+    for warning in caught:
+        print(f"warning: {warning.message}", file=sys.stderr, flush=True)
+    return viewer
+
+
 def _view(args) -> int:
     from .robot import load_robot
-    from .visualization import Viewer
 
     robot = load_robot(args.robot, parameters=args.parameters)
     motion = _load_motion(args.result, robot) if args.result else None
-    with Viewer(robot, host=args.host, port=args.port, open=args.open) as viewer:
+    with _open_viewer(robot, args, open=args.open) as viewer:
         if viewer.busy_ports:
             busy = ", ".join(str(port) for port in viewer.busy_ports)
             print(f"port(s) {busy} in use; serving on port {viewer.port}")
@@ -140,9 +153,8 @@ def _live_view(robot, scenario, args):
     import numpy as np
 
     from .references import SetPoint
-    from .visualization import Viewer
 
-    viewer = Viewer(robot, host=args.host, port=args.port)
+    viewer = _open_viewer(robot, args)
     print(f"meshcat      {viewer.url()}  (live view of the run)", flush=True)
     reference = scenario.reference
     if isinstance(reference, SetPoint):

@@ -27,10 +27,13 @@ the robot. See ``docs/visualization.md``.
 
 from __future__ import annotations
 
+import ipaddress
 import math
 import signal
+import socket
 import threading
 import time
+import warnings
 import weakref
 import webbrowser
 from pathlib import Path
@@ -84,6 +87,34 @@ def _meshcat_object(part: Part):
     return geometry, material, intrinsic
 
 
+class NetworkExposureWarning(UserWarning):
+    """The viewer serves on an address other machines can reach, without authentication."""
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` is reachable from this machine only (127.0.0.0/8, ::1, localhost).
+
+    A name is resolved: it is loopback when every address it has is.
+    """
+    try:
+        addresses = [ipaddress.ip_address(host)]
+    except ValueError:
+        try:
+            addresses = [ipaddress.ip_address(info[4][0].split("%")[0]) for info in socket.getaddrinfo(host, None)]
+        except (OSError, UnicodeError, ValueError):
+            return False
+    # an IPv4-mapped IPv6 address (::ffff:127.0.0.1) is loopback when its IPv4 address is
+    mapped = [getattr(address, "ipv4_mapped", None) or address for address in addresses]
+    return bool(mapped) and all(address.is_loopback for address in mapped)
+
+
+def exposure_warning(host: str, port: int) -> str:
+    """The one-line warning of a viewer served on a non-loopback address."""
+    return (f"the viewer on {host}:{port} is reachable from the network without authentication: anyone who "
+            "can reach the port sees the scene; serve on 127.0.0.1 (the default) and use an SSH tunnel to "
+            "watch from another machine")
+
+
 class Viewer:
     """A robot in the browser, drawn with meshcat.
 
@@ -96,7 +127,8 @@ class Viewer:
             from this machine only. Another address (``"0.0.0.0"``: every interface)
             lets other machines watch, without any password or encryption: anyone
             who can reach the port sees the scene. Use it on trusted networks only;
-            an SSH tunnel to 127.0.0.1 is safer (see ``docs/visualization.md``).
+            an SSH tunnel to 127.0.0.1 is safer (see ``docs/visualization.md``). Such
+            an address gives a :class:`NetworkExposureWarning` once the server runs.
         port: Web port. None takes the first free port from 7000 (``busy_ports``
             lists those found in use); a given port that is in use raises
             :class:`~parallel_adaptive.ViewerError`.
@@ -117,6 +149,8 @@ class Viewer:
 
     def __init__(self, robot, host: str = "127.0.0.1", port: int | None = None, open: bool = False, q=None,
                  visuals: bool = True, timeout: float = 20.0):
+        if not isinstance(host, str) or not host:
+            raise InvalidInputError(f"host must be an address such as '127.0.0.1', got {host!r}")
         if port is not None and (isinstance(port, bool) or not isinstance(port, int) or not 0 < port < 65536):
             raise InvalidInputError(f"port must be an integer in 1..65535 or None, got {port!r}")
         self.robot = robot
@@ -143,6 +177,8 @@ class Viewer:
         except BaseException:
             self.close()
             raise
+        if not is_loopback(host):
+            warnings.warn(exposure_warning(host, self.port), NetworkExposureWarning, stacklevel=2)
         if open:
             webbrowser.open(self.url(), new=2)
 

@@ -18,6 +18,7 @@ import tempfile
 import textwrap
 import threading
 import time
+import warnings
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -27,7 +28,7 @@ import umsgpack
 from PIL import Image
 
 import parallel_adaptive as pa
-from parallel_adaptive import _viewer_process, scene
+from parallel_adaptive import _viewer_process, cli, scene, visualization
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="the chromium binary is not installed")
@@ -411,6 +412,51 @@ def test_cli_view_refuses_a_mesh_outside_with_one_line(tmp_path):
     assert run.returncode == 2
     assert run.stderr.count("\n") == 1 and run.stderr.startswith("error: ")
     assert "outside the robot's folder" in run.stderr
+
+
+# -- exposure warning ----------------------------------------------------------------------
+@pytest.mark.parametrize("host, loopback", [
+    ("127.0.0.1", True), ("127.0.1.1", True), ("::1", True), ("localhost", True), ("::ffff:127.0.0.1", True),
+    ("0.0.0.0", False), ("::", False), ("192.168.1.20", False), ("10.0.0.1", False), ("::ffff:10.0.0.1", False),
+])
+def test_loopback_addresses(host, loopback):
+    assert visualization.is_loopback(host) is loopback
+
+
+def test_a_host_reachable_from_the_network_warns(five_bar, monkeypatch):
+    # the server binds 127.0.0.1 (no test listens on the network); the check says it is exposed
+    monkeypatch.setattr(visualization, "is_loopback", lambda host: False)
+    port = free_port()
+    message = (f"the viewer on 127.0.0.1:{port} is reachable from the network without authentication: anyone who "
+               "can reach the port sees the scene; serve on 127.0.0.1 (the default) and use an SSH tunnel to watch "
+               "from another machine")
+    with pytest.warns(visualization.NetworkExposureWarning, match=f"^{re.escape(message)}$"):
+        pa.Viewer(five_bar, port=port).close()
+
+
+def test_the_default_host_does_not_warn(five_bar):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", visualization.NetworkExposureWarning)
+        pa.Viewer(five_bar, port=free_port()).close()
+
+
+def test_cli_simulate_meshcat_prints_the_exposure_warning_once(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(visualization, "is_loopback", lambda host: False)
+    port = free_port()
+    status = cli.main(["simulate", "five_bar", "--duration", "0.01", "--out", str(tmp_path / "run.npz"), "--meshcat",
+                       "--port", str(port)])
+    assert status == 0
+    stderr = capsys.readouterr().err.splitlines()
+    assert [line for line in stderr if line.startswith("warning: ")] == [
+        f"warning: the viewer on 127.0.0.1:{port} is reachable from the network without authentication: anyone who "
+        "can reach the port sees the scene; serve on 127.0.0.1 (the default) and use an SSH tunnel to watch from "
+        "another machine"
+    ]
+
+
+def test_a_host_that_is_not_a_string_is_refused(five_bar):
+    with pytest.raises(pa.InvalidInputError, match=r"^host must be an address such as '127\.0\.0\.1', got 0$"):
+        pa.Viewer(five_bar, host=0)
 
 
 # -- in a browser -------------------------------------------------------------------
