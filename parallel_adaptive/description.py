@@ -14,9 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .exceptions import DescriptionError
+from .yaml_loader import read_yaml
 
 #: Rows a closure can constrain: translations in the world frame, rotations in the
 #: second frame's local frame.
@@ -304,29 +303,8 @@ def _parameter_set(item: Any, path: Path, key: str) -> ParameterSet:
     return ParameterSet(lengths=lengths, masses=masses)
 
 
-def _yaml_location(error: yaml.YAMLError) -> str:
-    """' at line L, column C: problem (context at line L, column C)', on one line."""
-    mark = getattr(error, "problem_mark", None)
-    problem = getattr(error, "problem", None)
-    if mark is None or problem is None:
-        return ": " + " ".join(str(error).split())
-    text = f" at line {mark.line + 1}, column {mark.column + 1}: {problem}"
-    context, context_mark = getattr(error, "context", None), getattr(error, "context_mark", None)
-    if context:
-        where = f" at line {context_mark.line + 1}, column {context_mark.column + 1}" if context_mark else ""
-        text += f" ({context}{where})"
-    return text
-
-
 def _read_yaml(path: Path) -> tuple[dict, str]:
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise DescriptionError(path, f"cannot read the sidecar: {error.strerror}") from error
-    try:
-        content = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise DescriptionError(path, f"malformed YAML{_yaml_location(error)}") from error
+    content, text = read_yaml(path)
     if not isinstance(content, dict):
         raise DescriptionError(path, "the sidecar must be a YAML mapping of keys to values")
     return content, text

@@ -10,10 +10,10 @@ import math
 from pathlib import Path
 
 import numpy as np
-import yaml
 import yourdfpy
 
 from parallel_adaptive import urdf_writer as uw
+from parallel_adaptive.yaml_loader import load_yaml_file
 
 HERE = Path(__file__).resolve().parent
 LEGS = ("leg1_", "leg2_", "leg3_")
@@ -61,7 +61,7 @@ def check_legs(sidecar: dict, r_base: float) -> None:
 
 
 def main() -> list[Path]:
-    sidecar = yaml.safe_load((HERE / "delta.yaml").read_text())
+    sidecar = load_yaml_file(HERE / "delta.yaml")
     values = sidecar["parameter_sets"][sidecar["urdf_parameter_set"]]
     length, mass = values["lengths"], values["masses"]
     la = _same(length, [f"la_{i}" for i in (1, 2, 3)], "upper-arm length")

@@ -5,15 +5,14 @@ Run ``python robots/five_bar/generate.py`` after changing the sidecar's values.
 
 from pathlib import Path
 
-import yaml
-
 from parallel_adaptive import urdf_writer as uw
+from parallel_adaptive.yaml_loader import load_yaml_file
 
 HERE = Path(__file__).resolve().parent
 
 
 def main() -> Path:
-    sidecar = yaml.safe_load((HERE / "five_bar.yaml").read_text())
+    sidecar = load_yaml_file(HERE / "five_bar.yaml")
     values = sidecar["parameter_sets"][sidecar["urdf_parameter_set"]]
     length, mass = values["lengths"], values["masses"]
     links = [

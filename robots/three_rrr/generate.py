@@ -10,10 +10,10 @@ import math
 from pathlib import Path
 
 import numpy as np
-import yaml
 import yourdfpy
 
 from parallel_adaptive import urdf_writer as uw
+from parallel_adaptive.yaml_loader import load_yaml_file
 
 HERE = Path(__file__).resolve().parent
 LEGS = ("leg1_", "leg2_", "leg3_")
@@ -51,7 +51,7 @@ def check_legs(sidecar: dict, r_base: float) -> None:
 
 
 def main() -> list[Path]:
-    sidecar = yaml.safe_load((HERE / "three_rrr.yaml").read_text())
+    sidecar = load_yaml_file(HERE / "three_rrr.yaml")
     values = sidecar["parameter_sets"][sidecar["urdf_parameter_set"]]
     length, mass = values["lengths"], values["masses"]
     l1 = _same(length, [f"l1_{i}" for i in (1, 2, 3)], "proximal length")
