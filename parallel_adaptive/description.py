@@ -8,8 +8,10 @@ builds the model from it. The sidecar format is documented in
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -163,24 +165,55 @@ class RobotDescription:
     summary: str = ""  # the sidecar's `description`, on one line
 
 
+# -- values ----------------------------------------------------------------------------
+_ANGLE = re.compile(r"\s*([-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)\s*(deg|rad)?\s*")
+
+
 def parse_angle(value: Any, path: Path, key: str) -> float:
-    """Read an angle: a number in radians, or a string such as ``"100 deg"``."""
-    if isinstance(value, bool):
-        raise DescriptionError(path, f"expected an angle, got {value!r}", key)
-    if isinstance(value, int | float):
-        return float(value)
-    if isinstance(value, str):
-        match = re.fullmatch(r"\s*([-+0-9.eE]+)\s*(deg|rad)?\s*", value)
+    """Read an angle: a number in radians, or a string such as ``"100 deg"``.
+
+    Args:
+        value: The value read from the sidecar.
+        path: The sidecar, for messages.
+        key: The value's key path, for messages.
+
+    Returns:
+        The angle [rad], finite.
+
+    Raises:
+        DescriptionError: The value is not a finite angle.
+    """
+    angle = None
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        angle = float(value)
+    elif isinstance(value, str):
+        match = _ANGLE.fullmatch(value)
         if match:
             number = float(match.group(1))
-            return math.radians(number) if match.group(2) == "deg" else number
-    raise DescriptionError(path, f'expected an angle such as 1.2 or "70 deg", got {value!r}', key)
+            angle = math.radians(number) if match.group(2) == "deg" else number
+    if angle is None or not math.isfinite(angle):
+        raise DescriptionError(path, f'expected a finite angle such as 1.2 or "70 deg", got {value!r}', key)
+    return angle
 
 
-def _number(value: Any, path: Path, key: str) -> float:
+def number(value: Any, path: Path, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise DescriptionError(path, f"expected a finite number, got {value!r}", key)
     return float(value)
+
+
+def positive_number(value: Any, path: Path, key: str, what: str) -> float:
+    """A finite number above zero, or a DescriptionError naming ``what`` it is."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
+        raise DescriptionError(path, f"{what} must be a positive number, got {value!r}", key)
+    return float(value)
+
+
+def number_list(value: Any, path: Path, key: str) -> tuple[float, ...]:
+    """A non-empty list of finite numbers."""
+    if not isinstance(value, list) or not value:
+        raise DescriptionError(path, f"expected a non-empty list of numbers, got {value!r}", key)
+    return tuple(number(x, path, f"{key}[{i}]") for i, x in enumerate(value))
 
 
 def _vector3(value: Any, path: Path, key: str, default=(0.0, 0.0, 0.0)) -> tuple[float, float, float]:
@@ -188,45 +221,110 @@ def _vector3(value: Any, path: Path, key: str, default=(0.0, 0.0, 0.0)) -> tuple
         return tuple(default)
     if not isinstance(value, list | tuple) or len(value) != 3:
         raise DescriptionError(path, f"expected a list of 3 numbers, got {value!r}", key)
-    return tuple(_number(x, path, f"{key}[{i}]") for i, x in enumerate(value))
+    return tuple(number(x, path, f"{key}[{i}]") for i, x in enumerate(value))
 
 
-def _string(value: Any, path: Path, key: str) -> str:
+def string(value: Any, path: Path, key: str) -> str:
+    """A non-empty string."""
     if not isinstance(value, str) or not value:
         raise DescriptionError(path, f"expected a non-empty string, got {value!r}", key)
     return value
 
 
+
 def _string_list(value: Any, path: Path, key: str) -> tuple[str, ...]:
     if not isinstance(value, list) or not value:
         raise DescriptionError(path, f"expected a non-empty list of names, got {value!r}", key)
-    return tuple(_string(x, path, f"{key}[{i}]") for i, x in enumerate(value))
+    return tuple(string(x, path, f"{key}[{i}]") for i, x in enumerate(value))
 
 
-def _mapping(value: Any, path: Path, key: str) -> dict:
+def mapping(value: Any, path: Path, key: str | None, valid: Iterable[str] | None = None) -> dict:
+    """A mapping (``None`` reads as empty) whose keys are all among ``valid``.
+
+    Args:
+        value: The value read from the sidecar.
+        path: The sidecar, for messages.
+        key: The value's key path (``None``: the whole file).
+        valid: The keys allowed; ``None`` allows any key (a mapping of names).
+
+    Raises:
+        DescriptionError: The value is not a mapping, or a key is unknown (the message
+            lists the valid keys and suggests the closest one).
+    """
     if value is None:
         return {}
     if not isinstance(value, dict):
         raise DescriptionError(path, f"expected a mapping, got {type(value).__name__}", key)
+    if valid is not None:
+        unknown = [k for k in value if k not in valid]
+        if unknown:
+            raise DescriptionError(path, _unknown_keys(unknown, sorted(valid)), key)
+    return value
+
+
+def _unknown_keys(unknown: list, valid: list[str]) -> str:
+    """'unknown key(s) [...]; valid keys: ...; did you mean ...?'"""
+    message = f"unknown key(s) {sorted(str(k) for k in unknown)}; valid keys: {', '.join(valid)}"
+    hints = []
+    for name in unknown:
+        close = difflib.get_close_matches(str(name), valid, n=1)
+        if close:
+            hints.append(f"'{close[0]}'" + (f" for {str(name)!r}" if len(unknown) > 1 else ""))
+    return message + (f"; did you mean {', '.join(hints)}?" if hints else "")
+
+
+
+def _list(value: Any, path: Path, key: str, what: str) -> list:
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise DescriptionError(path, f"expected a list of {what}, got {type(value).__name__}", key)
     return value
 
 
 def _file(value: Any, base: Path, path: Path, key: str) -> Path:
-    name = _string(value, path, key)
+    name = string(value, path, key)
     file = (base / name).resolve()
     if not file.is_file():
         raise DescriptionError(path, f"file {name} does not exist (looked for {file.name} in {base.name}/)", key)
     return file
 
 
+def _axis_name(value: Any, path: Path, key: str, message: str) -> int:
+    if not isinstance(value, str) or value not in _AXES:
+        raise DescriptionError(path, f"{message}, got {value!r}", key)
+    return _AXES[value]
+
+
+# -- closures ----------------------------------------------------------------------------
+def _closure_rows(item: dict, kind: str, path: Path, key: str) -> tuple[tuple[str, ...], int | None]:
+    if kind == "planar_point":
+        plane = item.get("plane", "xy")
+        if plane not in ("xy", "yz", "xz", "zx"):
+            raise DescriptionError(path, f"plane must be one of xy, yz, xz, zx, got {plane!r}", f"{key}.plane")
+        return tuple("t" + c for c in sorted(plane)), None
+    if kind == "point":
+        return ("tx", "ty", "tz"), None
+    if kind == "weld":
+        return CLOSURE_ROWS, None
+    if kind == "revolute":
+        axis = _axis_name(
+            item.get("axis", "z"), path, f"{key}.axis", "the hinge axis must be x, y or z of the second frame"
+        )
+        name = "xyz"[axis]
+        return ("tx", "ty", "tz") + tuple("r" + c for c in "xyz" if c != name), axis
+    rows = _string_list(item.get("rows"), path, f"{key}.rows")
+    bad = [r for r in rows if r not in CLOSURE_ROWS]
+    if bad or len(set(rows)) != len(rows):
+        raise DescriptionError(
+            path, f"rows must be distinct names among {', '.join(CLOSURE_ROWS)}, got {list(rows)}", f"{key}.rows"
+        )
+    return tuple(r for r in CLOSURE_ROWS if r in rows), None
+
+
 def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
     key = f"closures[{index}]"
-    item = _mapping(item, path, key)
-    unknown = set(item) - {"name", "frames", "type", "plane", "axis", "rows"}
-    if unknown:
-        raise DescriptionError(
-            path, f"unknown key(s) {sorted(unknown)}; valid keys: axis, frames, name, plane, rows, type", key
-        )
+    item = mapping(item, path, key, ("name", "frames", "type", "plane", "axis", "rows"))
     frames = _string_list(item.get("frames"), path, f"{key}.frames")
     if len(frames) != 2:
         raise DescriptionError(path, f"a closure joins exactly 2 frames, got {len(frames)}", f"{key}.frames")
@@ -237,65 +335,78 @@ def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
         raise DescriptionError(
             path, f"unknown closure type {kind!r}; types are: {', '.join(CLOSURE_TYPES)}", f"{key}.type"
         )
-    axis = None
-    if kind == "planar_point":
-        plane = item.get("plane", "xy")
-        if plane not in ("xy", "yz", "xz", "zx"):
-            raise DescriptionError(path, f"plane must be one of xy, yz, xz, zx, got {plane!r}", f"{key}.plane")
-        rows = tuple("t" + c for c in sorted(plane))
-    elif kind == "point":
-        rows = ("tx", "ty", "tz")
-    elif kind == "weld":
-        rows = CLOSURE_ROWS
-    elif kind == "revolute":
-        name = item.get("axis", "z")
-        if name not in _AXES:
-            raise DescriptionError(
-                path, f"the hinge axis must be x, y or z of the second frame, got {name!r}", f"{key}.axis"
-            )
-        axis = _AXES[name]
-        rows = ("tx", "ty", "tz") + tuple("r" + c for c in "xyz" if c != name)
-    else:
-        rows = _string_list(item.get("rows"), path, f"{key}.rows")
-        bad = [r for r in rows if r not in CLOSURE_ROWS]
-        if bad or len(set(rows)) != len(rows):
-            raise DescriptionError(
-                path, f"rows must be distinct names among {', '.join(CLOSURE_ROWS)}, got {list(rows)}", f"{key}.rows"
-            )
-        rows = tuple(r for r in CLOSURE_ROWS if r in rows)
+    rows, axis = _closure_rows(item, kind, path, key)
     name = item.get("name", f"closure{index}")
-    return ClosureSpec(name=_string(name, path, f"{key}.name"), frames=frames, kind=kind, rows=rows, axis=axis)
+    return ClosureSpec(name=string(name, path, f"{key}.name"), frames=frames, kind=kind, rows=rows, axis=axis)
 
 
+def _gepetto_closures(content: dict, path: Path) -> list[ClosureSpec]:
+    """The closures of the example-parallel-robots convention (closed_loop and type)."""
+    pairs = content.get("closed_loop") or []
+    types = content.get("type") or []
+    if not isinstance(pairs, list) or not isinstance(types, list) or len(pairs) != len(types):
+        raise DescriptionError(path, "closed_loop and type must be lists of the same length", "closed_loop")
+    closures = []
+    for index, (pair, kind) in enumerate(zip(pairs, types, strict=True)):
+        kind = str(kind).lower()
+        if kind not in ("6d", "3d"):
+            raise DescriptionError(path, f"closure types are 6d or 3d, got {kind!r}", f"type[{index}]")
+        spec = {"name": f"closed_loop{index}", "frames": pair, "type": "weld" if kind == "6d" else "point"}
+        closures.append(_closure(spec, index, path))
+    return closures
+
+
+def _actuation(content: dict, path: Path, gepetto: bool) -> tuple[tuple[str, ...], tuple[ClosureSpec, ...]]:
+    if gepetto:
+        actuated = _string_list(content.get("name_mot"), path, "name_mot")
+        closures = _gepetto_closures(content, path)
+    else:
+        actuated = _string_list(content.get("actuated"), path, "actuated")
+        items = _list(content.get("closures"), path, "closures", "closures")
+        closures = [_closure(item, index, path) for index, item in enumerate(items)]
+    if len(set(actuated)) != len(actuated):
+        raise DescriptionError(path, f"actuated joints are listed twice: {list(actuated)}", "actuated")
+    names = [c.name for c in closures]
+    if len(set(names)) != len(names):
+        raise DescriptionError(path, f"closure names must be unique, got {names}", "closures")
+    return actuated, tuple(closures)
+
+
+# -- parameters ----------------------------------------------------------------------------
 def _binding(item: Any, path: Path, key: str) -> ParameterBinding:
-    item = _mapping(item, path, key)
-    unknown = set(item) - {"joint", "frame", "axis", "scale"}
-    if unknown:
-        raise DescriptionError(path, f"unknown key(s) {sorted(unknown)}; valid keys: axis, frame, joint, scale", key)
+    item = mapping(item, path, key, ("joint", "frame", "axis", "scale"))
     if ("joint" in item) == ("frame" in item):
         raise DescriptionError(path, "a parameter binds exactly one of 'joint' or 'frame'", key)
     kind = "joint" if "joint" in item else "frame"
-    axis = item.get("axis", "x")
-    if axis not in _AXES:
-        raise DescriptionError(path, f"axis must be x, y or z, got {axis!r}", f"{key}.axis")
-    scale = _number(item.get("scale", 1.0), path, f"{key}.scale")
+    axis = _axis_name(item.get("axis", "x"), path, f"{key}.axis", "axis must be x, y or z")
+    scale = number(item.get("scale", 1.0), path, f"{key}.scale")
     if scale == 0.0:
         raise DescriptionError(path, "scale must be non-zero", f"{key}.scale")
-    return ParameterBinding(kind=kind, target=_string(item[kind], path, f"{key}.{kind}"), axis=_AXES[axis], scale=scale)
+    return ParameterBinding(kind=kind, target=string(item[kind], path, f"{key}.{kind}"), axis=axis, scale=scale)
+
+
+def _parameters(value: Any, path: Path) -> dict[str, tuple[ParameterBinding, ...]]:
+    parameters = {}
+    for name, item in mapping(value, path, "parameters").items():
+        key = f"parameters.{name}"
+        items = item if isinstance(item, list) else [item]
+        if not items:
+            raise DescriptionError(path, "a parameter needs at least one binding", key)
+        parameters[string(name, path, key)] = tuple(
+            _binding(x, path, key if len(items) == 1 else f"{key}[{i}]") for i, x in enumerate(items)
+        )
+    return parameters
 
 
 def _parameter_set(item: Any, path: Path, key: str) -> ParameterSet:
-    item = _mapping(item, path, key)
-    unknown = set(item) - {"lengths", "masses"}
-    if unknown:
-        raise DescriptionError(path, f"unknown key(s) {sorted(unknown)}; valid keys: lengths, masses", key)
+    item = mapping(item, path, key, ("lengths", "masses"))
     lengths = {
-        _string(k, path, f"{key}.lengths"): _number(v, path, f"{key}.lengths.{k}")
-        for k, v in _mapping(item.get("lengths"), path, f"{key}.lengths").items()
+        string(k, path, f"{key}.lengths"): number(v, path, f"{key}.lengths.{k}")
+        for k, v in mapping(item.get("lengths"), path, f"{key}.lengths").items()
     }
     masses = {
-        _string(k, path, f"{key}.masses"): _number(v, path, f"{key}.masses.{k}")
-        for k, v in _mapping(item.get("masses"), path, f"{key}.masses").items()
+        string(k, path, f"{key}.masses"): number(v, path, f"{key}.masses.{k}")
+        for k, v in mapping(item.get("masses"), path, f"{key}.masses").items()
     }
     for name, mass in masses.items():
         if mass <= 0.0:
@@ -303,15 +414,72 @@ def _parameter_set(item: Any, path: Path, key: str) -> ParameterSet:
     return ParameterSet(lengths=lengths, masses=masses)
 
 
-def _read_yaml(path: Path) -> tuple[dict, str]:
-    content, text = read_yaml(path)
-    if not isinstance(content, dict):
-        raise DescriptionError(path, "the sidecar must be a YAML mapping of keys to values")
-    return content, text
+def _parameter_sets(content: dict, parameters: dict, path: Path) -> tuple[dict[str, ParameterSet], str | None]:
+    sets = {
+        string(name, path, "parameter_sets"): _parameter_set(item, path, f"parameter_sets.{name}")
+        for name, item in mapping(content.get("parameter_sets"), path, "parameter_sets").items()
+    }
+    for set_name, values in sets.items():
+        for name in values.lengths:
+            if name not in parameters:
+                raise DescriptionError(
+                    path,
+                    f'"{name}" is not a kinematic parameter; parameters are: {", ".join(sorted(parameters)) or "none"}',
+                    f"parameter_sets.{set_name}.lengths",
+                )
+    urdf_set = content.get("urdf_parameter_set")
+    if urdf_set is not None and (not isinstance(urdf_set, str) or urdf_set not in sets):
+        raise DescriptionError(
+            path, f"{urdf_set!r} is not a parameter set; sets are: {', '.join(sorted(sets))}", "urdf_parameter_set"
+        )
+    return sets, urdf_set
 
 
+def _rods(value: Any, path: Path) -> tuple[RodSpec, ...]:
+    rods = []
+    for link, item in mapping(value, path, "rods").items():
+        ends = _string_list(item, path, f"rods.{link}")
+        if len(ends) != 2:
+            raise DescriptionError(path, f"a rod runs between exactly 2 frames, got {list(ends)}", f"rods.{link}")
+        rods.append(RodSpec(link=string(link, path, "rods"), start=ends[0], end=ends[1]))
+    return tuple(rods)
+
+
+# -- frames, end-effector ------------------------------------------------------------------
+def _frames(value: Any, path: Path) -> tuple[FrameSpec, ...]:
+    frames = []
+    for name, item in mapping(value, path, "frames").items():
+        key = f"frames.{name}"
+        item = mapping(item, path, key, ("parent", "xyz", "rpy"))
+        frames.append(
+            FrameSpec(
+                name=string(name, path, key),
+                parent=string(item.get("parent"), path, f"{key}.parent"),
+                xyz=_vector3(item.get("xyz"), path, f"{key}.xyz"),
+                rpy=_vector3(item.get("rpy"), path, f"{key}.rpy"),
+            )
+        )
+    return tuple(frames)
+
+
+def _end_effector(value: Any, path: Path) -> tuple[str | None, tuple[str, ...]]:
+    if value is None:
+        return None, ()
+    item = mapping(value, path, "end_effector", ("frame", "task"))
+    frame = string(item.get("frame"), path, "end_effector.frame")
+    task = _string_list(item.get("task"), path, "end_effector.task")
+    bad = [t for t in task if t not in TASK_COORDINATES]
+    if bad or len(set(task)) != len(task):
+        raise DescriptionError(
+            path, f"task coordinates are distinct names among {', '.join(TASK_COORDINATES)}, got {list(task)}",
+            "end_effector.task",
+        )
+    return frame, task
+
+
+# -- the tree ----------------------------------------------------------------------------
 def _example_robot_data_urdf(name: Any, path: Path) -> Path:
-    name = _string(name, path, "source.example_robot_data")
+    name = string(name, path, "source.example_robot_data")
     try:
         import example_robot_data
         from example_robot_data.robots_loader import ROBOTS
@@ -328,28 +496,57 @@ def _example_robot_data_urdf(name: Any, path: Path) -> Path:
     return urdf
 
 
-def load_description(path: str | Path) -> RobotDescription:
-    """Read and validate a sidecar file.
+_LEG_KEYS = ("urdf", "prefix", "parent", "xyz", "rpy", "joint", "joint_name", "axis")
 
-    Args:
-        path: Path of the YAML sidecar.
 
-    Returns:
-        The validated description.
-
-    Raises:
-        DescriptionError: The file is missing, malformed, or a key is wrong.
-    """
-    path = Path(path).resolve()
-    if not path.is_file():
-        raise DescriptionError(path, "the sidecar file does not exist")
-    content, text = _read_yaml(path)
-    base = path.parent
-    unknown = set(content) - _TOP_LEVEL_KEYS
-    if unknown:
+def _leg(item: Any, index: int, base: Path, path: Path) -> LegSpec:
+    key = f"legs[{index}]"
+    item = mapping(item, path, key, _LEG_KEYS)
+    joint_type = item.get("joint", "fixed")
+    if joint_type not in ("fixed", "revolute", "prismatic", "continuous"):
         raise DescriptionError(
-            path, f"unknown key(s) {sorted(unknown)}; valid keys: {', '.join(sorted(_TOP_LEVEL_KEYS))}"
+            path, f"joint must be fixed, revolute, prismatic or continuous, got {joint_type!r}", f"{key}.joint"
         )
+    prefix = string(item.get("prefix", f"leg{index + 1}_"), path, f"{key}.prefix")
+    parent = item.get("parent")
+    axis = _vector3(item.get("axis"), path, f"{key}.axis", default=(0.0, 0.0, 1.0))
+    if joint_type != "fixed" and not any(axis):
+        raise DescriptionError(path, f"the axis of a {joint_type} mount joint must be non-zero", f"{key}.axis")
+    return LegSpec(
+        urdf=_file(item.get("urdf"), base, path, f"{key}.urdf"),
+        prefix=prefix,
+        parent=None if parent is None else string(parent, path, f"{key}.parent"),
+        xyz=_vector3(item.get("xyz"), path, f"{key}.xyz"),
+        rpy=_vector3(item.get("rpy"), path, f"{key}.rpy"),
+        joint_type=joint_type,
+        joint_name=string(item.get("joint_name", f"{prefix}mount"), path, f"{key}.joint_name"),
+        axis=axis,
+    )
+
+
+def _tree(content: dict, path: Path, gepetto: bool) -> tuple[Path | None, tuple[LegSpec, ...]]:
+    """The main URDF (``urdf``, ``source`` or ``robot.urdf``) and the legs."""
+    base = path.parent
+    urdf = None
+    if "source" in content and "urdf" in content:
+        raise DescriptionError(path, "give one of urdf and source, not both", "source")
+    if "source" in content:
+        source = mapping(content["source"], path, "source", ("example_robot_data",))
+        if "example_robot_data" not in source:
+            raise DescriptionError(path, "source must be {example_robot_data: NAME}", "source")
+        urdf = _example_robot_data_urdf(source["example_robot_data"], path)
+    elif "urdf" in content:
+        urdf = _file(content["urdf"], base, path, "urdf")
+    elif gepetto and (base / "robot.urdf").is_file():
+        urdf = (base / "robot.urdf").resolve()
+    legs = tuple(_leg(item, i, base, path) for i, item in enumerate(_list(content.get("legs"), path, "legs", "legs")))
+    if urdf is None and not legs:
+        raise DescriptionError(path, "no robot tree: give 'urdf', 'source' or 'legs'")
+    return urdf, legs
+
+
+def _convention(content: dict, path: Path) -> bool:
+    """True for the example-parallel-robots convention; refuses a mix of the two."""
     gepetto = "closed_loop" in content or "name_mot" in content
     if gepetto:
         mixed = sorted({"actuated", "closures"} & set(content))
@@ -367,164 +564,67 @@ def load_description(path: str | Path) -> RobotDescription:
             "give each closure's type inside its item of closures",
             "type",
         )
+    return gepetto
 
-    # --- the URDF tree
-    urdf = None
-    if "source" in content and "urdf" in content:
-        raise DescriptionError(path, "give one of urdf and source, not both", "source")
-    if "source" in content:
-        source = _mapping(content["source"], path, "source")
-        if set(source) != {"example_robot_data"}:
-            raise DescriptionError(path, "source must be {example_robot_data: NAME}", "source")
-        urdf = _example_robot_data_urdf(source["example_robot_data"], path)
-    elif "urdf" in content:
-        urdf = _file(content["urdf"], base, path, "urdf")
-    elif gepetto and (base / "robot.urdf").is_file():
-        urdf = (base / "robot.urdf").resolve()
-    legs = []
-    for index, item in enumerate(content.get("legs") or []):
-        key = f"legs[{index}]"
-        item = _mapping(item, path, key)
-        allowed = {"urdf", "prefix", "parent", "xyz", "rpy", "joint", "joint_name", "axis"}
-        if set(item) - allowed:
-            raise DescriptionError(
-                path, f"unknown key(s) {sorted(set(item) - allowed)}; valid keys: {', '.join(sorted(allowed))}", key
-            )
-        joint_type = item.get("joint", "fixed")
-        if joint_type not in ("fixed", "revolute", "prismatic", "continuous"):
-            raise DescriptionError(
-                path, f"joint must be fixed, revolute, prismatic or continuous, got {joint_type!r}", f"{key}.joint"
-            )
-        prefix = item.get("prefix", f"leg{index + 1}_")
-        legs.append(
-            LegSpec(
-                urdf=_file(item.get("urdf"), base, path, f"{key}.urdf"),
-                prefix=_string(prefix, path, f"{key}.prefix"),
-                parent=item.get("parent"),
-                xyz=_vector3(item.get("xyz"), path, f"{key}.xyz"),
-                rpy=_vector3(item.get("rpy"), path, f"{key}.rpy"),
-                joint_type=joint_type,
-                joint_name=_string(item.get("joint_name", f"{prefix}mount"), path, f"{key}.joint_name"),
-                axis=_vector3(item.get("axis"), path, f"{key}.axis", default=(0.0, 0.0, 1.0)),
-            )
-        )
-    if urdf is None and not legs:
-        raise DescriptionError(path, "no robot tree: give 'urdf', 'source' or 'legs'")
 
-    # --- actuation and closures
-    if gepetto:
-        actuated = _string_list(content.get("name_mot"), path, "name_mot")
-        pairs = content.get("closed_loop") or []
-        types = content.get("type") or []
-        if not isinstance(pairs, list) or not isinstance(types, list) or len(pairs) != len(types):
-            raise DescriptionError(path, "closed_loop and type must be lists of the same length", "closed_loop")
-        closures = []
-        for index, (pair, kind) in enumerate(zip(pairs, types, strict=True)):
-            kind = str(kind).lower()
-            if kind not in ("6d", "3d"):
-                raise DescriptionError(path, f"closure types are 6d or 3d, got {kind!r}", f"type[{index}]")
-            closures.append(
-                _closure({"name": f"closed_loop{index}", "frames": pair, "type": "weld" if kind == "6d" else "point"},
-                         index, path)
-            )
-    else:
-        actuated = _string_list(content.get("actuated"), path, "actuated")
-        items = content.get("closures") or []
-        if not isinstance(items, list):
-            raise DescriptionError(path, "expected a list of closures", "closures")
-        closures = [_closure(item, index, path) for index, item in enumerate(items)]
-    if len(set(actuated)) != len(actuated):
-        raise DescriptionError(path, f"actuated joints are listed twice: {list(actuated)}", "actuated")
-    names = [c.name for c in closures]
-    if len(set(names)) != len(names):
-        raise DescriptionError(path, f"closure names must be unique, got {names}", "closures")
+def _scenarios(value: Any, path: Path) -> dict[str, Any]:
+    from .scenarios import check_scenarios  # scenarios.py reads its values with this module's helpers
 
-    # --- end-effector
-    end_effector, task = None, ()
-    if content.get("end_effector") is not None:
-        item = _mapping(content["end_effector"], path, "end_effector")
-        if set(item) - {"frame", "task"}:
-            raise DescriptionError(path, "valid keys: frame, task", "end_effector")
-        end_effector = _string(item.get("frame"), path, "end_effector.frame")
-        task = _string_list(item.get("task"), path, "end_effector.task")
-        bad = [t for t in task if t not in TASK_COORDINATES]
-        if bad or len(set(task)) != len(task):
-            raise DescriptionError(
-                path, f"task coordinates are distinct names among {', '.join(TASK_COORDINATES)}, got {list(task)}",
-                "end_effector.task",
-            )
+    return check_scenarios(mapping(value, path, "scenarios"), path)
 
-    # --- extra frames
-    frames = []
-    for name, item in _mapping(content.get("frames"), path, "frames").items():
-        key = f"frames.{name}"
-        item = _mapping(item, path, key)
-        if set(item) - {"parent", "xyz", "rpy"}:
-            raise DescriptionError(path, "valid keys: parent, rpy, xyz", key)
-        frames.append(
-            FrameSpec(
-                name=_string(name, path, key),
-                parent=_string(item.get("parent"), path, f"{key}.parent"),
-                xyz=_vector3(item.get("xyz"), path, f"{key}.xyz"),
-                rpy=_vector3(item.get("rpy"), path, f"{key}.rpy"),
-            )
-        )
 
-    # --- parameters, rods, sets
-    parameters = {}
-    for name, item in _mapping(content.get("parameters"), path, "parameters").items():
-        key = f"parameters.{name}"
-        items = item if isinstance(item, list) else [item]
-        parameters[_string(name, path, key)] = tuple(_binding(x, path, key) for x in items)
-    rods = []
-    for link, item in _mapping(content.get("rods"), path, "rods").items():
-        ends = _string_list(item, path, f"rods.{link}")
-        if len(ends) != 2:
-            raise DescriptionError(path, f"a rod runs between exactly 2 frames, got {list(ends)}", f"rods.{link}")
-        rods.append(RodSpec(link=_string(link, path, "rods"), start=ends[0], end=ends[1]))
-    sets = {
-        _string(name, path, "parameter_sets"): _parameter_set(item, path, f"parameter_sets.{name}")
-        for name, item in _mapping(content.get("parameter_sets"), path, "parameter_sets").items()
-    }
-    for set_name, values in sets.items():
-        for name in values.lengths:
-            if name not in parameters:
-                raise DescriptionError(
-                    path,
-                    f'"{name}" is not a kinematic parameter; parameters are: {", ".join(sorted(parameters)) or "none"}',
-                    f"parameter_sets.{set_name}.lengths",
-                )
-    urdf_set = content.get("urdf_parameter_set")
-    if urdf_set is not None and urdf_set not in sets:
-        raise DescriptionError(
-            path, f"{urdf_set!r} is not a parameter set; sets are: {', '.join(sorted(sets))}", "urdf_parameter_set"
-        )
+def load_description(path: str | Path) -> RobotDescription:
+    """Read and validate a sidecar file.
+
+    Every mapping of the sidecar, at every level, is checked for unknown keys, and
+    every value for its type (numbers finite, durations and masses positive, ...);
+    names (joints, frames, links) are checked when the model is built.
+
+    Args:
+        path: Path of the YAML sidecar.
+
+    Returns:
+        The validated description.
+
+    Raises:
+        DescriptionError: The file is missing, malformed, or a key is wrong.
+    """
+    path = Path(path).resolve()
+    if not path.is_file():
+        raise DescriptionError(path, "the sidecar file does not exist")
+    content, text = read_yaml(path)
+    if not isinstance(content, dict):
+        raise DescriptionError(path, "the sidecar must be a YAML mapping of keys to values")
+    mapping(content, path, None, _TOP_LEVEL_KEYS)
+    gepetto = _convention(content, path)
+    urdf, legs = _tree(content, path, gepetto)
+    actuated, closures = _actuation(content, path, gepetto)
+    end_effector, task = _end_effector(content.get("end_effector"), path)
+    parameters = _parameters(content.get("parameters"), path)
+    sets, urdf_set = _parameter_sets(content, parameters, path)
     guess = {
-        _string(k, path, "initial_guess"): parse_angle(v, path, f"initial_guess.{k}")
-        for k, v in _mapping(content.get("initial_guess"), path, "initial_guess").items()
+        string(k, path, "initial_guess"): parse_angle(v, path, f"initial_guess.{k}")
+        for k, v in mapping(content.get("initial_guess"), path, "initial_guess").items()
     }
     gravity = content.get("gravity")
-    if gravity is not None:
-        gravity = _vector3(gravity, path, "gravity")
     name = content.get("name", path.parent.name if path.stem in ("robot", "sidecar") else path.stem)
     return RobotDescription(
-        name=_string(name, path, "name"),
+        name=string(name, path, "name"),
         path=path,
         urdf=urdf,
-        legs=tuple(legs),
-        gravity=gravity,
+        legs=legs,
+        gravity=None if gravity is None else _vector3(gravity, path, "gravity"),
         actuated=actuated,
-        frames=tuple(frames),
-        closures=tuple(closures),
+        frames=_frames(content.get("frames"), path),
+        closures=closures,
         end_effector=end_effector,
         task=task,
         parameters=parameters,
-        rods=tuple(rods),
+        rods=_rods(content.get("rods"), path),
         parameter_sets=sets,
         urdf_parameter_set=urdf_set,
         initial_guess=guess,
-        scenarios=_mapping(content.get("scenarios"), path, "scenarios"),
+        scenarios=_scenarios(content.get("scenarios"), path),
         text=text,
         summary=" ".join(str(content.get("description") or "").split()),
     )
-

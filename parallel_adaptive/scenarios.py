@@ -19,6 +19,10 @@ the controller's initial estimates come from. For example (the five-bar)::
 ``adaptation`` may also give ``mass_error`` (relative error applied to every link
 mass of the nominal set, e.g. 0.1) and ``nominal`` may be ``"actual"`` for a study
 whose only uncertainty is that error.
+
+The form of every scenario (keys, types, numbers) is checked when the sidecar is
+read (:func:`check_scenarios`); the names it uses (joints, parameters, parameter
+sets) and the reference's size when one is loaded (:func:`load_scenario`).
 """
 
 from __future__ import annotations
@@ -27,11 +31,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .description import parse_angle
+from .description import mapping, number, number_list, parse_angle, positive_number, string
 from .exceptions import DescriptionError, InvalidInputError, NameNotFoundError
 from .references import Circle, SetPoint
 
 _RESERVED = ("default", "adaptation")
+_SCENARIO_KEYS = ("reference", "start", "duration", "adaptation")
+_ADAPTATION_KEYS = ("uncertain", "inertia", "nominal", "mass_error")
+_REFERENCE_KEYS = {"setpoint": ("type", "x"), "circle": ("type", "center", "radius", "omega", "phase")}
+_INERTIAS = ("rods", "general")
 
 
 @dataclass(frozen=True)
@@ -91,19 +99,100 @@ class Scenario:
 
 
 def _reference(item, path, key):
+    """A SetPoint or Circle from a reference mapping, checked key by key."""
     if not isinstance(item, dict) or "type" not in item:
         raise DescriptionError(path, "a reference needs a 'type': setpoint or circle", key)
     kind = item["type"]
-    try:
-        if kind == "setpoint":
-            return SetPoint(item["x"])
-        if kind == "circle":
-            return Circle(item["center"], item["radius"], item.get("omega", 1.0), item.get("phase", 0.0))
-    except KeyError as error:
-        raise DescriptionError(path, f"missing key {error}", key) from error
-    except InvalidInputError as error:
-        raise DescriptionError(path, str(error), key) from error
-    raise DescriptionError(path, f"reference type must be setpoint or circle, got {kind!r}", key)
+    if not isinstance(kind, str) or kind not in _REFERENCE_KEYS:
+        raise DescriptionError(path, f"reference type must be setpoint or circle, got {kind!r}", f"{key}.type")
+    mapping(item, path, key, _REFERENCE_KEYS[kind])
+    required = "x" if kind == "setpoint" else "center"
+    for name in (required, "radius") if kind == "circle" else (required,):
+        if name not in item:
+            raise DescriptionError(path, f"a {kind} reference needs '{name}'", key)
+    if kind == "setpoint":
+        return SetPoint(number_list(item["x"], path, f"{key}.x"))
+    center = number_list(item["center"], path, f"{key}.center")
+    if len(center) < 2:
+        raise DescriptionError(path, f"a circle spans the first two task coordinates, got {list(center)}",
+                               f"{key}.center")
+    return Circle(
+        center,
+        positive_number(item["radius"], path, f"{key}.radius", "radius"),
+        number(item.get("omega", 1.0), path, f"{key}.omega"),
+        parse_angle(item.get("phase", 0.0), path, f"{key}.phase"),
+    )
+
+
+def _start(value, path, key) -> dict | None:
+    """None for 'reference', else the active joint angles by name."""
+    if value == "reference":
+        return None
+    if not isinstance(value, dict):
+        raise DescriptionError(path, f"start is 'reference' or a mapping of active joints to angles, got {value!r}",
+                               key)
+    return {joint: parse_angle(angle, path, f"{key}.{joint}") for joint, angle in value.items()}
+
+
+def _adaptation(value, path, key) -> dict:
+    """The keys of an adaptation mapping, checked (the defaults are not filled in)."""
+    spec = dict(mapping(value, path, key, _ADAPTATION_KEYS))
+    if "uncertain" in spec:
+        uncertain = spec["uncertain"]
+        if not isinstance(uncertain, list):
+            raise DescriptionError(path, f"expected a list of parameter names, got {uncertain!r}", f"{key}.uncertain")
+        names = tuple(string(name, path, f"{key}.uncertain[{i}]") for i, name in enumerate(uncertain))
+        if len(set(names)) != len(names):
+            raise DescriptionError(path, f"parameters are listed twice: {list(names)}", f"{key}.uncertain")
+        spec["uncertain"] = names
+    if "inertia" in spec and spec["inertia"] not in _INERTIAS:
+        raise DescriptionError(path, f"inertia must be rods or general, got {spec['inertia']!r}", f"{key}.inertia")
+    if "nominal" in spec:
+        string(spec["nominal"], path, f"{key}.nominal")
+    if "mass_error" in spec:
+        error = number(spec["mass_error"], path, f"{key}.mass_error")
+        if error <= -1.0:
+            raise DescriptionError(path, f"mass_error must be above -1 (masses stay positive), got {error}",
+                                   f"{key}.mass_error")
+        spec["mass_error"] = error
+    return spec
+
+
+def _scenario(item, path, key) -> tuple:
+    """(reference, start, duration, adaptation keys) of one scenario mapping."""
+    if not isinstance(item, dict):
+        raise DescriptionError(path, "a scenario is a mapping", key)
+    mapping(item, path, key, _SCENARIO_KEYS)
+    reference = _reference(item.get("reference"), path, f"{key}.reference")
+    start = _start(item.get("start", "reference"), path, f"{key}.start")
+    duration = positive_number(item.get("duration", 20.0), path, f"{key}.duration", "duration [s]")
+    return reference, start, duration, _adaptation(item.get("adaptation"), path, f"{key}.adaptation")
+
+
+def check_scenarios(scenarios: dict, path) -> dict:
+    """Check the form of a sidecar's ``scenarios`` mapping.
+
+    Args:
+        scenarios: The mapping read from the sidecar.
+        path: The sidecar, for messages.
+
+    Returns:
+        The mapping, unchanged.
+
+    Raises:
+        DescriptionError: A key is unknown, a value has the wrong type, a number is
+            not finite or out of range, or ``default`` names no scenario.
+    """
+    names = [name for name in scenarios if name not in _RESERVED]
+    for name in names:
+        _scenario(scenarios[name], path, f"scenarios.{name}")
+    _adaptation(scenarios.get("adaptation"), path, "scenarios.adaptation")
+    if "default" in scenarios and (not isinstance(scenarios["default"], str) or scenarios["default"] not in names):
+        raise DescriptionError(
+            path, f"{scenarios['default']!r} is not a scenario; scenarios are: {', '.join(names) or 'none'}",
+            "scenarios.default",
+        )
+    return scenarios
 
 
 def scenario_names(robot) -> list[str]:
@@ -123,28 +212,18 @@ def load_scenario(robot, name: str | None = None) -> Scenario:
         name = scenarios.get("default", names[0])
     if name not in names:
         raise NameNotFoundError("scenario", name, names, path.name)
-    item = scenarios[name]
     key = f"scenarios.{name}"
-    if not isinstance(item, dict):
-        raise DescriptionError(path, "a scenario is a mapping", key)
-    reference = _reference(item.get("reference"), path, f"{key}.reference")
+    reference, start, duration, overrides = _scenario(scenarios[name], path, key)
     if reference.dim != robot.task_dim:
         raise DescriptionError(
             path, f"the reference has {reference.dim} coordinates, the task has {robot.task_dim}", f"{key}.reference"
         )
-    start = item.get("start", "reference")
-    if start == "reference":
-        start = None
-    elif isinstance(start, dict):
-        start = {joint: parse_angle(value, path, f"{key}.start.{joint}") for joint, value in start.items()}
-    else:
-        raise DescriptionError(path, "start is 'reference' or a mapping of active joints to angles", f"{key}.start")
-    duration = item.get("duration", 20.0)
-    if not isinstance(duration, int | float) or duration <= 0:
-        raise DescriptionError(path, f"duration must be a positive number of seconds, got {duration!r}", key)
-    spec = dict(scenarios.get("adaptation") or {})
-    spec.update(item.get("adaptation") or {})
-    uncertain = tuple(spec.get("uncertain", ()))
+    for joint in start or {}:
+        if joint not in robot.active_joints:
+            raise NameNotFoundError("active joint", joint, robot.active_joints, f"{path.name}, {key}.start")
+    spec = _adaptation(scenarios.get("adaptation"), path, "scenarios.adaptation")
+    spec.update(overrides)
+    uncertain = spec.get("uncertain", ())
     for parameter in uncertain:
         if parameter not in robot.parameters:
             raise NameNotFoundError("parameter", parameter, robot.parameters, f"{path.name}, {key}.adaptation")
@@ -153,6 +232,6 @@ def load_scenario(robot, name: str | None = None) -> Scenario:
         raise NameNotFoundError("parameter set", nominal, description.parameter_sets, f"{path.name}, adaptation")
     adaptation = Adaptation(
         uncertain=uncertain, inertia=spec.get("inertia", "rods"), nominal=nominal,
-        mass_error=float(spec.get("mass_error", 0.0)),
+        mass_error=spec.get("mass_error", 0.0),
     )
-    return Scenario(name=name, reference=reference, start=start, duration=float(duration), adaptation=adaptation)
+    return Scenario(name=name, reference=reference, start=start, duration=duration, adaptation=adaptation)

@@ -7,12 +7,17 @@ since users read them.
 
 from __future__ import annotations
 
+import math
+import re
+import subprocess
+import sys
+
 import pytest
 import yaml
 from conftest import ROBOTS_DIR
 
-from parallel_adaptive import DescriptionError, load_robot
-from parallel_adaptive.description import load_description
+from parallel_adaptive import DescriptionError, NameNotFoundError, load_robot
+from parallel_adaptive.description import load_description, parse_angle
 from parallel_adaptive.scenarios import load_scenario
 from parallel_adaptive.yaml_loader import MAX_BYTES, MAX_DEPTH
 
@@ -126,6 +131,196 @@ def test_exponents_without_a_dot_are_numbers(write_sidecar):
     """YAML 1.1 reads 1e1 as a string; the loader reads it as YAML 1.2 does."""
     path = write_sidecar(text=SIDECAR_TEXT.replace("duration: 20.0", "duration: 1e1", 1))
     assert load_scenario(load_robot(path), "setpoint").duration == 10.0
+
+
+# -- unknown keys ------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("edit", "key", "message"),
+    [
+        pytest.param(scenario()(lambda s: s.update(duraton=5.0)), "scenarios.setpoint",
+                     "unknown key(s) ['duraton']; valid keys: adaptation, duration, reference, start; "
+                     "did you mean 'duration'?", id="scenario"),
+        pytest.param(scenario()(lambda s: s.update(adaptation={"uncertian": ["l11"]})),
+                     "scenarios.setpoint.adaptation",
+                     "unknown key(s) ['uncertian']; valid keys: inertia, mass_error, nominal, uncertain; "
+                     "did you mean 'uncertain'?", id="scenario-adaptation"),
+        pytest.param(lambda d: d["scenarios"]["adaptation"].update(masserror=0.1), "scenarios.adaptation",
+                     "unknown key(s) ['masserror']; valid keys: inertia, mass_error, nominal, uncertain; "
+                     "did you mean 'mass_error'?", id="shared-adaptation"),
+        pytest.param(scenario("circle")(lambda s: s["reference"].update(speed=2.0)), "scenarios.circle.reference",
+                     "unknown key(s) ['speed']; valid keys: center, omega, phase, radius, type", id="circle-reference"),
+        pytest.param(scenario()(lambda s: s["reference"].update(radius=0.1)), "scenarios.setpoint.reference",
+                     "unknown key(s) ['radius']; valid keys: type, x", id="setpoint-reference"),
+        pytest.param(lambda d: d["end_effector"].update(frames="C"), "end_effector",
+                     "unknown key(s) ['frames']; valid keys: frame, task; did you mean 'frame'?", id="end-effector"),
+        pytest.param(lambda d: d.update(frames={"tip": {"parent": "C", "xzy": [0, 0, 0]}}), "frames.tip",
+                     "unknown key(s) ['xzy']; valid keys: parent, rpy, xyz; did you mean 'xyz'?", id="frame"),
+        pytest.param(lambda d: d["closures"][0].update(planes="xy", axes="z"), "closures[0]",
+                     "unknown key(s) ['axes', 'planes']; valid keys: axis, frames, name, plane, rows, type; "
+                     "did you mean 'plane' for 'planes', 'axis' for 'axes'?", id="closure"),
+        pytest.param(lambda d: d["parameters"].update(l11={"joint": "B", "sacle": 1.0}), "parameters.l11",
+                     "unknown key(s) ['sacle']; valid keys: axis, frame, joint, scale; did you mean 'scale'?",
+                     id="binding"),
+        pytest.param(lambda d: d["parameter_sets"]["actual"].update(length={}), "parameter_sets.actual",
+                     "unknown key(s) ['length']; valid keys: lengths, masses; did you mean 'lengths'?",
+                     id="parameter-set"),
+        pytest.param(lambda d: d.update(legs=[{"urdf": "five_bar.urdf", "prefx": "x_"}]), "legs[0]",
+                     "unknown key(s) ['prefx']; valid keys: axis, joint, joint_name, parent, prefix, rpy, urdf, xyz; "
+                     "did you mean 'prefix'?", id="leg"),
+        pytest.param(lambda d: (d.pop("urdf"), d.update(source={"example_robot_datas": "x"})), "source",
+                     "unknown key(s) ['example_robot_datas']; valid keys: example_robot_data; "
+                     "did you mean 'example_robot_data'?", id="source"),
+        pytest.param(lambda d: d.update(gravty=[0, 0, -9.81]), None,
+                     "unknown key(s) ['gravty']; valid keys: actuated, closed_loop, closures, description, "
+                     "end_effector, frames, gravity, initial_guess, legs, name, name_mot, parameter_sets, "
+                     "parameters, rods, scenarios, source, type, urdf, urdf_parameter_set; did you mean 'gravity'?",
+                     id="top-level"),
+    ],
+)
+def test_unknown_keys_at_every_level(write_sidecar, edit, key, message):
+    refused(write_sidecar(edit), message, key)
+
+
+# -- values of scenarios ---------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("name", "change", "key", "message"),
+    [
+        ("setpoint", {"duration": "long"}, "duration", "duration [s] must be a positive number, got 'long'"),
+        ("setpoint", {"duration": -5.0}, "duration", "duration [s] must be a positive number, got -5.0"),
+        ("setpoint", {"duration": 0}, "duration", "duration [s] must be a positive number, got 0"),
+        ("setpoint", {"duration": math.inf}, "duration", "duration [s] must be a positive number, got inf"),
+        ("setpoint", {"duration": math.nan}, "duration", "duration [s] must be a positive number, got nan"),
+        ("setpoint", {"duration": True}, "duration", "duration [s] must be a positive number, got True"),
+        ("setpoint", {"reference": {"type": "setpoint", "x": [0.1, "y"]}}, "reference.x[1]",
+         "expected a finite number, got 'y'"),
+        ("setpoint", {"reference": {"type": "setpoint", "x": 0.1}}, "reference.x",
+         "expected a non-empty list of numbers, got 0.1"),
+        ("setpoint", {"reference": {"type": "setpoint"}}, "reference", "a setpoint reference needs 'x'"),
+        ("setpoint", {"reference": {"type": "setpiont", "x": [0.1, 0.2]}}, "reference.type",
+         "reference type must be setpoint or circle, got 'setpiont'"),
+        ("setpoint", {"start": {"A": "1.2.3 deg", "E": 1.0}}, "start.A",
+         "expected a finite angle such as 1.2 or \"70 deg\", got '1.2.3 deg'"),
+        ("setpoint", {"start": {"A": math.nan, "E": 1.0}}, "start.A",
+         "expected a finite angle such as 1.2 or \"70 deg\", got nan"),
+        ("setpoint", {"start": ["A", "E"]}, "start",
+         "start is 'reference' or a mapping of active joints to angles, got ['A', 'E']"),
+        ("circle", {"reference": {"type": "circle", "center": [0.1, 0.25], "radius": -0.05}}, "reference.radius",
+         "radius must be a positive number, got -0.05"),
+        ("circle", {"reference": {"type": "circle", "center": [0.1, 0.25], "radius": "5 cm"}}, "reference.radius",
+         "radius must be a positive number, got '5 cm'"),
+        ("circle", {"reference": {"type": "circle", "center": [0.1, 0.25], "radius": 0.05, "omega": math.inf}},
+         "reference.omega", "expected a finite number, got inf"),
+        ("circle", {"reference": {"type": "circle", "center": [0.1, 0.25], "radius": 0.05, "phase": "x deg"}},
+         "reference.phase", "expected a finite angle such as 1.2 or \"70 deg\", got 'x deg'"),
+        ("circle", {"reference": {"type": "circle", "center": [0.1], "radius": 0.05}}, "reference.center",
+         "a circle spans the first two task coordinates, got [0.1]"),
+        ("setpoint", {"adaptation": {"mass_error": "10 %"}}, "adaptation.mass_error",
+         "expected a finite number, got '10 %'"),
+        ("setpoint", {"adaptation": {"mass_error": -1.0}}, "adaptation.mass_error",
+         "mass_error must be above -1 (masses stay positive), got -1.0"),
+        ("setpoint", {"adaptation": {"inertia": "rod"}}, "adaptation.inertia",
+         "inertia must be rods or general, got 'rod'"),
+        ("setpoint", {"adaptation": {"uncertain": "l11"}}, "adaptation.uncertain",
+         "expected a list of parameter names, got 'l11'"),
+        ("setpoint", {"adaptation": {"uncertain": ["l11", "l11"]}}, "adaptation.uncertain",
+         "parameters are listed twice: ['l11', 'l11']"),
+        ("setpoint", {"adaptation": {"nominal": 3}}, "adaptation.nominal", "expected a non-empty string, got 3"),
+    ],
+)
+def test_bad_scenario_values(write_sidecar, name, change, key, message):
+    path = write_sidecar(lambda d: d["scenarios"][name].update(change))
+    refused(path, message, f"scenarios.{name}.{key}")
+
+
+def test_default_scenario_must_exist(write_sidecar):
+    path = write_sidecar(lambda d: d["scenarios"].update(default="setpiont"))
+    refused(path, "'setpiont' is not a scenario; scenarios are: setpoint, circle", "scenarios.default")
+
+
+def test_a_scenario_start_names_active_joints_only(write_sidecar):
+    path = write_sidecar(lambda d: d["scenarios"]["setpoint"]["start"].update(B="10 deg"))
+    with pytest.raises(NameNotFoundError, match=r'^Active joint "B" is not in five_bar\.yaml, '
+                       r"scenarios\.setpoint\.start; active joints are: A, E$"):
+        load_scenario(load_robot(path), "setpoint")
+
+
+def test_valid_scenario_values_still_load(write_sidecar):
+    def edit(d):
+        d["scenarios"]["circle"]["reference"].update(phase="90 deg", omega=0)
+        d["scenarios"]["circle"].update(duration=3, adaptation={"mass_error": 0.25, "uncertain": []})
+
+    chosen = load_scenario(load_robot(write_sidecar(edit)), "circle")
+    assert chosen.reference.phase == pytest.approx(math.pi / 2) and chosen.reference.omega == 0.0
+    assert chosen.duration == 3.0 and chosen.adaptation.mass_error == 0.25 and chosen.adaptation.uncertain == ()
+    assert chosen.adaptation.nominal == "nominal" and chosen.adaptation.inertia == "rods"  # the shared ones
+
+
+# -- other values -------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("edit", "key", "message"),
+    [
+        pytest.param(lambda d: d.update(gravity=[0.0, math.nan, 0.0]), "gravity[1]",
+                     "expected a finite number, got nan", id="gravity"),
+        pytest.param(lambda d: d["initial_guess"].update(A="1.2.3 deg"), "initial_guess.A",
+                     "expected a finite angle such as 1.2 or \"70 deg\", got '1.2.3 deg'", id="angle-two-dots"),
+        pytest.param(lambda d: d["initial_guess"].update(A="1e999 deg"), "initial_guess.A",
+                     "expected a finite angle such as 1.2 or \"70 deg\", got '1e999 deg'", id="angle-overflow"),
+        pytest.param(lambda d: d["initial_guess"].update(A=True), "initial_guess.A",
+                     "expected a finite angle such as 1.2 or \"70 deg\", got True", id="angle-bool"),
+        pytest.param(lambda d: d["parameter_sets"]["actual"]["masses"].update(AB=math.inf),
+                     "parameter_sets.actual.masses.AB", "expected a finite number, got inf", id="mass"),
+        pytest.param(lambda d: d["parameters"].update(l11={"joint": "B", "scale": True}), "parameters.l11.scale",
+                     "expected a finite number, got True", id="scale"),
+        pytest.param(lambda d: d["parameters"].update(l11={"joint": "B", "axis": [1, 0, 0]}), "parameters.l11.axis",
+                     "axis must be x, y or z, got [1, 0, 0]", id="binding-axis-list"),
+        pytest.param(lambda d: d["parameters"].update(l11=[]), "parameters.l11",
+                     "a parameter needs at least one binding", id="no-binding"),
+        pytest.param(lambda d: d["closures"][0].update(type="revolute", axis=[0, 0, 1]), "closures[0].axis",
+                     "the hinge axis must be x, y or z of the second frame, got [0, 0, 1]", id="hinge-axis-list"),
+        pytest.param(lambda d: d.update(urdf_parameter_set=["actual"]), "urdf_parameter_set",
+                     "['actual'] is not a parameter set; sets are: actual, nominal", id="set-name-list"),
+        pytest.param(lambda d: d.update(legs=[{"urdf": "five_bar.urdf", "parent": ["base"]}]), "legs[0].parent",
+                     "expected a non-empty string, got ['base']", id="leg-parent"),
+        pytest.param(lambda d: d.update(legs=[{"urdf": "five_bar.urdf", "joint": "revolute", "axis": [0, 0, 0]}]),
+                     "legs[0].axis", "the axis of a revolute mount joint must be non-zero", id="leg-axis"),
+        pytest.param(lambda d: d.update(legs={"urdf": "five_bar.urdf"}), "legs",
+                     "expected a list of legs, got dict", id="legs-mapping"),
+    ],
+)
+def test_bad_values(write_sidecar, edit, key, message):
+    refused(write_sidecar(edit), message, key)
+
+
+@pytest.mark.parametrize(
+    ("text", "radians"),
+    [("100 deg", math.radians(100.0)), ("-1.5e-1 rad", -0.15), (" 2 ", 2.0), (".5deg", math.radians(0.5)),
+     ("+3.", 3.0), (1, 1.0), (-0.25, -0.25)],
+)
+def test_angles_that_are_read(text, radians):
+    assert parse_angle(text, FIVE_BAR / "five_bar.yaml", "k") == pytest.approx(radians, rel=1e-15)
+
+
+# -- command line -------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("edit", "urdf", "pattern"),
+    [
+        pytest.param(lambda d: d["scenarios"]["setpoint"].update(duration="long"), None,
+                     r"five_bar\.yaml, key 'scenarios\.setpoint\.duration': duration \[s\] must be a positive",
+                     id="scenario-value"),
+        pytest.param(lambda d: d["scenarios"]["setpoint"].update(duraton=5.0), None,
+                     r"five_bar\.yaml, key 'scenarios\.setpoint': unknown key\(s\) \['duraton'\]", id="scenario-key"),
+    ],
+)
+def test_cli_prints_one_line(write_sidecar, edit, urdf, pattern):
+    path = write_sidecar(edit, urdf=urdf)
+    result = subprocess.run(
+        [sys.executable, "-m", "parallel_adaptive", "info", str(path)], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 2
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert re.match(rf"^error: .*{pattern}", lines[0])
 
 
 def test_the_shipped_sidecars_pass_the_checks():
