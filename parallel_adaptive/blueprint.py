@@ -12,6 +12,8 @@ from __future__ import annotations
 import contextlib
 import copy
 import io
+import math
+import warnings
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -22,10 +24,18 @@ import yourdfpy
 from .description import RobotDescription
 from .exceptions import DescriptionError, NameNotFoundError
 
+#: Relative tolerance of the inertia checks (positive semi-definite, triangle inequality).
+INERTIA_TOLERANCE = 1e-9
+
 
 def _quiet(function, *args, **kwargs):
-    """Call yourdfpy, which prints to stdout on malformed XML, without the noise."""
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+    """Call yourdfpy, which prints to stdout on malformed XML, without the noise.
+
+    NumPy's warnings on non-finite values are silenced too: the values are checked after.
+    """
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()), \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
         return function(*args, **kwargs)
 
 
@@ -42,7 +52,66 @@ def check_urdf(path: Path) -> yourdfpy.URDF:
     if not _quiet(urdf.validate):
         problems = "; ".join(str(e) for e in urdf.errors)
         raise DescriptionError(path, f"invalid URDF: {problems}")
+    for link in urdf.robot.links:
+        _check_inertial(link, path)
+    for joint in urdf.robot.joints:
+        _check_joint(joint, path)
     return urdf
+
+
+def _check_inertial(link: yourdfpy.Link, path: Path) -> None:
+    """A link's mass is finite and >= 0, its inertia that of a rigid body.
+
+    Zero is a massless link (as one without ``<inertial>``), whose rotational
+    inertia must then be zero too.
+    """
+    inertial = link.inertial
+    if inertial is None:
+        return
+    where = f"link '{link.name}'"
+    mass = inertial.mass
+    if mass is None:
+        raise DescriptionError(path, f"{where}: <inertial> has no <mass>")
+    if not (math.isfinite(mass) and mass >= 0.0):
+        raise DescriptionError(path, f"{where}: the mass must be a finite number >= 0 [kg], got {mass!r}")
+    if inertial.origin is not None and not np.all(np.isfinite(inertial.origin)):
+        raise DescriptionError(path, f"{where}: the <origin> of <inertial> must be finite")
+    if inertial.inertia is None:
+        return
+    inertia = np.asarray(inertial.inertia, dtype=float)
+    named = ", ".join(f"{n}={float(inertia[i, j]):.6g}" for n, (i, j) in zip(
+        ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)), strict=True))
+    if not np.all(np.isfinite(inertia)):
+        raise DescriptionError(path, f"{where}: the inertia must be finite, got {named}")
+    moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))  # ascending
+    tolerance = INERTIA_TOLERANCE * float(np.max(np.abs(moments)))
+    shown = "[" + ", ".join(f"{m:.6g}" for m in moments) + "]"
+    if moments[0] < -tolerance:
+        raise DescriptionError(
+            path, f"{where}: the inertia is not positive semi-definite (principal moments {shown}; {named})"
+        )
+    if moments[0] + moments[1] < moments[2] - tolerance:
+        raise DescriptionError(
+            path, f"{where}: no rigid body has this inertia: its principal moments {shown} violate the triangle "
+            f"inequality (the largest exceeds the sum of the other two; {named})",
+        )
+    if mass == 0.0 and moments[2] > 0.0:
+        raise DescriptionError(
+            path, f"{where}: the mass is 0 but the inertia is not ({named}); give the mass, or a zero inertia "
+            "for a massless link",
+        )
+
+
+def _check_joint(joint: yourdfpy.Joint, path: Path) -> None:
+    """A joint's origin is finite; a moving joint's axis is finite and non-zero."""
+    where = f"joint '{joint.name}'"
+    if joint.origin is not None and not np.all(np.isfinite(joint.origin)):
+        raise DescriptionError(path, f"{where}: the <origin> must be finite")
+    if joint.type == "fixed" or joint.axis is None:
+        return
+    axis = np.asarray(joint.axis, dtype=float)
+    if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.any(axis):
+        raise DescriptionError(path, f"{where}: the <axis> must be 3 finite numbers, not all zero, got {axis.tolist()}")
 
 
 def _root_link(robot: yourdfpy.Robot) -> str:

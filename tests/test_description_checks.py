@@ -300,6 +300,59 @@ def test_angles_that_are_read(text, radians):
     assert parse_angle(text, FIVE_BAR / "five_bar.yaml", "k") == pytest.approx(radians, rel=1e-15)
 
 
+# -- URDF values -----------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        pytest.param('<mass value="0.21"/>', '<mass value="inf"/>',
+                     "link 'AB': the mass must be a finite number >= 0 [kg], got inf", id="mass-inf"),
+        pytest.param('<mass value="0.21"/>', '<mass value="nan"/>',
+                     "link 'AB': the mass must be a finite number >= 0 [kg], got nan", id="mass-nan"),
+        pytest.param('<mass value="0.21"/>', '<mass value="-0.21"/>',
+                     "link 'AB': the mass must be a finite number >= 0 [kg], got -0.21", id="mass-negative"),
+        pytest.param('<mass value="0.21"/>', '<mass value="0"/>',
+                     "link 'AB': the mass is 0 but the inertia is not (ixx=0, ixy=0, ixz=0, iyy=0.000567, iyz=0, "
+                     "izz=0.000567); give the mass, or a zero inertia for a massless link", id="mass-zero"),
+        pytest.param(AB_INERTIA, 'ixx="0" ixy="0" ixz="0" iyy="inf" iyz="0" izz="1e-3"',
+                     "link 'AB': the inertia must be finite, got ixx=0, ixy=0, ixz=0, iyy=inf, iyz=0, izz=0.001",
+                     id="inertia-inf"),
+        pytest.param(AB_INERTIA, 'ixx="0" ixy="0" ixz="0" iyy="-1e-3" iyz="0" izz="1e-3"',
+                     "link 'AB': the inertia is not positive semi-definite (principal moments [-0.001, 0, 0.001]; "
+                     "ixx=0, ixy=0, ixz=0, iyy=-0.001, iyz=0, izz=0.001)", id="inertia-negative"),
+        pytest.param(AB_INERTIA, 'ixx="1e-3" ixy="2e-3" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"',
+                     "link 'AB': the inertia is not positive semi-definite (principal moments [-0.001, 0.001, "
+                     "0.003]; ixx=0.001, ixy=0.002, ixz=0, iyy=0.001, iyz=0, izz=0.001)", id="inertia-indefinite"),
+        pytest.param(AB_INERTIA, 'ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="3e-3"',
+                     "link 'AB': no rigid body has this inertia: its principal moments [0.001, 0.001, 0.003] "
+                     "violate the triangle inequality (the largest exceeds the sum of the other two; ixx=0.001, "
+                     "ixy=0, ixz=0, iyy=0.001, iyz=0, izz=0.003)", id="inertia-triangle"),
+        pytest.param('<origin xyz="0.09 0.0 0.0"', '<origin xyz="nan 0.0 0.0"',
+                     "link 'AB': the <origin> of <inertial> must be finite", id="inertial-origin"),
+        pytest.param('<origin xyz="0.18 0.0 0.0"', '<origin xyz="0.18 inf 0.0"',
+                     "joint 'B': the <origin> must be finite", id="joint-origin"),
+        pytest.param('<axis xyz="0.0 0.0 1.0"/>', '<axis xyz="0 0 0"/>',
+                     "joint 'A': the <axis> must be 3 finite numbers, not all zero, got [0.0, 0.0, 0.0]",
+                     id="joint-axis"),
+    ],
+)
+def test_unphysical_urdf_values(write_sidecar, old, new, message):
+    assert old in URDF_TEXT
+    path = write_sidecar(urdf=URDF_TEXT.replace(old, new, 1))
+    with pytest.raises(DescriptionError) as info:
+        load_robot(path)
+    assert str(info.value) == f"{path.parent / 'five_bar.urdf'}: {message}"
+
+
+def test_a_massless_link_is_accepted(write_sidecar):
+    """Mass 0 with a zero inertia is a massless link, as one without <inertial>; rod AB takes the set's mass."""
+    urdf = URDF_TEXT.replace('<mass value="0.21"/>', '<mass value="0"/>', 1).replace(
+        AB_INERTIA, 'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"', 1)
+    path = write_sidecar(urdf=urdf)
+    with pytest.raises(DescriptionError, match=r"rod 'AB' has no mass in the URDF nor in the parameter set"):
+        load_robot(path, parameters=None)
+    assert load_robot(path).masses["AB"] == 0.21
+
+
 # -- command line -------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("edit", "urdf", "pattern"),
