@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 import yourdfpy
 
+from ._native_output import call_quietly, native_errors, one_line
 from .description import RobotDescription
 from .exceptions import DescriptionError, NameNotFoundError
 
@@ -114,6 +115,27 @@ def _check_joint(joint: yourdfpy.Joint, path: Path) -> None:
         raise DescriptionError(path, f"{where}: the <axis> must be 3 finite numbers, not all zero, got {axis.tolist()}")
 
 
+def _urdf_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise DescriptionError(path, f"the URDF is not UTF-8 text (byte at offset {error.start})") from error
+
+
+def _build_model(xml: str, path: Path) -> pin.Model:
+    """Pinocchio's model of a URDF text; its parser's messages become one DescriptionError."""
+    try:
+        model, output = call_quietly(pin.buildModelFromXML, xml)
+    except Exception as error:
+        errors = native_errors(getattr(error, "native_output", ""))
+        detail = f" ({'; '.join(errors)})" if errors else ""
+        raise DescriptionError(path, f"Pinocchio cannot build the model: {one_line(error)}{detail}") from error
+    errors = native_errors(output)
+    if errors:
+        raise DescriptionError(path, f"Pinocchio's URDF parser refused part of it: {'; '.join(errors)}")
+    return model
+
+
 def _root_link(robot: yourdfpy.Robot) -> str:
     """The link no joint has as child (``URDF.base_link`` is None without a scene graph)."""
     children = {joint.child for joint in robot.joints}
@@ -127,15 +149,20 @@ def _compose(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
         main = check_urdf(description.urdf)
         checked.append(main)
         if not description.legs:
-            return description.urdf.read_text(), checked
+            return _urdf_text(description.urdf), checked
+        _build_model(_urdf_text(description.urdf), description.urdf)  # to name the file at fault
         robot = copy.deepcopy(main.robot)
         root = _root_link(main.robot)
     else:
         robot = yourdfpy.Robot(name=description.name, links=[yourdfpy.Link(name="base")])
         root = "base"
+    parsed = set()
     for index, leg in enumerate(description.legs):
         urdf = check_urdf(leg.urdf)
         checked.append(urdf)
+        if leg.urdf not in parsed:  # Pinocchio's parser on the file itself, to name the file at fault
+            _build_model(_urdf_text(leg.urdf), leg.urdf)
+            parsed.add(leg.urdf)
         part = copy.deepcopy(urdf.robot)
         for link in part.links:
             link.name = leg.prefix + link.name
@@ -229,12 +256,8 @@ class Blueprint:
     def __init__(self, description: RobotDescription):
         self.description = description
         xml, urdfs = _compose(description)
-        try:
-            model = pin.buildModelFromXML(xml)
-        except Exception as error:
-            raise DescriptionError(
-                description.urdf or description.path, f"Pinocchio cannot build the model: {error}"
-            ) from error
+        source = description.urdf if description.urdf is not None and not description.legs else description.path
+        model = _build_model(xml, source)
         self.link_inertias = _link_inertias(model, urdfs, description)
         self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
         #: Links whose mass can be set: those with an inertia in the URDF, and rods.

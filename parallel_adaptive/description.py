@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ._native_output import call_quietly, one_line
 from .exceptions import DescriptionError
 from .yaml_loader import read_yaml
 
@@ -489,7 +490,12 @@ def _example_robot_data_urdf(name: Any, path: Path) -> Path:
         raise DescriptionError(
             path, f'example-robot-data has no robot "{name}"; robots are: {", ".join(sorted(ROBOTS))}', "source"
         )
-    robot = example_robot_data.load(name)
+    try:
+        robot, _ = call_quietly(example_robot_data.load, name)
+    except Exception as error:  # it builds Pinocchio models and may raise anything
+        raise DescriptionError(
+            path, f'example-robot-data cannot load "{name}" ({type(error).__name__}: {one_line(error)})', "source"
+        ) from error
     urdf = Path(robot.urdf) if isinstance(robot.urdf, str) else None
     if urdf is None or not urdf.is_file():
         raise DescriptionError(path, f'example-robot-data gives no URDF file for "{name}"', "source")

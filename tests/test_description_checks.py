@@ -8,6 +8,7 @@ since users read them.
 from __future__ import annotations
 
 import math
+import os
 import re
 import subprocess
 import sys
@@ -17,6 +18,7 @@ import yaml
 from conftest import ROBOTS_DIR
 
 from parallel_adaptive import DescriptionError, NameNotFoundError, load_robot
+from parallel_adaptive._native_output import call_quietly, native_errors
 from parallel_adaptive.description import load_description, parse_angle
 from parallel_adaptive.scenarios import load_scenario
 from parallel_adaptive.yaml_loader import MAX_BYTES, MAX_DEPTH
@@ -353,10 +355,54 @@ def test_a_massless_link_is_accepted(write_sidecar):
     assert load_robot(path).masses["AB"] == 0.21
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        pytest.param('<mass value="0.21"/>', '<mass value="0.2_1"/>',
+                     "Pinocchio's URDF parser refused part of it: Inertial: mass [0.2_1] is not a float; "
+                     "Could not parse inertial element for Link [AB]", id="refused-part"),
+        pytest.param('lower="-6.283185307179586"', 'lower="nan"',
+                     "Pinocchio cannot build the model: The XML stream does not contain a valid URDF model. "
+                     "(joint [A]: lower value (nan) is not a valid float; Could not parse limit element for joint "
+                     "[A]; joint xml is not initialized correctly)", id="no-model"),
+    ],
+)
+def test_what_only_pinocchio_refuses(write_sidecar, capfd, old, new, message):
+    """yourdfpy reads these; Pinocchio's parser does not: one error, nothing printed."""
+    path = write_sidecar(urdf=URDF_TEXT.replace(old, new, 1))
+    with pytest.raises(DescriptionError) as info:
+        load_robot(path)
+    assert str(info.value) == f"{path.parent / 'five_bar.urdf'}: {message}"
+    assert capfd.readouterr() == ("", "")
+
+
+def test_what_only_pinocchio_refuses_in_a_leg_names_the_leg(write_sidecar, capfd):
+    path = write_sidecar(lambda d: (d.pop("urdf"), d.update(legs=[{"urdf": "leg.urdf"}])))
+    (path.parent / "leg.urdf").write_text(URDF_TEXT.replace('<mass value="0.21"/>', '<mass value="1_0"/>', 1))
+    with pytest.raises(DescriptionError) as info:
+        load_robot(path)
+    assert str(info.value) == (f"{path.parent / 'leg.urdf'}: Pinocchio's URDF parser refused part of it: Inertial: "
+                               "mass [1_0] is not a float; Could not parse inertial element for Link [AB]")
+    assert capfd.readouterr() == ("", "")
+
+
+def test_call_quietly_captures_and_restores_the_descriptors(capfd):
+    assert call_quietly(os.write, 2, b"Error:   from C\n") == (16, "Error:   from C\n")
+    with pytest.raises(ZeroDivisionError) as info:
+        call_quietly(lambda: (os.write(1, b"partial"), 1 / 0))
+    assert info.value.native_output == "partial"
+    os.write(2, b"after\n")
+    assert capfd.readouterr() == ("", "after\n")
+    assert native_errors("Error:   one\n         at line 3 in x.cpp\nWarning: w\nError: two\n") == ["one", "two"]
+
+
 # -- command line -------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("edit", "urdf", "pattern"),
     [
+        pytest.param(None, URDF_TEXT.replace('<mass value="0.21"/>', '<mass value="0.2_1"/>', 1),
+                     r"five_bar\.urdf: Pinocchio's URDF parser refused part of it: Inertial: mass \[0\.2_1\]",
+                     id="urdf-parser"),
         pytest.param(lambda d: d["scenarios"]["setpoint"].update(duration="long"), None,
                      r"five_bar\.yaml, key 'scenarios\.setpoint\.duration': duration \[s\] must be a positive",
                      id="scenario-value"),
