@@ -136,6 +136,28 @@ def _build_model(xml: str, path: Path) -> pin.Model:
     return model
 
 
+def _frame_kind(frame: pin.Frame) -> str:
+    if frame.type == pin.FrameType.BODY:
+        return "link"
+    if frame.type in (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT):
+        return "joint"
+    return "frame"
+
+
+def _check_frame_names(model: pin.Model, path: Path) -> None:
+    """Links and joints have distinct names: each is a Pinocchio frame, in one namespace."""
+    kinds: dict[str, list[str]] = {}
+    for frame in model.frames:
+        kinds.setdefault(frame.name, []).append(_frame_kind(frame))
+    shared = {name: found for name, found in kinds.items() if len(found) > 1}
+    if shared:
+        listed = ", ".join(f'"{name}" ({" and ".join(found)})' for name, found in shared.items())
+        raise DescriptionError(
+            path, f"links and joints must have distinct names (each is a frame of the model, and frames share one "
+            f"namespace); given more than once: {listed}; rename all but one",
+        )
+
+
 def _root_link(robot: yourdfpy.Robot) -> str:
     """The link no joint has as child (``URDF.base_link`` is None without a scene graph)."""
     children = {joint.child for joint in robot.joints}
@@ -258,6 +280,7 @@ class Blueprint:
         xml, urdfs = _compose(description)
         source = description.urdf if description.urdf is not None and not description.legs else description.path
         model = _build_model(xml, source)
+        _check_frame_names(model, source)
         self.link_inertias = _link_inertias(model, urdfs, description)
         self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
         #: Links whose mass can be set: those with an inertia in the URDF, and rods.
@@ -265,6 +288,12 @@ class Blueprint:
         if description.gravity is not None:
             model.gravity = pin.Motion(np.array(description.gravity), np.zeros(3))
         for spec in description.frames:
+            if model.existFrame(spec.name):
+                existing = _frame_kind(model.frames[model.getFrameId(spec.name)])
+                raise DescriptionError(
+                    description.path, f'the model has a {existing} named "{spec.name}" already; give the frame '
+                    "another name", f"frames.{spec.name}",
+                )
             if not model.existFrame(spec.parent):
                 raise NameNotFoundError("frame", spec.parent, [f.name for f in model.frames], description.path.name)
             parent = model.frames[model.getFrameId(spec.parent)]

@@ -396,6 +396,24 @@ def test_call_quietly_captures_and_restores_the_descriptors(capfd):
     assert native_errors("Error:   one\n         at line 3 in x.cpp\nWarning: w\nError: two\n") == ["one", "two"]
 
 
+# -- names ---------------------------------------------------------------------------------------
+def test_a_link_named_like_a_joint(write_sidecar):
+    """Pinocchio makes a frame of each link and of each joint: "B" would be two frames."""
+    urdf = URDF_TEXT.replace('name="BC"', 'name="B"').replace('link="BC"', 'link="B"')
+    path = write_sidecar(urdf=urdf)
+    with pytest.raises(DescriptionError) as info:
+        load_robot(path)
+    assert str(info.value) == (
+        f"{path.parent / 'five_bar.urdf'}: links and joints must have distinct names (each is a frame of the model, "
+        'and frames share one namespace); given more than once: "B" (joint and link); rename all but one'
+    )
+
+
+def test_a_sidecar_frame_named_like_a_link(write_sidecar):
+    path = write_sidecar(lambda d: d.update(frames={"BC": {"parent": "C"}}))
+    refused(path, 'the model has a link named "BC" already; give the frame another name', "frames.BC")
+
+
 # -- command line -------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("edit", "urdf", "pattern"),
