@@ -375,3 +375,24 @@ def test_command_errors_are_one_line_and_exit_2(tmp_path, capsys, option, value,
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith(start) and err.count("\n") == 1
+
+
+# -- workers --------------------------------------------------------------------------
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
+def test_workers_must_be_a_positive_integer(tmp_path, workers):
+    message = (f"workers {workers!r}: must be an integer >= 1, the processes of the local pool (leave it out for "
+               "one per core)")
+    with pytest.raises(CampaignSpecError, match=f"^{re.escape(message)}$"):
+        _campaign(runs=1, executor="local", workers=workers, out_dir=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(("value", "shown"), [("0", "0"), ("-2", "-2"), ("1.5", "'1.5'"), ("many", "'many'")])
+def test_command_refuses_bad_workers_in_one_line(tmp_path, capsys, value, shown):
+    argv = ["campaign", "five_bar", "--runs", "1", "--duration", str(DURATION), "--workers", value, "--out",
+            str(tmp_path / "out"), "--quiet"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == (f"error: workers {shown}: must be an integer >= 1, the processes of the local pool (leave it out "
+                   "for one per core)\n")
+    assert not (tmp_path / "out").exists()

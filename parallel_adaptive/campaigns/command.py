@@ -12,6 +12,14 @@ _EXAMPLE = ("example: python -m parallel_adaptive campaign five_bar --runs 20 --
             "adaptive-jacobian --perturb lengths=0.05,masses=0.1 --noise q=1e-4,v=1e-3 --duration 5 --out campaign/")
 
 
+def _integer(text: str) -> int | str:
+    """An integer option's value; other text is passed on for run_campaign to refuse in one line."""
+    try:
+        return int(text)
+    except ValueError:
+        return text
+
+
 def add_campaign_command(commands) -> None:
     """Add the ``campaign`` sub-command to an argparse sub-parsers object."""
     from ..reproduce import CONTROLLERS
@@ -43,7 +51,8 @@ def add_campaign_command(commands) -> None:
                         "(default: 1e-3)")
     parser.add_argument("--executor", default="local", metavar="local|serial|dask://HOST:PORT",
                         help="where runs execute (default: local, a process pool sized to the cores)")
-    parser.add_argument("--workers", type=int, default=None, help="processes of the local pool (default: cores)")
+    parser.add_argument("--workers", type=_integer, default=None,
+                        help="processes of the local pool, an integer >= 1 (default: one per core)")
     parser.add_argument("--out", required=True, help="output folder: campaign.json, runs.csv, report.md, *.png")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run_command)

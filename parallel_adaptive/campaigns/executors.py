@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .errors import ExecutorError
+from .errors import CampaignSpecError, ExecutorError
 
 #: Seconds to wait for a Dask scheduler (and for its first worker) before giving up.
 CONNECT_TIMEOUT = 5.0
@@ -26,6 +26,20 @@ def available_cores() -> int:
     if hasattr(os, "sched_getaffinity"):
         return max(1, len(os.sched_getaffinity(0)))
     return max(1, os.cpu_count() or 1)
+
+
+def check_workers(workers) -> int | None:
+    """The ``workers`` argument, checked: None (one process per core) or an integer >= 1.
+
+    Raises:
+        CampaignSpecError: Zero, negative, or not an integer.
+    """
+    if workers is None:
+        return None
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise CampaignSpecError("workers", workers, "must be an integer >= 1, the processes of the local pool "
+                                "(leave it out for one per core)")
+    return workers
 
 
 @dataclass
@@ -74,18 +88,17 @@ def open_executor(executor=None, workers: int | None = None, n_tasks: int | None
             cores by default), ``"serial"`` (this process), ``"dask://HOST:PORT"`` (a
             Dask scheduler), a ``distributed.Client``, or any
             ``concurrent.futures.Executor`` (used as is, not shut down).
-        workers: Size of the local pool.
+        workers: Size of the local pool (an integer >= 1), or None for one per core.
         n_tasks: Runs to execute; the local pool is not made larger than this.
         connect_timeout: Seconds to reach a Dask scheduler and find a worker [s].
 
     Raises:
+        CampaignSpecError: ``workers`` is not None or an integer >= 1.
         ExecutorError: Unknown executor, Dask not installed, or a scheduler that does
             not answer (or has no worker) within ``connect_timeout``.
     """
     if executor is None or executor == "local":
-        size = workers or available_cores()
-        if isinstance(size, bool) or not isinstance(size, int) or size < 1:
-            raise ExecutorError(f"workers must be a positive integer, got {workers!r}")
+        size = check_workers(workers) or available_cores()
         size = min(size, n_tasks) if n_tasks else size
         pool = cf.ProcessPoolExecutor(max_workers=size, mp_context=multiprocessing.get_context("spawn"))
         return ExecutorHandle(pool, f"local pool of {size} process{'es' if size > 1 else ''}", _shutdown(pool))

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ExecutorError
-from .executors import CONNECT_TIMEOUT, open_executor
+from .executors import CONNECT_TIMEOUT, check_workers, open_executor
 from .runner import columns, run_one
 from .spec import CampaignSpec, make_spec
 from .store import CampaignFolder
@@ -98,7 +98,7 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
         executor: ``None``/``"local"`` (process pool), ``"serial"``,
             ``"dask://HOST:PORT"``, a ``distributed.Client`` or any
             ``concurrent.futures.Executor``.
-        workers: Size of the local pool (the cores by default).
+        workers: Size of the local pool, an integer >= 1 (one process per core if None).
         progress: Show a progress bar (tqdm) on stderr.
         report: Write ``report.md`` and the figures (with ``out_dir``).
         connect_timeout: Seconds to reach a Dask scheduler.
@@ -115,6 +115,7 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
     """
     from ..robot import load_robot
 
+    check_workers(workers)
     spec = make_spec(robot, runs, controllers, scenario, perturb, noise, fault, torque_limit, duration, seed,
                      around, dt, tolerance)
     say = log or (lambda line: None)
