@@ -10,8 +10,14 @@ import concurrent.futures as cf
 import importlib.util
 import json
 import math
+import os
 import re
+import signal
 import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -396,3 +402,87 @@ def test_command_refuses_bad_workers_in_one_line(tmp_path, capsys, value, shown)
     assert err == (f"error: workers {shown}: must be an integer >= 1, the processes of the local pool (leave it out "
                    "for one per core)\n")
     assert not (tmp_path / "out").exists()
+
+
+# -- pool workers never outlive the campaign ---------------------------------------------
+def _stat(pid: int) -> list[str] | None:
+    """Fields of /proc/PID/stat after the command name (state, ppid, ...), None if gone."""
+    try:
+        text = open(f"/proc/{pid}/stat").read()
+    except OSError:
+        return None
+    return text[text.rindex(")") + 2:].split()
+
+
+def _children(parent: int) -> dict[int, str]:
+    """Child processes of ``parent``, with their start times (to tell a reused pid)."""
+    found = {}
+    for entry in os.listdir("/proc"):
+        fields = _stat(int(entry)) if entry.isdigit() else None
+        if fields is not None and int(fields[1]) == parent:
+            found[int(entry)] = fields[19]
+    return found
+
+
+def _running(processes: dict[int, str]) -> list[int]:
+    """Those of ``processes`` still running (an unreaped zombie has exited)."""
+    alive = []
+    for pid, start in processes.items():
+        fields = _stat(pid)
+        if fields is not None and fields[19] == start and fields[0] != "Z":
+            alive.append(pid)
+    return alive
+
+
+def _wait_for(condition, seconds: float) -> bool:
+    deadline = time.monotonic() + seconds
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+_KILLED_CAMPAIGN = """
+import multiprocessing, sys, time
+from parallel_adaptive.campaigns import run_campaign
+from parallel_adaptive.campaigns.executors import watch_parent
+
+def polling_child(parent, ready):
+    watch_parent(parent, use_prctl=False)  # the watch thread alone, as where prctl is not available
+    open(ready, "w").close()
+    time.sleep(600)
+
+if __name__ == "__main__":
+    out, ready = sys.argv[1:]
+    multiprocessing.get_context("spawn").Process(target=polling_child, args=(multiprocessing.current_process().pid,
+                                                                             ready)).start()
+    run_campaign("five_bar", 1000, "backstepping", duration=0.05, executor="local", workers=1, progress=False,
+                 report=False, out_dir=out)
+"""
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_pool_workers_exit_when_the_campaign_process_is_killed(tmp_path):
+    out, ready, script = tmp_path / "out", tmp_path / "ready", tmp_path / "campaign.py"
+    script.write_text(_KILLED_CAMPAIGN)
+    # the package under test, not another installed copy
+    environment = dict(os.environ, PYTHONPATH=str(Path(pa.__file__).resolve().parents[1]))
+    main_process = subprocess.Popen([sys.executable, str(script), str(out), str(ready)], env=environment,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children = {}
+    try:
+        # a worker has finished a run (the pool is up and busy) and the polling child watches
+        rows = out / "runs.csv"
+        assert _wait_for(lambda: ready.exists() and rows.exists() and len(rows.read_text().splitlines()) >= 2, 120)
+        children = _children(main_process.pid)
+        assert len(children) >= 2  # the worker and the polling child (and the semaphore tracker)
+        main_process.kill()  # SIGKILL: no chance to clean up
+        main_process.wait()
+        assert _wait_for(lambda: not _running(children), 30), f"still running: {_running(children)}"
+    finally:
+        if main_process.poll() is None:
+            main_process.kill()
+            main_process.wait()
+        for pid in _running(children):
+            os.kill(pid, signal.SIGKILL)

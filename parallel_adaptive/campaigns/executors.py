@@ -4,13 +4,24 @@
 A run is the module-level function :func:`~.runner.run_one` of picklable
 arguments, so the executors need nothing but the package (and the robot files,
 found by name in robots/ or at the same path) on their workers.
+
+The local pool's workers never outlive the campaign's process, even when it is
+killed without a chance to clean up: each worker asks Linux to kill it when its
+parent dies (``prctl(PR_SET_PDEATHSIG)``) and, on every platform but Windows, a
+thread of the worker polls its parent and ends the worker within
+:data:`PARENT_POLL` seconds of the parent's death.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,6 +30,47 @@ from .errors import CampaignSpecError, ExecutorError
 #: Seconds to wait for a Dask scheduler (and for its first worker) before giving up.
 CONNECT_TIMEOUT = 5.0
 _DASK_SCHEMES = ("dask://", "tcp://")
+#: Seconds between two checks, in a local pool's worker, that the campaign's process is alive.
+PARENT_POLL = 0.5
+_PR_SET_PDEATHSIG = 1  # from linux/prctl.h
+
+
+def _kill_on_parent_death() -> bool:
+    """Ask Linux to SIGKILL this process when its parent dies; False where that is not available."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _poll_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL)
+    os._exit(1)  # the parent died: no cleanup is owed to anyone
+
+
+def watch_parent(parent: int, use_prctl: bool = True) -> None:
+    """End this process when ``parent`` dies (the initializer of the local pool's workers).
+
+    Sets Linux's parent-death signal (unless ``use_prctl`` is False) and starts a
+    daemon thread that exits the process once its parent is no longer ``parent``
+    (orphans are adopted by another process). The thread needs the GIL, so only the
+    signal ends a worker stuck in a call that holds it. The parent-death signal is
+    sent when the thread that started the worker ends; the pool's workers are
+    started by the thread that submits the runs, which outlives the pool.
+
+    Args:
+        parent: Process id of the campaign's process.
+        use_prctl: Use Linux's parent-death signal where available.
+    """
+    if use_prctl:
+        _kill_on_parent_death()
+    if os.getppid() != parent:  # the parent died before the watch was set up
+        os._exit(1)
+    threading.Thread(target=_poll_parent, args=(parent,), name="watch-campaign-process", daemon=True).start()
 
 
 def available_cores() -> int:
@@ -100,7 +152,8 @@ def open_executor(executor=None, workers: int | None = None, n_tasks: int | None
     if executor is None or executor == "local":
         size = check_workers(workers) or available_cores()
         size = min(size, n_tasks) if n_tasks else size
-        pool = cf.ProcessPoolExecutor(max_workers=size, mp_context=multiprocessing.get_context("spawn"))
+        pool = cf.ProcessPoolExecutor(max_workers=size, mp_context=multiprocessing.get_context("spawn"),
+                                      initializer=watch_parent, initargs=(os.getpid(),))
         return ExecutorHandle(pool, f"local pool of {size} process{'es' if size > 1 else ''}", _shutdown(pool))
     if executor == "serial":
         return ExecutorHandle(None, "this process (serial)", _no_close)
