@@ -205,11 +205,11 @@ def test_resume_skips_finished_runs_and_completes_the_rest(tmp_path, serial_rows
 def test_interrupted_campaign_keeps_finished_rows_and_resumes(tmp_path, monkeypatch, serial_rows):
     calls = []
 
-    def interrupted(spec, run_id, label):
+    def interrupted(spec, run_id, label, *args):
         if calls:
             raise KeyboardInterrupt
         calls.append(run_id)
-        return campaigns.run_one(spec, run_id, label)
+        return campaigns.run_one(spec, run_id, label, *args)
 
     monkeypatch.setattr("parallel_adaptive.campaigns.run.run_one", interrupted)
     with pytest.raises(KeyboardInterrupt):
@@ -486,3 +486,47 @@ def test_pool_workers_exit_when_the_campaign_process_is_killed(tmp_path):
             main_process.wait()
         for pid in _running(children):
             os.kill(pid, signal.SIGKILL)
+
+
+# -- run timeout ----------------------------------------------------------------------
+def test_a_run_past_its_timeout_is_stopped_in_its_simulation_and_recorded(tmp_path, capsys):
+    # 300 s of simulated time take far longer than 1 s of wall time: the run hangs, and is stopped
+    out = tmp_path / "out"
+    argv = ["campaign", "five_bar", "--runs", "1", "--duration", "300", "--run-timeout", "1", "--executor", "serial",
+            "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    assert "success 0/1, completed 0/1" in capsys.readouterr().out
+    _, [row] = campaigns.read_campaign(out)
+    assert (row["status"], row["success"]) == ("timeout", False)
+    assert re.fullmatch(r"timed out after 1 s \(simulation, at t = \d+\.\d{4} s of 300 s simulated\)", row["reason"])
+    assert math.isnan(row["rms_error"]) and row["length_l11"] > 0
+    assert "| backstepping | 1 | 0 (0 %) | 0 | 0 | 0 | 0 | 0 | 1 | 0 |" in (out / "report.md").read_text()
+
+
+def test_timed_out_runs_are_recorded_the_campaign_goes_on_and_a_longer_timeout_redoes_them(tmp_path, serial_rows):
+    with cf.ThreadPoolExecutor(max_workers=2) as executor:
+        first = _campaign(out_dir=tmp_path, executor=executor, run_timeout=1e-6, report=False)
+    assert [row["status"] for row in first.rows] == ["timeout"] * 4
+    assert {row["reason"] for row in first.rows} == {"timed out after 1e-06 s (loading the robot)"}
+    assert _campaign(out_dir=tmp_path, run_timeout=1e-6, report=False).skipped == 4
+    lines = []
+    longer = _campaign(out_dir=tmp_path, run_timeout=60, log=lines.append, report=False)
+    assert (longer.executed, longer.skipped) == (4, 0)
+    assert "redoing     4 runs that timed out with a shorter run timeout than now (60 s)" in lines
+    _same_bits(longer.rows, serial_rows)
+    assert len((tmp_path / "runs.csv").read_text().splitlines()) == 5  # each run once
+
+
+@pytest.mark.parametrize("value", [0, -1.0, math.inf, math.nan, "10", True])
+def test_run_timeout_must_be_a_positive_number(value):
+    message = f"run_timeout {value!r}: must be a positive number of seconds (leave it out for no limit)"
+    with pytest.raises(CampaignSpecError, match=f"^{re.escape(message)}$"):
+        _campaign(runs=1, run_timeout=value)
+
+
+@pytest.mark.parametrize(("value", "shown"), [("0", "0.0"), ("-5", "-5.0"), ("soon", "'soon'")])
+def test_command_refuses_a_bad_run_timeout_in_one_line(tmp_path, capsys, value, shown):
+    argv = ["campaign", "five_bar", "--runs", "1", "--run-timeout", value, "--out", str(tmp_path / "out"), "--quiet"]
+    assert main(argv) == 2
+    assert capsys.readouterr().err == (f"error: run_timeout {shown}: must be a positive number of seconds (leave it "
+                                       "out for no limit)\n")

@@ -20,6 +20,14 @@ def _integer(text: str) -> int | str:
         return text
 
 
+def _seconds(text: str) -> float | str:
+    """A number of seconds; other text is passed on for run_campaign to refuse in one line."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def add_campaign_command(commands) -> None:
     """Add the ``campaign`` sub-command to an argparse sub-parsers object."""
     from ..reproduce import CONTROLLERS
@@ -53,6 +61,9 @@ def add_campaign_command(commands) -> None:
                         help="where runs execute (default: local, a process pool sized to the cores)")
     parser.add_argument("--workers", type=_integer, default=None,
                         help="processes of the local pool, an integer >= 1 (default: one per core)")
+    parser.add_argument("--run-timeout", type=_seconds, default=None, metavar="SECONDS",
+                        help="wall time a run may take; a run past it is recorded as failed (timeout) and the "
+                             "campaign goes on; resuming with a longer one does those runs again (default: no limit)")
     parser.add_argument("--out", required=True, help="output folder: campaign.json, runs.csv, report.md, *.png")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run_command)
@@ -66,7 +77,8 @@ def run_command(args) -> int:
             args.robot, args.runs, args.controller, args.scenario, perturb=args.perturb, noise=args.noise,
             fault=args.fault, torque_limit=args.torque_limit, duration=args.duration, seed=args.seed,
             around=args.around, tolerance=args.tolerance, out_dir=args.out, executor=args.executor,
-            workers=args.workers, progress=not args.quiet, log=lambda line: print(line, flush=True),
+            workers=args.workers, run_timeout=args.run_timeout, progress=not args.quiet,
+            log=lambda line: print(line, flush=True),
         )
     except KeyboardInterrupt:
         print(f"interrupted: the finished runs are in {args.out}/runs.csv; the same command resumes the campaign",

@@ -28,7 +28,7 @@ DISTRIBUTIONS = (
     ("theta1_max_drift", "max_t \\|θ̂1 − θ̂1(0)\\|/\\|θ̂1(0)\\|", 1.0, ".3g"),
     ("theta7_max_drift", "max_t \\|θ̂7 − θ̂7(0)\\|/\\|θ̂7(0)\\|", 1.0, ".3g"),
 )
-FAILURE_STATUSES = ("diverged", "singularity", "assembly_failed", "unreachable", "error")
+FAILURE_STATUSES = ("diverged", "singularity", "assembly_failed", "unreachable", "timeout", "error")
 #: Failed runs listed in the report.
 MAX_LISTED_FAILURES = 30
 

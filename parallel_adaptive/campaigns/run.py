@@ -13,8 +13,8 @@ import numpy as np
 
 from .errors import ExecutorError
 from .executors import CONNECT_TIMEOUT, check_workers, open_executor
-from .runner import columns, run_one
-from .spec import CampaignSpec, make_spec
+from .runner import check_run_timeout, columns, run_one, timed_out_after
+from .spec import CampaignSpec, format_number, make_spec
 from .store import CampaignFolder
 
 
@@ -65,9 +65,9 @@ class CampaignResult:
 def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str | None = None, *, perturb=None,
                  noise=None, fault=None, torque_limit=None, duration: float | None = None, seed: int = 0,
                  around: str | None = None, tolerance: float = 1e-3, dt: float = 1e-3, out_dir=None,
-                 executor=None, workers: int | None = None, progress: bool = True, report: bool = True,
-                 connect_timeout: float = CONNECT_TIMEOUT, log: Callable[[str], None] | None = None,
-                 ) -> CampaignResult:
+                 executor=None, workers: int | None = None, run_timeout: float | None = None,
+                 progress: bool = True, report: bool = True, connect_timeout: float = CONNECT_TIMEOUT,
+                 log: Callable[[str], None] | None = None) -> CampaignResult:
     """Run a robustness campaign: ``runs`` drawn robots × ``controllers``.
 
     Run ``i`` draws the true robot around the ``around`` parameter set (lengths and
@@ -99,6 +99,12 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
             ``"dask://HOST:PORT"``, a ``distributed.Client`` or any
             ``concurrent.futures.Executor``.
         workers: Size of the local pool, an integer >= 1 (one process per core if None).
+        run_timeout: Seconds of wall time one run may take (None: no limit). A run
+            past it is recorded as failed, status ``timeout``, reason ``timed out
+            after N s (...)``, and the campaign goes on; it is done again when the
+            campaign is resumed with a longer ``run_timeout`` or none. Checked on
+            every executor, at every plant step and between a run's stages (a run
+            stuck inside a single call is not stopped; see docs/campaigns.md).
         progress: Show a progress bar (tqdm) on stderr.
         report: Write ``report.md`` and the figures (with ``out_dir``).
         connect_timeout: Seconds to reach a Dask scheduler.
@@ -116,12 +122,13 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
     from ..robot import load_robot
 
     check_workers(workers)
+    run_timeout = check_run_timeout(run_timeout)
     spec = make_spec(robot, runs, controllers, scenario, perturb, noise, fault, torque_limit, duration, seed,
                      around, dt, tolerance)
     say = log or (lambda line: None)
     names = columns(spec, load_robot(spec.robot, parameters=spec.around))
     folder = CampaignFolder(out_dir, spec, names) if out_dir is not None else None
-    finished = folder.open() if folder is not None else {}
+    finished = _open(folder, spec, run_timeout, say) if folder is not None else {}
     wanted = [(i, label) for i in range(spec.runs) for label in spec.labels]
     pending = [task for task in wanted if task not in finished]
     skipped = len(wanted) - len(pending)
@@ -132,7 +139,7 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
         handle = open_executor(executor, workers, len(pending), connect_timeout)
         description = handle.description
         say(f"executor    {description}: {len(pending)} runs")
-        lost = _execute(spec, pending, handle, folder, finished, len(wanted), skipped, progress)
+        lost = _execute(spec, pending, handle, folder, finished, (len(wanted), skipped, progress), run_timeout)
     order = {label: k for k, label in enumerate(spec.labels)}
     rows = sorted((finished[task] for task in wanted if task in finished),
                   key=lambda row: (row["run"], order[row["controller"]]))
@@ -152,10 +159,26 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
     return result
 
 
-def _execute(spec, pending, handle, folder, finished, total, done, progress) -> list:
+def _open(folder, spec, run_timeout, say) -> dict:
+    """The rows already in the folder, less the runs that timed out with a shorter timeout than now."""
+
+    def redo(row) -> bool:
+        timeout = timed_out_after(row)
+        return row["run"] < spec.runs and timeout is not None and (run_timeout is None or timeout < run_timeout)
+
+    finished = folder.open(redo=redo)
+    if folder.redone:
+        now = f"with a shorter run timeout than now ({format_number(run_timeout)} s)" if run_timeout else \
+            "(no run timeout now)"
+        say(f"redoing     {folder.redone} runs that timed out {now}")
+    return finished
+
+
+def _execute(spec, pending, handle, folder, finished, bar_state, run_timeout) -> list:
     """Run the pending tasks, recording each row as it arrives; the tasks the executor lost."""
     from tqdm import tqdm
 
+    total, done, progress = bar_state
     bar = tqdm(total=total, initial=done, desc=f"campaign {spec.scenario}", unit="run", file=sys.stderr,
                disable=not progress, mininterval=0.5)
     failed, lost, cancel = 0, [], False
@@ -171,9 +194,9 @@ def _execute(spec, pending, handle, folder, finished, total, done, progress) -> 
     try:
         if handle.executor is None:
             for run_id, label in pending:
-                record(run_one(spec, run_id, label))
+                record(run_one(spec, run_id, label, run_timeout))
         else:
-            futures = {handle.executor.submit(run_one, spec, run_id, label): (run_id, label)
+            futures = {handle.executor.submit(run_one, spec, run_id, label, run_timeout): (run_id, label)
                        for run_id, label in pending}
             for future in cf.as_completed(futures):
                 try:

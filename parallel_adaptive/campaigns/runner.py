@@ -3,7 +3,9 @@
 :func:`run_one` is the task every executor runs. It is a module-level function of a
 :class:`~.spec.CampaignSpec`, a run id and a controller label, so it pickles by
 name; it loads the robot from its name or path in the worker and never raises: a
-run that fails records its status and reason in its row.
+run that fails records its status and reason in its row. With a run timeout, the
+run checks its deadline at every plant step and between its stages, and a run past
+it is recorded with the status ``timeout``.
 
 Seeds: run ``i`` of a campaign with seed ``s`` has the seed
 ``SeedSequence(s, spawn_key=(i,)).generate_state(1, uint64)[0]``, recorded in its
@@ -16,12 +18,15 @@ the same robot and the same noise on the same run.
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..exceptions import ConvergenceError, SingularityError, UnreachableTargetError
+from .errors import CampaignSpecError
+from .spec import format_number
 
 #: Columns every row has first, in this order.
 RUN_COLUMNS = ("run", "controller", "seed", "status", "success", "reason")
@@ -33,6 +38,9 @@ METRIC_COLUMNS = (
     "theta1_relative_error", "theta7_error_norm", "theta7_relative_error", "lyapunov_initial", "lyapunov_final",
     "theta1_max_ratio", "theta7_max_ratio", "theta1_max_drift", "theta7_max_drift",
 )
+
+
+_TIMED_OUT = re.compile(r"timed out after (\S+) s")
 
 
 def run_seed(campaign_seed: int, run_id: int) -> int:
@@ -135,14 +143,55 @@ def _estimate_bounds(result, n1: int) -> dict:
     return values
 
 
-def simulate_run(spec, run_id: int, label: str):
-    """Draw and simulate one run.
+class _TimedOut(Exception):
+    """Raised inside a run past its deadline; caught by :func:`simulate_run`, never leaves it."""
 
-    Returns:
-        ``(row, result)``: the run's CSV row (plain Python values) and its
-        :class:`~parallel_adaptive.SimulationResult` (None when it failed before
-        simulating). Failures are in the row, never raised.
+
+class _Stages:
+    """The stage a run is in and its deadline, checked on entering each stage and at every plant step."""
+
+    def __init__(self, run_timeout: float | None, duration: float):
+        self.name = "loading the robot"
+        self.timeout = run_timeout
+        self.duration = duration
+        self.end = None if run_timeout is None else time.perf_counter() + run_timeout
+
+    def enter(self, name: str) -> None:
+        self.check()
+        self.name = name
+
+    def check(self, t: float | None = None) -> None:
+        if self.end is not None and time.perf_counter() > self.end:
+            where = f", at t = {t:.4f} s of {format_number(self.duration)} s simulated" if t is not None else ""
+            raise _TimedOut(f"timed out after {format_number(self.timeout)} s ({self.name}{where})")
+
+    def on_sample(self, measurement, reference_sample) -> None:
+        """``simulate``'s ``on_sample``: the deadline at every recorded sample (every plant step)."""
+        self.check(measurement.t)
+
+
+def check_run_timeout(run_timeout) -> float | None:
+    """The ``run_timeout`` argument, checked: None (no limit) or a positive number of seconds.
+
+    Raises:
+        CampaignSpecError: Zero, negative, infinite or not a number.
     """
+    if run_timeout is None:
+        return None
+    if isinstance(run_timeout, bool) or not isinstance(run_timeout, int | float) or not 0 < run_timeout < math.inf:
+        raise CampaignSpecError("run_timeout", run_timeout, "must be a positive number of seconds (leave it out "
+                                "for no limit)")
+    return float(run_timeout)
+
+
+def timed_out_after(row: dict) -> float | None:
+    """The timeout [s] a recorded run ran out of; None if it did not time out."""
+    match = _TIMED_OUT.match(str(row.get("reason", ""))) if row.get("status") == "timeout" else None
+    return float(match.group(1)) if match else None
+
+
+def _simulate(spec, label: str, seed: int, row: dict, stages: _Stages):
+    """The body of :func:`simulate_run`: fills ``row`` stage by stage; the result."""
     from ..faults import ActuatorFault
     from ..metrics import compute_metrics
     from ..reproduce import make_controller
@@ -150,48 +199,73 @@ def simulate_run(spec, run_id: int, label: str):
     from ..scenarios import load_scenario
     from ..simulation import simulate
 
+    base = load_robot(spec.robot, parameters=spec.around)
+    draw = draw_run(spec, base, seed)
+    row.update(draw.columns(spec))
+    stages.enter("building the drawn robot")
+    truth = base.with_parameters(lengths=draw.lengths, masses=draw.masses)
+    scenario = load_scenario(truth, spec.scenario)
+    stages.enter("assembling the start")
+    q0 = scenario.initial_configuration(truth)
+    stages.enter("building the controller")
+    choice = spec.controller(label)
+    controller, parametrization = make_controller(choice.kind, truth, scenario, dict(choice.options))
+    if spec.fault is not None:
+        gains = {joint: draw.fault_gain for joint in (spec.fault.joints or truth.active_joints)}
+        controller = ActuatorFault(controller, draw.fault_time, gains)
+    stages.enter("simulation")
+    result = simulate(
+        truth, controller, scenario.reference, spec.duration, spec.dt, q0=q0, progress=False,
+        sensor_noise=dict(spec.noise) or None, seed=draw.noise_seed,
+        torque_limit=None if spec.torque_limit is None else draw.torque_limit,
+        on_sample=stages.on_sample if stages.end is not None else None,
+    )
+    stages.enter("metrics")
+    metrics = compute_metrics(result, truth, parametrization, settling_tolerance=spec.tolerance)
+    n1 = parametrization.dynamic_parameters(truth).size if parametrization is not None else 0
+    row.update({name: float(getattr(metrics, name)) for name in METRIC_COLUMNS[:-4]})
+    row.update(_estimate_bounds(result, n1))
+    row["status"], row["reason"] = result.status, result.message
+    row["success"] = bool(result.completed and metrics.final_error < spec.tolerance)
+    return result
+
+
+def simulate_run(spec, run_id: int, label: str, *, run_timeout: float | None = None):
+    """Draw and simulate one run.
+
+    Args:
+        spec: The campaign.
+        run_id: The run (its seed is derived from the campaign's and this).
+        label: The controller's label.
+        run_timeout: Seconds of wall time the run may take, or None. The deadline is
+            checked on entering each stage and at every plant step; a run past it is
+            recorded with the status ``timeout`` and the reason
+            ``timed out after N s (stage...)``, with NaN metrics.
+
+    Returns:
+        ``(row, result)``: the run's CSV row (plain Python values) and its
+        :class:`~parallel_adaptive.SimulationResult` (None when it failed before
+        simulating or timed out). Failures are in the row, never raised.
+    """
     start = time.perf_counter()
     seed = run_seed(spec.seed, run_id)
     row = {"run": run_id, "controller": label, "seed": seed, "status": "error", "success": False, "reason": ""}
     row.update({name: math.nan for name in METRIC_COLUMNS})
     result = None
-    stage = "loading the robot"
+    stages = _Stages(check_run_timeout(run_timeout), spec.duration)
     try:
-        base = load_robot(spec.robot, parameters=spec.around)
-        draw = draw_run(spec, base, seed)
-        row.update(draw.columns(spec))
-        stage = "building the drawn robot"
-        truth = base.with_parameters(lengths=draw.lengths, masses=draw.masses)
-        scenario = load_scenario(truth, spec.scenario)
-        stage = "assembling the start"
-        q0 = scenario.initial_configuration(truth)
-        stage = "building the controller"
-        choice = spec.controller(label)
-        controller, parametrization = make_controller(choice.kind, truth, scenario, dict(choice.options))
-        if spec.fault is not None:
-            gains = {joint: draw.fault_gain for joint in (spec.fault.joints or truth.active_joints)}
-            controller = ActuatorFault(controller, draw.fault_time, gains)
-        stage = "simulation"
-        result = simulate(
-            truth, controller, scenario.reference, spec.duration, spec.dt, q0=q0, progress=False,
-            sensor_noise=dict(spec.noise) or None, seed=draw.noise_seed,
-            torque_limit=None if spec.torque_limit is None else draw.torque_limit,
-        )
-        stage = "metrics"
-        metrics = compute_metrics(result, truth, parametrization, settling_tolerance=spec.tolerance)
-        n1 = parametrization.dynamic_parameters(truth).size if parametrization is not None else 0
-        row.update({name: float(getattr(metrics, name)) for name in METRIC_COLUMNS[:-4]})
-        row.update(_estimate_bounds(result, n1))
-        row["status"], row["reason"] = result.status, result.message
-        row["success"] = bool(result.completed and metrics.final_error < spec.tolerance)
+        result = _simulate(spec, label, seed, row, stages)
+    except _TimedOut as timeout:
+        row.update({name: math.nan for name in METRIC_COLUMNS})
+        row["status"], row["success"], row["reason"] = "timeout", False, str(timeout)
     except Exception as error:  # a failed run is recorded, never raised
         row["status"] = _status_of(error)
-        row["reason"] = f"{stage}: {type(error).__name__}: {error}"
+        row["reason"] = f"{stages.name}: {type(error).__name__}: {error}"
     row["reason"] = " ".join(str(row["reason"]).split())[:500]
     row["wall_time"] = time.perf_counter() - start
     return row, result
 
 
-def run_one(spec, run_id: int, label: str) -> dict:
-    """The CSV row of one run (the task sent to executors)."""
-    return simulate_run(spec, run_id, label)[0]
+def run_one(spec, run_id: int, label: str, run_timeout: float | None = None) -> dict:
+    """The CSV row of one run (the task sent to executors); see :func:`simulate_run`."""
+    return simulate_run(spec, run_id, label, run_timeout=run_timeout)[0]

@@ -80,9 +80,15 @@ class CampaignFolder:
         self.runs_path = self.path / RUNS_FILE
         self._stream = None
         self._writer = None
+        #: Rows dropped by the last :meth:`open` to be done again.
+        self.redone = 0
 
-    def open(self) -> dict:
+    def open(self, redo=None) -> dict:
         """Check or write ``campaign.json``; the finished rows by ``(run, controller)``.
+
+        Args:
+            redo: ``redo(row)`` is True for a recorded run to do again (one that timed
+                out, with a longer timeout now): it is removed from ``runs.csv``.
 
         Raises:
             CampaignFolderError: The folder holds another campaign, or files that are
@@ -103,6 +109,9 @@ class CampaignFolder:
         values["runs"] = max(values["runs"], stored_runs)
         _atomic_write(self.spec_path, json.dumps({"format": _FORMAT, "spec": values}, indent=1) + "\n")
         rows = self._read_rows()
+        if redo is not None:
+            kept = {task: row for task, row in rows.items() if not redo(row)}
+            self.redone, rows = len(rows) - len(kept), kept
         _atomic_write(self.runs_path, self._csv_text(rows.values()))
         return rows
 
