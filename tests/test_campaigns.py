@@ -490,17 +490,19 @@ def test_pool_workers_exit_when_the_campaign_process_is_killed(tmp_path):
 
 # -- run timeout ----------------------------------------------------------------------
 def test_a_run_past_its_timeout_is_stopped_in_its_simulation_and_recorded(tmp_path, capsys):
-    # 300 s of simulated time take far longer than 1 s of wall time: the run hangs, and is stopped
+    # 300 s of simulated time take far longer than 0.5 s of wall time: the run hangs, and is stopped (a controller
+    # without adaptation, so that the run surely reaches its simulation within the 0.5 s)
     out = tmp_path / "out"
-    argv = ["campaign", "five_bar", "--runs", "1", "--duration", "300", "--run-timeout", "1", "--executor", "serial",
-            "--out", str(out), "--quiet"]
+    argv = ["campaign", "five_bar", "--runs", "1", "--controller", "pd-gravity", "--duration", "300", "--run-timeout",
+            "0.5", "--executor", "serial", "--out", str(out), "--quiet"]
     assert main(argv) == 0
     assert "success 0/1, completed 0/1" in capsys.readouterr().out
     _, [row] = campaigns.read_campaign(out)
     assert (row["status"], row["success"]) == ("timeout", False)
-    assert re.fullmatch(r"timed out after 1 s \(simulation, at t = \d+\.\d{4} s of 300 s simulated\)", row["reason"])
+    assert re.fullmatch(r"timed out after 0\.5 s \(simulation, at t = \d+\.\d{4} s of 300 s simulated\)",
+                        row["reason"])
     assert math.isnan(row["rms_error"]) and row["length_l11"] > 0
-    assert "| backstepping | 1 | 0 (0 %) | 0 | 0 | 0 | 0 | 0 | 1 | 0 |" in (out / "report.md").read_text()
+    assert "| pd-gravity | 1 | 0 (0 %) | 0 | 0 | 0 | 0 | 0 | 1 | 0 |" in (out / "report.md").read_text()
 
 
 def test_timed_out_runs_are_recorded_the_campaign_goes_on_and_a_longer_timeout_redoes_them(tmp_path, serial_rows):
