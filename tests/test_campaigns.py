@@ -12,6 +12,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -532,3 +533,112 @@ def test_command_refuses_a_bad_run_timeout_in_one_line(tmp_path, capsys, value, 
     assert main(argv) == 2
     assert capsys.readouterr().err == (f"error: run_timeout {shown}: must be a positive number of seconds (leave it "
                                        "out for no limit)\n")
+
+
+# -- robot identity -------------------------------------------------------------------
+@pytest.fixture
+def robot_copy(tmp_path):
+    """A copy of the five-bar's files, to edit."""
+    source = Path(pa.load_robot("five_bar").description.path).parent
+    folder = tmp_path / "robot"
+    folder.mkdir()
+    for name in ("five_bar.yaml", "five_bar.urdf"):
+        shutil.copyfile(source / name, folder / name)
+    return folder / "five_bar.yaml"
+
+
+def _edit(path: Path, old: str, new: str) -> None:
+    text = path.read_text()
+    assert text.count(old) == 1
+    path.write_text(text.replace(old, new))
+
+
+def _robot_campaign(sidecar, out, **options):
+    settings = dict(duration=DURATION, executor="serial", progress=False, report=False, out_dir=out)
+    settings.update(options)
+    return run_campaign(str(sidecar), 1, "backstepping", **settings)
+
+
+def test_campaign_json_records_the_resolved_robot(tmp_path):
+    _campaign(runs=1, out_dir=tmp_path, report=False)
+    stored = json.loads((tmp_path / "campaign.json").read_text())
+    assert stored["format"] == 2
+    assert stored["robot"] == campaigns.robot_identity("five_bar")
+    assert set(stored["robot"]["files"]) == {"five_bar.yaml", "five_bar.urdf"}
+    assert stored["robot"]["parameters"]["nominal"]["masses"]["AB"] == 0.2
+    assert stored["robot"]["parameters"]["urdf"]["lengths"]["l0"] == 0.105
+    assert stored["robot"]["package_version"] == pa.__version__
+
+
+def test_resuming_on_a_changed_robot_is_refused_showing_what_changed(tmp_path, robot_copy):
+    out = tmp_path / "out"
+    _robot_campaign(robot_copy, out)
+    stored = (out / "campaign.json").read_text(), (out / "runs.csv").read_text()
+    _edit(robot_copy, "masses: {AB: 0.2, BC: 0.2,", "masses: {AB: 0.25, BC: 0.2,")
+    message = (f"{out} holds a campaign run on a different robot (since then: five_bar.yaml changed; set nominal: "
+               "mass AB 0.2 -> 0.25); choose another output folder, or resume with the robot files and the package "
+               "version it was run with")
+    with pytest.raises(CampaignFolderError, match=f"^{re.escape(message)}$") as caught:
+        _robot_campaign(robot_copy, out)
+    assert caught.value.differences["set nominal: mass AB"] == (0.25, 0.2)
+    assert ((out / "campaign.json").read_text(), (out / "runs.csv").read_text()) == stored
+    _edit(robot_copy, "masses: {AB: 0.25, BC: 0.2,", "masses: {AB: 0.2, BC: 0.2,")
+    assert _robot_campaign(robot_copy, out).skipped == 1  # the same robot again
+
+
+def test_a_changed_urdf_or_package_version_is_refused(tmp_path, robot_copy, monkeypatch):
+    out = tmp_path / "out"
+    _robot_campaign(robot_copy, out)
+    version = pa.__version__
+    monkeypatch.setattr(pa, "__version__", "99.0")  # as after an upgrade
+    with pytest.raises(CampaignFolderError, match=re.escape(f"(since then: package version {version} -> 99.0); "
+                                                            "choose another")):
+        _robot_campaign(robot_copy, out)
+    monkeypatch.undo()
+    _edit(robot_copy.with_suffix(".urdf"), '<mass value="0.19"/>', '<mass value="0.3"/>')
+    with pytest.raises(CampaignFolderError, match=re.escape("(since then: five_bar.urdf changed")) as caught:
+        _robot_campaign(robot_copy, out)
+    assert "file five_bar.urdf" in caught.value.differences
+
+
+def test_a_folder_without_the_robot_identity_is_refused(tmp_path):
+    _campaign(runs=1, controllers="backstepping", out_dir=tmp_path, report=False)
+    path = tmp_path / "campaign.json"
+    stored = json.loads(path.read_text())
+    del stored["robot"]
+    path.write_text(json.dumps(dict(stored, format=1)))
+    message = (f"{path} does not record the identity of its robot (it was written by an earlier version), so "
+               "resuming it could mix two robots; choose another output folder")
+    with pytest.raises(CampaignFolderError, match=f"^{re.escape(message)}$"):
+        _campaign(runs=1, controllers="backstepping", out_dir=tmp_path, report=False)
+
+
+class _EditingExecutor(cf.ThreadPoolExecutor):
+    """Changes the robot's sidecar before the first run starts, as an edit during a campaign would."""
+
+    def __init__(self, sidecar):
+        super().__init__(max_workers=1)
+        self.sidecar = sidecar
+
+    def submit(self, fn, *args, **kwargs):
+        if args[1] == 0:
+            _edit(self.sidecar, "masses: {AB: 0.2, BC: 0.2,", "masses: {AB: 0.25, BC: 0.2,")
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_runs_on_a_robot_changed_during_the_campaign_are_not_done(tmp_path, robot_copy):
+    out = tmp_path / "out"
+    with _EditingExecutor(robot_copy) as executor, pytest.raises(campaigns.RobotChangedError) as caught:
+        run_campaign(str(robot_copy), 2, "backstepping", duration=DURATION, executor=executor, progress=False,
+                     out_dir=out, report=False)
+    assert str(caught.value) == (
+        f"2 run(s) were not done because the robot changed during the campaign (the robot '{robot_copy}' loaded "
+        "for run 0 (backstepping) is not the campaign's (five_bar.yaml changed; set nominal: mass AB 0.2 -> 0.25); "
+        f"it was not done); the 0 finished ones are kept in {out / 'runs.csv'}: restore the robot, then run the "
+        "same campaign again to do the rest")
+    assert caught.value.differences["set nominal: mass AB"] == (0.25, 0.2)
+    assert len((out / "runs.csv").read_text().splitlines()) == 1  # nothing recorded
+    _edit(robot_copy, "masses: {AB: 0.25, BC: 0.2,", "masses: {AB: 0.2, BC: 0.2,")
+    result = run_campaign(str(robot_copy), 2, "backstepping", duration=DURATION, executor="serial",
+                          progress=False, out_dir=out, report=False)
+    assert (result.executed, result.skipped) == (2, 0)

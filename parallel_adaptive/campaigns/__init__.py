@@ -8,7 +8,8 @@ Dask cluster; the same seed gives the same rows, bit for bit, on all of them.
 See docs/campaigns.md.
 """
 
-from .errors import CampaignFolderError, CampaignSpecError, ExecutorError
+from .errors import CampaignFolderError, CampaignSpecError, ExecutorError, RobotChangedError
+from .identity import robot_identity
 from .report import write_report
 from .run import CampaignResult, run_campaign
 from .runner import draw_run, run_one, run_seed, simulate_run
@@ -25,10 +26,12 @@ __all__ = [
     "FaultSpec",
     "Perturbation",
     "Range",
+    "RobotChangedError",
     "draw_run",
     "make_spec",
     "parse_noise",
     "read_campaign",
+    "robot_identity",
     "run_campaign",
     "run_one",
     "run_seed",

@@ -44,3 +44,15 @@ class ExecutorError(ParallelAdaptiveError):
     def __init__(self, message: str, address: str | None = None):
         self.address = address
         super().__init__(message)
+
+
+class RobotChangedError(ParallelAdaptiveError):
+    """The robot a run loads is not the one its campaign was started with (files, values, package).
+
+    Attributes:
+        differences: ``{what: (now, then)}``, e.g. ``{"set nominal: mass AB": (0.25, 0.2)}``.
+    """
+
+    def __init__(self, message: str, differences: dict | None = None):
+        self.differences = differences or {}
+        super().__init__(message)

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ExecutorError
+from .errors import ExecutorError, RobotChangedError
 from .executors import CONNECT_TIMEOUT, check_workers, open_executor
+from .identity import robot_identity
 from .runner import check_run_timeout, columns, run_one, timed_out_after
 from .spec import CampaignSpec, format_number, make_spec
 from .store import CampaignFolder
@@ -115,9 +116,12 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
 
     Raises:
         CampaignSpecError: A malformed spec (perturbation, noise, fault, controller...).
-        CampaignFolderError: ``out_dir`` holds a different campaign.
+        CampaignFolderError: ``out_dir`` holds a different campaign, or one run on a
+            robot that has changed since (files, parameter values, package version).
         ExecutorError: The executor cannot be reached, or failed with runs pending
             (the finished ones are kept: run again to complete).
+        RobotChangedError: The robot loaded by a worker is not the one this campaign
+            started with (its files changed meanwhile, or differ on that worker).
     """
     from ..robot import load_robot
 
@@ -127,7 +131,8 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
                      around, dt, tolerance)
     say = log or (lambda line: None)
     names = columns(spec, load_robot(spec.robot, parameters=spec.around))
-    folder = CampaignFolder(out_dir, spec, names) if out_dir is not None else None
+    identity = robot_identity(spec.robot)
+    folder = CampaignFolder(out_dir, spec, names, identity) if out_dir is not None else None
     finished = _open(folder, spec, run_timeout, say) if folder is not None else {}
     wanted = [(i, label) for i in range(spec.runs) for label in spec.labels]
     pending = [task for task in wanted if task not in finished]
@@ -139,7 +144,8 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
         handle = open_executor(executor, workers, len(pending), connect_timeout)
         description = handle.description
         say(f"executor    {description}: {len(pending)} runs")
-        lost = _execute(spec, pending, handle, folder, finished, (len(wanted), skipped, progress), run_timeout)
+        lost = _execute(spec, pending, handle, folder, finished, (len(wanted), skipped, progress),
+                        (run_timeout, identity))
     order = {label: k for k, label in enumerate(spec.labels)}
     rows = sorted((finished[task] for task in wanted if task in finished),
                   key=lambda row: (row["run"], order[row["controller"]]))
@@ -150,13 +156,27 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
 
         result.report, result.figures = write_report(spec, rows, folder.path)
     if lost:
-        (task, error), count = lost[0], len(lost)
-        raise ExecutorError(
-            f"{count} run(s) were not done because the executor failed (run {task[0]} {task[1]}: "
-            f"{type(error).__name__}: {error}); the {len(rows)} finished ones are kept"
-            + (f" in {folder.runs_path}: run the same campaign again to do the rest" if folder else "")
-        )
+        raise _lost_error(lost, rows, folder)
     return result
+
+
+def _lost_error(lost, rows, folder) -> ExecutorError | RobotChangedError:
+    """The error for runs not done: a robot changed under the campaign, or the executor failed."""
+    kept = f"the {len(rows)} finished ones are kept"
+    changed = [(task, error) for task, error in lost if isinstance(error, RobotChangedError)]
+    if changed:
+        (task, error), count = changed[0], len(changed)
+        return RobotChangedError(
+            f"{count} run(s) were not done because the robot changed during the campaign ({error}); {kept}"
+            + (f" in {folder.runs_path}: restore the robot, then run the same campaign again to do the rest"
+               if folder else ""), error.differences,
+        )
+    (task, error), count = lost[0], len(lost)
+    return ExecutorError(
+        f"{count} run(s) were not done because the executor failed (run {task[0]} {task[1]}: "
+        f"{type(error).__name__}: {error}); {kept}"
+        + (f" in {folder.runs_path}: run the same campaign again to do the rest" if folder else "")
+    )
 
 
 def _open(folder, spec, run_timeout, say) -> dict:
@@ -174,8 +194,11 @@ def _open(folder, spec, run_timeout, say) -> dict:
     return finished
 
 
-def _execute(spec, pending, handle, folder, finished, bar_state, run_timeout) -> list:
-    """Run the pending tasks, recording each row as it arrives; the tasks the executor lost."""
+def _execute(spec, pending, handle, folder, finished, bar_state, extra) -> list:
+    """Run the pending tasks, recording each row as it arrives; the tasks the executor lost.
+
+    ``extra`` are the last arguments of :func:`~.runner.run_one` (run timeout, robot identity).
+    """
     from tqdm import tqdm
 
     total, done, progress = bar_state
@@ -194,9 +217,9 @@ def _execute(spec, pending, handle, folder, finished, bar_state, run_timeout) ->
     try:
         if handle.executor is None:
             for run_id, label in pending:
-                record(run_one(spec, run_id, label, run_timeout))
+                record(run_one(spec, run_id, label, *extra))
         else:
-            futures = {handle.executor.submit(run_one, spec, run_id, label, run_timeout): (run_id, label)
+            futures = {handle.executor.submit(run_one, spec, run_id, label, *extra): (run_id, label)
                        for run_id, label in pending}
             for future in cf.as_completed(futures):
                 try:

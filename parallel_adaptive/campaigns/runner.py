@@ -26,6 +26,7 @@ import numpy as np
 
 from ..exceptions import ConvergenceError, SingularityError, UnreachableTargetError
 from .errors import CampaignSpecError
+from .identity import check_robot
 from .spec import format_number
 
 #: Columns every row has first, in this order.
@@ -230,7 +231,7 @@ def _simulate(spec, label: str, seed: int, row: dict, stages: _Stages):
     return result
 
 
-def simulate_run(spec, run_id: int, label: str, *, run_timeout: float | None = None):
+def simulate_run(spec, run_id: int, label: str, *, run_timeout: float | None = None, robot: dict | None = None):
     """Draw and simulate one run.
 
     Args:
@@ -241,12 +242,20 @@ def simulate_run(spec, run_id: int, label: str, *, run_timeout: float | None = N
             checked on entering each stage and at every plant step; a run past it is
             recorded with the status ``timeout`` and the reason
             ``timed out after N s (stage...)``, with NaN metrics.
+        robot: The identity of the campaign's robot (``campaign.json``'s ``robot``);
+            if given, the run is refused when the robot loads here as another one.
 
     Returns:
         ``(row, result)``: the run's CSV row (plain Python values) and its
         :class:`~parallel_adaptive.SimulationResult` (None when it failed before
         simulating or timed out). Failures are in the row, never raised.
+
+    Raises:
+        RobotChangedError: ``robot`` is given and differs from the robot loaded here
+            (changed files or package version): not the run's failure, so no row.
     """
+    if robot is not None:
+        check_robot(spec.robot, robot, f"run {run_id} ({label})")
     start = time.perf_counter()
     seed = run_seed(spec.seed, run_id)
     row = {"run": run_id, "controller": label, "seed": seed, "status": "error", "success": False, "reason": ""}
@@ -266,6 +275,6 @@ def simulate_run(spec, run_id: int, label: str, *, run_timeout: float | None = N
     return row, result
 
 
-def run_one(spec, run_id: int, label: str, run_timeout: float | None = None) -> dict:
+def run_one(spec, run_id: int, label: str, run_timeout: float | None = None, robot: dict | None = None) -> dict:
     """The CSV row of one run (the task sent to executors); see :func:`simulate_run`."""
-    return simulate_run(spec, run_id, label, run_timeout=run_timeout)[0]
+    return simulate_run(spec, run_id, label, run_timeout=run_timeout, robot=robot)[0]

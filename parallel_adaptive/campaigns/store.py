@@ -1,9 +1,11 @@
-"""A campaign's output folder: ``campaign.json`` (the spec) and ``runs.csv`` (one row per run).
+"""A campaign's output folder: ``campaign.json`` (the spec and the robot's identity) and
+``runs.csv`` (one row per run).
 
 Rows are appended, flushed and synced to disk as runs finish, so an interrupted
 campaign loses at most the runs in flight. Opening the folder again with the same
-spec returns the rows already there (a torn last line is dropped and its run done
-again); a folder that holds a campaign with another spec is refused. The number of
+spec and the same robot returns the rows already there (a torn last line is dropped
+and its run done again); a folder that holds a campaign with another spec, or run
+on a robot that has changed since (see :mod:`.identity`), is refused. The number of
 runs is not part of the identity: a larger ``runs`` extends a campaign.
 
 Floats are written with ``repr``, which reads back to the same bits.
@@ -19,10 +21,11 @@ import os
 from pathlib import Path
 
 from .errors import CampaignFolderError
+from .identity import describe, differences
 
 SPEC_FILE = "campaign.json"
 RUNS_FILE = "runs.csv"
-_FORMAT = 1
+_FORMAT = 2  # 2: with the robot's identity
 _INTEGERS = ("run", "seed")
 _TEXTS = ("controller", "status", "reason")
 
@@ -70,11 +73,13 @@ class CampaignFolder:
         path: The folder (created).
         spec: The campaign's :class:`~.spec.CampaignSpec`.
         columns: The CSV columns (see :func:`~.runner.columns`).
+        robot: The identity of the robot as loaded now (:func:`~.identity.robot_identity`).
     """
 
-    def __init__(self, path, spec, columns: list[str]):
+    def __init__(self, path, spec, columns: list[str], robot: dict):
         self.path = Path(path)
         self.spec = spec
+        self.robot = robot
         self.columns = list(columns)
         self.spec_path = self.path / SPEC_FILE
         self.runs_path = self.path / RUNS_FILE
@@ -91,8 +96,9 @@ class CampaignFolder:
                 out, with a longer timeout now): it is removed from ``runs.csv``.
 
         Raises:
-            CampaignFolderError: The folder holds another campaign, or files that are
-                not a campaign's.
+            CampaignFolderError: The folder holds another campaign, a campaign run on a
+                robot that has changed since (or whose robot is not recorded), or
+                files that are not a campaign's.
         """
         if self.path.exists() and not self.path.is_dir():
             raise CampaignFolderError(self.path, f"{self.path} is a file; --out must be a folder")
@@ -107,7 +113,8 @@ class CampaignFolder:
             )
         values = self.spec.to_dict()
         values["runs"] = max(values["runs"], stored_runs)
-        _atomic_write(self.spec_path, json.dumps({"format": _FORMAT, "spec": values}, indent=1) + "\n")
+        stored = {"format": _FORMAT, "spec": values, "robot": self.robot}
+        _atomic_write(self.spec_path, json.dumps(stored, indent=1) + "\n")
         rows = self._read_rows()
         if redo is not None:
             kept = {task: row for task, row in rows.items() if not redo(row)}
@@ -118,7 +125,8 @@ class CampaignFolder:
     def _check_spec(self) -> int:
         """Compare with the stored spec; returns its number of runs."""
         try:
-            stored = json.loads(self.spec_path.read_text())["spec"]
+            content = json.loads(self.spec_path.read_text())
+            stored, robot = content["spec"], content.get("robot")
         except (OSError, ValueError, KeyError, TypeError) as error:
             raise CampaignFolderError(
                 self.path, f"{self.spec_path} is not a campaign spec ({error}); choose another output folder",
@@ -133,7 +141,23 @@ class CampaignFolder:
                 self.path, f"{self.path} holds a different campaign ({listing}); choose another output folder "
                 "or repeat that campaign's options to resume it", differences,
             )
+        self._check_robot(robot)
         return int(stored.get("runs", 0))
+
+    def _check_robot(self, stored) -> None:
+        """The robot loads as it did when the campaign was run, or the folder is refused."""
+        if not isinstance(stored, dict) or "hash" not in stored:
+            raise CampaignFolderError(
+                self.path, f"{self.spec_path} does not record the identity of its robot (it was written by an "
+                "earlier version), so resuming it could mix two robots; choose another output folder",
+            )
+        found = differences(stored, self.robot)
+        if found:
+            raise CampaignFolderError(
+                self.path, f"{self.path} holds a campaign run on a different robot (since then: {describe(found)}); "
+                "choose another output folder, or resume with the robot files and the package version it was "
+                "run with", found,
+            )
 
     def _read_rows(self) -> dict:
         rows = {}
