@@ -10,8 +10,15 @@ import concurrent.futures as cf
 import importlib.util
 import json
 import math
+import os
 import re
+import shutil
+import signal
 import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -199,11 +206,11 @@ def test_resume_skips_finished_runs_and_completes_the_rest(tmp_path, serial_rows
 def test_interrupted_campaign_keeps_finished_rows_and_resumes(tmp_path, monkeypatch, serial_rows):
     calls = []
 
-    def interrupted(spec, run_id, label):
+    def interrupted(spec, run_id, label, *args):
         if calls:
             raise KeyboardInterrupt
         calls.append(run_id)
-        return campaigns.run_one(spec, run_id, label)
+        return campaigns.run_one(spec, run_id, label, *args)
 
     monkeypatch.setattr("parallel_adaptive.campaigns.run.run_one", interrupted)
     with pytest.raises(KeyboardInterrupt):
@@ -375,3 +382,263 @@ def test_command_errors_are_one_line_and_exit_2(tmp_path, capsys, option, value,
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith(start) and err.count("\n") == 1
+
+
+# -- workers --------------------------------------------------------------------------
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
+def test_workers_must_be_a_positive_integer(tmp_path, workers):
+    message = (f"workers {workers!r}: must be an integer >= 1, the processes of the local pool (leave it out for "
+               "one per core)")
+    with pytest.raises(CampaignSpecError, match=f"^{re.escape(message)}$"):
+        _campaign(runs=1, executor="local", workers=workers, out_dir=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(("value", "shown"), [("0", "0"), ("-2", "-2"), ("1.5", "'1.5'"), ("many", "'many'")])
+def test_command_refuses_bad_workers_in_one_line(tmp_path, capsys, value, shown):
+    argv = ["campaign", "five_bar", "--runs", "1", "--duration", str(DURATION), "--workers", value, "--out",
+            str(tmp_path / "out"), "--quiet"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == (f"error: workers {shown}: must be an integer >= 1, the processes of the local pool (leave it out "
+                   "for one per core)\n")
+    assert not (tmp_path / "out").exists()
+
+
+# -- pool workers never outlive the campaign ---------------------------------------------
+def _stat(pid: int) -> list[str] | None:
+    """Fields of /proc/PID/stat after the command name (state, ppid, ...), None if gone."""
+    try:
+        text = open(f"/proc/{pid}/stat").read()
+    except OSError:
+        return None
+    return text[text.rindex(")") + 2:].split()
+
+
+def _children(parent: int) -> dict[int, str]:
+    """Child processes of ``parent``, with their start times (to tell a reused pid)."""
+    found = {}
+    for entry in os.listdir("/proc"):
+        fields = _stat(int(entry)) if entry.isdigit() else None
+        if fields is not None and int(fields[1]) == parent:
+            found[int(entry)] = fields[19]
+    return found
+
+
+def _running(processes: dict[int, str]) -> list[int]:
+    """Those of ``processes`` still running (an unreaped zombie has exited)."""
+    alive = []
+    for pid, start in processes.items():
+        fields = _stat(pid)
+        if fields is not None and fields[19] == start and fields[0] != "Z":
+            alive.append(pid)
+    return alive
+
+
+def _wait_for(condition, seconds: float) -> bool:
+    deadline = time.monotonic() + seconds
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+_KILLED_CAMPAIGN = """
+import multiprocessing, sys, time
+from parallel_adaptive.campaigns import run_campaign
+from parallel_adaptive.campaigns.executors import watch_parent
+
+def polling_child(parent, ready):
+    watch_parent(parent, use_prctl=False)  # the watch thread alone, as where prctl is not available
+    open(ready, "w").close()
+    time.sleep(600)
+
+if __name__ == "__main__":
+    out, ready = sys.argv[1:]
+    multiprocessing.get_context("spawn").Process(target=polling_child, args=(multiprocessing.current_process().pid,
+                                                                             ready)).start()
+    run_campaign("five_bar", 1000, "backstepping", duration=0.05, executor="local", workers=1, progress=False,
+                 report=False, out_dir=out)
+"""
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_pool_workers_exit_when_the_campaign_process_is_killed(tmp_path):
+    out, ready, script = tmp_path / "out", tmp_path / "ready", tmp_path / "campaign.py"
+    script.write_text(_KILLED_CAMPAIGN)
+    # the package under test, not another installed copy
+    environment = dict(os.environ, PYTHONPATH=str(Path(pa.__file__).resolve().parents[1]))
+    main_process = subprocess.Popen([sys.executable, str(script), str(out), str(ready)], env=environment,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children = {}
+    try:
+        # a worker has finished a run (the pool is up and busy) and the polling child watches
+        rows = out / "runs.csv"
+        assert _wait_for(lambda: ready.exists() and rows.exists() and len(rows.read_text().splitlines()) >= 2, 120)
+        children = _children(main_process.pid)
+        assert len(children) >= 2  # the worker and the polling child (and the semaphore tracker)
+        main_process.kill()  # SIGKILL: no chance to clean up
+        main_process.wait()
+        assert _wait_for(lambda: not _running(children), 30), f"still running: {_running(children)}"
+    finally:
+        if main_process.poll() is None:
+            main_process.kill()
+            main_process.wait()
+        for pid in _running(children):
+            os.kill(pid, signal.SIGKILL)
+
+
+# -- run timeout ----------------------------------------------------------------------
+def test_a_run_past_its_timeout_is_stopped_in_its_simulation_and_recorded(tmp_path, capsys):
+    # 300 s of simulated time take far longer than 0.5 s of wall time: the run hangs, and is stopped (a controller
+    # without adaptation, so that the run surely reaches its simulation within the 0.5 s)
+    out = tmp_path / "out"
+    argv = ["campaign", "five_bar", "--runs", "1", "--controller", "pd-gravity", "--duration", "300", "--run-timeout",
+            "0.5", "--executor", "serial", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    assert "success 0/1, completed 0/1" in capsys.readouterr().out
+    _, [row] = campaigns.read_campaign(out)
+    assert (row["status"], row["success"]) == ("timeout", False)
+    assert re.fullmatch(r"timed out after 0\.5 s \(simulation, at t = \d+\.\d{4} s of 300 s simulated\)",
+                        row["reason"])
+    assert math.isnan(row["rms_error"]) and row["length_l11"] > 0
+    assert "| pd-gravity | 1 | 0 (0 %) | 0 | 0 | 0 | 0 | 0 | 1 | 0 |" in (out / "report.md").read_text()
+
+
+def test_timed_out_runs_are_recorded_the_campaign_goes_on_and_a_longer_timeout_redoes_them(tmp_path, serial_rows):
+    with cf.ThreadPoolExecutor(max_workers=2) as executor:
+        first = _campaign(out_dir=tmp_path, executor=executor, run_timeout=1e-6, report=False)
+    assert [row["status"] for row in first.rows] == ["timeout"] * 4
+    assert {row["reason"] for row in first.rows} == {"timed out after 1e-06 s (loading the robot)"}
+    assert _campaign(out_dir=tmp_path, run_timeout=1e-6, report=False).skipped == 4
+    lines = []
+    longer = _campaign(out_dir=tmp_path, run_timeout=60, log=lines.append, report=False)
+    assert (longer.executed, longer.skipped) == (4, 0)
+    assert "redoing     4 runs that timed out with a shorter run timeout than now (60 s)" in lines
+    _same_bits(longer.rows, serial_rows)
+    assert len((tmp_path / "runs.csv").read_text().splitlines()) == 5  # each run once
+
+
+@pytest.mark.parametrize("value", [0, -1.0, math.inf, math.nan, "10", True])
+def test_run_timeout_must_be_a_positive_number(value):
+    message = f"run_timeout {value!r}: must be a positive number of seconds (leave it out for no limit)"
+    with pytest.raises(CampaignSpecError, match=f"^{re.escape(message)}$"):
+        _campaign(runs=1, run_timeout=value)
+
+
+@pytest.mark.parametrize(("value", "shown"), [("0", "0.0"), ("-5", "-5.0"), ("soon", "'soon'")])
+def test_command_refuses_a_bad_run_timeout_in_one_line(tmp_path, capsys, value, shown):
+    argv = ["campaign", "five_bar", "--runs", "1", "--run-timeout", value, "--out", str(tmp_path / "out"), "--quiet"]
+    assert main(argv) == 2
+    assert capsys.readouterr().err == (f"error: run_timeout {shown}: must be a positive number of seconds (leave it "
+                                       "out for no limit)\n")
+
+
+# -- robot identity -------------------------------------------------------------------
+@pytest.fixture
+def robot_copy(tmp_path):
+    """A copy of the five-bar's files, to edit."""
+    source = Path(pa.load_robot("five_bar").description.path).parent
+    folder = tmp_path / "robot"
+    folder.mkdir()
+    for name in ("five_bar.yaml", "five_bar.urdf"):
+        shutil.copyfile(source / name, folder / name)
+    return folder / "five_bar.yaml"
+
+
+def _edit(path: Path, old: str, new: str) -> None:
+    text = path.read_text()
+    assert text.count(old) == 1
+    path.write_text(text.replace(old, new))
+
+
+def _robot_campaign(sidecar, out, **options):
+    settings = dict(duration=DURATION, executor="serial", progress=False, report=False, out_dir=out)
+    settings.update(options)
+    return run_campaign(str(sidecar), 1, "backstepping", **settings)
+
+
+def test_campaign_json_records_the_resolved_robot(tmp_path):
+    _campaign(runs=1, out_dir=tmp_path, report=False)
+    stored = json.loads((tmp_path / "campaign.json").read_text())
+    assert stored["format"] == 2
+    assert stored["robot"] == campaigns.robot_identity("five_bar")
+    assert set(stored["robot"]["files"]) == {"five_bar.yaml", "five_bar.urdf"}
+    assert stored["robot"]["parameters"]["nominal"]["masses"]["AB"] == 0.2
+    assert stored["robot"]["parameters"]["urdf"]["lengths"]["l0"] == 0.105
+    assert stored["robot"]["package_version"] == pa.__version__
+
+
+def test_resuming_on_a_changed_robot_is_refused_showing_what_changed(tmp_path, robot_copy):
+    out = tmp_path / "out"
+    _robot_campaign(robot_copy, out)
+    stored = (out / "campaign.json").read_text(), (out / "runs.csv").read_text()
+    _edit(robot_copy, "masses: {AB: 0.2, BC: 0.2,", "masses: {AB: 0.25, BC: 0.2,")
+    message = (f"{out} holds a campaign run on a different robot (since then: five_bar.yaml changed; set nominal: "
+               "mass AB 0.2 -> 0.25); choose another output folder, or resume with the robot files and the package "
+               "version it was run with")
+    with pytest.raises(CampaignFolderError, match=f"^{re.escape(message)}$") as caught:
+        _robot_campaign(robot_copy, out)
+    assert caught.value.differences["set nominal: mass AB"] == (0.25, 0.2)
+    assert ((out / "campaign.json").read_text(), (out / "runs.csv").read_text()) == stored
+    _edit(robot_copy, "masses: {AB: 0.25, BC: 0.2,", "masses: {AB: 0.2, BC: 0.2,")
+    assert _robot_campaign(robot_copy, out).skipped == 1  # the same robot again
+
+
+def test_a_changed_urdf_or_package_version_is_refused(tmp_path, robot_copy, monkeypatch):
+    out = tmp_path / "out"
+    _robot_campaign(robot_copy, out)
+    version = pa.__version__
+    monkeypatch.setattr(pa, "__version__", "99.0")  # as after an upgrade
+    with pytest.raises(CampaignFolderError, match=re.escape(f"(since then: package version {version} -> 99.0); "
+                                                            "choose another")):
+        _robot_campaign(robot_copy, out)
+    monkeypatch.undo()
+    _edit(robot_copy.with_suffix(".urdf"), '<mass value="0.19"/>', '<mass value="0.3"/>')
+    with pytest.raises(CampaignFolderError, match=re.escape("(since then: five_bar.urdf changed")) as caught:
+        _robot_campaign(robot_copy, out)
+    assert "file five_bar.urdf" in caught.value.differences
+
+
+def test_a_folder_without_the_robot_identity_is_refused(tmp_path):
+    _campaign(runs=1, controllers="backstepping", out_dir=tmp_path, report=False)
+    path = tmp_path / "campaign.json"
+    stored = json.loads(path.read_text())
+    del stored["robot"]
+    path.write_text(json.dumps(dict(stored, format=1)))
+    message = (f"{path} does not record the identity of its robot (it was written by an earlier version), so "
+               "resuming it could mix two robots; choose another output folder")
+    with pytest.raises(CampaignFolderError, match=f"^{re.escape(message)}$"):
+        _campaign(runs=1, controllers="backstepping", out_dir=tmp_path, report=False)
+
+
+class _EditingExecutor(cf.ThreadPoolExecutor):
+    """Changes the robot's sidecar before the first run starts, as an edit during a campaign would."""
+
+    def __init__(self, sidecar):
+        super().__init__(max_workers=1)
+        self.sidecar = sidecar
+
+    def submit(self, fn, *args, **kwargs):
+        if args[1] == 0:
+            _edit(self.sidecar, "masses: {AB: 0.2, BC: 0.2,", "masses: {AB: 0.25, BC: 0.2,")
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_runs_on_a_robot_changed_during_the_campaign_are_not_done(tmp_path, robot_copy):
+    out = tmp_path / "out"
+    with _EditingExecutor(robot_copy) as executor, pytest.raises(campaigns.RobotChangedError) as caught:
+        run_campaign(str(robot_copy), 2, "backstepping", duration=DURATION, executor=executor, progress=False,
+                     out_dir=out, report=False)
+    assert str(caught.value) == (
+        f"2 run(s) were not done because the robot changed during the campaign (the robot '{robot_copy}' loaded "
+        "for run 0 (backstepping) is not the campaign's (five_bar.yaml changed; set nominal: mass AB 0.2 -> 0.25); "
+        f"it was not done); the 0 finished ones are kept in {out / 'runs.csv'}: restore the robot, then run the "
+        "same campaign again to do the rest")
+    assert caught.value.differences["set nominal: mass AB"] == (0.25, 0.2)
+    assert len((out / "runs.csv").read_text().splitlines()) == 1  # nothing recorded
+    _edit(robot_copy, "masses: {AB: 0.25, BC: 0.2,", "masses: {AB: 0.2, BC: 0.2,")
+    result = run_campaign(str(robot_copy), 2, "backstepping", duration=DURATION, executor="serial",
+                          progress=False, out_dir=out, report=False)
+    assert (result.executed, result.skipped) == (2, 0)

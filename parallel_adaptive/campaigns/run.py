@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from ..files import OutputError
-from .errors import ExecutorError
-from .executors import CONNECT_TIMEOUT, open_executor
-from .runner import columns, run_one
-from .spec import CampaignSpec, make_spec
+from .errors import ExecutorError, RobotChangedError
+from .executors import CONNECT_TIMEOUT, check_workers, open_executor
+from .identity import robot_identity
+from .runner import check_run_timeout, columns, run_one, timed_out_after
+from .spec import CampaignSpec, format_number, make_spec
 from .store import CampaignFolder
 
 
@@ -66,9 +67,9 @@ class CampaignResult:
 def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str | None = None, *, perturb=None,
                  noise=None, fault=None, torque_limit=None, duration: float | None = None, seed: int = 0,
                  around: str | None = None, tolerance: float = 1e-3, dt: float = 1e-3, out_dir=None,
-                 executor=None, workers: int | None = None, progress: bool = True, report: bool = True,
-                 connect_timeout: float = CONNECT_TIMEOUT, log: Callable[[str], None] | None = None,
-                 ) -> CampaignResult:
+                 executor=None, workers: int | None = None, run_timeout: float | None = None,
+                 progress: bool = True, report: bool = True, connect_timeout: float = CONNECT_TIMEOUT,
+                 log: Callable[[str], None] | None = None) -> CampaignResult:
     """Run a robustness campaign: ``runs`` drawn robots × ``controllers``.
 
     Run ``i`` draws the true robot around the ``around`` parameter set (lengths and
@@ -99,7 +100,13 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
         executor: ``None``/``"local"`` (process pool), ``"serial"``,
             ``"dask://HOST:PORT"``, a ``distributed.Client`` or any
             ``concurrent.futures.Executor``.
-        workers: Size of the local pool (the cores by default).
+        workers: Size of the local pool, an integer >= 1 (one process per core if None).
+        run_timeout: Seconds of wall time one run may take (None: no limit). A run
+            past it is recorded as failed, status ``timeout``, reason ``timed out
+            after N s (...)``, and the campaign goes on; it is done again when the
+            campaign is resumed with a longer ``run_timeout`` or none. Checked on
+            every executor, at every plant step and between a run's stages (a run
+            stuck inside a single call is not stopped; see docs/campaigns.md).
         progress: Show a progress bar (tqdm) on stderr.
         report: Write ``report.md`` and the figures (with ``out_dir``).
         connect_timeout: Seconds to reach a Dask scheduler.
@@ -110,20 +117,26 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
 
     Raises:
         CampaignSpecError: A malformed spec (perturbation, noise, fault, controller...).
-        CampaignFolderError: ``out_dir`` holds a different campaign.
+        CampaignFolderError: ``out_dir`` holds a different campaign, or one run on a
+            robot that has changed since (files, parameter values, package version).
         OutputError: ``out_dir`` cannot be written (checked before any run), or the
             report could not be written (the runs are kept in ``runs.csv``).
         ExecutorError: The executor cannot be reached, or failed with runs pending
             (the finished ones are kept: run again to complete).
+        RobotChangedError: The robot loaded by a worker is not the one this campaign
+            started with (its files changed meanwhile, or differ on that worker).
     """
     from ..robot import load_robot
 
+    check_workers(workers)
+    run_timeout = check_run_timeout(run_timeout)
     spec = make_spec(robot, runs, controllers, scenario, perturb, noise, fault, torque_limit, duration, seed,
                      around, dt, tolerance)
     say = log or (lambda line: None)
     names = columns(spec, load_robot(spec.robot, parameters=spec.around))
-    folder = CampaignFolder(out_dir, spec, names) if out_dir is not None else None
-    finished = folder.open() if folder is not None else {}
+    identity = robot_identity(spec.robot)
+    folder = CampaignFolder(out_dir, spec, names, identity) if out_dir is not None else None
+    finished = _open(folder, spec, run_timeout, say) if folder is not None else {}
     wanted = [(i, label) for i in range(spec.runs) for label in spec.labels]
     pending = [task for task in wanted if task not in finished]
     skipped = len(wanted) - len(pending)
@@ -134,7 +147,8 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
         handle = open_executor(executor, workers, len(pending), connect_timeout)
         description = handle.description
         say(f"executor    {description}: {len(pending)} runs")
-        lost = _execute(spec, pending, handle, folder, finished, len(wanted), skipped, progress)
+        lost = _execute(spec, pending, handle, folder, finished, (len(wanted), skipped, progress),
+                        (run_timeout, identity))
     order = {label: k for k, label in enumerate(spec.labels)}
     rows = sorted((finished[task] for task in wanted if task in finished),
                   key=lambda row: (row["run"], order[row["controller"]]))
@@ -149,19 +163,52 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
             raise OutputError(error.path, f"{error}; the {len(rows)} finished runs are kept in {folder.runs_path}: "
                               "the same campaign run again writes the report") from error
     if lost:
-        (task, error), count = lost[0], len(lost)
-        raise ExecutorError(
-            f"{count} run(s) were not done because the executor failed (run {task[0]} {task[1]}: "
-            f"{type(error).__name__}: {error}); the {len(rows)} finished ones are kept"
-            + (f" in {folder.runs_path}: run the same campaign again to do the rest" if folder else "")
-        )
+        raise _lost_error(lost, rows, folder)
     return result
 
 
-def _execute(spec, pending, handle, folder, finished, total, done, progress) -> list:
-    """Run the pending tasks, recording each row as it arrives; the tasks the executor lost."""
+def _lost_error(lost, rows, folder) -> ExecutorError | RobotChangedError:
+    """The error for runs not done: a robot changed under the campaign, or the executor failed."""
+    kept = f"the {len(rows)} finished ones are kept"
+    changed = [(task, error) for task, error in lost if isinstance(error, RobotChangedError)]
+    if changed:
+        (task, error), count = changed[0], len(changed)
+        return RobotChangedError(
+            f"{count} run(s) were not done because the robot changed during the campaign ({error}); {kept}"
+            + (f" in {folder.runs_path}: restore the robot, then run the same campaign again to do the rest"
+               if folder else ""), error.differences,
+        )
+    (task, error), count = lost[0], len(lost)
+    return ExecutorError(
+        f"{count} run(s) were not done because the executor failed (run {task[0]} {task[1]}: "
+        f"{type(error).__name__}: {error}); {kept}"
+        + (f" in {folder.runs_path}: run the same campaign again to do the rest" if folder else "")
+    )
+
+
+def _open(folder, spec, run_timeout, say) -> dict:
+    """The rows already in the folder, less the runs that timed out with a shorter timeout than now."""
+
+    def redo(row) -> bool:
+        timeout = timed_out_after(row)
+        return row["run"] < spec.runs and timeout is not None and (run_timeout is None or timeout < run_timeout)
+
+    finished = folder.open(redo=redo)
+    if folder.redone:
+        now = f"with a shorter run timeout than now ({format_number(run_timeout)} s)" if run_timeout else \
+            "(no run timeout now)"
+        say(f"redoing     {folder.redone} runs that timed out {now}")
+    return finished
+
+
+def _execute(spec, pending, handle, folder, finished, bar_state, extra) -> list:
+    """Run the pending tasks, recording each row as it arrives; the tasks the executor lost.
+
+    ``extra`` are the last arguments of :func:`~.runner.run_one` (run timeout, robot identity).
+    """
     from tqdm import tqdm
 
+    total, done, progress = bar_state
     bar = tqdm(total=total, initial=done, desc=f"campaign {spec.scenario}", unit="run", file=sys.stderr,
                disable=not progress, mininterval=0.5)
     failed, lost, cancel = 0, [], False
@@ -177,9 +224,9 @@ def _execute(spec, pending, handle, folder, finished, total, done, progress) -> 
     try:
         if handle.executor is None:
             for run_id, label in pending:
-                record(run_one(spec, run_id, label))
+                record(run_one(spec, run_id, label, *extra))
         else:
-            futures = {handle.executor.submit(run_one, spec, run_id, label): (run_id, label)
+            futures = {handle.executor.submit(run_one, spec, run_id, label, *extra): (run_id, label)
                        for run_id, label in pending}
             for future in cf.as_completed(futures):
                 try:
