@@ -66,8 +66,8 @@ from profiling import pinocchio_share, profile_five_bar  # noqa: E402
 from tables import ROWS, format_load, format_tables  # noqa: E402
 
 import parallel_adaptive as pa  # noqa: E402
-from parallel_adaptive import closed_loop as cl  # noqa: E402
 from parallel_adaptive import dynamics as dyn  # noqa: E402
+from parallel_adaptive import kinematic_state as ks  # noqa: E402
 from parallel_adaptive import regressors as rg  # noqa: E402
 from parallel_adaptive.scenarios import load_scenario, scenario_names  # noqa: E402
 from parallel_adaptive.simulation import (
@@ -346,22 +346,22 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
 
     # optimised paths against the straightforward ones
     comparisons = []
-    fast_state = cl.compute_state(robot, closed, q, v, check=True)
+    fast_state = ks.compute_state(robot, closed, q, v, check=True)
     slow_P, slow_Pdot = kinematics_oracle.dependency(robot, data, q, v)
     comparisons.append(_comparison(
         "P and Ṗ of a state",
-        "closed_loop.compute_state", lambda: cl.compute_state(robot, closed, q, v, check=True),
+        "kinematic_state.compute_state", lambda: ks.compute_state(robot, closed, q, v, check=True),
         "straightforward (oracle)", lambda: kinematics_oracle.dependency(robot, data, q, v),
         _largest((fast_state[0], slow_P), (fast_state[1], slow_Pdot)), budget,
     ))
     # the projection's residual check, after its placement pass (empty without closures)
-    cl.compute_placements(robot, closed, q)
+    ks.compute_placements(robot, closed, q)
     pin.framesForwardKinematics(robot.model, data, q)
     comparisons.append(_comparison(
         "closure residual at placed frames",
-        "closure_residual (views)", lambda: cl.closure_residual(robot, closed),
+        "closure_residual (views)", lambda: ks.closure_residual(robot, closed),
         "placements fetched", lambda: kinematics_oracle.placed_closure_residual(robot, data),
-        _largest((cl.closure_residual(robot, closed), kinematics_oracle.placed_closure_residual(robot, data))),
+        _largest((ks.closure_residual(robot, closed), kinematics_oracle.placed_closure_residual(robot, data))),
         budget,
     ))
     slow_evaluation = lifting_oracle.evaluate(par, q, v)

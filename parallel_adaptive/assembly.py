@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import closed_loop as cl
+from . import kinematic_state as ks
 from .exceptions import ConvergenceError, UnreachableTargetError
 from .kinematics import check_configuration, check_vector
 from .linalg import solve
@@ -109,7 +110,7 @@ def damped_newton(tree: pin.Model, q: np.ndarray, residual: Callable[[np.ndarray
 
 def _closure_jacobian(model: cl.ClosedLoopModel, data: cl.ClosedLoopData) -> np.ndarray:
     """``A`` from the frame Jacobians of the current joint Jacobians."""
-    return cl.constraint_rows(model, data)
+    return ks.constraint_rows(model, data)
 
 
 def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_active: np.ndarray,
@@ -137,7 +138,7 @@ def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndar
 
     def residual(q):
         pin.framesForwardKinematics(tree, pdata, q)
-        return cl.closure_residual(model, data)
+        return ks.closure_residual(model, data)
 
     def jacobian(q):
         pin.computeJointJacobians(tree, pdata, q)  # the frame calls place their frames
@@ -146,7 +147,7 @@ def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndar
     result = damped_newton(tree, q, residual, jacobian, passive, max_step=0.5)
     if result.converged:
         if check_singularity:
-            cl.compute_positions(model, data, result.q, check=True)  # raises at a singularity
+            ks.compute_positions(model, data, result.q, check=True)  # raises at a singularity
         return result.q
     q_active = result.q[model.idx_q_active]
     count = result.iterations
@@ -175,8 +176,8 @@ def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np
     def residual(q):
         pin.computeJointJacobians(tree, pdata, q)
         pin.updateFramePlacements(tree, pdata)
-        return np.concatenate([cl.closure_residual(model, data),
-                               cl.task_error(model, cl.task_values(model, data), x)])
+        return np.concatenate([ks.closure_residual(model, data),
+                               ks.task_error(model, ks.task_values(model, data), x)])
 
     def jacobian(_q):
         frame = pin.getFrameJacobian(tree, pdata, model.ee_frame_id, cl.LWA)[rows]
@@ -185,7 +186,7 @@ def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np
     result = damped_newton(tree, q, residual, jacobian, None, max_step=0.3, max_iterations=2 * FK_MAX_ITERATIONS,
                            least_squares=True, patience=15)
     if result.converged:
-        cl.compute_positions(model, data, result.q, check=True)  # raises at a singularity
+        ks.compute_positions(model, data, result.q, check=True)  # raises at a singularity
         return result.q
     count = result.iterations
     if not math.isfinite(result.residual):
@@ -207,7 +208,7 @@ def close_loops(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarra
 
     def residual(q):
         pin.framesForwardKinematics(tree, pdata, q)
-        return cl.closure_residual(model, data)
+        return ks.closure_residual(model, data)
 
     def jacobian(q):
         pin.computeJointJacobians(tree, pdata, q)

@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import closed_loop as cl
+from . import kinematic_state as ks
 from .kinematics import check_configuration, check_vector
 
 
@@ -69,11 +70,11 @@ def closed_loop_state(robot, data: cl.ClosedLoopData, q, v_active, v=None, check
         v_active = check_vector(v_active, robot.n_active, "v_active")
     data.sigma_bound = float("nan")
     if v is None:
-        P, _ = cl.compute_positions(robot, data, q, check=check)
+        P, _ = ks.compute_positions(robot, data, q, check=check)
         v = P.dot(v_active)
-        P, Pdot, _, _ = cl.compute_state(robot, data, q, v)
+        P, Pdot, _, _ = ks.compute_state(robot, data, q, v)
     else:
-        P, Pdot, _, _ = cl.compute_state(robot, data, q, v, check=check)
+        P, Pdot, _, _ = ks.compute_state(robot, data, q, v, check=check)
     return ClosedLoopState(q=q, v=v, v_active=v_active, P=P, Pdot=Pdot, sigma_bound=data.sigma_bound)
 
 

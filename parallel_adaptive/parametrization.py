@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import closed_loop as cl
 from . import dynamics as dyn
+from . import kinematic_state as ks
 from . import kinematics as kin
 from .exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
 from .lifting import LiftingConstruction, RankDecision, _monomial_name, _monomials
@@ -281,8 +281,8 @@ class LinearParametrization(LiftingConstruction):
         q = kin.check_configuration(robot, q)
         v = kin.check_vector(v, robot.nv, "v")
         if robot.closures:
-            cl.compute_placements(robot, self._data, q)
-            residual = float(np.max(np.abs(cl.closure_residual(robot, self._data))))
+            ks.compute_placements(robot, self._data, q)
+            residual = float(np.max(np.abs(ks.closure_residual(robot, self._data))))
             if residual > self.manifold_tolerance:
                 raise InvalidInputError(
                     f"q is off the mechanism: closure residual {residual:.3e} > {self.manifold_tolerance:.3e} "

@@ -18,9 +18,9 @@ import numpy as np
 import pinocchio as pin
 
 from . import assembly
-from . import closed_loop as cl
+from . import kinematic_state as ks
 from .blueprint import Blueprint
-from .closed_loop import ClosedLoopModel, Closure, SingularityMargins
+from .closed_loop import ClosedLoopModel, Closure
 from .description import load_description
 from .exceptions import (
     ConvergenceError,
@@ -31,6 +31,7 @@ from .exceptions import (
     ParallelAdaptiveError,
     SingularityError,
 )
+from .kinematic_state import SingularityMargins
 from .kinematics import check_configuration, check_finite_scalar, check_vector
 
 
@@ -190,7 +191,7 @@ class ParallelRobot(ClosedLoopModel):
 
     def _constraint_rank(self, q: np.ndarray) -> int:
         """Rank of ``A`` at ``q``: its singular values above ``1e-9 × max(1, σ_max)``."""
-        A = cl.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
+        A = ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
         if not A.shape[0]:
             return 0
         s = np.linalg.svd(A, compute_uv=False)
@@ -362,26 +363,26 @@ class ParallelRobot(ClosedLoopModel):
     def end_effector(self, q) -> np.ndarray:
         """Task coordinates ``x`` of the end-effector (task_dim,) [m, rad]."""
         self.require_end_effector()
-        cl.compute_placements(self, self._data, check_configuration(self, q))
-        return cl.task_values(self, self._data)
+        ks.compute_placements(self, self._data, check_configuration(self, q))
+        return ks.task_values(self, self._data)
 
     def constraint_residual(self, q) -> np.ndarray:
         """Closure errors (n_constraints,): translations [m] in the world, rotations [rad]."""
-        cl.compute_placements(self, self._data, check_configuration(self, q))
-        return cl.closure_residual(self, self._data)
+        ks.compute_placements(self, self._data, check_configuration(self, q))
+        return ks.closure_residual(self, self._data)
 
     def constraint_jacobian(self, q) -> np.ndarray:
         """Constraint Jacobian ``A`` (n_constraints, nv), with ``A v = 0`` on the mechanism."""
-        return cl.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
+        return ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
 
     def constraint_jacobian_split(self, q) -> ConstraintJacobianSplit:
         """``A_d`` (active columns) and ``A_p`` (passive columns) of the constraint Jacobian."""
-        A = cl.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
+        A = ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
         return ConstraintJacobianSplit(active=A[:, self.idx_v_active], passive=A[:, self.idx_v_passive])
 
     def dependency_matrix(self, q) -> np.ndarray:
         """Dependency matrix ``P`` (nv, n_active) with ``v = P v_active`` (paper eq. 2)."""
-        return cl.compute_positions(self, self._data, check_configuration(self, q))[0]
+        return ks.compute_positions(self, self._data, check_configuration(self, q))[0]
 
     def dependency_matrix_time_variation(self, q, v_active, w) -> np.ndarray:
         """``Ṗ w`` (nv,) along the motion with active velocity ``v_active``."""
@@ -391,7 +392,7 @@ class ParallelRobot(ClosedLoopModel):
     def task_jacobian(self, q) -> np.ndarray:
         """Task Jacobian ``J_T`` (task_dim, n_active) with ``ẋ = J_T v_active`` (paper eq. 1)."""
         self.require_end_effector()
-        return cl.compute_positions(self, self._data, check_configuration(self, q))[1]
+        return ks.compute_positions(self, self._data, check_configuration(self, q))[1]
 
     def task_jacobian_time_variation(self, q, v_active) -> np.ndarray:
         """``J̇_T v_active`` (task_dim,): the task acceleration at zero active acceleration."""
@@ -400,18 +401,18 @@ class ParallelRobot(ClosedLoopModel):
 
     def singularity_margins(self, q) -> SingularityMargins:
         """σ_min of ``A_p`` and of ``J_T`` at ``q`` (no error is raised near zero)."""
-        return cl.singularity_margins(self, self._data, check_configuration(self, q))
+        return ks.singularity_margins(self, self._data, check_configuration(self, q))
 
     def velocity(self, q, v_active) -> np.ndarray:
         """Full velocity ``v = P v_active`` (nv,)."""
         v_active = check_vector(v_active, self.n_active, "v_active")
-        return cl.compute_velocity(self, self._data, check_configuration(self, q), v_active)[0]
+        return ks.compute_velocity(self, self._data, check_configuration(self, q), v_active)[0]
 
     def _rates(self, q, v_active) -> tuple[np.ndarray, np.ndarray | None]:
         """``(Ṗ, J̇_T)`` along the motion of active velocity ``v_active`` at q."""
         q = check_configuration(self, q)
         v = self.velocity(q, v_active)
-        _, Pdot, _, J_T_dot = cl.compute_state(self, self._data, q, v, check=True)
+        _, Pdot, _, J_T_dot = ks.compute_state(self, self._data, q, v, check=True)
         return Pdot, J_T_dot
 
 

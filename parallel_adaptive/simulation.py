@@ -20,8 +20,8 @@ import numpy as np
 import pinocchio as pin
 
 from . import assembly
-from . import closed_loop as cl
 from . import dynamics as dyn
+from . import kinematic_state as ks
 from . import kinematics as kin
 from .controllers.base import check_controller_object, check_output, check_torques, controller_name
 from .exceptions import ConvergenceError, InvalidInputError, SingularityError
@@ -172,7 +172,7 @@ class ClosedLoopPlant:
         """
         model = self.robot.model
         if v is None:
-            v = cl.compute_positions(self.robot, self.data, kin.check_configuration(self.robot, q))[0] @ v_active
+            v = ks.compute_positions(self.robot, self.data, kin.check_configuration(self.robot, q))[0] @ v_active
         tau_full = self._tree.torques(tau)
         acceleration = self._tree.acceleration
         h = 0.5 * dt
@@ -214,10 +214,10 @@ class ClosedLoopPlant:
     def measure(self, t: float, q, v_active) -> Measurement:
         """Full state and end-effector pose and rate (σ_min(A_p) is checked)."""
         robot, data = self.robot, self.measured
-        v, x_dot = cl.compute_velocity(robot, data, q, v_active, check=True)
+        v, x_dot = ks.compute_velocity(robot, data, q, v_active, check=True)
         if x_dot is None:
             return Measurement(t, q.copy(), v, np.zeros(0), np.zeros(0))
-        return Measurement(t, q.copy(), v, cl.task_values(robot, data), x_dot)
+        return Measurement(t, q.copy(), v, ks.task_values(robot, data), x_dot)
 
     def energy(self, q, v) -> float:
         kinetic, potential = dyn.mechanical_energy(self.robot, self.data, q, v)
@@ -577,7 +577,7 @@ def simulate(
             if plant.measured.orientation != orientation:
                 # det(A_p) changed sign: the step went through a parallel singularity,
                 # where the closed-loop model (and the real mechanism's control) breaks down
-                sigma_min = cl.passive_sigma_min(robot, plant.measured)
+                sigma_min = ks.passive_sigma_min(robot, plant.measured)
                 raise SingularityError(
                     "parallel", sigma_min, q, robot.singularity_tolerance,
                     reason=f"det(A_p) changed sign during the step before t = {step * dt:.4f} s, the assembly "
@@ -588,7 +588,7 @@ def simulate(
     except SingularityError as error:
         status, message = "singularity", f"t = {step * dt:.4f} s: {error}"
     except ConvergenceError as error:
-        margin = cl.singularity_margins(robot, plant.data, measurement.q).parallel
+        margin = ks.singularity_margins(robot, plant.data, measurement.q).parallel
         status, message = "assembly_failed", (
             f"t = {step * dt:.4f} s: {error}; sigma_min(A_p) at the last assembled state = {margin:.3e}"
         )

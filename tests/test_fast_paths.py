@@ -16,7 +16,7 @@ from oracles import lifting as lifting_oracle
 from oracles import regressors as regressor_oracle
 
 import parallel_adaptive as pa
-from parallel_adaptive import closed_loop as cl
+from parallel_adaptive import kinematic_state as ks
 from parallel_adaptive import linalg
 from parallel_adaptive import regressors as rg
 from parallel_adaptive.lifting import _monomial_name
@@ -37,7 +37,7 @@ def _state(robot, seed=0):
 def test_closed_loop_state_matches_the_straightforward_path(name):
     robot = pa.load_robot(name)
     q, v_active, v = _state(robot)
-    P, Pdot, J_T, J_T_dot = cl.compute_state(robot, robot.create_data(), q, v, check=True)
+    P, Pdot, J_T, J_T_dot = ks.compute_state(robot, robot.create_data(), q, v, check=True)
     P_ref, Pdot_ref = oracle.dependency(robot, robot.model.createData(), q, v)
     assert np.abs(P - P_ref).max() <= 1e-12 * max(1.0, np.abs(P_ref).max())
     assert np.abs(Pdot - Pdot_ref).max() <= 1e-12 * max(1.0, np.abs(Pdot_ref).max())
@@ -53,7 +53,7 @@ def test_closed_loop_state_matches_the_straightforward_path(name):
 def test_closed_loop_positions_match_the_straightforward_path(name):
     robot = pa.load_robot(name)
     q, _, _ = _state(robot, seed=5)
-    P, J_T = cl.compute_positions(robot, robot.create_data(), q, check=True)
+    P, J_T = ks.compute_positions(robot, robot.create_data(), q, check=True)
     P_ref, _ = oracle.dependency(robot, robot.model.createData(), q, v_active=np.zeros(robot.n_active))
     assert np.abs(P - P_ref).max() <= 1e-12 * max(1.0, np.abs(P).max())
     assert np.abs(robot.dependency_matrix(q) - P_ref).max() <= 1e-12 * max(1.0, np.abs(P).max())
@@ -71,7 +71,7 @@ def test_closed_loop_positions_match_the_straightforward_path(name):
 def test_closed_loop_velocity_matches_the_straightforward_path(name):
     robot = pa.load_robot(name)
     q, v_active, _ = _state(robot, seed=6)
-    v, x_dot = cl.compute_velocity(robot, robot.create_data(), q, v_active, check=True)
+    v, x_dot = ks.compute_velocity(robot, robot.create_data(), q, v_active, check=True)
     P, _ = oracle.dependency(robot, robot.model.createData(), q, v_active=v_active)
     assert np.abs(v - P @ v_active).max() <= 1e-12 * max(1.0, np.abs(v).max())
     if robot.task_dim:
@@ -233,16 +233,16 @@ def test_placement_views_match_the_fetched_placements(name, how):
     rng = np.random.default_rng(4)
     # unassembled configurations around the assembled one (rotation errors well below π)
     for q in [q0] + [pin.integrate(robot.model, q0, rng.uniform(-0.5, 0.5, robot.model.nv)) for _ in range(20)]:
-        cl.compute_placements(robot, data, q)
+        ks.compute_placements(robot, data, q)
         expected = oracle.closure_residual(robot, robot.model.createData(), q)
         scale = max(1.0, float(np.abs(expected).max(initial=0.0)))
-        np.testing.assert_allclose(cl.closure_residual(robot, data), expected, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(ks.closure_residual(robot, data), expected, rtol=0, atol=1e-12 * scale)
         if robot.ee_frame_id is not None:
-            np.testing.assert_array_equal(cl.task_values(robot, data), oracle.task_values(robot,
+            np.testing.assert_array_equal(ks.task_values(robot, data), oracle.task_values(robot,
                                                                                       robot.model.createData(), q))
     # the assembled state: the residual is round-off, as the straightforward path has it
-    cl.compute_placements(robot, data, q0)
-    assert np.abs(cl.closure_residual(robot, data)).max(initial=0.0) < 1e-12
+    ks.compute_placements(robot, data, q0)
+    assert np.abs(ks.closure_residual(robot, data)).max(initial=0.0) < 1e-12
 
 
 @pytest.mark.parametrize("how", ["original", "deepcopy", "pickle"])
@@ -259,7 +259,7 @@ def test_closure_rows_follow_every_pass(name, how):
     for _ in range(10):
         q = pin.integrate(robot.model, q0, rng.uniform(-0.5, 0.5, robot.model.nv))
         v = rng.normal(size=robot.model.nv)
-        cl.compute_state(robot, data, q, v)
+        ks.compute_state(robot, data, q, v)
         expected = oracle.constraint_jacobian(robot, robot.model.createData(), q)
         expected_rate = oracle.constraint_jacobian_rate(robot, robot.model.createData(), q, v)
         np.testing.assert_allclose(data.A, expected, rtol=0, atol=1e-12)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .. import closed_loop as cl
+from .. import kinematic_state as ks
 from .. import kinematics as kin
 from ..exceptions import InvalidInputError
 from ..robot import ParallelRobot
@@ -39,7 +39,7 @@ class _ModelController(Controller):
 
     def _kinematics(self, measurement):
         """``P``, ``Ṗ``, ``J_T`` and ``J̇_T v_a`` of the controller's model, in one pass."""
-        P, Pdot, J_T, J_T_dot = cl.compute_state(self.robot, self.data, measurement.q, measurement.v, check=True)
+        P, Pdot, J_T, J_T_dot = ks.compute_state(self.robot, self.data, measurement.q, measurement.v, check=True)
         v_active = measurement.v[self.robot.idx_v_active]
         return P, Pdot, J_T, J_T_dot @ v_active, v_active
 
