@@ -15,6 +15,7 @@ from .exceptions import (
     UnreachableTargetError,
     ViewerError,
 )
+from .metrics import Metrics, compute_metrics
 from .parametrization import LinearParametrization
 from .references import Circle, ReferenceSample, SetPoint
 from .results import SimulationResult, load_result
@@ -33,6 +34,7 @@ __all__ = [
     "DescriptionError",
     "InvalidInputError",
     "LinearParametrization",
+    "Metrics",
     "MobilityError",
     "NameNotFoundError",
     "PDGravity",
@@ -46,6 +48,7 @@ __all__ = [
     "UnreachableTargetError",
     "Viewer",
     "ViewerError",
+    "compute_metrics",
     "__version__",
     "load_result",
     "load_robot",

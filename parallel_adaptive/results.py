@@ -172,12 +172,6 @@ class SimulationResult:
             raise ParallelAdaptiveError("this run has no reference, so no task error")
         return self.x - self.x_desired
 
-    def metrics(self, truth=None, parametrization=None, **options):
-        """Error, torque and parameter-error summary; see :func:`parallel_adaptive.metrics.compute_metrics`."""
-        from .metrics import compute_metrics
-
-        return compute_metrics(self, truth, parametrization, **options)
-
     def __len__(self) -> int:
         return int(self.t.shape[0])
 

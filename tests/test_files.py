@@ -378,7 +378,8 @@ def test_every_writer_renames_a_temporary_file_into_place(saved, tmp_path, monke
     monkeypatch.setattr(files.os, "replace", spy)
     result = pa.load_result(saved[0])
     written = [result.save(tmp_path / "run.npz"), plot_result(result, tmp_path / "run.png")]
-    written += reproduce_module.write_metrics_table([("setpoint", "pd", result.metrics(five_bar))], tmp_path)
+    metrics = pa.compute_metrics(result, five_bar)
+    written += reproduce_module.write_metrics_table([("setpoint", "pd", metrics)], tmp_path)
     assert [destination for _, destination in renames] == written
     for source, destination in renames:
         assert source.parent == destination.parent and re.fullmatch(

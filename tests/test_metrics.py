@@ -95,7 +95,7 @@ def test_settling_time_takes_the_last_exit():
 def test_never_settling_error_and_plain_dict(decay):
     t = decay.t
     result = synthetic_result(t, np.full(t.size, 2e-3), decay.result.tau, status="diverged")
-    m = result.metrics()
+    m = compute_metrics(result)
     assert m.settling_time == math.inf and m.status == "diverged"
     plain = m.as_dict()
     assert isinstance(plain["rms_torque"], list) and plain["theta1_error"] is None
@@ -196,7 +196,7 @@ def test_cli_simulate_rejects_an_unknown_controller(tmp_path, capsys):
 def test_metrics_table_of_fake_runs(tmp_path, decay):
     t = decay.t
     never = synthetic_result(t, np.full(t.size, 2e-3), decay.result.tau, name="slow", status="diverged")
-    entries = [("setpoint", "fast", decay.result.metrics()), ("circle", "slow", never.metrics())]
+    entries = [("setpoint", "fast", compute_metrics(decay.result)), ("circle", "slow", compute_metrics(never))]
     paths = write_metrics_table(entries, tmp_path)
     assert [p.name for p in paths] == ["metrics.csv", "metrics.md", "metrics.json"]
     with open(tmp_path / "metrics.csv", newline="") as stream:
