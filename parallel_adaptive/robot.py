@@ -221,6 +221,11 @@ class ParallelRobot(ClosedLoopModel):
 
     # -- sizes ----------------------------------------------------------------
     @property
+    def blueprint(self) -> Blueprint:
+        """The compiled description the robot's models are built from (read-only)."""
+        return self._blueprint
+
+    @property
     def task_dim(self) -> int:
         """Number of task coordinates."""
         return len(self.task_coordinates)
