@@ -28,7 +28,8 @@ def main() -> None:
     nominal = pa.load_robot("five_bar", "nominal")
     par = pa.LinearParametrization(nominal, ["l11", "l21"], inertia="rods")
     rng = np.random.default_rng(1)
-    W = np.vstack([par.lifted_dynamic_regressor(s.q, s.v, s.w, s.w_dot) for s in par._random_states(60, rng)])
+    states = pa.lifting.random_states(nominal, par.uncertain, 60, rng)
+    W = np.vstack([par.lifted_dynamic_regressor(s.q, s.v, s.w, s.w_dot) for s in states])
     names = par.lifted_names
     norms = np.linalg.norm(W, axis=0)
     zero = [n for n, c in zip(names, norms, strict=True) if c < 1e-12 * norms.max()]

@@ -11,8 +11,8 @@ number of samples, frames and closures:
    at once (rotation rows ``R₂ᵀ(ω₁ − ω₂)`` take a few more operations).
 2. **Anchors.** At measured (q, v) these rows are affine in the lengths, so only
    k+1 anchor models are evaluated (the nominal, and one per length changed) and
-   the K samples follow by mixing (:meth:`SampleBatch.use_affine_kinematics`). A
-   frame that an anchor's length does not move is fetched once.
+   the K samples follow by mixing. A frame that an anchor's length does not move is
+   fetched once.
 3. **Shared passive block.** When the uncertain lengths do not enter ``A_p`` (for
    example proximal lengths, which only move the active columns), ``P_p`` and
    ``Ṗ_p`` of all anchors solve one block system ``[[A_p, 0], [Ȧ_p, A_p]]``, and
@@ -22,32 +22,75 @@ number of samples, frames and closures:
    base-parameter selection folded into one matrix ``G`` (one per row of the
    regressor when the lifting solves one Vandermonde system per row). The calls
    leave out the joints that support no body whose columns ``G`` uses.
+
+Which of 1–3 a batch does is its :class:`KinematicsMode`, given at construction:
+every sample evaluated, affine anchors, or affine anchors with a shared ``A_p``.
+Whether a mode is exact for a robot and its uncertain lengths is decided, and
+reported, by the construction of the parametrization (:mod:`parallel_adaptive.lifting_checks`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
 
-from .closed_loop import FrameSlots
+from .batched_maps import fetch_plan, regressor_trees, row_map, shared_passive_maps, skew_rows
 from .linalg import solve
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def _skew_rows() -> np.ndarray:
-    """E (3, 9) with ``(ω @ E).reshape(3, 3) = [ω]×``."""
-    return np.array([pin.skew(axis).ravel() for axis in np.eye(3)])
+@dataclass(frozen=True, eq=False)
+class Anchors:
+    """k+1 models whose kinematics stand for every sample's.
+
+    Attributes:
+        models: The anchors' trees (the structure of the sample models).
+        datas: One ``pin.Data`` per anchor (scratch space: it may be a sample
+            model's, filled again by the regressor calls after the kinematics).
+        lengths: Their uncertain lengths (k+1, k); ``[1 ℓ]`` must be invertible.
+    """
+
+    models: tuple[pin.Model, ...]
+    datas: tuple[pin.Data, ...]
+    lengths: np.ndarray
 
 
-def _same_chain(reference, model, frame: int) -> bool:
-    """Whether ``frame`` sits where it does in ``reference``: the same placement of
-    the frame and of every joint that supports it (so the same kinematics at any q)."""
-    placement = model.frames[frame].placement
-    if not np.array_equal(placement.homogeneous, reference.frames[frame].placement.homogeneous):
-        return False
-    return all(np.array_equal(model.jointPlacements[j].homogeneous, reference.jointPlacements[j].homogeneous)
-               for j in model.supports[model.frames[frame].parentJoint])
+@dataclass(frozen=True, eq=False)
+class KinematicsMode:
+    """How a :class:`SampleBatch` evaluates the kinematics of its samples.
+
+    Attributes:
+        anchors: None to evaluate every sample model; else the k+1 anchor models.
+            At measured (q, v) the frame Jacobians and their time variations are
+            affine in the lengths (the rotations are measured; lengths only move
+            joint origins), so ``A``, ``Ȧ`` and the end-effector rows of every
+            sample follow from the anchors: ``X_s = [1 ℓ_s] [1 ℓ_anchor]⁻¹ X_anchor``.
+        shared_passive: With anchors: ``A_p`` and ``Ȧ_p`` do not depend on the
+            lengths, so ``A_p`` is inverted once for all anchors and ``[P | Ṗ]``,
+            affine in the lengths as well, is mixed from the anchors'. Needs
+            closures with a square ``A_p``.
+    """
+
+    anchors: Anchors | None = None
+    shared_passive: bool = False
+
+    def __post_init__(self) -> None:
+        if self.shared_passive and self.anchors is None:
+            raise ValueError("a shared passive block needs anchors")
+
+    @property
+    def name(self) -> str:
+        """``"every sample"``, ``"affine anchors"`` or ``"affine anchors, shared A_p"``."""
+        if self.anchors is None:
+            return "every sample"
+        return "affine anchors, shared A_p" if self.shared_passive else "affine anchors"
+
+
+#: Every sample model evaluated: no anchors, no mixing.
+EVERY_SAMPLE = KinematicsMode()
 
 
 class SampleBatch:
@@ -56,12 +99,18 @@ class SampleBatch:
     Args:
         robots: The K sample robots (same structure, different lengths).
         datas: One ``pin.Data`` per sample robot, reserved for this batch.
-        affine_pinv: (k+1, K) least-squares map from samples to ``[J_0 … J_k]``.
-        base_maps: K matrices (10 n_bodies, r): the lifting and base selection
-            (may be set later with :meth:`set_base_maps`).
+        points: Their uncertain lengths (K, k); ``J_T`` is fitted affinely over them.
+        mode: How the kinematics is evaluated (:class:`KinematicsMode`).
+        base_maps: K matrices (10 n_bodies, r), or (n_active, 10 n_bodies, r) when
+            every row of the regressor has its own: the lifting and base selection
+            ``G_s`` of :meth:`regressor`. None for a batch that only evaluates the
+            kinematics.
+
+    Raises:
+        ValueError: A shared passive block without closures or with a non-square ``A_p``.
     """
 
-    def __init__(self, robots, datas, affine_pinv, base_maps):
+    def __init__(self, robots, datas, points, mode: KinematicsMode = EVERY_SAMPLE, base_maps=None):
         reference = robots[0]
         self.models = [r.model for r in robots]
         self.datas = list(datas)
@@ -74,14 +123,59 @@ class SampleBatch:
         self.square = self.ip.size == self.m
         self.ee = reference.ee_frame_id
         self.task_dim = reference.task_dim if self.ee is not None else 0
-        self.affine_pinv = affine_pinv
-        self._PtY, self._R2_sources, self._gathers = None, [], None  # set by set_base_maps and _configure
-        self._build_rows(reference)
-        self._regressor_tree(list(zip(self.models, self.datas, strict=True)), None)
+        if mode.shared_passive and not (self.m > 0 and self.square):
+            raise ValueError("a shared passive block needs closures with a square A_p")
+        self.mode = mode
+        self.affine = np.hstack([np.ones((self.K, 1)), np.asarray(points, dtype=float)])
+        self.affine_pinv = np.linalg.pinv(self.affine)  # (k+1, K): from samples to [J_0 … J_k]
+        rows = row_map(reference)
+        self.frames, self._D, self._pairs = list(rows.frames), rows.D, list(rows.pairs)
+        self._n_translation, self._n_rotation = rows.n_translation, rows.n_rotation
+        self._rotation_rows, self._world_rotation_rows = rows.rotation_rows, rows.world_rotation_rows
+        self._closure_rows, self._task_rows_in_x = rows.closure_rows, rows.task_rows
+        self._E = skew_rows()
+        self._configure(rows)
         self._reference = np.zeros((2, 2 * self.na))  # [[w/2, 0], [ẇ, w]]
-        self.use_all_samples()
+        self._PtY = self._Y = None
         if base_maps is not None:
-            self.set_base_maps(base_maps)
+            self._set_base_maps(base_maps)
+        self._make_views()
+
+    @property
+    def regressor_models(self) -> list[pin.Model]:
+        """The trees of the torque-regressor calls (joints that support no used body locked)."""
+        return [model for model, _ in self._samples]
+
+    def _configure(self, rows) -> None:
+        """The evaluated models, the mixing and the fetch plan of the mode."""
+        anchors = self.mode.anchors
+        if anchors is None:
+            pairs = list(zip(self.models, self.datas, strict=True))
+            self.mix, self.basis_map = None, self.affine_pinv
+        else:
+            pairs = list(zip(anchors.models, anchors.datas, strict=True))
+            inverse_anchors = np.linalg.inv(np.hstack([np.ones((len(pairs), 1)), anchors.lengths]))
+            self.mix = self.affine @ inverse_anchors  # (K, k+1) from the anchors to the samples
+            # J_T of the anchors (shared) or of every sample, mixed (not shared), to [J_0 … J_k]
+            self.basis_map = inverse_anchors if self.mode.shared_passive else self.affine_pinv
+        self.shared_passive = self.mode.shared_passive
+        self._pairs_md = pairs
+        plan = fetch_plan(rows, [model for model, _ in pairs], self.nv)
+        self._fetch = [list(fetch) for fetch in plan.fetch]
+        self._plan = [(model, data, fetch) for (model, data), fetch in zip(pairs, self._fetch, strict=True) if fetch]
+        self._jacobians = [None] * plan.slots
+        self._frame_gather = plan.frame_gather
+        self._R2_sources, self._r2_slots = list(plan.r2_sources), list(plan.r2_slots)
+        # [P | Ṗ] of every sample, active rows fixed: [I | 0]
+        self._dependency = np.zeros((self.K, self.nv, 2 * self.na))
+        self._dependency[:, self.ia, np.arange(self.na)] = 1.0
+        self._shared = None
+        if self.shared_passive:
+            maps = shared_passive_maps(rows, len(pairs), self.mix, self.ia, self.ip, self.nv, self.task_dim)
+            self._shared = maps
+            self._frame_buffer = np.zeros(maps.frame_size + 1)  # X and a trailing zero
+            self._solution = np.zeros(maps.solution_size + 2)  # W, a zero and a one
+            self._solution[-1] = 1.0
 
     def _regressor_tree(self, samples, kept) -> None:
         """The models of the torque-regressor calls, with gravity-free twins.
@@ -102,93 +196,15 @@ class SampleBatch:
         nv = samples[0][0].nv
         self._zero = np.zeros(nv)
         self._Y = np.empty((self.K, nv, 10 * (samples[0][0].njoints - 1)))
-        self._make_views()
 
-    def _prune_tree(self, used) -> np.ndarray:
-        """Leave out of the torque-regressor calls the joints that support no used body.
-
-        A body's regressor columns are non-zero only in the rows of the joints that
-        support it, and depend only on their motion. So when no used column belongs to
-        a joint's body or to a body below it (a massless end link, a cross of a
-        universal joint whose parameters the base does not keep), the calls are made on
-        a model with those joints locked (``pin.buildReducedModel``): fewer joints,
-        the same used columns. Returns the used columns in the smaller tree's numbering.
-        """
-        model = self.models[0]
-        bodies = {int(c) // 10 + 1 for c in used}
-        needed = sorted({int(j) for b in bodies for j in model.supports[b]} - {0})
-        locked = [j for j in range(1, model.njoints) if j not in set(needed)]
-        if not locked or not needed:  # every joint needed, or no column used at all
-            self._regressor_tree(list(zip(self.models, self.datas, strict=True)), None)
-            return used
-        samples = []
-        for full in self.models:
-            reduced = pin.buildReducedModel(full, locked, pin.neutral(full))
-            samples.append((reduced, reduced.createData()))
-        kept_q = np.concatenate([np.arange(model.idx_qs[j], model.idx_qs[j] + model.nqs[j]) for j in needed])
-        kept_v = np.concatenate([np.arange(model.idx_vs[j], model.idx_vs[j] + model.nvs[j]) for j in needed])
-        self._regressor_tree(samples, (kept_q, kept_v))
-        position = {j: i for i, j in enumerate(needed)}  # body j's block in the smaller tree
-        return np.array([10 * position[int(c) // 10 + 1] + int(c) % 10 for c in used])
-
-    # -- configuration -------------------------------------------------------------
-    def _build_rows(self, robot) -> None:
-        """Frames to fetch and the constant map from their Jacobians to the rows."""
-        slot = FrameSlots()
-        frames = slot.frames
-
-        translation, pairs, rotation_rows, order = [], [], [], []
-        n_translation = sum(len(c.translation_rows) for c in robot.closures)
-        for closure in robot.closures:
-            s1, s2 = slot(closure.frame_ids[0]), slot(closure.frame_ids[1])
-            for r in closure.translation_rows:
-                order.append(len(translation))
-                translation.append((s1, s2, r))
-            if closure.rotation_rows:
-                for r in closure.rotation_rows:
-                    order.append(n_translation + len(rotation_rows))
-                    rotation_rows.append(3 * len(pairs) + r)
-                pairs.append((s1, s2))
-        task_rows = list(robot.task_rows) if self.ee is not None else []
-        ee = slot(self.ee) if self.ee is not None else None
-        n_rotation = 3 * len(pairs)
-        D = np.zeros((n_translation + n_rotation + len(task_rows), 6 * len(frames)))
-        for i, (s1, s2, r) in enumerate(translation):
-            D[i, 6 * s1 + r] += 1.0
-            D[i, 6 * s2 + r] -= 1.0
-        for c, (s1, s2) in enumerate(pairs):
-            for r in range(3):
-                D[n_translation + 3 * c + r, 6 * s1 + 3 + r] += 1.0
-                D[n_translation + 3 * c + r, 6 * s2 + 3 + r] -= 1.0
-        for i, r in enumerate(task_rows):
-            D[n_translation + n_rotation + i, 6 * ee + r] = 1.0
-        self.frames = frames
-        self._D = D
-        self._n_translation, self._n_rotation = n_translation, n_rotation
-        self._pairs = pairs
-        self._rotation_rows = np.array(rotation_rows, dtype=int)
-        # Closures that fix all three rotations: their rows R₂ᵀ(ω₁ − ω₂) can be taken
-        # as ω₁ − ω₂ (world frame, rates ω̇₁ − ω̇₂). P and Ṗ depend only on the null
-        # space of A, and Ṗ_p = −A_p⁻¹ Ȧ P is unchanged when A becomes T A with an
-        # invertible T(q): (T A)˙ P = T Ȧ P since A P = 0.
-        self._world_rotation_rows = bool(pairs) and all(
-            tuple(c.rotation_rows) == (0, 1, 2) for c in robot.closures if c.rotation_rows)
-        # the rows of A and of the end-effector in the frame rows X of _frame_rows
-        m = n_translation + len(rotation_rows)
-        self._closure_rows = slice(0, m) if order == list(range(m)) else np.array(order, dtype=int)
-        self._task_rows_in_x = slice(n_translation + n_rotation, None)
-        self._E = _skew_rows()
-
-    def set_base_maps(self, base_maps) -> None:
+    def _set_base_maps(self, base_maps) -> None:
         """The K lifting and base-selection matrices ``G_s``.
 
-        Each is (10 n_bodies, r), or (n_active, 10 n_bodies, r) when every row of
-        the regressor has its own (then ``Y1[i] = Σ_s (P_sᵀ Y_SL,s)[i] G_s[i]``).
         Most rows of ``G`` are zero (a body's columns enter only through the
         parameters that the base keeps), so only the tree-regressor columns that
         some sample's ``G_s`` uses are kept, right after the Pinocchio calls, and
         the calls leave out the joints that support no used body
-        (:meth:`_prune_tree`).
+        (:func:`~parallel_adaptive.batched_maps.regressor_trees`).
         """
         maps = np.array(base_maps)
         per_row = maps.ndim == 4
@@ -196,152 +212,34 @@ class SampleBatch:
         r = blocks.shape[-1]
         used = np.flatnonzero(np.any(blocks != 0.0, axis=(0, 1, 3)))
         gathered = blocks[:, :, used].reshape(blocks.shape[0], -1, r)  # (rows, K · used, r)
-        used = self._prune_tree(used)
+        reduced, kept, used = regressor_trees(self.models, used)
+        if reduced is None:
+            self._regressor_tree(list(zip(self.models, self.datas, strict=True)), None)
+        else:
+            self._regressor_tree([(model, model.createData()) for model in reduced], kept)
         self._columns_used = None if used.size == self._Y.shape[2] else used
         # column-major: BLAS multiplies the few regressor rows by it faster
         self._G = np.asfortranarray(gathered[0]) if not per_row else gathered
         self._per_row = per_row
         # Pᵀ Y of every sample, laid out (n_active, K, used) so that it flattens in place
         self._PtY = np.empty((self.na, self.K, used.size))
-        self._make_views()
-
-    def use_all_samples(self) -> None:
-        """Evaluate the kinematics of every sample model (no anchors, no mixing)."""
-        self._configure(list(range(self.K)), None, self.affine_pinv, shared_passive=False)
-
-    def use_affine_kinematics(self, points: np.ndarray, shared_passive: bool = False, anchors=None) -> None:
-        """Evaluate the kinematics of only k+1 anchor models.
-
-        At measured (q, v) the frame Jacobians and their time variations are affine
-        in the lengths (the rotations are measured; lengths only move joint
-        origins), so ``A``, ``Ȧ`` and the end-effector rows of every sample follow
-        from k+1 anchor models: ``X_s = [1 ℓ_s] [1 ℓ_anchor]⁻¹ X_anchor``. A frame
-        that an anchor's lengths do not move (every placement on its chain is the
-        first anchor's) is not fetched again: with anchors that each change one
-        length, most frames are fetched once.
-
-        Args:
-            points: Sample lengths (K, k), in the order of the sample models.
-            shared_passive: ``A_p`` and ``Ȧ_p`` do not depend on the lengths
-                (checked by the caller): invert ``A_p`` once for all models, and mix
-                ``[P | Ṗ]``, affine in the lengths as well, from the anchors'.
-            anchors: ``(robots, datas, lengths)`` of k+1 anchor models with their
-                own data; the first k+1 samples if None.
-        """
-        k = points.shape[1]
-        affine = np.hstack([np.ones((self.K, 1)), points])
-        if anchors is None:
-            pairs, anchor_points = None, points[: k + 1]
-        else:
-            robots, datas, anchor_points = anchors
-            pairs = [(r.model, d) for r, d in zip(robots, datas, strict=True)]
-        inverse_anchors = np.linalg.inv(np.hstack([np.ones((k + 1, 1)), anchor_points]))
-        shared = shared_passive and self.m > 0 and self.square
-        # J_T of the anchors (shared) or of every sample, mixed (not shared) to [J_0 … J_k]
-        basis_map = inverse_anchors if shared else self.affine_pinv
-        self._configure(list(range(k + 1)), affine @ inverse_anchors, basis_map, shared, pairs)
-
-    def _configure(self, evaluated, mix, basis_map, shared_passive: bool, pairs=None) -> None:
-        self.anchors = evaluated
-        self.mix = mix  # (K, n) from evaluated models to samples, None if all are evaluated
-        self.basis_map = basis_map  # from the J_T of the evaluated models (or all samples) to [J_0 … J_k]
-        self.shared_passive = shared_passive
-        self._pairs_md = pairs if pairs is not None else [(self.models[s], self.datas[s]) for s in evaluated]
-        # the frames each evaluated model fetches: those its lengths move (all for the first)
-        first = self._pairs_md[0][0]
-        n, F, nv = len(self._pairs_md), len(self.frames), self.nv
-        self._fetch = []
-        owner = np.zeros((n, F), dtype=int)  # which model's data holds the frame
-        source = np.zeros((n, F), dtype=int)  # its slot in the list of fetched Jacobians
-        slots = 0
-        for a, (model, _) in enumerate(self._pairs_md):
-            fetch = []
-            for f, frame in enumerate(self.frames):
-                if a and _same_chain(first, model, frame):
-                    source[a, f], owner[a, f] = source[0, f], 0
-                else:
-                    fetch.append((slots, frame))
-                    source[a, f], owner[a, f] = slots, a
-                    slots += 2  # the Jacobian, then its time variation
-            self._fetch.append(fetch)
-        self._plan = [(model, data, fetch) for (model, data), fetch in zip(self._pairs_md, self._fetch, strict=True)
-                      if fetch]
-        self._jacobians = [None] * slots
-        # one gather from the fetched (slots, 6, nv) to the frame rows' (F·6, 2·n·nv) layout
-        f, row, t, a, col = np.ix_(range(F), range(6), range(2), range(n), range(nv))
-        self._frame_gather = (((source[a, f] + t) * 6 + row) * nv + col).reshape(F * 6, -1)
-        # R₂ of each rotation closure and evaluated model: (the model holding it, frame)
-        self._R2_sources = [(int(owner[a, s2]), self.frames[s2]) for a in range(len(self._pairs_md))
-                            for _, s2 in self._pairs]
-        self._r2_slots = [s2 for _, s2 in self._pairs]
-        # [P | Ṗ] of every sample, active rows fixed: [I | 0]
-        self._dependency = np.zeros((self.K, self.nv, 2 * self.na))
-        self._dependency[:, self.ia, np.arange(self.na)] = 1.0
-        self._gathers = self._gather_plan(len(evaluated)) if shared_passive else None
-        self._make_views()
 
     def _make_views(self) -> None:
         """The views that the per-step path writes through and reads back, made from
-        their buffers: at construction and configuration, and again in a copy. NumPy
-        keeps no view relations across ``copy.deepcopy`` or pickle, and a view of a
-        Data's placements would stay with the original Data."""
-        self._Y_rows = list(self._Y)  # one view per sample
-        if self._PtY is not None:
+        their buffers: at construction, and again in a copy. NumPy keeps no view
+        relations across ``copy.deepcopy`` or pickle, and a view of a Data's
+        placements would stay with the original Data."""
+        if self._Y is not None:
+            self._Y_rows = list(self._Y)  # one view per sample
             self._PtY_flat = self._PtY.reshape(self.na, -1)
         self._R2 = [self._pairs_md[a][1].oMf[frame].rotation for a, frame in self._R2_sources]
-        plan = self._gathers
-        if plan is not None:
-            plan["frame_rows"] = plan["frame_buffer"][:-1].reshape(plan["frame_rows_shape"])
-            plan["mixed"] = plan["solution"][:-2].reshape(plan["mixed_shape"])
+        if self._shared is not None:
+            self._frame_rows_out = self._frame_buffer[:-1].reshape(self._D.shape[0], -1)
+            self._mixed = self._solution[:-2].reshape(2 * self.ip.size, self.K * self.na)
 
     def __setstate__(self, state) -> None:
         self.__dict__.update(state)
         self._make_views()
-
-    def _gather_plan(self, n: int):
-        """Index maps of the shared-passive evaluation (see :meth:`_shared_evaluation`).
-
-        Every matrix it needs is gathered in one ``take`` from the frame rows ``X``
-        (rows, 2, n, nv), written by the kinematics into a buffer with one trailing
-        zero, and the samples' ``[P | Ṗ]`` in one ``take`` from the mixed solution.
-        """
-        na, nv, K, m, task = self.na, self.nv, self.K, self.m, self.task_dim
-        ia, ip, n_p = self.ia, self.ip, self.ip.size
-        rows = self._D.shape[0]
-        size = rows * 2 * n * nv
-        X = np.arange(size).reshape(rows, 2, n, nv)
-        zero = size  # the trailing zero of the buffer
-        A = X[self._closure_rows]  # (m, 2, n, nv) indices of A and Ȧ
-        J = X[self._task_rows_in_x]  # (task, 2, n, nv)
-        # [[A_p, 0], [Ȧ_p, A_p]] of the first model, and [A_a; Ȧ_a] of every model
-        block = np.full((2 * m, 2 * n_p), zero)
-        block[:m, :n_p] = A[:, 0, 0][:, ip]
-        block[m:, :n_p] = A[:, 1, 0][:, ip]
-        block[m:, n_p:] = A[:, 0, 0][:, ip]
-        rhs = A[:, :, :, ia].transpose(1, 0, 2, 3).reshape(2 * m, n * na)
-        # the solution Z = −[P_p; Ṗ_p] (2 n_p, n na), mixed: W = Z (−mix ⊗ I) (2 n_p, K na)
-        mix = -np.kron(self.mix.T, np.eye(na))
-        solution = np.zeros(2 * n_p * K * na + 2)
-        solution[-1] = 1.0
-        W = np.arange(2 * n_p * K * na).reshape(2, n_p, K, na)
-        dependency = np.full((K, nv, 2 * na), solution.size - 2)  # the zero
-        dependency[:, ia, np.arange(na)] = solution.size - 1  # the one
-        dependency[:, ip, :na] = W[0].transpose(1, 0, 2)
-        dependency[:, ip, na:] = W[1].transpose(1, 0, 2)
-        frame_buffer = np.zeros(size + 1)
-        # frame_rows and mixed, views of frame_buffer and solution, are made by _make_views
-        plan = {"frame_buffer": frame_buffer, "frame_rows_shape": (rows, size // rows),
-                "block": block, "rhs": rhs, "mix": mix, "solution": solution,
-                "mixed_shape": (2 * n_p, K * na), "dependency": dependency}
-        if task:
-            # [J_T; J̇_T] = [Jx_a; J̇x_a] − [[Jx_p, 0], [J̇x_p, Jx_p]] Z, model by model
-            task_block = np.full((n, 2 * task, 2 * n_p), zero)
-            task_block[:, :task, :n_p] = J[:, 0][..., ip].transpose(1, 0, 2)
-            task_block[:, task:, :n_p] = J[:, 1][..., ip].transpose(1, 0, 2)
-            task_block[:, task:, n_p:] = J[:, 0][..., ip].transpose(1, 0, 2)
-            plan["task_block"] = task_block
-            plan["task_active"] = J[..., ia].transpose(2, 1, 0, 3).reshape(n, 2 * task, na)
-        return plan
 
     # -- per step ------------------------------------------------------------------
     def _frame_rows(self, q, v):
@@ -365,10 +263,10 @@ class SampleBatch:
         # the rows of all frames against all models (F·6, 2·n·nv), a frame that a
         # model's lengths do not move read from the first model's
         columns = np.array(jacobians).ravel()[self._frame_gather]
-        if self._gathers is None:
+        if self._shared is None:
             X = self._D.dot(columns).reshape(-1, 2, n, self.nv)
         else:
-            out = self._gathers["frame_rows"]
+            out = self._frame_rows_out
             np.dot(self._D, columns, out=out)
             X = out.reshape(-1, 2, n, self.nv)
         t, r = self._n_translation, self._n_rotation
@@ -390,10 +288,9 @@ class SampleBatch:
             self._rotation_rows]
         return X
 
-    def _rows(self, q, v):
-        """``(A, Jx)``, each (rows, 2, n, nv), from :meth:`_frame_rows`."""
-        X = self._frame_rows(q, v)
-        return X[self._closure_rows], X[self._task_rows_in_x]
+    def closure_rows(self, q, v) -> np.ndarray:
+        """The closure rows ``A`` and ``Ȧ`` of the evaluated models (m, 2, n, nv)."""
+        return self._frame_rows(q, v)[self._closure_rows]
 
     def evaluate(self, q, v):
         """``[P | Ṗ]`` of every sample (K, nv, 2 n_active) and the task-Jacobian bases.
@@ -405,8 +302,9 @@ class SampleBatch:
         """
         if self.shared_passive:
             return self._shared_evaluation(self._frame_rows(q, v))
-        A, Jx = self._rows(q, v)
-        na, n, K = self.na, len(self.anchors), self.K
+        X = self._frame_rows(q, v)
+        A, Jx = X[self._closure_rows], X[self._task_rows_in_x]
+        na, n, K = self.na, len(self._pairs_md), self.K
         if self.mix is not None:  # the rows of every sample: (rows, 2, K, nv)
             A, Jx = (self._mixed(X, n) for X in (A, Jx))
         dependency = self._batched_dependency(A) if self.m else self._dependency.copy()
@@ -433,19 +331,19 @@ class SampleBatch:
         mixed into the samples' and scattered into ``[P | Ṗ]`` by index maps; the
         end-effector rows give ``[J_T; J̇_T] = [Jx_a; J̇x_a] − [[Jx_p, 0], [J̇x_p, Jx_p]] Z``.
         """
-        plan = self._gathers
-        flat = plan["frame_buffer"]  # X and a trailing zero
-        block, rhs = flat[plan["block"]], flat[plan["rhs"]]
+        maps = self._shared
+        flat = self._frame_buffer  # X and a trailing zero
+        block, rhs = flat[maps.block], flat[maps.rhs]
         Z = solve(block, rhs)
         if Z is None:  # a singular A_p: the least-squares solution, as pinv would give
             Z = np.linalg.lstsq(block, rhs, rcond=None)[0]
-        np.dot(Z, plan["mix"], out=plan["mixed"])
-        dependency = plan["solution"][plan["dependency"]]
+        np.dot(Z, maps.mix, out=self._mixed)
+        dependency = self._solution[maps.dependency]
         if not self.task_dim:
             return dependency, None
-        n = len(self.anchors)
+        n = len(self._pairs_md)
         Zn = Z.reshape(Z.shape[0], n, self.na).transpose(1, 0, 2)  # (n, 2 n_p, na)
-        jacobians = flat[plan["task_active"]] - flat[plan["task_block"]] @ Zn  # (n, 2 task, na): [J_T; J̇_T]
+        jacobians = flat[maps.task_active] - flat[maps.task_block] @ Zn  # (n, 2 task, na): [J_T; J̇_T]
         return dependency, self.basis_map.dot(jacobians.reshape(n, -1)).reshape(-1, 2, self.task_dim, self.na)
 
     def _batched_dependency(self, A):
@@ -482,7 +380,7 @@ class SampleBatch:
 
     def _tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
         """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies) of
-        the regressor tree (:meth:`_prune_tree`), in a buffer that the next call
+        the regressor tree, in a buffer that the next call
         overwrites.
 
         Polarization with a gravity-free twin of each model:

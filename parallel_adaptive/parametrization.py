@@ -28,11 +28,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import closed_loop as cl
-from . import dynamics as dyn
 from . import kinematics as kin
+from .base_parameters import BaseParameters, RankDecision, base_maps, reduce_to_base
 from .exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
-from .lifting import LiftingConstruction, RankDecision, _monomial_name, _monomials
-from .regressors import closed_loop_slotine_li
+from .lifting import (
+    Lifting,
+    LiftingSetup,
+    fit_lifting,
+    inertial_parameters,
+    inertial_units,
+    lifted_regressor,
+    monomial_name,
+    monomials,
+    sample_batch,
+)
+from .lifting_checks import check_kinematics, choose_kinematics, prune_monomials, row_wise_lifting
 
 
 @dataclass
@@ -86,7 +96,7 @@ class ParametrizationReport:
         rank: Number of base parameters (numerical rank of the stacked regressor).
         rank_tolerance: Relative tolerance of that rank decision.
         rank_decision: The rows stacked and the gaps the decision cleared (its
-            ``zero_columns`` and ``dependence``, each a :class:`~parallel_adaptive.lifting.Gap`).
+            ``zero_columns`` and ``dependence``, each a :class:`~parallel_adaptive.base_parameters.Gap`).
         reduction_residual: Relative error of expressing dependent columns by base ones.
         kinematic_residual: Worst relative error of the affine ``J_T`` model.
         kinematic_offset: Largest relative size of ``J_0`` (0 when ``J_T = Y7 θ7`` exactly).
@@ -97,6 +107,11 @@ class ParametrizationReport:
         row_monomials: Per row of ``Y1`` (active joint), the monomials with non-zero
             coefficients when the lifting solves one system per row, else None (every
             row uses every monomial).
+        kinematics_mode: How the per-step kinematics is evaluated: ``"every sample"``,
+            ``"affine anchors"`` or ``"affine anchors, shared A_p"``.
+        kinematics_reason: Why: what the checks found, and which modes were tried.
+        pruning_reason: Which monomials were left out of the lifting, or why none.
+        row_supports_reason: Whether the lifting solves one system per row, and why.
     """
 
     degree: int
@@ -112,9 +127,28 @@ class ParametrizationReport:
     sample_models: int = 0
     row_monomials: tuple[tuple[str, ...], ...] | None = None
     rank_decision: RankDecision | None = None
+    kinematics_mode: str = ""
+    kinematics_reason: str = ""
+    pruning_reason: str = ""
+    row_supports_reason: str = ""
 
 
-class LinearParametrization(LiftingConstruction):
+def _checked_arguments(robot, uncertain, inertia: str) -> tuple[str, ...]:
+    """The uncertain names as a tuple, checked against the robot and the inertial model."""
+    if inertia not in ("rods", "general"):
+        raise InvalidInputError(f'inertia must be "rods" or "general", got {inertia!r}')
+    uncertain = [uncertain] if isinstance(uncertain, str) else list(uncertain)
+    for name in uncertain:
+        if name not in robot.parameters:
+            raise NameNotFoundError("parameter", name, robot.parameters, robot.name)
+    if len(set(uncertain)) != len(uncertain):
+        raise InvalidInputError(f"uncertain parameters are listed twice: {uncertain}")
+    if inertia == "rods" and not robot.description.rods:
+        raise ParametrizationError(f'robot "{robot.name}" declares no rods; use inertia="general"')
+    return tuple(uncertain)
+
+
+class LinearParametrization:
     """Lifted, base-parameter dynamic regressor and kinematic regressor of a robot.
 
     Args:
@@ -135,73 +169,110 @@ class LinearParametrization(LiftingConstruction):
         ParametrizationError: A parameter does not enter polynomially (dynamics) or
             affinely (kinematics); the message names it and gives the residual.
 
+    Attributes:
+        robot: The nominal robot.
+        uncertain: The uncertain lengths' names.
+        inertia: The inertial model, ``"rods"`` or ``"general"``.
+        units: Its blocks of inertial parameters (:class:`~parallel_adaptive.lifting.InertialUnit`).
+        lifting: The lifting in use (:class:`~parallel_adaptive.lifting.Lifting`).
+        base: Its base parameters (:class:`~parallel_adaptive.base_parameters.BaseParameters`).
+        report: What the checks at construction found, and which fast paths they chose.
+
     An instance holds Pinocchio ``Data`` and buffers that every evaluation reuses:
     give each thread its own (each campaign run builds its own).
     """
 
     def __init__(self, robot, uncertain, inertia: str = "rods", degree: int | None = None, n_samples: int = 40,
                  seed: int = 0, rank_tolerance: float = 1e-9, spread: float = 0.25, row_supports: bool = True):
-        if inertia not in ("rods", "general"):
-            raise InvalidInputError(f'inertia must be "rods" or "general", got {inertia!r}')
-        uncertain = [uncertain] if isinstance(uncertain, str) else list(uncertain)
-        for name in uncertain:
-            if name not in robot.parameters:
-                raise NameNotFoundError("parameter", name, robot.parameters, robot.name)
-        if len(set(uncertain)) != len(uncertain):
-            raise InvalidInputError(f"uncertain parameters are listed twice: {uncertain}")
-        if inertia == "rods" and not robot.description.rods:
-            raise ParametrizationError(f'robot "{robot.name}" declares no rods; use inertia="general"')
         self.robot = robot
-        self.uncertain = tuple(uncertain)
+        self.uncertain = _checked_arguments(robot, uncertain, inertia)
         self.inertia = inertia
-        self._rng_seed = seed
         self.nominal_lengths = np.array([robot.parameters[n] for n in self.uncertain])
-        self._data = robot.create_data()
         self.manifold_tolerance = 0.25 * float(np.min(np.abs(self.nominal_lengths))) if uncertain else 1e-6
-        self.units = self._inertial_units()
-        self.inertial_names = [name for unit in self.units for name in unit.names]
-        self._spread = spread
-        if degree is None:
-            self._build_lifting_auto()
-        else:
-            self._build_lifting(int(degree))
-            residual = self._lifting_residual()
-            if residual > 1e-8:
-                self._raise_not_polynomial(residual)
-        lifting_residual = self._lifting_residual()
-        self._enable_affine_kinematics()
-        kinematic_residual, offset, nonlinear = self._check_kinematics()
-        if nonlinear:
+        self._data = robot.create_data()
+        self.units = inertial_units(robot, inertia)
+        setup = LiftingSetup(robot, self.uncertain, self.units, spread, seed)
+        lifting, residual = fit_lifting(setup, degree)
+        kinematics = choose_kinematics(setup, lifting)
+        check = check_kinematics(setup, kinematics.batch)
+        if check.nonlinear:
             raise ParametrizationError(
-                f"uncertain parameter(s) {', '.join(nonlinear)} do not enter J_T affinely "
-                f"(relative residual {kinematic_residual:.2e}); they cannot be adapted by Y7"
+                f"uncertain parameter(s) {', '.join(check.nonlinear)} do not enter J_T affinely "
+                f"(relative residual {check.residual:.2e}); they cannot be adapted by Y7"
             )
-        rank, reduction_residual = self._reduce(n_samples, rank_tolerance)
-        pruned = self._prune_monomials(n_samples, rank_tolerance)
-        if pruned:
-            rank, reduction_residual = self._reduce(n_samples, rank_tolerance)
-            lifting_residual = max(lifting_residual, self._lifting_residual())
-        if row_supports and self._use_row_supports(rank_tolerance):
-            lifting_residual = max(lifting_residual, self._lifting_residual())
+        base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
+        pruning = prune_monomials(setup, lifting, base, rank_tolerance)
+        if pruning.lifting is not None:
+            lifting, residual = pruning.lifting, max(residual, pruning.residual)
+            kinematics = choose_kinematics(setup, lifting)
+            base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
+        row_wise = row_wise_lifting(setup, lifting, base, rank_tolerance, enabled=row_supports)
+        if row_wise.lifting is not None:
+            lifting, residual = row_wise.lifting, max(residual, row_wise.residual)
+            kinematics = choose_kinematics(setup, lifting)
+        self.lifting: Lifting = lifting
+        self.base: BaseParameters = base
+        self._batch = sample_batch(lifting, kinematics.mode, base_maps(lifting, base.columns))
+        self.report = self._report(residual, check, rank_tolerance, kinematics, pruning, row_wise)
+
+    def _report(self, residual, check, rank_tolerance, kinematics, pruning, row_wise) -> ParametrizationReport:
+        lifting, base = self.lifting, self.base
 
         def name(exponent):
-            return _monomial_name(self.uncertain, exponent) or "1"
+            return monomial_name(self.uncertain, exponent) or "1"
 
-        rows = None if self._row_supports is None else tuple(
-            tuple(name(self.exponents[k]) for k in support) for support in self._row_supports)
-        self.report = ParametrizationReport(
-            degree=self.degree, lifting_residual=lifting_residual, n_lifted=len(self.lifted_names), rank=rank,
-            rank_tolerance=rank_tolerance, reduction_residual=reduction_residual,
-            kinematic_residual=kinematic_residual, kinematic_offset=offset, nonlinear_kinematic=tuple(nonlinear),
-            pruned_monomials=tuple(name(e) for e in pruned), sample_models=len(self._samples), row_monomials=rows,
-            rank_decision=self._rank_decision,
+        rows = None if lifting.row_supports is None else tuple(
+            tuple(name(lifting.exponents[k]) for k in support) for support in lifting.row_supports)
+        return ParametrizationReport(
+            degree=lifting.degree, lifting_residual=residual, n_lifted=len(lifting.lifted_names), rank=base.rank,
+            rank_tolerance=rank_tolerance, reduction_residual=base.residual, kinematic_residual=check.residual,
+            kinematic_offset=check.offset, nonlinear_kinematic=check.nonlinear,
+            pruned_monomials=tuple(name(e) for e in pruning.left_out), sample_models=len(lifting.samples),
+            row_monomials=rows, rank_decision=base.rank_decision, kinematics_mode=kinematics.mode.name,
+            kinematics_reason=kinematics.reason, pruning_reason=pruning.reason,
+            row_supports_reason=row_wise.reason,
         )
 
     # -- sizes and names -----------------------------------------------------------
     @property
+    def degree(self) -> int:
+        """Polynomial degree of the lifting."""
+        return self.lifting.degree
+
+    @property
+    def exponents(self) -> tuple[tuple[int, ...], ...]:
+        """The lifting's monomials ``α_k``, in the lifted order."""
+        return self.lifting.exponents
+
+    @property
+    def inertial_names(self) -> list[str]:
+        """Names of the inertial parameters ``π``."""
+        return [name for unit in self.units for name in unit.names]
+
+    @property
+    def lifted_names(self) -> tuple[str, ...]:
+        """Names of the lifted parameters ``ℓ^α π``."""
+        return self.lifting.lifted_names
+
+    @property
+    def base_columns(self) -> np.ndarray:
+        """The lifted columns kept as base parameters."""
+        return self.base.columns
+
+    @property
+    def base_map(self) -> np.ndarray:
+        """``B`` with ``θ1 = B θ_lifted`` (n_dynamic, n_lifted)."""
+        return self.base.base_map
+
+    @property
+    def dynamic_parameter_names(self) -> list[str]:
+        """Names of the base parameters, e.g. ``m[BC]*l11 + m[CD]*l11``."""
+        return list(self.base.names)
+
+    @property
     def n_dynamic(self) -> int:
         """Number of base dynamic parameters (length of θ1)."""
-        return self.base_map.shape[0]
+        return self.base.rank
 
     @property
     def n_kinematic(self) -> int:
@@ -223,34 +294,13 @@ class LinearParametrization(LiftingConstruction):
     # -- parameters of a robot ---------------------------------------------------------
     def inertial_parameters(self, robot) -> np.ndarray:
         """``π`` of a robot with the same structure (n_π,)."""
-        values = []
-        rod_dynamic = {}
-        for unit in self.units:
-            if unit.kind == "rod":
-                values.append(robot.masses[unit.name])
-                start, end = robot._blueprint.rod_points(robot.model, unit.rod)
-                from .blueprint import rod_inertia
-
-                inertia = rod_inertia(robot.masses[unit.name], start, end)
-                rod_dynamic[unit.joint] = rod_dynamic.get(unit.joint, 0.0) + inertia.toDynamicParameters()
-        result = []
-        k = 0
-        for unit in self.units:
-            if unit.kind == "rod":
-                result.append(np.array([values[k]]))
-                k += 1
-            else:
-                parameters = robot.model.inertias[unit.joint].toDynamicParameters()
-                if self.inertia == "rods":
-                    parameters = parameters - rod_dynamic.get(unit.joint, 0.0)
-                result.append(parameters)
-        return np.concatenate(result)
+        return inertial_parameters(robot, self.units, self.inertia)
 
     def lifted_parameters(self, robot) -> np.ndarray:
         """``ℓ^{α_k} π`` of a robot, in the order of ``lifted_names``."""
         self._check_structure(robot)
         lengths = np.array([robot.parameters[n] for n in self.uncertain])
-        return np.kron(_monomials(lengths, self.exponents), self.inertial_parameters(robot))
+        return np.kron(monomials(lengths, self.exponents), self.inertial_parameters(robot))
 
     def dynamic_parameters(self, robot) -> np.ndarray:
         """Base dynamic parameters ``θ1`` of a robot with the same structure (n_dynamic,)."""
@@ -305,26 +355,11 @@ class LinearParametrization(LiftingConstruction):
         dependency, bases = self._batch.evaluate(q, v)
         return ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
 
-    def _sample_regressors(self, evaluation, w, w_dot):
-        """``P_sᵀ Y_SL,s`` of each sample (straightforward path)."""
-        w = kin.check_vector(w, self.robot.n_active, "w")
-        w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
-        for s, sample in enumerate(self._samples):
-            state = dyn.ClosedLoopState(q=evaluation.q, v=evaluation.v, v_active=evaluation.v_active,
-                                        P=evaluation.P[s], Pdot=evaluation.Pdot[s], sigma_bound=float("nan"))
-            yield closed_loop_slotine_li(sample.robot, sample.data, state, w, w_dot)
-
     def lifted_dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
-        """Lifted regressor (n_active, n_lifted) at the measured state."""
+        """Lifted regressor (n_active, n_lifted) at the measured state (straightforward
+        path: each sample model's closed-loop regressor, then the Vandermonde systems)."""
         evaluation = evaluation or self.evaluate(q, v)
-        samples = [Y @ Phi for Y, Phi in zip(self._sample_regressors(evaluation, w, w_dot), self._inertia_maps,
-                                                strict=True)]
-        inverse = self._vandermonde_inverse  # (na, monomials, K)
-        if self._row_supports is None:  # one system for all rows (K, na, nπ)
-            coefficients = np.tensordot(inverse[0], np.array(samples), axes=(1, 0))
-        else:  # row i: its monomials' coefficients from its own system
-            coefficients = np.einsum("iks,sip->kip", inverse, np.array(samples))
-        return np.concatenate(list(coefficients), axis=1)
+        return lifted_regressor(self.lifting, evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
 
     def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True) -> np.ndarray:
         """Base-parameter regressor ``Y1`` (n_active, n_dynamic).

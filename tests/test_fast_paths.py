@@ -18,8 +18,9 @@ from oracles import regressors as regressor_oracle
 import parallel_adaptive as pa
 from parallel_adaptive import closed_loop as cl
 from parallel_adaptive import linalg
+from parallel_adaptive import parametrization as parametrization_module
 from parallel_adaptive import regressors as rg
-from parallel_adaptive.lifting import _monomial_name
+from parallel_adaptive.lifting import monomial_name, sample_batch
 from parallel_adaptive.simulation import ClosedLoopPlant
 
 ROBOTS = ["five_bar", "three_rrr", "delta", "double_pendulum"]
@@ -110,7 +111,7 @@ def test_parametrization_fast_evaluation_matches_reference(name, uncertain, shar
         uncertain = [p for p in robot.parameters if p.startswith(("l1_", "la_"))]
     inertia = "rods" if robot.description.rods else "general"
     par = pa.LinearParametrization(robot, uncertain, inertia=inertia)
-    assert par._batch.shared_passive is shared
+    assert par.report.kinematics_mode == ("affine anchors, shared A_p" if shared else "affine anchors")
     truth = pa.load_robot(name) if name != "double_pendulum" else robot
     q, v_active, v = _state(truth)
     fast, slow = par.evaluate(q, v), lifting_oracle.evaluate(par, q, v)
@@ -140,7 +141,7 @@ def test_row_wise_lifting_matches_one_system_over_all_monomials(name):
     assert full.report.row_monomials is None and full.report.sample_models == len(full.exponents)
     assert rows.report.sample_models == k + 1 < full.report.sample_models
     for i, support in enumerate(rows.report.row_monomials):
-        assert set(support) == {_monomial_name(uncertain, e) for e in rows.exponents if e[i] > 0}
+        assert set(support) == {monomial_name(uncertain, e) for e in rows.exponents if e[i] > 0}
     assert np.array_equal(rows.base_columns, full.base_columns) and np.array_equal(rows.base_map, full.base_map)
     rng = np.random.default_rng(8)
     for _ in range(3):
@@ -158,15 +159,23 @@ def test_row_wise_lifting_matches_one_system_over_all_monomials(name):
         assert np.abs(Y_rows - Y_full).max() <= 1e-11 * np.abs(Y_full).max()
 
 
-def test_row_wise_lifting_falls_back_when_its_check_fails():
+def test_row_wise_lifting_falls_back_when_its_check_fails(monkeypatch):
     """Supports read wrongly (row 0 said to use one monomial) fail the check against
-    direct evaluations; the lifting over all monomials is restored as it was."""
+    direct evaluations; the lifting over all monomials is kept as it was, and the
+    report says why."""
     robot = pa.load_robot("five_bar", "nominal")
-    par = pa.LinearParametrization(robot, ROW_WISE["five_bar"])
     full = pa.LinearParametrization(robot, ROW_WISE["five_bar"], row_supports=False)
-    par._row_norms[0, 1:] = 0.0
-    assert not par._use_row_supports(1e-9)
-    assert par._row_supports is None and len(par._samples) == full.report.sample_models
+    reduce_to_base = parametrization_module.reduce_to_base
+
+    def wrong_supports(*args, **kwargs):
+        base = reduce_to_base(*args, **kwargs)
+        base.monomial_norms[0, 1:] = 0.0
+        return base
+
+    monkeypatch.setattr(parametrization_module, "reduce_to_base", wrong_supports)
+    par = pa.LinearParametrization(robot, ROW_WISE["five_bar"])
+    assert "the row-wise lifting fails its check" in par.report.row_supports_reason
+    assert par.report.row_monomials is None and par.report.sample_models == full.report.sample_models
     q, _, v = _state(pa.load_robot("five_bar"))
     w, w_dot = np.random.default_rng(9).normal(size=(2, robot.n_active))
     assert np.array_equal(par.dynamic_regressor(q, v, w, w_dot), full.dynamic_regressor(q, v, w, w_dot))
@@ -180,7 +189,7 @@ def test_regressor_calls_leave_out_the_joints_that_support_no_used_body():
     path)."""
     robot = pa.load_robot("delta", "nominal")
     par = pa.LinearParametrization(robot, ROW_WISE["delta"])
-    model = par._batch._samples[0][0]
+    model = par._batch.regressor_models[0]
     left_out = set(robot.model.names[1:]) - {model.names[j] for j in range(1, model.njoints)}
     assert left_out == {"leg1_wrist_2", "leg2_wrist_2", "leg3_wrist_2"}
     assert model.nv == robot.nv - 3
@@ -199,19 +208,19 @@ def test_rotation_rows_in_the_closure_frame_match_the_world_frame_ones(affine):
     # only some rotations, must give the same P, Ṗ and regressor
     robot = pa.load_robot("delta", "nominal")
     par = pa.LinearParametrization(robot, [p for p in robot.parameters if p.startswith("la_")])
-    batch = par._batch
-    assert batch._world_rotation_rows
+    fast = par._batch
+    assert fast._world_rotation_rows
     q, _, v = _state(pa.load_robot("delta"))
     w, w_dot = np.random.default_rng(6).normal(size=(2, robot.n_active))
     world = par.evaluate(q, v)
     Y_world = par.dynamic_regressor(q, v, w, w_dot, evaluation=world)
+    batch = fast if affine else sample_batch(par.lifting)  # every sample evaluated
+    assert batch.mode.name == ("affine anchors, shared A_p" if affine else "every sample")
     batch._world_rotation_rows = False
-    if not affine:
-        batch.use_all_samples()
-    local = par.evaluate(q, v)
-    for a, b in ((world.dependency, local.dependency), (world.jacobian_bases, local.jacobian_bases)):
+    dependency, bases = batch.evaluate(q, v)
+    for a, b in ((world.dependency, dependency), (world.jacobian_bases, bases)):
         assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
-    Y_local = par.dynamic_regressor(q, v, w, w_dot, evaluation=local)
+    Y_local = fast.regressor(q, v, dependency, w, w_dot)
     assert np.abs(Y_world - Y_local).max() <= 1e-12 * max(1.0, np.abs(Y_local).max())
 
 

@@ -35,7 +35,7 @@ from parallel_adaptive import (
     regressors,
 )
 from parallel_adaptive import dynamics as dyn
-from parallel_adaptive.lifting import GAP_MARGIN, split_at_gap
+from parallel_adaptive.base_parameters import GAP_MARGIN, split_at_gap
 
 N_STATES = 5
 SEED = 57

@@ -12,10 +12,10 @@ from . import kinematics
 def evaluate(par, q, v) -> ParametrizationEvaluation:
     """What ``par.evaluate(q, v)`` gives, from each sample model's own ``P``, ``Ṗ``,
     ``J_T`` and ``J̇_T`` (:mod:`tests.oracles.kinematics`), mixed to the affine basis
-    by the parametrization's least-squares map."""
+    by the least-squares fit over the sample lengths."""
     Ps, Pdots, jacobians, rates = [], [], [], []
     task = par.robot.ee_frame_id is not None
-    for sample in par._samples:
+    for sample in par.lifting.samples:
         data = sample.robot.model.createData()
         P, Pdot = kinematics.dependency(sample.robot, data, q, v)
         Ps.append(P)
@@ -26,8 +26,10 @@ def evaluate(par, q, v) -> ParametrizationEvaluation:
             rates.append(Jdot)
     bases = None
     if task:
-        basis = np.tensordot(par._affine_pinv, np.array(jacobians), axes=(1, 0))
-        rate_basis = np.tensordot(par._affine_pinv, np.array(rates), axes=(1, 0))
+        points = par.lifting.points
+        affine_pinv = np.linalg.pinv(np.hstack([np.ones((len(points), 1)), points]))  # J_T = J_0 + Σ ℓ_i J_i
+        basis = np.tensordot(affine_pinv, np.array(jacobians), axes=(1, 0))
+        rate_basis = np.tensordot(affine_pinv, np.array(rates), axes=(1, 0))
         bases = np.stack([basis, rate_basis], axis=1)
     return ParametrizationEvaluation(q=q, v=v, v_active=v[par.robot.idx_v_active],
                                      dependency=np.concatenate([Ps, Pdots], axis=2), jacobian_bases=bases)
