@@ -17,7 +17,7 @@ from oracles import regressors as regressor_oracle
 
 import parallel_adaptive as pa
 from parallel_adaptive import closed_loop as cl
-from parallel_adaptive import linalg
+from parallel_adaptive import lifting_checks, linalg
 from parallel_adaptive import parametrization as parametrization_module
 from parallel_adaptive import regressors as rg
 from parallel_adaptive.lifting import monomial_name, sample_batch
@@ -179,6 +179,26 @@ def test_row_wise_lifting_falls_back_when_its_check_fails(monkeypatch):
     q, _, v = _state(pa.load_robot("five_bar"))
     w, w_dot = np.random.default_rng(9).normal(size=(2, robot.n_active))
     assert np.array_equal(par.dynamic_regressor(q, v, w, w_dot), full.dynamic_regressor(q, v, w, w_dot))
+
+
+def test_kinematics_falls_back_to_every_sample_and_says_so(monkeypatch):
+    """When no anchored evaluation agrees with every sample's (here: an agreement
+    tolerance that nothing meets), the batch evaluates every sample, the report
+    names the mode and what was tried, and the regressor is the fast one's."""
+    robot = pa.load_robot("five_bar", "nominal")
+    fast = pa.LinearParametrization(robot, ROW_WISE["five_bar"])
+    monkeypatch.setattr(lifting_checks, "AGREEMENT", -1.0)
+    par = pa.LinearParametrization(robot, ROW_WISE["five_bar"])
+    report = par.report
+    assert fast.report.kinematics_mode == "affine anchors, shared A_p" and report.kinematics_mode == "every sample"
+    assert "'affine anchors, shared A_p' differs" in report.kinematics_reason
+    assert "'affine anchors' differs" in report.kinematics_reason
+    assert report.kinematics_reason.endswith("every sample evaluated")
+    assert par._batch.mode.anchors is None
+    q, _, v = _state(pa.load_robot("five_bar"))
+    w, w_dot = np.random.default_rng(12).normal(size=(2, robot.n_active))
+    Y, Y_fast = par.dynamic_regressor(q, v, w, w_dot), fast.dynamic_regressor(q, v, w, w_dot)
+    assert np.abs(Y - Y_fast).max() <= 1e-12 * np.abs(Y_fast).max()
 
 
 def test_regressor_calls_leave_out_the_joints_that_support_no_used_body():

@@ -207,6 +207,11 @@ def test_five_bar_rods_report(parametrization):
     # 4 rod masses × 6 monomials of degree <= 2 in (l11, l21), less the constant monomial:
     # every velocity scales with l11 or l21, so no term of the dynamics is free of them
     assert report.pruned_monomials == ("1",)
+    assert report.pruning_reason.startswith("the coefficients of 1 vanish") and "left out" in report.pruning_reason
+    # A_p does not depend on the proximal lengths; each row uses 3 of the 5 monomials
+    assert report.kinematics_mode == "affine anchors, shared A_p"
+    assert report.kinematics_reason.startswith("A_p and its rate do not depend on the uncertain lengths")
+    assert report.row_supports_reason.startswith("one system per row: each row uses at most 3 of the 5 monomials")
     assert report.n_lifted == 4 * 5
     assert report.rank == par.n_dynamic == len(par.dynamic_parameter_names)
     assert par.kinematic_parameter_names == ["l11", "l21"]
