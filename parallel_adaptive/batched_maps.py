@@ -9,7 +9,7 @@ the per-step work into a few array operations:
   model's lengths do not move is read from the first model's), and the gather
   from the fetched Jacobians to the frame rows of every model;
 * :func:`shared_passive_maps`: the index maps of the evaluation with one ``A_p``
-  for all anchors (see :meth:`SampleBatch._shared_evaluation`);
+  for all anchors (the shared-passive mode of :class:`~parallel_adaptive.batched.SampleBatch`);
 * :func:`regressor_trees`: the trees of the torque-regressor calls, without the
   joints that support no used body.
 """
