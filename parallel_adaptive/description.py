@@ -8,16 +8,23 @@ builds the model from it. The sidecar format is documented in
 
 from __future__ import annotations
 
-import difflib
-import math
-import re
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ._native_output import call_quietly, one_line
 from .exceptions import DescriptionError
+from .sidecar_values import (
+    axis_name,
+    existing_file,
+    list_of,
+    mapping,
+    number,
+    parse_angle,
+    string,
+    string_list,
+    vector3,
+)
 from .yaml_loader import read_yaml
 
 #: Rows a closure can constrain: translations in the world frame, rotations in the
@@ -29,8 +36,6 @@ CLOSURE_ROWS = ("tx", "ty", "tz", "rx", "ry", "rz")
 TASK_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 CLOSURE_TYPES = ("planar_point", "point", "revolute", "weld", "rows")
-
-_AXES = {"x": 0, "y": 1, "z": 2}
 
 _TOP_LEVEL_KEYS = {
     "name",
@@ -166,137 +171,6 @@ class RobotDescription:
     summary: str = ""  # the sidecar's `description`, on one line
 
 
-# -- values ----------------------------------------------------------------------------
-_ANGLE = re.compile(r"\s*([-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)\s*(deg|rad)?\s*")
-
-
-def parse_angle(value: Any, path: Path, key: str) -> float:
-    """Read an angle: a number in radians, or a string such as ``"100 deg"``.
-
-    Args:
-        value: The value read from the sidecar.
-        path: The sidecar, for messages.
-        key: The value's key path, for messages.
-
-    Returns:
-        The angle [rad], finite.
-
-    Raises:
-        DescriptionError: The value is not a finite angle.
-    """
-    angle = None
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        angle = float(value)
-    elif isinstance(value, str):
-        match = _ANGLE.fullmatch(value)
-        if match:
-            number = float(match.group(1))
-            angle = math.radians(number) if match.group(2) == "deg" else number
-    if angle is None or not math.isfinite(angle):
-        raise DescriptionError(path, f'expected a finite angle such as 1.2 or "70 deg", got {value!r}', key)
-    return angle
-
-
-def number(value: Any, path: Path, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise DescriptionError(path, f"expected a finite number, got {value!r}", key)
-    return float(value)
-
-
-def positive_number(value: Any, path: Path, key: str, what: str) -> float:
-    """A finite number above zero, or a DescriptionError naming ``what`` it is."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
-        raise DescriptionError(path, f"{what} must be a positive number, got {value!r}", key)
-    return float(value)
-
-
-def number_list(value: Any, path: Path, key: str) -> tuple[float, ...]:
-    """A non-empty list of finite numbers."""
-    if not isinstance(value, list) or not value:
-        raise DescriptionError(path, f"expected a non-empty list of numbers, got {value!r}", key)
-    return tuple(number(x, path, f"{key}[{i}]") for i, x in enumerate(value))
-
-
-def _vector3(value: Any, path: Path, key: str, default=(0.0, 0.0, 0.0)) -> tuple[float, float, float]:
-    if value is None:
-        return tuple(default)
-    if not isinstance(value, list | tuple) or len(value) != 3:
-        raise DescriptionError(path, f"expected a list of 3 numbers, got {value!r}", key)
-    return tuple(number(x, path, f"{key}[{i}]") for i, x in enumerate(value))
-
-
-def string(value: Any, path: Path, key: str) -> str:
-    """A non-empty string."""
-    if not isinstance(value, str) or not value:
-        raise DescriptionError(path, f"expected a non-empty string, got {value!r}", key)
-    return value
-
-
-
-def _string_list(value: Any, path: Path, key: str) -> tuple[str, ...]:
-    if not isinstance(value, list) or not value:
-        raise DescriptionError(path, f"expected a non-empty list of names, got {value!r}", key)
-    return tuple(string(x, path, f"{key}[{i}]") for i, x in enumerate(value))
-
-
-def mapping(value: Any, path: Path, key: str | None, valid: Iterable[str] | None = None) -> dict:
-    """A mapping (``None`` reads as empty) whose keys are all among ``valid``.
-
-    Args:
-        value: The value read from the sidecar.
-        path: The sidecar, for messages.
-        key: The value's key path (``None``: the whole file).
-        valid: The keys allowed; ``None`` allows any key (a mapping of names).
-
-    Raises:
-        DescriptionError: The value is not a mapping, or a key is unknown (the message
-            lists the valid keys and suggests the closest one).
-    """
-    if value is None:
-        return {}
-    if not isinstance(value, dict):
-        raise DescriptionError(path, f"expected a mapping, got {type(value).__name__}", key)
-    if valid is not None:
-        unknown = [k for k in value if k not in valid]
-        if unknown:
-            raise DescriptionError(path, _unknown_keys(unknown, sorted(valid)), key)
-    return value
-
-
-def _unknown_keys(unknown: list, valid: list[str]) -> str:
-    """'unknown key(s) [...]; valid keys: ...; did you mean ...?'"""
-    message = f"unknown key(s) {sorted(str(k) for k in unknown)}; valid keys: {', '.join(valid)}"
-    hints = []
-    for name in unknown:
-        close = difflib.get_close_matches(str(name), valid, n=1)
-        if close:
-            hints.append(f"'{close[0]}'" + (f" for {str(name)!r}" if len(unknown) > 1 else ""))
-    return message + (f"; did you mean {', '.join(hints)}?" if hints else "")
-
-
-
-def _list(value: Any, path: Path, key: str, what: str) -> list:
-    if value is None:
-        return []
-    if not isinstance(value, list):
-        raise DescriptionError(path, f"expected a list of {what}, got {type(value).__name__}", key)
-    return value
-
-
-def _file(value: Any, base: Path, path: Path, key: str) -> Path:
-    name = string(value, path, key)
-    file = (base / name).resolve()
-    if not file.is_file():
-        raise DescriptionError(path, f"file {name} does not exist (looked for {file.name} in {base.name}/)", key)
-    return file
-
-
-def _axis_name(value: Any, path: Path, key: str, message: str) -> int:
-    if not isinstance(value, str) or value not in _AXES:
-        raise DescriptionError(path, f"{message}, got {value!r}", key)
-    return _AXES[value]
-
-
 # -- closures ----------------------------------------------------------------------------
 def _closure_rows(item: dict, kind: str, path: Path, key: str) -> tuple[tuple[str, ...], int | None]:
     if kind == "planar_point":
@@ -309,12 +183,12 @@ def _closure_rows(item: dict, kind: str, path: Path, key: str) -> tuple[tuple[st
     if kind == "weld":
         return CLOSURE_ROWS, None
     if kind == "revolute":
-        axis = _axis_name(
+        axis = axis_name(
             item.get("axis", "z"), path, f"{key}.axis", "the hinge axis must be x, y or z of the second frame"
         )
         name = "xyz"[axis]
         return ("tx", "ty", "tz") + tuple("r" + c for c in "xyz" if c != name), axis
-    rows = _string_list(item.get("rows"), path, f"{key}.rows")
+    rows = string_list(item.get("rows"), path, f"{key}.rows")
     bad = [r for r in rows if r not in CLOSURE_ROWS]
     if bad or len(set(rows)) != len(rows):
         raise DescriptionError(
@@ -326,7 +200,7 @@ def _closure_rows(item: dict, kind: str, path: Path, key: str) -> tuple[tuple[st
 def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
     key = f"closures[{index}]"
     item = mapping(item, path, key, ("name", "frames", "type", "plane", "axis", "rows"))
-    frames = _string_list(item.get("frames"), path, f"{key}.frames")
+    frames = string_list(item.get("frames"), path, f"{key}.frames")
     if len(frames) != 2:
         raise DescriptionError(path, f"a closure joins exactly 2 frames, got {len(frames)}", f"{key}.frames")
     if frames[0] == frames[1]:
@@ -359,11 +233,11 @@ def _gepetto_closures(content: dict, path: Path) -> list[ClosureSpec]:
 
 def _actuation(content: dict, path: Path, gepetto: bool) -> tuple[tuple[str, ...], tuple[ClosureSpec, ...]]:
     if gepetto:
-        actuated = _string_list(content.get("name_mot"), path, "name_mot")
+        actuated = string_list(content.get("name_mot"), path, "name_mot")
         closures = _gepetto_closures(content, path)
     else:
-        actuated = _string_list(content.get("actuated"), path, "actuated")
-        items = _list(content.get("closures"), path, "closures", "closures")
+        actuated = string_list(content.get("actuated"), path, "actuated")
+        items = list_of(content.get("closures"), path, "closures", "closures")
         closures = [_closure(item, index, path) for index, item in enumerate(items)]
     if len(set(actuated)) != len(actuated):
         raise DescriptionError(path, f"actuated joints are listed twice: {list(actuated)}", "actuated")
@@ -379,7 +253,7 @@ def _binding(item: Any, path: Path, key: str) -> ParameterBinding:
     if ("joint" in item) == ("frame" in item):
         raise DescriptionError(path, "a parameter binds exactly one of 'joint' or 'frame'", key)
     kind = "joint" if "joint" in item else "frame"
-    axis = _axis_name(item.get("axis", "x"), path, f"{key}.axis", "axis must be x, y or z")
+    axis = axis_name(item.get("axis", "x"), path, f"{key}.axis", "axis must be x, y or z")
     scale = number(item.get("scale", 1.0), path, f"{key}.scale")
     if scale == 0.0:
         raise DescriptionError(path, "scale must be non-zero", f"{key}.scale")
@@ -439,7 +313,7 @@ def _parameter_sets(content: dict, parameters: dict, path: Path) -> tuple[dict[s
 def _rods(value: Any, path: Path) -> tuple[RodSpec, ...]:
     rods = []
     for link, item in mapping(value, path, "rods").items():
-        ends = _string_list(item, path, f"rods.{link}")
+        ends = string_list(item, path, f"rods.{link}")
         if len(ends) != 2:
             raise DescriptionError(path, f"a rod runs between exactly 2 frames, got {list(ends)}", f"rods.{link}")
         rods.append(RodSpec(link=string(link, path, "rods"), start=ends[0], end=ends[1]))
@@ -456,8 +330,8 @@ def _frames(value: Any, path: Path) -> tuple[FrameSpec, ...]:
             FrameSpec(
                 name=string(name, path, key),
                 parent=string(item.get("parent"), path, f"{key}.parent"),
-                xyz=_vector3(item.get("xyz"), path, f"{key}.xyz"),
-                rpy=_vector3(item.get("rpy"), path, f"{key}.rpy"),
+                xyz=vector3(item.get("xyz"), path, f"{key}.xyz"),
+                rpy=vector3(item.get("rpy"), path, f"{key}.rpy"),
             )
         )
     return tuple(frames)
@@ -468,7 +342,7 @@ def _end_effector(value: Any, path: Path) -> tuple[str | None, tuple[str, ...]]:
         return None, ()
     item = mapping(value, path, "end_effector", ("frame", "task"))
     frame = string(item.get("frame"), path, "end_effector.frame")
-    task = _string_list(item.get("task"), path, "end_effector.task")
+    task = string_list(item.get("task"), path, "end_effector.task")
     bad = [t for t in task if t not in TASK_COORDINATES]
     if bad or len(set(task)) != len(task):
         raise DescriptionError(
@@ -515,15 +389,15 @@ def _leg(item: Any, index: int, base: Path, path: Path) -> LegSpec:
         )
     prefix = string(item.get("prefix", f"leg{index + 1}_"), path, f"{key}.prefix")
     parent = item.get("parent")
-    axis = _vector3(item.get("axis"), path, f"{key}.axis", default=(0.0, 0.0, 1.0))
+    axis = vector3(item.get("axis"), path, f"{key}.axis", default=(0.0, 0.0, 1.0))
     if joint_type != "fixed" and not any(axis):
         raise DescriptionError(path, f"the axis of a {joint_type} mount joint must be non-zero", f"{key}.axis")
     return LegSpec(
-        urdf=_file(item.get("urdf"), base, path, f"{key}.urdf"),
+        urdf=existing_file(item.get("urdf"), base, path, f"{key}.urdf"),
         prefix=prefix,
         parent=None if parent is None else string(parent, path, f"{key}.parent"),
-        xyz=_vector3(item.get("xyz"), path, f"{key}.xyz"),
-        rpy=_vector3(item.get("rpy"), path, f"{key}.rpy"),
+        xyz=vector3(item.get("xyz"), path, f"{key}.xyz"),
+        rpy=vector3(item.get("rpy"), path, f"{key}.rpy"),
         joint_type=joint_type,
         joint_name=string(item.get("joint_name", f"{prefix}mount"), path, f"{key}.joint_name"),
         axis=axis,
@@ -542,10 +416,10 @@ def _tree(content: dict, path: Path, gepetto: bool) -> tuple[Path | None, tuple[
             raise DescriptionError(path, "source must be {example_robot_data: NAME}", "source")
         urdf = _example_robot_data_urdf(source["example_robot_data"], path)
     elif "urdf" in content:
-        urdf = _file(content["urdf"], base, path, "urdf")
+        urdf = existing_file(content["urdf"], base, path, "urdf")
     elif gepetto and (base / "robot.urdf").is_file():
         urdf = (base / "robot.urdf").resolve()
-    legs = tuple(_leg(item, i, base, path) for i, item in enumerate(_list(content.get("legs"), path, "legs", "legs")))
+    legs = tuple(_leg(item, i, base, path) for i, item in enumerate(list_of(content.get("legs"), path, "legs", "legs")))
     if urdf is None and not legs:
         raise DescriptionError(path, "no robot tree: give 'urdf', 'source' or 'legs'")
     return urdf, legs
@@ -619,7 +493,7 @@ def load_description(path: str | Path) -> RobotDescription:
         path=path,
         urdf=urdf,
         legs=legs,
-        gravity=None if gravity is None else _vector3(gravity, path, "gravity"),
+        gravity=None if gravity is None else vector3(gravity, path, "gravity"),
         actuated=actuated,
         frames=_frames(content.get("frames"), path),
         closures=closures,

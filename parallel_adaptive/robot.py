@@ -277,6 +277,14 @@ class ParallelRobot(ClosedLoopModel):
         """An independent robot with the same parameters (its own scratch data)."""
         return ParallelRobot(self._blueprint, self.parameters, self.masses, self.parameter_set)
 
+    def with_parameter_set(self, name: str | None) -> ParallelRobot:
+        """The same robot with another of its sidecar's parameter sets (None: the URDF's values).
+
+        Raises:
+            NameNotFoundError: The sidecar has no such set.
+        """
+        return load_robot(self.description.path, parameters=name)
+
     def with_parameters(self, lengths: dict | None = None, masses: dict | None = None, **changes) -> ParallelRobot:
         """A copy with some lengths [m] or link masses [kg] changed.
 

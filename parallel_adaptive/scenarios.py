@@ -31,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .description import mapping, number, number_list, parse_angle, positive_number, string
 from .exceptions import DescriptionError, InvalidInputError, NameNotFoundError
 from .references import Circle, SetPoint
+from .sidecar_values import mapping, number, number_list, parse_angle, positive_number, string
 
 _RESERVED = ("default", "adaptation")
 _SCENARIO_KEYS = ("reference", "start", "duration", "adaptation")
@@ -89,9 +89,7 @@ class Scenario:
 
     def nominal_robot(self, robot_actual):
         """The controller's model: the nominal set, with the scenario's mass error."""
-        from .robot import load_robot
-
-        nominal = load_robot(robot_actual.description.path, parameters=self.adaptation.nominal)
+        nominal = robot_actual.with_parameter_set(self.adaptation.nominal)
         if self.adaptation.mass_error:
             factor = 1.0 + self.adaptation.mass_error
             nominal = nominal.with_parameters(masses={k: v * factor for k, v in nominal.masses.items()})
