@@ -164,7 +164,7 @@ def _root_link(robot: yourdfpy.Robot) -> str:
     return next(link.name for link in robot.links if link.name not in children)
 
 
-def _compose(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
+def compose_urdf(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF]]:
     """One URDF XML string holding the main tree and every leg."""
     checked = []
     if description.urdf is not None:
@@ -277,7 +277,7 @@ class Blueprint:
 
     def __init__(self, description: RobotDescription):
         self.description = description
-        xml, urdfs = _compose(description)
+        xml, urdfs = compose_urdf(description)
         source = description.urdf if description.urdf is not None and not description.legs else description.path
         model = _build_model(xml, source)
         _check_frame_names(model, source)

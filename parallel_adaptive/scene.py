@@ -202,9 +202,9 @@ def _urdf_visuals(robot):
     Raises:
         DescriptionError: A mesh lies outside the robot's folder (see :func:`resolve_mesh`).
     """
-    from .blueprint import _compose
+    from .blueprint import compose_urdf
 
-    xml, _ = _compose(robot.description)
+    xml, _ = compose_urdf(robot.description)
     xml, missing = _confined_urdf(robot, xml)
     if missing:
         warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded (missing mesh file(s): "
@@ -264,7 +264,7 @@ def robot_parts(robot, q=None, visuals: bool = True) -> list[Part]:
         if part is not None:
             parts.append(part)
     for link, rod in rods.items():
-        start, end = robot._blueprint.rod_points(model, rod)
+        start, end = robot.blueprint.rod_points(model, rod)
         radius, color = rod_style.get(link, (None, ROD_COLOR))
         joint = model.frames[model.getFrameId(link)].parentJoint
         parts.append(Part(f"rod_{link}", joint, _segment(start, end), "cylinder",
