@@ -1,6 +1,7 @@
 """parallel_adaptive: closed-chain robots from URDF, their kinematics, dynamics and
 adaptive control, built on Pinocchio."""
 
+from ._result_format import ResultFileError
 from .campaigns import run_campaign
 from .controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
 from .exceptions import (
@@ -15,6 +16,7 @@ from .exceptions import (
     UnreachableTargetError,
     ViewerError,
 )
+from .files import OutputError
 from .metrics import Metrics, compute_metrics
 from .parametrization import LinearParametrization
 from .references import Circle, ReferenceSample, SetPoint
@@ -37,11 +39,13 @@ __all__ = [
     "Metrics",
     "MobilityError",
     "NameNotFoundError",
+    "OutputError",
     "PDGravity",
     "ParallelAdaptiveError",
     "ParallelRobot",
     "ParametrizationError",
     "ReferenceSample",
+    "ResultFileError",
     "SetPoint",
     "SimulationResult",
     "SingularityError",

@@ -16,7 +16,27 @@ from pathlib import Path
 
 import numpy as np
 
-from .results import FORMAT, STATUSES, ResultFileError
+from .exceptions import ParallelAdaptiveError
+
+#: Version of the file layout that :meth:`SimulationResult.save` writes and :func:`load_result` reads.
+FORMAT = 1
+#: Values of ``SimulationResult.status``.
+STATUSES = ("completed", "singularity", "assembly_failed", "diverged", "interrupted")
+
+
+class ResultFileError(ParallelAdaptiveError):
+    """A result file is missing, damaged, or is not a parallel_adaptive result.
+
+    Attributes:
+        path: The file.
+        foreign: True for a readable ``.npz`` archive without a result header
+            (another program's arrays), False otherwise.
+    """
+
+    def __init__(self, path, message: str, foreign: bool = False):
+        self.path = str(path)
+        self.foreign = foreign
+        super().__init__(f"{self.path}: {message}")
 
 _REQUIRED = ("t", "q", "v", "x", "x_dot", "tau")
 _OPTIONAL = ("x_desired", "energy", "estimates")

@@ -10,29 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ._result_format import FORMAT, read_result_file
 from .exceptions import ParallelAdaptiveError
 from .files import OutputError, atomic_file
 
 _ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
-#: Version of the file layout that :meth:`SimulationResult.save` writes and :func:`load_result` reads.
-FORMAT = 1
-#: Values of ``SimulationResult.status``.
-STATUSES = ("completed", "singularity", "assembly_failed", "diverged", "interrupted")
-
-
-class ResultFileError(ParallelAdaptiveError):
-    """A result file is missing, damaged, or is not a parallel_adaptive result.
-
-    Attributes:
-        path: The file.
-        foreign: True for a readable ``.npz`` archive without a result header
-            (another program's arrays), False otherwise.
-    """
-
-    def __init__(self, path, message: str, foreign: bool = False):
-        self.path = str(path)
-        self.foreign = foreign
-        super().__init__(f"{self.path}: {message}")
 
 
 @dataclass
@@ -227,7 +209,6 @@ def load_result(path: str | Path) -> SimulationResult:
             archive, damaged (truncated or corrupted), of another format version, or
             its header or arrays are not those of a result (the message says which).
     """
-    from ._result_format import read_result_file
 
     path = Path(path)
     header, arrays, signals = read_result_file(path)

@@ -22,11 +22,10 @@ import pytest
 from conftest import shipped_robot
 
 import parallel_adaptive as pa
-from parallel_adaptive import files
+from parallel_adaptive import ResultFileError, files
 from parallel_adaptive import reproduce as reproduce_module
 from parallel_adaptive.cli import main
 from parallel_adaptive.files import OutputError
-from parallel_adaptive.results import ResultFileError
 
 DT = 1e-3
 ROOT = Path(__file__).resolve().parents[1]

@@ -27,13 +27,12 @@ import pinocchio as pin
 import pytest
 from conftest import shipped_robot
 
-from parallel_adaptive import InvalidInputError, SetPoint, load_result, simulate
+from parallel_adaptive import InvalidInputError, ResultFileError, SetPoint, load_result, simulate
 from parallel_adaptive import dynamics as dyn
 from parallel_adaptive import files as files_module
 from parallel_adaptive import results as results_module
 from parallel_adaptive.controllers import Controller, ControlOutput
 from parallel_adaptive.faults import ActuatorFault
-from parallel_adaptive.results import ResultFileError
 
 DURATION = 5.0  # [s]
 DT = 1e-3  # [s]
