@@ -13,14 +13,13 @@ estimates, relative to their size: 0 when bit-identical.
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import tempfile
 from pathlib import Path
 
 import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 import numpy as np
-from compare import import_commit
+from compare import import_commit, submodule
 
 import parallel_adaptive as pa
 
@@ -29,7 +28,7 @@ CONTROLLERS = ("backstepping", "adaptive-jacobian", "computed-torque", "pd-gravi
 
 def run(package, robot_name: str, controller_name: str, duration: float) -> dict[str, np.ndarray]:
     """One version's run of the robot's first scenario under one controller."""
-    scenarios = importlib.import_module(package.__name__ + ".scenarios")
+    scenarios = submodule(package, "description.scenarios", "scenarios")
     robot = package.load_robot(robot_name)
     scenario = scenarios.load_scenario(robot)
     if controller_name in ("backstepping", "adaptive-jacobian"):

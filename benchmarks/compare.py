@@ -54,10 +54,22 @@ def import_commit(revision: str, directory: Path):
     return commit, importlib.import_module(name)
 
 
+def submodule(package, *names: str):
+    """The first of ``names`` that the package has (module paths moved between versions)."""
+    for name in names:
+        try:
+            module = importlib.import_module(f"{package.__name__}.{name}")
+        except ModuleNotFoundError:
+            continue
+        if name != "simulation" or hasattr(module, "ClosedLoopPlant"):
+            return module
+    raise ModuleNotFoundError(f"{package.__name__} has none of {names}")
+
+
 def calls(package, robot_name: str, runs: bool = False) -> tuple[dict, np.ndarray]:
     """The timed calls of one version, and its backstepping torque at the test state."""
-    scenarios = importlib.import_module(package.__name__ + ".scenarios")
-    simulation = importlib.import_module(package.__name__ + ".simulation")
+    scenarios = submodule(package, "description.scenarios", "scenarios")
+    simulation = submodule(package, "simulation.plant", "simulation.simulate", "simulation")
     robot = package.load_robot(robot_name)
     scenario = scenarios.load_scenario(robot)
     adaptation = scenario.adaptation

@@ -14,6 +14,7 @@ import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 import numpy as np
 
 import parallel_adaptive as pa
+from parallel_adaptive.identification import lifting
 
 PAPER = [  # paper symbol -> lifted parameter name (links: AB = 1, BC = 2, CD = 3, DE = 4)
     ("m1 l11^2", "m[AB]*l11^2"), ("m2 l11^2", "m[BC]*l11^2"), ("m3 l11^2", "m[CD]*l11^2"),
@@ -28,7 +29,7 @@ def main() -> None:
     nominal = pa.load_robot("five_bar", "nominal")
     par = pa.LinearParametrization(nominal, ["l11", "l21"], inertia="rods")
     rng = np.random.default_rng(1)
-    states = pa.lifting.random_states(nominal, par.uncertain, 60, rng)
+    states = lifting.random_states(nominal, par.uncertain, 60, rng)
     W = np.vstack([par.lifted_dynamic_regressor(s.q, s.v, s.w, s.w_dot) for s in states])
     names = par.lifted_names
     norms = np.linalg.norm(W, axis=0)

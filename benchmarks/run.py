@@ -66,11 +66,11 @@ from profiling import pinocchio_share, profile_five_bar  # noqa: E402
 from tables import ROWS, format_load, format_tables  # noqa: E402
 
 import parallel_adaptive as pa  # noqa: E402
-from parallel_adaptive import dynamics as dyn  # noqa: E402
-from parallel_adaptive import kinematic_state as ks  # noqa: E402
-from parallel_adaptive import regressors as rg  # noqa: E402
-from parallel_adaptive.scenarios import load_scenario, scenario_names  # noqa: E402
-from parallel_adaptive.simulation import (
+from parallel_adaptive.description.scenarios import load_scenario, scenario_names  # noqa: E402
+from parallel_adaptive.dynamics import reduced as dyn  # noqa: E402
+from parallel_adaptive.dynamics import regressors as rg  # noqa: E402
+from parallel_adaptive.kinematics import state as ks  # noqa: E402
+from parallel_adaptive.simulation.simulate import (
     ClosedLoopPlant,  # noqa: E402
     _TreeDynamics,  # noqa: E402
 )
@@ -209,7 +209,7 @@ class BaumgartePlant:
         return q_new, v + (dt / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
 
 
-class StraightforwardParametrization:
+class StraightforwardParametrization(pa.LinearParametrization):
     """A parametrization whose per-step calls take the straightforward paths.
 
     ``evaluate`` is the tests' oracle (each sample model's own ``P``, ``Ṗ``, ``J_T``
@@ -219,11 +219,9 @@ class StraightforwardParametrization:
     parametrization itself, the slow way.
     """
 
-    def __init__(self, parametrization):
+    def __init__(self, parametrization):  # the parametrization's state, shared; no construction again
+        self.__dict__.update(parametrization.__dict__)
         self._parametrization = parametrization
-
-    def __getattr__(self, name):
-        return getattr(self._parametrization, name)
 
     def evaluate(self, q, v, check: bool = True):
         return lifting_oracle.evaluate(self._parametrization, q, v)

@@ -1,8 +1,7 @@
 """parallel_adaptive: closed-chain robots from URDF, their kinematics, dynamics and
 adaptive control, built on Pinocchio."""
 
-from ._result_format import ResultFileError
-from .campaigns import run_campaign
+from .analysis.metrics import Metrics, compute_metrics
 from .controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
 from .exceptions import (
     ConvergenceError,
@@ -16,14 +15,15 @@ from .exceptions import (
     UnreachableTargetError,
     ViewerError,
 )
+from .experiments.campaigns import run_campaign
 from .files import OutputError
-from .metrics import Metrics, compute_metrics
-from .parametrization import LinearParametrization
+from .identification.parametrization import LinearParametrization
+from .kinematics.robot import ParallelRobot, load_robot
 from .references import Circle, ReferenceSample, SetPoint
-from .results import SimulationResult, load_result
-from .robot import ParallelRobot, load_robot
-from .simulation import simulate
-from .visualization import Viewer
+from .simulation.result_format import ResultFileError
+from .simulation.results import SimulationResult, load_result
+from .simulation.simulate import simulate
+from .viewer.viewer import Viewer
 
 __version__ = "0.1.0"
 

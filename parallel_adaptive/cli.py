@@ -20,7 +20,7 @@ from .files import Outputs, check_output_file, check_output_folder
 
 
 def _info(args) -> int:
-    from .robot import load_robot
+    from .kinematics.robot import load_robot
 
     robot = load_robot(args.robot, parameters=args.parameters)
     q = robot.default_configuration()
@@ -73,7 +73,7 @@ def _load_motion(path: str, robot):
     Only a readable archive without a result header is read as plain arrays; a
     damaged or malformed result file is refused with ``load_result``'s error.
     """
-    from .results import load_result
+    from .simulation.results import load_result
 
     try:
         motion = load_result(path)
@@ -91,7 +91,7 @@ def _load_motion(path: str, robot):
 def _open_viewer(robot, args, open: bool = False):
     """A Viewer on ``args.host`` and ``args.port``; its warnings (an address reachable
     from the network, visuals that cannot be loaded) are printed as one line each on stderr."""
-    from .visualization import Viewer
+    from .viewer.viewer import Viewer
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UserWarning)
@@ -102,7 +102,7 @@ def _open_viewer(robot, args, open: bool = False):
 
 
 def _view(args) -> int:
-    from .robot import load_robot
+    from .kinematics.robot import load_robot
 
     robot = load_robot(args.robot, parameters=args.parameters)
     motion = _load_motion(args.result, robot) if args.result else None
@@ -121,9 +121,9 @@ def _view(args) -> int:
 
 
 def _simulate(args) -> int:
-    from .reproduce import run
-    from .robot import load_robot
-    from .scenarios import load_scenario
+    from .description.scenarios import load_scenario
+    from .experiments.reproduce import run
+    from .kinematics.robot import load_robot
 
     if args.duration is not None and not args.duration > 0:
         raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
@@ -146,7 +146,7 @@ def _simulate(args) -> int:
     path = outputs.write(lambda folder: item.result.save(folder / out.name))
     print(f"saved        {path}")
     if args.plot:
-        from .plotting import plot_result
+        from .analysis.plotting import plot_result
 
         figure = outputs.write(lambda folder: plot_result(item.result, folder / path.with_suffix(".png").name,
                                                           name=args.controller))
@@ -183,7 +183,7 @@ def _live_view(robot, scenario, args):
 
 
 def _reproduce(args) -> int:
-    from .reproduce import format_metrics_table, format_metrics_text, metrics_rows, reproduce
+    from .experiments.reproduce import format_metrics_table, format_metrics_text, metrics_rows, reproduce
 
     if args.duration is not None and not args.duration > 0:
         raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
@@ -198,7 +198,7 @@ def _reproduce(args) -> int:
 
 def _add_run_commands(commands) -> None:
     """The ``simulate`` and ``reproduce`` commands."""
-    from .reproduce import CONTROLLERS
+    from .experiments.reproduce import CONTROLLERS
 
     simulate = commands.add_parser("simulate", help="simulate a scenario of a robot with a controller; print metrics")
     simulate.add_argument("robot", help="robot name in robots/ or path to a sidecar")
@@ -229,8 +229,8 @@ def _add_run_commands(commands) -> None:
 
 
 def _add_campaign_command(commands) -> None:
-    """The ``campaign`` command (robustness campaigns, parallel_adaptive.campaigns)."""
-    from .campaigns.command import add_campaign_command
+    """The ``campaign`` command (robustness campaigns, parallel_adaptive.experiments.campaigns)."""
+    from .experiments.campaigns.command import add_campaign_command
 
     add_campaign_command(commands)
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exceptions import InvalidInputError
-from .kinematics import check_finite_scalar, check_numbers, short_repr
+from .validation import check_finite_scalar, check_numbers, short_repr
 
 
 @dataclass(frozen=True)

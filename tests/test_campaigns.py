@@ -24,8 +24,10 @@ import numpy as np
 import pytest
 
 import parallel_adaptive as pa
-from parallel_adaptive import campaigns
-from parallel_adaptive.campaigns import (
+from parallel_adaptive.cli import main
+from parallel_adaptive.controllers.faults import ActuatorFault
+from parallel_adaptive.experiments import campaigns
+from parallel_adaptive.experiments.campaigns import (
     CampaignFolderError,
     CampaignSpecError,
     ExecutorError,
@@ -34,8 +36,6 @@ from parallel_adaptive.campaigns import (
     run_seed,
     simulate_run,
 )
-from parallel_adaptive.cli import main
-from parallel_adaptive.faults import ActuatorFault
 
 DURATION = 0.05  # [s] of simulated time per run
 #: Every kind of draw: lengths and masses, noise, a fault at a drawn time, a drawn torque limit.
@@ -212,7 +212,7 @@ def test_interrupted_campaign_keeps_finished_rows_and_resumes(tmp_path, monkeypa
         calls.append(run_id)
         return campaigns.run_one(spec, run_id, label, *args)
 
-    monkeypatch.setattr("parallel_adaptive.campaigns.run.run_one", interrupted)
+    monkeypatch.setattr("parallel_adaptive.experiments.campaigns.run.run_one", interrupted)
     with pytest.raises(KeyboardInterrupt):
         _campaign(out_dir=tmp_path)
     assert len((tmp_path / "runs.csv").read_text().splitlines()) == 2  # header + the finished run
@@ -446,8 +446,8 @@ def _wait_for(condition, seconds: float) -> bool:
 
 _KILLED_CAMPAIGN = """
 import multiprocessing, sys, time
-from parallel_adaptive.campaigns import run_campaign
-from parallel_adaptive.campaigns.executors import watch_parent
+from parallel_adaptive.experiments.campaigns import run_campaign
+from parallel_adaptive.experiments.campaigns.executors import watch_parent
 
 def polling_child(parent, ready):
     watch_parent(parent, use_prctl=False)  # the watch thread alone, as where prctl is not available

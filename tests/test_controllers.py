@@ -43,9 +43,9 @@ from parallel_adaptive import (
     simulate,
 )
 from parallel_adaptive.controllers import Projection
-from parallel_adaptive.dynamics import reduced_dynamics
-from parallel_adaptive.scenarios import load_scenario, scenario_names
-from parallel_adaptive.simulation import ClosedLoopPlant
+from parallel_adaptive.description.scenarios import load_scenario, scenario_names
+from parallel_adaptive.dynamics.reduced import reduced_dynamics
+from parallel_adaptive.simulation.simulate import ClosedLoopPlant
 
 CONVERGED = 1e-3  # |e| that counts as converged [m] (m and rad mixed for the 3-RRR)
 FIVE_BAR_DURATION = 10.0  # [s]; |e| < 1 mm from t ≈ 3.6 s on
@@ -367,7 +367,7 @@ def test_bad_reference_arguments_are_named(build, message):
     (dict(time="1"), "the fault time must be a non-negative number of seconds, got '1'"),
 ])
 def test_bad_fault_arguments_are_named(kwargs, message):
-    from parallel_adaptive.faults import ActuatorFault
+    from parallel_adaptive.controllers.faults import ActuatorFault
 
     arguments = dict(time=0.0, gains=0.5)
     arguments.update(kwargs)

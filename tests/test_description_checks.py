@@ -18,10 +18,10 @@ import yaml
 from conftest import ROBOTS_DIR
 
 from parallel_adaptive import DescriptionError, NameNotFoundError, load_robot
-from parallel_adaptive._native_output import call_quietly, native_errors
-from parallel_adaptive.description import load_description, parse_angle
-from parallel_adaptive.scenarios import load_scenario
-from parallel_adaptive.yaml_loader import MAX_BYTES, MAX_DEPTH
+from parallel_adaptive.description.scenarios import load_scenario
+from parallel_adaptive.description.sidecar import load_description, parse_angle
+from parallel_adaptive.description.yaml_loader import MAX_BYTES, MAX_DEPTH
+from parallel_adaptive.native_output import call_quietly, native_errors
 
 FIVE_BAR = ROBOTS_DIR / "five_bar"
 SIDECAR_TEXT = (FIVE_BAR / "five_bar.yaml").read_text()

@@ -23,7 +23,7 @@ import pytest
 from conftest import assembled_configurations
 
 import parallel_adaptive as pa
-from parallel_adaptive import dynamics as dyn
+from parallel_adaptive.dynamics import reduced as dyn
 
 N_STATES = 5
 SEED = 31

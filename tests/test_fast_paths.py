@@ -16,12 +16,13 @@ from oracles import lifting as lifting_oracle
 from oracles import regressors as regressor_oracle
 
 import parallel_adaptive as pa
-from parallel_adaptive import kinematic_state as ks
-from parallel_adaptive import lifting_checks, linalg
-from parallel_adaptive import parametrization as parametrization_module
-from parallel_adaptive import regressors as rg
-from parallel_adaptive.lifting import monomial_name, sample_batch
-from parallel_adaptive.simulation import ClosedLoopPlant
+from parallel_adaptive import linalg
+from parallel_adaptive.dynamics import regressors as rg
+from parallel_adaptive.identification import lifting_checks
+from parallel_adaptive.identification import parametrization as parametrization_module
+from parallel_adaptive.identification.lifting import monomial_name, sample_batch
+from parallel_adaptive.kinematics import state as ks
+from parallel_adaptive.simulation.simulate import ClosedLoopPlant
 
 ROBOTS = ["five_bar", "three_rrr", "delta", "double_pendulum"]
 

@@ -23,8 +23,8 @@ from conftest import shipped_robot
 
 import parallel_adaptive as pa
 from parallel_adaptive import ResultFileError, files
-from parallel_adaptive import reproduce as reproduce_module
 from parallel_adaptive.cli import main
+from parallel_adaptive.experiments import reproduce as reproduce_module
 from parallel_adaptive.files import OutputError
 
 DT = 1e-3
@@ -292,7 +292,7 @@ def test_campaign_output_is_checked_before_any_run(tmp_path, capsys):
 
 
 def test_plots_check_their_folder_before_drawing(saved, tmp_path):
-    from parallel_adaptive.plotting import plot_paper_figures, plot_result
+    from parallel_adaptive.analysis.plotting import plot_paper_figures, plot_result
 
     result = pa.load_result(saved[0])
     (tmp_path / "afile").write_text("x")
@@ -365,7 +365,7 @@ def test_a_failed_write_keeps_the_old_file_whole(tmp_path):
 
 
 def test_every_writer_renames_a_temporary_file_into_place(saved, tmp_path, monkeypatch, five_bar):
-    from parallel_adaptive.plotting import plot_result
+    from parallel_adaptive.analysis.plotting import plot_result
 
     renames = []
     real_replace = os.replace

@@ -17,12 +17,17 @@ import numpy as np
 import pytest
 
 import parallel_adaptive as pa
+from parallel_adaptive.analysis.metrics import compute_metrics, lyapunov, settling_time, total_variation
+from parallel_adaptive.analysis.plotting import plot_paper_figures, plot_result
 from parallel_adaptive.cli import main
-from parallel_adaptive.metrics import compute_metrics, lyapunov, settling_time, total_variation
-from parallel_adaptive.plotting import plot_paper_figures, plot_result
-from parallel_adaptive.reproduce import TABLE_COLUMNS, format_metrics_text, metrics_rows, write_metrics_table
-from parallel_adaptive.results import SimulationResult
-from parallel_adaptive.scenarios import load_scenario
+from parallel_adaptive.description.scenarios import load_scenario
+from parallel_adaptive.experiments.reproduce import (
+    TABLE_COLUMNS,
+    format_metrics_text,
+    metrics_rows,
+    write_metrics_table,
+)
+from parallel_adaptive.simulation.results import SimulationResult
 
 DT = 1e-3  # [s]
 

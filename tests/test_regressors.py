@@ -32,10 +32,10 @@ from parallel_adaptive import (
     NameNotFoundError,
     ParametrizationError,
     load_robot,
-    regressors,
 )
-from parallel_adaptive import dynamics as dyn
-from parallel_adaptive.base_parameters import GAP_MARGIN, split_at_gap
+from parallel_adaptive.dynamics import reduced as dyn
+from parallel_adaptive.dynamics import regressors
+from parallel_adaptive.identification.base_parameters import GAP_MARGIN, split_at_gap
 
 N_STATES = 5
 SEED = 57

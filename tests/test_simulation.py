@@ -28,11 +28,11 @@ import pytest
 from conftest import shipped_robot
 
 from parallel_adaptive import InvalidInputError, ResultFileError, SetPoint, load_result, simulate
-from parallel_adaptive import dynamics as dyn
 from parallel_adaptive import files as files_module
-from parallel_adaptive import results as results_module
 from parallel_adaptive.controllers import Controller, ControlOutput
-from parallel_adaptive.faults import ActuatorFault
+from parallel_adaptive.controllers.faults import ActuatorFault
+from parallel_adaptive.dynamics import reduced as dyn
+from parallel_adaptive.simulation import results as results_module
 
 DURATION = 5.0  # [s]
 DT = 1e-3  # [s]

@@ -28,7 +28,10 @@ import umsgpack
 from PIL import Image
 
 import parallel_adaptive as pa
-from parallel_adaptive import _viewer_process, cli, scene, visualization
+from parallel_adaptive import cli
+from parallel_adaptive.viewer import process as _viewer_process
+from parallel_adaptive.viewer import scene
+from parallel_adaptive.viewer import viewer as visualization
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="the chromium binary is not installed")

@@ -21,9 +21,9 @@ import math
 
 import numpy as np
 
-from .. import kinematics as kin
+from .. import validation as kin
 from ..exceptions import InvalidInputError
-from ..parametrization import LinearParametrization
+from ..identification.parametrization import LinearParametrization
 from .base import (
     Controller,
     ControlOutput,

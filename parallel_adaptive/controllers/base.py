@@ -1,6 +1,6 @@
 """The controller interface and the machinery the adaptive laws share.
 
-A controller maps a :class:`~parallel_adaptive.simulation.Measurement` and a
+A controller maps a :class:`~parallel_adaptive.simulation.simulate.Measurement` and a
 :class:`~parallel_adaptive.references.ReferenceSample` to a :class:`ControlOutput`:
 active torques and the time derivative of its internal state (the parameter
 estimates). :func:`~parallel_adaptive.simulate` samples it with a zero-order hold
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import kinematics as kin
+from .. import validation as kin
 from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
 from ..linalg import inverse_with_bound
 from ..references import SetPoint

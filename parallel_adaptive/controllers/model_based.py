@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .. import kinematic_state as ks
-from .. import kinematics as kin
+from .. import validation as kin
 from ..exceptions import InvalidInputError
-from ..robot import ParallelRobot
+from ..kinematics import state as ks
+from ..kinematics.robot import ParallelRobot
 from .base import Controller, ControlOutput, check_gain, check_reference, solve_task_jacobian
 
 

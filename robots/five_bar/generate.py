@@ -5,8 +5,8 @@ Run ``python robots/five_bar/generate.py`` after changing the sidecar's values.
 
 from pathlib import Path
 
-from parallel_adaptive import urdf_writer as uw
-from parallel_adaptive.yaml_loader import load_yaml_file
+from parallel_adaptive.description import urdf_writer as uw
+from parallel_adaptive.description.yaml_loader import load_yaml_file
 
 HERE = Path(__file__).resolve().parent
 

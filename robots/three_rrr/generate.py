@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from parallel_adaptive import urdf_writer as uw
-from parallel_adaptive.yaml_loader import load_yaml_file
+from parallel_adaptive.description import urdf_writer as uw
+from parallel_adaptive.description.yaml_loader import load_yaml_file
 
 HERE = Path(__file__).resolve().parent
 LEGS = ("leg1_", "leg2_", "leg3_")

@@ -2,6 +2,6 @@
 
 Each oracle follows the textbook formula with separate Pinocchio calls and dense
 linear algebra (an SVD pseudo-inverse), independent of the package's
-:mod:`parallel_adaptive.closed_loop` and of the batched lifting. The tests compare
+:mod:`parallel_adaptive.model.closed_loop` and of the batched lifting. The tests compare
 the package against them; benchmarks time both.
 """

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from parallel_adaptive.parametrization import ParametrizationEvaluation
+from parallel_adaptive.identification.parametrization import ParametrizationEvaluation
 
 from . import kinematics
 

@@ -1,0 +1,337 @@
+"""Performance metrics of a recorded run, and the Lyapunov function of the paper.
+
+:func:`compute_metrics` summarises a :class:`~parallel_adaptive.SimulationResult` in
+one :class:`Metrics` record: tracking error (RMS, maximum, settling time, integral),
+torque (RMS, peak, total variation) and, when the true robot is known, the final
+parameter errors. :func:`lyapunov` evaluates
+
+.. math::
+
+    V = ½|e|² + ½ρᵀM_1ρ + ½β_1|θ̃_1|² + ½β_2|θ̃_7|²
+
+along a run, with ``M1`` of the true robot, whose derivative under the adaptive
+backstepping law is ``V̇ = −k1|e|² − k2|ρ|²`` (paper Section 3).
+
+Sample statistics (RMS, maxima) are over the recorded samples, which are equally
+spaced; integrals use the trapezoidal rule.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..dynamics import reduced as dyn
+from ..exceptions import InvalidInputError, ParallelAdaptiveError
+
+#: Error threshold of the settling time [m].
+SETTLING_TOLERANCE = 1e-3
+#: Fraction of the run, at its end, over which the "final" error statistics are taken.
+FINAL_FRACTION = 0.2
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Summary of one run. Errors are the Euclidean norm ``|e| = |x − x_d|``.
+
+    The norm runs over every task coordinate, so for a task that holds an angle
+    (a 3-RRR's x, y, φ) it adds metres and radians, as the controllers' ``e`` does.
+
+    Attributes:
+        controller: Controller name from the result.
+        status: The run's status (``"completed"``, ``"diverged"``, ...).
+        duration: Recorded time span [s].
+        rms_error: RMS of |e| over the run [m].
+        max_error: Maximum of |e| over the run [m].
+        rms_error_final: RMS of |e| over the last 20 % of the run [m].
+        max_error_final: Maximum of |e| over the last 20 % [m].
+        final_error: |e| at the last sample [m].
+        settling_time: First time after which |e| stays below ``settling_tolerance``
+            until the end [s]; ``inf`` if the last sample is not below it.
+        settling_tolerance: The threshold used [m].
+        integral_error: ∫|e| dt [m s].
+        rms_torque: RMS per joint (n_active,) [N m].
+        peak_torque: max |τ_j| per joint (n_active,) [N m].
+        torque_variation: Total variation Σ_k |τ_j(k+1) − τ_j(k)| per joint (n_active,)
+            [N m]; a smooth torque has a small one.
+        rms_torque_all: RMS over all joints and samples [N m].
+        peak_torque_all: Largest |τ_j| over all joints and samples [N m].
+        torque_variation_all: Sum of the per-joint total variations [N m].
+        theta1_error: Final θ̂1 − θ1 (n1,), or None without the truth.
+        theta7_error: Final θ̂7 − θ7 (n7,), or None without the truth.
+        theta1_error_norm, theta7_error_norm: Their norms.
+        theta1_relative_error, theta7_relative_error: Norms divided by |θ1|, |θ7|.
+        theta1_initial_error_norm, theta7_initial_error_norm: The same norms at t = 0.
+        lyapunov_initial, lyapunov_final: V at the first and last sample (with the
+            truth, ρ recorded and β1, β2 known), else NaN.
+        rate_variation: Total variation of each active rate (n_active,) [rad/s]: how
+            much the joint velocities oscillate (paper Figs. 9–10, 18–19).
+        speed_variation: Total variation of the end-effector speed |ẋ| [m/s] (Figs. 6, 15).
+        joints: Names of the active joints, the order of the per-joint arrays.
+    """
+
+    controller: str
+    status: str
+    duration: float
+    rms_error: float
+    max_error: float
+    rms_error_final: float
+    max_error_final: float
+    final_error: float
+    settling_time: float
+    settling_tolerance: float
+    integral_error: float
+    rms_torque: np.ndarray
+    peak_torque: np.ndarray
+    torque_variation: np.ndarray
+    rms_torque_all: float
+    peak_torque_all: float
+    torque_variation_all: float
+    theta1_error: np.ndarray | None = None
+    theta7_error: np.ndarray | None = None
+    theta1_error_norm: float = math.nan
+    theta7_error_norm: float = math.nan
+    theta1_relative_error: float = math.nan
+    theta7_relative_error: float = math.nan
+    theta1_initial_error_norm: float = math.nan
+    theta7_initial_error_norm: float = math.nan
+    lyapunov_initial: float = math.nan
+    lyapunov_final: float = math.nan
+    rate_variation: np.ndarray | None = None
+    speed_variation: float = math.nan
+    joints: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict:
+        """Plain Python values (lists for arrays), ready for JSON or CSV."""
+        out = {}
+        for item in fields(self):
+            value = getattr(self, item.name)
+            out[item.name] = value.tolist() if isinstance(value, np.ndarray) else value
+        return out
+
+    def summary(self) -> str:
+        """A few lines for a terminal."""
+        joints = self.joints or tuple(f"a{i + 1}" for i in range(len(self.rms_torque)))
+
+        def per_joint(values, spec):
+            return ", ".join(f"{name} {value:{spec}}" for name, value in zip(joints, values, strict=True))
+
+        lines = [
+            f"status             {self.status}   ({self.duration:.3f} s recorded)",
+            f"rms |e|            {1e3 * self.rms_error:.4g} mm   (last 20 %: {1e3 * self.rms_error_final:.4g} mm)",
+            f"max |e|            {1e3 * self.max_error:.4g} mm   (final: {1e3 * self.final_error:.4g} mm)",
+            f"{f'settling to {1e3 * self.settling_tolerance:g} mm':<19}{self.settling_time:.4g} s",
+            f"integral |e| dt    {1e3 * self.integral_error:.4g} mm s",
+            f"rms torque         {per_joint(self.rms_torque, '.4g')} N m   (all: {self.rms_torque_all:.4g})",
+            f"peak |torque|      {per_joint(self.peak_torque, '.4g')} N m",
+            f"torque variation   {per_joint(self.torque_variation, '.4g')} N m"
+            f"   (sum: {self.torque_variation_all:.4g})",
+        ]
+        if self.rate_variation is not None:
+            lines.append(f"rate variation     {per_joint(self.rate_variation, '.4g')} rad/s   "
+                         f"(speed |ẋ|: {self.speed_variation:.4g} m/s)")
+        if self.theta7_error is not None:
+            lines += [
+                f"|θ̃7|               {1e3 * self.theta7_initial_error_norm:.4g} -> "
+                f"{1e3 * self.theta7_error_norm:.4g} mm"
+                f"   (relative {self.theta7_relative_error:.3g})",
+                f"|θ̃1|               {self.theta1_initial_error_norm:.4g} -> {self.theta1_error_norm:.4g}"
+                f"   (relative {self.theta1_relative_error:.3g})",
+            ]
+        if not math.isnan(self.lyapunov_initial):
+            lines.append(f"Lyapunov V         {self.lyapunov_initial:.4g} -> {self.lyapunov_final:.4g}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"Metrics({self.controller!r}, rms |e| = {self.rms_error:.4g} m, settling = "
+                f"{self.settling_time:.4g} s, rms τ = {self.rms_torque_all:.4g} N m)")
+
+
+def active_indices(result) -> tuple[np.ndarray, np.ndarray]:
+    """Columns of q and v that hold the active coordinates, in ``meta["active_joints"]`` order."""
+    meta = result.meta
+    if "idx_q_active" in meta and "idx_v_active" in meta:
+        return np.asarray(meta["idx_q_active"], dtype=int), np.asarray(meta["idx_v_active"], dtype=int)
+    from ..kinematics.robot import load_robot
+
+    robot = load_robot(meta["robot"], parameters=meta.get("parameter_set"))
+    return robot.idx_q_active, robot.idx_v_active
+
+
+def total_variation(values: np.ndarray) -> np.ndarray:
+    """Σ_k |y(k+1) − y(k)| along the first axis."""
+    values = np.asarray(values, dtype=float)
+    if len(values) < 2:
+        return np.zeros(values.shape[1:])
+    return np.abs(np.diff(values, axis=0)).sum(axis=0)
+
+
+def _rate_variation(result) -> np.ndarray | None:
+    """Total variation of the active rates, None when the result does not say which columns they are."""
+    try:
+        columns = active_indices(result)[1]
+    except (KeyError, ParallelAdaptiveError):
+        return None
+    return total_variation(result.v[:, columns])
+
+
+def error_norm(result) -> np.ndarray:
+    """|x − x_d| at every sample (T,) [m]; NaN everywhere without a reference."""
+    if result.x_desired is None:
+        return np.full(len(result.t), math.nan)
+    return np.linalg.norm(result.x - result.x_desired, axis=1)
+
+
+def settling_time(t: np.ndarray, values: np.ndarray, tolerance: float = SETTLING_TOLERANCE) -> float:
+    """First sample time after which ``values`` stays below ``tolerance`` to the end.
+
+    Returns ``t[0]`` if it never leaves the band, ``inf`` if the last sample is
+    outside it (or NaN), NaN for an empty run.
+    """
+    if len(t) == 0:
+        return math.nan
+    outside = ~(values < tolerance)
+    if not outside.any():
+        return float(t[0])
+    last = int(np.flatnonzero(outside)[-1])
+    return math.inf if last == len(t) - 1 else float(t[last + 1])
+
+
+def _rms(values: np.ndarray, axis=None):
+    return np.sqrt(np.mean(np.square(values), axis=axis)) if np.size(values) else math.nan
+
+
+def _integral(values: np.ndarray, t: np.ndarray) -> float:
+    """Trapezoidal ∫ values dt."""
+    if t.size < 2:
+        return 0.0
+    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(t)))
+
+
+def _final_window(t: np.ndarray) -> np.ndarray:
+    start = t[0] + (1.0 - FINAL_FRACTION) * (t[-1] - t[0])
+    return t >= start - 1e-12 * max(1.0, abs(t[-1]))
+
+
+def _adaptation_weights(result, beta1, beta2) -> tuple[float, float]:
+    """β1, β2 as given, or from the controller settings (β of backstepping, 1/L of the contrast)."""
+    settings = result.meta.get("controller_settings") or {}
+    if beta1 is None:
+        beta1 = settings.get("beta1", 1.0 / settings["ld"] if settings.get("ld") else None)
+    if beta2 is None:
+        beta2 = settings.get("beta2", 1.0 / settings["lk"] if settings.get("lk") else None)
+    return beta1, beta2
+
+
+def parameter_errors(result, truth, parametrization, index: int = -1) -> tuple[np.ndarray, np.ndarray]:
+    """θ̂1 − θ1 and θ̂7 − θ7 at one recorded sample (the last by default)."""
+    if result.estimates is None or len(result.estimates) == 0:
+        raise InvalidInputError("the run recorded no parameter estimates (not an adaptive controller)")
+    theta1 = parametrization.dynamic_parameters(truth)
+    theta7 = parametrization.kinematic_parameters(truth)
+    if result.estimates.shape[1] != theta1.size + theta7.size:
+        raise InvalidInputError(
+            f"the run recorded {result.estimates.shape[1]} estimates but the parametrization has "
+            f"{theta1.size} dynamic and {theta7.size} kinematic parameters"
+        )
+    estimate = result.estimates[index]
+    return estimate[: theta1.size] - theta1, estimate[theta1.size:] - theta7
+
+
+def lyapunov(result, truth, parametrization, beta1: float | None = None, beta2: float | None = None,
+             samples=None) -> np.ndarray:
+    """The paper's Lyapunov function along a run, ``V(t)`` (T,) [J-like units].
+
+    ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²`` with ``e = x − x_d``, ``ρ`` the
+    recorded ``signals["rho"]``, ``M1`` of the true robot at each recorded state and
+    ``θ̃ = θ̂ − θ`` from the recorded estimates.
+
+    Args:
+        result: A run of an adaptive controller with a reference.
+        truth: The robot that played the plant (its parameters are θ1, θ7).
+        parametrization: The controller's LinearParametrization.
+        beta1, beta2: Adaptation weights; read from the controller settings if None
+            (``beta1``/``beta2`` of backstepping, ``1/ld``/``1/lk`` of the contrast).
+        samples: Indices of the samples to evaluate (all if None).
+    """
+    beta1, beta2 = _adaptation_weights(result, beta1, beta2)
+    if beta1 is None or beta2 is None:
+        raise InvalidInputError("give beta1 and beta2: the result's controller settings do not name them")
+    if "rho" not in result.signals:
+        raise InvalidInputError("the run recorded no signal 'rho' (not an adaptive controller)")
+    if result.x_desired is None:
+        raise InvalidInputError("the run has no reference, so no task error for V")
+    index = np.arange(len(result.t)) if samples is None else np.atleast_1d(np.asarray(samples, dtype=int))
+    data = truth.create_data()
+    e = result.x - result.x_desired
+    rho = result.signals["rho"]
+    v_active = result.v[:, truth.idx_v_active]
+    values = np.empty(index.size)
+    for k, i in enumerate(index):
+        M1 = dyn.reduced_dynamics(truth, data, result.q[i], v_active[i]).M1
+        error1, error7 = parameter_errors(result, truth, parametrization, i)
+        values[k] = 0.5 * (e[i] @ e[i] + rho[i] @ M1 @ rho[i] + beta1 * error1 @ error1 + beta2 * error7 @ error7)
+    return values
+
+
+def compute_metrics(result, truth=None, parametrization=None, beta1: float | None = None,
+                    beta2: float | None = None, settling_tolerance: float = SETTLING_TOLERANCE) -> Metrics:
+    """Summarise a run.
+
+    Args:
+        result: The recorded run.
+        truth: The true robot; with ``parametrization``, the parameter errors and V
+            at the ends of the run are filled in.
+        parametrization: The adaptive controller's LinearParametrization.
+        beta1, beta2: Weights of V (see :func:`lyapunov`); from the result if None.
+        settling_tolerance: Error band of the settling time [m].
+    """
+    t = np.asarray(result.t, dtype=float)
+    if t.size == 0:
+        raise InvalidInputError("the run recorded no samples")
+    norm = error_norm(result)
+    final = _final_window(t)
+    tau = np.asarray(result.tau, dtype=float)
+    variation = total_variation(tau)
+    values = dict(
+        controller=str(result.meta.get("controller", "")),
+        status=result.status,
+        duration=float(t[-1] - t[0]),
+        rms_error=float(_rms(norm)),
+        max_error=float(np.max(norm)),
+        rms_error_final=float(_rms(norm[final])),
+        max_error_final=float(np.max(norm[final])),
+        final_error=float(norm[-1]),
+        settling_time=settling_time(t, norm, settling_tolerance),
+        settling_tolerance=float(settling_tolerance),
+        integral_error=_integral(norm, t),
+        rms_torque=_rms(tau, axis=0),
+        peak_torque=np.max(np.abs(tau), axis=0),
+        torque_variation=variation,
+        rms_torque_all=float(_rms(tau)),
+        peak_torque_all=float(np.max(np.abs(tau))),
+        torque_variation_all=float(variation.sum()),
+        rate_variation=_rate_variation(result),
+        speed_variation=float(total_variation(np.linalg.norm(result.x_dot, axis=1))),
+        joints=tuple(result.meta.get("active_joints") or ()),
+    )
+    if truth is not None and parametrization is not None and result.estimates is not None:
+        error1, error7 = parameter_errors(result, truth, parametrization)
+        start1, start7 = parameter_errors(result, truth, parametrization, 0)
+        theta1 = np.linalg.norm(parametrization.dynamic_parameters(truth))
+        theta7 = np.linalg.norm(parametrization.kinematic_parameters(truth))
+        values.update(
+            theta1_error=error1, theta7_error=error7,
+            theta1_error_norm=float(np.linalg.norm(error1)), theta7_error_norm=float(np.linalg.norm(error7)),
+            theta1_relative_error=float(np.linalg.norm(error1) / theta1) if theta1 else math.nan,
+            theta7_relative_error=float(np.linalg.norm(error7) / theta7) if theta7 else math.nan,
+            theta1_initial_error_norm=float(np.linalg.norm(start1)),
+            theta7_initial_error_norm=float(np.linalg.norm(start7)),
+        )
+        weights = _adaptation_weights(result, beta1, beta2)
+        if "rho" in result.signals and None not in weights and result.x_desired is not None:
+            ends = lyapunov(result, truth, parametrization, *weights, samples=[0, len(t) - 1])
+            values.update(lyapunov_initial=float(ends[0]), lyapunov_final=float(ends[1]))
+    return Metrics(**values)

@@ -1,0 +1,142 @@
+"""Closed-loop dynamics in active coordinates, generic over any ParallelRobot.
+
+With ``v = P v_a`` and ``a = P v̇_a + Ṗ v_a`` (design: paper eq. 12 and its
+Property 2), the tree's ``M a + c(q, v) + g = τ + Aᵀλ`` projected by ``Pᵀ``
+(``Pᵀ Aᵀ = 0``) gives
+
+.. math::
+
+    τ_a = M_1 v̇_a + C_1 v_a + G_1,\\quad M_1 = PᵀMP,\\quad C_1 = Pᵀ(MṖ + C P),\\quad G_1 = Pᵀg
+
+where ``C`` is Pinocchio's Christoffel-consistent Coriolis matrix, so that
+``Ṁ1 − 2 C1`` is skew-symmetric. Everything here is a free function
+``f(robot, data, ...)`` with ``data`` from ``robot.create_data()`` (a
+:class:`~parallel_adaptive.model.closed_loop.ClosedLoopData`); :func:`closed_loop_state`
+gives the kinematic quantities that every other function shares, once per state,
+from :func:`parallel_adaptive.model.closed_loop.compute_state`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..kinematics import state as ks
+from ..model import closed_loop as cl
+from ..validation import check_configuration, check_vector
+
+
+@dataclass
+class ClosedLoopState:
+    """Kinematic quantities of one state (q, v_a), computed once and shared.
+
+    Attributes:
+        q: Full configuration (nq,).
+        v: Full velocity ``P v_a`` (nv,).
+        v_active: Active velocity (n_active,).
+        P: Dependency matrix (nv, n_active).
+        Pdot: Its time derivative along the motion (nv, n_active).
+        sigma_bound: A lower bound of σ_min(A_p) (``1/‖A_p⁻¹‖_F``; σ_min itself
+            when that bound is below the tolerance) if checked, else NaN.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    v_active: np.ndarray
+    P: np.ndarray
+    Pdot: np.ndarray
+    sigma_bound: float
+
+
+def closed_loop_state(robot, data: cl.ClosedLoopData, q, v_active, v=None, check: bool = True) -> ClosedLoopState:
+    """``P`` and ``Ṗ`` at (q, v_a), by :func:`~parallel_adaptive.model.closed_loop.compute_state`.
+
+    After this call ``data.pin`` holds the joint placements, joint Jacobians and their
+    time variations at (q, v), ready for other Pinocchio calls.
+
+    Args:
+        q: Assembled configuration (nq,).
+        v_active: Active velocity (n_active,).
+        v: Full velocity to use for the time variations; ``P v_active`` when None.
+            Pass the measured velocity to evaluate a model at a state it does not
+            own (regressor lifting): one Pinocchio pass then gives everything.
+        check: Validate inputs and check σ_min(A_p) (SingularityError). Internal
+            fast paths whose state is already checked pass False.
+    """
+    if check:
+        q = check_configuration(robot, q)
+        v_active = check_vector(v_active, robot.n_active, "v_active")
+    data.sigma_bound = float("nan")
+    if v is None:
+        P, _ = ks.compute_positions(robot, data, q, check=check)
+        v = P.dot(v_active)
+        P, Pdot, _, _ = ks.compute_state(robot, data, q, v)
+    else:
+        P, Pdot, _, _ = ks.compute_state(robot, data, q, v, check=check)
+    return ClosedLoopState(q=q, v=v, v_active=v_active, P=P, Pdot=Pdot, sigma_bound=data.sigma_bound)
+
+
+@dataclass(frozen=True)
+class ReducedDynamics:
+    """Dynamics in active coordinates: ``τ_a = M1 v̇_a + C1 v_a + G1``.
+
+    Attributes:
+        M1: Inertia matrix (n_active, n_active) [kg m² or kg].
+        C1: Coriolis matrix (n_active, n_active), Christoffel-consistent.
+        G1: Gravity torques (n_active,) [N m or N].
+        state: The shared kinematic quantities.
+    """
+
+    M1: np.ndarray
+    C1: np.ndarray
+    G1: np.ndarray
+    state: ClosedLoopState
+
+
+def _mass_matrix(model, data, q) -> np.ndarray:
+    M = pin.crba(model, data, q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def reduced_dynamics(robot, data: cl.ClosedLoopData, q, v_active) -> ReducedDynamics:
+    """M1, C1 and G1 at (q, v_a)."""
+    state = closed_loop_state(robot, data, q, v_active)
+    model, data = robot.model, data.pin
+    M = _mass_matrix(model, data, state.q)
+    C = pin.computeCoriolisMatrix(model, data, state.q, state.v)
+    g = pin.computeGeneralizedGravity(model, data, state.q)
+    P, Pdot = state.P, state.Pdot
+    return ReducedDynamics(M1=P.T @ M @ P, C1=P.T @ (M @ Pdot + C @ P), G1=P.T @ g, state=state)
+
+
+def inverse_dynamics(robot, data: cl.ClosedLoopData, q, v_active, a_active) -> np.ndarray:
+    """Active torques ``τ_a`` that produce active acceleration ``a_active`` at (q, v_a)."""
+    a_active = check_vector(a_active, robot.n_active, "a_active")
+    state = closed_loop_state(robot, data, q, v_active)
+    a = state.P @ a_active + state.Pdot @ state.v_active
+    return state.P.T @ pin.rnea(robot.model, data.pin, state.q, state.v, a)
+
+
+def forward_dynamics(robot, data: cl.ClosedLoopData, q, v_active, tau_active,
+                     state: ClosedLoopState | None = None) -> np.ndarray:
+    """Active acceleration ``v̇_a`` under torques ``tau_active`` at (q, v_a).
+
+    ``v̇_a = M1⁻¹ (τ_a − Pᵀ(M Ṗ v_a + c + g))``, with the bias from one RNEA call.
+    """
+    tau_active = check_vector(tau_active, robot.n_active, "tau_active")
+    if state is None:
+        state = closed_loop_state(robot, data, q, v_active)
+    model, data = robot.model, data.pin
+    P = state.P
+    bias = P.T @ pin.rnea(model, data, state.q, state.v, state.Pdot @ state.v_active)
+    M1 = P.T @ _mass_matrix(model, data, state.q) @ P
+    return np.linalg.solve(M1, tau_active - bias)
+
+
+def mechanical_energy(robot, data: cl.ClosedLoopData, q, v) -> tuple[float, float]:
+    """Kinetic and potential energy [J] of the tree at (q, v)."""
+    kinetic = pin.computeKineticEnergy(robot.model, data.pin, q, v)
+    potential = pin.computePotentialEnergy(robot.model, data.pin, q)
+    return float(kinetic), float(potential)

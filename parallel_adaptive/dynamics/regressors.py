@@ -1,0 +1,74 @@
+"""Exact numeric regressors from Pinocchio.
+
+* :func:`slotine_li_regressor`: ``Y_SL(q, v, w_r, a_r)`` with
+  ``Y_SL π = M a_r + C(q, v) w_r + g`` for the Christoffel ``C``, by polarization of
+  ``pin.computeJointTorqueRegressor``:
+  ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``, evaluated in two
+  calls (see the function).
+* :func:`dynamic_regressor`: its closed-loop projection
+  ``Y1 = Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)``, so that
+  ``Y1 π = M1 ẇ + C1 w + G1`` (paper Property 3, with ``w = q̇_d``).
+
+The lifted, base-parameter regressors the controllers use are built by
+:class:`parallel_adaptive.LinearParametrization`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .. import validation as kin
+from ..model.closed_loop import ClosedLoopData
+from . import reduced as dyn
+
+_HALF_SQRT_HALF = 0.5 / np.sqrt(2.0)
+
+
+def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
+    """Tree regressor (nv, 10 n_bodies) of ``M a_r + C(q, v) w_r + g``.
+
+    ``Y(q, u, a)`` (Pinocchio's torque regressor) is affine in ``a`` and quadratic in
+    ``u``; ``C(q, v) w_r`` is the symmetric bilinear form ``B(v, w_r)`` of that
+    quadratic. Polarization in two calls instead of the textbook three
+    (``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``, the tests' oracle):
+
+    .. code-block:: text
+
+        2 Y(q, (v + w)/(2√2), a/2) − Y(q, (v − w)/2, 0)
+          = M a + ¼ [c(v + w) − c(v − w)] + (2 − 1) g = M a + B(v, w) + g
+
+    Args:
+        q: Configuration (nq,).
+        v: Velocity at which ``C`` is evaluated (nv,).
+        w_r: Reference velocity (nv,).
+        a_r: Reference acceleration (nv,).
+    """
+    Y = 2.0 * pin.computeJointTorqueRegressor(model, data, q, _HALF_SQRT_HALF * (v + w_r), 0.5 * a_r)
+    Y -= pin.computeJointTorqueRegressor(model, data, q, 0.5 * (v - w_r), np.zeros(model.nv))
+    return Y
+
+
+def closed_loop_slotine_li(robot, data: ClosedLoopData, state: dyn.ClosedLoopState, w, w_dot) -> np.ndarray:
+    """``Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)`` from an already evaluated state."""
+    P = state.P
+    return P.T @ slotine_li_regressor(robot.model, data.pin, state.q, state.v, P @ w, P @ w_dot + state.Pdot @ w)
+
+
+def dynamic_regressor(robot, data: ClosedLoopData, q, v, w, w_dot) -> np.ndarray:
+    """Closed-loop Slotine–Li regressor (n_active, 10 n_bodies) of the robot's own model.
+
+    ``Y1 @ inertial_parameters(robot) = M1 ẇ + C1 w + G1`` at the measured state
+    (q, v), for any reference velocity ``w`` and acceleration ``ẇ`` (n_active,).
+    """
+    q = kin.check_configuration(robot, q)
+    v = kin.check_vector(v, robot.nv, "v")
+    w = kin.check_vector(w, robot.n_active, "w")
+    w_dot = kin.check_vector(w_dot, robot.n_active, "w_dot")
+    state = dyn.closed_loop_state(robot, data, q, v[robot.idx_v_active], v=v)
+    return closed_loop_slotine_li(robot, data, state, w, w_dot)
+
+
+def inertial_parameters(robot) -> np.ndarray:
+    """Pinocchio's 10 dynamic parameters of every body, stacked (10 n_bodies,)."""
+    return np.concatenate([robot.model.inertias[j].toDynamicParameters() for j in range(1, robot.model.njoints)])

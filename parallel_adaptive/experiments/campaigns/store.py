@@ -1,0 +1,210 @@
+"""A campaign's output folder: ``campaign.json`` (the spec and the robot's identity) and
+``runs.csv`` (one row per run).
+
+Rows are appended, flushed and synced to disk as runs finish, so an interrupted
+campaign loses at most the runs in flight. Opening the folder again with the same
+spec and the same robot returns the rows already there (a torn last line is dropped
+and its run done again); a folder that holds a campaign with another spec, or run
+on a robot that has changed since (see :mod:`.identity`), is refused. The number of
+runs is not part of the identity: a larger ``runs`` extends a campaign.
+
+Floats are written with ``repr``, which reads back to the same bits.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+
+from ...files import check_output_folder, write_text
+from .errors import CampaignFolderError
+from .identity import describe, differences
+
+SPEC_FILE = "campaign.json"
+RUNS_FILE = "runs.csv"
+_FORMAT = 2  # 2: with the robot's identity
+_INTEGERS = ("run", "seed")
+_TEXTS = ("controller", "status", "reason")
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def parse_row(raw: dict) -> dict:
+    """Typed values of a row read from the CSV (int, bool, str, float)."""
+    row = {}
+    for name, text in raw.items():
+        if name in _INTEGERS:
+            row[name] = int(text)
+        elif name == "success":
+            if text not in ("True", "False"):
+                raise ValueError(f"success is {text!r}")
+            row[name] = text == "True"
+        elif name in _TEXTS:
+            row[name] = text
+        else:
+            row[name] = float(text) if text != "" else math.nan
+    return row
+
+
+class CampaignFolder:
+    """The output folder of one campaign.
+
+    Args:
+        path: The folder (created).
+        spec: The campaign's :class:`~.spec.CampaignSpec`.
+        columns: The CSV columns (see :func:`~.runner.columns`).
+        robot: The identity of the robot as loaded now (:func:`~.identity.robot_identity`).
+    """
+
+    def __init__(self, path, spec, columns: list[str], robot: dict):
+        self.path = Path(path)
+        self.spec = spec
+        self.robot = robot
+        self.columns = list(columns)
+        self.spec_path = self.path / SPEC_FILE
+        self.runs_path = self.path / RUNS_FILE
+        self._stream = None
+        self._writer = None
+        #: Rows dropped by the last :meth:`open` to be done again.
+        self.redone = 0
+
+    def open(self, redo=None) -> dict:
+        """Check or write ``campaign.json``; the finished rows by ``(run, controller)``.
+
+        Args:
+            redo: ``redo(row)`` is True for a recorded run to do again (one that timed
+                out, with a longer timeout now): it is removed from ``runs.csv``.
+
+        Raises:
+            CampaignFolderError: The folder holds another campaign, a campaign run on a
+                robot that has changed since (or whose robot is not recorded), or
+                files that are not a campaign's.
+        """
+        if self.path.exists() and not self.path.is_dir():
+            raise CampaignFolderError(self.path, f"{self.path} is a file; --out must be a folder")
+        check_output_folder(self.path, "--out")
+        self.path.mkdir(parents=True, exist_ok=True)
+        stored_runs = 0
+        if self.spec_path.exists():
+            stored_runs = self._check_spec()
+        elif self.runs_path.exists():
+            raise CampaignFolderError(
+                self.path, f"{self.path} holds a {RUNS_FILE} but no {SPEC_FILE}, so it cannot be resumed; "
+                "choose another output folder or remove it",
+            )
+        values = self.spec.to_dict()
+        values["runs"] = max(values["runs"], stored_runs)
+        stored = {"format": _FORMAT, "spec": values, "robot": self.robot}
+        write_text(self.spec_path, json.dumps(stored, indent=1) + "\n", newline="")
+        rows = self._read_rows()
+        if redo is not None:
+            kept = {task: row for task, row in rows.items() if not redo(row)}
+            self.redone, rows = len(rows) - len(kept), kept
+        write_text(self.runs_path, self._csv_text(rows.values()), newline="")
+        return rows
+
+    def _check_spec(self) -> int:
+        """Compare with the stored spec; returns its number of runs."""
+        try:
+            content = json.loads(self.spec_path.read_text())
+            stored, robot = content["spec"], content.get("robot")
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise CampaignFolderError(
+                self.path, f"{self.spec_path} is not a campaign spec ({error}); choose another output folder",
+            ) from error
+        ours = self.spec.identity()
+        differences = {key: (ours.get(key), stored.get(key)) for key in sorted((set(ours) | set(stored)) - {"runs"})
+                       if ours.get(key) != stored.get(key)}
+        if differences:
+            listing = "; ".join(f"{key}: {mine!r} here, {theirs!r} there" for key, (mine, theirs) in
+                                differences.items())
+            raise CampaignFolderError(
+                self.path, f"{self.path} holds a different campaign ({listing}); choose another output folder "
+                "or repeat that campaign's options to resume it", differences,
+            )
+        self._check_robot(robot)
+        return int(stored.get("runs", 0))
+
+    def _check_robot(self, stored) -> None:
+        """The robot loads as it did when the campaign was run, or the folder is refused."""
+        if not isinstance(stored, dict) or "hash" not in stored:
+            raise CampaignFolderError(
+                self.path, f"{self.spec_path} does not record the identity of its robot (it was written by an "
+                "earlier version), so resuming it could mix two robots; choose another output folder",
+            )
+        found = differences(stored, self.robot)
+        if found:
+            raise CampaignFolderError(
+                self.path, f"{self.path} holds a campaign run on a different robot (since then: {describe(found)}); "
+                "choose another output folder, or resume with the robot files and the package version it was "
+                "run with", found,
+            )
+
+    def _read_rows(self) -> dict:
+        rows = {}
+        if not self.runs_path.exists():
+            return rows
+        with open(self.runs_path, newline="") as stream:
+            reader = csv.reader(stream)
+            header = next(reader, None)
+            if header is None:
+                return rows
+            if header != self.columns:
+                raise CampaignFolderError(
+                    self.path, f"{self.runs_path} has other columns than this campaign's; choose another folder",
+                )
+            for cells in reader:
+                if len(cells) != len(header):
+                    continue  # a line torn by an interruption: that run is done again
+                try:
+                    row = parse_row(dict(zip(header, cells, strict=True)))
+                except ValueError:
+                    continue
+                rows[(row["run"], row["controller"])] = row
+        return rows
+
+    def _csv_text(self, rows) -> str:
+        lines = [self.columns] + [[_cell(row.get(name, "")) for name in self.columns] for row in rows]
+        buffer = io.StringIO()
+        csv.writer(buffer, lineterminator="\n").writerows(lines)
+        return buffer.getvalue()
+
+    def append(self, row: dict) -> dict:
+        """Write one finished run and sync it to disk; returns the row as it reads back."""
+        if self._stream is None:
+            self._stream = open(self.runs_path, "a", newline="")
+            self._writer = csv.writer(self._stream, lineterminator="\n")
+        self._writer.writerow([_cell(row.get(name, "")) for name in self.columns])
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        return parse_row({name: _cell(row.get(name, "")) for name in self.columns})
+
+    def close(self) -> None:
+        if self._stream is not None:
+            self._stream.close()
+            self._stream = None
+
+
+def read_campaign(path) -> tuple[dict, list[dict]]:
+    """The stored spec (plain values) and every row of a campaign folder."""
+    path = Path(path)
+    try:
+        spec = json.loads((path / SPEC_FILE).read_text())["spec"]
+        with open(path / RUNS_FILE, newline="") as stream:
+            rows = []
+            for raw in csv.DictReader(stream):
+                try:
+                    rows.append(parse_row(raw))
+                except (TypeError, ValueError):
+                    continue
+    except (OSError, ValueError, KeyError) as error:
+        raise CampaignFolderError(path, f"{path} is not a campaign folder ({error})") from error
+    return spec, rows

@@ -1,0 +1,234 @@
+"""The paper's comparison: scenarios × controllers, their figures and metrics table.
+
+:func:`run` simulates one scenario of a robot's sidecar with one controller against
+the robot's true parameters, the controller knowing only the scenario's nominal
+set; :func:`reproduce` runs the five-bar's set point and circle with the adaptive
+backstepping law and its contrast (Section 4 of the paper) and writes the runs, the
+figure set and the table of :func:`write_metrics_table` into one folder.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..analysis.metrics import Metrics, compute_metrics
+from ..exceptions import NameNotFoundError
+from ..files import Outputs, atomic_file, check_output_folder, write_text
+
+#: Controllers the command line and :func:`make_controller` know.
+CONTROLLERS = ("backstepping", "adaptive-jacobian", "computed-torque", "pd-gravity")
+#: The paper's comparison (Section 4.2).
+PAPER_ROBOT = "five_bar"
+PAPER_SCENARIOS = ("setpoint", "circle")
+PAPER_CONTROLLERS = ("backstepping", "adaptive-jacobian")
+#: Plant step and control period [s]: RK4 at 1 ms, control sampled at 1 kHz with zero-order hold.
+PLANT_STEP = 1e-3
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulated scenario × controller.
+
+    Attributes:
+        scenario: Scenario name.
+        controller: Controller name (one of :data:`CONTROLLERS`).
+        result: The recorded run.
+        metrics: Its summary, with parameter errors for the adaptive controllers.
+        wall_time: Wall-clock time of the simulation [s].
+    """
+
+    scenario: str
+    controller: str
+    result: object
+    metrics: Metrics
+    wall_time: float
+
+
+def make_controller(kind: str, truth, scenario, options: dict | None = None):
+    """A controller of the given kind that knows only the scenario's nominal model.
+
+    Gains are the controller's defaults unless the scenario gives some (``gains``
+    in the sidecar, by controller name); ``options`` (keyword arguments of the
+    controller's class, e.g. ``{"projection": 0.5, "k1": 2.0}``) override both.
+
+    Returns:
+        ``(controller, parametrization)``; the parametrization is None for the
+        model-based baselines (computed torque, PD + gravity on the nominal model).
+    """
+    from ..controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
+    from ..identification.parametrization import LinearParametrization
+
+    if kind not in CONTROLLERS:
+        raise NameNotFoundError("controller", kind, list(CONTROLLERS), "parallel_adaptive")
+    nominal = scenario.nominal_robot(truth)
+    gains = dict((getattr(scenario, "gains", None) or {}).get(kind, {}))
+    gains.update(options or {})
+    if kind == "computed-torque":
+        return ComputedTorque(nominal, **gains), None
+    if kind == "pd-gravity":
+        return PDGravity(nominal, **gains), None
+    adaptation = scenario.adaptation
+    parametrization = LinearParametrization(nominal, adaptation.uncertain, inertia=adaptation.inertia)
+    if kind == "backstepping":
+        return AdaptiveBackstepping(parametrization, **gains), parametrization
+    return AdaptiveJacobian(parametrization, **gains), parametrization
+
+
+def run(truth, scenario, kind: str, duration: float | None = None, progress: bool | None = None,
+        on_sample=None) -> Run:
+    """Simulate one scenario with one controller (plant = ``truth``) and summarise it."""
+    from ..simulation.simulate import simulate
+
+    controller, parametrization = make_controller(kind, truth, scenario)
+    start = time.perf_counter()
+    result = simulate(truth, controller, scenario.reference, duration or scenario.duration, PLANT_STEP,
+                      q0=scenario.initial_configuration(truth), progress=progress, on_sample=on_sample)
+    wall_time = time.perf_counter() - start
+    result.meta["scenario"] = scenario.name
+    metrics = compute_metrics(result, truth, parametrization)
+    return Run(scenario.name, kind, result, metrics, wall_time)
+
+
+def reproduce(out_dir, duration: float | None = None, scenarios: Iterable[str] = PAPER_SCENARIOS,
+              controllers: Iterable[str] = PAPER_CONTROLLERS, robot: str = PAPER_ROBOT,
+              progress: bool | None = None, log: Callable[[str], None] | None = None) -> list[Run]:
+    """Run the paper's comparison and write everything into ``out_dir``.
+
+    Writes ``<scenario>_<controller>.npz`` per run, the figure set of
+    :func:`~parallel_adaptive.analysis.plotting.plot_paper_figures` per scenario, and
+    ``metrics.csv``, ``metrics.md`` and ``metrics.json``, each file atomically.
+    ``out_dir`` is checked before the first run. If a write into it still fails
+    later, that output and every later one are written to a new folder in the
+    temporary directory instead (:class:`~parallel_adaptive.files.Outputs`), and
+    the error raised at the end names both.
+
+    Args:
+        out_dir: Output folder (created).
+        duration: Simulated time of every run [s]; each scenario's own if None.
+        scenarios, controllers: What to run.
+        robot: Robot name or sidecar path; the plant is its ``actual`` set.
+        progress: Progress bars of the simulations (see ``simulate``).
+        log: Called with one line per finished run.
+
+    Raises:
+        OutputError: ``out_dir`` cannot be written (before any run), or a late write
+            failed (after every run, with the fallback folder in the message).
+    """
+    from ..analysis.plotting import plot_paper_figures
+    from ..description.scenarios import load_scenario
+    from ..kinematics.robot import load_robot
+
+    outputs = Outputs(check_output_folder(out_dir, "output folder"))
+    truth = load_robot(robot, parameters="actual")
+    runs = []
+    for scenario_name in scenarios:
+        scenario = load_scenario(truth, scenario_name)
+        overlay = {}
+        for kind in controllers:
+            item = run(truth, scenario, kind, duration, progress)
+            outputs.write(lambda folder, item=item, name=f"{scenario_name}_{kind}.npz": item.result.save(folder / name))
+            overlay[kind] = item.result
+            runs.append(item)
+            if log is not None:
+                log(f"{scenario_name:<10} {kind:<18} {item.result.t[-1]:.1f} s simulated in "
+                    f"{item.wall_time:.0f} s, {item.result.status}")
+        outputs.write(lambda folder, overlay=overlay, name=scenario_name: plot_paper_figures(overlay, name, folder))
+    entries = [(r.scenario, r.controller, r.metrics) for r in runs]
+    outputs.write(lambda folder: write_metrics_table(entries, folder))
+    outputs.finish()
+    return runs
+
+
+# -- the metrics table -------------------------------------------------------------
+#: (Markdown header, CSV column, value from Metrics, format).
+TABLE_COLUMNS = (
+    ("rms \\|e\\| [mm]", "rms_error_mm", lambda m: 1e3 * m.rms_error, ".3f"),
+    ("rms \\|e\\|, last 20 % [mm]", "rms_error_last20_mm", lambda m: 1e3 * m.rms_error_final, ".3g"),
+    ("max \\|e\\| [mm]", "max_error_mm", lambda m: 1e3 * m.max_error, ".2f"),
+    ("settling to 1 mm [s]", "settling_time_1mm_s", lambda m: m.settling_time, ".2f"),
+    ("∫\\|e\\|dt [mm s]", "integral_error_mm_s", lambda m: 1e3 * m.integral_error, ".2f"),
+    ("rms τ [N m]", "rms_torque_Nm", lambda m: m.rms_torque_all, ".4f"),
+    ("peak \\|τ\\| [N m]", "peak_torque_Nm", lambda m: m.peak_torque_all, ".4f"),
+    ("τ total variation [N m]", "torque_variation_Nm", lambda m: m.torque_variation_all, ".3f"),
+    ("final \\|θ̃7\\| [mm]", "theta7_error_mm", lambda m: 1e3 * m.theta7_error_norm, ".2f"),
+    ("final \\|θ̃1\\|/\\|θ1\\|", "theta1_relative_error", lambda m: m.theta1_relative_error, ".3f"),
+)
+
+
+def metrics_rows(entries: Iterable[tuple[str, str, Metrics]]) -> list[dict]:
+    """One dict per run: scenario, controller, status and every table column (CSV names)."""
+    rows = []
+    for scenario, controller, metrics in entries:
+        row = {"scenario": scenario, "controller": controller, "status": metrics.status}
+        row.update({column: float(value(metrics)) for _, column, value, _ in TABLE_COLUMNS})
+        rows.append(row)
+    return rows
+
+
+def _cell(value: float, spec: str) -> str:
+    if math.isnan(value):
+        return "–"
+    if math.isinf(value):
+        return "never"
+    return format(value, spec)
+
+
+def _table_cells(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
+    headers = ["scenario", "controller"] + [header for header, *_ in TABLE_COLUMNS]
+    body = []
+    for row in rows:
+        name = row["controller"] if row["status"] == "completed" else f"{row['controller']} ({row['status']})"
+        body.append([row["scenario"], name] + [_cell(row[column], spec) for _, column, _, spec in TABLE_COLUMNS])
+    return headers, body
+
+
+def format_metrics_table(rows: list[dict]) -> str:
+    """The rows as a Markdown table (runs that did not complete are marked)."""
+    headers, body = _table_cells(rows)
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * 2 + "---:|" * len(TABLE_COLUMNS)]
+    lines += ["| " + " | ".join(cells) + " |" for cells in body]
+    return "\n".join(lines) + "\n"
+
+
+def format_metrics_text(rows: list[dict]) -> str:
+    """The rows as aligned plain text for a terminal: one column per run, one line per metric."""
+    headers, body = _table_cells(rows)
+    headers = [header.replace("\\|", "|") for header in headers]
+    columns = [[f"{cells[0]}/{cells[1]}", *cells[2:]] for cells in body]
+    names = ["", *headers[2:]]
+    width = max(len(name) for name in names)
+    widths = [max(len(cell) for cell in column) for column in columns]
+    lines = []
+    for i, name in enumerate(names):
+        cells = [column[i].rjust(w) for column, w in zip(columns, widths, strict=True)]
+        lines.append("  ".join([name.ljust(width), *cells]).rstrip())
+    return "\n".join(lines) + "\n"
+
+
+def write_metrics_table(entries: Iterable[tuple[str, str, Metrics]], out_dir) -> list[Path]:
+    """Write ``metrics.csv``, ``metrics.md`` and ``metrics.json`` (every field) into ``out_dir``, atomically.
+
+    Args:
+        entries: ``(scenario, controller, Metrics)`` per run.
+
+    Returns:
+        The three paths.
+    """
+    entries = list(entries)
+    out_dir = Path(out_dir)
+    rows = metrics_rows(entries)
+    csv_path, md_path, json_path = (out_dir / f"metrics.{suffix}" for suffix in ("csv", "md", "json"))
+    with atomic_file(csv_path, text=True, newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["scenario", "controller"])
+        writer.writeheader()
+        writer.writerows(rows)
+    write_text(md_path, format_metrics_table(rows))
+    full = [{"scenario": s, **m.as_dict(), "controller": c} for s, c, m in entries]
+    write_text(json_path, json.dumps(full, indent=1, default=str) + "\n")
+    return [csv_path, md_path, json_path]

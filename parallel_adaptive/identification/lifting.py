@@ -1,0 +1,396 @@
+"""Lifting over uncertain lengths: the inertial model, the sample models, the check.
+
+The construction steps of :class:`~parallel_adaptive.LinearParametrization` that
+make and check a lifting, as functions of a :class:`LiftingSetup`:
+
+* :func:`inertial_units`, :func:`inertia_map`, :func:`inertial_parameters`: the
+  inertial parameters ``π`` (rods or general bodies), the map ``Φ(ℓ)`` to
+  Pinocchio's 10 per body, and ``π`` of a robot;
+* :func:`build_lifting`: the sample models at fixed lengths and the Vandermonde
+  inverse (one system, or one per row of the regressor), a :class:`Lifting`;
+* :func:`lifted_regressor`: ``[Y_1 … Y_K]`` from the samples' regressors;
+* :func:`random_states`: assembled states of robots with random lengths, for the checks;
+* :func:`fit_lifting`: the lowest degree whose lifting reproduces direct evaluations.
+
+The base-parameter reduction is in :mod:`parallel_adaptive.identification.base_parameters`; the
+check of the affine ``J_T`` and the checked choices of the fast paths are in
+:mod:`parallel_adaptive.identification.lifting_checks`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..description.blueprint import rod_inertia
+from ..dynamics import reduced as dyn
+from ..dynamics.regressors import closed_loop_slotine_li
+from ..exceptions import ConvergenceError, ParametrizationError, SingularityError
+from ..model.closed_loop import ClosedLoopData
+from ..validation import check_vector
+from .sample_batch import EVERY_SAMPLE, KinematicsMode, SampleBatch
+
+_DYNAMIC_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+#: Relative residual below which a lifting (or the affine ``J_T``) counts as exact.
+EXACT = 1e-8
+
+
+@dataclass(frozen=True)
+class InertialUnit:
+    """One block of inertial parameters ``π``.
+
+    Attributes:
+        kind: ``"rod"`` (one mass) or ``"body"`` (10 parameters of a joint's body).
+        name: Link name (rod) or body name.
+        joint: Joint id that carries it.
+        rod: The rod spec for a rod.
+    """
+
+    kind: str
+    name: str
+    joint: int
+    rod: object = None
+
+    @property
+    def size(self) -> int:
+        return 1 if self.kind == "rod" else 10
+
+    @property
+    def names(self) -> list[str]:
+        if self.kind == "rod":
+            return [f"m[{self.name}]"]
+        return [f"{n}[{self.name}]" for n in _DYNAMIC_NAMES]
+
+
+def inertial_units(robot, inertia: str) -> tuple[InertialUnit, ...]:
+    """The blocks of ``π``: a mass per rod and 10 parameters per other massive body
+    (``"rods"``), or 10 parameters per body (``"general"``)."""
+    model = robot.model
+    body_name = {}
+    for frame in model.frames:
+        if frame.type.name == "BODY" and frame.parentJoint not in body_name:
+            body_name[frame.parentJoint] = frame.name
+    if inertia == "general":
+        return tuple(InertialUnit("body", body_name.get(j, model.names[j]), j) for j in range(1, model.njoints))
+    rods = {rod.link: rod for rod in robot.description.rods}
+    units = [InertialUnit("rod", rod.link, model.frames[model.getFrameId(rod.link)].parentJoint, rod)
+             for rod in robot.description.rods]
+    others = sorted({joint for link, (joint, body) in robot.blueprint.link_inertias.items()
+                     if link not in rods and body.mass > 0})
+    units += [InertialUnit("body", body_name.get(j, model.names[j]), j) for j in others]
+    return tuple(units)
+
+
+def inertia_map(robot, units) -> np.ndarray:
+    """Φ (10 n_bodies, n_π): dynamic parameters of the tree from π, at the robot's lengths."""
+    model = robot.model
+    Phi = np.zeros((10 * (model.njoints - 1), sum(unit.size for unit in units)))
+    column = 0
+    for unit in units:
+        rows = slice(10 * (unit.joint - 1), 10 * unit.joint)
+        if unit.kind == "rod":
+            start, end = robot.blueprint.rod_points(model, unit.rod)
+            Phi[rows, column] = rod_inertia(1.0, start, end).toDynamicParameters()
+        else:
+            Phi[rows, column:column + 10] = np.eye(10)
+        column += unit.size
+    return Phi
+
+
+def inertial_parameters(robot, units, inertia: str) -> np.ndarray:
+    """``π`` of a robot (n_π,): its rods' masses, and the 10 parameters of its other
+    bodies (less the rods they carry with ``"rods"``)."""
+    rod_dynamic = {}
+    for unit in units:
+        if unit.kind == "rod":
+            start, end = robot.blueprint.rod_points(robot.model, unit.rod)
+            inertia_of_rod = rod_inertia(robot.masses[unit.name], start, end).toDynamicParameters()
+            rod_dynamic[unit.joint] = rod_dynamic.get(unit.joint, 0.0) + inertia_of_rod
+    result = []
+    for unit in units:
+        if unit.kind == "rod":
+            result.append(np.array([robot.masses[unit.name]]))
+        else:
+            parameters = robot.model.inertias[unit.joint].toDynamicParameters()
+            if inertia == "rods":
+                parameters = parameters - rod_dynamic.get(unit.joint, 0.0)
+            result.append(parameters)
+    return np.concatenate(result)
+
+
+def monomial_exponents(k: int, degree: int) -> list[tuple[int, ...]]:
+    """Exponents of the monomials of degree ≤ ``degree`` in k lengths, by degree."""
+    exponents = [e for e in itertools.product(range(degree + 1), repeat=k) if sum(e) <= degree]
+    return sorted(exponents, key=lambda e: (sum(e), tuple(-x for x in e)))
+
+
+def monomials(values: np.ndarray, exponents) -> np.ndarray:
+    """The monomials ``ℓ^α`` of the lengths ``values``, one per exponent."""
+    return np.array([np.prod(values ** np.array(e)) for e in exponents])
+
+
+def monomial_name(names, exponent) -> str:
+    """E.g. ``"l11*l21^2"``; ``""`` for the constant monomial."""
+    parts = []
+    for name, power in zip(names, exponent, strict=True):
+        if power == 1:
+            parts.append(name)
+        elif power > 1:
+            parts.append(f"{name}^{power}")
+    return "*".join(parts)
+
+
+@dataclass(frozen=True, eq=False)
+class LiftingSetup:
+    """What every lifting of one parametrization shares.
+
+    Attributes:
+        robot: The nominal robot.
+        uncertain: The uncertain lengths' names.
+        units: The inertial model (:func:`inertial_units`).
+        spread: Relative spread of the sample lengths around the nominal.
+        seed: Seed of every random draw of the construction (each step its own stream).
+    """
+
+    robot: object
+    uncertain: tuple[str, ...]
+    units: tuple[InertialUnit, ...]
+    spread: float
+    seed: int
+
+    @property
+    def nominal_lengths(self) -> np.ndarray:
+        return np.array([self.robot.parameters[n] for n in self.uncertain])
+
+    @property
+    def inertial_names(self) -> list[str]:
+        return [name for unit in self.units for name in unit.names]
+
+    def variant(self, lengths):
+        """The nominal robot with the uncertain lengths set to ``lengths`` (k,)."""
+        return self.robot.variant(dict(zip(self.uncertain, lengths, strict=True)))
+
+
+@dataclass(frozen=True, eq=False)
+class SampleModel:
+    """A model at fixed sample lengths, with its own data."""
+
+    robot: object
+    data: ClosedLoopData
+
+
+@dataclass(frozen=True, eq=False)
+class Lifting:
+    """Sample models and the Vandermonde inverse that recovers ``Y_k`` from them.
+
+    Attributes:
+        degree: Polynomial degree in the uncertain lengths.
+        exponents: The monomials ``α_k`` of the lifting, in the lifted order.
+        points: Sample lengths (K, k).
+        samples: One model and data per sample point.
+        inertia_maps: ``Φ(ℓ^(s))`` of each sample (10 n_bodies, n_π).
+        vandermonde_inverse: (n_active, monomials, K): row i's coefficients are
+            ``vandermonde_inverse[i] @`` the samples' row i (zero outside its support).
+        row_supports: Per row, the monomials it uses (one system per row), or None
+            (one system over all monomials; every row's inverse is the same).
+        lifted_names: Names of the lifted parameters ``ℓ^α π``.
+    """
+
+    degree: int
+    exponents: tuple[tuple[int, ...], ...]
+    points: np.ndarray
+    samples: tuple[SampleModel, ...]
+    inertia_maps: tuple[np.ndarray, ...]
+    vandermonde_inverse: np.ndarray
+    row_supports: tuple[np.ndarray, ...] | None
+    lifted_names: tuple[str, ...]
+
+
+def _sample_lengths(setup: LiftingSetup, count: int, exponents, rng, supports) -> np.ndarray:
+    """``count`` sample lengths whose Vandermonde matrices (one per distinct row
+    support) are best conditioned over 20 random draws."""
+    best, best_condition = None, math.inf
+    distinct = {tuple(s) for s in supports if len(s)}
+    nominal = setup.nominal_lengths
+    for _ in range(20):
+        points = nominal * (1.0 + setup.spread * rng.uniform(-1.0, 1.0, (count, len(setup.uncertain))))
+        V = np.array([monomials(p, exponents) for p in points])
+        condition = max((np.linalg.cond(V[:, list(s)]) for s in distinct), default=1.0)
+        if condition < best_condition:
+            best, best_condition = points, condition
+    return best
+
+
+def build_lifting(setup: LiftingSetup, degree: int, exponents=None, supports=None) -> Lifting:
+    """Sample models and Vandermonde inverses for the given monomials (all monomials
+    of degree ≤ ``degree`` if None).
+
+    ``supports`` lists, per row of the regressor (active joint), the indices of the
+    monomials whose coefficients are not zero in that row (all of them if None). A
+    row needs only as many sample models as its support has monomials, so the
+    lifting takes ``max(largest support, k + 1)`` of them (the affine ``J_T`` fit
+    needs k + 1) and solves one Vandermonde system per row.
+    """
+    k = len(setup.uncertain)
+    exponents = tuple(monomial_exponents(k, degree) if exponents is None else exponents)
+    n, n_rows = len(exponents), setup.robot.n_active
+    full = supports is None
+    supports = [np.arange(n)] * n_rows if full else [np.asarray(s, dtype=int) for s in supports]
+    count = n if full else max(max(s.size for s in supports), k + 1)
+    # the lifting over all monomials draws its points as it always has; the row-wise one from its own stream
+    rng = np.random.default_rng(setup.seed + 1000 * degree + n + (0 if full else 7919))
+    points = _sample_lengths(setup, count, exponents, rng, supports)
+    V = np.array([monomials(p, exponents) for p in points])
+    inverse = np.zeros((n_rows, n, count))
+    for i, support in enumerate(supports):
+        if support.size:
+            part = V[:, support]
+            inverse[i, support] = np.linalg.inv(part) if part.shape[0] == part.shape[1] else np.linalg.pinv(part)
+    samples = []
+    for p in points:
+        robot = setup.variant(p)
+        samples.append(SampleModel(robot, robot.create_data()))
+    names = [monomial_name(setup.uncertain, e) for e in exponents]
+    lifted = tuple(f"{inertial}*{mono}" if mono else inertial for mono in names for inertial in setup.inertial_names)
+    return Lifting(degree, exponents, points, tuple(samples), tuple(inertia_map(s.robot, setup.units) for s in samples),
+                   inverse, None if full else tuple(supports), lifted)
+
+
+def sample_batch(lifting: Lifting, mode: KinematicsMode = EVERY_SAMPLE, base_maps=None) -> SampleBatch:
+    """The lifting's sample models batched (:class:`~parallel_adaptive.identification.sample_batch.SampleBatch`)."""
+    return SampleBatch([s.robot for s in lifting.samples], [s.data.pin for s in lifting.samples], lifting.points,
+                       mode, base_maps)
+
+
+def lifted_regressor(lifting: Lifting, q, v, dependency, w, w_dot) -> np.ndarray:
+    """Lifted regressor (n_active, n_lifted) from the samples' ``[P | Ṗ]`` (K, nv, 2 na)
+    at the measured (q, v): each sample's ``Pᵀ Y_SL Φ``, solved for the coefficients."""
+    robot = lifting.samples[0].robot
+    na = robot.n_active
+    w, w_dot = check_vector(w, na, "w"), check_vector(w_dot, na, "w_dot")
+    v_active = v[robot.idx_v_active]
+    samples = []
+    for s, (sample, Phi) in enumerate(zip(lifting.samples, lifting.inertia_maps, strict=True)):
+        state = dyn.ClosedLoopState(q=q, v=v, v_active=v_active, P=dependency[s, :, :na], Pdot=dependency[s, :, na:],
+                                    sigma_bound=float("nan"))
+        samples.append(closed_loop_slotine_li(sample.robot, sample.data, state, w, w_dot) @ Phi)
+    inverse = lifting.vandermonde_inverse  # (na, monomials, K)
+    if lifting.row_supports is None:  # one system for all rows (K, na, nπ)
+        coefficients = np.tensordot(inverse[0], np.array(samples), axes=(1, 0))
+    else:  # row i: its monomials' coefficients from its own system
+        coefficients = np.einsum("iks,sip->kip", inverse, np.array(samples))
+    return np.concatenate(list(coefficients), axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class RandomState:
+    """An assembled state of a robot whose uncertain lengths are ``lengths``, with a reference."""
+
+    lengths: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    w_dot: np.ndarray
+
+
+def random_states(robot, uncertain, count: int, rng: np.random.Generator) -> list[RandomState]:
+    """Assembled states of robots whose uncertain lengths are drawn ±10 % around the
+    robot's, with random velocities and references.
+
+    Raises:
+        ParametrizationError: Fewer than ``count`` assembled in ``20 count`` attempts.
+    """
+    nominal = np.array([robot.parameters[n] for n in uncertain])
+    states = []
+    attempts = 0
+    while len(states) < count:
+        attempts += 1
+        if attempts > 20 * count:
+            raise ParametrizationError(f"could not draw {count} assembled states of '{robot.name}'")
+        lengths = nominal * (1.0 + 0.1 * rng.uniform(-1.0, 1.0, len(uncertain)))
+        try:
+            truth = robot.with_parameters(lengths=dict(zip(uncertain, lengths, strict=True)))
+            q0 = truth.default_configuration()
+            q = truth.forward_kinematics(q0[truth.idx_q_active] + rng.uniform(-0.1, 0.1, truth.n_active), q0)
+            v = truth.velocity(q, rng.normal(size=truth.n_active))
+        except (ConvergenceError, SingularityError):
+            continue
+        n = robot.n_active
+        states.append(RandomState(lengths, q, v, rng.normal(size=n), rng.normal(size=n)))
+    return states
+
+
+def direct_regressor(setup: LiftingSetup, lengths, state: RandomState) -> np.ndarray:
+    """``Y1(ℓ) Φ(ℓ)`` evaluated with a model at lengths ℓ (na, n_π)."""
+    robot = setup.variant(lengths)
+    data = robot.create_data()
+    st = dyn.closed_loop_state(robot, data, state.q, state.v[setup.robot.idx_v_active], v=state.v)
+    return closed_loop_slotine_li(robot, data, st, state.w, state.w_dot) @ inertia_map(robot, setup.units)
+
+
+def lifting_residual(setup: LiftingSetup, lifting: Lifting, batch: SampleBatch) -> float:
+    """Worst relative error of the lifted regressor against direct evaluations, on
+    fresh random states (their own lengths), the kinematics from ``batch``."""
+    worst = 0.0
+    for state in random_states(setup.robot, setup.uncertain, 4, np.random.default_rng(setup.seed + 1)):
+        dependency, _ = batch.evaluate(state.q, state.v)
+        lifted = lifted_regressor(lifting, state.q, state.v, dependency, state.w, state.w_dot)
+        direct = direct_regressor(setup, state.lengths, state)
+        predicted = lifted.reshape(len(lifted), len(lifting.exponents), -1)
+        predicted = np.einsum("ikp,k->ip", predicted, monomials(state.lengths, lifting.exponents))
+        scale = max(np.abs(direct).max(), 1e-300)
+        worst = max(worst, float(np.abs(predicted - direct).max() / scale))
+    return worst
+
+
+def checked_residual(setup: LiftingSetup, lifting: Lifting) -> float:
+    """:func:`lifting_residual` with every sample model's own kinematics."""
+    return lifting_residual(setup, lifting, sample_batch(lifting))
+
+
+def fit_lifting(setup: LiftingSetup, degree: int | None = None) -> tuple[Lifting, float]:
+    """The lifting of the given degree, or of the lowest of 1, 2, 3 that is exact,
+    and its residual (:func:`checked_residual`).
+
+    Raises:
+        ParametrizationError: No degree is exact; names the lengths that do not
+            enter polynomially and gives the residual.
+    """
+    for d in (1, 2, 3) if degree is None else (int(degree),):
+        lifting = build_lifting(setup, d)
+        residual = checked_residual(setup, lifting)
+        if residual <= EXACT:
+            return lifting, residual
+    bad = [f"{name} (residual {probe:.2e})" for name in setup.uncertain
+           if (probe := _quadratic_miss(setup, name)) > EXACT]
+    names = ", ".join(bad) if bad else ", ".join(setup.uncertain) + " (jointly)"
+    raise ParametrizationError(
+        f"uncertain parameter(s) {names} do not enter the dynamics of '{setup.robot.name}' as a polynomial of "
+        f"degree <= {lifting.degree}: the lifted regressor's relative residual is {residual:.2e}"
+    )
+
+
+def _quadratic_miss(setup: LiftingSetup, name: str) -> float:
+    """How far the dynamics is from a quadratic in one length, the others held.
+
+    A quadratic through three lengths (0.9, 1.0 and 1.1 × nominal) predicts a
+    fourth (1.05 ×); the worst relative miss over a few random states.
+    """
+    index = setup.uncertain.index(name)
+    nominal = setup.nominal_lengths[index]
+    worst = 0.0
+    for state in random_states(setup.robot, setup.uncertain, 3, np.random.default_rng(setup.seed + 7)):
+        def direct(length, state=state):
+            lengths = state.lengths.copy()
+            lengths[index] = length
+            return direct_regressor(setup, lengths, state).ravel()
+
+        fit = np.polyfit(nominal * np.array([0.9, 1.0, 1.1]), [direct(nominal * f) for f in (0.9, 1.0, 1.1)], 2)
+        probe = direct(1.05 * nominal)
+        miss = np.abs(np.polyval(fit, 1.05 * nominal) - probe).max()
+        worst = max(worst, float(miss / max(np.abs(probe).max(), 1e-12)))
+    return worst

@@ -1,0 +1,394 @@
+"""LinearParametrization: regressors that are linear in well-chosen parameters.
+
+The controllers need ``M1 ẇ + C1 w + G1 = Y1 θ1`` and ``J_T v_a = Y7 θ7`` where
+``Y1`` and ``Y7`` depend only on measured signals and *known* parameters. Lengths
+that are uncertain enter the dynamics polynomially (at measured angles), so the
+regressor computed with nominal lengths is wrong whenever they are. The remedy is
+*lifting* (``docs/dynamics.md``):
+
+1. The inertial parameters ``π`` are either one mass per uniform rod plus 10
+   parameters per other body (``inertia="rods"``) or Pinocchio's 10 per body
+   (``inertia="general"``).
+2. At measured (q, v), ``Y1(ℓ) Φ(ℓ)`` is a polynomial of degree d in the uncertain
+   lengths ``ℓ``: ``Σ_k ℓ^{α_k} Y_k``. Evaluating it at ``K`` fixed sample lengths and
+   solving the Vandermonde system gives every ``Y_k``; the lifted regressor is
+   ``[Y_1 … Y_K]`` and its parameters are ``ℓ^{α_k} π``.
+3. Columns that are zero or dependent for every state and every length are
+   removed in a fixed column order on stacked random samples (Gautier & Khalil), leaving
+   base parameters ``θ1 = B θ_lifted``.
+
+``J_T`` is affine in the uncertain lengths at measured angles:
+``J_T = J_0 + Σ_i ℓ_i J_i``; ``Y7 = [J_1 v_a … J_k v_a]`` and ``θ7 = ℓ``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import validation as kin
+from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
+from ..kinematics import state as ks
+from .base_parameters import BaseParameters, RankDecision, base_maps, reduce_to_base
+from .lifting import (
+    Lifting,
+    LiftingSetup,
+    fit_lifting,
+    inertial_parameters,
+    inertial_units,
+    lifted_regressor,
+    monomial_name,
+    monomials,
+    sample_batch,
+)
+from .lifting_checks import check_kinematics, choose_kinematics, prune_monomials, row_wise_lifting
+
+
+@dataclass
+class ParametrizationEvaluation:
+    """State-dependent quantities shared by the regressors of one control step.
+
+    Attributes:
+        q, v, v_active: The measured state.
+        dependency: ``[P | Ṗ]`` of each sample model (K, nv, 2 n_active); ``P`` and
+            ``Pdot`` are views of its halves.
+        jacobian_bases: ``[J_i, J̇_i]`` for i = 0 … k (k+1, 2, task_dim, n_active), or
+            None: ``jacobian_basis`` ``[J_0, …, J_k]`` and ``jacobian_rate_basis``
+            (their time derivatives along the motion) are views of its halves.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    v_active: np.ndarray
+    dependency: np.ndarray
+    jacobian_bases: np.ndarray | None
+
+    @property
+    def jacobian_basis(self) -> np.ndarray | None:
+        """``[J_0, …, J_k]`` (k+1, task_dim, n_active), or None without an end-effector."""
+        return None if self.jacobian_bases is None else self.jacobian_bases[:, 0]
+
+    @property
+    def jacobian_rate_basis(self) -> np.ndarray | None:
+        """Their time derivatives along the measured motion, same shape."""
+        return None if self.jacobian_bases is None else self.jacobian_bases[:, 1]
+
+    @property
+    def P(self) -> np.ndarray:
+        """Dependency matrices of the sample models (K, nv, n_active)."""
+        return self.dependency[:, :, : self.v_active.size]
+
+    @property
+    def Pdot(self) -> np.ndarray:
+        """Their time variations along the measured motion (K, nv, n_active)."""
+        return self.dependency[:, :, self.v_active.size:]
+
+
+@dataclass(frozen=True)
+class ParametrizationReport:
+    """What the checks at construction found.
+
+    Attributes:
+        degree: Polynomial degree of the dynamics in the uncertain lengths.
+        lifting_residual: Worst relative error of the lifted regressor on fresh samples.
+        n_lifted: Number of lifted parameters before reduction.
+        rank: Number of base parameters (numerical rank of the stacked regressor).
+        rank_tolerance: Relative tolerance of that rank decision.
+        rank_decision: The rows stacked and the gaps the decision cleared (its
+            ``zero_columns`` and ``dependence``, each a :class:`~parallel_adaptive.identification.base_parameters.Gap`).
+        reduction_residual: Relative error of expressing dependent columns by base ones.
+        kinematic_residual: Worst relative error of the affine ``J_T`` model.
+        kinematic_offset: Largest relative size of ``J_0`` (0 when ``J_T = Y7 θ7`` exactly).
+        nonlinear_kinematic: Uncertain parameters that do not enter ``J_T`` affinely.
+        pruned_monomials: Monomials whose coefficients are identically zero, left out
+            of the lifting (one sample model fewer each), e.g. ``("1",)``.
+        sample_models: Number of sample models (two torque-regressor calls each per step).
+        row_monomials: Per row of ``Y1`` (active joint), the monomials with non-zero
+            coefficients when the lifting solves one system per row, else None (every
+            row uses every monomial).
+        kinematics_mode: How the per-step kinematics is evaluated: ``"every sample"``,
+            ``"affine anchors"`` or ``"affine anchors, shared A_p"``.
+        kinematics_reason: Why: what the checks found, and which modes were tried.
+        pruning_reason: Which monomials were left out of the lifting, or why none.
+        row_supports_reason: Whether the lifting solves one system per row, and why.
+    """
+
+    degree: int
+    lifting_residual: float
+    n_lifted: int
+    rank: int
+    rank_tolerance: float
+    reduction_residual: float
+    kinematic_residual: float
+    kinematic_offset: float
+    nonlinear_kinematic: tuple[str, ...]
+    pruned_monomials: tuple[str, ...] = ()
+    sample_models: int = 0
+    row_monomials: tuple[tuple[str, ...], ...] | None = None
+    rank_decision: RankDecision | None = None
+    kinematics_mode: str = ""
+    kinematics_reason: str = ""
+    pruning_reason: str = ""
+    row_supports_reason: str = ""
+
+
+def _checked_arguments(robot, uncertain, inertia: str) -> tuple[str, ...]:
+    """The uncertain names as a tuple, checked against the robot and the inertial model."""
+    if inertia not in ("rods", "general"):
+        raise InvalidInputError(f'inertia must be "rods" or "general", got {inertia!r}')
+    uncertain = [uncertain] if isinstance(uncertain, str) else list(uncertain)
+    for name in uncertain:
+        if name not in robot.parameters:
+            raise NameNotFoundError("parameter", name, robot.parameters, robot.name)
+    if len(set(uncertain)) != len(uncertain):
+        raise InvalidInputError(f"uncertain parameters are listed twice: {uncertain}")
+    if inertia == "rods" and not robot.description.rods:
+        raise ParametrizationError(f'robot "{robot.name}" declares no rods; use inertia="general"')
+    return tuple(uncertain)
+
+
+class LinearParametrization:
+    """Lifted, base-parameter dynamic regressor and kinematic regressor of a robot.
+
+    Args:
+        robot: The nominal robot (known parameters come from it).
+        uncertain: Names of the uncertain kinematic parameters, e.g. ``["l11", "l21"]``.
+        inertia: ``"rods"`` or ``"general"`` inertial model.
+        degree: Polynomial degree of the lifting; found automatically (1..3) if None.
+        n_samples: Random states stacked for the base-parameter reduction.
+        seed: Seed of the random states used by the checks and the reduction.
+        rank_tolerance: Relative singular-value tolerance of the rank decision.
+        spread: Relative spread of the lifting's sample lengths around the nominal.
+        row_supports: Solve one Vandermonde system per row of ``Y1``, over the
+            monomials that row uses, with fewer sample models when that is exact
+            (checked). False keeps one system over all monomials.
+
+    Raises:
+        NameNotFoundError: An uncertain name is not a kinematic parameter.
+        ParametrizationError: A parameter does not enter polynomially (dynamics) or
+            affinely (kinematics); the message names it and gives the residual.
+
+    Attributes:
+        robot: The nominal robot.
+        uncertain: The uncertain lengths' names.
+        inertia: The inertial model, ``"rods"`` or ``"general"``.
+        units: Its blocks of inertial parameters (:class:`~parallel_adaptive.identification.lifting.InertialUnit`).
+        lifting: The lifting in use (:class:`~parallel_adaptive.identification.lifting.Lifting`).
+        base: Its base parameters (:class:`~parallel_adaptive.identification.base_parameters.BaseParameters`).
+        report: What the checks at construction found, and which fast paths they chose.
+
+    An instance holds Pinocchio ``Data`` and buffers that every evaluation reuses:
+    give each thread its own (each campaign run builds its own).
+    """
+
+    def __init__(self, robot, uncertain, inertia: str = "rods", degree: int | None = None, n_samples: int = 40,
+                 seed: int = 0, rank_tolerance: float = 1e-9, spread: float = 0.25, row_supports: bool = True):
+        self.robot = robot
+        self.uncertain = _checked_arguments(robot, uncertain, inertia)
+        self.inertia = inertia
+        self.nominal_lengths = np.array([robot.parameters[n] for n in self.uncertain])
+        self.manifold_tolerance = 0.25 * float(np.min(np.abs(self.nominal_lengths))) if uncertain else 1e-6
+        self._data = robot.create_data()
+        self.units = inertial_units(robot, inertia)
+        setup = LiftingSetup(robot, self.uncertain, self.units, spread, seed)
+        lifting, residual = fit_lifting(setup, degree)
+        kinematics = choose_kinematics(setup, lifting)
+        check = check_kinematics(setup, kinematics.batch)
+        if check.nonlinear:
+            raise ParametrizationError(
+                f"uncertain parameter(s) {', '.join(check.nonlinear)} do not enter J_T affinely "
+                f"(relative residual {check.residual:.2e}); they cannot be adapted by Y7"
+            )
+        base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
+        pruning = prune_monomials(setup, lifting, base, rank_tolerance)
+        if pruning.lifting is not None:
+            lifting, residual = pruning.lifting, max(residual, pruning.residual)
+            kinematics = choose_kinematics(setup, lifting)
+            base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
+        row_wise = row_wise_lifting(setup, lifting, base, rank_tolerance, enabled=row_supports)
+        if row_wise.lifting is not None:
+            lifting, residual = row_wise.lifting, max(residual, row_wise.residual)
+            kinematics = choose_kinematics(setup, lifting)
+        self.lifting: Lifting = lifting
+        self.base: BaseParameters = base
+        self._batch = sample_batch(lifting, kinematics.mode, base_maps(lifting, base.columns))
+        self.report = self._report(residual, check, rank_tolerance, kinematics, pruning, row_wise)
+
+    def _report(self, residual, check, rank_tolerance, kinematics, pruning, row_wise) -> ParametrizationReport:
+        lifting, base = self.lifting, self.base
+
+        def name(exponent):
+            return monomial_name(self.uncertain, exponent) or "1"
+
+        rows = None if lifting.row_supports is None else tuple(
+            tuple(name(lifting.exponents[k]) for k in support) for support in lifting.row_supports)
+        return ParametrizationReport(
+            degree=lifting.degree, lifting_residual=residual, n_lifted=len(lifting.lifted_names), rank=base.rank,
+            rank_tolerance=rank_tolerance, reduction_residual=base.residual, kinematic_residual=check.residual,
+            kinematic_offset=check.offset, nonlinear_kinematic=check.nonlinear,
+            pruned_monomials=tuple(name(e) for e in pruning.left_out), sample_models=len(lifting.samples),
+            row_monomials=rows, rank_decision=base.rank_decision, kinematics_mode=kinematics.mode.name,
+            kinematics_reason=kinematics.reason, pruning_reason=pruning.reason,
+            row_supports_reason=row_wise.reason,
+        )
+
+    # -- sizes and names -----------------------------------------------------------
+    @property
+    def degree(self) -> int:
+        """Polynomial degree of the lifting."""
+        return self.lifting.degree
+
+    @property
+    def exponents(self) -> tuple[tuple[int, ...], ...]:
+        """The lifting's monomials ``α_k``, in the lifted order."""
+        return self.lifting.exponents
+
+    @property
+    def inertial_names(self) -> list[str]:
+        """Names of the inertial parameters ``π``."""
+        return [name for unit in self.units for name in unit.names]
+
+    @property
+    def lifted_names(self) -> tuple[str, ...]:
+        """Names of the lifted parameters ``ℓ^α π``."""
+        return self.lifting.lifted_names
+
+    @property
+    def base_columns(self) -> np.ndarray:
+        """The lifted columns kept as base parameters."""
+        return self.base.columns
+
+    @property
+    def base_map(self) -> np.ndarray:
+        """``B`` with ``θ1 = B θ_lifted`` (n_dynamic, n_lifted)."""
+        return self.base.base_map
+
+    @property
+    def dynamic_parameter_names(self) -> list[str]:
+        """Names of the base parameters, e.g. ``m[BC]*l11 + m[CD]*l11``."""
+        return list(self.base.names)
+
+    @property
+    def n_dynamic(self) -> int:
+        """Number of base dynamic parameters (length of θ1)."""
+        return self.base.rank
+
+    @property
+    def n_kinematic(self) -> int:
+        """Number of kinematic parameters (length of θ7)."""
+        return len(self.uncertain)
+
+    @property
+    def kinematic_parameter_names(self) -> list[str]:
+        return list(self.uncertain)
+
+    def __repr__(self) -> str:
+        r = self.report
+        return (
+            f"LinearParametrization({self.robot.name!r}, uncertain={list(self.uncertain)}, inertia={self.inertia!r}: "
+            f"degree {r.degree}, {r.sample_models} sample models, {r.n_lifted} lifted -> {r.rank} base parameters, "
+            f"{self.n_kinematic} kinematic)"
+        )
+
+    # -- parameters of a robot ---------------------------------------------------------
+    def inertial_parameters(self, robot) -> np.ndarray:
+        """``π`` of a robot with the same structure (n_π,)."""
+        return inertial_parameters(robot, self.units, self.inertia)
+
+    def lifted_parameters(self, robot) -> np.ndarray:
+        """``ℓ^{α_k} π`` of a robot, in the order of ``lifted_names``."""
+        self._check_structure(robot)
+        lengths = np.array([robot.parameters[n] for n in self.uncertain])
+        return np.kron(monomials(lengths, self.exponents), self.inertial_parameters(robot))
+
+    def dynamic_parameters(self, robot) -> np.ndarray:
+        """Base dynamic parameters ``θ1`` of a robot with the same structure (n_dynamic,)."""
+        return self.base_map @ self.lifted_parameters(robot)
+
+    def kinematic_parameters(self, robot) -> np.ndarray:
+        """Kinematic parameters ``θ7`` (the uncertain lengths) of a robot (n_kinematic,)."""
+        self._check_structure(robot)
+        return np.array([robot.parameters[n] for n in self.uncertain])
+
+    def _check_structure(self, robot) -> None:
+        if robot.description.path != self.robot.description.path or robot.model.nv != self.robot.model.nv:
+            raise InvalidInputError(
+                f"robot '{robot.name}' ({robot.description.path.name}) does not have the structure of this "
+                f"parametrization's robot '{self.robot.name}' ({self.robot.description.path.name})"
+            )
+
+    # -- regressors -------------------------------------------------------------------
+    def _check_state(self, q, v):
+        """Shapes, finiteness, and that q is near the mechanism's manifold.
+
+        The measured q closes the loops of the *true* robot, whose uncertain lengths
+        differ from the nominal ones, so the nominal closure residual is not zero;
+        it must stay below ``manifold_tolerance`` [m] (default: a quarter of the
+        shortest nominal uncertain length).
+        """
+        robot = self.robot
+        q = kin.check_configuration(robot, q)
+        v = kin.check_vector(v, robot.nv, "v")
+        if robot.closures:
+            ks.compute_placements(robot, self._data, q)
+            residual = float(np.max(np.abs(ks.closure_residual(robot, self._data))))
+            if residual > self.manifold_tolerance:
+                raise InvalidInputError(
+                    f"q is off the mechanism: closure residual {residual:.3e} > {self.manifold_tolerance:.3e} "
+                    "with the nominal lengths; pass an assembled configuration (robot.forward_kinematics)"
+                )
+        return q, v
+
+    def evaluate(self, q, v, check: bool = True) -> ParametrizationEvaluation:
+        """Everything that depends on the measured state only, computed once.
+
+        One Pinocchio kinematics pass per sample model, then ``P``, ``Ṗ`` and the
+        affine task-Jacobian basis ``J_0 + Σ ℓ_i J_i`` with its time variation, for
+        all samples at once (:class:`~parallel_adaptive.identification.sample_batch.SampleBatch`). The
+        regressors for any (w, ẇ) follow from it without further kinematics.
+        ``check=False`` skips the input checks (shapes, finiteness, closure residual)
+        for callers that feed assembled states, such as the controllers in a loop.
+        """
+        if check:
+            q, v = self._check_state(q, v)
+        dependency, bases = self._batch.evaluate(q, v)
+        return ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
+
+    def lifted_dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
+        """Lifted regressor (n_active, n_lifted) at the measured state (straightforward
+        path: each sample model's closed-loop regressor, then the Vandermonde systems)."""
+        evaluation = evaluation or self.evaluate(q, v)
+        return lifted_regressor(self.lifting, evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
+
+    def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True) -> np.ndarray:
+        """Base-parameter regressor ``Y1`` (n_active, n_dynamic).
+
+        ``Y1 @ dynamic_parameters(truth) = M1 ẇ + C1 w + G1`` of the true robot at
+        its measured state (q, v), for any reference (w, ẇ) (n_active,).
+        Pass ``evaluation = self.evaluate(q, v)`` to reuse the state's kinematics.
+        """
+        evaluation = evaluation or self.evaluate(q, v, check=check)
+        if check:
+            w = kin.check_vector(w, self.robot.n_active, "w")
+            w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
+        return self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
+
+    def task_jacobian_basis(self, q, v=None) -> np.ndarray:
+        """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``."""
+        self.robot.require_end_effector()
+        q = kin.check_configuration(self.robot, q)
+        v = np.zeros(self.robot.nv) if v is None else v
+        return self.evaluate(q, v).jacobian_basis
+
+    def kinematic_regressor(self, q, v_active, evaluation=None) -> np.ndarray:
+        """``Y7`` (task_dim, n_kinematic) with ``J_T v_a = Y7 θ7 (+ J_0 v_a)``."""
+        v_active = kin.check_vector(v_active, self.robot.n_active, "v_active")
+        basis = evaluation.jacobian_basis if evaluation is not None else self.task_jacobian_basis(q)
+        return np.einsum("imn,n->mi", basis[1:], v_active)
+
+    def task_jacobian(self, q, theta7) -> np.ndarray:
+        """The estimated ``Ĵ_T = J_0 + Σ θ7_i J_i`` (task_dim, n_active)."""
+        theta7 = kin.check_vector(theta7, self.n_kinematic, "theta7")
+        basis = self.task_jacobian_basis(q)
+        return basis[0] + np.einsum("i,imn->mn", theta7, basis[1:])

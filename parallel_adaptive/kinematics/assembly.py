@@ -1,0 +1,219 @@
+"""Assembly: forward and inverse kinematics, and closing the loops, by one damped Newton.
+
+:func:`damped_newton` is the one solver. Its three uses differ only in what they
+solve for:
+
+* :func:`solve_passive` (forward kinematics): the closure residual over the passive
+  coordinates, the actives held;
+* :func:`inverse_kinematics`: the closure residual and the task error over every
+  coordinate;
+* :func:`close_loops`: the closure residual over every coordinate (the mobility
+  check's assemblies, whatever the actuation).
+
+All work on the manifold (``pin.integrate``), so any joint type works, and limit
+each step's largest component so that Newton stays in the basin of its guess (the
+assembly mode is kept).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import ConvergenceError, UnreachableTargetError
+from ..linalg import solve
+from ..model import closed_loop as cl
+from ..validation import check_configuration, check_vector
+from . import state as ks
+
+#: Closure residual that forward and inverse kinematics must reach.
+FK_TOLERANCE = 1e-12
+FK_MAX_ITERATIONS = 60
+
+
+def max_abs(r: np.ndarray) -> float:
+    """``max |r_i|`` (0 if empty, NaN if any entry is not finite) of a short vector: a
+    Python loop beats ``np.max(np.abs(r))`` at the sizes of closure residuals."""
+    values = r.tolist()
+    return max(map(abs, values), default=0.0) if all(map(math.isfinite, values)) else math.nan
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    """Outcome of :func:`damped_newton`.
+
+    Attributes:
+        q: The last configuration (nq,).
+        residual: ``max |r|`` there (NaN if it became non-finite).
+        iterations: Residual evaluations made.
+        converged: Whether ``residual ≤ tolerance``.
+    """
+
+    q: np.ndarray
+    residual: float
+    iterations: int
+    converged: bool
+
+
+def damped_newton(tree: pin.Model, q: np.ndarray, residual: Callable[[np.ndarray], np.ndarray],
+                  jacobian: Callable[[np.ndarray], np.ndarray], columns: np.ndarray | None, max_step: float,
+                  max_iterations: int = FK_MAX_ITERATIONS, tolerance: float = FK_TOLERANCE,
+                  least_squares: bool = False, patience: int | None = None) -> NewtonResult:
+    """Newton's method on the manifold, with steps limited to ``max_step`` per component.
+
+    Args:
+        tree: The Pinocchio model whose configurations are iterated.
+        q: Starting configuration (nq,); may be modified.
+        residual: ``r(q)``; evaluated first at every iterate (a warm start is often solved).
+        jacobian: ``∂r/∂(columns of v)`` at the q of the residual just evaluated.
+        columns: Velocity indices that move (None: all of them).
+        max_step: Largest component of a step [rad or m]; larger steps are scaled down.
+        max_iterations: Residual evaluations allowed.
+        tolerance: ``max |r|`` to reach.
+        least_squares: Always take the least-squares step; else square systems are
+            solved by LU (least squares only when singular).
+        patience: Stop after this many iterations without a 0.1 % decrease (None: never).
+    """
+    best, stalled = math.inf, 0
+    value = math.inf
+    iteration = 0
+    for iteration in range(1, max_iterations + 1):  # noqa: B007 (the count is reported)
+        r = residual(q)
+        value = max_abs(r)
+        if value <= tolerance:
+            return NewtonResult(q, value, iteration, True)
+        if not math.isfinite(value):
+            break
+        if patience is not None:
+            stalled = stalled + 1 if value > 0.999 * best else 0
+            best = min(best, value)
+            if stalled > patience:
+                break
+        J = jacobian(q)
+        step = solve(J, -r) if not least_squares and J.shape[0] == J.shape[1] else None
+        if step is None:
+            step = np.linalg.lstsq(J, -r, rcond=None)[0]
+        largest = max_abs(step)  # no unknown: empty step
+        if largest > max_step:
+            step *= max_step / largest
+        if columns is not None:
+            dv = np.zeros(tree.nv)
+            dv[columns] = step
+            step = dv
+        q = pin.integrate(tree, q, step)
+    return NewtonResult(q, value, iteration, False)
+
+
+def _closure_jacobian(model: cl.ClosedLoopModel, data: cl.ClosedLoopData) -> np.ndarray:
+    """``A`` from the frame Jacobians of the current joint Jacobians."""
+    return ks.constraint_rows(model, data)
+
+
+def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_active: np.ndarray,
+                       q_guess: np.ndarray, check_singularity: bool = True) -> np.ndarray:
+    """Assemble the mechanism: full ``q`` from active coordinates, started from ``q_guess``
+    so that its assembly mode is kept (see :func:`solve_passive`)."""
+    q_active = check_vector(q_active, model.n_active, "q_active")
+    q = check_configuration(model, q_guess).copy()
+    q[model.idx_q_active] = q_active
+    return solve_passive(model, data, q, check_singularity)
+
+
+def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarray,
+                  check_singularity: bool = True) -> np.ndarray:
+    """Forward kinematics on a checked ``q`` holding the actives and the passive guess.
+
+    The residual alone is evaluated first and after each step (frame placements);
+    Jacobians only when a step is needed. ``q`` may be modified.
+
+    Raises:
+        ConvergenceError: The closure residual did not reach :data:`FK_TOLERANCE`.
+        SingularityError: With ``check_singularity``, the solution is parallel-singular.
+    """
+    tree, pdata, passive = model.tree, data.pin, model.idx_v_passive
+
+    def residual(q):
+        pin.framesForwardKinematics(tree, pdata, q)
+        return ks.closure_residual(model, data)
+
+    def jacobian(q):
+        pin.computeJointJacobians(tree, pdata, q)  # the frame calls place their frames
+        return _closure_jacobian(model, data).take(passive, axis=1)
+
+    result = damped_newton(tree, q, residual, jacobian, passive, max_step=0.5)
+    if result.converged:
+        if check_singularity:
+            ks.compute_positions(model, data, result.q, check=True)  # raises at a singularity
+        return result.q
+    q_active = result.q[model.idx_q_active]
+    count = result.iterations
+    where = f"after {count} iteration{'s' * (count != 1)} at q_active = {np.round(q_active, 6).tolist()}"
+    if not math.isfinite(result.residual):
+        message = (f"the closure residual became non-finite ({result.residual}) {where}; "
+                   "check that the lengths and placements of the model are finite")
+    else:
+        message = (f"closure residual {result.residual:.3e} > {FK_TOLERANCE:.0e} {where}; "
+                   "the active coordinates may be outside the workspace, or the guess too far")
+    raise ConvergenceError(f"forward kinematics of '{model.name}' did not converge: {message}", result.residual,
+                           count)
+
+
+def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np.ndarray,
+                       q: np.ndarray) -> np.ndarray:
+    """Newton on every coordinate, closures and task together, from a checked guess ``q``.
+
+    Raises:
+        UnreachableTargetError: The residual did not reach :data:`FK_TOLERANCE`.
+        SingularityError: The solution is parallel-singular.
+    """
+    model.require_end_effector()
+    tree, pdata, rows = model.tree, data.pin, model.task_rows
+
+    def residual(q):
+        pin.computeJointJacobians(tree, pdata, q)
+        pin.updateFramePlacements(tree, pdata)
+        return np.concatenate([ks.closure_residual(model, data),
+                               ks.task_error(model, ks.task_values(model, data), x)])
+
+    def jacobian(_q):
+        frame = pin.getFrameJacobian(tree, pdata, model.ee_frame_id, cl.LWA)[rows]
+        return np.vstack([_closure_jacobian(model, data), frame])
+
+    result = damped_newton(tree, q, residual, jacobian, None, max_step=0.3, max_iterations=2 * FK_MAX_ITERATIONS,
+                           least_squares=True, patience=15)
+    if result.converged:
+        ks.compute_positions(model, data, result.q, check=True)  # raises at a singularity
+        return result.q
+    count = result.iterations
+    if not math.isfinite(result.residual):
+        reason = (f": the residual became non-finite ({result.residual}) after {count} iteration"
+                  f"{'s' * (count != 1)}; check that the lengths and placements of the model are finite")
+    else:
+        reason = (f" (residual {result.residual:.3e} > {FK_TOLERANCE:.0e}); it is likely outside the workspace "
+                  "of this assembly mode")
+    raise UnreachableTargetError(
+        f"inverse kinematics of '{model.name}': target x = {np.round(x, 6).tolist()} is not reached{reason}",
+        result.residual, count,
+    )
+
+
+def close_loops(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarray) -> np.ndarray | None:
+    """A configuration near ``q`` where the loops close to 1e-10, moving every joint;
+    None if Newton fails."""
+    tree, pdata = model.tree, data.pin
+
+    def residual(q):
+        pin.framesForwardKinematics(tree, pdata, q)
+        return ks.closure_residual(model, data)
+
+    def jacobian(q):
+        pin.computeJointJacobians(tree, pdata, q)
+        pin.updateFramePlacements(tree, pdata)
+        return _closure_jacobian(model, data)
+
+    result = damped_newton(tree, q, residual, jacobian, None, max_step=0.5, tolerance=1e-10, least_squares=True)
+    return result.q if result.converged else None

@@ -1,0 +1,499 @@
+"""ParallelRobot: a Pinocchio tree, its loop closures, actuation and parameters.
+
+:func:`load_robot` reads a description (:mod:`parallel_adaptive.description.sidecar`),
+compiles it to a :class:`~parallel_adaptive.description.blueprint.Blueprint` (URDFs checked by
+yourdfpy, one Pinocchio tree), applies a parameter set and checks the mechanism's
+mobility. The kinematics themselves live in
+:mod:`parallel_adaptive.validation`; the methods here are thin, documented entry
+points to them.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..description.blueprint import Blueprint
+from ..description.sidecar import load_description
+from ..exceptions import (
+    ConvergenceError,
+    DescriptionError,
+    InvalidInputError,
+    MobilityError,
+    NameNotFoundError,
+    ParallelAdaptiveError,
+    SingularityError,
+)
+from ..model.closed_loop import ClosedLoopModel, Closure
+from ..validation import check_configuration, check_finite_scalar, check_vector
+from . import assembly
+from . import state as ks
+from .state import SingularityMargins
+
+
+def _robots_dir() -> Path:
+    """The shipped robots: robots/ of a source checkout, else the installed copy."""
+    checkout = Path(__file__).resolve().parents[2] / "robots"
+    if checkout.is_dir():
+        return checkout
+    spec = importlib.util.find_spec("parallel_adaptive_robots")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(next(iter(spec.submodule_search_locations)))
+    return checkout
+
+
+#: Folder of the robots shipped with the project.
+ROBOTS_DIR = _robots_dir()
+
+_ROW_INDEX = {"tx": 0, "ty": 1, "tz": 2, "rx": 3, "ry": 4, "rz": 5}
+
+
+@dataclass(frozen=True)
+class ConstraintJacobianSplit:
+    """The constraint Jacobian split by columns: ``A = [A_d A_p]`` up to ordering.
+
+    Attributes:
+        active: ``A_d``, columns of the active velocities, ordered as ``active_joints``.
+            Shape (n_constraints, n_active).
+        passive: ``A_p``, columns of the passive velocities in Pinocchio order.
+            Shape (n_constraints, n_passive_dofs).
+    """
+
+    active: np.ndarray
+    passive: np.ndarray
+
+
+class ParallelRobot(ClosedLoopModel):
+    """A closed-chain robot: a Pinocchio tree plus loop closures and actuation.
+
+    Build one with :func:`load_robot`. The object is a
+    :class:`~parallel_adaptive.model.closed_loop.ClosedLoopModel`: what is constant about
+    the robot, which the functions of :mod:`parallel_adaptive.model.closed_loop` and
+    :mod:`parallel_adaptive.dynamics.reduced` take with a data from :meth:`create_data`.
+    Its methods are thin wrappers of those functions on an internal data, so one
+    robot's methods must not be called from two threads at once; functions called
+    with a data per thread may share the robot (see docs/architecture.md).
+
+    Attributes:
+        name: Robot name.
+        description: The sidecar's validated content.
+        model: The Pinocchio tree (all legs, closures open).
+        active_joints: Actuated joint names, in the sidecar's order.
+        passive_joints: Non-actuated joint names with degrees of freedom, in Pinocchio order.
+        closures: Compiled loop closures.
+        task_coordinates: Names of the task coordinates, e.g. ``("x", "y")``.
+        parameters: Current kinematic parameter values [m], by name.
+        masses: Current link masses [kg], by link name.
+        parameter_set: Name of the parameter set applied, or ``"custom"``.
+    """
+
+    def __init__(self, blueprint: Blueprint, lengths: dict, masses: dict, parameter_set: str, check: bool = True):
+        description = blueprint.description
+        self._blueprint = blueprint
+        self.description = description
+        self.name = description.name
+        self.parameters = dict(lengths)
+        self.masses = dict(masses)
+        self.parameter_set = parameter_set
+        self.model = blueprint.build(lengths, masses)
+        model = self.model
+        where = description.path.name
+        joint_names = [model.names[j] for j in range(1, model.njoints)]
+        for name in description.actuated:
+            if not model.existJointName(name):
+                raise NameNotFoundError("joint", name, joint_names, where)
+            joint = model.joints[model.getJointId(name)]
+            if joint.nv != 1 or joint.nq != 1:
+                raise DescriptionError(
+                    description.path,
+                    f'actuated joint "{name}" has nq = {joint.nq}, nv = {joint.nv}; actuated joints must be '
+                    "revolute or prismatic, with one coordinate (nq = nv = 1; a continuous joint has nq = 2)",
+                    "actuated",
+                )
+        self.active_joints = tuple(description.actuated)
+        self.passive_joints = tuple(
+            n for n in joint_names if n not in self.active_joints and model.joints[model.getJointId(n)].nv > 0
+        )
+        self.idx_q_active = np.array([model.joints[model.getJointId(n)].idx_q for n in self.active_joints], dtype=int)
+        self.idx_v_active = np.array([model.joints[model.getJointId(n)].idx_v for n in self.active_joints], dtype=int)
+        passive = []
+        for n in self.passive_joints:
+            joint = model.joints[model.getJointId(n)]
+            passive.extend(range(joint.idx_v, joint.idx_v + joint.nv))
+        self.idx_v_passive = np.array(passive, dtype=int)
+        closures = tuple(self._compile_closure(spec) for spec in description.closures)
+        ee_frame_id = None
+        if description.end_effector is not None:
+            if not model.existFrame(description.end_effector):
+                raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
+            ee_frame_id = model.getFrameId(description.end_effector)
+        ClosedLoopModel.__init__(self, self.name, model, closures, self.idx_q_active, self.idx_v_active,
+                                 self.idx_v_passive, ee_frame_id, tuple(description.task))
+        self._data = self.create_data()
+        self.data = self._data.pin  # the pin.Data of the wrappers' data
+        self._default_q = None
+        if check:
+            try:
+                q0 = self.default_configuration()
+            except (ConvergenceError, SingularityError) as error:
+                # too many or too few actuators make the assembly fail first: name that cause
+                rank = self._generic_constraint_rank()
+                mobility = model.nv - rank
+                if mobility != self.n_active:
+                    raise MobilityError(mobility, self.n_active, model.nv, rank) from error
+                error.args = (
+                    f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
+                    f"does not assemble from the initial_guess of {where}: change initial_guess (away from singular "
+                    "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
+                )
+                raise
+            self._check_mobility(q0)
+
+    # -- construction helpers ----------------------------------------------
+    def _compile_closure(self, spec) -> Closure:
+        model = self.model
+        where = f"{self.description.path.name}, closure '{spec.name}'"
+        ids = []
+        for name in spec.frames:
+            if not model.existFrame(name):
+                raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
+            ids.append(model.getFrameId(name))
+        j1, j2 = (model.frames[i].parentJoint for i in ids)
+        if j1 == j2:
+            raise DescriptionError(
+                self.description.path,
+                f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' of the same body "
+                f"(both move with joint '{model.names[j1]}'); a closure joins two different branches",
+                "closures",
+            )
+        moving_ancestor = (j1 != 0 and j1 in model.supports[j2]) or (j2 != 0 and j2 in model.supports[j1])
+        if moving_ancestor:
+            raise DescriptionError(
+                self.description.path,
+                f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' on the same branch "
+                f"(joint '{model.names[min(j1, j2)]}' carries both); a closure joins two different branches",
+                "closures",
+            )
+        rows = [_ROW_INDEX[r] for r in spec.rows]
+        return Closure(
+            name=spec.name,
+            frames=tuple(spec.frames),
+            frame_ids=tuple(ids),
+            translation_rows=tuple(r for r in rows if r < 3),
+            rotation_rows=tuple(r - 3 for r in rows if r >= 3),
+            kind=spec.kind,
+            axis=spec.axis,
+        )
+
+    def _constraint_rank(self, q: np.ndarray) -> int:
+        """Rank of ``A`` at ``q``: its singular values above ``1e-9 × max(1, σ_max)``."""
+        A = ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
+        if not A.shape[0]:
+            return 0
+        s = np.linalg.svd(A, compute_uv=False)
+        return int(np.sum(s > 1e-9 * max(1.0, s[0])))
+
+    def _check_mobility(self, q: np.ndarray) -> None:
+        rank = self._constraint_rank(q)
+        mobility = self.model.nv - rank
+        if mobility != len(self.active_joints):
+            raise MobilityError(mobility, len(self.active_joints), self.model.nv, rank)
+
+    def _generic_constraint_rank(self, samples: int = 8) -> int:
+        """Rank of ``A`` at generic assembled configurations, whatever the actuation.
+
+        The rank drops at singular configurations (a leg stretched straight) and is
+        largest at generic ones, so this is the largest rank at configurations where
+        the loops close, found by Newton on every coordinate from the initial guess
+        and from random perturbations of it (±1 per coordinate, fixed seed). When
+        none closes, the largest rank at those starting points themselves.
+        """
+        rng = np.random.default_rng(0)
+        guess = self._initial_guess()
+        starts = [guess] + [
+            pin.integrate(self.model, guess, rng.uniform(-1.0, 1.0, self.model.nv)) for _ in range(samples)
+        ]
+        closed = [q for q in (assembly.close_loops(self, self._data, q) for q in starts) if q is not None]
+        return max(self._constraint_rank(q) for q in closed or starts)
+
+    # -- sizes ----------------------------------------------------------------
+    @property
+    def blueprint(self) -> Blueprint:
+        """The compiled description the robot's models are built from (read-only)."""
+        return self._blueprint
+
+    @property
+    def task_dim(self) -> int:
+        """Number of task coordinates."""
+        return len(self.task_coordinates)
+
+    def with_gravity(self, gravity) -> ParallelRobot:
+        """A copy with another gravity vector [m/s²] in the world frame."""
+        gravity = check_vector(gravity, 3, "gravity")
+        robot = self.copy()
+        robot.model.gravity = pin.Motion(gravity, np.zeros(3))
+        robot._data = robot.create_data()
+        robot.data = robot._data.pin
+        return robot
+
+    def __getstate__(self) -> dict:
+        # the wrappers' data is made again from the copy (its views must see its own pin.Data)
+        state = dict(self.__dict__)
+        del state["_data"], state["data"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._data = self.create_data()
+        self.data = self._data.pin
+
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    def __repr__(self) -> str:
+        return (
+            f"ParallelRobot({self.name!r}, parameters={self.parameter_set!r}, active={list(self.active_joints)}, "
+            f"nv={self.nv}, closures={[c.name for c in self.closures]}, task={list(self.task_coordinates)})"
+        )
+
+    # -- copies ----------------------------------------------------------------
+    def variant(self, lengths: dict[str, float]) -> ParallelRobot:
+        """A copy with other lengths, for evaluations at a given state only.
+
+        Unlike :meth:`with_parameters` it does not assemble a default configuration
+        nor check mobility, so it works for lengths at which the default guess does
+        not assemble (the sample points of regressor lifting).
+        """
+        values = dict(self.parameters)
+        values.update(lengths)
+        return ParallelRobot(self._blueprint, values, self.masses, "custom", check=False)
+
+    def copy(self) -> ParallelRobot:
+        """An independent robot with the same parameters (its own scratch data)."""
+        return ParallelRobot(self._blueprint, self.parameters, self.masses, self.parameter_set)
+
+    def with_parameter_set(self, name: str | None) -> ParallelRobot:
+        """The same robot with another of its sidecar's parameter sets (None: the URDF's values).
+
+        Raises:
+            NameNotFoundError: The sidecar has no such set.
+        """
+        return load_robot(self.description.path, parameters=name)
+
+    def with_parameters(self, lengths: dict | None = None, masses: dict | None = None, **changes) -> ParallelRobot:
+        """A copy with some lengths [m] or link masses [kg] changed.
+
+        Args:
+            lengths: Kinematic parameter values by name, e.g. ``{"l11": 0.19}``.
+            masses: Link masses by link name, e.g. ``{"AB": 0.2}``.
+            **changes: Either kind by name: ``robot.with_parameters(l11=0.19, AB=0.2)``.
+
+        Raises:
+            NameNotFoundError: A name is neither a kinematic parameter nor a link with a mass.
+            InvalidInputError: A value is not a positive finite number.
+        """
+        new_lengths = dict(self.parameters)
+        new_masses = dict(self.masses)
+        links = self._blueprint.massive_links
+        items = [(k, v, "length") for k, v in (lengths or {}).items()]
+        items += [(k, v, "mass") for k, v in (masses or {}).items()]
+        for key, value in changes.items():
+            items.append((key, value, "length" if key in self.parameters else "mass"))
+        for key, value, kind in items:
+            check_finite_scalar(value, key)
+            if kind == "length":
+                if key not in self.parameters:
+                    raise NameNotFoundError("parameter", key, self.parameters, self.name)
+                new_lengths[key] = float(value)
+            else:
+                if key not in links:
+                    raise NameNotFoundError(
+                        "parameter", key, sorted(self.parameters) + links, f"{self.name} (lengths or link masses)"
+                    )
+                if value <= 0:
+                    raise InvalidInputError(f"mass of link '{key}' must be positive, got {value}")
+                new_masses[key] = float(value)
+        return ParallelRobot(self._blueprint, new_lengths, new_masses, "custom")
+
+    # -- kinematics (see parallel_adaptive.validation) ---------------------------
+    def default_configuration(self) -> np.ndarray:
+        """An assembled configuration in the default assembly mode (Pinocchio order)."""
+        if self._default_q is None:
+            q = self._initial_guess()
+            self._default_q = assembly.forward_kinematics(self, self._data, q[self.idx_q_active], q)
+        return self._default_q.copy()
+
+    def _initial_guess(self) -> np.ndarray:
+        """The neutral configuration with the sidecar's initial_guess angles set."""
+        q = pin.neutral(self.model)
+        for name, angle in self.description.initial_guess.items():
+            if not self.model.existJointName(name):
+                raise NameNotFoundError(
+                    "joint", name, list(self.model.names)[1:], f"{self.description.path.name}, initial_guess"
+                )
+            joint = self.model.joints[self.model.getJointId(name)]
+            if joint.nq != 1:
+                raise DescriptionError(
+                    self.description.path, f'initial_guess sets one angle, but joint "{name}" has nq = {joint.nq}',
+                    "initial_guess",
+                )
+            q[joint.idx_q] = angle
+        return q
+
+    def forward_kinematics(self, q_active, q_guess=None) -> np.ndarray:
+        """Assemble the mechanism: full ``q`` (Pinocchio order) from active coordinates.
+
+        Newton's method on the passive coordinates, started from ``q_guess`` (the
+        default configuration if None) so that the assembly mode of the guess is kept.
+
+        Args:
+            q_active: Active joint coordinates, ordered as ``active_joints`` [rad or m].
+            q_guess: Starting configuration (nq,).
+
+        Raises:
+            ConvergenceError: The closure residual did not reach 1e-12.
+            SingularityError: The solution is at a parallel singularity.
+        """
+        q_guess = self.default_configuration() if q_guess is None else q_guess
+        return assembly.forward_kinematics(self, self._data, q_active, q_guess)
+
+    def inverse_kinematics(self, x, q_guess=None) -> np.ndarray:
+        """Full ``q`` that places the end-effector at task coordinates ``x``.
+
+        Raises:
+            UnreachableTargetError: No assembled configuration reaches ``x`` from the guess.
+        """
+        q_guess = self.default_configuration() if q_guess is None else q_guess
+        self.require_end_effector()
+        x = check_vector(x, self.task_dim, "x")
+        return assembly.inverse_kinematics(self, self._data, x, check_configuration(self, q_guess).copy())
+
+    def end_effector(self, q) -> np.ndarray:
+        """Task coordinates ``x`` of the end-effector (task_dim,) [m, rad]."""
+        self.require_end_effector()
+        ks.compute_placements(self, self._data, check_configuration(self, q))
+        return ks.task_values(self, self._data)
+
+    def constraint_residual(self, q) -> np.ndarray:
+        """Closure errors (n_constraints,): translations [m] in the world, rotations [rad]."""
+        ks.compute_placements(self, self._data, check_configuration(self, q))
+        return ks.closure_residual(self, self._data)
+
+    def constraint_jacobian(self, q) -> np.ndarray:
+        """Constraint Jacobian ``A`` (n_constraints, nv), with ``A v = 0`` on the mechanism."""
+        return ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
+
+    def constraint_jacobian_split(self, q) -> ConstraintJacobianSplit:
+        """``A_d`` (active columns) and ``A_p`` (passive columns) of the constraint Jacobian."""
+        A = ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
+        return ConstraintJacobianSplit(active=A[:, self.idx_v_active], passive=A[:, self.idx_v_passive])
+
+    def dependency_matrix(self, q) -> np.ndarray:
+        """Dependency matrix ``P`` (nv, n_active) with ``v = P v_active`` (paper eq. 2)."""
+        return ks.compute_positions(self, self._data, check_configuration(self, q))[0]
+
+    def dependency_matrix_time_variation(self, q, v_active, w) -> np.ndarray:
+        """``Ṗ w`` (nv,) along the motion with active velocity ``v_active``."""
+        w = check_vector(w, self.n_active, "w")
+        return self._rates(q, v_active)[0].dot(w)
+
+    def task_jacobian(self, q) -> np.ndarray:
+        """Task Jacobian ``J_T`` (task_dim, n_active) with ``ẋ = J_T v_active`` (paper eq. 1)."""
+        self.require_end_effector()
+        return ks.compute_positions(self, self._data, check_configuration(self, q))[1]
+
+    def task_jacobian_time_variation(self, q, v_active) -> np.ndarray:
+        """``J̇_T v_active`` (task_dim,): the task acceleration at zero active acceleration."""
+        self.require_end_effector()
+        return self._rates(q, v_active)[1].dot(check_vector(v_active, self.n_active, "v_active"))
+
+    def singularity_margins(self, q) -> SingularityMargins:
+        """σ_min of ``A_p`` and of ``J_T`` at ``q`` (no error is raised near zero)."""
+        return ks.singularity_margins(self, self._data, check_configuration(self, q))
+
+    def velocity(self, q, v_active) -> np.ndarray:
+        """Full velocity ``v = P v_active`` (nv,)."""
+        v_active = check_vector(v_active, self.n_active, "v_active")
+        return ks.compute_velocity(self, self._data, check_configuration(self, q), v_active)[0]
+
+    def _rates(self, q, v_active) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(Ṗ, J̇_T)`` along the motion of active velocity ``v_active`` at q."""
+        q = check_configuration(self, q)
+        v = self.velocity(q, v_active)
+        _, Pdot, _, J_T_dot = ks.compute_state(self, self._data, q, v, check=True)
+        return Pdot, J_T_dot
+
+
+def find_sidecar(name_or_path: str | Path) -> Path:
+    """Resolve a robot name in robots/ or a path to a sidecar (or its folder)."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.is_file():
+        return path
+    if path.is_dir():
+        candidates = sorted(path.glob("*.yaml")) + sorted(path.glob("*.yml"))
+        for c in candidates:
+            if c.stem in (path.name, "robot", "sidecar"):
+                return c
+        if len(candidates) == 1:
+            return candidates[0]
+        raise DescriptionError(path, "the folder holds no single sidecar; name the YAML file")
+    folder = ROBOTS_DIR / str(name_or_path)
+    if folder.is_dir():
+        return find_sidecar(folder)
+    available = sorted(p.name for p in ROBOTS_DIR.iterdir() if p.is_dir()) if ROBOTS_DIR.is_dir() else []
+    raise NameNotFoundError("robot", str(name_or_path), available, "robots/ (or give a path to a sidecar)")
+
+
+_BLUEPRINTS: dict[Path, tuple[float, Blueprint]] = {}
+
+
+def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> ParallelRobot:
+    """Load a robot from robots/<name>/ or from any sidecar path.
+
+    Args:
+        name_or_path: A robot name in robots/ (``"five_bar"``), a sidecar path, or a
+            folder holding one sidecar.
+        parameters: Name of the parameter set to apply. When the sidecar defines no
+            sets, or for ``None``, the URDF's own values are used.
+
+    Returns:
+        The robot, assembled and checked for mobility.
+
+    Raises:
+        DescriptionError: Files or keys are missing or malformed.
+        NameNotFoundError: A joint, frame, link, parameter set or robot is unknown.
+        MobilityError: The mobility does not match the actuators.
+    """
+    path = find_sidecar(name_or_path).resolve()
+    mtime = path.stat().st_mtime if path.exists() else 0.0
+    cached = _BLUEPRINTS.get(path)
+    if cached is None or cached[0] != mtime:
+        blueprint = Blueprint(load_description(path))
+        _BLUEPRINTS[path] = (mtime, blueprint)
+    else:
+        blueprint = cached[1]
+    description = blueprint.description
+    lengths = dict(blueprint.urdf_parameters)
+    masses = {link: inertia.mass for link, (_, inertia) in blueprint.link_inertias.items()}
+    if parameters is None or not description.parameter_sets:
+        set_name = "urdf"
+    else:
+        if parameters not in description.parameter_sets:
+            raise NameNotFoundError("parameter set", parameters, description.parameter_sets, description.path.name)
+        values = description.parameter_sets[parameters]
+        lengths.update(values.lengths)
+        for link in values.masses:
+            if link not in blueprint.massive_links:
+                where = f"{description.path.name}, parameter_sets.{parameters}.masses"
+                raise NameNotFoundError("link", link, blueprint.massive_links, where)
+        masses.update(values.masses)
+        set_name = parameters
+    try:
+        return ParallelRobot(blueprint, lengths, masses, set_name)
+    except ParallelAdaptiveError:
+        raise

@@ -1,0 +1,258 @@
+"""SimulationResult: the recorded run, saved atomically as .npz and checked when read back."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import ParallelAdaptiveError
+from ..files import OutputError, atomic_file
+from .result_format import FORMAT, read_result_file
+
+_ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
+
+
+@dataclass
+class SimulationResult:
+    """A recorded closed-loop run; every array is time-major.
+
+    Attributes:
+        t: Sample times (T,) [s].
+        q: Full configurations (T, nq), Pinocchio order.
+        v: Full velocities (T, nv).
+        x: End-effector task coordinates (T, task_dim) [m, rad].
+        x_dot: Task velocities (T, task_dim).
+        x_desired: Reference positions (T, task_dim), or None without a reference.
+        tau: Active torques applied from each sample on (T, n_active) [N m].
+        energy: Total mechanical energy (T,) [J], when recorded.
+        estimates: Controller state (T, n_state), for adaptive controllers.
+        status: ``"completed"``, ``"singularity"``, ``"assembly_failed"``, ``"diverged"``, or
+            ``"interrupted"`` (a streamed run that raised; see ``simulate``'s ``stream_to``).
+        message: Why the run stopped early, empty when completed.
+        meta: Robot name, parameter set, joint names, dt, controller, ...
+        signals: Named controller signals (T, n) such as ``"e"`` and ``"rho"``.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    x: np.ndarray
+    x_dot: np.ndarray
+    tau: np.ndarray
+    x_desired: np.ndarray | None = None
+    energy: np.ndarray | None = None
+    estimates: np.ndarray | None = None
+    status: str = "completed"
+    message: str = ""
+    meta: dict = field(default_factory=dict)
+    signals: dict = field(default_factory=dict)
+    _count: int = 0
+    _empty: object = field(default=None, repr=False, compare=False)
+
+    # -- recording --------------------------------------------------------------
+    @classmethod
+    def allocate(cls, robot, n_records: int, with_reference: bool, controller=None, dt=None,
+                 control_period=None, energy: bool = False, directory: Path | None = None) -> SimulationResult:
+        """Preallocated arrays for ``n_records`` samples.
+
+        With ``directory``, every array is a memory-mapped ``.npy`` file there,
+        written as the run goes: a long run's samples live on disk, not in memory.
+        """
+        n_state = int(np.size(getattr(controller, "state", np.zeros(0)))) if hasattr(controller, "compute") else 0
+        meta = {
+            "robot": robot.name,
+            "parameter_set": robot.parameter_set,
+            "parameters": robot.parameters,
+            "masses": robot.masses,
+            "active_joints": list(robot.active_joints),
+            "idx_q_active": [int(i) for i in robot.idx_q_active],
+            "idx_v_active": [int(i) for i in robot.idx_v_active],
+            "task_coordinates": list(robot.task_coordinates),
+            "sidecar": robot.description.path.name,
+            "dt": dt,
+            "control_period": control_period,
+            "controller": getattr(controller, "name", type(controller).__name__),
+        }
+        if hasattr(controller, "describe"):
+            meta["controller_settings"] = controller.describe()
+        m = robot.task_dim
+        if directory is None:
+            empty = _empty_in_memory
+        else:
+            directory = Path(directory)
+            directory.mkdir(parents=True, exist_ok=True)
+            meta["stream_directory"] = str(directory)
+
+            def empty(name, shape):
+                return np.lib.format.open_memmap(directory / f"{name}.npy", mode="w+", dtype=float, shape=shape)
+
+        result = cls(
+            t=empty("t", (n_records,)),
+            q=empty("q", (n_records, robot.nq)),
+            v=empty("v", (n_records, robot.nv)),
+            x=empty("x", (n_records, m)),
+            x_dot=empty("x_dot", (n_records, m)),
+            tau=empty("tau", (n_records, robot.n_active)),
+            x_desired=empty("x_desired", (n_records, m)) if with_reference else None,
+            energy=empty("energy", (n_records,)) if energy else None,
+            estimates=empty("estimates", (n_records, n_state)) if n_state else None,
+            meta=meta,
+        )
+        result._empty = empty
+        return result
+
+    def record(self, measurement, tau, sample=None, estimates=None, energy=None, signals=None) -> None:
+        i = self._count
+        if signals:
+            arrays = self.signals
+            for name, value in signals.items():
+                array = arrays.get(name)
+                if array is None:
+                    array = arrays[name] = self._empty(f"signal_{name}", (self.t.shape[0], np.size(value)))
+                    array[:] = np.nan
+                array[i] = value
+        self.t[i] = measurement.t
+        self.q[i] = measurement.q
+        self.v[i] = measurement.v
+        self.x[i] = measurement.x
+        self.x_dot[i] = measurement.x_dot
+        self.tau[i] = tau
+        if self.x_desired is not None and sample is not None:
+            self.x_desired[i] = sample.position
+        if self.energy is not None and energy is not None:
+            self.energy[i] = energy
+        if self.estimates is not None and estimates is not None:
+            self.estimates[i] = estimates
+        self._count = i + 1
+
+    def finish(self, status: str, message: str) -> SimulationResult:
+        """Trim to the recorded samples and set the final status."""
+        n = self._count
+        for name in _ARRAYS:
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, value[:n])
+        self.signals = {name: value[:n] for name, value in self.signals.items()}
+        self.status = status
+        self.message = message
+        return self
+
+    # -- summary ------------------------------------------------------------------
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed"
+
+    @property
+    def error(self) -> np.ndarray:
+        """Task error ``x − x_d`` (T, task_dim); requires a reference."""
+        if self.x_desired is None:
+            raise ParallelAdaptiveError("this run has no reference, so no task error")
+        return self.x - self.x_desired
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the result's arrays, signals included."""
+        arrays = [getattr(self, name) for name in _ARRAYS] + list(self.signals.values())
+        return sum(array.nbytes for array in arrays if array is not None)
+
+    def __repr__(self) -> str:
+        end = f"{self.t[-1]:.3f} s" if len(self) else "empty"
+        return f"SimulationResult({self.meta.get('robot')!r}, {len(self)} samples to {end}, status={self.status!r})"
+
+    # -- files ---------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write an .npz file atomically (see :func:`parallel_adaptive.files.atomic_file`).
+
+        Returns:
+            The path written (``.npz`` added when missing).
+
+        Raises:
+            OutputError: The file cannot be written; an older file there is kept.
+        """
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        arrays = {name: getattr(self, name) for name in _ARRAYS if getattr(self, name) is not None}
+        header = {"status": self.status, "message": self.message, "meta": self.meta, "format": FORMAT}
+        arrays.update({f"signal_{name}": value for name, value in self.signals.items()})
+        arrays["header"] = np.array(json.dumps(header, default=_jsonable))
+        with atomic_file(path) as stream:
+            np.savez_compressed(stream, **arrays)
+        return path
+
+
+def _empty_in_memory(name, shape):
+    return np.empty(shape)
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return str(value)
+
+
+def load_result(path: str | Path) -> SimulationResult:
+    """Read a result written by :meth:`SimulationResult.save`, checking it whole.
+
+    Raises:
+        ResultFileError: The file is missing, a folder, unreadable, not an ``.npz``
+            archive, damaged (truncated or corrupted), of another format version, or
+            its header or arrays are not those of a result (the message says which).
+    """
+
+    path = Path(path)
+    header, arrays, signals = read_result_file(path)
+    result = SimulationResult(
+        **{name: arrays.get(name) for name in _ARRAYS}, status=header["status"], message=header["message"],
+        meta=header["meta"], signals=signals,
+    )
+    result._count = len(result.t)
+    return result
+
+
+def pack_streamed(result: SimulationResult, path: Path, parts: Path) -> Path:
+    """Pack a run streamed into ``parts`` (see ``simulate``'s ``stream_to``) into the file ``path``.
+
+    Raises:
+        OutputError: The file cannot be written; the message says that the parts stay.
+    """
+    result.meta.pop("stream_directory", None)
+    try:
+        return result.save(path)
+    except OutputError as error:
+        raise OutputError(error.path, f"{error}; the samples stay in {parts}{os.sep} as .npy files") from error
+
+
+def pack_interrupted(result: SimulationResult, path: Path, parts: Path, t: float, error: BaseException) -> None:
+    """Pack what a streamed run recorded before ``error`` as a result of status "interrupted".
+
+    The parts are removed unless the file cannot be written; ``error`` gets a note
+    (Python 3.11 on) saying where the samples are.
+    """
+    count = result._count
+    note = "no sample was recorded"
+    if count:
+        reason = f"{type(error).__name__} at t = {t:.4f} s" + (f": {error}" if str(error) else "")
+        try:
+            saved = pack_streamed(result.finish("interrupted", reason), path, parts)
+        except OutputError as failure:
+            _add_note(error, f"the samples recorded before it could not be saved: {failure}")
+            return
+        note = f"the {count} samples recorded before it are saved in {saved} (status 'interrupted')"
+    shutil.rmtree(parts, ignore_errors=True)
+    _add_note(error, note)
+
+
+def _add_note(error: BaseException, note: str) -> None:
+    if hasattr(error, "add_note"):  # Python 3.11 on
+        error.add_note(note)

@@ -1,0 +1,338 @@
+"""What the viewer draws: a robot's shapes, each fixed to the joint that carries it.
+
+Pure functions of a :class:`~parallel_adaptive.ParallelRobot`, with no server and no
+meshcat: :func:`robot_parts` lists the shapes, :func:`up_rotation` and
+:func:`view_direction` say how to look at them. :mod:`parallel_adaptive.viewer.viewer`
+sends them to the browser.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+import xml.etree.ElementTree as ElementTree
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .. import validation as kin
+from ..exceptions import DescriptionError
+
+#: Colours, 0xRRGGBB.
+ROD_COLOR = 0x3C6FC4
+JOINT_COLOR = 0xE07020
+ACTIVE_JOINT_COLOR = 0x303030
+CLOSURE_COLOR = 0x2CA02C
+END_EFFECTOR_COLOR = 0xD62728
+
+
+@dataclass(frozen=True)
+class Part:
+    """One drawable shape, fixed to a joint.
+
+    Attributes:
+        name: Scene name, unique within the joint.
+        joint: Index of the joint that carries it (0: the fixed base).
+        placement: 4x4 pose of the shape in the joint frame; a cylinder's axis is local z.
+        shape: "sphere", "cylinder", "box" or "mesh".
+        size: Radius [m] (sphere), (length, radius) [m] (cylinder), side lengths [m]
+            (box), scale (mesh).
+        color: 0xRRGGBB.
+        opacity: 1 for opaque.
+        mesh: Mesh file path ("mesh" only).
+    """
+
+    name: str
+    joint: int
+    placement: np.ndarray
+    shape: str
+    size: tuple
+    color: int
+    opacity: float = 1.0
+    mesh: str | None = None
+
+
+def _rgb(rgba) -> int:
+    r, g, b = (int(round(255 * min(max(float(c), 0.0), 1.0))) for c in rgba[:3])
+    return (r << 16) + (g << 8) + b
+
+
+def _segment(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Pose of a cylinder (axis local z) from start to end."""
+    axis = end - start
+    rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / np.linalg.norm(axis)).matrix()
+    return pin.SE3(rotation, 0.5 * (start + end)).homogeneous
+
+
+def translation(point) -> np.ndarray:
+    """4x4 transform of a pure translation."""
+    T = np.eye(4)
+    T[:3, 3] = point
+    return T
+
+
+def points_of_interest(robot, data) -> np.ndarray:
+    """World positions of every joint and frame at the configuration in ``data`` (n, 3)."""
+    pin.updateFramePlacements(robot.model, data)
+    points = [data.oMi[j].translation for j in range(robot.model.njoints)]
+    points += [data.oMf[f].translation for f in range(len(robot.model.frames))]
+    return np.array(points)
+
+
+def robot_size(robot, q) -> float:
+    """Diagonal of the box holding all joints and frames at ``q`` [m] (at least 0.05)."""
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    points = points_of_interest(robot, data)
+    return max(float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))), 0.05)
+
+
+#: The package name under which example-robot-data's URDFs name their meshes.
+EXAMPLE_ROBOT_DATA = "example-robot-data"
+
+
+def _example_robot_data_root() -> Path | None:
+    """example-robot-data's installed package folder (``.../example-robot-data``), or None."""
+    try:
+        from example_robot_data.robots_loader import getModelPath
+
+        root = Path(getModelPath("")).resolve().parent
+    except (ImportError, OSError):  # pragma: no cover - it is a dependency
+        return None
+    return root if root.name == EXAMPLE_ROBOT_DATA else None
+
+
+def _package_roots(folder: Path, name: str) -> list[Path]:
+    """The folders ``package://name/`` may stand for: the robot's folder or the folder
+    holding it when so named, and example-robot-data's installed models."""
+    roots = [candidate for candidate in (folder, folder.parent) if candidate.name == name]
+    if name == EXAMPLE_ROBOT_DATA and (root := _example_robot_data_root()) is not None:
+        roots.append(root)
+    return roots
+
+
+def _refuse_mesh(urdf: Path, link: str, filename: str, reason: str, folder: Path) -> DescriptionError:
+    return DescriptionError(
+        urdf, f"link '{link}': mesh '{filename}' {reason}; meshes are read only from the robot's folder "
+        f"({folder}) and from package://{folder.name}/..., package://{folder.parent.name}/... (the folder holding "
+        f"it) and package://{EXAMPLE_ROBOT_DATA}/...; copy the mesh into the robot's folder and name it by a "
+        "path relative to the URDF",
+    )
+
+
+def resolve_mesh(filename: str, urdf: Path, link: str, folder: Path) -> Path:
+    """The file a URDF's ``<mesh filename>`` names, confined to the robot's folder.
+
+    A relative path is taken from the URDF's folder, ``file://`` and absolute paths
+    as they are, ``package://name/rest`` from the known roots of ``name`` (see
+    :func:`_package_roots`). Symbolic links are followed before the check.
+
+    Args:
+        filename: The mesh's ``filename`` attribute.
+        urdf: The URDF file that names it.
+        link: The link whose visual it is (for the message).
+        folder: The robot's folder: the sidecar's directory.
+
+    Returns:
+        The resolved path (which may not exist).
+
+    Raises:
+        DescriptionError: The mesh lies outside the robot's folder and the known
+            package roots, or names an unknown package or URL scheme.
+    """
+    folder = folder.resolve()
+    urdf = Path(urdf).resolve()
+    if filename.startswith("package://"):
+        name, _, rest = filename[len("package://"):].partition("/")
+        roots = _package_roots(folder, name)
+        if not roots:
+            raise _refuse_mesh(urdf, link, filename, f"names the package '{name}', which is not a known one", folder)
+        inside = [path for root in roots if (path := (root / rest).resolve()).is_relative_to(root)]
+        if not inside:
+            reason = f"resolves to {(roots[0] / rest).resolve()}, outside the package folder {roots[0]}"
+            raise _refuse_mesh(urdf, link, filename, reason, folder)
+        return next((path for path in inside if path.is_file()), inside[0])
+    path = filename[len("file://"):] if filename.startswith("file://") else filename
+    if "://" in path:
+        raise _refuse_mesh(urdf, link, filename, "is a URL, which the viewer does not fetch", folder)
+    resolved = (urdf.parent / path).resolve()
+    bases = [folder]
+    if (root := _example_robot_data_root()) is not None and urdf.is_relative_to(root):
+        bases.append(root)  # a URDF shipped by example-robot-data may name its own meshes
+    if not any(resolved.is_relative_to(base) for base in bases):
+        raise _refuse_mesh(urdf, link, filename, f"resolves to {resolved}, outside the robot's folder", folder)
+    return resolved
+
+
+def _link_sources(description) -> dict[str, Path]:
+    """The URDF file each link of the composed tree comes from, by its name there."""
+    files = [("", description.urdf)] if description.urdf is not None else []
+    files += [(leg.prefix, leg.urdf) for leg in description.legs]
+    sources: dict[str, Path] = {}
+    for prefix, urdf in files:
+        for link in ElementTree.parse(urdf).getroot().findall("link"):
+            sources.setdefault(prefix + link.get("name", ""), Path(urdf))
+    return sources
+
+
+def _confined_urdf(robot, xml: str) -> tuple[str, list[str]]:
+    """The composed URDF with every visual mesh replaced by its confined absolute path,
+    and the meshes that do not exist ("link: path")."""
+    description = robot.description
+    folder = description.path.parent
+    sources = _link_sources(description)
+    tree = ElementTree.fromstring(xml)
+    missing = []
+    for link in tree.findall("link"):
+        name = link.get("name", "")
+        urdf = sources.get(name, description.urdf or description.path)
+        for mesh in link.findall("visual/geometry/mesh"):
+            path = resolve_mesh(mesh.get("filename", ""), urdf, name, folder)
+            if not path.is_file():
+                missing.append(f"{name}: {path}")
+            mesh.set("filename", str(path))
+    return ElementTree.tostring(tree, encoding="unicode"), missing
+
+
+def _urdf_visuals(robot):
+    """The URDF's visual geometry model, or None when it cannot be built (a missing mesh...).
+
+    Raises:
+        DescriptionError: A mesh lies outside the robot's folder (see :func:`resolve_mesh`).
+    """
+    from ..description.blueprint import compose_urdf
+
+    xml, _ = compose_urdf(robot.description)
+    xml, missing = _confined_urdf(robot, xml)
+    if missing:
+        warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded (missing mesh file(s): "
+                      f"{'; '.join(missing)}); drawing its joints and rods only", stacklevel=3)
+        return None
+    try:
+        return pin.buildGeomFromUrdfString(robot.model, xml, pin.GeometryType.VISUAL, package_dirs=[])
+    except Exception as error:  # Pinocchio raises RuntimeError or ValueError for unreadable meshes
+        warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded ({error}); drawing its joints and rods "
+                      "only", stacklevel=3)
+        return None
+
+
+def _visual_part(robot, geometry_object) -> Part | None:
+    geometry = geometry_object.geometry
+    kind = type(geometry).__name__
+    placement = geometry_object.placement.homogeneous
+    color, opacity = _rgb(geometry_object.meshColor), float(geometry_object.meshColor[3])
+    common = dict(name=f"visual_{geometry_object.name}", joint=geometry_object.parentJoint, color=color,
+                  opacity=opacity)
+    mesh = geometry_object.meshPath
+    if mesh and Path(mesh).suffix.lower() in (".stl", ".obj", ".dae") and Path(mesh).is_file():
+        return Part(placement=placement, shape="mesh", size=tuple(geometry_object.meshScale), mesh=mesh, **common)
+    if kind == "Sphere":
+        return Part(placement=placement, shape="sphere", size=(geometry.radius,), **common)
+    if kind in ("Cylinder", "Capsule"):
+        return Part(placement=placement, shape="cylinder", size=(2.0 * geometry.halfLength, geometry.radius),
+                    **common)
+    if kind == "Box":
+        return Part(placement=placement, shape="box", size=tuple(2.0 * geometry.halfSide), **common)
+    return None
+
+
+def robot_parts(robot, q=None, visuals: bool = True) -> list[Part]:
+    """Everything the viewer draws for a robot, each shape fixed to its joint.
+
+    Args:
+        robot: The robot.
+        q: Configuration used to size the markers (default configuration if None).
+        visuals: Use the URDF's visual geometry (rods are always drawn from the model).
+    """
+    model = robot.model
+    q = robot.default_configuration() if q is None else kin.check_configuration(robot, q)
+    size = robot_size(robot, q)
+    rods = {rod.link: rod for rod in robot.description.rods}
+    parts: list[Part] = []
+    geometry = _urdf_visuals(robot) if visuals else None
+    rod_style = {}
+    for geometry_object in geometry.geometryObjects if geometry is not None else []:
+        link = model.frames[geometry_object.parentFrame].name
+        if link in rods:
+            kind = type(geometry_object.geometry).__name__
+            radius = geometry_object.geometry.radius if kind in ("Cylinder", "Capsule") else None
+            rod_style[link] = (radius, _rgb(geometry_object.meshColor))
+            continue
+        part = _visual_part(robot, geometry_object)
+        if part is not None:
+            parts.append(part)
+    for link, rod in rods.items():
+        start, end = robot.blueprint.rod_points(model, rod)
+        radius, color = rod_style.get(link, (None, ROD_COLOR))
+        joint = model.frames[model.getFrameId(link)].parentJoint
+        parts.append(Part(f"rod_{link}", joint, _segment(start, end), "cylinder",
+                          (float(np.linalg.norm(end - start)), radius or 0.017 * size), color))
+    carried = {part.joint for part in parts}
+    for j in range(1, model.njoints):
+        if j in carried:
+            continue
+        ends = [model.jointPlacements[c].translation for c in range(j + 1, model.njoints) if model.parents[c] == j]
+        ends += [f.placement.translation for f in model.frames if f.parentJoint == j and f.type != pin.FrameType.JOINT]
+        seen = []
+        for end in ends:
+            if np.linalg.norm(end) > 1e-6 and not any(np.allclose(end, s, atol=1e-6) for s in seen):
+                seen.append(end)
+                parts.append(Part(f"segment_{len(seen)}", j, _segment(np.zeros(3), end), "cylinder",
+                                  (float(np.linalg.norm(end)), 0.012 * size), ROD_COLOR))
+    active = set(robot.active_joints)
+    for j in range(1, model.njoints):
+        if model.joints[j].nv:
+            is_active = model.names[j] in active
+            parts.append(Part("joint", j, np.eye(4), "sphere", ((0.038 if is_active else 0.028) * size,),
+                              ACTIVE_JOINT_COLOR if is_active else JOINT_COLOR))
+    for closure in robot.closures:
+        styles = zip(closure.frame_ids, (0.05, 0.016), (0.3, 1.0), strict=True)
+        for index, (frame_id, radius, opacity) in enumerate(styles):
+            frame = model.frames[frame_id]
+            parts.append(Part(f"closure_{closure.name}_{index}", frame.parentJoint, frame.placement.homogeneous,
+                              "sphere", (radius * size,), CLOSURE_COLOR, opacity))
+    if robot.ee_frame_id is not None:
+        frame = model.frames[robot.ee_frame_id]
+        parts.append(Part("end_effector", frame.parentJoint, frame.placement.homogeneous, "sphere", (0.03 * size,),
+                          END_EFFECTOR_COLOR))
+    return parts
+
+
+def up_rotation(robot) -> np.ndarray:
+    """Rotation from the robot's world to the scene's, which turns gravity to -z."""
+    gravity = np.asarray(robot.model.gravity.linear, dtype=float)
+    if np.linalg.norm(gravity) < 1e-12:
+        return np.eye(3)
+    return pin.Quaternion.FromTwoVectors(gravity / np.linalg.norm(gravity), np.array([0.0, 0.0, -1.0])).matrix()
+
+
+def view_direction(points: np.ndarray) -> np.ndarray:
+    """Unit vector from the target to the camera, in the scene frame (z up).
+
+    A planar point set is seen face on, slightly from above; anything else from
+    the front right, above.
+    """
+    centred = points - points.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    if len(s) == 3 and s[0] > 0 and s[2] < 0.05 * s[0]:
+        normal = vt[2]
+        if abs(normal[2]) > 0.9:  # lying flat: look from above, a little from the front
+            return _unit(np.array([0.0, -0.35, 1.0]))
+        if abs(normal[1]) > 1e-3:
+            normal = -normal if normal[1] > 0 else normal
+        elif normal[0] < 0:
+            normal = -normal
+        horizontal = _unit(np.array([normal[0], normal[1], 0.0]))
+        return _unit(horizontal + np.array([0.0, 0.0, 0.25]))
+    return _unit(np.array([0.8, -1.0, 0.6]))
+
+
+def grid_cell(size: float) -> float:
+    """A round grid spacing [m], about a tenth of the robot's size."""
+    return 10.0 ** math.floor(math.log10(size / 2.0))
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
