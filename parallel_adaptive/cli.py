@@ -198,7 +198,7 @@ def _reproduce(args) -> int:
 
 def _add_run_commands(commands) -> None:
     """The ``simulate`` and ``reproduce`` commands."""
-    from .experiments.reproduce import CONTROLLERS
+    from .controllers.registry import CONTROLLERS
 
     simulate = commands.add_parser("simulate", help="simulate a scenario of a robot with a controller; print metrics")
     simulate.add_argument("robot", help="robot name in robots/ or path to a sidecar")

@@ -18,11 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..analysis.metrics import Metrics, compute_metrics
-from ..exceptions import NameNotFoundError
+from ..controllers.registry import controller_kind
 from ..files import Outputs, atomic_file, check_output_folder, write_text
 
-#: Controllers the command line and :func:`make_controller` know.
-CONTROLLERS = ("backstepping", "adaptive-jacobian", "computed-torque", "pd-gravity")
 #: The paper's comparison (Section 4.2).
 PAPER_ROBOT = "five_bar"
 PAPER_SCENARIOS = ("setpoint", "circle")
@@ -37,7 +35,7 @@ class Run:
 
     Attributes:
         scenario: Scenario name.
-        controller: Controller name (one of :data:`CONTROLLERS`).
+        controller: Controller name (one of :data:`~parallel_adaptive.controllers.registry.CONTROLLERS`).
         result: The recorded run.
         metrics: Its summary, with parameter errors for the adaptive controllers.
         wall_time: Wall-clock time of the simulation [s].
@@ -61,23 +59,17 @@ def make_controller(kind: str, truth, scenario, options: dict | None = None):
         ``(controller, parametrization)``; the parametrization is None for the
         model-based baselines (computed torque, PD + gravity on the nominal model).
     """
-    from ..controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
     from ..identification.parametrization import LinearParametrization
 
-    if kind not in CONTROLLERS:
-        raise NameNotFoundError("controller", kind, list(CONTROLLERS), "parallel_adaptive")
+    controller = controller_kind(kind)
     nominal = scenario.nominal_robot(truth)
     gains = dict((getattr(scenario, "gains", None) or {}).get(kind, {}))
     gains.update(options or {})
-    if kind == "computed-torque":
-        return ComputedTorque(nominal, **gains), None
-    if kind == "pd-gravity":
-        return PDGravity(nominal, **gains), None
+    if not controller.adaptive:
+        return controller.cls(nominal, **gains), None
     adaptation = scenario.adaptation
     parametrization = LinearParametrization(nominal, adaptation.uncertain, inertia=adaptation.inertia)
-    if kind == "backstepping":
-        return AdaptiveBackstepping(parametrization, **gains), parametrization
-    return AdaptiveJacobian(parametrization, **gains), parametrization
+    return controller.cls(parametrization, **gains), parametrization
 
 
 def run(truth, scenario, kind: str, duration: float | None = None, progress: bool | None = None,

@@ -30,7 +30,7 @@ def _seconds(text: str) -> float | str:
 
 def add_campaign_command(commands) -> None:
     """Add the ``campaign`` sub-command to an argparse sub-parsers object."""
-    from ..reproduce import CONTROLLERS
+    from ...controllers.registry import CONTROLLERS
 
     parser = commands.add_parser(
         "campaign", help="robustness campaign: controllers on drawn robots, noise and faults; CSV, report, figures",

@@ -18,11 +18,11 @@ canonical text form stored in ``campaign.json``:
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from ...controllers.registry import CONTROLLERS, controller_kind
 from .errors import CampaignSpecError
 
 SYNTAX = {
@@ -35,8 +35,6 @@ SYNTAX = {
 }
 NOISE_SIGNALS = ("q", "v", "x", "x_dot")
 #: Controller options that are not numbers a campaign can set.
-_NOT_OPTIONS = {"self", "parametrization", "robot", "theta1_0", "theta7_0"}
-
 
 def format_number(value: float) -> str:
     """Shortest text that reads back as the same float (``0.05``, ``1e-05``)."""
@@ -223,13 +221,6 @@ def parse_torque_limit(value) -> Range | None:
                        strict=True)
 
 
-def _controller_classes() -> dict:
-    from ...controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
-
-    return {"backstepping": AdaptiveBackstepping, "adaptive-jacobian": AdaptiveJacobian,
-            "computed-torque": ComputedTorque, "pd-gravity": PDGravity}
-
-
 @dataclass(frozen=True)
 class ControllerSpec:
     """A controller kind and the options (keyword arguments of its class) it is built with."""
@@ -241,14 +232,13 @@ class ControllerSpec:
     def parse(cls, value) -> ControllerSpec:
         if isinstance(value, ControllerSpec):
             return value
-        classes = _controller_classes()
-        syntax = f"{SYNTAX['controller']}; NAME is one of: {', '.join(classes)}"
+        syntax = f"{SYNTAX['controller']}; NAME is one of: {', '.join(CONTROLLERS)}"
         if not isinstance(value, str) or not value.strip():
             raise CampaignSpecError("controller", value, "expected NAME[:option=value,...]", syntax)
         kind, _, rest = value.strip().partition(":")
-        if kind not in classes:
+        if kind not in CONTROLLERS:
             raise CampaignSpecError("controller", value, f"unknown controller '{kind}'", syntax)
-        allowed = [p for p in inspect.signature(classes[kind].__init__).parameters if p not in _NOT_OPTIONS]
+        allowed = controller_kind(kind).options
         options = []
         for key, text in _pairs("controller", rest) if rest else []:
             if key not in allowed:
