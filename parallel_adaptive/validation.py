@@ -1,7 +1,9 @@
-"""Checks of the arguments that the closed-loop functions and the API take.
+"""Checks of the values that the API, the sidecar and the command line take.
 
-One place for them, so that every entry point refuses a bad value with the same
-clear :class:`~parallel_adaptive.InvalidInputError`.
+One place for them, so that every entry point refuses a bad value the same way:
+:func:`is_number` and :func:`is_positive_number` are the predicates that the
+sidecar's readers and the campaign options use with their own error types, and
+the ``check_*`` functions raise :class:`~parallel_adaptive.InvalidInputError`.
 """
 
 from __future__ import annotations
@@ -50,10 +52,27 @@ def check_vector(value, size: int, name: str) -> np.ndarray:
     return array
 
 
+def is_number(value) -> bool:
+    """Whether ``value`` is a finite real number: an int or a float, not a bool."""
+    return not isinstance(value, bool) and isinstance(value, int | float | np.floating) and math.isfinite(value)
+
+
+def is_positive_number(value) -> bool:
+    """Whether ``value`` is a finite real number above zero (not a bool)."""
+    return is_number(value) and value > 0
+
+
 def check_finite_scalar(value, name: str) -> float:
     """A finite real number (not a bool), or a clear error."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating) or not math.isfinite(value):
+    if not is_number(value):
         raise InvalidInputError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def check_positive(value, name: str) -> float:
+    """A finite real number above zero (not a bool), or a clear error."""
+    if not is_positive_number(value):
+        raise InvalidInputError(f"{name} must be a positive number, got {value!r}")
     return float(value)
 
 

@@ -21,9 +21,9 @@ import math
 
 import numpy as np
 
-from .. import validation as kin
 from ..exceptions import InvalidInputError
 from ..identification.parametrization import LinearParametrization
+from ..validation import check_vector, short_repr
 from .base import (
     Controller,
     ControlOutput,
@@ -40,7 +40,7 @@ def _robot_of(parametrization, controller: str):
     if not isinstance(parametrization, LinearParametrization):
         raise InvalidInputError(
             f"{controller} needs a LinearParametrization(robot, uncertain, ...) of the model it controls, "
-            f"got {kin.short_repr(parametrization)}"
+            f"got {short_repr(parametrization)}"
         )
     return parametrization.robot
 
@@ -63,8 +63,8 @@ class _AdaptiveTaskController(Controller):
         self.robot = robot
         nominal1 = parametrization.dynamic_parameters(robot)
         nominal7 = parametrization.kinematic_parameters(robot)
-        self.theta1_0 = nominal1 if theta1_0 is None else kin.check_vector(theta1_0, nominal1.size, "theta1_0").copy()
-        self.theta7_0 = nominal7 if theta7_0 is None else kin.check_vector(theta7_0, nominal7.size, "theta7_0").copy()
+        self.theta1_0 = nominal1 if theta1_0 is None else check_vector(theta1_0, nominal1.size, "theta1_0").copy()
+        self.theta7_0 = nominal7 if theta7_0 is None else check_vector(theta7_0, nominal7.size, "theta7_0").copy()
         self.n1 = self.theta1_0.size
         self.projection = self._projection(projection, nominal1, nominal7)
         if not (isinstance(jacobian_tolerance, int | float) and not isinstance(jacobian_tolerance, bool)
@@ -92,7 +92,7 @@ class _AdaptiveTaskController(Controller):
                 )
             return projection
         raise InvalidInputError(
-            f"projection must be None, a relative width (e.g. 0.5) or a Projection, got {kin.short_repr(projection)}"
+            f"projection must be None, a relative width (e.g. 0.5) or a Projection, got {short_repr(projection)}"
         )
 
     @property

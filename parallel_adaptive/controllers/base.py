@@ -9,12 +9,11 @@ and integrates the state over each control period with :meth:`Controller.advance
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import validation as kin
+from .. import validation
 from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
 from ..linalg import inverse_with_bound
 from ..references import SetPoint
@@ -121,7 +120,7 @@ def check_controller_object(controller, who: str = "controller") -> None:
     state = getattr(controller, "state", None)
     if not isinstance(state, np.ndarray) or state.ndim != 1:
         raise InvalidInputError(
-            f"{who} {controller_name(controller)} has state {kin.short_repr(state)}; it must be a 1-D NumPy "
+            f"{who} {controller_name(controller)} has state {validation.short_repr(state)}; it must be a 1-D NumPy "
             "array (np.zeros(0) without internal state)"
         )
 
@@ -130,7 +129,7 @@ def check_output(output, controller) -> ControlOutput:
     """What ``controller.compute`` returned, checked to be a :class:`ControlOutput`."""
     if not isinstance(output, ControlOutput):
         raise InvalidInputError(
-            f"the controller {controller_name(controller)} returned {kin.short_repr(output)} from compute(); "
+            f"the controller {controller_name(controller)} returned {validation.short_repr(output)} from compute(); "
             "it must return a ControlOutput(tau, state_derivative, signals)"
         )
     return output
@@ -149,12 +148,12 @@ def check_torques(value, joints, controller, t: float, finite: bool = True) -> n
     who = f"the controller {controller_name(controller)}"
     expected = f"it must return {len(joints)} finite torques, one per active joint ({', '.join(joints)})"
     try:
-        tau = kin.check_numbers(value, "torques")
+        tau = validation.check_numbers(value, "torques")
     except InvalidInputError as error:
-        raise InvalidInputError(f"{who} returned {kin.short_repr(value)} at t = {t:g} s; {expected}") from error
+        raise InvalidInputError(f"{who} returned {validation.short_repr(value)} at t = {t:g} s; {expected}") from error
     if tau.shape != (len(joints),):
         raise InvalidInputError(
-            f"{who} returned torques of shape {tau.shape} at t = {t:g} s ({kin.short_repr(value)}); {expected}"
+            f"{who} returned torques of shape {tau.shape} at t = {t:g} s ({validation.short_repr(value)}); {expected}"
         )
     if finite and not np.all(np.isfinite(tau)):
         raise InvalidInputError(f"{who} returned non-finite torques {tau.tolist()} at t = {t:g} s; {expected}")
@@ -162,21 +161,20 @@ def check_torques(value, joints, controller, t: float, finite: bool = True) -> n
 
 
 def check_gain(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
-        raise InvalidInputError(f"gain {name} must be a positive number, got {value!r}")
-    return float(value)
+    """A scalar gain: a finite number above zero."""
+    return validation.check_positive(value, f"gain {name}")
 
 
 def check_gain_matrix(value, size: int, name: str, allow_zero: bool = False) -> np.ndarray:
     """A gain given as a scalar, a vector (diagonal) or a matrix; symmetric PD (or PSD)."""
     expected = f"a finite scalar, a {size}-vector or a {size}x{size} matrix"
-    array = kin.check_numbers(value, f"gain {name}", expected)
+    array = validation.check_numbers(value, f"gain {name}", expected)
     if array.ndim == 0:
         array = float(array) * np.eye(size)
     elif array.ndim == 1:
         array = np.diag(array)
     if array.shape != (size, size) or not np.all(np.isfinite(array)):
-        raise InvalidInputError(f"gain {name} must be {expected}, got {kin.short_repr(value)}")
+        raise InvalidInputError(f"gain {name} must be {expected}, got {validation.short_repr(value)}")
     eigenvalues = np.linalg.eigvalsh(0.5 * (array + array.T))
     if (eigenvalues.min() < 0) if allow_zero else (eigenvalues.min() <= 0):
         kind = "positive semi-definite" if allow_zero else "positive definite"
@@ -221,8 +219,8 @@ class Projection:
     """
 
     def __init__(self, lower, upper):
-        self.lower = kin.check_numbers(lower, "projection lower bounds", "a vector of numbers")
-        self.upper = kin.check_numbers(upper, "projection upper bounds", "a vector of numbers")
+        self.lower = validation.check_numbers(lower, "projection lower bounds", "a vector of numbers")
+        self.upper = validation.check_numbers(upper, "projection upper bounds", "a vector of numbers")
         if self.lower.ndim != 1 or self.lower.shape != self.upper.shape or np.any(self.lower > self.upper):
             raise InvalidInputError(
                 f"projection bounds must be two vectors of the same length with lower <= upper, got shapes "

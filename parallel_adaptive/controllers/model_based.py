@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .. import validation as kin
+from .. import validation
 from ..exceptions import InvalidInputError
 from ..kinematics import state as ks
 from ..kinematics.robot import ParallelRobot
@@ -20,7 +20,7 @@ class _ModelController(Controller):
         if not isinstance(robot, ParallelRobot):
             raise InvalidInputError(
                 f"{type(self).__name__} needs the ParallelRobot whose model it uses (load_robot(...)), "
-                f"got {kin.short_repr(robot)}"
+                f"got {validation.short_repr(robot)}"
             )
         if robot.ee_frame_id is None or robot.task_dim != robot.n_active:
             raise InvalidInputError(

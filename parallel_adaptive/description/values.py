@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import DescriptionError
+from ..validation import is_number, is_positive_number
 
 #: Axis names and their indices.
 AXES = {"x": 0, "y": 1, "z": 2}
@@ -53,14 +54,15 @@ def parse_angle(value: Any, path: Path, key: str) -> float:
 
 
 def number(value: Any, path: Path, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    """A finite number (not a bool)."""
+    if not is_number(value):
         raise DescriptionError(path, f"expected a finite number, got {value!r}", key)
     return float(value)
 
 
 def positive_number(value: Any, path: Path, key: str, what: str) -> float:
     """A finite number above zero, or a DescriptionError naming ``what`` it is."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
+    if not is_positive_number(value):
         raise DescriptionError(path, f"{what} must be a positive number, got {value!r}", key)
     return float(value)
 

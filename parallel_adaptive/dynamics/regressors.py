@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .. import validation as kin
+from .. import validation
 from ..model.closed_loop import ClosedLoopData
 from . import reduced as dyn
 
@@ -61,10 +61,10 @@ def dynamic_regressor(robot, data: ClosedLoopData, q, v, w, w_dot) -> np.ndarray
     ``Y1 @ inertial_parameters(robot) = M1 ẇ + C1 w + G1`` at the measured state
     (q, v), for any reference velocity ``w`` and acceleration ``ẇ`` (n_active,).
     """
-    q = kin.check_configuration(robot, q)
-    v = kin.check_vector(v, robot.nv, "v")
-    w = kin.check_vector(w, robot.n_active, "w")
-    w_dot = kin.check_vector(w_dot, robot.n_active, "w_dot")
+    q = validation.check_configuration(robot, q)
+    v = validation.check_vector(v, robot.nv, "v")
+    w = validation.check_vector(w, robot.n_active, "w")
+    w_dot = validation.check_vector(w_dot, robot.n_active, "w_dot")
     state = dyn.closed_loop_state(robot, data, q, v[robot.idx_v_active], v=v)
     return closed_loop_slotine_li(robot, data, state, w, w_dot)
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import validation as kin
+from .. import validation
 from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
 from ..kinematics import state as ks
 from .base_parameters import BaseParameters, RankDecision, base_maps, reduce_to_base
@@ -328,8 +328,8 @@ class LinearParametrization:
         shortest nominal uncertain length).
         """
         robot = self.robot
-        q = kin.check_configuration(robot, q)
-        v = kin.check_vector(v, robot.nv, "v")
+        q = validation.check_configuration(robot, q)
+        v = validation.check_vector(v, robot.nv, "v")
         if robot.closures:
             ks.compute_placements(robot, self._data, q)
             residual = float(np.max(np.abs(ks.closure_residual(robot, self._data))))
@@ -370,25 +370,25 @@ class LinearParametrization:
         """
         evaluation = evaluation or self.evaluate(q, v, check=check)
         if check:
-            w = kin.check_vector(w, self.robot.n_active, "w")
-            w_dot = kin.check_vector(w_dot, self.robot.n_active, "w_dot")
+            w = validation.check_vector(w, self.robot.n_active, "w")
+            w_dot = validation.check_vector(w_dot, self.robot.n_active, "w_dot")
         return self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
 
     def task_jacobian_basis(self, q, v=None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``."""
         self.robot.require_end_effector()
-        q = kin.check_configuration(self.robot, q)
+        q = validation.check_configuration(self.robot, q)
         v = np.zeros(self.robot.nv) if v is None else v
         return self.evaluate(q, v).jacobian_basis
 
     def kinematic_regressor(self, q, v_active, evaluation=None) -> np.ndarray:
         """``Y7`` (task_dim, n_kinematic) with ``J_T v_a = Y7 θ7 (+ J_0 v_a)``."""
-        v_active = kin.check_vector(v_active, self.robot.n_active, "v_active")
+        v_active = validation.check_vector(v_active, self.robot.n_active, "v_active")
         basis = evaluation.jacobian_basis if evaluation is not None else self.task_jacobian_basis(q)
         return np.einsum("imn,n->mi", basis[1:], v_active)
 
     def task_jacobian(self, q, theta7) -> np.ndarray:
         """The estimated ``Ĵ_T = J_0 + Σ θ7_i J_i`` (task_dim, n_active)."""
-        theta7 = kin.check_vector(theta7, self.n_kinematic, "theta7")
+        theta7 = validation.check_vector(theta7, self.n_kinematic, "theta7")
         basis = self.task_jacobian_basis(q)
         return basis[0] + np.einsum("i,imn->mn", theta7, basis[1:])

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .. import validation as kin
+from .. import validation
 from ..exceptions import InvalidInputError
 from . import process as process
 from .scene import (
@@ -155,7 +155,7 @@ class Viewer:
             raise InvalidInputError(f"port must be an integer in 1..65535 or None, got {port!r}")
         self.robot = robot
         self._data = robot.model.createData()
-        self.q = robot.default_configuration() if q is None else kin.check_configuration(robot, q).copy()
+        self.q = robot.default_configuration() if q is None else validation.check_configuration(robot, q).copy()
         parts = robot_parts(robot, self.q, visuals=visuals)
         self._server = process.start_server(host, port, timeout)
         self.busy_ports = self._server.busy
@@ -258,7 +258,7 @@ class Viewer:
 
     def display(self, q) -> None:
         """Show one configuration (nq,), Pinocchio order."""
-        q = kin.check_configuration(self.robot, q)
+        q = validation.check_configuration(self.robot, q)
         pin.forwardKinematics(self.robot.model, self._data, q)
         for joint in self._joints:
             self._node(self._joint_path(joint)).set_transform(self._data.oMi[joint].homogeneous)
@@ -268,7 +268,7 @@ class Viewer:
         """World position of the end-effector frame at ``q`` (the last shown if None) [m]."""
         if self.robot.ee_frame_id is None:
             raise InvalidInputError(f"robot '{self.robot.name}' has no end_effector in its sidecar")
-        q = self.q if q is None else kin.check_configuration(self.robot, q)
+        q = self.q if q is None else validation.check_configuration(self.robot, q)
         pin.forwardKinematics(self.robot.model, self._data, q)
         return pin.updateFramePlacement(self.robot.model, self._data, self.robot.ee_frame_id).translation.copy()
 
@@ -436,8 +436,8 @@ class Viewer:
 
     def set_camera(self, position, target) -> None:
         """Place the camera at ``position`` looking at ``target``, both world points [m]."""
-        position = kin.check_vector(position, 3, "position") @ self._rotation.T
-        target = kin.check_vector(target, 3, "target") @ self._rotation.T
+        position = validation.check_vector(position, 3, "position") @ self._rotation.T
+        target = validation.check_vector(target, 3, "target") @ self._rotation.T
         if np.linalg.norm(position - target) < 1e-9:
             raise InvalidInputError("the camera position must differ from its target")
         self._look(target, position)

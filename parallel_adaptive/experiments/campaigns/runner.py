@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...exceptions import ConvergenceError, SingularityError, UnreachableTargetError
+from ...validation import is_positive_number
 from .errors import CampaignSpecError
 from .identity import check_robot
 from .spec import format_number
@@ -179,7 +180,7 @@ def check_run_timeout(run_timeout) -> float | None:
     """
     if run_timeout is None:
         return None
-    if isinstance(run_timeout, bool) or not isinstance(run_timeout, int | float) or not 0 < run_timeout < math.inf:
+    if not is_positive_number(run_timeout):
         raise CampaignSpecError("run_timeout", run_timeout, "must be a positive number of seconds (leave it out "
                                 "for no limit)")
     return float(run_timeout)
