@@ -51,9 +51,8 @@ class Run:
 def make_controller(kind: str, truth, scenario, options: dict | None = None):
     """A controller of the given kind that knows only the scenario's nominal model.
 
-    Gains are the controller's defaults unless the scenario gives some (``gains``
-    in the sidecar, by controller name); ``options`` (keyword arguments of the
-    controller's class, e.g. ``{"projection": 0.5, "k1": 2.0}``) override both.
+    Gains are the controller's defaults; ``options`` (keyword arguments of the
+    controller's class, e.g. ``{"projection": 0.5, "k1": 2.0}``) override them.
 
     Returns:
         ``(controller, parametrization)``; the parametrization is None for the
@@ -63,8 +62,7 @@ def make_controller(kind: str, truth, scenario, options: dict | None = None):
 
     controller = controller_kind(kind)
     nominal = scenario.nominal_robot(truth)
-    gains = dict((getattr(scenario, "gains", None) or {}).get(kind, {}))
-    gains.update(options or {})
+    gains = dict(options or {})
     if not controller.adaptive:
         return controller.cls(nominal, **gains), None
     adaptation = scenario.adaptation
