@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -42,8 +42,7 @@ def max_abs(r: np.ndarray) -> float:
     return max(map(abs, values), default=0.0) if all(map(math.isfinite, values)) else math.nan
 
 
-@dataclass(frozen=True)
-class NewtonResult:
+class NewtonResult(NamedTuple):
     """Outcome of :func:`damped_newton`.
 
     Attributes:
@@ -62,7 +61,8 @@ class NewtonResult:
 def damped_newton(tree: pin.Model, q: np.ndarray, residual: Callable[[np.ndarray], np.ndarray],
                   jacobian: Callable[[np.ndarray], np.ndarray], columns: np.ndarray | None, max_step: float,
                   max_iterations: int = FK_MAX_ITERATIONS, tolerance: float = FK_TOLERANCE,
-                  least_squares: bool = False, patience: int | None = None) -> NewtonResult:
+                  least_squares: bool = False, patience: int | None = None,
+                  first: np.ndarray | None = None) -> NewtonResult:
     """Newton's method on the manifold, with steps limited to ``max_step`` per component.
 
     Args:
@@ -77,12 +77,13 @@ def damped_newton(tree: pin.Model, q: np.ndarray, residual: Callable[[np.ndarray
         least_squares: Always take the least-squares step; else square systems are
             solved by LU (least squares only when singular).
         patience: Stop after this many iterations without a 0.1 % decrease (None: never).
+        first: ``r(q)`` at the starting q when the caller has it already.
     """
     best, stalled = math.inf, 0
     value = math.inf
     iteration = 0
     for iteration in range(1, max_iterations + 1):  # noqa: B007 (the count is reported)
-        r = residual(q)
+        r = residual(q) if first is None or iteration > 1 else first
         value = max_abs(r)
         if value <= tolerance:
             return NewtonResult(q, value, iteration, True)
@@ -108,11 +109,6 @@ def damped_newton(tree: pin.Model, q: np.ndarray, residual: Callable[[np.ndarray
     return NewtonResult(q, value, iteration, False)
 
 
-def _closure_jacobian(model: cl.ClosedLoopModel, data: cl.ClosedLoopData) -> np.ndarray:
-    """``A`` from the frame Jacobians of the current joint Jacobians."""
-    return ks.constraint_rows(model, data)
-
-
 def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_active: np.ndarray,
                        q_guess: np.ndarray, check_singularity: bool = True) -> np.ndarray:
     """Assemble the mechanism: full ``q`` from active coordinates, started from ``q_guess``
@@ -121,6 +117,22 @@ def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_act
     q = check_configuration(model, q_guess).copy()
     q[model.idx_q_active] = q_active
     return solve_passive(model, data, q, check_singularity)
+
+
+def _passive_functions(model: cl.ClosedLoopModel, data: cl.ClosedLoopData):
+    """The closure residual and its Jacobian over the passive velocities, for Newton."""
+    tree, pdata, passive = model.tree, data.pin, model.idx_v_passive
+    residual_of = ks.closure_residual
+
+    def residual(q):
+        pin.framesForwardKinematics(tree, pdata, q)
+        return residual_of(model, data)
+
+    def jacobian(q):
+        pin.computeJointJacobians(tree, pdata, q)  # the frame calls place their frames
+        return ks.constraint_rows(model, data).take(passive, axis=1)
+
+    return residual, jacobian
 
 
 def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarray,
@@ -134,17 +146,16 @@ def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndar
         ConvergenceError: The closure residual did not reach :data:`FK_TOLERANCE`.
         SingularityError: With ``check_singularity``, the solution is parallel-singular.
     """
-    tree, pdata, passive = model.tree, data.pin, model.idx_v_passive
-
-    def residual(q):
-        pin.framesForwardKinematics(tree, pdata, q)
-        return ks.closure_residual(model, data)
-
-    def jacobian(q):
-        pin.computeJointJacobians(tree, pdata, q)  # the frame calls place their frames
-        return _closure_jacobian(model, data).take(passive, axis=1)
-
-    result = damped_newton(tree, q, residual, jacobian, passive, max_step=0.5)
+    functions = data.solvers.get("passive")
+    if functions is None:  # made once per data: the loop of a simulation calls this every step
+        functions = data.solvers["passive"] = _passive_functions(model, data)
+    residual, jacobian = functions
+    first = residual(q)
+    if max_abs(first) <= FK_TOLERANCE:  # assembled already (the plant's step, a warm start): no solver set-up
+        if check_singularity:
+            ks.compute_positions(model, data, q, check=True)  # raises at a singularity
+        return q
+    result = damped_newton(model.tree, q, residual, jacobian, model.idx_v_passive, 0.5, first=first)
     if result.converged:
         if check_singularity:
             ks.compute_positions(model, data, result.q, check=True)  # raises at a singularity
@@ -181,7 +192,7 @@ def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np
 
     def jacobian(_q):
         frame = pin.getFrameJacobian(tree, pdata, model.ee_frame_id, cl.LWA)[rows]
-        return np.vstack([_closure_jacobian(model, data), frame])
+        return np.vstack([ks.constraint_rows(model, data), frame])
 
     result = damped_newton(tree, q, residual, jacobian, None, max_step=0.3, max_iterations=2 * FK_MAX_ITERATIONS,
                            least_squares=True, patience=15)
@@ -213,7 +224,7 @@ def close_loops(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarra
     def jacobian(q):
         pin.computeJointJacobians(tree, pdata, q)
         pin.updateFramePlacements(tree, pdata)
-        return _closure_jacobian(model, data)
+        return ks.constraint_rows(model, data)
 
     result = damped_newton(tree, q, residual, jacobian, None, max_step=0.5, tolerance=1e-10, least_squares=True)
     return result.q if result.converged else None

@@ -158,8 +158,9 @@ def constraint_rows(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray:
     """
     if not model.n_constraints:
         return np.zeros((0, model.nv))
-    J, X, _, _ = _frame_jacobians(model, data, rate=False)
-    A, _ = _closure_rows(model, data, J, X)
+    tree, pdata = model.tree, data.pin
+    J = np.array([pin.getFrameJacobian(tree, pdata, frame, LWA) for frame in model.closure_frames])
+    A, _ = _closure_rows(model, data, J, model.closure_selection.dot(J.reshape(-1, model.nv)))
     return A
 
 

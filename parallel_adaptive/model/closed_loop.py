@@ -138,6 +138,7 @@ class ClosedLoopModel:
             if closure.rotation_rows:
                 rotation_slots.append((row, np.array(closure.rotation_rows, dtype=int), s1, s2))
                 row += len(closure.rotation_rows)
+        n_closure_frames = len(slot.frames)  # the end-effector's slot, if new, comes after
         task = list(self.task_rows) if self.has_task else []
         ee = slot(self.ee_frame_id) if task else None
         selection = np.zeros((len(translation) + len(task), len(slot.frames), 6))
@@ -148,6 +149,9 @@ class ClosedLoopModel:
             selection[len(translation) + i, ee, r] = 1.0
         self.frames = tuple(slot.frames)
         self.selection = selection.reshape(len(selection), -1)
+        #: the closure frames alone, and the map from their Jacobians to the translation rows
+        self.closure_frames = self.frames[:n_closure_frames]
+        self.closure_selection = selection[:len(translation), :n_closure_frames].reshape(len(translation), 6 * n_closure_frames)
         self.n_translation = len(translation)  # the rows of X before the task rows
         self.translation_order = np.array(order, dtype=int)
         self.rotation_slots = tuple(rotation_slots)
@@ -190,6 +194,8 @@ class ClosedLoopData:
         self.A = self.Adot = self.P = self.Pdot = self.J_T = self.J_T_dot = None
         self.sigma_bound = math.nan if m else math.inf
         self.orientation = 0.0
+        #: functions of the assembly's solvers bound to this data, made on first use
+        self.solvers: dict = {}
         self.checked_passive = None  # A_p of the last checked evaluation
         oMf = self.pin.oMf
         # views of the placements (each fetch through the bindings costs about 1 µs)
