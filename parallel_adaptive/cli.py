@@ -1,9 +1,12 @@
 """Command line: ``python -m parallel_adaptive COMMAND ...``.
 
-Every error of the library's family is printed as one line on stderr, and the
-program exits with status 2. Outputs (``--out``) are checked before any work; an
-output that still cannot be written at the end goes, with the ones after it, to a
-new folder in the temporary directory, which the error line names.
+Every bad input is printed as one line on stderr, and the program exits with
+status 2: an error of the library's family as ``error: <message>``, a malformed
+command line (an unknown option, a missing or malformed argument) as
+``error: <message> (see <command> --help)``, without the usage block. Outputs
+(``--out``) are checked before any work; an output that still cannot be written
+at the end goes, with the ones after it, to a new folder in the temporary
+directory, which the error line names.
 """
 
 from __future__ import annotations
@@ -12,9 +15,11 @@ import argparse
 import sys
 import warnings
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
+from ._native_output import one_line
 from .exceptions import InvalidInputError, ParallelAdaptiveError
 from .files import Outputs, check_output_file, check_output_folder
 
@@ -97,7 +102,7 @@ def _open_viewer(robot, args, open: bool = False):
         warnings.simplefilter("always", UserWarning)
         viewer = Viewer(robot, host=args.host, port=args.port, open=open)
     for warning in caught:
-        print(f"warning: {warning.message}", file=sys.stderr, flush=True)
+        print(f"warning: {one_line(str(warning.message))}", file=sys.stderr, flush=True)
     return viewer
 
 
@@ -153,7 +158,7 @@ def _simulate(args) -> int:
         print(f"plot         {figure}")
     outputs.finish()
     if not item.result.completed:
-        print(f"warning: the run stopped early: {item.result.message}", file=sys.stderr)
+        print(f"warning: the run stopped early: {one_line(item.result.message)}", file=sys.stderr)
     return 0
 
 
@@ -235,8 +240,20 @@ def _add_campaign_command(commands) -> None:
     add_campaign_command(commands)
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (exit status 2), without the usage block.
+
+    Its sub-command parsers are of the same class (argparse makes them with the
+    class of the parser that holds them).
+    """
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {one_line(message)} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m parallel_adaptive", description=__doc__.splitlines()[0])
+    """The parser of ``python -m parallel_adaptive``, with every sub-command."""
+    parser = _Parser(prog="python -m parallel_adaptive", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
     info = commands.add_parser("info", help="describe a robot: DOF, joints, closures, task, singularity margins")
     info.add_argument("robot", help="robot name in robots/ or path to a sidecar")
@@ -255,16 +272,25 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--speed", type=float, default=1.0, help="replay speed (default: 1)")
     view.add_argument("--open", action="store_true", help="open the page in the web browser")
     view.set_defaults(run=_view)
+    for command in commands.choices.values():  # an unknown option is told with its command's help
+        command.set_defaults(command_parser=command)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv`` (``sys.argv[1:]`` if None); returns the exit status.
+
+    A malformed command line exits (``SystemExit``) with status 2 after one line on
+    stderr; an error of the library's family returns 2 after one line on stderr.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        getattr(args, "command_parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
         return args.run(args)
     except ParallelAdaptiveError as error:
-        print(f"error: {error}", file=sys.stderr)
+        print(f"error: {one_line(error)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
