@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import kinematics as kin
+from ._native_output import call_quietly, native_errors, one_line
 from .exceptions import DescriptionError
 
 #: Colours, 0xRRGGBB.
@@ -211,11 +212,30 @@ def _urdf_visuals(robot):
                       f"{'; '.join(missing)}); drawing its joints and rods only", stacklevel=3)
         return None
     try:
-        return pin.buildGeomFromUrdfString(robot.model, xml, pin.GeometryType.VISUAL, package_dirs=[])
+        geometry, output = call_quietly(pin.buildGeomFromUrdfString, robot.model, xml, pin.GeometryType.VISUAL,
+                                        package_dirs=[])
     except Exception as error:  # Pinocchio raises RuntimeError or ValueError for unreadable meshes
-        warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded ({error}); drawing its joints and rods "
+        reason = "; ".join([_geometry_failure(error), *native_errors(getattr(error, "native_output", ""))])
+        warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded ({reason}); drawing its joints and rods "
                       "only", stacklevel=3)
         return None
+    errors = native_errors(output)
+    if errors:
+        warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded (Pinocchio's URDF parser: "
+                      f"{'; '.join(errors)}); drawing its joints and rods only", stacklevel=3)
+        return None
+    return geometry
+
+
+def _geometry_failure(error: Exception) -> str:
+    """One line from Pinocchio's (or its mesh loader's) exception: the lines after its
+    ``message:`` without the source location and the hint about mesh directories, which
+    do not apply to meshes resolved here."""
+    text = str(error)
+    _, found, message = text.partition("message:")
+    lines = [line.strip() for line in (message if found else text).splitlines()]
+    kept = [line for line in lines if line and not line.startswith("Hint:")]
+    return one_line("; ".join(kept)) or type(error).__name__
 
 
 def _visual_part(robot, geometry_object) -> Part | None:

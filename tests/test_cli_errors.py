@@ -1,17 +1,26 @@
 """One line on stderr for every bad input of the command line, exit status 2, no traceback.
 
-Malformed command lines (argparse's errors) are run as ``python -m parallel_adaptive
-...`` and their stderr compared whole.
+Malformed command lines (argparse's errors) and the viewer's warning about URDF
+visuals that cannot be loaded (the C++ parser's own output captured): each is run
+as ``python -m parallel_adaptive ...`` and its stderr compared whole.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import shutil
+import signal
+import socket
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
+
+import parallel_adaptive as pa
+from parallel_adaptive import scene
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The package under test, not an installed copy.
@@ -80,3 +89,62 @@ def test_a_malformed_command_line_is_one_line_and_exit_2(argparse_runs, case):
     assert run.stderr == CASES[case][1] + "\n"
     assert run.stdout == ""
     assert not out.exists()
+
+
+# -- the viewer: URDF visuals that cannot be loaded ----------------------------------------
+def robot_with_mesh(root: Path, content: str) -> tuple[Path, Path]:
+    """A copy of the five-bar whose base link is drawn by ``meshes/base.stl`` holding ``content``."""
+    robot = root / "five_bar"
+    shutil.copytree(ROOT / "robots" / "five_bar", robot)
+    urdf = robot / "five_bar.urdf"
+    urdf.write_text(urdf.read_text().replace('<sphere radius="0.008"/>', '<mesh filename="meshes/base.stl"/>', 1))
+    mesh = robot / "meshes" / "base.stl"
+    mesh.parent.mkdir()
+    mesh.write_text(content)
+    return robot / "five_bar.yaml", mesh.resolve()
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_view_of_an_unreadable_mesh_warns_in_one_line_and_serves(tmp_path):
+    sidecar, mesh = robot_with_mesh(tmp_path, "not a mesh\n")
+    port = free_port()
+    view = subprocess.Popen(command("view", str(sidecar), "--port", str(port)), cwd=ROOT, env=ENVIRONMENT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = view.stdout.readline()
+        assert line.startswith(f"viewer       http://127.0.0.1:{port}/static/"), line + view.stderr.read()
+        view.send_signal(signal.SIGINT)
+        stdout, stderr = view.communicate(timeout=30)
+    finally:
+        if view.poll() is None:
+            view.kill()
+            view.communicate()
+    assert view.returncode == 0
+    assert re.fullmatch(
+        f"warning: the URDF visuals of 'five_bar' cannot be loaded \\(Could not load resource {re.escape(str(mesh))}; "
+        r"[^\n;]+\); drawing its joints and rods only\n", stderr), stderr
+
+
+def test_the_parser_output_of_the_visuals_is_captured_into_the_warning(tmp_path, capfd):
+    """The model was built from the URDF before it was edited: only the visuals meet the
+    malformed scale, which Pinocchio's URDF parser reports on the process's stderr."""
+    sidecar, _ = robot_with_mesh(tmp_path, "solid t\nendsolid t\n")
+    robot = pa.load_robot(sidecar)
+    urdf = sidecar.parent / "five_bar.urdf"
+    urdf.write_text(urdf.read_text().replace('filename="meshes/base.stl"', 'filename="meshes/base.stl" scale="1 1"'))
+    capfd.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        parts = scene.robot_parts(robot)
+    assert capfd.readouterr() == ("", "")
+    assert [str(warning.message) for warning in caught] == [
+        "the URDF visuals of 'five_bar' cannot be loaded (Pinocchio's URDF parser: Mesh scale was specified, but "
+        "could not be parsed: Parser found 2 elements but 3 expected while parsing vector [1 1]; Could not parse "
+        "visual element for Link [base]); drawing its joints and rods only"
+    ]
+    assert parts and not [part for part in parts if part.shape == "mesh"]
