@@ -55,7 +55,8 @@ class OutputError(ParallelAdaptiveError, OSError):
         return type(self), (self.path, self.args[0], self.fallback)
 
 
-def _reason(error: OSError) -> str:
+def reason_of(error: OSError) -> str:
+    """What went wrong in a failed file-system call, without the path (e.g. "No space left on device")."""
     return error.strerror or str(error) or type(error).__name__
 
 
@@ -98,7 +99,7 @@ def _make_folder(folder: Path, target: Path) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        raise OutputError(target, f"cannot write {target}: cannot make the folder {folder} ({_reason(error)})") \
+        raise OutputError(target, f"cannot write {target}: cannot make the folder {folder} ({reason_of(error)})") \
             from error
 
 
@@ -146,7 +147,7 @@ def atomic_file(path, text: bool = False, newline: str | None = None) -> Iterato
     try:
         handle, temporary = _open_temporary(path)
     except OSError as error:
-        raise OutputError(path, f"cannot write {path}: {_reason(error)}") from error
+        raise OutputError(path, f"cannot write {path}: {reason_of(error)}") from error
     try:
         with os.fdopen(handle, "w" if text else "wb", **({"encoding": "utf-8", "newline": newline} if text else {})) \
                 as stream:
@@ -158,7 +159,7 @@ def atomic_file(path, text: bool = False, newline: str | None = None) -> Iterato
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         if isinstance(error, OSError) and not isinstance(error, OutputError):
-            raise OutputError(path, f"cannot write {path}: {_reason(error)}") from error
+            raise OutputError(path, f"cannot write {path}: {reason_of(error)}") from error
         raise
     _sync_folder(path.parent)
 
@@ -185,7 +186,7 @@ def _existing_folder(folder: Path, target: Path, option: str) -> Path:
         try:
             exists = candidate.exists()
         except OSError as error:
-            raise OutputError(target, f"{option} {target}: cannot look into {candidate} ({_reason(error)})") \
+            raise OutputError(target, f"{option} {target}: cannot look into {candidate} ({reason_of(error)})") \
                 from error
         if exists:
             if not candidate.is_dir():
@@ -199,7 +200,7 @@ def _probe(folder: Path, target: Path, option: str) -> None:
     try:
         handle, temporary = _open_temporary(folder / (target.name or "output"))
     except OSError as error:
-        raise OutputError(target, f"{option} {target}: cannot write in {folder} ({_reason(error)})") from error
+        raise OutputError(target, f"{option} {target}: cannot write in {folder} ({reason_of(error)})") from error
     os.close(handle)
     with contextlib.suppress(OSError):
         os.unlink(temporary)
@@ -270,7 +271,7 @@ class Outputs:
                 self.fallback = Path(tempfile.mkdtemp(prefix="parallel_adaptive-"))
             except OSError as error:
                 raise OutputError(self.failure.path, f"{self.failure}; no fallback folder could be made in "
-                                  f"{tempfile.gettempdir()} either ({_reason(error)})") from error
+                                  f"{tempfile.gettempdir()} either ({reason_of(error)})") from error
         if self.fallback is None:
             raise self.failure
         try:

@@ -1,14 +1,17 @@
 """One line on stderr for every bad input of the command line, exit status 2, no traceback.
 
-Malformed command lines (argparse's errors) and the viewer's warning about URDF
-visuals that cannot be loaded (the C++ parser's own output captured): each is run
-as ``python -m parallel_adaptive ...`` and its stderr compared whole.
+Malformed command lines (argparse's errors), the viewer's warning about URDF visuals
+that cannot be loaded (the C++ parser's own output captured), and a row of a
+campaign's runs.csv that cannot be written (a file-size limit stands for a full
+disk): each is run as ``python -m parallel_adaptive ...`` and its stderr compared
+whole.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import resource
 import shutil
 import signal
 import socket
@@ -21,6 +24,7 @@ import pytest
 
 import parallel_adaptive as pa
 from parallel_adaptive import scene
+from parallel_adaptive.campaigns import run_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The package under test, not an installed copy.
@@ -148,3 +152,33 @@ def test_the_parser_output_of_the_visuals_is_captured_into_the_warning(tmp_path,
         "visual element for Link [base]); drawing its joints and rods only"
     ]
     assert parts and not [part for part in parts if part.shape == "mesh"]
+
+
+# -- a campaign's runs.csv that cannot grow ----------------------------------------------------
+CAMPAIGN = dict(duration=0.05, seed=5, executor="serial", progress=False)
+
+
+@pytest.mark.skipif(not hasattr(resource, "RLIMIT_FSIZE"), reason="needs a file-size limit")
+def test_a_row_that_cannot_be_appended_is_one_line_and_the_finished_rows_are_kept(tmp_path):
+    out = tmp_path / "campaign"
+    done = run_campaign("five_bar", 3, "pd-gravity", out_dir=out, report=False, **CAMPAIGN)
+    runs = out / "runs.csv"
+    before = runs.read_text()
+    # every file may be as large as those rewritten on opening the folder, not one row more
+    limit = max(runs.stat().st_size, (out / "campaign.json").stat().st_size) + 10
+
+    def limit_file_size():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    arguments = ["campaign", "five_bar", "--runs", "4", "--controller", "pd-gravity", "--duration", "0.05", "--seed",
+                 "5", "--executor", "serial", "--out", str(out), "--quiet"]
+    run = subprocess.run(command(*arguments), cwd=ROOT, env=ENVIRONMENT, capture_output=True, text=True,
+                         timeout=300, preexec_fn=limit_file_size)
+    assert run.returncode == 2
+    assert run.stderr == (f"error: cannot append run 3 (pd-gravity) to {runs}: File too large; it keeps the 3 run(s) "
+                          "finished before, and the same campaign run again does the rest\n")
+    assert runs.read_text().startswith(before) and len(runs.read_text()) == limit  # a torn fourth row
+    resumed = run_campaign("five_bar", 4, "pd-gravity", out_dir=out, report=False, **CAMPAIGN)
+    assert (resumed.executed, resumed.skipped) == (1, 3)
+    assert [row["seed"] for row in resumed.rows[:3]] == [row["seed"] for row in done.rows]
+    assert len(runs.read_text().splitlines()) == 5 and runs.read_text().startswith(before)

@@ -13,6 +13,7 @@ Floats are written with ``repr``, which reads back to the same bits.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -20,7 +21,7 @@ import math
 import os
 from pathlib import Path
 
-from ..files import check_output_folder, write_text
+from ..files import OutputError, check_output_folder, reason_of, write_text
 from .errors import CampaignFolderError
 from .identity import describe, differences
 
@@ -73,6 +74,7 @@ class CampaignFolder:
         self.runs_path = self.path / RUNS_FILE
         self._stream = None
         self._writer = None
+        self._kept = 0  # rows in runs.csv
         #: Rows dropped by the last :meth:`open` to be done again.
         self.redone = 0
 
@@ -109,6 +111,7 @@ class CampaignFolder:
             kept = {task: row for task, row in rows.items() if not redo(row)}
             self.redone, rows = len(rows) - len(kept), kept
         write_text(self.runs_path, self._csv_text(rows.values()), newline="")
+        self._kept = len(rows)
         return rows
 
     def _check_spec(self) -> int:
@@ -152,6 +155,13 @@ class CampaignFolder:
         rows = {}
         if not self.runs_path.exists():
             return rows
+        try:
+            return self._parse_rows(rows)
+        except OSError as error:
+            raise CampaignFolderError(self.path, f"cannot read {self.runs_path} ({reason_of(error)}); the finished "
+                                      "runs in it cannot be kept, so the campaign is not resumed") from error
+
+    def _parse_rows(self, rows: dict) -> dict:
         with open(self.runs_path, newline="") as stream:
             reader = csv.reader(stream)
             header = next(reader, None)
@@ -178,19 +188,40 @@ class CampaignFolder:
         return buffer.getvalue()
 
     def append(self, row: dict) -> dict:
-        """Write one finished run and sync it to disk; returns the row as it reads back."""
-        if self._stream is None:
-            self._stream = open(self.runs_path, "a", newline="")
-            self._writer = csv.writer(self._stream, lineterminator="\n")
-        self._writer.writerow([_cell(row.get(name, "")) for name in self.columns])
-        self._stream.flush()
-        os.fsync(self._stream.fileno())
+        """Write one finished run and sync it to disk; returns the row as it reads back.
+
+        Raises:
+            OutputError: The row cannot be written (a full disk, a removed folder...);
+                the rows written before it stay in ``runs.csv``, and a line the
+                failure left torn is dropped when the campaign is opened again.
+        """
+        try:
+            if self._stream is None:
+                self._stream = open(self.runs_path, "a", newline="")
+                self._writer = csv.writer(self._stream, lineterminator="\n")
+            self._writer.writerow([_cell(row.get(name, "")) for name in self.columns])
+            self._stream.flush()
+            os.fsync(self._stream.fileno())
+        except OSError as error:
+            self._drop_stream()
+            raise OutputError(
+                self.runs_path, f"cannot append run {row.get('run')} ({row.get('controller')}) to {self.runs_path}: "
+                f"{reason_of(error)}; it keeps the {self._kept} run(s) finished before, and the same campaign run "
+                "again does the rest",
+            ) from error
+        self._kept += 1
         return parse_row({name: _cell(row.get(name, "")) for name in self.columns})
+
+    def _drop_stream(self) -> None:
+        """Close the stream, dropping what a failed write left in its buffer."""
+        stream, self._stream, self._writer = self._stream, None, None
+        if stream is not None:
+            with contextlib.suppress(OSError):
+                stream.close()
 
     def close(self) -> None:
         if self._stream is not None:
-            self._stream.close()
-            self._stream = None
+            self._drop_stream()
 
 
 def read_campaign(path) -> tuple[dict, list[dict]]:
