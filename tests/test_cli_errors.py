@@ -1,10 +1,10 @@
 """One line on stderr for every bad input of the command line, exit status 2, no traceback.
 
-Malformed command lines (argparse's errors), the viewer's warning about URDF visuals
-that cannot be loaded (the C++ parser's own output captured), and a row of a
+Malformed command lines (argparse's errors), the viewer's warning about URDF
+visuals that cannot be loaded (the C++ parser's own output captured), a row of a
 campaign's runs.csv that cannot be written (a file-size limit stands for a full
-disk): each is run as ``python -m parallel_adaptive ...`` and its stderr compared
-whole.
+disk) and a runs.csv that cannot be read: each is run as
+``python -m parallel_adaptive ...`` and its stderr compared whole.
 """
 
 from __future__ import annotations
@@ -182,3 +182,17 @@ def test_a_row_that_cannot_be_appended_is_one_line_and_the_finished_rows_are_kep
     assert (resumed.executed, resumed.skipped) == (1, 3)
     assert [row["seed"] for row in resumed.rows[:3]] == [row["seed"] for row in done.rows]
     assert len(runs.read_text().splitlines()) == 5 and runs.read_text().startswith(before)
+
+
+def test_a_runs_csv_that_cannot_be_read_is_one_line(tmp_path):
+    out = tmp_path / "campaign"
+    run_campaign("five_bar", 1, "pd-gravity", out_dir=out, report=False, **CAMPAIGN)
+    runs = out / "runs.csv"
+    runs.unlink()
+    runs.mkdir()
+    arguments = ["campaign", "five_bar", "--runs", "1", "--controller", "pd-gravity", "--duration", "0.05", "--seed",
+                 "5", "--executor", "serial", "--out", str(out), "--quiet"]
+    run = subprocess.run(command(*arguments), cwd=ROOT, env=ENVIRONMENT, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2
+    assert run.stderr == (f"error: cannot read {runs} (Is a directory); make it a readable file to resume the "
+                          "campaign, or choose another output folder\n")

@@ -158,8 +158,9 @@ class CampaignFolder:
         try:
             return self._parse_rows(rows)
         except OSError as error:
-            raise CampaignFolderError(self.path, f"cannot read {self.runs_path} ({reason_of(error)}); the finished "
-                                      "runs in it cannot be kept, so the campaign is not resumed") from error
+            raise CampaignFolderError(self.path, f"cannot read {self.runs_path} ({reason_of(error)}); make it a "
+                                      "readable file to resume the campaign, or choose another output folder") \
+                from error
 
     def _parse_rows(self, rows: dict) -> dict:
         with open(self.runs_path, newline="") as stream:
