@@ -151,7 +151,8 @@ class ClosedLoopModel:
         self.selection = selection.reshape(len(selection), -1)
         #: the closure frames alone, and the map from their Jacobians to the translation rows
         self.closure_frames = self.frames[:n_closure_frames]
-        self.closure_selection = selection[:len(translation), :n_closure_frames].reshape(len(translation), 6 * n_closure_frames)
+        self.closure_selection = selection[:len(translation), :n_closure_frames].reshape(
+            len(translation), 6 * n_closure_frames)
         self.n_translation = len(translation)  # the rows of X before the task rows
         self.translation_order = np.array(order, dtype=int)
         self.rotation_slots = tuple(rotation_slots)
