@@ -19,7 +19,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from ._native_output import one_line
+from .native_output import one_line
 from .exceptions import InvalidInputError, ParallelAdaptiveError
 from .files import Outputs, check_output_file, check_output_folder
 
