@@ -19,9 +19,9 @@ from typing import NoReturn
 
 import numpy as np
 
-from .native_output import one_line
 from .exceptions import InvalidInputError, ParallelAdaptiveError
 from .files import Outputs, check_output_file, check_output_folder
+from .native_output import one_line
 
 
 def _info(args) -> int:
