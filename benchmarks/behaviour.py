@@ -72,7 +72,8 @@ def _shown(value: float | None) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("revision", help="the earlier commit (any git revision)")
-    parser.add_argument("--robots", nargs="+", default=["five_bar", "three_rrr", "delta"], metavar="NAME")
+    parser.add_argument("--robots", nargs="+", default=["five_bar", "three_rrr", "delta", "double_pendulum"],
+                        metavar="NAME")
     parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds per run (default: 1)")
     args = parser.parse_args(argv)
     largest = 0.0
@@ -80,13 +81,13 @@ def main(argv=None) -> int:
         commit, old_package = import_commit(args.revision, Path(directory))
         print(f"largest relative difference of the recorded arrays, this checkout against {commit}, "
               f"{args.duration:g} s runs")
-        print(f"{'robot':10s} {'controller':18s}" + "".join(f"{key:>11s}" for key in ARRAYS))
+        print(f"{'robot':16s} {'controller':18s}" + "".join(f"{key:>11s}" for key in ARRAYS))
         for name in args.robots:
             for controller in CONTROLLERS:
                 old, new = run(old_package, name, controller, args.duration), run(pa, name, controller, args.duration)
                 found = differences(old, new)
                 largest = max(largest, *found.values())
-                print(f"{name:10s} {controller:18s}" + "".join(f"{_shown(found.get(key)):>11s}" for key in ARRAYS))
+                print(f"{name:16s} {controller:18s}" + "".join(f"{_shown(found.get(key)):>11s}" for key in ARRAYS))
     print(f"largest: {largest:.1e}")
     return 0 if largest <= 1e-12 else 1
 
