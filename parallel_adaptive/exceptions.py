@@ -7,7 +7,12 @@ Subclasses carry the offending values as attributes.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def _listing(names: Iterable[str]) -> str:
@@ -26,7 +31,7 @@ class DescriptionError(ParallelAdaptiveError):
         key: Sidecar key (dotted path) the problem concerns, if any.
     """
 
-    def __init__(self, path, message: str, key: str | None = None):
+    def __init__(self, path: str | os.PathLike[str], message: str, key: str | None = None) -> None:
         self.path = str(path)
         self.key = key
         where = f"{self.path}" + (f", key '{key}'" if key else "")
@@ -42,7 +47,7 @@ class NameNotFoundError(ParallelAdaptiveError, KeyError):
         valid: The names that do exist.
     """
 
-    def __init__(self, kind: str, name: str, valid: Iterable[str], where: str = ""):
+    def __init__(self, kind: str, name: str, valid: Iterable[str], where: str = "") -> None:
         self.kind = kind
         self.name = name
         self.valid = sorted(valid)
@@ -57,7 +62,7 @@ class NameNotFoundError(ParallelAdaptiveError, KeyError):
 class MobilityError(ParallelAdaptiveError):
     """The mechanism's mobility does not match its actuators."""
 
-    def __init__(self, mobility: int, n_actuated: int, nv: int, rank: int):
+    def __init__(self, mobility: int, n_actuated: int, nv: int, rank: int) -> None:
         self.mobility = mobility
         self.n_actuated = n_actuated
         super().__init__(
@@ -79,7 +84,7 @@ class ConvergenceError(ParallelAdaptiveError):
         iterations: Iterations performed.
     """
 
-    def __init__(self, message: str, residual: float, iterations: int):
+    def __init__(self, message: str, residual: float, iterations: int) -> None:
         self.residual = residual
         self.iterations = iterations
         super().__init__(message)
@@ -98,7 +103,8 @@ class SingularityError(ParallelAdaptiveError):
         q: The configuration, in Pinocchio order.
     """
 
-    def __init__(self, kind: str, sigma_min: float, q, tolerance: float, reason: str | None = None):
+    def __init__(self, kind: str, sigma_min: float, q: np.ndarray, tolerance: float,
+                 reason: str | None = None) -> None:
         self.kind = kind
         self.sigma_min = float(sigma_min)
         self.q = q
@@ -121,7 +127,7 @@ class ViewerError(ParallelAdaptiveError):
         port: Port asked for; None when the first free one was to be picked.
     """
 
-    def __init__(self, message: str, host: str | None = None, port: int | None = None):
+    def __init__(self, message: str, host: str | None = None, port: int | None = None) -> None:
         self.host = host
         self.port = port
         super().__init__(message)

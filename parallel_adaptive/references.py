@@ -1,19 +1,23 @@
 """Task-space references: what the end-effector should do.
 
 A reference is any object with ``evaluate(t) -> ReferenceSample`` giving the desired
-task position, velocity and acceleration at time ``t`` [s]. :class:`SetPoint` and
-:class:`Circle` are the paper's two scenarios.
+task position, velocity and acceleration at time ``t`` [s] (the :class:`Reference`
+protocol). :class:`SetPoint` and :class:`Circle` are the paper's two scenarios.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from .exceptions import InvalidInputError
 from .validation import check_finite_scalar, check_numbers, short_repr
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True)
@@ -31,7 +35,18 @@ class ReferenceSample:
     acceleration: np.ndarray
 
 
-def _vector(value, name: str) -> np.ndarray:
+class Reference(Protocol):
+    """What a controller and ``simulate`` need of a reference: its sample at a time.
+
+    A reference may also have ``dim``, its number of task coordinates, which the
+    controllers check against the robot's task.
+    """
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        """The desired task position, velocity and acceleration at time ``t`` [s]."""
+
+
+def _vector(value: object, name: str) -> np.ndarray:
     array = np.atleast_1d(check_numbers(value, name, "a vector of task coordinates (numbers)"))
     if array.ndim != 1 or array.size == 0 or not np.all(np.isfinite(array)):
         raise InvalidInputError(f"{name} must be a non-empty finite vector, got {short_repr(value)}")
@@ -50,18 +65,30 @@ def _axes(axes, size: int) -> tuple[int, int]:
 
 
 class SetPoint:
-    """A constant target ``x_d`` (zero velocity and acceleration)."""
+    """A constant target ``x_d`` (zero velocity and acceleration).
 
-    def __init__(self, x):
+    Args:
+        x: The target task coordinates (task_dim,) [m, rad].
+
+    Attributes:
+        target: The target, a float vector (task_dim,).
+    """
+
+    def __init__(self, x: ArrayLike) -> None:
         self.target = _vector(x, "x")
         zero = np.zeros_like(self.target)
         self._sample = ReferenceSample(self.target, zero, zero)
 
     @property
     def dim(self) -> int:
+        """Number of task coordinates."""
         return self.target.size
 
     def evaluate(self, t: float) -> ReferenceSample:
+        """The target with zero velocity and acceleration, whatever ``t`` [s].
+
+        The same (read-only by convention) sample is returned at every call.
+        """
         return self._sample
 
     def __repr__(self) -> str:
@@ -82,7 +109,8 @@ class Circle:
         axes: Indices of the two task coordinates that span the circle's plane.
     """
 
-    def __init__(self, center, radius: float, omega: float = 1.0, phase: float = 0.0, axes=(0, 1)):
+    def __init__(self, center: ArrayLike, radius: float, omega: float = 1.0, phase: float = 0.0,
+                 axes: tuple[int, int] | list[int] = (0, 1)) -> None:
         self.center = _vector(center, "center")
         self.radius = check_finite_scalar(radius, "radius")
         if self.radius <= 0:
@@ -93,9 +121,11 @@ class Circle:
 
     @property
     def dim(self) -> int:
+        """Number of task coordinates (the centre's length)."""
         return self.center.size
 
     def evaluate(self, t: float) -> ReferenceSample:
+        """Position, velocity and acceleration on the circle at time ``t`` [s], fresh arrays."""
         angle = self.omega * t + self.phase
         c, s = math.cos(angle), math.sin(angle)
         r, w = self.radius, self.omega
