@@ -23,7 +23,7 @@ import yourdfpy
 
 from ..exceptions import DescriptionError, NameNotFoundError
 from ..native_output import call_quietly, native_errors, one_line
-from .sidecar import RobotDescription
+from .sidecar import RobotDescription, RodSpec
 
 #: Relative tolerance of the inertia checks (positive semi-definite, triangle inequality).
 INERTIA_TOLERANCE = 1e-9
@@ -256,8 +256,11 @@ def rod_inertia(mass: float, start: np.ndarray, end: np.ndarray) -> pin.Inertia:
 
 
 def _move_frame(model: pin.Model, frame_id: int, axis: int, value: float) -> None:
-    """Set one translation component of a frame's placement, carrying the frames
-    attached through it (the link of a fixed joint, for instance) along."""
+    """Set one translation component of a frame's placement, carrying its attached frames along.
+
+    The frames attached through it (the link of a fixed joint, for instance) move
+    with it.
+    """
     frame = model.frames[frame_id]
     old = frame.placement.copy()
     new = old.copy()
@@ -273,9 +276,29 @@ def _move_frame(model: pin.Model, frame_id: int, axis: int, value: float) -> Non
 
 
 class Blueprint:
-    """What a description compiles to before any parameter set is applied."""
+    """What a description compiles to before any parameter set is applied.
 
-    def __init__(self, description: RobotDescription):
+    Args:
+        description: The sidecar's validated content.
+
+    Raises:
+        DescriptionError: A URDF is malformed or refused by Pinocchio, names clash,
+            or the URDF's lengths disagree with its ``urdf_parameter_set``.
+        NameNotFoundError: A frame's parent, a leg's parent link or a parameter's
+            target does not exist.
+
+    Attributes:
+        description: The description compiled.
+        model: The composed tree with the URDF's values (not modified; :meth:`build`
+            copies it).
+        link_inertias: Each link's own inertia, by link name: ``(joint id, inertia in
+            the joint's frame)``.
+        link_names: Names of every link.
+        massive_links: Links whose mass can be set: those with an inertia, and rods.
+        urdf_parameters: The URDF's value of every kinematic parameter [m].
+    """
+
+    def __init__(self, description: RobotDescription) -> None:
         self.description = description
         xml, urdfs = compose_urdf(description)
         source = description.urdf if description.urdf is not None and not description.legs else description.path
@@ -358,7 +381,20 @@ class Blueprint:
                 )
 
     def build(self, lengths: dict[str, float], masses: dict[str, float]) -> pin.Model:
-        """A model with the given lengths [m] and link masses [kg] applied."""
+        """A new model with the given lengths [m] and link masses [kg] applied.
+
+        Each length sets the placements bound to it; rods get the inertia of a
+        uniform rod between their (moved) end points, other links keep their
+        inertia scaled to the new mass.
+
+        Args:
+            lengths: Kinematic parameter values by name (a subset may be given).
+            masses: Link masses by link name; a link not given keeps the URDF's.
+
+        Raises:
+            NameNotFoundError: A rod's link or end frame does not exist.
+            DescriptionError: A rod has a mass neither in the URDF nor in ``masses``.
+        """
         model = pin.Model(self.model)
         for name, value in lengths.items():
             for binding in self.description.parameters[name]:
@@ -397,8 +433,17 @@ class Blueprint:
             model.inertias[joint] = inertias[joint]
         return model
 
-    def rod_points(self, model: pin.Model, rod) -> tuple[np.ndarray, np.ndarray]:
-        """End points of a rod in the frame of the joint that carries its link."""
+    def rod_points(self, model: pin.Model, rod: RodSpec) -> tuple[np.ndarray, np.ndarray]:
+        """End points (3,), (3,) [m] of a rod in the frame of the joint that carries its link.
+
+        Args:
+            model: A model built by :meth:`build` (its lengths place the points).
+            rod: The rod; each end is a frame on its link or a child joint's origin.
+
+        Raises:
+            NameNotFoundError: The link or an end frame does not exist.
+            DescriptionError: An end is not a point of the link, or the rod has zero length.
+        """
         where = f"{self.description.path.name}, rod '{rod.link}'"
         if not model.existFrame(rod.link):
             raise NameNotFoundError("link", rod.link, self.link_names, where)

@@ -27,19 +27,92 @@ sets) and the reference's size when one is loaded (:func:`load_scenario`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 import numpy as np
 
 from ..exceptions import DescriptionError, InvalidInputError, NameNotFoundError
-from ..references import Circle, SetPoint
+from ..references import Circle, Reference, SetPoint
 from .values import mapping, number, number_list, parse_angle, positive_number, string
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from numpy.typing import ArrayLike
 
 _RESERVED = ("default", "adaptation")
 _SCENARIO_KEYS = ("reference", "start", "duration", "adaptation")
 _ADAPTATION_KEYS = ("uncertain", "inertia", "nominal", "mass_error")
 _REFERENCE_KEYS = {"setpoint": ("type", "x"), "circle": ("type", "center", "radius", "omega", "phase")}
 _INERTIAS = ("rods", "general")
+
+
+class ScenarioDescription(Protocol):
+    """What a scenario reads of a robot's description.
+
+    :class:`~parallel_adaptive.description.sidecar.RobotDescription` is one. The
+    sidecar's reader checks the scenarios with this module, so this module names
+    the description by its shape instead of importing it (no import cycle).
+    """
+
+    @property
+    def path(self) -> Path:
+        """The sidecar, for messages."""
+
+    @property
+    def scenarios(self) -> dict[str, Any]:
+        """The sidecar's ``scenarios`` mapping, checked for form."""
+
+    @property
+    def parameter_sets(self) -> Mapping[str, object]:
+        """The sidecar's parameter sets, by name."""
+
+
+#: A robot type that scenarios return robots of (``nominal_robot``).
+RobotT = TypeVar("RobotT", bound="ScenarioRobot")
+
+
+class ScenarioRobot(Protocol):
+    """What a scenario reads of a robot: :class:`~parallel_adaptive.ParallelRobot` is one.
+
+    The descriptions come before the robot in the package's layers, so scenarios
+    name the robot by the members they use instead of importing it.
+    """
+
+    @property
+    def description(self) -> ScenarioDescription:
+        """The robot's validated sidecar."""
+
+    @property
+    def active_joints(self) -> tuple[str, ...]:
+        """Actuated joint names, in the order of the active coordinates."""
+
+    @property
+    def task_dim(self) -> int:
+        """Number of task coordinates."""
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """Kinematic parameter values [m], by name."""
+
+    @property
+    def masses(self) -> dict[str, float]:
+        """Link masses [kg], by link name."""
+
+    def forward_kinematics(self, q_active: ArrayLike, q_guess: ArrayLike | None = None) -> np.ndarray:
+        """The assembled configuration (nq,) of active coordinates ``q_active`` (n_active,)."""
+
+    def inverse_kinematics(self, x: ArrayLike, q_guess: ArrayLike | None = None) -> np.ndarray:
+        """An assembled configuration (nq,) that places the end-effector at ``x`` (task_dim,)."""
+
+    def with_parameter_set(self: RobotT, name: str | None) -> RobotT:
+        """The same robot with another of its sidecar's parameter sets."""
+
+    def with_parameters(self: RobotT, lengths: dict[str, float] | None = None,
+                        masses: dict[str, float] | None = None, **changes: float) -> RobotT:
+        """A copy with some lengths [m] or link masses [kg] changed."""
 
 
 @dataclass(frozen=True)
@@ -65,20 +138,34 @@ class Scenario:
 
     Attributes:
         name: Scenario name.
-        reference: ``SetPoint`` or ``Circle`` (anything with ``evaluate(t)``).
+        reference: ``SetPoint`` or ``Circle`` (a :class:`~parallel_adaptive.references.Reference`).
         start: Active coordinates by joint name, or None to start on the reference.
         duration: Simulated time [s].
         adaptation: The uncertainty model of the adaptive controllers.
     """
 
     name: str
-    reference: object
-    start: dict | None
+    reference: Reference
+    start: dict[str, float] | None
     duration: float
     adaptation: Adaptation
 
-    def initial_configuration(self, robot) -> np.ndarray:
-        """The full assembled configuration the run starts from (at rest)."""
+    def initial_configuration(self, robot: ScenarioRobot) -> np.ndarray:
+        """The full assembled configuration (nq,) the run starts from, at rest.
+
+        Without a ``start``, inverse kinematics of the reference's position at
+        t = 0; else forward kinematics of the start's active coordinates. Both
+        begin from the robot's default configuration, so keep its assembly mode.
+
+        Args:
+            robot: The robot that runs the scenario (usually the true one).
+
+        Raises:
+            InvalidInputError: The start gives no angle for some active joint.
+            ConvergenceError: The start does not assemble.
+            UnreachableTargetError: The reference's first point is out of reach.
+            SingularityError: The configuration found is parallel-singular.
+        """
         if self.start is None:
             x0 = self.reference.evaluate(0.0).position
             return robot.inverse_kinematics(x0)
@@ -87,8 +174,16 @@ class Scenario:
             raise InvalidInputError(f"scenario '{self.name}' gives no start angle for joint(s) {missing}")
         return robot.forward_kinematics(np.array([self.start[n] for n in robot.active_joints]))
 
-    def nominal_robot(self, robot_actual):
-        """The controller's model: the nominal set, with the scenario's mass error."""
+    def nominal_robot(self, robot_actual: RobotT) -> RobotT:
+        """The controller's model: the nominal set, with the scenario's mass error.
+
+        Args:
+            robot_actual: The true robot; its sidecar gives the nominal set.
+
+        Returns:
+            A new robot with the ``adaptation.nominal`` parameter set, every link
+            mass scaled by ``1 + adaptation.mass_error``.
+        """
         nominal = robot_actual.with_parameter_set(self.adaptation.nominal)
         if self.adaptation.mass_error:
             factor = 1.0 + self.adaptation.mass_error
@@ -167,7 +262,7 @@ def _scenario(item, path, key) -> tuple:
     return reference, start, duration, _adaptation(item.get("adaptation"), path, f"{key}.adaptation")
 
 
-def check_scenarios(scenarios: dict, path) -> dict:
+def check_scenarios(scenarios: dict[str, Any], path: Path) -> dict[str, Any]:
     """Check the form of a sidecar's ``scenarios`` mapping.
 
     Args:
@@ -193,13 +288,29 @@ def check_scenarios(scenarios: dict, path) -> dict:
     return scenarios
 
 
-def scenario_names(robot) -> list[str]:
-    """Names of the scenarios a robot's sidecar defines."""
+def scenario_names(robot: ScenarioRobot) -> list[str]:
+    """Names of the scenarios a robot's sidecar defines, in the sidecar's order."""
     return [name for name in robot.description.scenarios if name not in _RESERVED]
 
 
-def load_scenario(robot, name: str | None = None) -> Scenario:
-    """Read a scenario of the robot's sidecar (its default one if name is None)."""
+def load_scenario(robot: ScenarioRobot, name: str | None = None) -> Scenario:
+    """Read a scenario of the robot's sidecar, its names checked against the robot.
+
+    Args:
+        robot: The robot whose sidecar holds the scenario.
+        name: The scenario's name; the sidecar's ``default`` (else its first
+            scenario) if None.
+
+    Returns:
+        The scenario, with the sidecar-wide ``adaptation`` overridden by the
+        scenario's own keys and the defaults filled in (``inertia: rods``,
+        ``nominal: nominal``, no mass error).
+
+    Raises:
+        NameNotFoundError: No such scenario, or it names an unknown active joint,
+            parameter or parameter set.
+        DescriptionError: The reference's size is not the task's.
+    """
     description = robot.description
     path = description.path
     scenarios = description.scenarios

@@ -7,15 +7,25 @@ rod inertias can never disagree with the sidecar.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 import yourdfpy
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
-def transform(xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """Homogeneous 4x4 transform of a URDF origin."""
+
+def transform(xyz: ArrayLike = (0.0, 0.0, 0.0), rpy: ArrayLike = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """Homogeneous 4x4 transform of a URDF origin.
+
+    Args:
+        xyz: Translation (3,) [m].
+        rpy: Roll, pitch and yaw (3,) [rad], URDF convention.
+    """
     return pin.SE3(pin.rpy.rpyToMatrix(np.array(rpy, dtype=float)), np.array(xyz, dtype=float)).homogeneous
 
 
@@ -27,13 +37,26 @@ def _cylinder_origin(start: np.ndarray, end: np.ndarray) -> np.ndarray:
     return pin.SE3(rotation, 0.5 * (start + end)).homogeneous
 
 
-def material(name: str, rgba) -> yourdfpy.Material:
+def material(name: str, rgba: ArrayLike) -> yourdfpy.Material:
+    """A named URDF material of colour ``rgba`` (4,), each component in [0, 1]."""
     return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.array(rgba, dtype=float)))
 
 
-def rod_link(name: str, mass: float, end, start=(0.0, 0.0, 0.0), radius: float = 0.006,
+def rod_link(name: str, mass: float, end: ArrayLike, start: ArrayLike = (0.0, 0.0, 0.0), radius: float = 0.006,
              color: str | None = "link") -> yourdfpy.Link:
-    """A uniform slender rod from ``start`` to ``end`` (in the link frame) [m, kg]."""
+    """A uniform slender rod from ``start`` to ``end`` (in the link frame) [m, kg].
+
+    Its inertia is the slender rod's, ``m L² / 12 (I − u uᵀ)`` about the midpoint,
+    the one :func:`~parallel_adaptive.description.blueprint.rod_inertia` gives.
+
+    Args:
+        name: Link name.
+        mass: Mass [kg].
+        end: End point (3,) [m].
+        start: Start point (3,) [m].
+        radius: Radius of the cylinder drawn [m] (visual only).
+        color: Name of the material drawn, or None for none.
+    """
     start, end = np.array(start, dtype=float), np.array(end, dtype=float)
     axis = end - start
     length = float(np.linalg.norm(axis))
@@ -52,9 +75,18 @@ def rod_link(name: str, mass: float, end, start=(0.0, 0.0, 0.0), radius: float =
     )
 
 
-def body_link(name: str, mass: float = 0.0, com=(0.0, 0.0, 0.0), inertia=None, sphere: float | None = None,
-              color: str | None = "joint") -> yourdfpy.Link:
-    """A link with a general inertia (or none) and an optional sphere visual."""
+def body_link(name: str, mass: float = 0.0, com: ArrayLike = (0.0, 0.0, 0.0), inertia: ArrayLike | None = None,
+              sphere: float | None = None, color: str | None = "joint") -> yourdfpy.Link:
+    """A link with a general inertia (or none) and an optional sphere visual.
+
+    Args:
+        name: Link name.
+        mass: Mass [kg]; 0 writes no ``<inertial>``.
+        com: Centre of mass in the link frame (3,) [m].
+        inertia: Rotational inertia about the centre of mass (3, 3) [kg m²]; zero if None.
+        sphere: Radius of a sphere drawn at the link's origin [m], or None for none.
+        color: Name of the sphere's material, or None for none.
+    """
     inertial = None
     if mass > 0.0:
         inertial = yourdfpy.Inertial(origin=transform(com), mass=mass,
@@ -69,9 +101,22 @@ def body_link(name: str, mass: float = 0.0, com=(0.0, 0.0, 0.0), inertia=None, s
     return yourdfpy.Link(name=name, inertial=inertial, visuals=visuals)
 
 
-def joint(name: str, parent: str, child: str, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), axis=(0.0, 0.0, 1.0),
-          kind: str = "revolute") -> yourdfpy.Joint:
-    """A revolute (default), continuous, prismatic or fixed joint."""
+def joint(name: str, parent: str, child: str, xyz: ArrayLike = (0.0, 0.0, 0.0), rpy: ArrayLike = (0.0, 0.0, 0.0),
+          axis: ArrayLike = (0.0, 0.0, 1.0), kind: str = "revolute") -> yourdfpy.Joint:
+    """A revolute (default), continuous, prismatic or fixed joint.
+
+    Revolute and prismatic joints get the ``<limit>`` URDF requires of them: ±2π,
+    effort 10, velocity 20 (the package's models do not enforce joint limits).
+
+    Args:
+        name: Joint name.
+        parent: Parent link.
+        child: Child link.
+        xyz: Origin's translation in the parent link (3,) [m].
+        rpy: Origin's roll, pitch and yaw (3,) [rad].
+        axis: Joint axis in the joint frame (3,); ignored for a fixed joint.
+        kind: ``"revolute"``, ``"continuous"``, ``"prismatic"`` or ``"fixed"``.
+    """
     limit = None
     if kind in ("revolute", "prismatic"):
         limit = yourdfpy.Limit(effort=10.0, velocity=20.0, lower=-2.0 * np.pi, upper=2.0 * np.pi)
@@ -81,8 +126,23 @@ def joint(name: str, parent: str, child: str, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0
     )
 
 
-def write(name: str, links, joints, path: Path, materials=None) -> Path:
-    """Validate with yourdfpy and write the URDF file."""
+def write(name: str, links: Iterable[yourdfpy.Link], joints: Iterable[yourdfpy.Joint], path: str | Path,
+          materials: Iterable[yourdfpy.Material] | None = None) -> Path:
+    """Validate with yourdfpy and write the URDF file.
+
+    Args:
+        name: Robot name.
+        links: The links.
+        joints: The joints.
+        path: The file written.
+        materials: The materials; by default ``"link"`` (blue) and ``"joint"`` (orange).
+
+    Returns:
+        ``path`` as a Path.
+
+    Raises:
+        RuntimeError: yourdfpy finds the robot invalid.
+    """
     materials = materials or [material("link", (0.25, 0.45, 0.75, 1.0)), material("joint", (0.85, 0.35, 0.2, 1.0))]
     robot = yourdfpy.Robot(name=name, links=list(links), joints=list(joints), materials=list(materials))
     urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)

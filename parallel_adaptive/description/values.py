@@ -74,7 +74,9 @@ def number_list(value: Any, path: Path, key: str) -> tuple[float, ...]:
     return tuple(number(x, path, f"{key}[{i}]") for i, x in enumerate(value))
 
 
-def vector3(value: Any, path: Path, key: str, default=(0.0, 0.0, 0.0)) -> tuple[float, float, float]:
+def vector3(value: Any, path: Path, key: str,
+            default: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[float, float, float]:
+    """Three finite numbers (a position, an axis, angles); ``default`` when absent (None)."""
     if value is None:
         return tuple(default)
     if not isinstance(value, list | tuple) or len(value) != 3:
@@ -91,12 +93,13 @@ def string(value: Any, path: Path, key: str) -> str:
 
 
 def string_list(value: Any, path: Path, key: str) -> tuple[str, ...]:
+    """A non-empty list of non-empty strings (names)."""
     if not isinstance(value, list) or not value:
         raise DescriptionError(path, f"expected a non-empty list of names, got {value!r}", key)
     return tuple(string(x, path, f"{key}[{i}]") for i, x in enumerate(value))
 
 
-def mapping(value: Any, path: Path, key: str | None, valid: Iterable[str] | None = None) -> dict:
+def mapping(value: Any, path: Path, key: str | None, valid: Iterable[str] | None = None) -> dict[str, Any]:
     """A mapping (``None`` reads as empty) whose keys are all among ``valid``.
 
     Args:
@@ -120,8 +123,12 @@ def mapping(value: Any, path: Path, key: str | None, valid: Iterable[str] | None
     return value
 
 
-def unknown_keys(unknown: list, valid: list[str]) -> str:
-    """'unknown key(s) [...]; valid keys: ...; did you mean ...?'"""
+def unknown_keys(unknown: list[Any], valid: list[str]) -> str:
+    """The message for unknown keys: them, the valid keys, and the closest valid ones.
+
+    For example ``unknown key(s) ['closure']; valid keys: closures, ...; did you mean
+    'closures'?``.
+    """
     message = f"unknown key(s) {sorted(str(k) for k in unknown)}; valid keys: {', '.join(valid)}"
     hints = []
     for name in unknown:
@@ -132,7 +139,8 @@ def unknown_keys(unknown: list, valid: list[str]) -> str:
 
 
 
-def list_of(value: Any, path: Path, key: str, what: str) -> list:
+def list_of(value: Any, path: Path, key: str, what: str) -> list[Any]:
+    """A list (``None`` reads as empty); its items are read by the caller, ``what`` names them."""
     if value is None:
         return []
     if not isinstance(value, list):
@@ -141,6 +149,7 @@ def list_of(value: Any, path: Path, key: str, what: str) -> list:
 
 
 def existing_file(value: Any, base: Path, path: Path, key: str) -> Path:
+    """The absolute path of an existing file, given relative to the folder ``base``."""
     name = string(value, path, key)
     file = (base / name).resolve()
     if not file.is_file():
@@ -149,6 +158,7 @@ def existing_file(value: Any, base: Path, path: Path, key: str) -> Path:
 
 
 def axis_name(value: Any, path: Path, key: str, message: str) -> int:
+    """The index (0, 1, 2) of an axis name ``x``, ``y`` or ``z``; ``message`` says what was expected."""
     if not isinstance(value, str) or value not in AXES:
         raise DescriptionError(path, f"{message}, got {value!r}", key)
     return AXES[value]

@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import yaml
-from yaml.nodes import MappingNode, ScalarNode
+from yaml.nodes import MappingNode, Node, ScalarNode
 
 from ..exceptions import DescriptionError
 
@@ -35,9 +35,15 @@ _EXPONENT_FLOAT = re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"
 
 
 class RefusedYAML(yaml.YAMLError):
-    """YAML that parses, but that :class:`StrictLoader` refuses."""
+    """YAML that parses, but that :class:`StrictLoader` refuses.
 
-    def __init__(self, problem: str, mark, note: str = ""):
+    Args:
+        problem: What was refused, e.g. ``"duplicate key 'actuated'"``.
+        mark: Where in the file (PyYAML's mark of the node).
+        note: The rest of the message: why, and what to write instead.
+    """
+
+    def __init__(self, problem: str, mark: yaml.Mark, note: str = "") -> None:
         super().__init__(problem)
         self.problem = problem
         self.problem_mark = mark
@@ -48,13 +54,22 @@ class RefusedYAML(yaml.YAMLError):
 
 
 class StrictLoader(yaml.SafeLoader):
-    """A SafeLoader without aliases, merge keys, duplicate or non-string keys."""
+    """A SafeLoader without aliases, merge keys, duplicate or non-string keys.
 
-    def __init__(self, stream):
+    Args:
+        stream: The YAML text (or a file open for reading).
+    """
+
+    def __init__(self, stream: str | bytes | IO[str] | IO[bytes]) -> None:
         super().__init__(stream)
         self._depth = 0
 
-    def compose_node(self, parent, index):
+    def compose_node(self, parent: Node | None, index: Any) -> Node | None:
+        """PyYAML's node composition, refusing aliases and nesting deeper than :data:`MAX_DEPTH`.
+
+        Raises:
+            RefusedYAML: An alias, or too deep a nesting.
+        """
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
             raise RefusedYAML(f"alias *{event.anchor}", event.start_mark,
@@ -68,7 +83,13 @@ class StrictLoader(yaml.SafeLoader):
         finally:
             self._depth -= 1
 
-    def construct_mapping(self, node, deep=False):
+    def construct_mapping(self, node: MappingNode, deep: bool = False) -> dict[Any, Any]:
+        """PyYAML's mapping, refusing merge keys, keys that are not strings and duplicate keys.
+
+        Raises:
+            RefusedYAML: A merge key, a key that is not a string, or a key given twice
+                (the message gives the line of the first).
+        """
         if isinstance(node, MappingNode):
             first_lines = {}
             for key_node, _ in node.value:
