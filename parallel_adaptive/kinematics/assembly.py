@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -30,14 +31,19 @@ from ..model import closed_loop as cl
 from ..validation import check_configuration, check_vector
 from . import state as ks
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 #: Closure residual that forward and inverse kinematics must reach.
 FK_TOLERANCE = 1e-12
 FK_MAX_ITERATIONS = 60
 
 
 def max_abs(r: np.ndarray) -> float:
-    """``max |r_i|`` (0 if empty, NaN if any entry is not finite) of a short vector: a
-    Python loop beats ``np.max(np.abs(r))`` at the sizes of closure residuals."""
+    """``max |r_i|`` of a short vector: 0 if empty, NaN if any entry is not finite.
+
+    A Python loop beats ``np.max(np.abs(r))`` at the sizes of closure residuals.
+    """
     values = r.tolist()
     return max(map(abs, values), default=0.0) if all(map(math.isfinite, values)) else math.nan
 
@@ -113,10 +119,18 @@ def _closure_jacobian(model: cl.ClosedLoopModel, data: cl.ClosedLoopData) -> np.
     return ks.constraint_rows(model, data)
 
 
-def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_active: np.ndarray,
-                       q_guess: np.ndarray, check_singularity: bool = True) -> np.ndarray:
-    """Assemble the mechanism: full ``q`` from active coordinates, started from ``q_guess``
-    so that its assembly mode is kept (see :func:`solve_passive`)."""
+def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_active: ArrayLike,
+                       q_guess: ArrayLike, check_singularity: bool = True) -> np.ndarray:
+    """Assemble the mechanism: the full ``q`` (nq,) of active coordinates ``q_active``.
+
+    Newton starts from ``q_guess`` (nq,) with its actives replaced, so that the
+    guess's assembly mode is kept (see :func:`solve_passive`). Both are checked.
+
+    Raises:
+        InvalidInputError: ``q_active`` or ``q_guess`` has the wrong size or is not finite.
+        ConvergenceError: The closure residual did not reach :data:`FK_TOLERANCE`.
+        SingularityError: With ``check_singularity``, the solution is parallel-singular.
+    """
     q_active = check_vector(q_active, model.n_active, "q_active")
     q = check_configuration(model, q_guess).copy()
     q[model.idx_q_active] = q_active
@@ -136,11 +150,11 @@ def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndar
     """
     tree, pdata, passive = model.tree, data.pin, model.idx_v_passive
 
-    def residual(q):
+    def residual(q: np.ndarray) -> np.ndarray:
         pin.framesForwardKinematics(tree, pdata, q)
         return ks.closure_residual(model, data)
 
-    def jacobian(q):
+    def jacobian(q: np.ndarray) -> np.ndarray:
         pin.computeJointJacobians(tree, pdata, q)  # the frame calls place their frames
         return _closure_jacobian(model, data).take(passive, axis=1)
 
@@ -173,13 +187,13 @@ def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np
     model.require_end_effector()
     tree, pdata, rows = model.tree, data.pin, model.task_rows
 
-    def residual(q):
+    def residual(q: np.ndarray) -> np.ndarray:
         pin.computeJointJacobians(tree, pdata, q)
         pin.updateFramePlacements(tree, pdata)
         return np.concatenate([ks.closure_residual(model, data),
                                ks.task_error(model, ks.task_values(model, data), x)])
 
-    def jacobian(_q):
+    def jacobian(_q: np.ndarray) -> np.ndarray:
         frame = pin.getFrameJacobian(tree, pdata, model.ee_frame_id, cl.LWA)[rows]
         return np.vstack([_closure_jacobian(model, data), frame])
 
@@ -202,15 +216,17 @@ def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np
 
 
 def close_loops(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarray) -> np.ndarray | None:
-    """A configuration near ``q`` where the loops close to 1e-10, moving every joint;
-    None if Newton fails."""
+    """A configuration near ``q`` where the loops close to 1e-10, every joint moved.
+
+    None if Newton fails. The mobility check uses it, whatever the actuation.
+    """
     tree, pdata = model.tree, data.pin
 
-    def residual(q):
+    def residual(q: np.ndarray) -> np.ndarray:
         pin.framesForwardKinematics(tree, pdata, q)
         return ks.closure_residual(model, data)
 
-    def jacobian(q):
+    def jacobian(q: np.ndarray) -> np.ndarray:
         pin.computeJointJacobians(tree, pdata, q)
         pin.updateFramePlacements(tree, pdata)
         return _closure_jacobian(model, data)

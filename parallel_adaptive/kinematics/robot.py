@@ -3,9 +3,9 @@
 :func:`load_robot` reads a description (:mod:`parallel_adaptive.description.sidecar`),
 compiles it to a :class:`~parallel_adaptive.description.blueprint.Blueprint` (URDFs checked by
 yourdfpy, one Pinocchio tree), applies a parameter set and checks the mechanism's
-mobility. The kinematics themselves live in
-:mod:`parallel_adaptive.validation`; the methods here are thin, documented entry
-points to them.
+mobility. The kinematics themselves live in :mod:`parallel_adaptive.kinematics.state`
+and :mod:`parallel_adaptive.kinematics.assembly`; the methods here are thin,
+documented entry points to them.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -33,6 +34,9 @@ from ..validation import check_configuration, check_finite_scalar, check_vector
 from . import assembly
 from . import state as ks
 from .state import SingularityMargins
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 def _robots_dir() -> Path:
@@ -78,6 +82,23 @@ class ParallelRobot(ClosedLoopModel):
     robot's methods must not be called from two threads at once; functions called
     with a data per thread may share the robot (see docs/architecture.md).
 
+    Args:
+        blueprint: The compiled description.
+        lengths: Kinematic parameter values [m], by name (every parameter).
+        masses: Link masses [kg], by link name.
+        parameter_set: Name of the parameter set the values come from, or ``"custom"``.
+        check: Assemble the default configuration and check the mobility (the
+            sample models of regressor lifting skip it).
+
+    Raises:
+        NameNotFoundError: An actuated joint or the end-effector frame does not exist.
+        DescriptionError: An actuated joint has more than one coordinate, or a
+            closure joins two frames of one branch.
+        MobilityError: With ``check``, the mobility does not match the actuators.
+        ConvergenceError: With ``check``, the default configuration does not assemble
+            from the sidecar's initial guess.
+        SingularityError: With ``check``, it assembles at a parallel singularity.
+
     Attributes:
         name: Robot name.
         description: The sidecar's validated content.
@@ -91,7 +112,8 @@ class ParallelRobot(ClosedLoopModel):
         parameter_set: Name of the parameter set applied, or ``"custom"``.
     """
 
-    def __init__(self, blueprint: Blueprint, lengths: dict, masses: dict, parameter_set: str, check: bool = True):
+    def __init__(self, blueprint: Blueprint, lengths: dict[str, float], masses: dict[str, float], parameter_set: str,
+                 check: bool = True) -> None:
         description = blueprint.description
         self._blueprint = blueprint
         self.description = description
@@ -231,8 +253,8 @@ class ParallelRobot(ClosedLoopModel):
         """Number of task coordinates."""
         return len(self.task_coordinates)
 
-    def with_gravity(self, gravity) -> ParallelRobot:
-        """A copy with another gravity vector [m/s²] in the world frame."""
+    def with_gravity(self, gravity: ArrayLike) -> ParallelRobot:
+        """A copy with another gravity vector (3,) [m/s²] in the world frame."""
         gravity = check_vector(gravity, 3, "gravity")
         robot = self.copy()
         robot.model.gravity = pin.Motion(gravity, np.zeros(3))
@@ -253,6 +275,7 @@ class ParallelRobot(ClosedLoopModel):
 
     @property
     def nq(self) -> int:
+        """Size of a configuration ``q`` (at least ``nv``: a continuous joint has two coordinates)."""
         return self.model.nq
 
     def __repr__(self) -> str:
@@ -285,7 +308,8 @@ class ParallelRobot(ClosedLoopModel):
         """
         return load_robot(self.description.path, parameters=name)
 
-    def with_parameters(self, lengths: dict | None = None, masses: dict | None = None, **changes) -> ParallelRobot:
+    def with_parameters(self, lengths: dict[str, float] | None = None, masses: dict[str, float] | None = None,
+                        **changes: float) -> ParallelRobot:
         """A copy with some lengths [m] or link masses [kg] changed.
 
         Args:
@@ -320,7 +344,7 @@ class ParallelRobot(ClosedLoopModel):
                 new_masses[key] = float(value)
         return ParallelRobot(self._blueprint, new_lengths, new_masses, "custom")
 
-    # -- kinematics (see parallel_adaptive.validation) ---------------------------
+    # -- kinematics (see kinematics.state and kinematics.assembly) ------------------
     def default_configuration(self) -> np.ndarray:
         """An assembled configuration in the default assembly mode (Pinocchio order)."""
         if self._default_q is None:
@@ -345,7 +369,7 @@ class ParallelRobot(ClosedLoopModel):
             q[joint.idx_q] = angle
         return q
 
-    def forward_kinematics(self, q_active, q_guess=None) -> np.ndarray:
+    def forward_kinematics(self, q_active: ArrayLike, q_guess: ArrayLike | None = None) -> np.ndarray:
         """Assemble the mechanism: full ``q`` (Pinocchio order) from active coordinates.
 
         Newton's method on the passive coordinates, started from ``q_guess`` (the
@@ -362,66 +386,75 @@ class ParallelRobot(ClosedLoopModel):
         q_guess = self.default_configuration() if q_guess is None else q_guess
         return assembly.forward_kinematics(self, self._data, q_active, q_guess)
 
-    def inverse_kinematics(self, x, q_guess=None) -> np.ndarray:
-        """Full ``q`` that places the end-effector at task coordinates ``x``.
+    def inverse_kinematics(self, x: ArrayLike, q_guess: ArrayLike | None = None) -> np.ndarray:
+        """Full ``q`` (nq,) that places the end-effector at task coordinates ``x``.
+
+        Newton on every coordinate, the closures and the task together, started from
+        ``q_guess`` so that its assembly mode is kept.
+
+        Args:
+            x: Task coordinates (task_dim,) [m, rad].
+            q_guess: Starting configuration (nq,); the default configuration if None.
 
         Raises:
+            ParallelAdaptiveError: The robot has no end-effector.
             UnreachableTargetError: No assembled configuration reaches ``x`` from the guess.
+            SingularityError: The solution is at a parallel singularity.
         """
         q_guess = self.default_configuration() if q_guess is None else q_guess
         self.require_end_effector()
         x = check_vector(x, self.task_dim, "x")
         return assembly.inverse_kinematics(self, self._data, x, check_configuration(self, q_guess).copy())
 
-    def end_effector(self, q) -> np.ndarray:
+    def end_effector(self, q: ArrayLike) -> np.ndarray:
         """Task coordinates ``x`` of the end-effector (task_dim,) [m, rad]."""
         self.require_end_effector()
         ks.compute_placements(self, self._data, check_configuration(self, q))
         return ks.task_values(self, self._data)
 
-    def constraint_residual(self, q) -> np.ndarray:
+    def constraint_residual(self, q: ArrayLike) -> np.ndarray:
         """Closure errors (n_constraints,): translations [m] in the world, rotations [rad]."""
         ks.compute_placements(self, self._data, check_configuration(self, q))
         return ks.closure_residual(self, self._data)
 
-    def constraint_jacobian(self, q) -> np.ndarray:
+    def constraint_jacobian(self, q: ArrayLike) -> np.ndarray:
         """Constraint Jacobian ``A`` (n_constraints, nv), with ``A v = 0`` on the mechanism."""
         return ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
 
-    def constraint_jacobian_split(self, q) -> ConstraintJacobianSplit:
+    def constraint_jacobian_split(self, q: ArrayLike) -> ConstraintJacobianSplit:
         """``A_d`` (active columns) and ``A_p`` (passive columns) of the constraint Jacobian."""
         A = ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
         return ConstraintJacobianSplit(active=A[:, self.idx_v_active], passive=A[:, self.idx_v_passive])
 
-    def dependency_matrix(self, q) -> np.ndarray:
+    def dependency_matrix(self, q: ArrayLike) -> np.ndarray:
         """Dependency matrix ``P`` (nv, n_active) with ``v = P v_active`` (paper eq. 2)."""
         return ks.compute_positions(self, self._data, check_configuration(self, q))[0]
 
-    def dependency_matrix_time_variation(self, q, v_active, w) -> np.ndarray:
-        """``Ṗ w`` (nv,) along the motion with active velocity ``v_active``."""
+    def dependency_matrix_time_variation(self, q: ArrayLike, v_active: ArrayLike, w: ArrayLike) -> np.ndarray:
+        """``Ṗ w`` (nv,) along the motion with active velocity ``v_active`` (n_active,), for ``w`` (n_active,)."""
         w = check_vector(w, self.n_active, "w")
         return self._rates(q, v_active)[0].dot(w)
 
-    def task_jacobian(self, q) -> np.ndarray:
+    def task_jacobian(self, q: ArrayLike) -> np.ndarray:
         """Task Jacobian ``J_T`` (task_dim, n_active) with ``ẋ = J_T v_active`` (paper eq. 1)."""
         self.require_end_effector()
         return ks.compute_positions(self, self._data, check_configuration(self, q))[1]
 
-    def task_jacobian_time_variation(self, q, v_active) -> np.ndarray:
+    def task_jacobian_time_variation(self, q: ArrayLike, v_active: ArrayLike) -> np.ndarray:
         """``J̇_T v_active`` (task_dim,): the task acceleration at zero active acceleration."""
         self.require_end_effector()
         return self._rates(q, v_active)[1].dot(check_vector(v_active, self.n_active, "v_active"))
 
-    def singularity_margins(self, q) -> SingularityMargins:
+    def singularity_margins(self, q: ArrayLike) -> SingularityMargins:
         """σ_min of ``A_p`` and of ``J_T`` at ``q`` (no error is raised near zero)."""
         return ks.singularity_margins(self, self._data, check_configuration(self, q))
 
-    def velocity(self, q, v_active) -> np.ndarray:
-        """Full velocity ``v = P v_active`` (nv,)."""
+    def velocity(self, q: ArrayLike, v_active: ArrayLike) -> np.ndarray:
+        """Full velocity ``v = P v_active`` (nv,) of active velocity ``v_active`` (n_active,)."""
         v_active = check_vector(v_active, self.n_active, "v_active")
         return ks.compute_velocity(self, self._data, check_configuration(self, q), v_active)[0]
 
-    def _rates(self, q, v_active) -> tuple[np.ndarray, np.ndarray | None]:
+    def _rates(self, q: ArrayLike, v_active: ArrayLike) -> tuple[np.ndarray, np.ndarray | None]:
         """``(Ṗ, J̇_T)`` along the motion of active velocity ``v_active`` at q."""
         q = check_configuration(self, q)
         v = self.velocity(q, v_active)

@@ -33,8 +33,11 @@ from ..model.closed_loop import LWA, TASK_ROWS, ClosedLoopData, ClosedLoopModel,
 
 # -- passes ----------------------------------------------------------------------
 def _frame_jacobians(model: ClosedLoopModel, data: ClosedLoopData, rate: bool):
-    """Each frame's Jacobian (and time variation) once, and the closure translation
-    and task rows ``X`` (and ``Ẋ``) from them by one constant matrix."""
+    """Each frame's Jacobian (and time variation) once, and the rows ``X`` (and ``Ẋ``) from them.
+
+    ``X`` holds the closure translation rows and the task rows, from the frame
+    Jacobians by one constant matrix (``model.selection``).
+    """
     tree, pdata, nv = model.tree, data.pin, model.nv
     J = np.array([pin.getFrameJacobian(tree, pdata, frame, LWA) for frame in model.frames])
     X = model.selection.dot(J.reshape(-1, nv))
@@ -45,8 +48,11 @@ def _frame_jacobians(model: ClosedLoopModel, data: ClosedLoopData, rate: bool):
 
 
 def _closure_rows(model: ClosedLoopModel, data: ClosedLoopData, J, X, dJ=None, Xd=None, v=None):
-    """``A`` (and ``Ȧ`` when the rates are given), with the rotation rows
-    ``R₂ᵀ(ω₁ − ω₂)`` and rates ``R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂))``."""
+    """``A`` (and ``Ȧ`` when the rates are given), translation and rotation rows.
+
+    The rotation rows are ``R₂ᵀ(ω₁ − ω₂)``, their rates
+    ``R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂))``.
+    """
     m = model.n_constraints
     if not model.rotation_slots:
         return X[:m], None if Xd is None else Xd[:m]
@@ -102,19 +108,25 @@ def _sigma_min(model: ClosedLoopModel, Ap: np.ndarray) -> float:
 
 
 def compute_state(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, v: np.ndarray,
-                  check: bool = False):
+                  check: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
     """``A``, ``Ȧ``, ``P``, ``Ṗ`` and, with a task, ``J_T``, ``J̇_T`` at the measured (q, v).
 
     One ``computeJointJacobiansTimeVariation`` pass; no frame-placement pass (each
     frame call places its frame in ``data.pin.oMf``).
 
     Args:
+        model: The mechanism.
+        data: Its data (``model.create_data()``), written into.
         q: Configuration (nq,), assembled.
         v: Full velocity (nv,) along which the rates are taken.
         check: Test σ_min(A_p) (SingularityError below tolerance) and record the sign of det(A_p).
 
     Returns:
-        ``(P, Pdot, J_T, J_T_dot)``, also stored in ``data``; fresh arrays (safe to keep).
+        ``(P, Pdot, J_T, J_T_dot)``: (nv, n_active) twice, then (task_dim, n_active)
+        twice or None without a task. Also stored in ``data``; fresh arrays (safe to keep).
+
+    Raises:
+        SingularityError: With ``check``, σ_min(A_p) is below the model's tolerance.
     """
     pin.computeJointJacobiansTimeVariation(model.tree, data.pin, q, v)
     J, X, dJ, Xd = _frame_jacobians(model, data, rate=True)
@@ -138,8 +150,10 @@ def compute_state(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, v
 
 def _positions_pass(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, check: bool,
                     inverse: bool = True):
-    """One Jacobian pass at q: the frame rows ``X``, ``A`` and (with ``inverse``)
-    ``A_p⁻¹``; the last two None without closures."""
+    """One Jacobian pass at q: the frame rows ``X``, ``A`` and (with ``inverse``) ``A_p⁻¹``.
+
+    ``A`` and ``A_p⁻¹`` are None without closures.
+    """
     pin.computeJointJacobians(model.tree, data.pin, q)
     J, X, _, _ = _frame_jacobians(model, data, rate=False)
     if not model.n_constraints:
@@ -151,10 +165,11 @@ def _positions_pass(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
 
 
 def constraint_rows(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray:
-    """``A`` (n_constraints, nv) from the joint Jacobians already in ``data.pin``
-    (``pin.computeJointJacobians`` or its time variation at the current q).
+    """``A`` (n_constraints, nv) from the joint Jacobians already in ``data.pin``.
 
-    The result may be a buffer of ``data`` that the next evaluation overwrites.
+    Those come from ``pin.computeJointJacobians`` (or its time variation) at the
+    current q. The result may be a buffer of ``data`` that the next evaluation
+    overwrites.
     """
     if not model.n_constraints:
         return np.zeros((0, model.nv))
@@ -170,11 +185,19 @@ def compute_constraint_jacobian(model: ClosedLoopModel, data: ClosedLoopData, q:
     return data.A
 
 
-def compute_positions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, check: bool = True):
+def compute_positions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
+                      check: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """``A``, ``P`` and, with a task, ``J_T`` at q (no rates).
 
+    Args:
+        model: The mechanism.
+        data: Its data, written into.
+        q: Configuration (nq,), assembled.
+        check: Test σ_min(A_p) (SingularityError below tolerance).
+
     Returns:
-        ``(P, J_T)``, also stored in ``data``; ``J_T`` is None without a task.
+        ``(P, J_T)``: (nv, n_active) and (task_dim, n_active), also stored in
+        ``data``; ``J_T`` is None without a task.
     """
     X, A, Ap_inv = _positions_pass(model, data, q, check)
     P = data.P_identity.copy()
@@ -186,7 +209,7 @@ def compute_positions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarra
 
 
 def compute_velocity(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, v_active: np.ndarray,
-                     check: bool = True):
+                     check: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """``v = P v_a`` and, with a task, ``ẋ = J_T v_a``: what a measurement needs.
 
     The pass of :func:`compute_positions`, but ``P`` and ``J_T`` are not formed:
@@ -194,8 +217,15 @@ def compute_velocity(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray
     ``ẋ = J_x v``. The end-effector's placement is left in ``data.pin.oMf``, for
     :func:`task_values`.
 
+    Args:
+        model: The mechanism.
+        data: Its data, written into.
+        q: Configuration (nq,), assembled.
+        v_active: Active velocity (n_active,).
+        check: Test σ_min(A_p) (SingularityError below tolerance).
+
     Returns:
-        ``(v, x_dot)``, fresh; ``x_dot`` is None without a task.
+        ``(v, x_dot)``: (nv,) and (task_dim,), fresh; ``x_dot`` is None without a task.
     """
     X, A, Ap_inv = _positions_pass(model, data, q, check)
     v = np.zeros(model.nv)
@@ -229,8 +259,10 @@ def closure_error(closure: Closure, t1: np.ndarray, t2: np.ndarray, R: np.ndarra
 
 
 def closure_residual(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray:
-    """Closure errors (n_constraints,) at the placements of the last pass: translations
-    [m] in the world frame, rotations [rad]."""
+    """Closure errors (n_constraints,) at the placements of the last pass.
+
+    Translations [m] in the world frame, rotations [rad] (see :func:`closure_error`).
+    """
     errors = [closure_error(c, t1, t2, R2.T.dot(R1) if c.rotation_rows else None)
               for c, t1, t2, R1, R2 in data.closure_views]
     if len(errors) == 1:

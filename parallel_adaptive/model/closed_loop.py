@@ -74,8 +74,11 @@ def _row_index(rows: tuple[int, ...]) -> slice | np.ndarray:
 
 
 class FrameSlots:
-    """Frame ids in the order of first use: ``slots(frame)`` is the frame's index in
-    ``slots.frames``, appended when new (one fetch per frame, shared by the rows)."""
+    """Frame ids in the order of first use, one slot per frame.
+
+    ``slots(frame)`` is the frame's index in ``slots.frames``, appended when new, so
+    that each frame's Jacobian is fetched once and shared by the rows that use it.
+    """
 
     def __init__(self) -> None:
         self.frames: list[int] = []
@@ -103,7 +106,7 @@ class ClosedLoopModel:
 
     def __init__(self, name: str, tree: pin.Model, closures: tuple[Closure, ...], idx_q_active: np.ndarray,
                  idx_v_active: np.ndarray, idx_v_passive: np.ndarray, ee_frame_id: int | None,
-                 task_coordinates: tuple[str, ...], singularity_tolerance: float = 1e-7):
+                 task_coordinates: tuple[str, ...], singularity_tolerance: float = 1e-7) -> None:
         self.name = name
         self.tree = tree
         self.closures = tuple(closures)
@@ -124,8 +127,11 @@ class ClosedLoopModel:
         self._plan_rows()
 
     def _plan_rows(self) -> None:
-        """Frames of a Jacobian pass and the constant map from their Jacobians to the
-        closure translation rows and the task rows (``X = selection · J``)."""
+        """Frames of a Jacobian pass, and the constant map from their Jacobians to the rows.
+
+        The rows are the closures' translation rows and the task rows:
+        ``X = selection · J``; the rotation rows are recorded in ``rotation_slots``.
+        """
         slot = FrameSlots()
         translation, order, rotation_slots = [], [], []
         row = 0
@@ -179,7 +185,7 @@ class ClosedLoopData:
         orientation: Sign of det(A_p) at the last checked evaluation (square A_p).
     """
 
-    def __init__(self, model: ClosedLoopModel):
+    def __init__(self, model: ClosedLoopModel) -> None:
         self.model = model
         self.pin = model.tree.createData()
         m, nv, na = model.n_constraints, model.nv, model.n_active
@@ -199,6 +205,6 @@ class ClosedLoopData:
         ee = oMf[model.ee_frame_id] if model.has_task else None
         self.task_views = None if ee is None else (ee.translation, ee.rotation)
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[ClosedLoopData], tuple[ClosedLoopModel]]:
         # a copy is a new data of the same model, so that its views see its own pin.Data
         return type(self), (self.model,)
