@@ -1,4 +1,4 @@
-"""Closed-loop dynamics in active coordinates, generic over any ParallelRobot.
+r"""Closed-loop dynamics in active coordinates, generic over any ParallelRobot.
 
 With ``v = P v_a`` and ``a = P v̇_a + Ṗ v_a`` (design: paper eq. 12 and its
 Property 2), the tree's ``M a + c(q, v) + g = τ + Aᵀλ`` projected by ``Pᵀ``
@@ -6,19 +6,20 @@ Property 2), the tree's ``M a + c(q, v) + g = τ + Aᵀλ`` projected by ``Pᵀ`
 
 .. math::
 
-    τ_a = M_1 v̇_a + C_1 v_a + G_1,\\quad M_1 = PᵀMP,\\quad C_1 = Pᵀ(MṖ + C P),\\quad G_1 = Pᵀg
+    τ_a = M_1 v̇_a + C_1 v_a + G_1,\quad M_1 = PᵀMP,\quad C_1 = Pᵀ(MṖ + C P),\quad G_1 = Pᵀg
 
 where ``C`` is Pinocchio's Christoffel-consistent Coriolis matrix, so that
 ``Ṁ1 − 2 C1`` is skew-symmetric. Everything here is a free function
 ``f(robot, data, ...)`` with ``data`` from ``robot.create_data()`` (a
 :class:`~parallel_adaptive.model.closed_loop.ClosedLoopData`); :func:`closed_loop_state`
 gives the kinematic quantities that every other function shares, once per state,
-from :func:`parallel_adaptive.model.closed_loop.compute_state`.
+from :func:`parallel_adaptive.kinematics.state.compute_state`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +27,11 @@ import pinocchio as pin
 from ..kinematics import state as ks
 from ..model import closed_loop as cl
 from ..validation import check_configuration, check_vector
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..kinematics.robot import ParallelRobot
 
 
 @dataclass
@@ -50,20 +56,28 @@ class ClosedLoopState:
     sigma_bound: float
 
 
-def closed_loop_state(robot, data: cl.ClosedLoopData, q, v_active, v=None, check: bool = True) -> ClosedLoopState:
-    """``P`` and ``Ṗ`` at (q, v_a), by :func:`~parallel_adaptive.model.closed_loop.compute_state`.
+def closed_loop_state(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike, v_active: ArrayLike,
+                      v: np.ndarray | None = None, check: bool = True) -> ClosedLoopState:
+    """``P`` and ``Ṗ`` at (q, v_a), by :func:`~parallel_adaptive.kinematics.state.compute_state`.
 
     After this call ``data.pin`` holds the joint placements, joint Jacobians and their
     time variations at (q, v), ready for other Pinocchio calls.
 
     Args:
+        robot: The model whose kinematics are evaluated.
+        data: Its data (``robot.create_data()``), written into.
         q: Assembled configuration (nq,).
         v_active: Active velocity (n_active,).
         v: Full velocity to use for the time variations; ``P v_active`` when None.
             Pass the measured velocity to evaluate a model at a state it does not
             own (regressor lifting): one Pinocchio pass then gives everything.
         check: Validate inputs and check σ_min(A_p) (SingularityError). Internal
-            fast paths whose state is already checked pass False.
+            fast paths whose state is already checked pass False (then ``q`` and
+            ``v_active`` must already be float arrays).
+
+    Raises:
+        InvalidInputError: With ``check``, ``q`` or ``v_active`` has the wrong size or is not finite.
+        SingularityError: With ``check``, the state is parallel-singular.
     """
     if check:
         q = check_configuration(robot, q)
@@ -100,8 +114,16 @@ def _mass_matrix(model, data, q) -> np.ndarray:
     return np.triu(M) + np.triu(M, 1).T
 
 
-def reduced_dynamics(robot, data: cl.ClosedLoopData, q, v_active) -> ReducedDynamics:
-    """M1, C1 and G1 at (q, v_a)."""
+def reduced_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike,
+                     v_active: ArrayLike) -> ReducedDynamics:
+    """M1, C1 and G1 at (q, v_a), with the shared kinematic state.
+
+    Args:
+        robot: The model.
+        data: Its data, written into.
+        q: Assembled configuration (nq,).
+        v_active: Active velocity (n_active,).
+    """
     state = closed_loop_state(robot, data, q, v_active)
     model, data = robot.model, data.pin
     M = _mass_matrix(model, data, state.q)
@@ -111,19 +133,25 @@ def reduced_dynamics(robot, data: cl.ClosedLoopData, q, v_active) -> ReducedDyna
     return ReducedDynamics(M1=P.T @ M @ P, C1=P.T @ (M @ Pdot + C @ P), G1=P.T @ g, state=state)
 
 
-def inverse_dynamics(robot, data: cl.ClosedLoopData, q, v_active, a_active) -> np.ndarray:
-    """Active torques ``τ_a`` that produce active acceleration ``a_active`` at (q, v_a)."""
+def inverse_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike, v_active: ArrayLike,
+                     a_active: ArrayLike) -> np.ndarray:
+    """Active torques ``τ_a`` (n_active,) that produce active acceleration ``a_active`` at (q, v_a).
+
+    ``τ_a = Pᵀ rnea(q, v, P v̇_a + Ṗ v_a)``: one RNEA call, no mass matrix.
+    """
     a_active = check_vector(a_active, robot.n_active, "a_active")
     state = closed_loop_state(robot, data, q, v_active)
     a = state.P @ a_active + state.Pdot @ state.v_active
     return state.P.T @ pin.rnea(robot.model, data.pin, state.q, state.v, a)
 
 
-def forward_dynamics(robot, data: cl.ClosedLoopData, q, v_active, tau_active,
-                     state: ClosedLoopState | None = None) -> np.ndarray:
-    """Active acceleration ``v̇_a`` under torques ``tau_active`` at (q, v_a).
+def forward_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike, v_active: ArrayLike,
+                     tau_active: ArrayLike, state: ClosedLoopState | None = None) -> np.ndarray:
+    """Active acceleration ``v̇_a`` (n_active,) under torques ``tau_active`` at (q, v_a).
 
     ``v̇_a = M1⁻¹ (τ_a − Pᵀ(M Ṗ v_a + c + g))``, with the bias from one RNEA call.
+    Pass ``state`` (from :func:`closed_loop_state` at the same (q, v_a)) to reuse
+    its kinematics; ``q`` and ``v_active`` are then not read.
     """
     tau_active = check_vector(tau_active, robot.n_active, "tau_active")
     if state is None:
@@ -135,8 +163,9 @@ def forward_dynamics(robot, data: cl.ClosedLoopData, q, v_active, tau_active,
     return np.linalg.solve(M1, tau_active - bias)
 
 
-def mechanical_energy(robot, data: cl.ClosedLoopData, q, v) -> tuple[float, float]:
-    """Kinetic and potential energy [J] of the tree at (q, v)."""
+def mechanical_energy(robot: ParallelRobot, data: cl.ClosedLoopData, q: np.ndarray,
+                      v: np.ndarray) -> tuple[float, float]:
+    """Kinetic and potential energy [J] of the tree at (q, v): full q (nq,) and v (nv,), unchecked."""
     kinetic = pin.computeKineticEnergy(robot.model, data.pin, q, v)
     potential = pin.computePotentialEnergy(robot.model, data.pin, q)
     return float(kinetic), float(potential)

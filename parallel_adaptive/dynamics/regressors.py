@@ -15,6 +15,8 @@ The lifted, base-parameter regressors the controllers use are built by
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
@@ -22,10 +24,16 @@ from .. import validation
 from ..model.closed_loop import ClosedLoopData
 from . import reduced as dyn
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..kinematics.robot import ParallelRobot
+
 _HALF_SQRT_HALF = 0.5 / np.sqrt(2.0)
 
 
-def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
+def slotine_li_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, w_r: np.ndarray,
+                         a_r: np.ndarray) -> np.ndarray:
     """Tree regressor (nv, 10 n_bodies) of ``M a_r + C(q, v) w_r + g``.
 
     ``Y(q, u, a)`` (Pinocchio's torque regressor) is affine in ``a`` and quadratic in
@@ -39,6 +47,8 @@ def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
           = M a + ¼ [c(v + w) − c(v − w)] + (2 − 1) g = M a + B(v, w) + g
 
     Args:
+        model: The tree (its gravity enters ``g``).
+        data: A ``pin.Data`` of ``model``, used as scratch space.
         q: Configuration (nq,).
         v: Velocity at which ``C`` is evaluated (nv,).
         w_r: Reference velocity (nv,).
@@ -49,17 +59,27 @@ def slotine_li_regressor(model, data, q, v, w_r, a_r) -> np.ndarray:
     return Y
 
 
-def closed_loop_slotine_li(robot, data: ClosedLoopData, state: dyn.ClosedLoopState, w, w_dot) -> np.ndarray:
-    """``Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)`` from an already evaluated state."""
+def closed_loop_slotine_li(robot: ParallelRobot, data: ClosedLoopData, state: dyn.ClosedLoopState, w: np.ndarray,
+                           w_dot: np.ndarray) -> np.ndarray:
+    """``Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)`` (n_active, 10 n_bodies) from an already evaluated state.
+
+    ``w`` and ``w_dot`` (n_active,) are the reference velocity and acceleration, unchecked.
+    """
     P = state.P
     return P.T @ slotine_li_regressor(robot.model, data.pin, state.q, state.v, P @ w, P @ w_dot + state.Pdot @ w)
 
 
-def dynamic_regressor(robot, data: ClosedLoopData, q, v, w, w_dot) -> np.ndarray:
+def dynamic_regressor(robot: ParallelRobot, data: ClosedLoopData, q: ArrayLike, v: ArrayLike, w: ArrayLike,
+                      w_dot: ArrayLike) -> np.ndarray:
     """Closed-loop Slotine–Li regressor (n_active, 10 n_bodies) of the robot's own model.
 
     ``Y1 @ inertial_parameters(robot) = M1 ẇ + C1 w + G1`` at the measured state
     (q, v), for any reference velocity ``w`` and acceleration ``ẇ`` (n_active,).
+    The full measured velocity ``v`` (nv,) gives ``C``; its active part is the state's.
+
+    Raises:
+        InvalidInputError: An argument has the wrong size or is not finite.
+        SingularityError: The state is parallel-singular.
     """
     q = validation.check_configuration(robot, q)
     v = validation.check_vector(v, robot.nv, "v")
@@ -69,6 +89,6 @@ def dynamic_regressor(robot, data: ClosedLoopData, q, v, w, w_dot) -> np.ndarray
     return closed_loop_slotine_li(robot, data, state, w, w_dot)
 
 
-def inertial_parameters(robot) -> np.ndarray:
+def inertial_parameters(robot: ParallelRobot) -> np.ndarray:
     """Pinocchio's 10 dynamic parameters of every body, stacked (10 n_bodies,)."""
     return np.concatenate([robot.model.inertias[j].toDynamicParameters() for j in range(1, robot.model.njoints)])
