@@ -27,8 +27,12 @@ GAP_MARGIN = 100.0
 
 @dataclass(frozen=True)
 class Gap:
-    """Where a zero/non-zero decision fell: the largest value judged zero and the
-    smallest judged non-zero (relative values; 0 or inf when a side is empty)."""
+    """Where a zero/non-zero decision fell.
+
+    Attributes:
+        zero: The largest (relative) value judged zero; 0 when none was.
+        nonzero: The smallest (relative) value judged non-zero; inf when none was.
+    """
 
     zero: float
     nonzero: float
@@ -187,9 +191,15 @@ def _base_name(row: np.ndarray, lifted_names) -> str:
 
 
 def base_maps(lifting: Lifting, columns: np.ndarray) -> list[np.ndarray]:
-    """``Y1 = Σ_s P_sᵀ Y_SL,s G_s``: the lifting and the base selection folded into
-    one matrix per sample (10 n_bodies, r), row by row (n_active, 10 n_bodies, r)
-    when the rows have their own supports."""
+    """The lifting and the base selection folded into one matrix ``G_s`` per sample.
+
+    ``Y1 = Σ_s P_sᵀ Y_SL,s G_s``, with ``G_s`` (10 n_bodies, r), or row by row
+    (n_active, 10 n_bodies, r) when the rows have their own supports.
+
+    Args:
+        lifting: The lifting.
+        columns: The lifted columns kept as base parameters (r,).
+    """
     n_pi = lifting.inertia_maps[0].shape[1]
     inverse = lifting.vandermonde_inverse  # (n_active, monomials, K)
     monomial, parameter = np.divmod(columns, n_pi)

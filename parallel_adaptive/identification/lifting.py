@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +34,12 @@ from ..exceptions import ConvergenceError, ParametrizationError, SingularityErro
 from ..model.closed_loop import ClosedLoopData
 from ..validation import check_vector
 from .sample_batch import EVERY_SAMPLE, KinematicsMode, SampleBatch
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..description.sidecar import RodSpec
+    from ..kinematics.robot import ParallelRobot
 
 _DYNAMIC_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
@@ -47,28 +55,33 @@ class InertialUnit:
         kind: ``"rod"`` (one mass) or ``"body"`` (10 parameters of a joint's body).
         name: Link name (rod) or body name.
         joint: Joint id that carries it.
-        rod: The rod spec for a rod.
+        rod: The rod spec for a rod, else None.
     """
 
     kind: str
     name: str
     joint: int
-    rod: object = None
+    rod: RodSpec | None = None
 
     @property
     def size(self) -> int:
+        """Number of parameters: 1 for a rod (its mass), 10 for a body."""
         return 1 if self.kind == "rod" else 10
 
     @property
     def names(self) -> list[str]:
+        """Their names: ``m[link]`` for a rod, Pinocchio's ``m``, ``mcx``, … ``Izz`` ``[body]`` for a body."""
         if self.kind == "rod":
             return [f"m[{self.name}]"]
         return [f"{n}[{self.name}]" for n in _DYNAMIC_NAMES]
 
 
-def inertial_units(robot, inertia: str) -> tuple[InertialUnit, ...]:
-    """The blocks of ``π``: a mass per rod and 10 parameters per other massive body
-    (``"rods"``), or 10 parameters per body (``"general"``)."""
+def inertial_units(robot: ParallelRobot, inertia: str) -> tuple[InertialUnit, ...]:
+    """The blocks of ``π`` for an inertial model, ``"rods"`` or ``"general"``.
+
+    ``"rods"``: a mass per rod of the sidecar and 10 parameters per other massive
+    body; ``"general"``: 10 parameters per body.
+    """
     model = robot.model
     body_name = {}
     for frame in model.frames:
@@ -85,7 +98,7 @@ def inertial_units(robot, inertia: str) -> tuple[InertialUnit, ...]:
     return tuple(units)
 
 
-def inertia_map(robot, units) -> np.ndarray:
+def inertia_map(robot: ParallelRobot, units: Iterable[InertialUnit]) -> np.ndarray:
     """Φ (10 n_bodies, n_π): dynamic parameters of the tree from π, at the robot's lengths."""
     model = robot.model
     Phi = np.zeros((10 * (model.njoints - 1), sum(unit.size for unit in units)))
@@ -101,9 +114,11 @@ def inertia_map(robot, units) -> np.ndarray:
     return Phi
 
 
-def inertial_parameters(robot, units, inertia: str) -> np.ndarray:
-    """``π`` of a robot (n_π,): its rods' masses, and the 10 parameters of its other
-    bodies (less the rods they carry with ``"rods"``)."""
+def inertial_parameters(robot: ParallelRobot, units: Sequence[InertialUnit], inertia: str) -> np.ndarray:
+    """``π`` of a robot (n_π,): its rods' masses, and the 10 parameters of its other bodies.
+
+    With ``"rods"``, a body's parameters are less those of the rods it carries.
+    """
     rod_dynamic = {}
     for unit in units:
         if unit.kind == "rod":
@@ -128,12 +143,12 @@ def monomial_exponents(k: int, degree: int) -> list[tuple[int, ...]]:
     return sorted(exponents, key=lambda e: (sum(e), tuple(-x for x in e)))
 
 
-def monomials(values: np.ndarray, exponents) -> np.ndarray:
+def monomials(values: np.ndarray, exponents: Iterable[Sequence[int]]) -> np.ndarray:
     """The monomials ``ℓ^α`` of the lengths ``values``, one per exponent."""
     return np.array([np.prod(values ** np.array(e)) for e in exponents])
 
 
-def monomial_name(names, exponent) -> str:
+def monomial_name(names: Sequence[str], exponent: Sequence[int]) -> str:
     """E.g. ``"l11*l21^2"``; ``""`` for the constant monomial."""
     parts = []
     for name, power in zip(names, exponent, strict=True):
@@ -156,7 +171,7 @@ class LiftingSetup:
         seed: Seed of every random draw of the construction (each step its own stream).
     """
 
-    robot: object
+    robot: ParallelRobot
     uncertain: tuple[str, ...]
     units: tuple[InertialUnit, ...]
     spread: float
@@ -164,13 +179,15 @@ class LiftingSetup:
 
     @property
     def nominal_lengths(self) -> np.ndarray:
+        """The nominal robot's uncertain lengths (k,) [m]."""
         return np.array([self.robot.parameters[n] for n in self.uncertain])
 
     @property
     def inertial_names(self) -> list[str]:
+        """Names of the inertial parameters ``π``, unit by unit."""
         return [name for unit in self.units for name in unit.names]
 
-    def variant(self, lengths):
+    def variant(self, lengths: Iterable[float]) -> ParallelRobot:
         """The nominal robot with the uncertain lengths set to ``lengths`` (k,)."""
         return self.robot.variant(dict(zip(self.uncertain, lengths, strict=True)))
 
@@ -179,7 +196,7 @@ class LiftingSetup:
 class SampleModel:
     """A model at fixed sample lengths, with its own data."""
 
-    robot: object
+    robot: ParallelRobot
     data: ClosedLoopData
 
 
@@ -211,8 +228,10 @@ class Lifting:
 
 
 def _sample_lengths(setup: LiftingSetup, count: int, exponents, rng, supports) -> np.ndarray:
-    """``count`` sample lengths whose Vandermonde matrices (one per distinct row
-    support) are best conditioned over 20 random draws."""
+    """``count`` sample lengths, the best conditioned of 20 random draws.
+
+    The condition is the worst of the Vandermonde matrices, one per distinct row support.
+    """
     best, best_condition = None, math.inf
     distinct = {tuple(s) for s in supports if len(s)}
     nominal = setup.nominal_lengths
@@ -225,10 +244,11 @@ def _sample_lengths(setup: LiftingSetup, count: int, exponents, rng, supports) -
     return best
 
 
-def build_lifting(setup: LiftingSetup, degree: int, exponents=None, supports=None) -> Lifting:
-    """Sample models and Vandermonde inverses for the given monomials (all monomials
-    of degree ≤ ``degree`` if None).
+def build_lifting(setup: LiftingSetup, degree: int, exponents: Iterable[tuple[int, ...]] | None = None,
+                  supports: Sequence[ArrayLike] | None = None) -> Lifting:
+    """Sample models and Vandermonde inverses for the given monomials.
 
+    ``exponents`` are the monomials, all those of degree ≤ ``degree`` if None.
     ``supports`` lists, per row of the regressor (active joint), the indices of the
     monomials whose coefficients are not zero in that row (all of them if None). A
     row needs only as many sample models as its support has monomials, so the
@@ -260,15 +280,30 @@ def build_lifting(setup: LiftingSetup, degree: int, exponents=None, supports=Non
                    inverse, None if full else tuple(supports), lifted)
 
 
-def sample_batch(lifting: Lifting, mode: KinematicsMode = EVERY_SAMPLE, base_maps=None) -> SampleBatch:
-    """The lifting's sample models batched (:class:`~parallel_adaptive.identification.sample_batch.SampleBatch`)."""
+def sample_batch(lifting: Lifting, mode: KinematicsMode = EVERY_SAMPLE,
+                 base_maps: Sequence[np.ndarray] | None = None) -> SampleBatch:
+    """The lifting's sample models batched (:class:`~parallel_adaptive.identification.sample_batch.SampleBatch`).
+
+    Args:
+        lifting: The lifting whose sample models (and their data) are batched.
+        mode: How the batch evaluates the kinematics.
+        base_maps: The per-sample matrices ``G_s`` of the regressor
+            (:func:`~parallel_adaptive.identification.base_parameters.base_maps`), or
+            None for a batch that evaluates the kinematics only.
+    """
     return SampleBatch([s.robot for s in lifting.samples], [s.data.pin for s in lifting.samples], lifting.points,
                        mode, base_maps)
 
 
-def lifted_regressor(lifting: Lifting, q, v, dependency, w, w_dot) -> np.ndarray:
-    """Lifted regressor (n_active, n_lifted) from the samples' ``[P | Ṗ]`` (K, nv, 2 na)
-    at the measured (q, v): each sample's ``Pᵀ Y_SL Φ``, solved for the coefficients."""
+def lifted_regressor(lifting: Lifting, q: np.ndarray, v: np.ndarray, dependency: np.ndarray, w: ArrayLike,
+                     w_dot: ArrayLike) -> np.ndarray:
+    """Lifted regressor (n_active, n_lifted) at the measured (q, v) from the samples' ``[P | Ṗ]``.
+
+    ``dependency`` (K, nv, 2 n_active) is the samples' ``[P | Ṗ]``
+    (:meth:`~parallel_adaptive.identification.sample_batch.SampleBatch.evaluate`); each
+    sample's ``Pᵀ Y_SL Φ`` is evaluated and the Vandermonde systems solved for the
+    coefficients ``Y_k``. ``w`` and ``w_dot`` (n_active,) are checked.
+    """
     robot = lifting.samples[0].robot
     na = robot.n_active
     w, w_dot = check_vector(w, na, "w"), check_vector(w_dot, na, "w_dot")
@@ -297,9 +332,13 @@ class RandomState:
     w_dot: np.ndarray
 
 
-def random_states(robot, uncertain, count: int, rng: np.random.Generator) -> list[RandomState]:
-    """Assembled states of robots whose uncertain lengths are drawn ±10 % around the
-    robot's, with random velocities and references.
+def random_states(robot: ParallelRobot, uncertain: Sequence[str], count: int,
+                  rng: np.random.Generator) -> list[RandomState]:
+    """Assembled states of robots with random lengths, velocities and references.
+
+    The uncertain lengths are drawn ±10 % around the robot's, the active
+    coordinates ±0.1 around the default configuration at those lengths; states that
+    do not assemble, or are singular, are drawn again.
 
     Raises:
         ParametrizationError: Fewer than ``count`` assembled in ``20 count`` attempts.
@@ -324,7 +363,7 @@ def random_states(robot, uncertain, count: int, rng: np.random.Generator) -> lis
     return states
 
 
-def direct_regressor(setup: LiftingSetup, lengths, state: RandomState) -> np.ndarray:
+def direct_regressor(setup: LiftingSetup, lengths: Iterable[float], state: RandomState) -> np.ndarray:
     """``Y1(ℓ) Φ(ℓ)`` evaluated with a model at lengths ℓ (na, n_π)."""
     robot = setup.variant(lengths)
     data = robot.create_data()
@@ -333,8 +372,10 @@ def direct_regressor(setup: LiftingSetup, lengths, state: RandomState) -> np.nda
 
 
 def lifting_residual(setup: LiftingSetup, lifting: Lifting, batch: SampleBatch) -> float:
-    """Worst relative error of the lifted regressor against direct evaluations, on
-    fresh random states (their own lengths), the kinematics from ``batch``."""
+    """Worst relative error of the lifted regressor against direct evaluations.
+
+    On fresh random states (each at its own lengths), with the kinematics from ``batch``.
+    """
     worst = 0.0
     for state in random_states(setup.robot, setup.uncertain, 4, np.random.default_rng(setup.seed + 1)):
         dependency, _ = batch.evaluate(state.q, state.v)
@@ -353,8 +394,9 @@ def checked_residual(setup: LiftingSetup, lifting: Lifting) -> float:
 
 
 def fit_lifting(setup: LiftingSetup, degree: int | None = None) -> tuple[Lifting, float]:
-    """The lifting of the given degree, or of the lowest of 1, 2, 3 that is exact,
-    and its residual (:func:`checked_residual`).
+    """The lifting of the given degree, or of the lowest of 1, 2, 3 that is exact, and its residual.
+
+    The residual is :func:`checked_residual`'s; exact means at most :data:`EXACT`.
 
     Raises:
         ParametrizationError: No degree is exact; names the lengths that do not
@@ -384,7 +426,7 @@ def _quadratic_miss(setup: LiftingSetup, name: str) -> float:
     nominal = setup.nominal_lengths[index]
     worst = 0.0
     for state in random_states(setup.robot, setup.uncertain, 3, np.random.default_rng(setup.seed + 7)):
-        def direct(length, state=state):
+        def direct(length: float, state: RandomState = state) -> np.ndarray:
             lengths = state.lengths.copy()
             lengths[index] = length
             return direct_regressor(setup, lengths, state).ravel()

@@ -60,8 +60,13 @@ class KinematicCheck:
 
 
 def check_kinematics(setup: LiftingSetup, batch: SampleBatch) -> KinematicCheck:
-    """The affine ``J_T`` of ``batch`` against the task Jacobians of robots with
-    random lengths; when it misses, each length changed alone finds the culprits."""
+    """The affine ``J_T`` of ``batch`` against the task Jacobians of robots with random lengths.
+
+    When it misses, each length changed alone finds the culprits.
+
+    Raises:
+        ParallelAdaptiveError: The robot has no end-effector.
+    """
     robot, uncertain = setup.robot, setup.uncertain
     robot.require_end_effector()
     rng = np.random.default_rng(setup.seed + 2)
@@ -127,10 +132,12 @@ def _deviation(fast, reference) -> float:
 
 
 def _anchors(setup: LiftingSetup, lifting: Lifting) -> Anchors:
-    """The nominal lengths and, for each i, the nominal with ``ℓ_i`` changed by the
-    spread: a frame that ``ℓ_i`` does not move is fetched once, from the nominal.
-    Each anchor works in the data of a sample model (same structure; scratch space
-    filled again by the regressor calls after the kinematics): fewer data in cache."""
+    """The anchors: the nominal lengths and, for each i, the nominal with ``ℓ_i`` changed by the spread.
+
+    A frame that ``ℓ_i`` does not move is fetched once, from the nominal. Each
+    anchor works in the data of a sample model (same structure; scratch space
+    filled again by the regressor calls after the kinematics): fewer data in cache.
+    """
     k = len(setup.uncertain)
     nominal = setup.nominal_lengths
     lengths = np.vstack([nominal, nominal * (1.0 + setup.spread * np.eye(k))])

@@ -23,7 +23,9 @@ regressor computed with nominal lengths is wrong whenever they are. The remedy i
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,6 +45,11 @@ from .lifting import (
     sample_batch,
 )
 from .lifting_checks import check_kinematics, choose_kinematics, prune_monomials, row_wise_lifting
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..kinematics.robot import ParallelRobot
 
 
 @dataclass
@@ -153,7 +160,8 @@ class LinearParametrization:
 
     Args:
         robot: The nominal robot (known parameters come from it).
-        uncertain: Names of the uncertain kinematic parameters, e.g. ``["l11", "l21"]``.
+        uncertain: Names of the uncertain kinematic parameters, e.g. ``["l11", "l21"]``
+            (one name may be given as a string).
         inertia: ``"rods"`` or ``"general"`` inertial model.
         degree: Polynomial degree of the lifting; found automatically (1..3) if None.
         n_samples: Random states stacked for the base-parameter reduction.
@@ -182,8 +190,9 @@ class LinearParametrization:
     give each thread its own (each campaign run builds its own).
     """
 
-    def __init__(self, robot, uncertain, inertia: str = "rods", degree: int | None = None, n_samples: int = 40,
-                 seed: int = 0, rank_tolerance: float = 1e-9, spread: float = 0.25, row_supports: bool = True):
+    def __init__(self, robot: ParallelRobot, uncertain: str | Iterable[str], inertia: str = "rods",
+                 degree: int | None = None, n_samples: int = 40, seed: int = 0, rank_tolerance: float = 1e-9,
+                 spread: float = 0.25, row_supports: bool = True) -> None:
         self.robot = robot
         self.uncertain = _checked_arguments(robot, uncertain, inertia)
         self.inertia = inertia
@@ -218,7 +227,7 @@ class LinearParametrization:
     def _report(self, residual, check, rank_tolerance, kinematics, pruning, row_wise) -> ParametrizationReport:
         lifting, base = self.lifting, self.base
 
-        def name(exponent):
+        def name(exponent: tuple[int, ...]) -> str:
             return monomial_name(self.uncertain, exponent) or "1"
 
         rows = None if lifting.row_supports is None else tuple(
@@ -281,6 +290,7 @@ class LinearParametrization:
 
     @property
     def kinematic_parameter_names(self) -> list[str]:
+        """Names of the kinematic parameters θ7: the uncertain lengths, in order."""
         return list(self.uncertain)
 
     def __repr__(self) -> str:
@@ -292,26 +302,38 @@ class LinearParametrization:
         )
 
     # -- parameters of a robot ---------------------------------------------------------
-    def inertial_parameters(self, robot) -> np.ndarray:
+    def inertial_parameters(self, robot: ParallelRobot) -> np.ndarray:
         """``π`` of a robot with the same structure (n_π,)."""
         return inertial_parameters(robot, self.units, self.inertia)
 
-    def lifted_parameters(self, robot) -> np.ndarray:
-        """``ℓ^{α_k} π`` of a robot, in the order of ``lifted_names``."""
+    def lifted_parameters(self, robot: ParallelRobot) -> np.ndarray:
+        """``ℓ^{α_k} π`` of a robot (n_lifted,), in the order of ``lifted_names``.
+
+        Raises:
+            InvalidInputError: The robot does not have this parametrization's structure.
+        """
         self._check_structure(robot)
         lengths = np.array([robot.parameters[n] for n in self.uncertain])
         return np.kron(monomials(lengths, self.exponents), self.inertial_parameters(robot))
 
-    def dynamic_parameters(self, robot) -> np.ndarray:
-        """Base dynamic parameters ``θ1`` of a robot with the same structure (n_dynamic,)."""
+    def dynamic_parameters(self, robot: ParallelRobot) -> np.ndarray:
+        """Base dynamic parameters ``θ1`` of a robot with the same structure (n_dynamic,).
+
+        Raises:
+            InvalidInputError: The robot does not have this parametrization's structure.
+        """
         return self.base_map @ self.lifted_parameters(robot)
 
-    def kinematic_parameters(self, robot) -> np.ndarray:
-        """Kinematic parameters ``θ7`` (the uncertain lengths) of a robot (n_kinematic,)."""
+    def kinematic_parameters(self, robot: ParallelRobot) -> np.ndarray:
+        """Kinematic parameters ``θ7`` (the uncertain lengths) of a robot (n_kinematic,) [m].
+
+        Raises:
+            InvalidInputError: The robot does not have this parametrization's structure.
+        """
         self._check_structure(robot)
         return np.array([robot.parameters[n] for n in self.uncertain])
 
-    def _check_structure(self, robot) -> None:
+    def _check_structure(self, robot: ParallelRobot) -> None:
         if robot.description.path != self.robot.description.path or robot.model.nv != self.robot.model.nv:
             raise InvalidInputError(
                 f"robot '{robot.name}' ({robot.description.path.name}) does not have the structure of this "
@@ -340,7 +362,7 @@ class LinearParametrization:
                 )
         return q, v
 
-    def evaluate(self, q, v, check: bool = True) -> ParametrizationEvaluation:
+    def evaluate(self, q: ArrayLike, v: ArrayLike, check: bool = True) -> ParametrizationEvaluation:
         """Everything that depends on the measured state only, computed once.
 
         One Pinocchio kinematics pass per sample model, then ``P``, ``Ṗ`` and the
@@ -349,24 +371,42 @@ class LinearParametrization:
         regressors for any (w, ẇ) follow from it without further kinematics.
         ``check=False`` skips the input checks (shapes, finiteness, closure residual)
         for callers that feed assembled states, such as the controllers in a loop.
+
+        Args:
+            q: The measured configuration (nq,).
+            v: The measured velocity (nv,).
+            check: Check the inputs (see above).
+
+        Raises:
+            InvalidInputError: With ``check``, a wrong size, a non-finite value, or a
+                ``q`` off the mechanism (closure residual above ``manifold_tolerance``).
         """
         if check:
             q, v = self._check_state(q, v)
         dependency, bases = self._batch.evaluate(q, v)
         return ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
 
-    def lifted_dynamic_regressor(self, q, v, w, w_dot, evaluation=None) -> np.ndarray:
-        """Lifted regressor (n_active, n_lifted) at the measured state (straightforward
-        path: each sample model's closed-loop regressor, then the Vandermonde systems)."""
+    def lifted_dynamic_regressor(self, q: ArrayLike, v: ArrayLike, w: ArrayLike, w_dot: ArrayLike,
+                                 evaluation: ParametrizationEvaluation | None = None) -> np.ndarray:
+        """Lifted regressor (n_active, n_lifted) at the measured state, by the straightforward path.
+
+        Each sample model's closed-loop regressor, then the Vandermonde systems
+        (:func:`~parallel_adaptive.identification.lifting.lifted_regressor`); the
+        reference of the per-step :meth:`dynamic_regressor`. ``q`` and ``v`` are not
+        read when ``evaluation`` is given.
+        """
         evaluation = evaluation or self.evaluate(q, v)
         return lifted_regressor(self.lifting, evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
 
-    def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True) -> np.ndarray:
+    def dynamic_regressor(self, q: ArrayLike, v: ArrayLike, w: ArrayLike, w_dot: ArrayLike,
+                          evaluation: ParametrizationEvaluation | None = None, check: bool = True) -> np.ndarray:
         """Base-parameter regressor ``Y1`` (n_active, n_dynamic).
 
         ``Y1 @ dynamic_parameters(truth) = M1 ẇ + C1 w + G1`` of the true robot at
         its measured state (q, v), for any reference (w, ẇ) (n_active,).
-        Pass ``evaluation = self.evaluate(q, v)`` to reuse the state's kinematics.
+        Pass ``evaluation = self.evaluate(q, v)`` to reuse the state's kinematics
+        (``q`` and ``v`` are then not read); ``check=False`` skips the checks of the
+        state and of (w, ẇ), which must then be float arrays.
         """
         evaluation = evaluation or self.evaluate(q, v, check=check)
         if check:
@@ -374,20 +414,30 @@ class LinearParametrization:
             w_dot = validation.check_vector(w_dot, self.robot.n_active, "w_dot")
         return self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
 
-    def task_jacobian_basis(self, q, v=None) -> np.ndarray:
-        """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``."""
+    def task_jacobian_basis(self, q: ArrayLike, v: ArrayLike | None = None) -> np.ndarray:
+        """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``.
+
+        ``v`` (nv,) only moves the rates, which are not returned; zero if None.
+
+        Raises:
+            ParallelAdaptiveError: The robot has no end-effector.
+        """
         self.robot.require_end_effector()
         q = validation.check_configuration(self.robot, q)
         v = np.zeros(self.robot.nv) if v is None else v
         return self.evaluate(q, v).jacobian_basis
 
-    def kinematic_regressor(self, q, v_active, evaluation=None) -> np.ndarray:
-        """``Y7`` (task_dim, n_kinematic) with ``J_T v_a = Y7 θ7 (+ J_0 v_a)``."""
+    def kinematic_regressor(self, q: ArrayLike, v_active: ArrayLike,
+                            evaluation: ParametrizationEvaluation | None = None) -> np.ndarray:
+        """``Y7`` (task_dim, n_kinematic) with ``J_T v_a = Y7 θ7 (+ J_0 v_a)``.
+
+        ``q`` is not read when ``evaluation`` is given; ``v_active`` (n_active,) is checked.
+        """
         v_active = validation.check_vector(v_active, self.robot.n_active, "v_active")
         basis = evaluation.jacobian_basis if evaluation is not None else self.task_jacobian_basis(q)
         return np.einsum("imn,n->mi", basis[1:], v_active)
 
-    def task_jacobian(self, q, theta7) -> np.ndarray:
+    def task_jacobian(self, q: ArrayLike, theta7: ArrayLike) -> np.ndarray:
         """The estimated ``Ĵ_T = J_0 + Σ θ7_i J_i`` (task_dim, n_active)."""
         theta7 = validation.check_vector(theta7, self.n_kinematic, "theta7")
         basis = self.task_jacobian_basis(q)

@@ -31,13 +31,20 @@ reported, by the construction of the parametrization (:mod:`parallel_adaptive.id
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from ..linalg import solve
 from .sample_batch_maps import fetch_plan, regressor_trees, row_map, shared_passive_maps, skew_rows
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..kinematics.robot import ParallelRobot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -110,7 +117,8 @@ class SampleBatch:
         ValueError: A shared passive block without closures or with a non-square ``A_p``.
     """
 
-    def __init__(self, robots, datas, points, mode: KinematicsMode = EVERY_SAMPLE, base_maps=None):
+    def __init__(self, robots: Sequence[ParallelRobot], datas: Sequence[pin.Data], points: ArrayLike,
+                 mode: KinematicsMode = EVERY_SAMPLE, base_maps: Sequence[np.ndarray] | None = None) -> None:
         reference = robots[0]
         self.models = [r.model for r in robots]
         self.datas = list(datas)
@@ -225,10 +233,12 @@ class SampleBatch:
         self._PtY = np.empty((self.na, self.K, used.size))
 
     def _make_views(self) -> None:
-        """The views that the per-step path writes through and reads back, made from
-        their buffers: at construction, and again in a copy. NumPy keeps no view
+        """The views that the per-step path writes through and reads back, made from their buffers.
+
+        They are made at construction, and again in a copy: NumPy keeps no view
         relations across ``copy.deepcopy`` or pickle, and a view of a Data's
-        placements would stay with the original Data."""
+        placements would stay with the original Data.
+        """
         if self._Y is not None:
             self._Y_rows = list(self._Y)  # one view per sample
             self._PtY_flat = self._PtY.reshape(self.na, -1)
@@ -288,12 +298,16 @@ class SampleBatch:
             self._rotation_rows]
         return X
 
-    def closure_rows(self, q, v) -> np.ndarray:
-        """The closure rows ``A`` and ``Ȧ`` of the evaluated models (m, 2, n, nv)."""
+    def closure_rows(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The closure rows ``A`` and ``Ȧ`` of the evaluated models (m, 2, n, nv) at the measured (q, v)."""
         return self._frame_rows(q, v)[self._closure_rows]
 
-    def evaluate(self, q, v):
+    def evaluate(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """``[P | Ṗ]`` of every sample (K, nv, 2 n_active) and the task-Jacobian bases.
+
+        Args:
+            q: The measured configuration (nq,), a float array (unchecked).
+            v: The measured velocity (nv,), along which the rates are taken.
 
         Returns:
             ``(dependency, bases)``; ``bases`` stacks ``[J_i, J̇_i]`` for i = 0 … k
@@ -347,8 +361,7 @@ class SampleBatch:
         return dependency, self.basis_map.dot(jacobians.reshape(n, -1)).reshape(-1, 2, self.task_dim, self.na)
 
     def _batched_dependency(self, A):
-        """``[P | Ṗ]`` (K, nv, 2 na) from the rows (m, 2, K, nv) of every sample, one
-        ``A_p⁻¹`` per sample."""
+        """``[P | Ṗ]`` (K, nv, 2 na) from the rows (m, 2, K, nv) of every sample, one ``A_p⁻¹`` per sample."""
         na, ia, ip = self.na, self.ia, self.ip
         dependency = self._dependency.copy()  # (K, nv, 2 na)
         rows = A.transpose(1, 2, 0, 3)  # (2, K, m, nv)
@@ -358,9 +371,20 @@ class SampleBatch:
         dependency[:, ip, na:] = N @ (rows[1] @ dependency[:, :, :na])
         return dependency
 
-    def regressor(self, q, v, dependency, w, w_dot) -> np.ndarray:
-        """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r), row by row
-        with each row's ``G_s`` when the rows have their own."""
+    def regressor(self, q: np.ndarray, v: np.ndarray, dependency: np.ndarray, w: np.ndarray,
+                  w_dot: np.ndarray) -> np.ndarray:
+        """Base-parameter regressor ``Σ_s P_sᵀ Y_SL,s G_s`` (n_active, r), a fresh array.
+
+        Row by row, with each row's ``G_s``, when the rows have their own. Needs a
+        batch made with ``base_maps``.
+
+        Args:
+            q: The measured configuration (nq,).
+            v: The measured velocity (nv,).
+            dependency: The samples' ``[P | Ṗ]`` (K, nv, 2 n_active) from :meth:`evaluate`.
+            w: Reference velocity (n_active,), unchecked.
+            w_dot: Reference acceleration (n_active,), unchecked.
+        """
         na = self.na
         if self._kept is not None:  # the joints of the smaller regressor tree
             kept_q, kept_v = self._kept
@@ -379,9 +403,9 @@ class SampleBatch:
         return self._PtY_flat.dot(self._G)
 
     def _tree_regressors(self, q, half_v, half_w_r, a_r) -> np.ndarray:
-        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies) of
-        the regressor tree, in a buffer that the next call
-        overwrites.
+        """Slotine–Li tree regressors of every sample model (K, nv, 10 n_bodies) of the regressor tree.
+
+        They are written into a buffer that the next call overwrites.
 
         Polarization with a gravity-free twin of each model:
         ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.

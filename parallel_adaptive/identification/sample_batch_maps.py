@@ -16,12 +16,13 @@ the per-step work into a few array operations:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from ..model.closed_loop import FrameSlots
+from ..model.closed_loop import ClosedLoopModel, FrameSlots
 
 
 def skew_rows() -> np.ndarray:
@@ -30,8 +31,11 @@ def skew_rows() -> np.ndarray:
 
 
 def same_chain(reference: pin.Model, model: pin.Model, frame: int) -> bool:
-    """Whether ``frame`` sits where it does in ``reference``: the same placement of
-    the frame and of every joint that supports it (so the same kinematics at any q)."""
+    """Whether ``frame`` sits in ``model`` where it does in ``reference``.
+
+    That is the same placement of the frame and of every joint that supports it,
+    so the same kinematics at any q.
+    """
     placement = model.frames[frame].placement
     if not np.array_equal(placement.homogeneous, reference.frames[frame].placement.homogeneous):
         return False
@@ -71,7 +75,7 @@ class RowMap:
     task_rows: slice
 
 
-def row_map(robot) -> RowMap:
+def row_map(robot: ClosedLoopModel) -> RowMap:
     """The :class:`RowMap` of a robot's closures and end-effector."""
     slot = FrameSlots()
     translation, pairs, rotation_rows, order = [], [], [], []
@@ -133,9 +137,17 @@ class FetchPlan:
     r2_slots: tuple[int, ...]
 
 
-def fetch_plan(rows: RowMap, models, nv: int) -> FetchPlan:
-    """The frames each evaluated model fetches: all for the first, and for the
-    others those their lengths move (:func:`same_chain`)."""
+def fetch_plan(rows: RowMap, models: Sequence[pin.Model], nv: int) -> FetchPlan:
+    """The frames each evaluated model fetches: all for the first, for the others those their lengths move.
+
+    A frame is moved when it is not on the same chain as in the first model
+    (:func:`same_chain`).
+
+    Args:
+        rows: The frames to fetch and their rows.
+        models: The evaluated models (same structure, different lengths).
+        nv: Size of their velocity vectors.
+    """
     first = models[0]
     n, F = len(models), len(rows.frames)
     fetch = []
@@ -225,7 +237,8 @@ def shared_passive_maps(rows: RowMap, n: int, mix: np.ndarray, ia: np.ndarray, i
                              task_block, task_active)
 
 
-def regressor_trees(models, used: np.ndarray) -> tuple[list[pin.Model] | None, tuple | None, np.ndarray]:
+def regressor_trees(models: Sequence[pin.Model], used: np.ndarray) -> tuple[
+        list[pin.Model] | None, tuple[np.ndarray, np.ndarray] | None, np.ndarray]:
     """Leave out of the torque-regressor calls the joints that support no used body.
 
     A body's regressor columns are non-zero only in the rows of the joints that
@@ -234,6 +247,10 @@ def regressor_trees(models, used: np.ndarray) -> tuple[list[pin.Model] | None, t
     universal joint whose parameters the base does not keep), the calls are made on
     a model with those joints locked (``pin.buildReducedModel``): fewer joints,
     the same used columns.
+
+    Args:
+        models: The sample models (same structure).
+        used: The tree-regressor columns used (10 per body, in joint order).
 
     Returns:
         ``(reduced, kept, used)``: the smaller trees of ``models`` (None when every
