@@ -18,6 +18,7 @@ current adaptation rate, so no past samples are differentiated.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +28,7 @@ from ..validation import check_vector, short_repr
 from .base import (
     Controller,
     ControlOutput,
+    MeasuredState,
     Projection,
     check_gain,
     check_gain_matrix,
@@ -34,8 +36,14 @@ from .base import (
     inverse_task_jacobian,
 )
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
-def _robot_of(parametrization, controller: str):
+    from ..kinematics.robot import ParallelRobot
+    from ..references import Reference, ReferenceSample
+
+
+def _robot_of(parametrization: object, controller: str) -> ParallelRobot:
     """The model robot of a LinearParametrization, or a clear error for anything else."""
     if not isinstance(parametrization, LinearParametrization):
         raise InvalidInputError(
@@ -48,8 +56,9 @@ def _robot_of(parametrization, controller: str):
 class _AdaptiveTaskController(Controller):
     """Shared state handling, estimated Jacobian and exact reference acceleration."""
 
-    def __init__(self, parametrization, theta1_0=None, theta7_0=None, projection=None,
-                 jacobian_tolerance: float = 1e-6):
+    def __init__(self, parametrization: LinearParametrization, theta1_0: ArrayLike | None = None,
+                 theta7_0: ArrayLike | None = None, projection: float | Projection | None = None,
+                 jacobian_tolerance: float = 1e-6) -> None:
         super().__init__()
         robot = _robot_of(parametrization, type(self).__name__)
         if robot.ee_frame_id is None:
@@ -105,7 +114,14 @@ class _AdaptiveTaskController(Controller):
         """Kinematic parameter estimates θ̂7."""
         return self.state[self.n1:]
 
-    def reset(self, robot, measurement, reference) -> None:
+    def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
+        """Check the plant and the reference, and restore the initial estimates.
+
+        Raises:
+            InvalidInputError: Another robot than the parametrization's, or no
+                reference or one of the wrong size.
+            UnreachableTargetError: A set point outside the workspace.
+        """
         super().reset(robot, measurement, reference)
         if robot.description.path != self.robot.description.path or robot.nv != self.robot.nv:
             raise InvalidInputError(
@@ -115,6 +131,7 @@ class _AdaptiveTaskController(Controller):
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
 
     def advance(self, output: ControlOutput, period: float) -> None:
+        """Integrate the estimates over one control period, then project them into the box if any."""
         super().advance(output, period)
         if self.projection is not None:
             self.state = self.projection.apply(self.state)
@@ -123,7 +140,7 @@ class _AdaptiveTaskController(Controller):
         """dθ̂7/dt from ``Y7t`` (k, task_dim) and the task errors."""
         raise NotImplementedError
 
-    def _kinematics(self, measurement, sample, alpha: float):
+    def _kinematics(self, measurement: MeasuredState, sample: ReferenceSample, alpha: float):
         """Common part: e, ė, Ĵ_T, Y7, q̇_r, dθ̂7/dt, q̈_r, and the shared evaluation."""
         # simulate() measures assembled states; skip the public API's manifold check
         evaluation = self.parametrization.evaluate(measurement.q, measurement.v, check=False)
@@ -158,18 +175,28 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
 
     Args:
         parametrization: Regressors and the nominal robot (initial estimates).
-        k1, k2: Task-error and velocity-error gains (positive).
-        beta1, beta2: Adaptation weights of θ1 and θ7 (positive; larger is slower).
-        theta1_0, theta7_0: Initial estimates; the nominal robot's parameters if None.
+        k1: Task-error gain (positive) [1/s].
+        k2: Velocity-error gain (positive).
+        beta1: Adaptation weight of θ1 (positive; larger is slower).
+        beta2: Adaptation weight of θ7 (positive; larger is slower).
+        theta1_0: Initial dynamic estimates (n_dynamic,); the nominal robot's if None.
+        theta7_0: Initial kinematic estimates (n_kinematic,) [m]; the nominal robot's if None.
         projection: Optional box bounds on the estimates: a relative width around
             the nominal values (e.g. ``0.5``) or a :class:`Projection`. Off by default.
         jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
+
+    Raises:
+        InvalidInputError: Not a LinearParametrization, a robot without as many task
+            coordinates as actuators, a gain that is not positive, or initial
+            estimates or a projection of the wrong size.
     """
 
     name = "backstepping"
 
-    def __init__(self, parametrization, k1=1.0, k2=1.0, beta1=1.0, beta2=1.0, theta1_0=None, theta7_0=None,
-                 projection=None, jacobian_tolerance: float = 1e-6):
+    def __init__(self, parametrization: LinearParametrization, k1: float = 1.0, k2: float = 1.0,
+                 beta1: float = 1.0, beta2: float = 1.0, theta1_0: ArrayLike | None = None,
+                 theta7_0: ArrayLike | None = None, projection: float | Projection | None = None,
+                 jacobian_tolerance: float = 1e-6) -> None:
         self.k1, self.k2 = check_gain(k1, "k1"), check_gain(k2, "k2")
         self.beta1, self.beta2 = check_gain(beta1, "beta1"), check_gain(beta2, "beta2")
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
@@ -177,7 +204,14 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
     def _theta7_rate(self, Y7t, e, e_dot):
         return Y7t.dot(e) * (1.0 / self.beta2)
 
-    def compute(self, measurement, sample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+        """Torques and estimate rates of the backstepping law at one measurement.
+
+        The signals recorded are ``e``, ``rho``, ``qd_dot`` and ``qd_ddot``.
+
+        Raises:
+            SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
+        """
         evaluation, e, e_dot, J_hat, Y7, qd_dot, qd_ddot, theta7_rate = self._kinematics(measurement, sample, self.k1)
         rho = evaluation.v_active - qd_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qd_dot, qd_ddot,
@@ -189,7 +223,8 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
             signals={"e": e, "rho": rho, "qd_dot": qd_dot, "qd_ddot": qd_ddot},
         )
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The name, the gains, the adaptation weights and whether the estimates are projected."""
         return {"name": self.name, "k1": self.k1, "k2": self.k2, "beta1": self.beta1, "beta2": self.beta2,
                 "projection": self.projection is not None}
 
@@ -209,17 +244,28 @@ class AdaptiveJacobian(_AdaptiveTaskController):
 
     Args:
         parametrization: Regressors and the nominal robot.
-        alpha: Task-error gain of the reference velocity.
-        kp, kv: Task stiffness and damping (scalar, vector or matrix; kv may be 0).
+        alpha: Task-error gain of the reference velocity [1/s].
+        kp: Task stiffness K_p (a scalar, a vector for the diagonal, or a matrix; positive definite).
+        kv: Task damping K_v (the same forms; positive semi-definite, so it may be 0).
         k: Velocity-error gain K.
-        ld, lk: Adaptation gains of θ_d and θ_k (scalars; ``1/β``).
-        theta1_0, theta7_0, projection, jacobian_tolerance: As for AdaptiveBackstepping.
+        ld: Adaptation gain of θ_d (a scalar; ``1/β1``).
+        lk: Adaptation gain of θ_k (a scalar; ``1/β2``).
+        theta1_0: As for :class:`AdaptiveBackstepping`.
+        theta7_0: As for :class:`AdaptiveBackstepping`.
+        projection: As for :class:`AdaptiveBackstepping`.
+        jacobian_tolerance: As for :class:`AdaptiveBackstepping`.
+
+    Raises:
+        InvalidInputError: As for :class:`AdaptiveBackstepping`, or a gain matrix of
+            the wrong shape or not positive (semi-)definite.
     """
 
     name = "adaptive-jacobian"
 
-    def __init__(self, parametrization, alpha=1.0, kp=1.0, kv=0.5, k=1.0, ld=1.0, lk=1.0, theta1_0=None,
-                 theta7_0=None, projection=None, jacobian_tolerance: float = 1e-6):
+    def __init__(self, parametrization: LinearParametrization, alpha: float = 1.0, kp: float | ArrayLike = 1.0,
+                 kv: float | ArrayLike = 0.5, k: float = 1.0, ld: float = 1.0, lk: float = 1.0,
+                 theta1_0: ArrayLike | None = None, theta7_0: ArrayLike | None = None,
+                 projection: float | Projection | None = None, jacobian_tolerance: float = 1e-6) -> None:
         m = _robot_of(parametrization, "AdaptiveJacobian").task_dim
         self.alpha = check_gain(alpha, "alpha")
         self.kp = check_gain_matrix(kp, m, "kp")
@@ -231,7 +277,15 @@ class AdaptiveJacobian(_AdaptiveTaskController):
     def _theta7_rate(self, Y7t, e, e_dot):
         return self.lk * Y7t.dot(self.kv.dot(e_dot) + self.kp.dot(e))
 
-    def compute(self, measurement, sample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+        """Torques and estimate rates of the adaptive Jacobian law at one measurement.
+
+        The signals are recorded under the backstepping law's names: ``e``, ``rho``
+        (here ``s``), ``qd_dot`` and ``qd_ddot`` (here ``q̇_r`` and ``q̈_r``).
+
+        Raises:
+            SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
+        """
         evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, rate7 = self._kinematics(measurement, sample, self.alpha)
         s = evaluation.v_active - qr_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qr_dot, qr_ddot,
@@ -243,6 +297,7 @@ class AdaptiveJacobian(_AdaptiveTaskController):
             signals={"e": e, "rho": s, "qd_dot": qr_dot, "qd_ddot": qr_ddot},
         )
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The name, the gains (matrices as lists), the adaptation gains and whether the estimates are projected."""
         return {"name": self.name, "alpha": self.alpha, "kp": self.kp.tolist(), "kv": self.kv.tolist(),
                 "k": self.k, "ld": self.ld, "lk": self.lk, "projection": self.projection is not None}

@@ -9,14 +9,50 @@ and integrates the state over each control period with :meth:`Controller.advance
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, NoReturn, Protocol
 
 import numpy as np
 
 from .. import validation
 from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
 from ..linalg import inverse_with_bound
-from ..references import SetPoint
+from ..references import Reference, ReferenceSample, SetPoint
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..kinematics.robot import ParallelRobot
+
+
+class MeasuredState(Protocol):
+    """What a controller reads of a measurement.
+
+    :class:`~parallel_adaptive.simulation.simulate.Measurement` is one; the
+    simulation comes after the controllers in the package's layers, so they name
+    it by its shape instead of importing it.
+    """
+
+    @property
+    def t(self) -> float:
+        """Time [s]."""
+
+    @property
+    def q(self) -> np.ndarray:
+        """Full configuration (nq,), Pinocchio order."""
+
+    @property
+    def v(self) -> np.ndarray:
+        """Full velocity (nv,)."""
+
+    @property
+    def x(self) -> np.ndarray:
+        """End-effector task coordinates (task_dim,), empty without an end-effector."""
+
+    @property
+    def x_dot(self) -> np.ndarray:
+        """Their rates (task_dim,)."""
 
 
 @dataclass
@@ -31,7 +67,26 @@ class ControlOutput:
 
     tau: np.ndarray
     state_derivative: np.ndarray
-    signals: dict = field(default_factory=dict)
+    signals: dict[str, Any] = field(default_factory=dict)
+
+
+class ControllerObject(Protocol):
+    """What ``simulate`` calls on a controller object (:func:`check_controller_object` checks it).
+
+    :class:`Controller` and its subclasses are such objects, and so is any object
+    with these members.
+    """
+
+    state: np.ndarray
+
+    def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
+        """Prepare a run: called once, before the first sample."""
+
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
+        """The torques and state derivative at one sampling instant."""
+
+    def advance(self, output: ControlOutput, period: float) -> None:
+        """Integrate the state over one control period [s]."""
 
 
 class Controller:
@@ -41,20 +96,35 @@ class Controller:
         name: Short name used in results and tables.
         period: Default sampling period [s] (1 kHz).
         state: Internal state vector (parameter estimates), possibly empty.
+        time: Time [s] the state was last advanced to.
     """
 
     name = "controller"
     period = 1e-3
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.state = np.zeros(0)
         self.time = 0.0
 
-    def reset(self, robot, measurement, reference) -> None:
-        """Called by simulate() before the first sample."""
+    def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
+        """Called by simulate() before the first sample: start the clock at the measurement's time.
+
+        Subclasses check the robot and the reference here and restore their initial state.
+
+        Args:
+            robot: The robot the run drives (the plant).
+            measurement: The first measurement.
+            reference: The run's reference, or None without one.
+        """
         self.time = measurement.t
 
-    def compute(self, measurement, sample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
+        """The torques and state derivative for one measurement; to be provided by subclasses.
+
+        Args:
+            measurement: What is measured at the sampling instant.
+            sample: The reference at ``measurement.t``, or None without a reference.
+        """
         raise NotImplementedError
 
     def advance(self, output: ControlOutput, period: float) -> None:
@@ -63,14 +133,21 @@ class Controller:
             self.state = self.state + period * output.state_derivative
         self.time += period
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The controller's name and settings (gains), as recorded in a result's metadata."""
         return {"name": self.name}
 
-    def __call__(self, t, q, v):  # pragma: no cover - convenience
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> NoReturn:  # pragma: no cover - convenience
+        """Refuse the call ``f(t, q, v)`` of a stateless controller function, with a clear error.
+
+        Raises:
+            ParallelAdaptiveError: Always; pass the controller object to ``simulate``.
+        """
         raise ParallelAdaptiveError(f"{self.name} is a stateful controller; pass it to simulate()")
 
 
-def check_reference(robot, reference, q, controller: str = "task-space control") -> None:
+def check_reference(robot: ParallelRobot, reference: Reference | None, q: ArrayLike,
+                    controller: str = "task-space control") -> None:
     """A task reference a controller can follow on ``robot``, starting from ``q``.
 
     Its dimension must be the task's, and a :class:`SetPoint` must be reachable:
@@ -99,7 +176,7 @@ def check_reference(robot, reference, q, controller: str = "task-space control")
             ) from error
 
 
-def controller_name(controller) -> str:
+def controller_name(controller: object) -> str:
     """How an error message names a controller: its ``name``, else its function's or class's name."""
     name = getattr(controller, "name", None)
     if not isinstance(name, str):
@@ -107,9 +184,18 @@ def controller_name(controller) -> str:
     return repr(name)
 
 
-def check_controller_object(controller, who: str = "controller") -> None:
-    """A controller object with everything simulate() calls: ``reset``, ``compute``,
-    ``advance`` and a ``state`` vector, or a clear error."""
+def check_controller_object(controller: object, who: str = "controller") -> None:
+    """A controller object with everything simulate() calls, or a clear error.
+
+    That is ``reset``, ``compute`` and ``advance`` methods and a ``state`` vector (1-D).
+
+    Args:
+        controller: The object to check.
+        who: How the message names it.
+
+    Raises:
+        InvalidInputError: A method is missing, or the state is not a 1-D array.
+    """
     missing = [name for name in ("reset", "compute", "advance") if not callable(getattr(controller, name, None))]
     if missing:
         raise InvalidInputError(
@@ -125,7 +211,7 @@ def check_controller_object(controller, who: str = "controller") -> None:
         )
 
 
-def check_output(output, controller) -> ControlOutput:
+def check_output(output: object, controller: object) -> ControlOutput:
     """What ``controller.compute`` returned, checked to be a :class:`ControlOutput`."""
     if not isinstance(output, ControlOutput):
         raise InvalidInputError(
@@ -135,7 +221,8 @@ def check_output(output, controller) -> ControlOutput:
     return output
 
 
-def check_torques(value, joints, controller, t: float, finite: bool = True) -> np.ndarray:
+def check_torques(value: object, joints: Sequence[str], controller: object, t: float,
+                  finite: bool = True) -> np.ndarray:
     """A controller's torques as a float vector, one per active joint, or a clear error.
 
     Args:
@@ -144,6 +231,9 @@ def check_torques(value, joints, controller, t: float, finite: bool = True) -> n
         controller: The controller (named in the message).
         t: Time of the sample [s].
         finite: Refuse NaN and infinite torques too.
+
+    Raises:
+        InvalidInputError: Not numbers, not one per active joint, or (with ``finite``) not finite.
     """
     who = f"the controller {controller_name(controller)}"
     expected = f"it must return {len(joints)} finite torques, one per active joint ({', '.join(joints)})"
@@ -160,13 +250,27 @@ def check_torques(value, joints, controller, t: float, finite: bool = True) -> n
     return tau
 
 
-def check_gain(value, name: str) -> float:
+def check_gain(value: object, name: str) -> float:
     """A scalar gain: a finite number above zero."""
     return validation.check_positive(value, f"gain {name}")
 
 
-def check_gain_matrix(value, size: int, name: str, allow_zero: bool = False) -> np.ndarray:
-    """A gain given as a scalar, a vector (diagonal) or a matrix; symmetric PD (or PSD)."""
+def check_gain_matrix(value: object, size: int, name: str, allow_zero: bool = False) -> np.ndarray:
+    """A gain given as a scalar, a vector (diagonal) or a matrix; symmetric PD (or PSD).
+
+    Args:
+        value: A scalar (times the identity), a vector (the diagonal) or a matrix.
+        size: The matrix's size.
+        name: The gain's name, for messages.
+        allow_zero: Accept positive semi-definite gains (eigenvalues ≥ 0).
+
+    Returns:
+        The gain as a (size, size) matrix.
+
+    Raises:
+        InvalidInputError: Another shape, non-finite entries, or not positive
+            (semi-)definite (its symmetric part's eigenvalues are tested).
+    """
     expected = f"a finite scalar, a {size}-vector or a {size}x{size} matrix"
     array = validation.check_numbers(value, f"gain {name}", expected)
     if array.ndim == 0:
@@ -182,12 +286,20 @@ def check_gain_matrix(value, size: int, name: str, allow_zero: bool = False) -> 
     return array
 
 
-def inverse_task_jacobian(J: np.ndarray, tolerance: float, q) -> np.ndarray:
+def inverse_task_jacobian(J: np.ndarray, tolerance: float, q: ArrayLike) -> np.ndarray:
     """``J⁻¹`` of a square task Jacobian, with a clear error near a singularity.
 
     The guard uses ``1/‖J⁻¹‖_F``, a lower bound of σ_min(J) within a factor √n of it
     (``‖·‖_2 ≤ ‖·‖_F ≤ √n ‖·‖_2``): one inversion instead of an SVD per step, and an
     error raised at the latest when σ_min falls below the tolerance.
+
+    Args:
+        J: The (estimated) task Jacobian (n, n).
+        tolerance: The bound below which it counts as singular.
+        q: The configuration, named in the error.
+
+    Raises:
+        SingularityError: ``1/‖J⁻¹‖_F`` is below ``tolerance`` (kind ``"task"``).
     """
     inverse, bound = inverse_with_bound(J)
     if bound < tolerance:
@@ -199,8 +311,18 @@ def inverse_task_jacobian(J: np.ndarray, tolerance: float, q) -> np.ndarray:
     return inverse
 
 
-def solve_task_jacobian(J: np.ndarray, rhs: np.ndarray, tolerance: float, q) -> np.ndarray:
-    """``J⁻¹ rhs`` (or the least-squares solution) with a clear error near a singularity."""
+def solve_task_jacobian(J: np.ndarray, rhs: np.ndarray, tolerance: float, q: ArrayLike) -> np.ndarray:
+    """``J⁻¹ rhs`` (or the least-squares solution) with a clear error near a singularity.
+
+    Args:
+        J: The task Jacobian (task_dim, n_active).
+        rhs: The right-hand side (task_dim,).
+        tolerance: σ_min(J) below which it counts as singular (an SVD).
+        q: The configuration, named in the error.
+
+    Raises:
+        SingularityError: σ_min(J) is below ``tolerance`` (kind ``"task"``).
+    """
     s = np.linalg.svd(J, compute_uv=False)
     sigma = float(s[-1]) if s.size else 0.0
     if sigma < tolerance:
@@ -214,11 +336,14 @@ class Projection:
     """Box bounds on parameter estimates, applied after each integration step.
 
     Args:
-        lower: Lower bounds (n,).
-        upper: Upper bounds (n,).
+        lower: Lower bounds (n,); -inf for none.
+        upper: Upper bounds (n,); inf for none.
+
+    Raises:
+        InvalidInputError: Not two vectors of one length with ``lower <= upper``, or NaN bounds.
     """
 
-    def __init__(self, lower, upper):
+    def __init__(self, lower: ArrayLike, upper: ArrayLike) -> None:
         self.lower = validation.check_numbers(lower, "projection lower bounds", "a vector of numbers")
         self.upper = validation.check_numbers(upper, "projection upper bounds", "a vector of numbers")
         if self.lower.ndim != 1 or self.lower.shape != self.upper.shape or np.any(self.lower > self.upper):
@@ -230,7 +355,7 @@ class Projection:
             raise InvalidInputError("projection bounds hold NaN (use -inf or inf for an unbounded estimate)")
 
     @classmethod
-    def around(cls, nominal, relative: float, scale: float | None = None) -> Projection:
+    def around(cls, nominal: ArrayLike, relative: float, scale: float | None = None) -> Projection:
         """Bounds ``nominal ± relative · max(|nominal|, scale)``.
 
         ``scale`` is the typical size of the parameters (by default the median of the
@@ -251,4 +376,5 @@ class Projection:
         return cls(np.concatenate([p.lower for p in projections]), np.concatenate([p.upper for p in projections]))
 
     def apply(self, values: np.ndarray) -> np.ndarray:
+        """``values`` clipped into the box, a new array."""
         return np.clip(values, self.lower, self.upper)

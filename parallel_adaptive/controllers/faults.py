@@ -15,12 +15,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..exceptions import InvalidInputError, NameNotFoundError
 from ..validation import check_numbers
-from .base import ControlOutput, check_controller_object, check_output, check_torques
+from .base import ControllerObject, ControlOutput, MeasuredState, check_controller_object, check_output, check_torques
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..kinematics.robot import ParallelRobot
+    from ..references import Reference, ReferenceSample
 
 
 class ActuatorFault:
@@ -32,9 +39,14 @@ class ActuatorFault:
         gains: Torque gains after the fault: a scalar for every actuator, a vector
             ordered as ``robot.active_joints``, or a mapping of some active joint
             names to gains (the others keep 1). Each is a finite number ≥ 0.
+
+    Raises:
+        InvalidInputError: Not a controller object, a negative or non-finite time, or
+            gains that are not finite numbers ≥ 0 in one of the forms above.
     """
 
-    def __init__(self, controller, time: float, gains=0.5):
+    def __init__(self, controller: ControllerObject, time: float,
+                 gains: float | ArrayLike | Mapping[str, float] = 0.5) -> None:
         if not hasattr(controller, "compute"):
             raise InvalidInputError(
                 f"ActuatorFault wraps a controller object with compute(), got {type(controller).__name__}"
@@ -60,26 +72,41 @@ class ActuatorFault:
     # -- the controller interface, delegated ------------------------------------------
     @property
     def name(self) -> str:
+        """The wrapped controller's name."""
         return self.controller.name
 
     @property
     def period(self) -> float:
+        """The wrapped controller's sampling period [s]."""
         return self.controller.period
 
     @property
     def state(self) -> np.ndarray:
+        """The wrapped controller's state (its own; the fault adds none)."""
         return self.controller.state
 
     @state.setter
-    def state(self, value) -> None:
+    def state(self, value: np.ndarray) -> None:
         self.controller.state = value
 
-    def reset(self, robot, measurement, reference) -> None:
+    def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
+        """Resolve the gains against the robot's active joints, then reset the wrapped controller.
+
+        Raises:
+            NameNotFoundError: A mapping of gains names a joint that is not active.
+            InvalidInputError: A vector of gains is not one per active joint.
+        """
         self._gain_vector = self._resolve(robot)
         self._joints = tuple(robot.active_joints)
         self.controller.reset(robot, measurement, reference)
 
-    def compute(self, measurement, sample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
+        """The wrapped controller's output, its torques scaled by the gains from the fault's time on.
+
+        Raises:
+            InvalidInputError: Called before :meth:`reset`, or the wrapped controller's
+                output or torques are malformed.
+        """
         output = check_output(self.controller.compute(measurement, sample), self.controller)
         if measurement.t < self.time:
             return output
@@ -90,9 +117,11 @@ class ActuatorFault:
         return ControlOutput(tau=tau, state_derivative=output.state_derivative, signals=output.signals)
 
     def advance(self, output: ControlOutput, period: float) -> None:
+        """Advance the wrapped controller; the output's state derivative is its own (only torques are scaled)."""
         self.controller.advance(output, period)
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The wrapped controller's settings with ``"fault": {"time", "gains"}`` added, gains as given."""
         settings = dict(self.controller.describe()) if hasattr(self.controller, "describe") else {"name": self.name}
         gains = dict(self.gains) if isinstance(self.gains, Mapping) else self.gains.tolist()
         settings["fault"] = {"time": self.time, "gains": gains}  # as given: simulate records this before reset
@@ -102,7 +131,7 @@ class ActuatorFault:
         return f"ActuatorFault({self.controller!r}, time={self.time}, gains={self.describe()['fault']['gains']})"
 
     # -- gains -------------------------------------------------------------------------
-    def _resolve(self, robot) -> np.ndarray:
+    def _resolve(self, robot: ParallelRobot) -> np.ndarray:
         """The gain of each active joint (n_active,)."""
         joints = list(robot.active_joints)
         if isinstance(self.gains, Mapping):

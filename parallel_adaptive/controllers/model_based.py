@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import pinocchio as pin
 
@@ -9,13 +11,16 @@ from .. import validation
 from ..exceptions import InvalidInputError
 from ..kinematics import state as ks
 from ..kinematics.robot import ParallelRobot
-from .base import Controller, ControlOutput, check_gain, check_reference, solve_task_jacobian
+from .base import Controller, ControlOutput, MeasuredState, check_gain, check_reference, solve_task_jacobian
+
+if TYPE_CHECKING:
+    from ..references import Reference, ReferenceSample
 
 
 class _ModelController(Controller):
     """Shared set-up of the fixed-model baselines: gains, a model, one evaluation per step."""
 
-    def __init__(self, robot, kp: float, kd: float):
+    def __init__(self, robot: ParallelRobot, kp: float, kd: float) -> None:
         super().__init__()
         if not isinstance(robot, ParallelRobot):
             raise InvalidInputError(
@@ -31,22 +36,29 @@ class _ModelController(Controller):
         self.robot = robot
         self.data = robot.create_data()
 
-    def reset(self, robot, measurement, reference) -> None:
+    def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
+        """Check that the plant is the model's robot and the reference can be followed.
+
+        Raises:
+            InvalidInputError: Another robot, or no reference or one of the wrong size.
+            UnreachableTargetError: A set point outside the workspace.
+        """
         super().reset(robot, measurement, reference)
         if robot.description.path != self.robot.description.path or robot.nv != self.robot.nv:
             raise InvalidInputError(f"the controller was built for '{self.robot.name}', not '{robot.name}'")
         check_reference(robot, reference, measurement.q, self.name)
 
-    def _kinematics(self, measurement):
+    def _kinematics(self, measurement: MeasuredState):
         """``P``, ``Ṗ``, ``J_T`` and ``J̇_T v_a`` of the controller's model, in one pass."""
         P, Pdot, J_T, J_T_dot = ks.compute_state(self.robot, self.data, measurement.q, measurement.v, check=True)
         v_active = measurement.v[self.robot.idx_v_active]
         return P, Pdot, J_T, J_T_dot @ v_active, v_active
 
-    def _errors(self, measurement, sample):
+    def _errors(self, measurement: MeasuredState, sample: ReferenceSample):
         return measurement.x - sample.position, measurement.x_dot - sample.velocity
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The name and the gains ``kp``, ``kd``."""
         return {"name": self.name, "kp": self.kp, "kd": self.kd}
 
 
@@ -57,15 +69,26 @@ class ComputedTorque(_ModelController):
 
     Args:
         robot: The model used (pass the true robot for an exact-model baseline).
-        kp, kd: Task stiffness [1/s²] and damping [1/s].
+        kp: Task stiffness [1/s²].
+        kd: Task damping [1/s].
+
+    Raises:
+        InvalidInputError: Not a ParallelRobot, no end-effector, as many task
+            coordinates as actuators missing, or gains that are not positive.
     """
 
     name = "computed-torque"
 
-    def __init__(self, robot, kp: float = 100.0, kd: float = 20.0):
+    def __init__(self, robot: ParallelRobot, kp: float = 100.0, kd: float = 20.0) -> None:
         super().__init__(robot, kp, kd)
 
-    def compute(self, measurement, sample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+        """Torques of the computed-torque law at one measurement (no state; signal ``"e"``).
+
+        Raises:
+            SingularityError: The model's state is parallel-singular, or its task
+                Jacobian is (σ_min below 1e-9).
+        """
         P, Pdot, J_T, drift, v_active = self._kinematics(measurement)
         e, e_dot = self._errors(measurement, sample)
         task_acceleration = sample.acceleration - self.kd * e_dot - self.kp * e
@@ -77,14 +100,28 @@ class ComputedTorque(_ModelController):
 
 
 class PDGravity(_ModelController):
-    """Task-space PD plus gravity compensation: ``τ = −J_Tᵀ (k_p e + k_d ė) + G1``."""
+    """Task-space PD plus gravity compensation: ``τ = −J_Tᵀ (k_p e + k_d ė) + G1``.
+
+    Args:
+        robot: The model used for ``J_T`` and the gravity torques ``G1``.
+        kp: Task stiffness [N/m, or N m/rad for an angle].
+        kd: Task damping [N s/m].
+
+    Raises:
+        InvalidInputError: As for :class:`ComputedTorque`.
+    """
 
     name = "pd-gravity"
 
-    def __init__(self, robot, kp: float = 50.0, kd: float = 5.0):
+    def __init__(self, robot: ParallelRobot, kp: float = 50.0, kd: float = 5.0) -> None:
         super().__init__(robot, kp, kd)
 
-    def compute(self, measurement, sample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+        """Torques of the PD plus gravity law at one measurement (no state; signal ``"e"``).
+
+        Raises:
+            SingularityError: The model's state is parallel-singular.
+        """
         P, _, J_T, _, _ = self._kinematics(measurement)
         e, e_dot = self._errors(measurement, sample)
         gravity = P.T @ pin.computeGeneralizedGravity(self.robot.model, self.data.pin, measurement.q)
