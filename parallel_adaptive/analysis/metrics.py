@@ -19,12 +19,21 @@ spaced; integrals use the trapezoidal rule.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..dynamics import reduced as dyn
 from ..exceptions import InvalidInputError, ParallelAdaptiveError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..identification.parametrization import LinearParametrization
+    from ..kinematics.robot import ParallelRobot
+    from ..simulation.results import SimulationResult
 
 #: Error threshold of the settling time [m].
 SETTLING_TOLERANCE = 1e-3
@@ -103,7 +112,7 @@ class Metrics:
     speed_variation: float = math.nan
     joints: tuple[str, ...] = ()
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """Plain Python values (lists for arrays), ready for JSON or CSV."""
         out = {}
         for item in fields(self):
@@ -115,7 +124,7 @@ class Metrics:
         """A few lines for a terminal."""
         joints = self.joints or tuple(f"a{i + 1}" for i in range(len(self.rms_torque)))
 
-        def per_joint(values, spec):
+        def per_joint(values: Iterable[float], spec: str) -> str:
             return ", ".join(f"{name} {value:{spec}}" for name, value in zip(joints, values, strict=True))
 
         lines = [
@@ -149,8 +158,16 @@ class Metrics:
                 f"{self.settling_time:.4g} s, rms τ = {self.rms_torque_all:.4g} N m)")
 
 
-def active_indices(result) -> tuple[np.ndarray, np.ndarray]:
-    """Columns of q and v that hold the active coordinates, in ``meta["active_joints"]`` order."""
+def active_indices(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    """Columns of q and v that hold the active coordinates, in ``meta["active_joints"]`` order.
+
+    From the result's metadata; a result without the indices has them from its
+    robot, loaded by name (``meta["robot"]``, ``meta["parameter_set"]``).
+
+    Raises:
+        KeyError: The metadata names no robot either.
+        ParallelAdaptiveError: The robot named cannot be loaded.
+    """
     meta = result.meta
     if "idx_q_active" in meta and "idx_v_active" in meta:
         return np.asarray(meta["idx_q_active"], dtype=int), np.asarray(meta["idx_v_active"], dtype=int)
@@ -177,7 +194,7 @@ def _rate_variation(result) -> np.ndarray | None:
     return total_variation(result.v[:, columns])
 
 
-def error_norm(result) -> np.ndarray:
+def error_norm(result: SimulationResult) -> np.ndarray:
     """|x − x_d| at every sample (T,) [m]; NaN everywhere without a reference."""
     if result.x_desired is None:
         return np.full(len(result.t), math.nan)
@@ -225,8 +242,20 @@ def _adaptation_weights(result, beta1, beta2) -> tuple[float, float]:
     return beta1, beta2
 
 
-def parameter_errors(result, truth, parametrization, index: int = -1) -> tuple[np.ndarray, np.ndarray]:
-    """θ̂1 − θ1 and θ̂7 − θ7 at one recorded sample (the last by default)."""
+def parameter_errors(result: SimulationResult, truth: ParallelRobot, parametrization: LinearParametrization,
+                     index: int = -1) -> tuple[np.ndarray, np.ndarray]:
+    """θ̂1 − θ1 (n_dynamic,) and θ̂7 − θ7 (n_kinematic,) at one recorded sample.
+
+    Args:
+        result: A run that recorded the estimates.
+        truth: The robot that played the plant (its parameters are θ1, θ7).
+        parametrization: The controller's LinearParametrization.
+        index: The sample; the last by default.
+
+    Raises:
+        InvalidInputError: The run recorded no estimates, or not as many as the
+            parametrization has parameters.
+    """
     if result.estimates is None or len(result.estimates) == 0:
         raise InvalidInputError("the run recorded no parameter estimates (not an adaptive controller)")
     theta1 = parametrization.dynamic_parameters(truth)
@@ -240,8 +269,8 @@ def parameter_errors(result, truth, parametrization, index: int = -1) -> tuple[n
     return estimate[: theta1.size] - theta1, estimate[theta1.size:] - theta7
 
 
-def lyapunov(result, truth, parametrization, beta1: float | None = None, beta2: float | None = None,
-             samples=None) -> np.ndarray:
+def lyapunov(result: SimulationResult, truth: ParallelRobot, parametrization: LinearParametrization,
+             beta1: float | None = None, beta2: float | None = None, samples: ArrayLike | None = None) -> np.ndarray:
     """The paper's Lyapunov function along a run, ``V(t)`` (T,) [J-like units].
 
     ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²`` with ``e = x − x_d``, ``ρ`` the
@@ -252,9 +281,17 @@ def lyapunov(result, truth, parametrization, beta1: float | None = None, beta2: 
         result: A run of an adaptive controller with a reference.
         truth: The robot that played the plant (its parameters are θ1, θ7).
         parametrization: The controller's LinearParametrization.
-        beta1, beta2: Adaptation weights; read from the controller settings if None
-            (``beta1``/``beta2`` of backstepping, ``1/ld``/``1/lk`` of the contrast).
+        beta1: Adaptation weight of θ1; read from the controller settings if None
+            (``beta1`` of backstepping, ``1/ld`` of the contrast).
+        beta2: Adaptation weight of θ7; likewise (``beta2``, or ``1/lk``).
         samples: Indices of the samples to evaluate (all if None).
+
+    Returns:
+        ``V`` at each sample evaluated (T,), or (len(samples),).
+
+    Raises:
+        InvalidInputError: The weights are neither given nor in the settings, or
+            the run recorded no ``rho``, no reference or no estimates.
     """
     beta1, beta2 = _adaptation_weights(result, beta1, beta2)
     if beta1 is None or beta2 is None:
@@ -276,17 +313,22 @@ def lyapunov(result, truth, parametrization, beta1: float | None = None, beta2: 
     return values
 
 
-def compute_metrics(result, truth=None, parametrization=None, beta1: float | None = None,
+def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None,
+                    parametrization: LinearParametrization | None = None, beta1: float | None = None,
                     beta2: float | None = None, settling_tolerance: float = SETTLING_TOLERANCE) -> Metrics:
-    """Summarise a run.
+    """Summarise a run in one :class:`Metrics` record.
 
     Args:
         result: The recorded run.
         truth: The true robot; with ``parametrization``, the parameter errors and V
             at the ends of the run are filled in.
         parametrization: The adaptive controller's LinearParametrization.
-        beta1, beta2: Weights of V (see :func:`lyapunov`); from the result if None.
+        beta1: Weight of θ̃1 in V (see :func:`lyapunov`); from the result if None.
+        beta2: Weight of θ̃7 in V; from the result if None.
         settling_tolerance: Error band of the settling time [m].
+
+    Raises:
+        InvalidInputError: The run recorded no samples.
     """
     t = np.asarray(result.t, dtype=float)
     if t.size == 0:

@@ -11,12 +11,17 @@ atomically (:func:`parallel_adaptive.files.save_figure`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..files import check_output_file, check_output_folder, save_figure
 from .metrics import active_indices
+
+if TYPE_CHECKING:
+    from ..simulation.results import SimulationResult
 
 #: First figure number of each of the paper's scenarios.
 PAPER_FIRST_FIGURE = {"setpoint": 4, "circle": 13}
@@ -114,8 +119,16 @@ def _save(figure, path: Path, dpi: int) -> Path:
     return save_figure(figure, path, dpi=dpi)
 
 
-def paper_figure_list(joint_names, scenario_name: str, first: int | None = None) -> list[tuple[str, str, int]]:
-    """``(file stem, quantity, joint)`` of each figure, numbered from the paper's first one."""
+def paper_figure_list(joint_names: Sequence[str], scenario_name: str,
+                      first: int | None = None) -> list[tuple[str, str, int]]:
+    """``(file stem, quantity, joint)`` of each figure, numbered from the paper's first one.
+
+    Args:
+        joint_names: The active joints, one figure of each per-joint quantity each.
+        scenario_name: Part of the stems; also picks the paper's first number
+            (:data:`PAPER_FIRST_FIGURE`, 1 for other names).
+        first: Number of the first figure, instead of the paper's.
+    """
     number = PAPER_FIRST_FIGURE.get(scenario_name, 1) if first is None else first
     items = [("path", "path", 0), ("error", "error", 0), ("speed", "speed", 0)]
     for quantity, stem in (("q", "q"), ("qdot", "qdot"), ("torque", "torque")):
@@ -128,8 +141,8 @@ _TITLES = {"path": "End-effector path", "error": "Task error", "speed": "End-eff
            "q": "Active joint {joint}", "qdot": "Rate of joint {joint}", "torque": "Torque at joint {joint}"}
 
 
-def plot_paper_figures(results: dict, scenario_name: str, out_dir, first: int | None = None,
-                       dpi: int = 100) -> list[Path]:
+def plot_paper_figures(results: dict[str, SimulationResult], scenario_name: str, out_dir: str | Path,
+                       first: int | None = None, dpi: int = 100) -> list[Path]:
     """Write the paper's figure set for one scenario, every run overlaid.
 
     Args:
@@ -149,6 +162,7 @@ def plot_paper_figures(results: dict, scenario_name: str, out_dir, first: int | 
 
     Raises:
         OutputError: ``out_dir`` cannot be written (checked before drawing).
+        ValueError: ``results`` is empty.
     """
     if not results:
         raise ValueError("plot_paper_figures needs at least one result")
@@ -180,8 +194,14 @@ def plot_paper_figures(results: dict, scenario_name: str, out_dir, first: int | 
     return paths
 
 
-def plot_result(result, path, name: str | None = None, dpi: int = 100) -> Path:
+def plot_result(result: SimulationResult, path: str | Path, name: str | None = None, dpi: int = 100) -> Path:
     """A one-page overview of one run: path, |e|, |ẋ|, active coordinates, rates, torques.
+
+    Args:
+        result: The run.
+        path: The PNG file to write.
+        name: The run's name in the title and legend; the controller's by default.
+        dpi: Resolution of the PNG file.
 
     Returns:
         The PNG file written (``.png`` replaces another suffix).

@@ -16,10 +16,20 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..analysis.metrics import Metrics, compute_metrics
 from ..controllers.registry import controller_kind
 from ..files import Outputs, atomic_file, check_output_folder, write_text
+
+if TYPE_CHECKING:
+    from ..controllers.base import Controller
+    from ..description.scenarios import Scenario
+    from ..identification.parametrization import LinearParametrization
+    from ..kinematics.robot import ParallelRobot
+    from ..references import ReferenceSample
+    from ..simulation.results import SimulationResult
+    from ..simulation.simulate import Measurement
 
 #: The paper's comparison (Section 4.2).
 PAPER_ROBOT = "five_bar"
@@ -43,20 +53,30 @@ class Run:
 
     scenario: str
     controller: str
-    result: object
+    result: SimulationResult
     metrics: Metrics
     wall_time: float
 
 
-def make_controller(kind: str, truth, scenario, options: dict | None = None):
+def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario,
+                    options: dict[str, Any] | None = None) -> tuple[Controller, LinearParametrization | None]:
     """A controller of the given kind that knows only the scenario's nominal model.
 
     Gains are the controller's defaults; ``options`` (keyword arguments of the
     controller's class, e.g. ``{"projection": 0.5, "k1": 2.0}``) override them.
 
+    Args:
+        kind: A controller name (:data:`~parallel_adaptive.controllers.registry.CONTROLLERS`).
+        truth: The true robot; the scenario's nominal model is made from it.
+        scenario: The scenario (its ``adaptation`` says what is uncertain).
+        options: Keyword arguments of the controller's class.
+
     Returns:
         ``(controller, parametrization)``; the parametrization is None for the
         model-based baselines (computed torque, PD + gravity on the nominal model).
+
+    Raises:
+        NameNotFoundError: No controller is called ``kind``.
     """
     from ..identification.parametrization import LinearParametrization
 
@@ -70,9 +90,23 @@ def make_controller(kind: str, truth, scenario, options: dict | None = None):
     return controller.cls(parametrization, **gains), parametrization
 
 
-def run(truth, scenario, kind: str, duration: float | None = None, progress: bool | None = None,
-        on_sample=None) -> Run:
-    """Simulate one scenario with one controller (plant = ``truth``) and summarise it."""
+def run(truth: ParallelRobot, scenario: Scenario, kind: str, duration: float | None = None,
+        progress: bool | None = None,
+        on_sample: Callable[[Measurement, ReferenceSample | None], object] | None = None) -> Run:
+    """Simulate one scenario with one controller (plant = ``truth``) and summarise it.
+
+    Args:
+        truth: The plant, the robot with its true parameters.
+        scenario: The scenario: reference, start, duration, what is uncertain.
+        kind: The controller's name (:func:`make_controller`).
+        duration: Simulated time [s]; the scenario's if None.
+        progress: Progress bar of the simulation (see ``simulate``).
+        on_sample: Called at every recorded sample (see ``simulate``).
+
+    Returns:
+        The run, with the scenario's name in ``result.meta["scenario"]`` and its
+        metrics (parameter errors for the adaptive controllers).
+    """
     from ..simulation.simulate import simulate
 
     controller, parametrization = make_controller(kind, truth, scenario)
@@ -85,7 +119,7 @@ def run(truth, scenario, kind: str, duration: float | None = None, progress: boo
     return Run(scenario.name, kind, result, metrics, wall_time)
 
 
-def reproduce(out_dir, duration: float | None = None, scenarios: Iterable[str] = PAPER_SCENARIOS,
+def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Iterable[str] = PAPER_SCENARIOS,
               controllers: Iterable[str] = PAPER_CONTROLLERS, robot: str = PAPER_ROBOT,
               progress: bool | None = None, log: Callable[[str], None] | None = None) -> list[Run]:
     """Run the paper's comparison and write everything into ``out_dir``.
@@ -101,7 +135,8 @@ def reproduce(out_dir, duration: float | None = None, scenarios: Iterable[str] =
     Args:
         out_dir: Output folder (created).
         duration: Simulated time of every run [s]; each scenario's own if None.
-        scenarios, controllers: What to run.
+        scenarios: The scenarios of the robot's sidecar to run.
+        controllers: The controllers to run on each (names).
         robot: Robot name or sidecar path; the plant is its ``actual`` set.
         progress: Progress bars of the simulations (see ``simulate``).
         log: Called with one line per finished run.
@@ -151,7 +186,7 @@ TABLE_COLUMNS = (
 )
 
 
-def metrics_rows(entries: Iterable[tuple[str, str, Metrics]]) -> list[dict]:
+def metrics_rows(entries: Iterable[tuple[str, str, Metrics]]) -> list[dict[str, Any]]:
     """One dict per run: scenario, controller, status and every table column (CSV names)."""
     rows = []
     for scenario, controller, metrics in entries:
@@ -178,7 +213,7 @@ def _table_cells(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
     return headers, body
 
 
-def format_metrics_table(rows: list[dict]) -> str:
+def format_metrics_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table (runs that did not complete are marked)."""
     headers, body = _table_cells(rows)
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * 2 + "---:|" * len(TABLE_COLUMNS)]
@@ -186,7 +221,7 @@ def format_metrics_table(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def format_metrics_text(rows: list[dict]) -> str:
+def format_metrics_text(rows: list[dict[str, Any]]) -> str:
     """The rows as aligned plain text for a terminal: one column per run, one line per metric."""
     headers, body = _table_cells(rows)
     headers = [header.replace("\\|", "|") for header in headers]
@@ -201,14 +236,18 @@ def format_metrics_text(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_metrics_table(entries: Iterable[tuple[str, str, Metrics]], out_dir) -> list[Path]:
+def write_metrics_table(entries: Iterable[tuple[str, str, Metrics]], out_dir: str | Path) -> list[Path]:
     """Write ``metrics.csv``, ``metrics.md`` and ``metrics.json`` (every field) into ``out_dir``, atomically.
 
     Args:
         entries: ``(scenario, controller, Metrics)`` per run.
+        out_dir: The folder (created if missing).
 
     Returns:
         The three paths.
+
+    Raises:
+        OutputError: A file cannot be written.
     """
     entries = list(entries)
     out_dir = Path(out_dir)
