@@ -19,8 +19,12 @@ import threading
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..exceptions import ViewerError
+
+if TYPE_CHECKING:
+    from meshcat.visualizer import ViewerWindow
 
 #: First port tried when no port is given (meshcat's own default).
 DEFAULT_FIRST_PORT = 7000
@@ -125,8 +129,16 @@ def _terminate(process: subprocess.Popen) -> None:
     process.wait()
 
 
-def stop_server(process: subprocess.Popen, window=None) -> None:
-    """Close the command socket and end the process (safe to call twice)."""
+def stop_server(process: subprocess.Popen, window: ViewerWindow | None = None) -> None:
+    """Close the command socket and end the process (safe to call twice).
+
+    The process is asked to exit by closing its standard input, and killed if it
+    has not within 2 s.
+
+    Args:
+        process: The server process.
+        window: The command channel to close first, if one was connected.
+    """
     if window is not None:
         window.close()
     if process.poll() is None:
@@ -140,8 +152,16 @@ def stop_server(process: subprocess.Popen, window=None) -> None:
         process.stdin.close()
 
 
-def connect(server: Server, timeout: float):
-    """A meshcat window (command channel) to a running server."""
+def connect(server: Server, timeout: float) -> ViewerWindow:
+    """A meshcat window (command channel) to a running server.
+
+    Unlike meshcat's own, it prints nothing, and every exchange times out.
+
+    Args:
+        server: The running server.
+        timeout: Seconds each send and each reply may take; then
+            :class:`~parallel_adaptive.ViewerError` is raised.
+    """
     import zmq
 
     with warnings.catch_warnings():  # meshcat 0.3 imports a module that pyzmq deprecates
@@ -151,14 +171,15 @@ def connect(server: Server, timeout: float):
     class Window(ViewerWindow):
         """meshcat's window without its printing, with timeouts on every exchange."""
 
-        def __init__(self):
+        def __init__(self) -> None:
             self.server_proc = server.process
             self.zmq_url = server.zmq_url
             self.web_url = server.web_url
             self.zmq_socket = None
             self.connect_zmq()
 
-        def connect_zmq(self):
+        def connect_zmq(self) -> None:
+            """A new command socket, with the timeouts set (the previous one closed)."""
             if self.zmq_socket is not None:
                 self.zmq_socket.close(linger=0)
             super().connect_zmq()
@@ -167,7 +188,12 @@ def connect(server: Server, timeout: float):
             self.zmq_socket.setsockopt(zmq.SNDTIMEO, milliseconds)
             self.zmq_socket.setsockopt(zmq.LINGER, 0)
 
-        def send(self, command):
+        def send(self, command: object) -> None:
+            """Send a meshcat command and wait for the server's reply.
+
+            Raises:
+                ViewerError: The window is closed, or the server did not answer in time.
+            """
             if self.zmq_socket is None:
                 raise ViewerError("the viewer is closed; create a new Viewer")
             try:
@@ -180,7 +206,8 @@ def connect(server: Server, timeout: float):
                     f"the viewer's server did not answer within {timeout:g} s (its process {state})"
                 ) from error
 
-        def close(self):
+        def close(self) -> None:
+            """Close the command socket (safe to call twice)."""
             if self.zmq_socket is not None:
                 self.zmq_socket.close(linger=0)
                 self.zmq_socket = None

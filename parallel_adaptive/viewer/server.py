@@ -49,7 +49,7 @@ def _make_bridge(host: str, ports: list[int]):
     class Bridge(ZMQWebSocketBridge):
         """meshcat's bridge, bound where we ask (its constructor binds elsewhere)."""
 
-        def __init__(self):
+        def __init__(self) -> None:
             self.host = host
             self.websocket_pool = set()
             self.app = self.make_app()
@@ -80,7 +80,13 @@ def _make_bridge(host: str, ports: list[int]):
 
 
 class PortsInUse(Exception):
-    def __init__(self, busy: list[int]):
+    """Every web port tried is in use.
+
+    Args:
+        busy: The ports found in use, in the order tried.
+    """
+
+    def __init__(self, busy: list[int]) -> None:
         self.busy = busy
         super().__init__(busy)
 
@@ -94,7 +100,7 @@ def _silence_output() -> None:
 def _exit_with_parent(ioloop) -> None:
     """Stop the server when stdin reaches end of file (the parent has gone)."""
 
-    def watch():
+    def watch() -> None:
         try:
             while sys.stdin.buffer.read(1024):
                 pass
@@ -105,6 +111,17 @@ def _exit_with_parent(ioloop) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Serve the meshcat page until standard input closes.
+
+    Prints the JSON line of the module's docstring first, on success as on failure.
+
+    Args:
+        argv: The command-line arguments (``--host``, ``--port``, ``--first-port``,
+            ``--attempts``); ``sys.argv[1:]`` if None.
+
+    Returns:
+        The exit status: 0 after serving, 1 when no port could be bound.
+    """
     parser = argparse.ArgumentParser(description="meshcat web server for parallel_adaptive.Viewer")
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--port", type=int, default=0, help="web port; 0 picks the first free one")

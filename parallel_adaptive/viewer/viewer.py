@@ -37,6 +37,7 @@ import warnings
 import weakref
 import webbrowser
 from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -56,6 +57,11 @@ from .scene import (
     view_direction,
 )
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..kinematics.robot import ParallelRobot
+
 #: Colours, 0xRRGGBB.
 TARGET_COLOR = 0x8E44AD
 BACKGROUND = ((1.0, 1.0, 1.0), (0.80, 0.83, 0.88))  # top, bottom (RGB in [0, 1])
@@ -67,7 +73,7 @@ _MESHCAT_GRID_CELL = 0.5  # [m] spacing of meshcat's grid (20 m, 40 cells)
 
 
 def _meshcat_object(part: Part):
-    """meshcat geometry and material of a part, and the extra transform the shape needs."""
+    """The meshcat geometry and material of a part, and the extra transform the shape needs."""
     import meshcat.geometry as mg
 
     material = mg.MeshPhongMaterial(color=part.color, opacity=part.opacity, transparent=part.opacity < 1.0)
@@ -85,6 +91,21 @@ def _meshcat_object(part: Part):
         geometry = loader.from_file(part.mesh)
         intrinsic = np.diag([*part.size, 1.0])
     return geometry, material, intrinsic
+
+
+class Motion(Protocol):
+    """What :meth:`Viewer.play` reads of a run: a :class:`~parallel_adaptive.SimulationResult` is one.
+
+    An optional ``x_desired`` (T, task_dim) is drawn as the reference path too.
+    """
+
+    @property
+    def t(self) -> ArrayLike:
+        """Sample times (T,) [s], non-decreasing."""
+
+    @property
+    def q(self) -> ArrayLike:
+        """Configurations (T, nq), Pinocchio order."""
 
 
 class NetworkExposureWarning(UserWarning):
@@ -147,8 +168,8 @@ class Viewer:
         busy_ports: Ports found in use before the one served (port=None only).
     """
 
-    def __init__(self, robot, host: str = "127.0.0.1", port: int | None = None, open: bool = False, q=None,
-                 visuals: bool = True, timeout: float = 20.0):
+    def __init__(self, robot: ParallelRobot, host: str = "127.0.0.1", port: int | None = None, open: bool = False,
+                 q: ArrayLike | None = None, visuals: bool = True, timeout: float = 20.0) -> None:
         if not isinstance(host, str) or not host:
             raise InvalidInputError(f"host must be an address such as '127.0.0.1', got {host!r}")
         if port is not None and (isinstance(port, bool) or not isinstance(port, int) or not 0 < port < 65536):
@@ -256,7 +277,7 @@ class Viewer:
             node.set_object(geometry, material)
             node.set_transform(part.placement @ intrinsic)
 
-    def display(self, q) -> None:
+    def display(self, q: ArrayLike) -> None:
         """Show one configuration (nq,), Pinocchio order."""
         q = validation.check_configuration(self.robot, q)
         pin.forwardKinematics(self.robot.model, self._data, q)
@@ -264,7 +285,7 @@ class Viewer:
             self._node(self._joint_path(joint)).set_transform(self._data.oMi[joint].homogeneous)
         self.q = q.copy()
 
-    def end_effector_position(self, q=None) -> np.ndarray:
+    def end_effector_position(self, q: ArrayLike | None = None) -> np.ndarray:
         """World position of the end-effector frame at ``q`` (the last shown if None) [m]."""
         if self.robot.ee_frame_id is None:
             raise InvalidInputError(f"robot '{self.robot.name}' has no end_effector in its sidecar")
@@ -272,7 +293,7 @@ class Viewer:
         pin.forwardKinematics(self.robot.model, self._data, q)
         return pin.updateFramePlacement(self.robot.model, self._data, self.robot.ee_frame_id).translation.copy()
 
-    def task_points(self, x, fill=None) -> np.ndarray:
+    def task_points(self, x: ArrayLike, fill: ArrayLike | None = None) -> np.ndarray:
         """World points (N, 3) of task coordinates ``x`` (task_dim,) or (N, task_dim).
 
         The x, y, z task coordinates set the point; the others come from ``fill``
@@ -301,7 +322,7 @@ class Viewer:
                 points[:, row] = x[:, column]
         return points
 
-    def show_target(self, x) -> None:
+    def show_target(self, x: ArrayLike | None) -> None:
         """Mark task coordinates ``x`` (task_dim,) with a purple sphere; None removes it."""
         node = self._node("target")
         if x is None:
@@ -313,7 +334,7 @@ class Viewer:
         node.set_object(mg.Sphere(0.035 * self._size), mg.MeshPhongMaterial(color=TARGET_COLOR, opacity=0.6))
         node.set_transform(translation(point))
 
-    def show_path(self, points, fill=None) -> None:
+    def show_path(self, points: ArrayLike | None, fill: ArrayLike | None = None) -> None:
         """Draw a reference path through task coordinates ``points`` (N, task_dim); None removes it."""
         self._line("path", None if points is None else self.task_points(points, fill), TARGET_COLOR)
 
@@ -330,7 +351,7 @@ class Viewer:
         node.set_object(mg.Line(geometry, mg.LineBasicMaterial(color=color, linewidth=2.0)))
 
     # -- replay --------------------------------------------------------------
-    def play(self, result, speed: float = 1.0, fps: int = 30, repetitions: int = 1) -> None:
+    def play(self, result: Motion, speed: float = 1.0, fps: int = 30, repetitions: int = 1) -> None:
         """Replay a motion on meshcat's timeline (play, pause and scrub it in the page).
 
         Args:
@@ -422,8 +443,13 @@ class Viewer:
         pin.forwardKinematics(self.robot.model, self._data, self.q)
         return points_of_interest(self.robot, self._data)
 
-    def frame(self, points=None, margin: float = 1.35) -> None:
-        """Point the camera at world points (N, 3) [m], all in view; the robot if None."""
+    def frame(self, points: ArrayLike | None = None, margin: float = 1.35) -> None:
+        """Point the camera at world points (N, 3) [m], all in view; the robot if None.
+
+        Args:
+            points: The points to keep in view.
+            margin: How much wider than the points the view is (1: just fits).
+        """
         points = self._robot_points() if points is None else np.atleast_2d(np.asarray(points, dtype=float))
         scene = points @ self._rotation.T
         centre = 0.5 * (scene.max(axis=0) + scene.min(axis=0))
@@ -434,7 +460,7 @@ class Viewer:
         distance = margin * radius / math.tan(math.radians(_FIELD_OF_VIEW / 2))
         self._look(centre, centre + distance * direction)
 
-    def set_camera(self, position, target) -> None:
+    def set_camera(self, position: ArrayLike, target: ArrayLike) -> None:
         """Place the camera at ``position`` looking at ``target``, both world points [m]."""
         position = validation.check_vector(position, 3, "position") @ self._rotation.T
         target = validation.check_vector(target, 3, "target") @ self._rotation.T
@@ -443,7 +469,10 @@ class Viewer:
         self._look(target, position)
 
     def _look(self, target: np.ndarray, position: np.ndarray) -> None:
-        """meshcat 0.3's camera always looks at the scene origin: move the robot instead."""
+        """Look at ``target`` from ``position`` (scene frame): meshcat 0.3's camera always looks at the origin.
+
+        So the robot (and the grid) are moved to put ``target`` at the origin instead.
+        """
         root = np.eye(4)
         root[:3, :3] = self._rotation
         root[:3, 3] = -target
