@@ -204,10 +204,12 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
     def _theta7_rate(self, Y7t, e, e_dot):
         return Y7t.dot(e) * (1.0 / self.beta2)
 
-    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """Torques and estimate rates of the backstepping law at one measurement.
 
-        The signals recorded are ``e``, ``rho``, ``qd_dot`` and ``qd_ddot``.
+        ``sample`` is the reference at ``measurement.t``; it is never None in a run,
+        since :meth:`reset` refuses a run without a reference. The signals recorded
+        are ``e``, ``rho``, ``qd_dot`` and ``qd_ddot``.
 
         Raises:
             SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
@@ -277,10 +279,11 @@ class AdaptiveJacobian(_AdaptiveTaskController):
     def _theta7_rate(self, Y7t, e, e_dot):
         return self.lk * Y7t.dot(self.kv.dot(e_dot) + self.kp.dot(e))
 
-    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """Torques and estimate rates of the adaptive Jacobian law at one measurement.
 
-        The signals are recorded under the backstepping law's names: ``e``, ``rho``
+        ``sample`` is the reference at ``measurement.t`` (never None in a run, as
+        for :class:`AdaptiveBackstepping`). The signals are recorded under the backstepping law's names: ``e``, ``rho``
         (here ``s``), ``qd_dot`` and ``qd_ddot`` (here ``q̇_r`` and ``q̈_r``).
 
         Raises:

@@ -82,8 +82,11 @@ class ComputedTorque(_ModelController):
     def __init__(self, robot: ParallelRobot, kp: float = 100.0, kd: float = 20.0) -> None:
         super().__init__(robot, kp, kd)
 
-    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """Torques of the computed-torque law at one measurement (no state; signal ``"e"``).
+
+        ``sample`` is the reference at ``measurement.t``; it is never None in a run,
+        since :meth:`reset` refuses a run without a reference.
 
         Raises:
             SingularityError: The model's state is parallel-singular, or its task
@@ -116,8 +119,10 @@ class PDGravity(_ModelController):
     def __init__(self, robot: ParallelRobot, kp: float = 50.0, kd: float = 5.0) -> None:
         super().__init__(robot, kp, kd)
 
-    def compute(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+    def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """Torques of the PD plus gravity law at one measurement (no state; signal ``"e"``).
+
+        ``sample`` is the reference at ``measurement.t`` (never None in a run).
 
         Raises:
             SingularityError: The model's state is parallel-singular.

@@ -247,7 +247,7 @@ class SampleBatch:
             self._frame_rows_out = self._frame_buffer[:-1].reshape(self._D.shape[0], -1)
             self._mixed = self._solution[:-2].reshape(2 * self.ip.size, self.K * self.na)
 
-    def __setstate__(self, state) -> None:
+    def __setstate__(self, state: dict[str, object]) -> None:
         self.__dict__.update(state)
         self._make_views()
 

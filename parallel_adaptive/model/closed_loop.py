@@ -84,6 +84,7 @@ class FrameSlots:
         self.frames: list[int] = []
 
     def __call__(self, frame: int) -> int:
+        """The slot of frame id ``frame``: its index in ``frames``, appended when new."""
         if frame not in self.frames:
             self.frames.append(frame)
         return self.frames.index(frame)
