@@ -31,7 +31,7 @@ import numpy as np
 import run
 
 import parallel_adaptive as pa
-from parallel_adaptive.simulation.simulate import ClosedLoopPlant
+from parallel_adaptive.simulation import ClosedLoopPlant
 
 PARTS = (("controller", pa.AdaptiveBackstepping, "compute"), ("plant step", ClosedLoopPlant, "step_projected"),
          ("measurement", ClosedLoopPlant, "measure"))

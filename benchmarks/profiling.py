@@ -52,7 +52,7 @@ import numpy as np
 import pinocchio as pin
 
 import parallel_adaptive as pa
-from parallel_adaptive.simulation.simulate import ClosedLoopPlant
+from parallel_adaptive.simulation import ClosedLoopPlant
 
 PINOCCHIO_FILE = "<pinocchio>"
 

@@ -70,10 +70,7 @@ from parallel_adaptive.description.scenarios import load_scenario, scenario_name
 from parallel_adaptive.dynamics import reduced as dyn  # noqa: E402
 from parallel_adaptive.dynamics import regressors as rg  # noqa: E402
 from parallel_adaptive.kinematics import state as ks  # noqa: E402
-from parallel_adaptive.simulation.simulate import (
-    ClosedLoopPlant,  # noqa: E402
-    _TreeDynamics,  # noqa: E402
-)
+from parallel_adaptive.simulation import ClosedLoopPlant, TreeDynamics  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_JSON = ROOT / "benchmarks" / "results" / "run.json"
@@ -190,7 +187,7 @@ class BaumgartePlant:
     def __init__(self, robot, kp: float = BAUMGARTE_KP, kd: float = BAUMGARTE_KD):
         self.model = robot.model
         self.idx_v_active = robot.idx_v_active
-        self.acceleration = _TreeDynamics(robot, baumgarte=(kp, kd)).acceleration
+        self.acceleration = TreeDynamics(robot, baumgarte=(kp, kd)).acceleration
 
     def step(self, q, v, tau_active, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of the full state; returns the new (q, v) of the tree."""

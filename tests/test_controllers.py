@@ -45,7 +45,7 @@ from parallel_adaptive import (
 from parallel_adaptive.controllers import Projection
 from parallel_adaptive.description.scenarios import load_scenario, scenario_names
 from parallel_adaptive.dynamics.reduced import reduced_dynamics
-from parallel_adaptive.simulation.simulate import ClosedLoopPlant
+from parallel_adaptive.simulation import ClosedLoopPlant
 
 CONVERGED = 1e-3  # |e| that counts as converged [m] (m and rad mixed for the 3-RRR)
 FIVE_BAR_DURATION = 10.0  # [s]; |e| < 1 mm from t ≈ 3.6 s on

@@ -22,7 +22,7 @@ from parallel_adaptive.identification import lifting_checks
 from parallel_adaptive.identification import parametrization as parametrization_module
 from parallel_adaptive.identification.lifting import monomial_name, sample_batch
 from parallel_adaptive.kinematics import state as ks
-from parallel_adaptive.simulation.simulate import ClosedLoopPlant
+from parallel_adaptive.simulation import ClosedLoopPlant
 
 ROBOTS = ["five_bar", "three_rrr", "delta", "double_pendulum"]
 

@@ -1,6 +1,6 @@
 """The controller interface and the machinery the adaptive laws share.
 
-A controller maps a :class:`~parallel_adaptive.simulation.simulate.Measurement` and a
+A controller maps a :class:`~parallel_adaptive.simulation.plant.Measurement` and a
 :class:`~parallel_adaptive.references.ReferenceSample` to a :class:`ControlOutput`:
 active torques and the time derivative of its internal state (the parameter
 estimates). :func:`~parallel_adaptive.simulate` samples it with a zero-order hold
