@@ -27,12 +27,13 @@ import pinocchio as pin
 import pytest
 from conftest import shipped_robot
 
-from parallel_adaptive import InvalidInputError, ResultFileError, SetPoint, load_result, simulate
+from parallel_adaptive import InvalidInputError, OutputError, ResultFileError, SetPoint, load_result, simulate
 from parallel_adaptive import files as files_module
 from parallel_adaptive.controllers import Controller, ControlOutput
 from parallel_adaptive.controllers.faults import ActuatorFault
 from parallel_adaptive.dynamics import reduced as dyn
 from parallel_adaptive.simulation import results as results_module
+from parallel_adaptive.simulation.checks import check_run
 
 DURATION = 5.0  # [s]
 DT = 1e-3  # [s]
@@ -302,6 +303,35 @@ def test_bad_inputs_raise_invalid_input(five_bar, kwargs, message):
     arguments.update(kwargs)
     with pytest.raises(InvalidInputError, match=message):
         simulate(five_bar, zero_torque, **arguments)
+
+
+def test_of_several_wrong_arguments_the_first_checked_is_named(five_bar, tmp_path):
+    """The initial state is checked after the controller and before the reference, noise, limit and file."""
+    folder = tmp_path / "run.npz"
+    folder.mkdir()
+    wrong = [(dict(integrator="euler"), InvalidInputError, r"^integrator "),
+             (dict(control_period=-1.0), InvalidInputError, r"^control_period "),
+             (dict(q_active0=["a", "b"]), InvalidInputError, r"^q_active0 "),
+             (dict(reference=object()), InvalidInputError, r"^reference must have an evaluate"),
+             (dict(sensor_noise={"q": -1}), InvalidInputError, r"^sensor_noise"),
+             (dict(torque_limit=-1.0), InvalidInputError, r"^torque_limit "),
+             (dict(stream_to=folder), OutputError, r"is a folder")]
+    for i, (_, error, message) in enumerate(wrong):
+        arguments = dict(duration=0.01, dt=DT, progress=False)
+        for extra, _, _ in wrong[i:]:
+            arguments.update(extra)
+        with pytest.raises(error, match=message):
+            simulate(five_bar, zero_torque, **arguments)
+
+
+def test_the_settings_of_a_run_are_checked_once_and_frozen(five_bar):
+    settings, plant = check_run(five_bar, zero_torque, SetPoint([0.1, 0.28]), 0.02, DT, None, None, None, "rk4",
+                                5e-3, 2, None, False, None, 3.0, None, None, None)
+    assert (settings.n_steps, settings.hold, settings.control_period, settings.record_every) == (20, 5, 5e-3, 2)
+    assert not settings.stateful and not settings.progress and settings.noise is None and settings.parts is None
+    assert np.array_equal(settings.limit, [3.0, 3.0]) and plant.robot is five_bar
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.n_steps = 3
 
 
 EXPECTED_TORQUES = "it must return 2 finite torques, one per active joint (A, E)"
