@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import shutil
 import sys
+from collections.abc import Callable
 
+from ..controllers.base import Controller
 from ..kinematics.robot import ParallelRobot
 from .checks import RunSettings
 from .plant import ClosedLoopPlant
@@ -34,7 +36,8 @@ class Recorder:
 
     __slots__ = ("plant", "settings", "record_energy", "on_sample", "result", "bar")
 
-    def __init__(self, robot: ParallelRobot, controller, plant: ClosedLoopPlant, settings: RunSettings):
+    def __init__(self, robot: ParallelRobot, controller: Controller | Callable, plant: ClosedLoopPlant,
+                 settings: RunSettings):
         self.plant, self.settings = plant, settings
         self.record_energy = settings.record_energy
         self.on_sample = settings.on_sample

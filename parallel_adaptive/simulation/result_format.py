@@ -33,7 +33,7 @@ class ResultFileError(ParallelAdaptiveError):
             (another program's arrays), False otherwise.
     """
 
-    def __init__(self, path, message: str, foreign: bool = False):
+    def __init__(self, path: str | Path, message: str, foreign: bool = False):
         self.path = str(path)
         self.foreign = foreign
         super().__init__(f"{self.path}: {message}")

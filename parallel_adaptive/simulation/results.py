@@ -5,14 +5,22 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..exceptions import ParallelAdaptiveError
 from ..files import OutputError, atomic_file
 from .result_format import FORMAT, read_result_file
+
+if TYPE_CHECKING:  # for the type hints only
+    from ..controllers.base import Controller
+    from ..kinematics.robot import ParallelRobot
+    from ..references import ReferenceSample
+    from .plant import Measurement
 
 _ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
 
@@ -56,12 +64,24 @@ class SimulationResult:
 
     # -- recording --------------------------------------------------------------
     @classmethod
-    def allocate(cls, robot, n_records: int, with_reference: bool, controller=None, dt=None,
-                 control_period=None, energy: bool = False, directory: Path | None = None) -> SimulationResult:
+    def allocate(cls, robot: ParallelRobot, n_records: int, with_reference: bool,
+                 controller: Controller | Callable | None = None, dt: float | None = None,
+                 control_period: float | None = None, energy: bool = False,
+                 directory: Path | None = None) -> SimulationResult:
         """Preallocated arrays for ``n_records`` samples.
 
         With ``directory``, every array is a memory-mapped ``.npy`` file there,
         written as the run goes: a long run's samples live on disk, not in memory.
+
+        Args:
+            robot: The simulated robot (its names and parameters go into ``meta``).
+            n_records: Samples to hold.
+            with_reference: Whether to hold ``x_desired``.
+            controller: The run's controller: its name, settings and state size.
+            dt: Plant step [s], for ``meta``.
+            control_period: Control period [s], for ``meta``.
+            energy: Whether to hold ``energy``.
+            directory: The folder of the memory-mapped arrays, or None for memory.
         """
         n_state = int(np.size(getattr(controller, "state", np.zeros(0)))) if hasattr(controller, "compute") else 0
         meta = {
@@ -106,7 +126,20 @@ class SimulationResult:
         result._empty = empty
         return result
 
-    def record(self, measurement, tau, sample=None, estimates=None, energy=None, signals=None) -> None:
+    def record(self, measurement: Measurement, tau: np.ndarray, sample: ReferenceSample | None = None,
+               estimates: np.ndarray | None = None, energy: float | None = None,
+               signals: dict[str, np.ndarray] | None = None) -> None:
+        """Record the next sample.
+
+        Args:
+            measurement: The true state (its t, q, v, x, x_dot).
+            tau: The torques applied from it on (n_active,) [N m].
+            sample: The reference sample (its position goes into ``x_desired``), or None.
+            estimates: The controller's state (n_state,), or None.
+            energy: The total mechanical energy [J], or None.
+            signals: The controller's named signals; a new name gets an array of NaN
+                for the samples before it.
+        """
         i = self._count
         if signals:
             arrays = self.signals
@@ -145,6 +178,7 @@ class SimulationResult:
     # -- summary ------------------------------------------------------------------
     @property
     def completed(self) -> bool:
+        """Whether the run reached its duration."""
         return self.status == "completed"
 
     @property

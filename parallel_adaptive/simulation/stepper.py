@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
-from ..controllers.base import check_output, check_torques
+from ..controllers.base import Controller, check_output, check_torques
 from ..exceptions import ConvergenceError, SingularityError
 from ..kinematics import state as ks
 from ..kinematics.robot import ParallelRobot
-from .checks import RunSettings, check_sample, check_state_derivative
+from .checks import Reference, RunSettings, check_sample, check_state_derivative
 from .plant import ClosedLoopPlant
 
 _FLOAT = np.dtype(float)
@@ -50,7 +51,8 @@ class Stepper:
     __slots__ = ("robot", "controller", "reference", "plant", "settings", "step", "v_active", "measurement",
                  "orientation", "tau", "sample", "output", "estimates", "_torque_shape")
 
-    def __init__(self, robot: ParallelRobot, controller, reference, plant: ClosedLoopPlant, settings: RunSettings):
+    def __init__(self, robot: ParallelRobot, controller: Controller | Callable, reference: Reference | None,
+                 plant: ClosedLoopPlant, settings: RunSettings):
         self.robot, self.controller, self.reference, self.plant, self.settings = (
             robot, controller, reference, plant, settings)
         self.step = 0
