@@ -20,9 +20,9 @@ from .files import OutputError
 from .identification.parametrization import LinearParametrization
 from .kinematics.robot import ParallelRobot, load_robot
 from .references import Circle, ReferenceSample, SetPoint
+from .simulation import simulate
 from .simulation.result_format import ResultFileError
 from .simulation.results import SimulationResult, load_result
-from .simulation.simulate import simulate
 from .viewer.viewer import Viewer
 
 __version__ = "0.1.0"

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 class MeasuredState(Protocol):
     """What a controller reads of a measurement.
 
-    :class:`~parallel_adaptive.simulation.simulate.Measurement` is one; the
+    :class:`~parallel_adaptive.simulation.plant.Measurement` is one; the
     simulation comes after the controllers in the package's layers, so they name
     it by its shape instead of importing it.
     """

@@ -28,8 +28,8 @@ if TYPE_CHECKING:
     from ..identification.parametrization import LinearParametrization
     from ..kinematics.robot import ParallelRobot
     from ..references import ReferenceSample
+    from ..simulation.plant import Measurement
     from ..simulation.results import SimulationResult
-    from ..simulation.simulate import Measurement
 
 #: The paper's comparison (Section 4.2).
 PAPER_ROBOT = "five_bar"
@@ -107,7 +107,7 @@ def run(truth: ParallelRobot, scenario: Scenario, kind: str, duration: float | N
         The run, with the scenario's name in ``result.meta["scenario"]`` and its
         metrics (parameter errors for the adaptive controllers).
     """
-    from ..simulation.simulate import simulate
+    from ..simulation import simulate
 
     controller, parametrization = make_controller(kind, truth, scenario)
     start = time.perf_counter()

@@ -198,7 +198,7 @@ def _simulate(spec, label: str, seed: int, row: dict, stages: _Stages):
     from ...controllers.faults import ActuatorFault
     from ...description.scenarios import load_scenario
     from ...kinematics.robot import load_robot
-    from ...simulation.simulate import simulate
+    from ...simulation import simulate
     from ..reproduce import make_controller
 
     base = load_robot(spec.robot, parameters=spec.around)
