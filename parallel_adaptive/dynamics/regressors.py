@@ -4,7 +4,8 @@
   ``Y_SL π = M a_r + C(q, v) w_r + g`` for the Christoffel ``C``, by polarization of
   ``pin.computeJointTorqueRegressor``:
   ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``, evaluated in two
-  calls (see the function).
+  calls with a gravity-free twin of the model (:func:`polarized_regressor`, which
+  the lifting's batched evaluation calls for each sample model too).
 * :func:`dynamic_regressor`: its closed-loop projection
   ``Y1 = Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)``, so that
   ``Y1 π = M1 ẇ + C1 w + G1`` (paper Property 3, with ``w = q̇_d``).
@@ -29,22 +30,50 @@ if TYPE_CHECKING:
 
     from ..kinematics.robot import ParallelRobot
 
-_HALF_SQRT_HALF = 0.5 / np.sqrt(2.0)
+def gravity_free(model: pin.Model) -> pin.Model:
+    """A copy of ``model`` without gravity, for the second call of :func:`polarized_regressor`."""
+    twin = pin.Model(model)
+    twin.gravity = pin.Motion.Zero()
+    return twin
 
 
-def slotine_li_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, w_r: np.ndarray,
-                         a_r: np.ndarray) -> np.ndarray:
-    """Tree regressor (nv, 10 n_bodies) of ``M a_r + C(q, v) w_r + g``.
+def polarized_regressor(model: pin.Model, twin: pin.Model, data: pin.Data, q: np.ndarray, first: np.ndarray,
+                        second: np.ndarray, a_r: np.ndarray, zero: np.ndarray,
+                        out: np.ndarray | None = None) -> np.ndarray:
+    """The Slotine–Li tree regressor (nv, 10 n_bodies) by polarization in two calls.
 
     ``Y(q, u, a)`` (Pinocchio's torque regressor) is affine in ``a`` and quadratic in
-    ``u``; ``C(q, v) w_r`` is the symmetric bilinear form ``B(v, w_r)`` of that
-    quadratic. Polarization in two calls instead of the textbook three
-    (``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``, the tests' oracle):
+    ``u``: ``Y π = M a + c(u) + g`` with ``c(u) = C(q, u) u``, and ``C(q, v) w_r`` is
+    the symmetric bilinear form of ``c`` for the Christoffel ``C``. With
+    ``first = (v + w_r)/2`` and ``second = (v − w_r)/2``, and ``Y₀`` the regressor of
+    the gravity-free ``twin``:
 
     .. code-block:: text
 
-        2 Y(q, (v + w)/(2√2), a/2) − Y(q, (v − w)/2, 0)
-          = M a + ¼ [c(v + w) − c(v − w)] + (2 − 1) g = M a + B(v, w) + g
+        Y(q, first, a_r) − Y₀(q, second, 0) = M a_r + ¼ [c(v + w_r) − c(v − w_r)] + g
+                                            = M a_r + C(q, v) w_r + g
+
+    (the textbook form takes three calls: ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) −
+    Y(q, v − w_r, 0)]``, the tests' oracle).
+
+    Args:
+        model: The tree (its gravity enters ``g``).
+        twin: ``gravity_free(model)``, made once.
+        data: A ``pin.Data`` of ``model`` (the twin shares it: scratch space).
+        q: Configuration (nq,).
+        first: ``(v + w_r) / 2`` (nv,).
+        second: ``(v − w_r) / 2`` (nv,).
+        a_r: Reference acceleration (nv,).
+        zero: Zeros (nv,).
+        out: Where to write the result, or None for a new array.
+    """
+    regressor = pin.computeJointTorqueRegressor
+    return np.subtract(regressor(model, data, q, first, a_r), regressor(twin, data, q, second, zero), out=out)
+
+
+def slotine_li_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, w_r: np.ndarray,
+                         a_r: np.ndarray, twin: pin.Model | None = None) -> np.ndarray:
+    """Tree regressor (nv, 10 n_bodies) of ``M a_r + C(q, v) w_r + g`` (:func:`polarized_regressor`).
 
     Args:
         model: The tree (its gravity enters ``g``).
@@ -53,10 +82,10 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.
         v: Velocity at which ``C`` is evaluated (nv,).
         w_r: Reference velocity (nv,).
         a_r: Reference acceleration (nv,).
+        twin: ``gravity_free(model)`` if already made (else made here).
     """
-    Y = 2.0 * pin.computeJointTorqueRegressor(model, data, q, _HALF_SQRT_HALF * (v + w_r), 0.5 * a_r)
-    Y -= pin.computeJointTorqueRegressor(model, data, q, 0.5 * (v - w_r), np.zeros(model.nv))
-    return Y
+    twin = gravity_free(model) if twin is None else twin
+    return polarized_regressor(model, twin, data, q, 0.5 * (v + w_r), 0.5 * (v - w_r), a_r, np.zeros(model.nv))
 
 
 def closed_loop_slotine_li(robot: ParallelRobot, data: ClosedLoopData, state: dyn.ClosedLoopState, w: np.ndarray,
@@ -66,7 +95,8 @@ def closed_loop_slotine_li(robot: ParallelRobot, data: ClosedLoopData, state: dy
     ``w`` and ``w_dot`` (n_active,) are the reference velocity and acceleration, unchecked.
     """
     P = state.P
-    return P.T @ slotine_li_regressor(robot.model, data.pin, state.q, state.v, P @ w, P @ w_dot + state.Pdot @ w)
+    return P.T @ slotine_li_regressor(robot.model, data.pin, state.q, state.v, P @ w, P @ w_dot + state.Pdot @ w,
+                                      robot.gravity_free_tree)
 
 
 def dynamic_regressor(robot: ParallelRobot, data: ClosedLoopData, q: ArrayLike, v: ArrayLike, w: ArrayLike,

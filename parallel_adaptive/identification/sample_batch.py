@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics.regressors import gravity_free, polarized_regressor
 from ..linalg import solve
 from .sample_batch_maps import fetch_plan, regressor_trees, row_map, shared_passive_maps, skew_rows
 
@@ -197,9 +198,7 @@ class SampleBatch:
         self._samples = samples
         self._twins = []
         for model, data in samples:
-            twin = pin.Model(model)
-            twin.gravity = pin.Motion.Zero()
-            self._twins.append((twin, data))
+            self._twins.append((gravity_free(model), data))
         self._kept = kept
         nv = samples[0][0].nv
         self._zero = np.zeros(nv)
@@ -407,11 +406,12 @@ class SampleBatch:
 
         They are written into a buffer that the next call overwrites.
 
-        Polarization with a gravity-free twin of each model:
+        Polarization with a gravity-free twin of each model
+        (:func:`~parallel_adaptive.dynamics.regressors.polarized_regressor`):
         ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.
         """
-        regressor, zero = pin.computeJointTorqueRegressor, self._zero
-        for (model, data), (twin, twin_data), first, second, a, out in zip(
+        zero = self._zero
+        for (model, data), (twin, _), first, second, a, out in zip(
                 self._samples, self._twins, half_v + half_w_r, half_v - half_w_r, a_r, self._Y_rows, strict=True):
-            np.subtract(regressor(model, data, q, first, a), regressor(twin, twin_data, q, second, zero), out=out)
+            polarized_regressor(model, twin, data, q, first, second, a, zero, out)
         return self._Y

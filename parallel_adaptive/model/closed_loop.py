@@ -126,6 +126,9 @@ class ClosedLoopModel:
         self.square = self.idx_v_passive.size == self.n_constraints
         self.has_task = ee_frame_id is not None
         self._plan_rows()
+        #: the tree without gravity: the second call of the polarized Slotine–Li regressor
+        self.gravity_free_tree = pin.Model(tree)
+        self.gravity_free_tree.gravity = pin.Motion.Zero()
 
     def _plan_rows(self) -> None:
         """Frames of a Jacobian pass, and the constant map from their Jacobians to the rows.
