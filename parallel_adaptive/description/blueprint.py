@@ -23,7 +23,7 @@ import yourdfpy
 
 from ..exceptions import DescriptionError, NameNotFoundError
 from ..native_output import call_quietly, native_errors, one_line
-from .sidecar import RobotDescription, RodSpec
+from .specs import RobotDescription, RodSpec
 
 #: Relative tolerance of the inertia checks (positive semi-definite, triangle inequality).
 INERTIA_TOLERANCE = 1e-9

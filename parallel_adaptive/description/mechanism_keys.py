@@ -1,0 +1,244 @@
+"""Readers of the sidecar's mechanism: the tree, its frames, the actuation and the closures.
+
+The tree is a URDF (``urdf``, ``source``, or ``robot.urdf`` of the
+example-parallel-robots convention) and its ``legs``; ``frames`` adds operational
+frames, ``end_effector`` names the task; ``actuated`` and ``closures`` (or
+``name_mot``, ``closed_loop`` and ``type`` of the example-parallel-robots
+convention) give the actuation and the loop closures. Each reader takes the
+sidecar's content or value and its path, and raises a
+:class:`~parallel_adaptive.DescriptionError` naming the key at fault.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import DescriptionError
+from ..native_output import call_quietly, one_line
+from .specs import ClosureSpec, FrameSpec, LegSpec
+from .values import (
+    axis_name,
+    existing_file,
+    list_of,
+    mapping,
+    string,
+    string_list,
+    vector3,
+)
+
+#: Rows a closure can constrain: translations in the world frame, rotations in the
+#: second frame's local frame.
+CLOSURE_ROWS = ("tx", "ty", "tz", "rx", "ry", "rz")
+
+#: Task coordinates of an end-effector frame: position components in the world frame,
+#: and rotation angles about a fixed world axis (for ends that rotate about it only).
+TASK_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+CLOSURE_TYPES = ("planar_point", "point", "revolute", "weld", "rows")
+
+
+# -- convention, closures, actuation -------------------------------------------------------
+def read_convention(content: dict, path: Path) -> bool:
+    """True for the example-parallel-robots convention; refuses a mix of the two."""
+    gepetto = "closed_loop" in content or "name_mot" in content
+    if gepetto:
+        mixed = sorted({"actuated", "closures"} & set(content))
+        if mixed:
+            raise DescriptionError(
+                path,
+                f"{' and '.join(mixed)} cannot be given with closed_loop/name_mot (the example-parallel-robots "
+                "convention); use one convention: actuated and closures, or name_mot, closed_loop and type",
+                mixed[0],
+            )
+    elif "type" in content:
+        raise DescriptionError(
+            path,
+            "type belongs to the example-parallel-robots convention (with closed_loop and name_mot); "
+            "give each closure's type inside its item of closures",
+            "type",
+        )
+    return gepetto
+
+
+def _closure_rows(item: dict, kind: str, path: Path, key: str) -> tuple[tuple[str, ...], int | None]:
+    if kind == "planar_point":
+        plane = item.get("plane", "xy")
+        if plane not in ("xy", "yz", "xz", "zx"):
+            raise DescriptionError(path, f"plane must be one of xy, yz, xz, zx, got {plane!r}", f"{key}.plane")
+        return tuple("t" + c for c in sorted(plane)), None
+    if kind == "point":
+        return ("tx", "ty", "tz"), None
+    if kind == "weld":
+        return CLOSURE_ROWS, None
+    if kind == "revolute":
+        axis = axis_name(
+            item.get("axis", "z"), path, f"{key}.axis", "the hinge axis must be x, y or z of the second frame"
+        )
+        name = "xyz"[axis]
+        return ("tx", "ty", "tz") + tuple("r" + c for c in "xyz" if c != name), axis
+    rows = string_list(item.get("rows"), path, f"{key}.rows")
+    bad = [r for r in rows if r not in CLOSURE_ROWS]
+    if bad or len(set(rows)) != len(rows):
+        raise DescriptionError(
+            path, f"rows must be distinct names among {', '.join(CLOSURE_ROWS)}, got {list(rows)}", f"{key}.rows"
+        )
+    return tuple(r for r in CLOSURE_ROWS if r in rows), None
+
+
+def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
+    key = f"closures[{index}]"
+    item = mapping(item, path, key, ("name", "frames", "type", "plane", "axis", "rows"))
+    frames = string_list(item.get("frames"), path, f"{key}.frames")
+    if len(frames) != 2:
+        raise DescriptionError(path, f"a closure joins exactly 2 frames, got {len(frames)}", f"{key}.frames")
+    if frames[0] == frames[1]:
+        raise DescriptionError(path, f'a closure joins two different frames, got "{frames[0]}" twice', f"{key}.frames")
+    kind = item.get("type", "point")
+    if kind not in CLOSURE_TYPES:
+        raise DescriptionError(
+            path, f"unknown closure type {kind!r}; types are: {', '.join(CLOSURE_TYPES)}", f"{key}.type"
+        )
+    rows, axis = _closure_rows(item, kind, path, key)
+    name = item.get("name", f"closure{index}")
+    return ClosureSpec(name=string(name, path, f"{key}.name"), frames=frames, kind=kind, rows=rows, axis=axis)
+
+
+def _gepetto_closures(content: dict, path: Path) -> list[ClosureSpec]:
+    """The closures of the example-parallel-robots convention (closed_loop and type)."""
+    pairs = content.get("closed_loop") or []
+    types = content.get("type") or []
+    if not isinstance(pairs, list) or not isinstance(types, list) or len(pairs) != len(types):
+        raise DescriptionError(path, "closed_loop and type must be lists of the same length", "closed_loop")
+    closures = []
+    for index, (pair, kind) in enumerate(zip(pairs, types, strict=True)):
+        kind = str(kind).lower()
+        if kind not in ("6d", "3d"):
+            raise DescriptionError(path, f"closure types are 6d or 3d, got {kind!r}", f"type[{index}]")
+        spec = {"name": f"closed_loop{index}", "frames": pair, "type": "weld" if kind == "6d" else "point"}
+        closures.append(_closure(spec, index, path))
+    return closures
+
+
+def read_actuation(content: dict, path: Path, gepetto: bool) -> tuple[tuple[str, ...], tuple[ClosureSpec, ...]]:
+    """The actuated joints and the closures, each list without repeats."""
+    if gepetto:
+        actuated = string_list(content.get("name_mot"), path, "name_mot")
+        closures = _gepetto_closures(content, path)
+    else:
+        actuated = string_list(content.get("actuated"), path, "actuated")
+        items = list_of(content.get("closures"), path, "closures", "closures")
+        closures = [_closure(item, index, path) for index, item in enumerate(items)]
+    if len(set(actuated)) != len(actuated):
+        raise DescriptionError(path, f"actuated joints are listed twice: {list(actuated)}", "actuated")
+    names = [c.name for c in closures]
+    if len(set(names)) != len(names):
+        raise DescriptionError(path, f"closure names must be unique, got {names}", "closures")
+    return actuated, tuple(closures)
+
+
+# -- frames, end-effector ------------------------------------------------------------------
+def read_frames(value: Any, path: Path) -> tuple[FrameSpec, ...]:
+    """The operational frames of ``frames``."""
+    frames = []
+    for name, item in mapping(value, path, "frames").items():
+        key = f"frames.{name}"
+        item = mapping(item, path, key, ("parent", "xyz", "rpy"))
+        frames.append(
+            FrameSpec(
+                name=string(name, path, key),
+                parent=string(item.get("parent"), path, f"{key}.parent"),
+                xyz=vector3(item.get("xyz"), path, f"{key}.xyz"),
+                rpy=vector3(item.get("rpy"), path, f"{key}.rpy"),
+            )
+        )
+    return tuple(frames)
+
+
+def read_end_effector(value: Any, path: Path) -> tuple[str | None, tuple[str, ...]]:
+    """The end-effector frame and its task coordinates (``None, ()`` without one)."""
+    if value is None:
+        return None, ()
+    item = mapping(value, path, "end_effector", ("frame", "task"))
+    frame = string(item.get("frame"), path, "end_effector.frame")
+    task = string_list(item.get("task"), path, "end_effector.task")
+    bad = [t for t in task if t not in TASK_COORDINATES]
+    if bad or len(set(task)) != len(task):
+        raise DescriptionError(
+            path, f"task coordinates are distinct names among {', '.join(TASK_COORDINATES)}, got {list(task)}",
+            "end_effector.task",
+        )
+    return frame, task
+
+
+# -- the tree ------------------------------------------------------------------------------
+def _example_robot_data_urdf(name: Any, path: Path) -> Path:
+    name = string(name, path, "source.example_robot_data")
+    try:
+        import example_robot_data
+        from example_robot_data.robots_loader import ROBOTS
+    except ImportError as error:  # pragma: no cover - it is a dependency
+        raise DescriptionError(path, "example-robot-data is not installed", "source") from error
+    if name not in ROBOTS:
+        raise DescriptionError(
+            path, f'example-robot-data has no robot "{name}"; robots are: {", ".join(sorted(ROBOTS))}', "source"
+        )
+    try:
+        robot, _ = call_quietly(example_robot_data.load, name)
+    except Exception as error:  # it builds Pinocchio models and may raise anything
+        raise DescriptionError(
+            path, f'example-robot-data cannot load "{name}" ({type(error).__name__}: {one_line(error)})', "source"
+        ) from error
+    urdf = Path(robot.urdf) if isinstance(robot.urdf, str) else None
+    if urdf is None or not urdf.is_file():
+        raise DescriptionError(path, f'example-robot-data gives no URDF file for "{name}"', "source")
+    return urdf
+
+
+_LEG_KEYS = ("urdf", "prefix", "parent", "xyz", "rpy", "joint", "joint_name", "axis")
+
+
+def _leg(item: Any, index: int, base: Path, path: Path) -> LegSpec:
+    key = f"legs[{index}]"
+    item = mapping(item, path, key, _LEG_KEYS)
+    joint_type = item.get("joint", "fixed")
+    if joint_type not in ("fixed", "revolute", "prismatic", "continuous"):
+        raise DescriptionError(
+            path, f"joint must be fixed, revolute, prismatic or continuous, got {joint_type!r}", f"{key}.joint"
+        )
+    prefix = string(item.get("prefix", f"leg{index + 1}_"), path, f"{key}.prefix")
+    parent = item.get("parent")
+    axis = vector3(item.get("axis"), path, f"{key}.axis", default=(0.0, 0.0, 1.0))
+    if joint_type != "fixed" and not any(axis):
+        raise DescriptionError(path, f"the axis of a {joint_type} mount joint must be non-zero", f"{key}.axis")
+    return LegSpec(
+        urdf=existing_file(item.get("urdf"), base, path, f"{key}.urdf"),
+        prefix=prefix,
+        parent=None if parent is None else string(parent, path, f"{key}.parent"),
+        xyz=vector3(item.get("xyz"), path, f"{key}.xyz"),
+        rpy=vector3(item.get("rpy"), path, f"{key}.rpy"),
+        joint_type=joint_type,
+        joint_name=string(item.get("joint_name", f"{prefix}mount"), path, f"{key}.joint_name"),
+        axis=axis,
+    )
+
+
+def read_tree(content: dict, path: Path, gepetto: bool) -> tuple[Path | None, tuple[LegSpec, ...]]:
+    """The main URDF (``urdf``, ``source`` or ``robot.urdf``) and the legs."""
+    base = path.parent
+    urdf = None
+    if "source" in content and "urdf" in content:
+        raise DescriptionError(path, "give one of urdf and source, not both", "source")
+    if "source" in content:
+        source = mapping(content["source"], path, "source", ("example_robot_data",))
+        if "example_robot_data" not in source:
+            raise DescriptionError(path, "source must be {example_robot_data: NAME}", "source")
+        urdf = _example_robot_data_urdf(source["example_robot_data"], path)
+    elif "urdf" in content:
+        urdf = existing_file(content["urdf"], base, path, "urdf")
+    elif gepetto and (base / "robot.urdf").is_file():
+        urdf = (base / "robot.urdf").resolve()
+    legs = tuple(_leg(item, i, base, path) for i, item in enumerate(list_of(content.get("legs"), path, "legs", "legs")))
+    if urdf is None and not legs:
+        raise DescriptionError(path, "no robot tree: give 'urdf', 'source' or 'legs'")
+    return urdf, legs
