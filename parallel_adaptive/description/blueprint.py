@@ -1,161 +1,26 @@
-"""From a description to a Pinocchio model: URDF checks, leg composition, parameters.
+"""From a description to a Pinocchio model: leg composition, inertias, parameters.
 
 :class:`Blueprint` is what a sidecar compiles to before a parameter set is applied:
-the composed Pinocchio tree (yourdfpy checks each URDF first), each link's own
-inertia, the parameter bindings and the rods. :meth:`Blueprint.build` applies
+the composed Pinocchio tree (each URDF checked first by
+:mod:`~parallel_adaptive.description.urdf_checks`), each link's own inertia, the
+parameter bindings and the rods. :meth:`Blueprint.build` applies
 lengths and masses and returns a model; :class:`~parallel_adaptive.ParallelRobot`
 is built on top of it.
 """
 
 from __future__ import annotations
 
-import contextlib
 import copy
-import io
-import math
-import warnings
-import xml.etree.ElementTree as ElementTree
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import yourdfpy
 
 from ..exceptions import DescriptionError, NameNotFoundError
-from ..native_output import call_quietly, native_errors, one_line
 from .specs import RobotDescription, RodSpec
+from .urdf_checks import INERTIA_TOLERANCE, build_model, check_frame_names, check_urdf, frame_kind, urdf_text
 
-#: Relative tolerance of the inertia checks (positive semi-definite, triangle inequality).
-INERTIA_TOLERANCE = 1e-9
-
-
-def _quiet(function, *args, **kwargs):
-    """Call yourdfpy, which prints to stdout on malformed XML, without the noise.
-
-    NumPy's warnings on non-finite values are silenced too: the values are checked after.
-    """
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()), \
-            warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return function(*args, **kwargs)
-
-
-def check_urdf(path: Path) -> yourdfpy.URDF:
-    """Parse and validate a URDF with yourdfpy before Pinocchio sees it."""
-    try:  # yourdfpy recovers from broken XML and fails later with an unrelated message
-        ElementTree.parse(path)
-    except ElementTree.ParseError as error:
-        raise DescriptionError(path, f"malformed URDF XML ({error})") from error
-    try:
-        urdf = _quiet(yourdfpy.URDF.load, str(path), build_scene_graph=False, load_meshes=False)
-    except Exception as error:  # yourdfpy raises ValueError, KeyError, lxml errors...
-        raise DescriptionError(path, f"malformed URDF ({type(error).__name__}: {error})") from error
-    if not _quiet(urdf.validate):
-        problems = "; ".join(str(e) for e in urdf.errors)
-        raise DescriptionError(path, f"invalid URDF: {problems}")
-    for link in urdf.robot.links:
-        _check_inertial(link, path)
-    for joint in urdf.robot.joints:
-        _check_joint(joint, path)
-    return urdf
-
-
-def _check_inertial(link: yourdfpy.Link, path: Path) -> None:
-    """A link's mass is finite and >= 0, its inertia that of a rigid body.
-
-    Zero is a massless link (as one without ``<inertial>``), whose rotational
-    inertia must then be zero too.
-    """
-    inertial = link.inertial
-    if inertial is None:
-        return
-    where = f"link '{link.name}'"
-    mass = inertial.mass
-    if mass is None:
-        raise DescriptionError(path, f"{where}: <inertial> has no <mass>")
-    if not (math.isfinite(mass) and mass >= 0.0):
-        raise DescriptionError(path, f"{where}: the mass must be a finite number >= 0 [kg], got {mass!r}")
-    if inertial.origin is not None and not np.all(np.isfinite(inertial.origin)):
-        raise DescriptionError(path, f"{where}: the <origin> of <inertial> must be finite")
-    if inertial.inertia is None:
-        return
-    inertia = np.asarray(inertial.inertia, dtype=float)
-    named = ", ".join(f"{n}={float(inertia[i, j]):.6g}" for n, (i, j) in zip(
-        ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)), strict=True))
-    if not np.all(np.isfinite(inertia)):
-        raise DescriptionError(path, f"{where}: the inertia must be finite, got {named}")
-    moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))  # ascending
-    tolerance = INERTIA_TOLERANCE * float(np.max(np.abs(moments)))
-    shown = "[" + ", ".join(f"{m:.6g}" for m in moments) + "]"
-    if moments[0] < -tolerance:
-        raise DescriptionError(
-            path, f"{where}: the inertia is not positive semi-definite (principal moments {shown}; {named})"
-        )
-    if moments[0] + moments[1] < moments[2] - tolerance:
-        raise DescriptionError(
-            path, f"{where}: no rigid body has this inertia: its principal moments {shown} violate the triangle "
-            f"inequality (the largest exceeds the sum of the other two; {named})",
-        )
-    if mass == 0.0 and moments[2] > 0.0:
-        raise DescriptionError(
-            path, f"{where}: the mass is 0 but the inertia is not ({named}); give the mass, or a zero inertia "
-            "for a massless link",
-        )
-
-
-def _check_joint(joint: yourdfpy.Joint, path: Path) -> None:
-    """A joint's origin is finite; a moving joint's axis is finite and non-zero."""
-    where = f"joint '{joint.name}'"
-    if joint.origin is not None and not np.all(np.isfinite(joint.origin)):
-        raise DescriptionError(path, f"{where}: the <origin> must be finite")
-    if joint.type == "fixed" or joint.axis is None:
-        return
-    axis = np.asarray(joint.axis, dtype=float)
-    if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.any(axis):
-        raise DescriptionError(path, f"{where}: the <axis> must be 3 finite numbers, not all zero, got {axis.tolist()}")
-
-
-def _urdf_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as error:
-        raise DescriptionError(path, f"the URDF is not UTF-8 text (byte at offset {error.start})") from error
-
-
-def _build_model(xml: str, path: Path) -> pin.Model:
-    """Pinocchio's model of a URDF text; its parser's messages become one DescriptionError."""
-    try:
-        model, output = call_quietly(pin.buildModelFromXML, xml)
-    except Exception as error:
-        errors = native_errors(getattr(error, "native_output", ""))
-        detail = f" ({'; '.join(errors)})" if errors else ""
-        raise DescriptionError(path, f"Pinocchio cannot build the model: {one_line(error)}{detail}") from error
-    errors = native_errors(output)
-    if errors:
-        raise DescriptionError(path, f"Pinocchio's URDF parser refused part of it: {'; '.join(errors)}")
-    return model
-
-
-def _frame_kind(frame: pin.Frame) -> str:
-    if frame.type == pin.FrameType.BODY:
-        return "link"
-    if frame.type in (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT):
-        return "joint"
-    return "frame"
-
-
-def _check_frame_names(model: pin.Model, path: Path) -> None:
-    """Links and joints have distinct names: each is a Pinocchio frame, in one namespace."""
-    kinds: dict[str, list[str]] = {}
-    for frame in model.frames:
-        kinds.setdefault(frame.name, []).append(_frame_kind(frame))
-    shared = {name: found for name, found in kinds.items() if len(found) > 1}
-    if shared:
-        listed = ", ".join(f'"{name}" ({" and ".join(found)})' for name, found in shared.items())
-        raise DescriptionError(
-            path, f"links and joints must have distinct names (each is a frame of the model, and frames share one "
-            f"namespace); given more than once: {listed}; rename all but one",
-        )
+__all__ = ["INERTIA_TOLERANCE", "Blueprint", "check_urdf", "compose_urdf", "rod_inertia"]
 
 
 def _root_link(robot: yourdfpy.Robot) -> str:
@@ -171,8 +36,8 @@ def compose_urdf(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF
         main = check_urdf(description.urdf)
         checked.append(main)
         if not description.legs:
-            return _urdf_text(description.urdf), checked
-        _build_model(_urdf_text(description.urdf), description.urdf)  # to name the file at fault
+            return urdf_text(description.urdf), checked
+        build_model(urdf_text(description.urdf), description.urdf)  # to name the file at fault
         robot = copy.deepcopy(main.robot)
         root = _root_link(main.robot)
     else:
@@ -183,7 +48,7 @@ def compose_urdf(description: RobotDescription) -> tuple[str, list[yourdfpy.URDF
         urdf = check_urdf(leg.urdf)
         checked.append(urdf)
         if leg.urdf not in parsed:  # Pinocchio's parser on the file itself, to name the file at fault
-            _build_model(_urdf_text(leg.urdf), leg.urdf)
+            build_model(urdf_text(leg.urdf), leg.urdf)
             parsed.add(leg.urdf)
         part = copy.deepcopy(urdf.robot)
         for link in part.links:
@@ -302,8 +167,8 @@ class Blueprint:
         self.description = description
         xml, urdfs = compose_urdf(description)
         source = description.urdf if description.urdf is not None and not description.legs else description.path
-        model = _build_model(xml, source)
-        _check_frame_names(model, source)
+        model = build_model(xml, source)
+        check_frame_names(model, source)
         self.link_inertias = _link_inertias(model, urdfs, description)
         self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
         #: Links whose mass can be set: those with an inertia in the URDF, and rods.
@@ -312,7 +177,7 @@ class Blueprint:
             model.gravity = pin.Motion(np.array(description.gravity), np.zeros(3))
         for spec in description.frames:
             if model.existFrame(spec.name):
-                existing = _frame_kind(model.frames[model.getFrameId(spec.name)])
+                existing = frame_kind(model.frames[model.getFrameId(spec.name)])
                 raise DescriptionError(
                     description.path, f'the model has a {existing} named "{spec.name}" already; give the frame '
                     "another name", f"frames.{spec.name}",

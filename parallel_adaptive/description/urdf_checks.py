@@ -1,0 +1,158 @@
+"""The checks of a URDF before and as Pinocchio reads it.
+
+yourdfpy parses and validates each file first (:func:`check_urdf`: well-formed XML,
+rigid-body inertias, finite origins and non-zero axes); :func:`build_model` turns the
+messages of Pinocchio's parser into one :class:`~parallel_adaptive.DescriptionError`;
+:func:`check_frame_names` refuses a link and a joint of the same name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import warnings
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import yourdfpy
+
+from ..exceptions import DescriptionError
+from ..native_output import call_quietly, native_errors, one_line
+
+#: Relative tolerance of the inertia checks (positive semi-definite, triangle inequality).
+INERTIA_TOLERANCE = 1e-9
+
+
+def _quiet(function, *args, **kwargs):
+    """Call yourdfpy, which prints to stdout on malformed XML, without the noise.
+
+    NumPy's warnings on non-finite values are silenced too: the values are checked after.
+    """
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()), \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return function(*args, **kwargs)
+
+
+def check_urdf(path: Path) -> yourdfpy.URDF:
+    """Parse and validate a URDF with yourdfpy before Pinocchio sees it."""
+    try:  # yourdfpy recovers from broken XML and fails later with an unrelated message
+        ElementTree.parse(path)
+    except ElementTree.ParseError as error:
+        raise DescriptionError(path, f"malformed URDF XML ({error})") from error
+    try:
+        urdf = _quiet(yourdfpy.URDF.load, str(path), build_scene_graph=False, load_meshes=False)
+    except Exception as error:  # yourdfpy raises ValueError, KeyError, lxml errors...
+        raise DescriptionError(path, f"malformed URDF ({type(error).__name__}: {error})") from error
+    if not _quiet(urdf.validate):
+        problems = "; ".join(str(e) for e in urdf.errors)
+        raise DescriptionError(path, f"invalid URDF: {problems}")
+    for link in urdf.robot.links:
+        _check_inertial(link, path)
+    for joint in urdf.robot.joints:
+        _check_joint(joint, path)
+    return urdf
+
+
+def _check_inertial(link: yourdfpy.Link, path: Path) -> None:
+    """A link's mass is finite and >= 0, its inertia that of a rigid body.
+
+    Zero is a massless link (as one without ``<inertial>``), whose rotational
+    inertia must then be zero too.
+    """
+    inertial = link.inertial
+    if inertial is None:
+        return
+    where = f"link '{link.name}'"
+    mass = inertial.mass
+    if mass is None:
+        raise DescriptionError(path, f"{where}: <inertial> has no <mass>")
+    if not (math.isfinite(mass) and mass >= 0.0):
+        raise DescriptionError(path, f"{where}: the mass must be a finite number >= 0 [kg], got {mass!r}")
+    if inertial.origin is not None and not np.all(np.isfinite(inertial.origin)):
+        raise DescriptionError(path, f"{where}: the <origin> of <inertial> must be finite")
+    if inertial.inertia is None:
+        return
+    inertia = np.asarray(inertial.inertia, dtype=float)
+    named = ", ".join(f"{n}={float(inertia[i, j]):.6g}" for n, (i, j) in zip(
+        ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)), strict=True))
+    if not np.all(np.isfinite(inertia)):
+        raise DescriptionError(path, f"{where}: the inertia must be finite, got {named}")
+    moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))  # ascending
+    tolerance = INERTIA_TOLERANCE * float(np.max(np.abs(moments)))
+    shown = "[" + ", ".join(f"{m:.6g}" for m in moments) + "]"
+    if moments[0] < -tolerance:
+        raise DescriptionError(
+            path, f"{where}: the inertia is not positive semi-definite (principal moments {shown}; {named})"
+        )
+    if moments[0] + moments[1] < moments[2] - tolerance:
+        raise DescriptionError(
+            path, f"{where}: no rigid body has this inertia: its principal moments {shown} violate the triangle "
+            f"inequality (the largest exceeds the sum of the other two; {named})",
+        )
+    if mass == 0.0 and moments[2] > 0.0:
+        raise DescriptionError(
+            path, f"{where}: the mass is 0 but the inertia is not ({named}); give the mass, or a zero inertia "
+            "for a massless link",
+        )
+
+
+def _check_joint(joint: yourdfpy.Joint, path: Path) -> None:
+    """A joint's origin is finite; a moving joint's axis is finite and non-zero."""
+    where = f"joint '{joint.name}'"
+    if joint.origin is not None and not np.all(np.isfinite(joint.origin)):
+        raise DescriptionError(path, f"{where}: the <origin> must be finite")
+    if joint.type == "fixed" or joint.axis is None:
+        return
+    axis = np.asarray(joint.axis, dtype=float)
+    if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.any(axis):
+        raise DescriptionError(path, f"{where}: the <axis> must be 3 finite numbers, not all zero, got {axis.tolist()}")
+
+
+def urdf_text(path: Path) -> str:
+    """The text of a URDF file, which must be UTF-8."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise DescriptionError(path, f"the URDF is not UTF-8 text (byte at offset {error.start})") from error
+
+
+def build_model(xml: str, path: Path) -> pin.Model:
+    """Pinocchio's model of a URDF text; its parser's messages become one DescriptionError."""
+    try:
+        model, output = call_quietly(pin.buildModelFromXML, xml)
+    except Exception as error:
+        errors = native_errors(getattr(error, "native_output", ""))
+        detail = f" ({'; '.join(errors)})" if errors else ""
+        raise DescriptionError(path, f"Pinocchio cannot build the model: {one_line(error)}{detail}") from error
+    errors = native_errors(output)
+    if errors:
+        raise DescriptionError(path, f"Pinocchio's URDF parser refused part of it: {'; '.join(errors)}")
+    return model
+
+
+def frame_kind(frame: pin.Frame) -> str:
+    """What a frame of the model is: ``link``, ``joint`` or ``frame``."""
+    if frame.type == pin.FrameType.BODY:
+        return "link"
+    if frame.type in (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT):
+        return "joint"
+    return "frame"
+
+
+def check_frame_names(model: pin.Model, path: Path) -> None:
+    """Links and joints have distinct names: each is a Pinocchio frame, in one namespace."""
+    kinds: dict[str, list[str]] = {}
+    for frame in model.frames:
+        kinds.setdefault(frame.name, []).append(frame_kind(frame))
+    shared = {name: found for name, found in kinds.items() if len(found) > 1}
+    if shared:
+        listed = ", ".join(f'"{name}" ({" and ".join(found)})' for name, found in shared.items())
+        raise DescriptionError(
+            path, f"links and joints must have distinct names (each is a frame of the model, and frames share one "
+            f"namespace); given more than once: {listed}; rename all but one",
+        )
+
