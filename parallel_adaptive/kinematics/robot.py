@@ -2,15 +2,15 @@
 
 :func:`load_robot` reads a description (:mod:`parallel_adaptive.description.sidecar`),
 compiles it to a :class:`~parallel_adaptive.description.blueprint.Blueprint` (URDFs checked by
-yourdfpy, one Pinocchio tree), applies a parameter set and checks the mechanism's
-mobility. The kinematics themselves live in :mod:`parallel_adaptive.kinematics.state`
-and :mod:`parallel_adaptive.kinematics.assembly`; the methods here are thin,
-documented entry points to them.
+yourdfpy, one Pinocchio tree; see :mod:`parallel_adaptive.kinematics.loading`), applies a
+parameter set and checks the mechanism's mobility (:mod:`parallel_adaptive.kinematics.compilation`,
+:mod:`parallel_adaptive.kinematics.mobility`). The kinematics themselves live in
+:mod:`parallel_adaptive.kinematics.state` and :mod:`parallel_adaptive.kinematics.assembly`;
+the methods here are thin, documented entry points to them.
 """
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,7 +19,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..description.blueprint import Blueprint
-from ..description.sidecar import load_description
 from ..exceptions import (
     ConvergenceError,
     DescriptionError,
@@ -29,31 +28,19 @@ from ..exceptions import (
     ParallelAdaptiveError,
     SingularityError,
 )
-from ..model.closed_loop import ClosedLoopModel, Closure
+from ..model.closed_loop import ClosedLoopModel
 from ..validation import check_configuration, check_finite_scalar, check_vector
 from . import assembly
 from . import state as ks
+from .compilation import check_actuated_joints, compile_closure
+from .loading import ROBOTS_DIR, find_sidecar, load_blueprint, parameter_values
+from .mobility import check_mobility, generic_constraint_rank
 from .state import SingularityMargins
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-
-def _robots_dir() -> Path:
-    """The shipped robots: robots/ of a source checkout, else the installed copy."""
-    checkout = Path(__file__).resolve().parents[2] / "robots"
-    if checkout.is_dir():
-        return checkout
-    spec = importlib.util.find_spec("parallel_adaptive_robots")
-    if spec is not None and spec.submodule_search_locations:
-        return Path(next(iter(spec.submodule_search_locations)))
-    return checkout
-
-
-#: Folder of the robots shipped with the project.
-ROBOTS_DIR = _robots_dir()
-
-_ROW_INDEX = {"tx": 0, "ty": 1, "tz": 2, "rx": 3, "ry": 4, "rz": 5}
+__all__ = ["ROBOTS_DIR", "ConstraintJacobianSplit", "ParallelRobot", "find_sidecar", "load_robot"]
 
 
 @dataclass(frozen=True)
@@ -125,17 +112,7 @@ class ParallelRobot(ClosedLoopModel):
         model = self.model
         where = description.path.name
         joint_names = [model.names[j] for j in range(1, model.njoints)]
-        for name in description.actuated:
-            if not model.existJointName(name):
-                raise NameNotFoundError("joint", name, joint_names, where)
-            joint = model.joints[model.getJointId(name)]
-            if joint.nv != 1 or joint.nq != 1:
-                raise DescriptionError(
-                    description.path,
-                    f'actuated joint "{name}" has nq = {joint.nq}, nv = {joint.nv}; actuated joints must be '
-                    "revolute or prismatic, with one coordinate (nq = nv = 1; a continuous joint has nq = 2)",
-                    "actuated",
-                )
+        check_actuated_joints(model, description, joint_names)
         self.active_joints = tuple(description.actuated)
         self.passive_joints = tuple(
             n for n in joint_names if n not in self.active_joints and model.joints[model.getJointId(n)].nv > 0
@@ -147,7 +124,7 @@ class ParallelRobot(ClosedLoopModel):
             joint = model.joints[model.getJointId(n)]
             passive.extend(range(joint.idx_v, joint.idx_v + joint.nv))
         self.idx_v_passive = np.array(passive, dtype=int)
-        closures = tuple(self._compile_closure(spec) for spec in description.closures)
+        closures = tuple(compile_closure(model, spec, description.path) for spec in description.closures)
         ee_frame_id = None
         if description.end_effector is not None:
             if not model.existFrame(description.end_effector):
@@ -159,88 +136,34 @@ class ParallelRobot(ClosedLoopModel):
         self.data = self._data.pin  # the pin.Data of the wrappers' data
         self._default_q = None
         if check:
-            try:
-                q0 = self.default_configuration()
-            except (ConvergenceError, SingularityError) as error:
-                # too many or too few actuators make the assembly fail first: name that cause
-                rank = self._generic_constraint_rank()
-                mobility = model.nv - rank
-                if mobility != self.n_active:
-                    raise MobilityError(mobility, self.n_active, model.nv, rank) from error
-                error.args = (
-                    f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
-                    f"does not assemble from the initial_guess of {where}: change initial_guess (away from singular "
-                    "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
-                )
-                raise
-            self._check_mobility(q0)
+            self._check_assembly()
 
-    # -- construction helpers ----------------------------------------------
-    def _compile_closure(self, spec) -> Closure:
-        model = self.model
-        where = f"{self.description.path.name}, closure '{spec.name}'"
-        ids = []
-        for name in spec.frames:
-            if not model.existFrame(name):
-                raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
-            ids.append(model.getFrameId(name))
-        j1, j2 = (model.frames[i].parentJoint for i in ids)
-        if j1 == j2:
-            raise DescriptionError(
-                self.description.path,
-                f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' of the same body "
-                f"(both move with joint '{model.names[j1]}'); a closure joins two different branches",
-                "closures",
-            )
-        moving_ancestor = (j1 != 0 and j1 in model.supports[j2]) or (j2 != 0 and j2 in model.supports[j1])
-        if moving_ancestor:
-            raise DescriptionError(
-                self.description.path,
-                f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' on the same branch "
-                f"(joint '{model.names[min(j1, j2)]}' carries both); a closure joins two different branches",
-                "closures",
-            )
-        rows = [_ROW_INDEX[r] for r in spec.rows]
-        return Closure(
-            name=spec.name,
-            frames=tuple(spec.frames),
-            frame_ids=tuple(ids),
-            translation_rows=tuple(r for r in rows if r < 3),
-            rotation_rows=tuple(r - 3 for r in rows if r >= 3),
-            kind=spec.kind,
-            axis=spec.axis,
-        )
+    # -- construction check ----------------------------------------------
+    def _check_assembly(self) -> None:
+        """Assemble the default configuration and check the mobility there.
 
-    def _constraint_rank(self, q: np.ndarray) -> int:
-        """Rank of ``A`` at ``q``: its singular values above ``1e-9 × max(1, σ_max)``."""
-        A = ks.compute_constraint_jacobian(self, self._data, check_configuration(self, q))
-        if not A.shape[0]:
-            return 0
-        s = np.linalg.svd(A, compute_uv=False)
-        return int(np.sum(s > 1e-9 * max(1.0, s[0])))
-
-    def _check_mobility(self, q: np.ndarray) -> None:
-        rank = self._constraint_rank(q)
-        mobility = self.model.nv - rank
-        if mobility != len(self.active_joints):
-            raise MobilityError(mobility, len(self.active_joints), self.model.nv, rank)
-
-    def _generic_constraint_rank(self, samples: int = 8) -> int:
-        """Rank of ``A`` at generic assembled configurations, whatever the actuation.
-
-        The rank drops at singular configurations (a leg stretched straight) and is
-        largest at generic ones, so this is the largest rank at configurations where
-        the loops close, found by Newton on every coordinate from the initial guess
-        and from random perturbations of it (±1 per coordinate, fixed seed). When
-        none closes, the largest rank at those starting points themselves.
+        Raises:
+            MobilityError: The mobility does not match the actuators.
+            ConvergenceError: The default configuration does not assemble from the
+                sidecar's initial guess.
+            SingularityError: It assembles at a parallel singularity.
         """
-        rng = np.random.default_rng(0)
-        guess = self._initial_guess()
-        starts = [guess] + [
-            pin.integrate(self.model, guess, rng.uniform(-1.0, 1.0, self.model.nv)) for _ in range(samples)
-        ]
-        closed = [q for q in (assembly.close_loops(self, self._data, q) for q in starts) if q is not None]
-        return max(self._constraint_rank(q) for q in closed or starts)
+        where = self.description.path.name
+        try:
+            q0 = self.default_configuration()
+        except (ConvergenceError, SingularityError) as error:
+            # too many or too few actuators make the assembly fail first: name that cause
+            rank = generic_constraint_rank(self, self._data, self._initial_guess())
+            mobility = self.model.nv - rank
+            if mobility != self.n_active:
+                raise MobilityError(mobility, self.n_active, self.model.nv, rank) from error
+            error.args = (
+                f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
+                f"does not assemble from the initial_guess of {where}: change initial_guess (away from singular "
+                "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
+            )
+            raise
+        check_mobility(self, self._data, q0)
 
     # -- sizes ----------------------------------------------------------------
     @property
@@ -462,29 +385,6 @@ class ParallelRobot(ClosedLoopModel):
         return Pdot, J_T_dot
 
 
-def find_sidecar(name_or_path: str | Path) -> Path:
-    """Resolve a robot name in robots/ or a path to a sidecar (or its folder)."""
-    path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or path.is_file():
-        return path
-    if path.is_dir():
-        candidates = sorted(path.glob("*.yaml")) + sorted(path.glob("*.yml"))
-        for c in candidates:
-            if c.stem in (path.name, "robot", "sidecar"):
-                return c
-        if len(candidates) == 1:
-            return candidates[0]
-        raise DescriptionError(path, "the folder holds no single sidecar; name the YAML file")
-    folder = ROBOTS_DIR / str(name_or_path)
-    if folder.is_dir():
-        return find_sidecar(folder)
-    available = sorted(p.name for p in ROBOTS_DIR.iterdir() if p.is_dir()) if ROBOTS_DIR.is_dir() else []
-    raise NameNotFoundError("robot", str(name_or_path), available, "robots/ (or give a path to a sidecar)")
-
-
-_BLUEPRINTS: dict[Path, tuple[float, Blueprint]] = {}
-
-
 def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> ParallelRobot:
     """Load a robot from robots/<name>/ or from any sidecar path.
 
@@ -502,30 +402,8 @@ def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> P
         NameNotFoundError: A joint, frame, link, parameter set or robot is unknown.
         MobilityError: The mobility does not match the actuators.
     """
-    path = find_sidecar(name_or_path).resolve()
-    mtime = path.stat().st_mtime if path.exists() else 0.0
-    cached = _BLUEPRINTS.get(path)
-    if cached is None or cached[0] != mtime:
-        blueprint = Blueprint(load_description(path))
-        _BLUEPRINTS[path] = (mtime, blueprint)
-    else:
-        blueprint = cached[1]
-    description = blueprint.description
-    lengths = dict(blueprint.urdf_parameters)
-    masses = {link: inertia.mass for link, (_, inertia) in blueprint.link_inertias.items()}
-    if parameters is None or not description.parameter_sets:
-        set_name = "urdf"
-    else:
-        if parameters not in description.parameter_sets:
-            raise NameNotFoundError("parameter set", parameters, description.parameter_sets, description.path.name)
-        values = description.parameter_sets[parameters]
-        lengths.update(values.lengths)
-        for link in values.masses:
-            if link not in blueprint.massive_links:
-                where = f"{description.path.name}, parameter_sets.{parameters}.masses"
-                raise NameNotFoundError("link", link, blueprint.massive_links, where)
-        masses.update(values.masses)
-        set_name = parameters
+    blueprint = load_blueprint(find_sidecar(name_or_path).resolve())
+    lengths, masses, set_name = parameter_values(blueprint, parameters)
     try:
         return ParallelRobot(blueprint, lengths, masses, set_name)
     except ParallelAdaptiveError:

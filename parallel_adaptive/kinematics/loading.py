@@ -1,0 +1,98 @@
+"""Where the robots are and how their files are read.
+
+:data:`ROBOTS_DIR` is the folder of the shipped robots, :func:`find_sidecar` resolves
+a robot's name or path to its sidecar, :func:`load_blueprint` compiles a sidecar to a
+:class:`~parallel_adaptive.description.blueprint.Blueprint` (cached until the file
+changes), and :func:`parameter_values` reads a parameter set of it;
+:func:`~parallel_adaptive.kinematics.robot.load_robot` puts them together.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+from ..description.blueprint import Blueprint
+from ..description.sidecar import load_description
+from ..exceptions import DescriptionError, NameNotFoundError
+
+
+def _robots_dir() -> Path:
+    """The shipped robots: robots/ of a source checkout, else the installed copy."""
+    checkout = Path(__file__).resolve().parents[2] / "robots"
+    if checkout.is_dir():
+        return checkout
+    spec = importlib.util.find_spec("parallel_adaptive_robots")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(next(iter(spec.submodule_search_locations)))
+    return checkout
+
+
+#: Folder of the robots shipped with the project.
+ROBOTS_DIR = _robots_dir()
+
+
+def find_sidecar(name_or_path: str | Path) -> Path:
+    """Resolve a robot name in robots/ or a path to a sidecar (or its folder)."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.is_file():
+        return path
+    if path.is_dir():
+        candidates = sorted(path.glob("*.yaml")) + sorted(path.glob("*.yml"))
+        for c in candidates:
+            if c.stem in (path.name, "robot", "sidecar"):
+                return c
+        if len(candidates) == 1:
+            return candidates[0]
+        raise DescriptionError(path, "the folder holds no single sidecar; name the YAML file")
+    folder = ROBOTS_DIR / str(name_or_path)
+    if folder.is_dir():
+        return find_sidecar(folder)
+    available = sorted(p.name for p in ROBOTS_DIR.iterdir() if p.is_dir()) if ROBOTS_DIR.is_dir() else []
+    raise NameNotFoundError("robot", str(name_or_path), available, "robots/ (or give a path to a sidecar)")
+
+
+_BLUEPRINTS: dict[Path, tuple[float, Blueprint]] = {}
+
+
+def load_blueprint(path: Path) -> Blueprint:
+    """The blueprint of a sidecar (a resolved path), compiled again when the file has changed."""
+    mtime = path.stat().st_mtime if path.exists() else 0.0
+    cached = _BLUEPRINTS.get(path)
+    if cached is None or cached[0] != mtime:
+        blueprint = Blueprint(load_description(path))
+        _BLUEPRINTS[path] = (mtime, blueprint)
+    else:
+        blueprint = cached[1]
+    return blueprint
+
+
+def parameter_values(blueprint: Blueprint, parameters: str | None) -> tuple[dict[str, float], dict[str, float], str]:
+    """The lengths [m] and link masses [kg] of a parameter set, and the set's name.
+
+    Args:
+        blueprint: The compiled sidecar.
+        parameters: Name of the parameter set. When the sidecar defines no sets, or
+            for ``None``, the URDF's own values (the set's name is then ``"urdf"``).
+
+    Raises:
+        NameNotFoundError: The sidecar has no such set, or the set gives the mass of
+            a link whose mass cannot be set.
+    """
+    description = blueprint.description
+    lengths = dict(blueprint.urdf_parameters)
+    masses = {link: inertia.mass for link, (_, inertia) in blueprint.link_inertias.items()}
+    if parameters is None or not description.parameter_sets:
+        set_name = "urdf"
+    else:
+        if parameters not in description.parameter_sets:
+            raise NameNotFoundError("parameter set", parameters, description.parameter_sets, description.path.name)
+        values = description.parameter_sets[parameters]
+        lengths.update(values.lengths)
+        for link in values.masses:
+            if link not in blueprint.massive_links:
+                where = f"{description.path.name}, parameter_sets.{parameters}.masses"
+                raise NameNotFoundError("link", link, blueprint.massive_links, where)
+        masses.update(values.masses)
+        set_name = parameters
+    return lengths, masses, set_name
