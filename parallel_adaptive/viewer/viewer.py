@@ -27,17 +27,14 @@ the robot. See ``docs/visualization.md``.
 
 from __future__ import annotations
 
-import ipaddress
 import math
 import signal
-import socket
 import threading
 import time
 import warnings
 import weakref
 import webbrowser
-from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +42,9 @@ import pinocchio as pin
 from .. import validation
 from ..exceptions import InvalidInputError
 from . import process as process
+from .meshcat_objects import meshcat_object
+from .motion import Motion, check_motion
+from .network import NetworkExposureWarning, exposure_warning, is_loopback
 from .scene import (
     END_EFFECTOR_COLOR,
     Part,
@@ -62,6 +62,9 @@ if TYPE_CHECKING:
 
     from ..kinematics.robot import ParallelRobot
 
+__all__ = ["BACKGROUND", "TARGET_COLOR", "Motion", "NetworkExposureWarning", "Viewer", "exposure_warning",
+           "is_loopback"]
+
 #: Colours, 0xRRGGBB.
 TARGET_COLOR = 0x8E44AD
 BACKGROUND = ((1.0, 1.0, 1.0), (0.80, 0.83, 0.88))  # top, bottom (RGB in [0, 1])
@@ -70,70 +73,6 @@ _ROOT = "parallel_adaptive"
 _FIELD_OF_VIEW = 75.0  # [deg] vertical field of view of meshcat's default camera
 _MAX_TRAIL_POINTS = 5000
 _MESHCAT_GRID_CELL = 0.5  # [m] spacing of meshcat's grid (20 m, 40 cells)
-
-
-def _meshcat_object(part: Part):
-    """The meshcat geometry and material of a part, and the extra transform the shape needs."""
-    import meshcat.geometry as mg
-
-    material = mg.MeshPhongMaterial(color=part.color, opacity=part.opacity, transparent=part.opacity < 1.0)
-    intrinsic = np.eye(4)
-    if part.shape == "sphere":
-        geometry = mg.Sphere(part.size[0])
-    elif part.shape == "cylinder":
-        geometry = mg.Cylinder(part.size[0], part.size[1])
-        intrinsic = pin.SE3(pin.utils.rotate("x", math.pi / 2), np.zeros(3)).homogeneous  # meshcat: axis y
-    elif part.shape == "box":
-        geometry = mg.Box(list(part.size))
-    else:
-        suffix = Path(part.mesh).suffix.lower()
-        loader = {".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry, ".dae": mg.DaeMeshGeometry}[suffix]
-        geometry = loader.from_file(part.mesh)
-        intrinsic = np.diag([*part.size, 1.0])
-    return geometry, material, intrinsic
-
-
-class Motion(Protocol):
-    """What :meth:`Viewer.play` reads of a run: a :class:`~parallel_adaptive.SimulationResult` is one.
-
-    An optional ``x_desired`` (T, task_dim) is drawn as the reference path too.
-    """
-
-    @property
-    def t(self) -> ArrayLike:
-        """Sample times (T,) [s], non-decreasing."""
-
-    @property
-    def q(self) -> ArrayLike:
-        """Configurations (T, nq), Pinocchio order."""
-
-
-class NetworkExposureWarning(UserWarning):
-    """The viewer serves on an address other machines can reach, without authentication."""
-
-
-def is_loopback(host: str) -> bool:
-    """Whether ``host`` is reachable from this machine only (127.0.0.0/8, ::1, localhost).
-
-    A name is resolved: it is loopback when every address it has is.
-    """
-    try:
-        addresses = [ipaddress.ip_address(host)]
-    except ValueError:
-        try:
-            addresses = [ipaddress.ip_address(info[4][0].split("%")[0]) for info in socket.getaddrinfo(host, None)]
-        except (OSError, UnicodeError, ValueError):
-            return False
-    # an IPv4-mapped IPv6 address (::ffff:127.0.0.1) is loopback when its IPv4 address is
-    mapped = [getattr(address, "ipv4_mapped", None) or address for address in addresses]
-    return bool(mapped) and all(address.is_loopback for address in mapped)
-
-
-def exposure_warning(host: str, port: int) -> str:
-    """The one-line warning of a viewer served on a non-loopback address."""
-    return (f"the viewer on {host}:{port} is reachable from the network without authentication: anyone who "
-            "can reach the port sees the scene; serve on 127.0.0.1 (the default) and use an SSH tunnel to "
-            "watch from another machine")
 
 
 class Viewer:
@@ -271,7 +210,7 @@ class Viewer:
         background.set_property("bottom_color", list(BACKGROUND[1]))
         self._vis["/Axes"].set_property("visible", False)
         for part in parts:
-            geometry, material, intrinsic = _meshcat_object(part)
+            geometry, material, intrinsic = meshcat_object(part)
             path = self._joint_path(part.joint) if part.joint else "robot/base"
             node = self._node(path, part.name)
             node.set_object(geometry, material)
@@ -363,7 +302,7 @@ class Viewer:
 
         The end-effector's trail is drawn as a red line.
         """
-        t, q, x_desired = self._check_result(result)
+        t, q, x_desired = check_motion(self.robot, result)
         if isinstance(speed, bool) or not isinstance(speed, int | float) or not (math.isfinite(speed) and speed > 0):
             raise InvalidInputError(f"speed must be a positive number, got {speed!r}")
         if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1:
@@ -410,33 +349,6 @@ class Viewer:
             pin.forwardKinematics(model, data, qk)
             points[k] = pin.updateFramePlacement(model, data, self.robot.ee_frame_id).translation
         return points
-
-    def _check_result(self, result):
-        missing = [name for name in ("t", "q") if not hasattr(result, name)]
-        if missing:
-            raise InvalidInputError(
-                f"play() needs an object with arrays t (T,) and q (T, nq); {type(result).__name__} has no "
-                f"{' and no '.join(missing)}")
-        try:
-            t = np.asarray(result.t, dtype=float)
-            q = np.asarray(result.q, dtype=float)
-        except (TypeError, ValueError) as error:
-            raise InvalidInputError("result.t and result.q must be numeric arrays") from error
-        nq = self.robot.model.nq
-        if t.ndim != 1 or len(t) == 0 or q.shape != (len(t), nq):
-            raise InvalidInputError(
-                f"result.t must have shape (T,) and result.q shape (T, {nq}); got {t.shape} and {q.shape}")
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
-            raise InvalidInputError("result.t or result.q holds NaN or infinite values")
-        if np.any(np.diff(t) < 0):
-            raise InvalidInputError("result.t must be non-decreasing")
-        x_desired = getattr(result, "x_desired", None)
-        if x_desired is not None:
-            x_desired = np.asarray(x_desired, dtype=float)
-            if self.robot.task_dim == 0 or x_desired.shape != (len(t), self.robot.task_dim):
-                raise InvalidInputError(
-                    f"result.x_desired must have shape ({len(t)}, {self.robot.task_dim}), got {x_desired.shape}")
-        return t, q, x_desired
 
     # -- camera --------------------------------------------------------------
     def _robot_points(self) -> np.ndarray:
