@@ -25,9 +25,12 @@ import tempfile
 import zlib
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import IO, TypeVar
+from typing import IO, TYPE_CHECKING, Any, TypeVar
 
 from .exceptions import ParallelAdaptiveError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 T = TypeVar("T")
 
@@ -43,7 +46,8 @@ class OutputError(ParallelAdaptiveError, OSError):
         fallback: Folder the outputs were written to instead, if any.
     """
 
-    def __init__(self, path, message: str, fallback=None):
+    def __init__(self, path: str | os.PathLike[str], message: str,
+                 fallback: str | os.PathLike[str] | None = None) -> None:
         self.path = str(path)
         self.fallback = None if fallback is None else str(fallback)
         super().__init__(message)
@@ -51,7 +55,7 @@ class OutputError(ParallelAdaptiveError, OSError):
     def __str__(self) -> str:  # OSError would format its arguments otherwise
         return self.args[0]
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[OutputError], tuple[str, str, str | None]]:
         return type(self), (self.path, self.args[0], self.fallback)
 
 
@@ -72,8 +76,15 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def clean_stale_temporaries(folder) -> list[Path]:
+def clean_stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
     """Remove the temporary files that dead processes of this machine left in ``folder``.
+
+    Only files named like this module's temporaries, with this host's tag and the
+    id of a process that no longer runs, are removed; a folder that cannot be read
+    is left as it is. Nothing is removed on Windows.
+
+    Args:
+        folder: The folder to clean.
 
     Returns:
         The files removed.
@@ -129,7 +140,8 @@ def _sync_folder(folder: Path) -> None:
 
 
 @contextlib.contextmanager
-def atomic_file(path, text: bool = False, newline: str | None = None) -> Iterator[IO]:
+def atomic_file(path: str | os.PathLike[str], text: bool = False,
+                newline: str | None = None) -> Iterator[IO[Any]]:
     """Open a stream whose content replaces ``path`` atomically when the block ends.
 
     The folder is created. When the block raises, the target is untouched and the
@@ -139,7 +151,14 @@ def atomic_file(path, text: bool = False, newline: str | None = None) -> Iterato
     Args:
         path: The file to write.
         text: Open a text stream (UTF-8) instead of a binary one.
-        newline: ``newline`` of the text stream.
+        newline: ``newline`` of the text stream (see :func:`open`); ignored for a binary one.
+
+    Yields:
+        The stream to write the content to (``IO[bytes]``, or ``IO[str]`` with ``text``).
+
+    Raises:
+        OutputError: The folder cannot be made, or the file cannot be written,
+            synced or renamed over the target.
     """
     path = Path(path)
     _make_folder(path.parent, path)
@@ -164,15 +183,40 @@ def atomic_file(path, text: bool = False, newline: str | None = None) -> Iterato
     _sync_folder(path.parent)
 
 
-def write_text(path, text: str, newline: str | None = None) -> Path:
-    """Write a text file (UTF-8) atomically; returns its path."""
+def write_text(path: str | os.PathLike[str], text: str, newline: str | None = None) -> Path:
+    """Write a text file (UTF-8) atomically (see :func:`atomic_file`).
+
+    Args:
+        path: The file to write.
+        text: Its whole content.
+        newline: The stream's newline translation (``newline`` of :func:`open`): None
+            writes the platform's line ends, ``""`` writes them unchanged.
+
+    Returns:
+        The path.
+
+    Raises:
+        OutputError: The file cannot be written.
+    """
     with atomic_file(path, text=True, newline=newline) as stream:
         stream.write(text)
     return Path(path)
 
 
-def save_figure(figure, path, **options) -> Path:
-    """Save a matplotlib figure atomically, in the format of the file's suffix; returns its path."""
+def save_figure(figure: Figure, path: str | os.PathLike[str], **options: Any) -> Path:
+    """Save a matplotlib figure atomically, in the format of the file's suffix.
+
+    Args:
+        figure: The figure.
+        path: The file to write; its suffix gives the format (PNG without one).
+        **options: Keyword arguments of ``figure.savefig`` (e.g. ``dpi``).
+
+    Returns:
+        The path.
+
+    Raises:
+        OutputError: The file cannot be written.
+    """
     path = Path(path)
     with atomic_file(path) as stream:
         figure.savefig(stream, format=path.suffix[1:] or "png", **options)
@@ -206,7 +250,7 @@ def _probe(folder: Path, target: Path, option: str) -> None:
         os.unlink(temporary)
 
 
-def check_output_file(path, option: str = "output") -> Path:
+def check_output_file(path: str | os.PathLike[str], option: str = "output") -> Path:
     """Check, before any work, that the file ``path`` can be written (its folder made).
 
     Args:
@@ -226,8 +270,17 @@ def check_output_file(path, option: str = "output") -> Path:
     return path
 
 
-def check_output_folder(path, option: str = "output folder") -> Path:
-    """Check, before any work, that files can be written in the folder ``path`` (made if missing).
+def check_output_folder(path: str | os.PathLike[str], option: str = "output folder") -> Path:
+    """Check, before any work, that files can be written in the folder ``path``.
+
+    A missing folder is not made: the check writes in its nearest existing ancestor.
+
+    Args:
+        path: The folder the outputs go to (made later if missing).
+        option: How the user named it (e.g. ``"--out"``), for the message.
+
+    Returns:
+        The path.
 
     Raises:
         OutputError: ``path`` or a parent is a file, or it (or the parent it would
@@ -255,13 +308,23 @@ class Outputs:
         folder: The folder the outputs belong in.
     """
 
-    def __init__(self, folder):
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
         self.folder = Path(folder)
         self.fallback: Path | None = None
         self.failure: OutputError | None = None
 
     def write(self, action: Callable[[Path], T]) -> T:
-        """``action(folder)`` in the output folder, or in the fallback folder."""
+        """``action(folder)`` in the output folder, or in the fallback folder.
+
+        Args:
+            action: Writes into the folder it is given and returns what it wrote.
+
+        Returns:
+            What ``action`` returned.
+
+        Raises:
+            OutputError: The fallback folder cannot be made, or writing there failed too.
+        """
         if self.failure is None:
             try:
                 return action(self.folder)

@@ -18,7 +18,7 @@ import re
 import sys
 import tempfile
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import IO, Any, TypeVar
 
 T = TypeVar("T")
 
@@ -59,7 +59,7 @@ def call_quietly(function: Callable[..., T], *args: Any, **kwargs: Any) -> tuple
         return result, _read(capture)
 
 
-def _read(capture) -> str:
+def _read(capture: IO[bytes]) -> str:
     capture.flush()
     capture.seek(0)
     return capture.read().decode(errors="replace")
