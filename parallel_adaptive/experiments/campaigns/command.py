@@ -5,8 +5,12 @@ from __future__ import annotations
 import math
 import statistics
 import sys
+from typing import TYPE_CHECKING
 
 from .spec import SYNTAX
+
+if TYPE_CHECKING:
+    import argparse
 
 _EXAMPLE = ("example: python -m parallel_adaptive campaign five_bar --runs 20 --controller backstepping "
             "adaptive-jacobian --perturb lengths=0.05,masses=0.1 --noise q=1e-4,v=1e-3 --duration 5 --out campaign/")
@@ -28,8 +32,15 @@ def _seconds(text: str) -> float | str:
         return text
 
 
-def add_campaign_command(commands) -> None:
-    """Add the ``campaign`` sub-command to an argparse sub-parsers object."""
+def add_campaign_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``campaign`` sub-command to an argparse sub-parsers object.
+
+    The sub-command's parser is made by ``commands.add_parser``, so it is of the
+    class of the command line's parser; its ``run`` default is :func:`run_command`.
+
+    Args:
+        commands: What ``ArgumentParser.add_subparsers`` returned.
+    """
     from ...controllers.registry import CONTROLLERS
 
     parser = commands.add_parser(
@@ -69,7 +80,20 @@ def add_campaign_command(commands) -> None:
     parser.set_defaults(run=run_command)
 
 
-def run_command(args) -> int:
+def run_command(args: argparse.Namespace) -> int:
+    """Run the campaign the parsed command line describes and print a summary per controller.
+
+    Prints, per controller, its successes, completed runs and median RMS task
+    error, then where the outputs were written. Errors of the library's family
+    (a malformed spec, an output folder that holds another campaign...) pass to
+    the caller, which prints them.
+
+    Args:
+        args: The parsed ``campaign`` command line (see :func:`add_campaign_command`).
+
+    Returns:
+        The exit status: 0, or 130 when interrupted (the finished runs are kept).
+    """
     from .run import run_campaign
 
     try:

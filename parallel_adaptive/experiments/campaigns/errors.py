@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from typing import Any
+
 from ...exceptions import InvalidInputError, ParallelAdaptiveError
 
 
@@ -13,7 +16,7 @@ class CampaignSpecError(InvalidInputError):
         text: The text (or value) that was given.
     """
 
-    def __init__(self, option: str, text, message: str, syntax: str = ""):
+    def __init__(self, option: str, text: object, message: str, syntax: str = "") -> None:
         self.option = option
         self.text = text
         hint = f"; syntax: {syntax}" if syntax else ""
@@ -28,7 +31,8 @@ class CampaignFolderError(ParallelAdaptiveError):
         differences: ``{key: (this campaign's value, the folder's value)}``.
     """
 
-    def __init__(self, path, message: str, differences: dict | None = None):
+    def __init__(self, path: str | os.PathLike[str], message: str,
+                 differences: dict[str, tuple[Any, Any]] | None = None) -> None:
         self.path = str(path)
         self.differences = differences or {}
         super().__init__(message)
@@ -41,7 +45,7 @@ class ExecutorError(ParallelAdaptiveError):
         address: The scheduler address, for a Dask cluster.
     """
 
-    def __init__(self, message: str, address: str | None = None):
+    def __init__(self, message: str, address: str | None = None) -> None:
         self.address = address
         super().__init__(message)
 
@@ -53,6 +57,6 @@ class RobotChangedError(ParallelAdaptiveError):
         differences: ``{what: (now, then)}``, e.g. ``{"set nominal: mass AB": (0.25, 0.2)}``.
     """
 
-    def __init__(self, message: str, differences: dict | None = None):
+    def __init__(self, message: str, differences: dict[str, tuple[Any, Any]] | None = None) -> None:
         self.differences = differences or {}
         super().__init__(message)

@@ -1,9 +1,10 @@
-"""Where campaign runs execute: in this process, a local process pool, any
-``concurrent.futures.Executor``, or a Dask ``distributed`` cluster.
+"""Where campaign runs execute: this process, a local process pool, an executor, or a Dask cluster.
 
-A run is the module-level function :func:`~.runner.run_one` of picklable
-arguments, so the executors need nothing but the package (and the robot files,
-found by name in robots/ or at the same path) on their workers.
+Any ``concurrent.futures.Executor`` is used as it is; a Dask ``distributed``
+cluster is reached through a client. A run is the module-level function
+:func:`~.runner.run_one` of picklable arguments, so the executors need nothing but
+the package (and the robot files, found by name in robots/ or at the same path)
+on their workers.
 
 The local pool's workers never outlive the campaign's process, even when it is
 killed without a chance to clean up: each worker asks Linux to kill it when its
@@ -24,8 +25,12 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from .errors import CampaignSpecError, ExecutorError
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 #: Seconds to wait for a Dask scheduler (and for its first worker) before giving up.
 CONNECT_TIMEOUT = 5.0
@@ -80,8 +85,14 @@ def available_cores() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def check_workers(workers) -> int | None:
+def check_workers(workers: object) -> int | None:
     """The ``workers`` argument, checked: None (one process per core) or an integer >= 1.
+
+    Args:
+        workers: The value given (a bool is refused, though it is an int).
+
+    Returns:
+        ``workers`` unchanged.
 
     Raises:
         CampaignSpecError: Zero, negative, or not an integer.
@@ -127,12 +138,12 @@ def _shutdown(executor: cf.Executor) -> Callable[[bool], None]:
     return close
 
 
-def _is_dask_client(value) -> bool:
+def _is_dask_client(value: object) -> bool:
     return type(value).__name__ == "Client" and type(value).__module__.startswith("distributed")
 
 
-def open_executor(executor=None, workers: int | None = None, n_tasks: int | None = None,
-                  connect_timeout: float = CONNECT_TIMEOUT) -> ExecutorHandle:
+def open_executor(executor: str | cf.Executor | Client | None = None, workers: int | None = None,
+                  n_tasks: int | None = None, connect_timeout: float = CONNECT_TIMEOUT) -> ExecutorHandle:
     """Resolve the ``executor`` argument of :func:`~parallel_adaptive.run_campaign`.
 
     Args:
@@ -143,6 +154,10 @@ def open_executor(executor=None, workers: int | None = None, n_tasks: int | None
         workers: Size of the local pool (an integer >= 1), or None for one per core.
         n_tasks: Runs to execute; the local pool is not made larger than this.
         connect_timeout: Seconds to reach a Dask scheduler and find a worker [s].
+
+    Returns:
+        The executor (None for ``"serial"``), its description and how to close it:
+        a pool or a client made here is shut down, an executor given is not.
 
     Raises:
         CampaignSpecError: ``workers`` is not None or an integer >= 1.

@@ -21,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
+from typing import Any
 
 from .errors import RobotChangedError
 from .spec import format_number
@@ -37,8 +38,11 @@ def _file_name(path: Path, folder: Path) -> str:
         return str(path)
 
 
-def robot_identity(robot: str) -> dict:
+def robot_identity(robot: str) -> dict[str, Any]:
     """The identity of the robot that ``robot`` (a name in robots/ or a sidecar path) loads here.
+
+    Args:
+        robot: The campaign's robot, as the spec names it.
 
     Returns:
         ``{"hash", "package_version", "files", "parameters"}`` in plain JSON values.
@@ -66,19 +70,25 @@ def robot_identity(robot: str) -> dict:
     return {"hash": hashlib.sha256(text.encode()).hexdigest(), **identity}
 
 
-def _value(value) -> str:
+def _value(value: object) -> str:
     if value is None:
         return "none"
     return format_number(value) if isinstance(value, float) else str(value)
 
 
-def _mapping(identity: dict, key: str) -> dict:
+def _mapping(identity: dict[str, Any], key: str) -> dict[str, Any]:
     value = identity.get(key)
     return value if isinstance(value, dict) else {}
 
 
-def differences(then: dict, now: dict) -> dict[str, tuple]:
+def differences(then: dict[str, Any], now: dict[str, Any]) -> dict[str, tuple[Any, Any]]:
     """What changed from the identity ``then`` to ``now``.
+
+    When the hashes differ but no item does, the hashes themselves are the difference.
+
+    Args:
+        then: The identity recorded with the campaign.
+        now: The identity of the robot as it loads now.
 
     Returns:
         ``{what: (now, then)}``, e.g. ``{"file five_bar.yaml": ("<sha256>", "<sha256>"),
@@ -107,8 +117,19 @@ def differences(then: dict, now: dict) -> dict[str, tuple]:
     return found or {"hash": (now.get("hash"), then.get("hash"))}
 
 
-def describe(found: dict[str, tuple]) -> str:
-    """The differences of :func:`differences` in words, old -> new."""
+def describe(found: dict[str, tuple[Any, Any]]) -> str:
+    """The differences of :func:`differences` in words, old -> new.
+
+    A file is said to be added, changed or no longer used (its hash is not shown), a
+    parameter set added or removed, and a value shown as ``then -> now``. The
+    first eight differences are listed, the rest counted.
+
+    Args:
+        found: ``{what: (now, then)}``, as :func:`differences` returns.
+
+    Returns:
+        One line, the differences separated by semicolons.
+    """
     words = []
     for what, (now, then) in found.items():
         if what.startswith("file "):
@@ -121,7 +142,7 @@ def describe(found: dict[str, tuple]) -> str:
     return "; ".join(words[:_SHOWN]) + (f"; and {more} more" if more > 0 else "")
 
 
-def check_robot(robot: str, expected: dict, what: str) -> None:
+def check_robot(robot: str, expected: dict[str, Any], what: str) -> None:
     """Refuse to go on when ``robot`` loads here as another robot than ``expected``.
 
     Args:

@@ -11,11 +11,19 @@ and the Wilcoxon signed-rank test of the RMS errors (from 6 pairs on).
 from __future__ import annotations
 
 import itertools
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ...files import save_figure, write_text
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .spec import CampaignSpec
 
 #: (column, label, scale to the unit shown, format) of the distributions.
 DISTRIBUTIONS = (
@@ -35,11 +43,11 @@ FAILURE_STATUSES = ("diverged", "singularity", "assembly_failed", "unreachable",
 MAX_LISTED_FAILURES = 30
 
 
-def _by_controller(spec, rows) -> dict:
+def _by_controller(spec: CampaignSpec, rows: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
     return {label: [row for row in rows if row["controller"] == label] for label in spec.labels}
 
 
-def _completed(rows, column, scale=1.0) -> np.ndarray:
+def _completed(rows: list[dict[str, Any]], column: str, scale: float = 1.0) -> np.ndarray:
     values = np.array([scale * row[column] for row in rows if row["status"] == "completed"], dtype=float)
     return values[np.isfinite(values)]
 
@@ -51,7 +59,7 @@ def _cell(values: np.ndarray, spec: str) -> str:
     return f"{median:{spec}} [{low:{spec}}, {high:{spec}}]"
 
 
-def _outcomes(groups) -> list[str]:
+def _outcomes(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
     lines = ["| controller | runs | success | completed | " + " | ".join(FAILURE_STATUSES) + " |",
              "|---|---:|---:|---:|" + "---:|" * len(FAILURE_STATUSES)]
     for label, rows in groups.items():
@@ -63,7 +71,7 @@ def _outcomes(groups) -> list[str]:
     return lines
 
 
-def _distributions(groups) -> list[str]:
+def _distributions(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
     labels = list(groups)
     lines = ["| metric | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
     for column, name, scale, spec in DISTRIBUTIONS:
@@ -80,7 +88,7 @@ def _distributions(groups) -> list[str]:
     return lines
 
 
-def _paired(groups) -> list[str]:
+def _paired(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
     from scipy.stats import wilcoxon
 
     lines = ["| A vs B | draws | success both / A only / B only / neither | A lower rms \\|e\\| | "
@@ -107,7 +115,7 @@ def _paired(groups) -> list[str]:
     return lines
 
 
-def _failures(rows) -> list[str]:
+def _failures(rows: list[dict[str, Any]]) -> list[str]:
     failed = [row for row in rows if row["status"] != "completed"]
     if not failed:
         return ["None: every run completed."]
@@ -121,8 +129,23 @@ def _failures(rows) -> list[str]:
     return lines
 
 
-def write_report(spec, rows: list[dict], out_dir) -> tuple[Path, list[Path]]:
-    """Write ``report.md`` and the figures into ``out_dir``, each atomically; returns their paths.
+def write_report(spec: CampaignSpec, rows: list[dict[str, Any]],
+                 out_dir: str | os.PathLike[str]) -> tuple[Path, list[Path]]:
+    """Write ``report.md`` and the figures into ``out_dir``, each atomically.
+
+    The report gives the settings, the outcomes per controller, the distributions
+    of the metrics over the completed runs, the paired comparison of the
+    controllers (with more than one) and the failed runs; the figures are PNGs
+    (success rates, settling time, RMS error, peak torque, parameter errors, and
+    the paired RMS errors with more than one controller).
+
+    Args:
+        spec: The campaign.
+        rows: Its rows (``runs.csv``'s, typed as :func:`~.store.parse_row` reads them).
+        out_dir: The folder to write into.
+
+    Returns:
+        ``(report, figures)``: the path of ``report.md`` and those of the figures.
 
     Raises:
         OutputError: A file cannot be written.
@@ -155,13 +178,13 @@ def write_report(spec, rows: list[dict], out_dir) -> tuple[Path, list[Path]]:
 
 
 # -- figures -----------------------------------------------------------------------
-def _figure(size=(6.4, 3.6)):
+def _figure(size: tuple[float, float] = (6.4, 3.6)) -> Figure:
     from matplotlib.figure import Figure
 
     return Figure(figsize=size, layout="constrained")
 
 
-def _strip(axes, groups, column, scale, ylabel) -> None:
+def _strip(axes: Axes, groups: dict[str, list[dict[str, Any]]], column: str, scale: float, ylabel: str) -> None:
     """Box plot and the individual runs (deterministic jitter), one column per controller."""
     rng = np.random.default_rng(0)
     data = []
@@ -178,11 +201,11 @@ def _strip(axes, groups, column, scale, ylabel) -> None:
     axes.grid(True, axis="y", alpha=0.3)
 
 
-def _save(figure, path: Path) -> Path:
+def _save(figure: Figure, path: Path) -> Path:
     return save_figure(figure, path, dpi=110)
 
 
-def _figures(spec, groups, out_dir: Path) -> list[Path]:
+def _figures(spec: CampaignSpec, groups: dict[str, list[dict[str, Any]]], out_dir: Path) -> list[Path]:
     paths = []
     labels = list(groups)
     figure = _figure()
@@ -214,7 +237,7 @@ def _figures(spec, groups, out_dir: Path) -> list[Path]:
     return paths
 
 
-def _paired_figure(groups, path: Path) -> Path:
+def _paired_figure(groups: dict[str, list[dict[str, Any]]], path: Path) -> Path:
     """Draw by draw, the RMS error of every other controller minus the first one's."""
     (first, reference), *others = groups.items()
     figure = _figure((6.4, 3.6))

@@ -4,20 +4,30 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
+import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ...files import OutputError
 from .errors import ExecutorError, RobotChangedError
-from .executors import CONNECT_TIMEOUT, check_workers, open_executor
+from .executors import CONNECT_TIMEOUT, ExecutorHandle, check_workers, open_executor
 from .identity import robot_identity
 from .runner import check_run_timeout, columns, run_one, timed_out_after
-from .spec import CampaignSpec, format_number, make_spec
+from .spec import CampaignSpec, ControllerSpec, FaultSpec, Perturbation, Range, format_number, make_spec
 from .store import CampaignFolder
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+    from ...kinematics.robot import ParallelRobot
+
+#: A run of a campaign: ``(run id, controller label)``.
+_Task = tuple[int, str]
 
 
 @dataclass
@@ -37,7 +47,7 @@ class CampaignResult:
     """
 
     spec: CampaignSpec
-    rows: list[dict]
+    rows: list[dict[str, Any]]
     out_dir: Path | None
     executed: int
     skipped: int
@@ -45,31 +55,55 @@ class CampaignResult:
     report: Path | None = None
     figures: list[Path] = field(default_factory=list)
 
-    def of(self, controller: str) -> list[dict]:
-        """The rows of one controller (by label), by run id."""
+    def of(self, controller: str) -> list[dict[str, Any]]:
+        """The rows of one controller (by label), by run id.
+
+        Args:
+            controller: A label of ``spec.labels``.
+        """
         return [row for row in self.rows if row["controller"] == controller]
 
     def values(self, column: str, controller: str | None = None) -> np.ndarray:
-        """One column as floats, for one controller or all rows."""
+        """One column as floats, for one controller or all rows.
+
+        Args:
+            column: A column of ``runs.csv`` (e.g. ``"rms_error"``, in SI units).
+            controller: A controller's label; every row if None.
+
+        Returns:
+            The values (n,), in the rows' order (NaN where a run has none).
+        """
         rows = self.rows if controller is None else self.of(controller)
         return np.array([float(row[column]) for row in rows])
 
     def success_rate(self, controller: str | None = None) -> float:
-        """Fraction of runs that completed with final |e| below the tolerance."""
+        """Fraction of runs that completed with final |e| below the tolerance.
+
+        Args:
+            controller: A controller's label; over every row if None.
+
+        Returns:
+            The fraction in [0, 1], NaN without rows.
+        """
         rows = self.rows if controller is None else self.of(controller)
         return sum(row["success"] for row in rows) / len(rows) if rows else math.nan
 
-    def failures(self) -> list[dict]:
+    def failures(self) -> list[dict[str, Any]]:
         """Rows whose run did not complete."""
         return [row for row in self.rows if row["status"] != "completed"]
 
 
-def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str | None = None, *, perturb=None,
-                 noise=None, fault=None, torque_limit=None, duration: float | None = None, seed: int = 0,
-                 around: str | None = None, tolerance: float = 1e-3, dt: float = 1e-3, out_dir=None,
-                 executor=None, workers: int | None = None, run_timeout: float | None = None,
-                 progress: bool = True, report: bool = True, connect_timeout: float = CONNECT_TIMEOUT,
-                 log: Callable[[str], None] | None = None) -> CampaignResult:
+def run_campaign(robot: str | Path | ParallelRobot, runs: int,
+                 controllers: str | ControllerSpec | Iterable[str | ControllerSpec] = ("backstepping",),
+                 scenario: str | None = None, *, perturb: str | Mapping[str, float] | Perturbation | None = None,
+                 noise: str | Mapping[str, float] | None = None,
+                 fault: str | Mapping[str, Any] | FaultSpec | None = None,
+                 torque_limit: float | str | tuple[float, float] | Range | None = None,
+                 duration: float | None = None, seed: int = 0, around: str | None = None, tolerance: float = 1e-3,
+                 dt: float = 1e-3, out_dir: str | os.PathLike[str] | None = None,
+                 executor: str | cf.Executor | Client | None = None, workers: int | None = None,
+                 run_timeout: float | None = None, progress: bool = True, report: bool = True,
+                 connect_timeout: float = CONNECT_TIMEOUT, log: Callable[[str], None] | None = None) -> CampaignResult:
     """Run a robustness campaign: ``runs`` drawn robots × ``controllers``.
 
     Run ``i`` draws the true robot around the ``around`` parameter set (lengths and
@@ -167,7 +201,8 @@ def run_campaign(robot, runs: int, controllers=("backstepping",), scenario: str 
     return result
 
 
-def _lost_error(lost, rows, folder) -> ExecutorError | RobotChangedError:
+def _lost_error(lost: list[tuple[_Task, Exception]], rows: list[dict[str, Any]],
+                folder: CampaignFolder | None) -> ExecutorError | RobotChangedError:
     """The error for runs not done: a robot changed under the campaign, or the executor failed."""
     kept = f"the {len(rows)} finished ones are kept"
     changed = [(task, error) for task, error in lost if isinstance(error, RobotChangedError)]
@@ -186,10 +221,11 @@ def _lost_error(lost, rows, folder) -> ExecutorError | RobotChangedError:
     )
 
 
-def _open(folder, spec, run_timeout, say) -> dict:
+def _open(folder: CampaignFolder, spec: CampaignSpec, run_timeout: float | None,
+          say: Callable[[str], None]) -> dict[_Task, dict[str, Any]]:
     """The rows already in the folder, less the runs that timed out with a shorter timeout than now."""
 
-    def redo(row) -> bool:
+    def redo(row: dict[str, Any]) -> bool:
         timeout = timed_out_after(row)
         return row["run"] < spec.runs and timeout is not None and (run_timeout is None or timeout < run_timeout)
 
@@ -201,7 +237,9 @@ def _open(folder, spec, run_timeout, say) -> dict:
     return finished
 
 
-def _execute(spec, pending, handle, folder, finished, bar_state, extra) -> list:
+def _execute(spec: CampaignSpec, pending: list[_Task], handle: ExecutorHandle, folder: CampaignFolder | None,
+             finished: dict[_Task, dict[str, Any]], bar_state: tuple[int, int, bool],
+             extra: tuple[float | None, dict[str, Any]]) -> list[tuple[_Task, Exception]]:
     """Run the pending tasks, recording each row as it arrives; the tasks the executor lost.
 
     ``extra`` are the last arguments of :func:`~.runner.run_one` (run timeout, robot identity).
@@ -213,7 +251,7 @@ def _execute(spec, pending, handle, folder, finished, bar_state, extra) -> list:
                disable=not progress, mininterval=0.5)
     failed, lost, cancel = 0, [], False
 
-    def record(row):
+    def record(row: dict[str, Any]) -> None:
         nonlocal failed
         row = folder.append(row) if folder is not None else row
         finished[(row["run"], row["controller"])] = row

@@ -21,6 +21,7 @@ import math
 import re
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +30,13 @@ from ...validation import is_positive_number
 from .errors import CampaignSpecError
 from .identity import check_robot
 from .spec import format_number
+
+if TYPE_CHECKING:
+    from ...kinematics.robot import ParallelRobot
+    from ...references import ReferenceSample
+    from ...simulation.results import SimulationResult
+    from ...simulation.simulate import Measurement
+    from .spec import CampaignSpec
 
 #: Columns every row has first, in this order.
 RUN_COLUMNS = ("run", "controller", "seed", "status", "success", "reason")
@@ -46,7 +54,15 @@ _TIMED_OUT = re.compile(r"timed out after (\S+) s")
 
 
 def run_seed(campaign_seed: int, run_id: int) -> int:
-    """The seed of one run, derived from the campaign seed and the run id."""
+    """The seed of one run, derived from the campaign seed and the run id.
+
+    Args:
+        campaign_seed: The campaign's seed (a non-negative integer).
+        run_id: The run (its draw), from 0.
+
+    Returns:
+        ``SeedSequence(campaign_seed, spawn_key=(run_id,))``'s first 64-bit word.
+    """
     sequence = np.random.SeedSequence(campaign_seed, spawn_key=(run_id,))
     return int(sequence.generate_state(1, np.uint64)[0])
 
@@ -63,15 +79,20 @@ class Draw:
         torque_limit: The saturation [N m], NaN without one.
     """
 
-    lengths: dict
-    masses: dict
+    lengths: dict[str, float]
+    masses: dict[str, float]
     noise_seed: int
     fault_time: float = math.nan
     fault_gain: float = math.nan
     torque_limit: float = math.nan
 
-    def columns(self, spec) -> dict:
-        """The drawn values under their CSV column names."""
+    def columns(self, spec: CampaignSpec) -> dict[str, float]:
+        """The drawn values under their CSV column names (see :func:`draw_columns`).
+
+        Args:
+            spec: The campaign: the fault and torque limit columns only with a fault
+                or a limit.
+        """
         values = {f"length_{k}": v for k, v in self.lengths.items()}
         values.update({f"mass_{k}": v for k, v in self.masses.items()})
         if spec.fault is not None:
@@ -81,8 +102,14 @@ class Draw:
         return values
 
 
-def draw_columns(spec, robot) -> list[str]:
-    """Names of the drawn-value columns of a campaign on ``robot``."""
+def draw_columns(spec: CampaignSpec, robot: ParallelRobot) -> list[str]:
+    """Names of the drawn-value columns of a campaign on ``robot``.
+
+    Args:
+        spec: The campaign: ``fault_time`` and ``fault_gain`` with a fault,
+            ``torque_limit`` with a limit.
+        robot: The robot: ``length_<name>`` per length, ``mass_<link>`` per link mass.
+    """
     columns = [f"length_{k}" for k in robot.parameters] + [f"mass_{k}" for k in robot.masses]
     if spec.fault is not None:
         columns += ["fault_time", "fault_gain"]
@@ -91,13 +118,31 @@ def draw_columns(spec, robot) -> list[str]:
     return columns
 
 
-def columns(spec, robot) -> list[str]:
-    """Every CSV column of a campaign, in order."""
+def columns(spec: CampaignSpec, robot: ParallelRobot) -> list[str]:
+    """Every CSV column of a campaign, in order.
+
+    :data:`RUN_COLUMNS`, the drawn values (:func:`draw_columns`),
+    :data:`METRIC_COLUMNS` and ``wall_time`` [s].
+
+    Args:
+        spec: The campaign.
+        robot: Its robot (its lengths and link masses name columns).
+    """
     return [*RUN_COLUMNS, *draw_columns(spec, robot), *METRIC_COLUMNS, "wall_time"]
 
 
-def draw_run(spec, base, seed: int) -> Draw:
-    """The run's robot parameters, noise seed, fault and torque limit, from its seed alone."""
+def draw_run(spec: CampaignSpec, base: ParallelRobot, seed: int) -> Draw:
+    """The run's robot parameters, noise seed, fault and torque limit, from its seed alone.
+
+    Each length and link mass is its value in ``base`` times ``1 + w u``, ``w`` its
+    width in ``spec.perturb`` and ``u ~ U(-1, 1)``; the fault and the torque limit
+    are drawn from their ranges. Each kind has its own stream, spawned from ``seed``.
+
+    Args:
+        spec: The campaign.
+        base: The robot with the parameter set the draws centre on (``spec.around``).
+        seed: The run's seed (:func:`run_seed`).
+    """
     lengths_sequence, masses_sequence, noise_sequence, fault_sequence, limit_sequence = (
         np.random.SeedSequence(seed).spawn(5)
     )
@@ -127,7 +172,7 @@ def _status_of(error: Exception) -> str:
     return "error"
 
 
-def _estimate_bounds(result, n1: int) -> dict:
+def _estimate_bounds(result: SimulationResult, n1: int) -> dict[str, float]:
     """How far the estimates went, relative to their initial (nominal) values.
 
     ``theta*_max_ratio = max_t |θ̂(t)| / |θ̂(0)|`` and
@@ -152,7 +197,7 @@ class _TimedOut(Exception):
 class _Stages:
     """The stage a run is in and its deadline, checked on entering each stage and at every plant step."""
 
-    def __init__(self, run_timeout: float | None, duration: float):
+    def __init__(self, run_timeout: float | None, duration: float) -> None:
         self.name = "loading the robot"
         self.timeout = run_timeout
         self.duration = duration
@@ -167,13 +212,19 @@ class _Stages:
             where = f", at t = {t:.4f} s of {format_number(self.duration)} s simulated" if t is not None else ""
             raise _TimedOut(f"timed out after {format_number(self.timeout)} s ({self.name}{where})")
 
-    def on_sample(self, measurement, reference_sample) -> None:
+    def on_sample(self, measurement: Measurement, reference_sample: ReferenceSample | None) -> None:
         """``simulate``'s ``on_sample``: the deadline at every recorded sample (every plant step)."""
         self.check(measurement.t)
 
 
-def check_run_timeout(run_timeout) -> float | None:
+def check_run_timeout(run_timeout: object) -> float | None:
     """The ``run_timeout`` argument, checked: None (no limit) or a positive number of seconds.
+
+    Args:
+        run_timeout: The value given.
+
+    Returns:
+        None, or the timeout as a float [s].
 
     Raises:
         CampaignSpecError: Zero, negative, infinite or not a number.
@@ -186,13 +237,20 @@ def check_run_timeout(run_timeout) -> float | None:
     return float(run_timeout)
 
 
-def timed_out_after(row: dict) -> float | None:
-    """The timeout [s] a recorded run ran out of; None if it did not time out."""
+def timed_out_after(row: dict[str, Any]) -> float | None:
+    """The timeout [s] a recorded run ran out of; None if it did not time out.
+
+    Read from the row's reason (``timed out after N s (...)``) when its status is
+    ``timeout``.
+
+    Args:
+        row: A recorded row.
+    """
     match = _TIMED_OUT.match(str(row.get("reason", ""))) if row.get("status") == "timeout" else None
     return float(match.group(1)) if match else None
 
 
-def _simulate(spec, label: str, seed: int, row: dict, stages: _Stages):
+def _simulate(spec: CampaignSpec, label: str, seed: int, row: dict[str, Any], stages: _Stages) -> SimulationResult:
     """The body of :func:`simulate_run`: fills ``row`` stage by stage; the result."""
     from ...analysis.metrics import compute_metrics
     from ...controllers.faults import ActuatorFault
@@ -232,7 +290,8 @@ def _simulate(spec, label: str, seed: int, row: dict, stages: _Stages):
     return result
 
 
-def simulate_run(spec, run_id: int, label: str, *, run_timeout: float | None = None, robot: dict | None = None):
+def simulate_run(spec: CampaignSpec, run_id: int, label: str, *, run_timeout: float | None = None,
+                 robot: dict[str, Any] | None = None) -> tuple[dict[str, Any], SimulationResult | None]:
     """Draw and simulate one run.
 
     Args:
@@ -276,6 +335,24 @@ def simulate_run(spec, run_id: int, label: str, *, run_timeout: float | None = N
     return row, result
 
 
-def run_one(spec, run_id: int, label: str, run_timeout: float | None = None, robot: dict | None = None) -> dict:
-    """The CSV row of one run (the task sent to executors); see :func:`simulate_run`."""
+def run_one(spec: CampaignSpec, run_id: int, label: str, run_timeout: float | None = None,
+            robot: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The CSV row of one run (the task sent to executors); see :func:`simulate_run`.
+
+    Only the row travels back from a worker; the run's
+    :class:`~parallel_adaptive.SimulationResult` is dropped there.
+
+    Args:
+        spec: The campaign.
+        run_id: The run.
+        label: The controller's label.
+        run_timeout: Seconds of wall time the run may take, or None.
+        robot: The identity of the campaign's robot, or None not to check it.
+
+    Returns:
+        The run's row (plain Python values).
+
+    Raises:
+        RobotChangedError: The robot loads here as another one than ``robot``.
+    """
     return simulate_run(spec, run_id, label, run_timeout=run_timeout, robot=robot)[0]

@@ -19,11 +19,18 @@ canonical text form stored in ``campaign.json``:
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ...controllers.registry import CONTROLLERS, controller_kind
 from .errors import CampaignSpecError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ...kinematics.robot import ParallelRobot
 
 SYNTAX = {
     "perturb": "lengths=0.05,masses=0.1 (relative half-widths in [0, 1); a length or link name sets its own, "
@@ -61,7 +68,7 @@ def _pairs(option: str, text: str) -> list[tuple[str, str]]:
     return items
 
 
-def _number(option: str, text, key: str, value, low: float = 0.0, high: float = math.inf,
+def _number(option: str, text: object, key: str, value: object, low: float = 0.0, high: float = math.inf,
             strict: bool = False) -> float:
     """A finite number in [low, high) (or (low, high) when strict)."""
     try:
@@ -84,7 +91,21 @@ class Range:
     high: float
 
     @classmethod
-    def parse(cls, option: str, text, key: str, value, strict: bool = False) -> Range:
+    def parse(cls, option: str, text: object, key: str, value: object, strict: bool = False) -> Range:
+        """A range from ``"LOW..HIGH"``, a pair ``(low, high)`` or a single number (fixed).
+
+        Bounds are finite and >= 0 (> 0 with ``strict``), and LOW <= HIGH.
+
+        Args:
+            option: The spec the value belongs to (``"fault"``, ``"torque_limit"``), for the message.
+            text: The whole spec as given, for the message.
+            key: The item's name in the spec (``"t"``, ``"gain"``), for the message.
+            value: The item's value.
+            strict: Refuse zero.
+
+        Raises:
+            CampaignSpecError: Not a number or a range, a bound out of bounds, or LOW > HIGH.
+        """
         if isinstance(value, str) and ".." in value:
             low_text, _, high_text = value.partition("..")
             low = _number(option, text, key, low_text, strict=strict)
@@ -97,8 +118,12 @@ class Range:
         number = _number(option, text, key, value, strict=strict)
         return cls(number, number)
 
-    def draw(self, rng) -> float:
-        """One value; consumes one uniform number even when fixed, so other draws do not shift."""
+    def draw(self, rng: np.random.Generator) -> float:
+        """One value; consumes one uniform number even when fixed, so other draws do not shift.
+
+        Args:
+            rng: The run's stream for this kind of draw.
+        """
         return self.low + (self.high - self.low) * rng.uniform()
 
     def __str__(self) -> str:
@@ -121,7 +146,20 @@ class Perturbation:
     named: tuple[tuple[str, float], ...] = ()
 
     @classmethod
-    def parse(cls, value) -> Perturbation:
+    def parse(cls, value: str | Mapping[str, float] | Perturbation | None) -> Perturbation:
+        """A perturbation from its text (``"lengths=0.05,masses=0.1,l0=0"``) or a dict.
+
+        Widths are in [0, 1); None gives no perturbation, a :class:`Perturbation`
+        is returned as it is. Names other than ``lengths`` and ``masses`` are checked
+        against the robot later (:meth:`check`).
+
+        Args:
+            value: The spec.
+
+        Raises:
+            CampaignSpecError: Not ``key=width`` items, a key given twice, or a width
+                out of [0, 1).
+        """
         if value is None or isinstance(value, Perturbation):
             return value or cls()
         items = list(value.items()) if isinstance(value, Mapping) else _pairs("perturb", value)
@@ -133,8 +171,15 @@ class Perturbation:
         named = dict(self.named)
         return named.get(name, self.lengths if kind == "length" else self.masses)
 
-    def check(self, robot) -> None:
-        """Every named item is a length or a link with a mass of the robot."""
+    def check(self, robot: ParallelRobot) -> None:
+        """Every named item is a length or a link with a mass of the robot.
+
+        Args:
+            robot: The campaign's robot.
+
+        Raises:
+            CampaignSpecError: A name is neither (the message lists the robot's).
+        """
         known = list(robot.parameters) + list(robot.masses)
         for name, _ in self.named:
             if name not in known:
@@ -149,8 +194,18 @@ class Perturbation:
         return ",".join(f"{k}={format_number(w)}" for k, w in items if w or k not in ("lengths", "masses")) or "none"
 
 
-def parse_noise(value) -> tuple[tuple[str, float], ...]:
-    """Standard deviations by signal, in the order q, v, x, x_dot (zeros left out)."""
+def parse_noise(value: str | Mapping[str, float] | None) -> tuple[tuple[str, float], ...]:
+    """Standard deviations by signal, in the order q, v, x, x_dot (zeros left out).
+
+    Args:
+        value: ``"q=1e-4,v=1e-3"``, a dict of the same, or None for no noise.
+
+    Returns:
+        ``((signal, sigma), ...)``, as ``simulate``'s ``sensor_noise`` items.
+
+    Raises:
+        CampaignSpecError: An unknown signal, or a sigma that is not a finite number >= 0.
+    """
     if value is None:
         return ()
     items = list(value.items()) if isinstance(value, Mapping) else _pairs("noise", value)
@@ -162,7 +217,12 @@ def parse_noise(value) -> tuple[tuple[str, float], ...]:
     return tuple((key, sigmas[key]) for key in NOISE_SIGNALS if sigmas.get(key))
 
 
-def format_noise(noise) -> str:
+def format_noise(noise: Iterable[tuple[str, float]]) -> str:
+    """The text form of :func:`parse_noise`'s items (``"q=0.0001,v=0.001"``), ``"none"`` for none.
+
+    Args:
+        noise: ``((signal, sigma), ...)``.
+    """
     return ",".join(f"{key}={format_number(sigma)}" for key, sigma in noise) or "none"
 
 
@@ -181,7 +241,24 @@ class FaultSpec:
     joints: tuple[str, ...] = ()
 
     @classmethod
-    def parse(cls, value) -> FaultSpec | None:
+    def parse(cls, value: str | Mapping[str, Any] | FaultSpec | None) -> FaultSpec | None:
+        """A fault from its text (``"t=5,gain=0.5,joint=A+E"``) or a dict.
+
+        ``t`` (or ``time``) and ``gain`` are numbers >= 0 or ranges ``LOW..HIGH``;
+        ``joint`` (or ``joints``) is ``A+E`` or a sequence of names, every actuator
+        when left out. A :class:`FaultSpec` is returned as it is. Joint names are
+        checked against the robot later (:meth:`check`).
+
+        Args:
+            value: The spec; None, ``""`` or ``"none"`` for no fault.
+
+        Returns:
+            The fault, or None without one.
+
+        Raises:
+            CampaignSpecError: An unknown key, ``t`` or ``gain`` missing, or a
+                malformed number or range.
+        """
         if value is None or isinstance(value, FaultSpec):
             return value
         items = dict(value.items() if isinstance(value, Mapping) else _pairs("fault", value))
@@ -199,7 +276,15 @@ class FaultSpec:
         return cls(Range.parse("fault", value, "t", time), Range.parse("fault", value, "gain", items["gain"]),
                    tuple(joints))
 
-    def check(self, robot) -> None:
+    def check(self, robot: ParallelRobot) -> None:
+        """Every named joint is an active joint of the robot.
+
+        Args:
+            robot: The campaign's robot.
+
+        Raises:
+            CampaignSpecError: A joint is not (the message lists the active joints).
+        """
         for joint in self.joints:
             if joint not in robot.active_joints:
                 raise CampaignSpecError(
@@ -212,7 +297,19 @@ class FaultSpec:
         return f"t={self.time},gain={self.gain}{joint}"
 
 
-def parse_torque_limit(value) -> Range | None:
+def parse_torque_limit(value: float | str | tuple[float, float] | Range | None) -> Range | None:
+    """A torque limit [N m]: a positive number, or a range ``"LOW..HIGH"`` (or a pair) drawn per run.
+
+    Args:
+        value: The limit; None, ``""`` or ``"none"`` for none. A :class:`Range` is
+            returned as it is.
+
+    Returns:
+        The limit as a range (``low == high`` when fixed), or None.
+
+    Raises:
+        CampaignSpecError: Not a positive number or range.
+    """
     if value is None or isinstance(value, Range):
         return value
     if isinstance(value, str) and value.strip().lower() in ("", "none"):
@@ -229,7 +326,16 @@ class ControllerSpec:
     options: tuple[tuple[str, float], ...] = ()
 
     @classmethod
-    def parse(cls, value) -> ControllerSpec:
+    def parse(cls, value: str | ControllerSpec) -> ControllerSpec:
+        """A controller from its label ``NAME[:option=value,...]``; a :class:`ControllerSpec` as it is.
+
+        Args:
+            value: The label, e.g. ``"backstepping:projection=0.5"``.
+
+        Raises:
+            CampaignSpecError: Not text, an unknown controller, an option its class
+                does not take, or a value that is not a positive number.
+        """
         if isinstance(value, ControllerSpec):
             return value
         syntax = f"{SYNTAX['controller']}; NAME is one of: {', '.join(CONTROLLERS)}"
@@ -297,12 +403,20 @@ class CampaignSpec:
         return [c.label for c in self.controllers]
 
     def controller(self, label: str) -> ControllerSpec:
+        """The controller with this label.
+
+        Args:
+            label: A label of :attr:`labels`.
+
+        Raises:
+            CampaignSpecError: The campaign has no such controller.
+        """
         for item in self.controllers:
             if item.label == label:
                 return item
         raise CampaignSpecError("controller", label, f"not in this campaign ({', '.join(self.labels)})")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain values (specs in their text form), as written to ``campaign.json``."""
         return {
             "robot": self.robot, "scenario": self.scenario, "controllers": self.labels, "runs": self.runs,
@@ -312,15 +426,22 @@ class CampaignSpec:
             "duration": self.duration, "around": self.around, "dt": self.dt, "tolerance": self.tolerance,
         }
 
-    def identity(self) -> dict:
+    def identity(self) -> dict[str, Any]:
         """What two campaigns must share to write into one folder: all but the number of runs."""
         values = self.to_dict()
         del values["runs"]
         return values
 
     @classmethod
-    def from_dict(cls, values: Mapping) -> CampaignSpec:
-        """The spec written by :meth:`to_dict` (not checked against the robot)."""
+    def from_dict(cls, values: Mapping[str, Any]) -> CampaignSpec:
+        """The spec written by :meth:`to_dict` (not checked against the robot).
+
+        Args:
+            values: What :meth:`to_dict` returned (``campaign.json``'s ``spec``).
+
+        Raises:
+            CampaignSpecError: A key is missing or a value malformed.
+        """
         try:
             return cls(
                 robot=values["robot"], scenario=values["scenario"],
@@ -334,21 +455,26 @@ class CampaignSpec:
             raise CampaignSpecError("campaign", dict(values), f"not a campaign spec ({error!r})") from error
 
 
-def _count(name: str, value, minimum: int) -> int:
+def _count(name: str, value: object, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise CampaignSpecError(name, value, f"must be an integer >= {minimum}")
     return value
 
 
-def make_spec(robot, runs: int, controllers=("backstepping",), scenario: str | None = None, perturb=None,
-              noise=None, fault=None, torque_limit=None, duration: float | None = None, seed: int = 0,
-              around: str | None = None, dt: float = 1e-3, tolerance: float = 1e-3) -> CampaignSpec:
+def make_spec(robot: str | Path | ParallelRobot, runs: int,
+              controllers: str | ControllerSpec | Iterable[str | ControllerSpec] = ("backstepping",),
+              scenario: str | None = None, perturb: str | Mapping[str, float] | Perturbation | None = None,
+              noise: str | Mapping[str, float] | None = None, fault: str | Mapping[str, Any] | FaultSpec | None = None,
+              torque_limit: float | str | tuple[float, float] | Range | None = None, duration: float | None = None,
+              seed: int = 0, around: str | None = None, dt: float = 1e-3, tolerance: float = 1e-3) -> CampaignSpec:
     """A checked :class:`CampaignSpec`; see :func:`~parallel_adaptive.run_campaign` for the arguments.
 
     The robot is loaded once here, so that unknown names fail before any run starts.
-    """
-    from pathlib import Path
 
+    Raises:
+        CampaignSpecError: A malformed argument or spec, or a name the robot does not have.
+        DescriptionError, NameNotFoundError: The robot or the scenario cannot be loaded.
+    """
     from ...description.scenarios import load_scenario
     from ...kinematics.robot import ParallelRobot, load_robot
 

@@ -1,7 +1,7 @@
-"""A campaign's output folder: ``campaign.json`` (the spec and the robot's identity) and
-``runs.csv`` (one row per run).
+"""A campaign's output folder: ``campaign.json`` and ``runs.csv``.
 
-Rows are appended, flushed and synced to disk as runs finish, so an interrupted
+``campaign.json`` holds the spec and the robot's identity, ``runs.csv`` one row
+per run. Rows are appended, flushed and synced to disk as runs finish, so an interrupted
 campaign loses at most the runs in flight. Opening the folder again with the same
 spec and the same robot returns the rows already there (a torn last line is dropped
 and its run done again); a folder that holds a campaign with another spec, or run
@@ -19,11 +19,16 @@ import io
 import json
 import math
 import os
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ...files import OutputError, check_output_folder, reason_of, write_text
 from .errors import CampaignFolderError
 from .identity import describe, differences
+
+if TYPE_CHECKING:
+    from .spec import CampaignSpec
 
 SPEC_FILE = "campaign.json"
 RUNS_FILE = "runs.csv"
@@ -32,14 +37,24 @@ _INTEGERS = ("run", "seed")
 _TEXTS = ("controller", "status", "reason")
 
 
-def _cell(value) -> str:
+def _cell(value: object) -> str:
     if isinstance(value, float):
         return repr(value)
     return str(value)
 
 
-def parse_row(raw: dict) -> dict:
-    """Typed values of a row read from the CSV (int, bool, str, float)."""
+def parse_row(raw: Mapping[str, str]) -> dict[str, Any]:
+    """Typed values of a row read from the CSV (int, bool, str, float).
+
+    ``run`` and ``seed`` are integers, ``success`` a bool, ``controller``,
+    ``status`` and ``reason`` texts, every other column a float (NaN when empty).
+
+    Args:
+        raw: The row's cells by column name.
+
+    Raises:
+        ValueError: A cell does not read as its column's type.
+    """
     row = {}
     for name, text in raw.items():
         if name in _INTEGERS:
@@ -65,7 +80,8 @@ class CampaignFolder:
         robot: The identity of the robot as loaded now (:func:`~.identity.robot_identity`).
     """
 
-    def __init__(self, path, spec, columns: list[str], robot: dict):
+    def __init__(self, path: str | os.PathLike[str], spec: CampaignSpec, columns: list[str],
+                 robot: dict[str, Any]) -> None:
         self.path = Path(path)
         self.spec = spec
         self.robot = robot
@@ -78,17 +94,24 @@ class CampaignFolder:
         #: Rows dropped by the last :meth:`open` to be done again.
         self.redone = 0
 
-    def open(self, redo=None) -> dict:
+    def open(self, redo: Callable[[dict[str, Any]], bool] | None = None) -> dict[tuple[int, str], dict[str, Any]]:
         """Check or write ``campaign.json``; the finished rows by ``(run, controller)``.
+
+        ``runs.csv`` is rewritten with the rows kept (a torn last line dropped), and
+        ``campaign.json`` records the larger of the two numbers of runs.
 
         Args:
             redo: ``redo(row)`` is True for a recorded run to do again (one that timed
                 out, with a longer timeout now): it is removed from ``runs.csv``.
 
+        Returns:
+            The rows kept, by ``(run id, controller label)``.
+
         Raises:
             CampaignFolderError: The folder holds another campaign, a campaign run on a
                 robot that has changed since (or whose robot is not recorded), or
                 files that are not a campaign's.
+            OutputError: The folder cannot be written.
         """
         if self.path.exists() and not self.path.is_dir():
             raise CampaignFolderError(self.path, f"{self.path} is a file; --out must be a folder")
@@ -136,7 +159,7 @@ class CampaignFolder:
         self._check_robot(robot)
         return int(stored.get("runs", 0))
 
-    def _check_robot(self, stored) -> None:
+    def _check_robot(self, stored: object) -> None:
         """The robot loads as it did when the campaign was run, or the folder is refused."""
         if not isinstance(stored, dict) or "hash" not in stored:
             raise CampaignFolderError(
@@ -151,7 +174,7 @@ class CampaignFolder:
                 "run with", found,
             )
 
-    def _read_rows(self) -> dict:
+    def _read_rows(self) -> dict[tuple[int, str], dict[str, Any]]:
         rows = {}
         if not self.runs_path.exists():
             return rows
@@ -162,7 +185,7 @@ class CampaignFolder:
                                       "readable file to resume the campaign, or choose another output folder") \
                 from error
 
-    def _parse_rows(self, rows: dict) -> dict:
+    def _parse_rows(self, rows: dict[tuple[int, str], dict[str, Any]]) -> dict[tuple[int, str], dict[str, Any]]:
         with open(self.runs_path, newline="") as stream:
             reader = csv.reader(stream)
             header = next(reader, None)
@@ -182,14 +205,17 @@ class CampaignFolder:
                 rows[(row["run"], row["controller"])] = row
         return rows
 
-    def _csv_text(self, rows) -> str:
+    def _csv_text(self, rows: Iterable[dict[str, Any]]) -> str:
         lines = [self.columns] + [[_cell(row.get(name, "")) for name in self.columns] for row in rows]
         buffer = io.StringIO()
         csv.writer(buffer, lineterminator="\n").writerows(lines)
         return buffer.getvalue()
 
-    def append(self, row: dict) -> dict:
+    def append(self, row: dict[str, Any]) -> dict[str, Any]:
         """Write one finished run and sync it to disk; returns the row as it reads back.
+
+        Args:
+            row: The run's row (:func:`~.runner.run_one`); missing columns are left empty.
 
         Raises:
             OutputError: The row cannot be written (a full disk, a removed folder...);
@@ -221,12 +247,26 @@ class CampaignFolder:
                 stream.close()
 
     def close(self) -> None:
+        """Close ``runs.csv`` if a row was appended; :meth:`append` opens it again."""
         if self._stream is not None:
             self._drop_stream()
 
 
-def read_campaign(path) -> tuple[dict, list[dict]]:
-    """The stored spec (plain values) and every row of a campaign folder."""
+def read_campaign(path: str | os.PathLike[str]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The stored spec (plain values) and every row of a campaign folder.
+
+    Rows that do not read (a torn last line) are left out.
+
+    Args:
+        path: The campaign's output folder.
+
+    Returns:
+        ``(spec, rows)``: ``campaign.json``'s spec (as :meth:`~.spec.CampaignSpec.to_dict`
+        gives it) and the rows of ``runs.csv``, typed by :func:`parse_row`, in file order.
+
+    Raises:
+        CampaignFolderError: The folder has no readable ``campaign.json`` or ``runs.csv``.
+    """
     path = Path(path)
     try:
         spec = json.loads((path / SPEC_FILE).read_text())["spec"]
