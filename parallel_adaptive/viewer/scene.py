@@ -13,6 +13,7 @@ import warnings
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -20,6 +21,12 @@ import pinocchio as pin
 from .. import validation as kin
 from ..exceptions import DescriptionError
 from ..native_output import call_quietly, native_errors, one_line
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..description.sidecar import RobotDescription
+    from ..kinematics.robot import ParallelRobot
 
 #: Colours, 0xRRGGBB.
 ROD_COLOR = 0x3C6FC4
@@ -49,13 +56,13 @@ class Part:
     joint: int
     placement: np.ndarray
     shape: str
-    size: tuple
+    size: tuple[float, ...]
     color: int
     opacity: float = 1.0
     mesh: str | None = None
 
 
-def _rgb(rgba) -> int:
+def _rgb(rgba: ArrayLike) -> int:
     r, g, b = (int(round(255 * min(max(float(c), 0.0), 1.0))) for c in rgba[:3])
     return (r << 16) + (g << 8) + b
 
@@ -67,23 +74,44 @@ def _segment(start: np.ndarray, end: np.ndarray) -> np.ndarray:
     return pin.SE3(rotation, 0.5 * (start + end)).homogeneous
 
 
-def translation(point) -> np.ndarray:
-    """4x4 transform of a pure translation."""
+def translation(point: ArrayLike) -> np.ndarray:
+    """4x4 homogeneous transform of a pure translation.
+
+    Args:
+        point: The translation (3,) [m].
+    """
     T = np.eye(4)
     T[:3, 3] = point
     return T
 
 
-def points_of_interest(robot, data) -> np.ndarray:
-    """World positions of every joint and frame at the configuration in ``data`` (n, 3)."""
+def points_of_interest(robot: ParallelRobot, data: pin.Data) -> np.ndarray:
+    """World positions of every joint and frame at the configuration in ``data`` (n, 3).
+
+    Args:
+        robot: The robot (its tree, ``robot.model``).
+        data: A data of ``robot.model`` after ``pin.forwardKinematics``; its frame
+            placements are updated here.
+
+    Returns:
+        The joints' origins (the universe's first), then the frames' [m], shape
+        (njoints + nframes, 3).
+    """
     pin.updateFramePlacements(robot.model, data)
     points = [data.oMi[j].translation for j in range(robot.model.njoints)]
     points += [data.oMf[f].translation for f in range(len(robot.model.frames))]
     return np.array(points)
 
 
-def robot_size(robot, q) -> float:
-    """Diagonal of the box holding all joints and frames at ``q`` [m] (at least 0.05)."""
+def robot_size(robot: ParallelRobot, q: ArrayLike) -> float:
+    """Diagonal of the box holding all joints and frames at ``q`` [m] (at least 0.05).
+
+    Markers and the camera distance are scaled by it.
+
+    Args:
+        robot: The robot.
+        q: Full configuration (nq,), Pinocchio order.
+    """
     data = robot.model.createData()
     pin.forwardKinematics(robot.model, data, q)
     points = points_of_interest(robot, data)
@@ -106,8 +134,11 @@ def _example_robot_data_root() -> Path | None:
 
 
 def _package_roots(folder: Path, name: str) -> list[Path]:
-    """The folders ``package://name/`` may stand for: the robot's folder or the folder
-    holding it when so named, and example-robot-data's installed models."""
+    """The folders ``package://name/`` may stand for.
+
+    They are the robot's folder or the folder holding it when so named, and
+    example-robot-data's installed models.
+    """
     roots = [candidate for candidate in (folder, folder.parent) if candidate.name == name]
     if name == EXAMPLE_ROBOT_DATA and (root := _example_robot_data_root()) is not None:
         roots.append(root)
@@ -167,7 +198,7 @@ def resolve_mesh(filename: str, urdf: Path, link: str, folder: Path) -> Path:
     return resolved
 
 
-def _link_sources(description) -> dict[str, Path]:
+def _link_sources(description: RobotDescription) -> dict[str, Path]:
     """The URDF file each link of the composed tree comes from, by its name there."""
     files = [("", description.urdf)] if description.urdf is not None else []
     files += [(leg.prefix, leg.urdf) for leg in description.legs]
@@ -178,9 +209,12 @@ def _link_sources(description) -> dict[str, Path]:
     return sources
 
 
-def _confined_urdf(robot, xml: str) -> tuple[str, list[str]]:
-    """The composed URDF with every visual mesh replaced by its confined absolute path,
-    and the meshes that do not exist ("link: path")."""
+def _confined_urdf(robot: ParallelRobot, xml: str) -> tuple[str, list[str]]:
+    """The composed URDF with every visual mesh named by its confined absolute path.
+
+    Returns:
+        The URDF, and the meshes that do not exist ("link: path").
+    """
     description = robot.description
     folder = description.path.parent
     sources = _link_sources(description)
@@ -197,7 +231,7 @@ def _confined_urdf(robot, xml: str) -> tuple[str, list[str]]:
     return ElementTree.tostring(tree, encoding="unicode"), missing
 
 
-def _urdf_visuals(robot):
+def _urdf_visuals(robot: ParallelRobot) -> pin.GeometryModel | None:
     """The URDF's visual geometry model, or None when it cannot be built (a missing mesh...).
 
     Raises:
@@ -228,9 +262,11 @@ def _urdf_visuals(robot):
 
 
 def _geometry_failure(error: Exception) -> str:
-    """One line from Pinocchio's (or its mesh loader's) exception: the lines after its
-    ``message:`` without the source location and the hint about mesh directories, which
-    do not apply to meshes resolved here."""
+    """One line from Pinocchio's (or its mesh loader's) exception.
+
+    That is the lines after its ``message:``, without the source location and the
+    hint about mesh directories, which do not apply to meshes resolved here.
+    """
     text = str(error)
     _, found, message = text.partition("message:")
     lines = [line.strip() for line in (message if found else text).splitlines()]
@@ -238,7 +274,7 @@ def _geometry_failure(error: Exception) -> str:
     return one_line("; ".join(kept)) or type(error).__name__
 
 
-def _visual_part(robot, geometry_object) -> Part | None:
+def _visual_part(robot: ParallelRobot, geometry_object: pin.GeometryObject) -> Part | None:
     geometry = geometry_object.geometry
     kind = type(geometry).__name__
     placement = geometry_object.placement.homogeneous
@@ -258,13 +294,28 @@ def _visual_part(robot, geometry_object) -> Part | None:
     return None
 
 
-def robot_parts(robot, q=None, visuals: bool = True) -> list[Part]:
+def robot_parts(robot: ParallelRobot, q: ArrayLike | None = None, visuals: bool = True) -> list[Part]:
     """Everything the viewer draws for a robot, each shape fixed to its joint.
+
+    That is the URDF's visuals (but the rods'), the rods as cylinders between their
+    end points in the model, a segment from each joint that carries nothing else
+    to its children, a sphere per moving joint (larger at active ones), the two
+    spheres of every closure and the end-effector's. Marker sizes scale with
+    :func:`robot_size` at ``q``. When the URDF's visuals cannot be loaded (a
+    missing or unreadable mesh), a ``UserWarning`` says so and only the model's
+    shapes are drawn.
 
     Args:
         robot: The robot.
-        q: Configuration used to size the markers (default configuration if None).
+        q: Full configuration (nq,) used to size the markers (default configuration if None).
         visuals: Use the URDF's visual geometry (rods are always drawn from the model).
+
+    Returns:
+        The parts, in drawing order.
+
+    Raises:
+        InvalidInputError: ``q`` is not a configuration of the robot.
+        DescriptionError: A visual mesh lies outside the robot's folder (see :func:`resolve_mesh`).
     """
     model = robot.model
     q = robot.default_configuration() if q is None else kin.check_configuration(robot, q)
@@ -320,8 +371,14 @@ def robot_parts(robot, q=None, visuals: bool = True) -> list[Part]:
     return parts
 
 
-def up_rotation(robot) -> np.ndarray:
-    """Rotation from the robot's world to the scene's, which turns gravity to -z."""
+def up_rotation(robot: ParallelRobot) -> np.ndarray:
+    """Rotation (3, 3) from the robot's world to the scene's, which turns gravity to -z.
+
+    The identity without gravity.
+
+    Args:
+        robot: The robot (its model's gravity).
+    """
     gravity = np.asarray(robot.model.gravity.linear, dtype=float)
     if np.linalg.norm(gravity) < 1e-12:
         return np.eye(3)
