@@ -14,8 +14,9 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from collections.abc import Callable
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
@@ -23,8 +24,18 @@ from .exceptions import InvalidInputError, ParallelAdaptiveError
 from .files import Outputs, check_output_file, check_output_folder
 from .native_output import one_line
 
+if TYPE_CHECKING:
+    from types import SimpleNamespace
 
-def _info(args) -> int:
+    from .description.scenarios import Scenario
+    from .kinematics.robot import ParallelRobot
+    from .references import ReferenceSample
+    from .simulation.results import SimulationResult
+    from .simulation.simulate import Measurement
+    from .viewer.viewer import Viewer
+
+
+def _info(args: argparse.Namespace) -> int:
     from .kinematics.robot import load_robot
 
     robot = load_robot(args.robot, parameters=args.parameters)
@@ -60,7 +71,7 @@ def _info(args) -> int:
     return 0
 
 
-def _plain_motion(path: str):
+def _plain_motion(path: str) -> SimpleNamespace | None:
     """The arrays t, q (and x_desired) of an npz file, or None when it has no t and q."""
     from types import SimpleNamespace
 
@@ -72,7 +83,7 @@ def _plain_motion(path: str):
     return SimpleNamespace(**fields) if "t" in fields and "q" in fields else None
 
 
-def _load_motion(path: str, robot):
+def _load_motion(path: str, robot: ParallelRobot) -> SimulationResult | SimpleNamespace:
     """A motion to replay: a result read by ``pa.load_result``, or any npz with arrays t and q.
 
     Only a readable archive without a result header is read as plain arrays; a
@@ -93,9 +104,12 @@ def _load_motion(path: str, robot):
     return motion
 
 
-def _open_viewer(robot, args, open: bool = False):
-    """A Viewer on ``args.host`` and ``args.port``; its warnings (an address reachable
-    from the network, visuals that cannot be loaded) are printed as one line each on stderr."""
+def _open_viewer(robot: ParallelRobot, args: argparse.Namespace, open: bool = False) -> Viewer:
+    """A Viewer on ``args.host`` and ``args.port``, its warnings printed as one line each on stderr.
+
+    The warnings are those of an address reachable from the network and of visuals
+    that cannot be loaded.
+    """
     from .viewer.viewer import Viewer
 
     with warnings.catch_warnings(record=True) as caught:
@@ -106,7 +120,7 @@ def _open_viewer(robot, args, open: bool = False):
     return viewer
 
 
-def _view(args) -> int:
+def _view(args: argparse.Namespace) -> int:
     from .kinematics.robot import load_robot
 
     robot = load_robot(args.robot, parameters=args.parameters)
@@ -125,7 +139,7 @@ def _view(args) -> int:
     return 0
 
 
-def _simulate(args) -> int:
+def _simulate(args: argparse.Namespace) -> int:
     from .description.scenarios import load_scenario
     from .experiments.reproduce import run
     from .kinematics.robot import load_robot
@@ -162,9 +176,12 @@ def _simulate(args) -> int:
     return 0
 
 
-def _live_view(robot, scenario, args):
-    """A viewer and a callback that shows the run as it is computed (30 frames per
-    simulated second), with the scenario's target or path."""
+def _live_view(robot: ParallelRobot, scenario: Scenario,
+               args: argparse.Namespace) -> tuple[Viewer, Callable[[Measurement, ReferenceSample | None], None]]:
+    """A viewer and a callback that shows the run as it is computed, with the scenario's target or path.
+
+    The callback draws at most 30 frames per simulated second.
+    """
     import numpy as np
 
     from .references import SetPoint
@@ -179,7 +196,7 @@ def _live_view(robot, scenario, args):
         viewer.show_path(np.array([reference.evaluate(t).position for t in np.linspace(0.0, duration, 400)]))
     last = [-1.0]
 
-    def on_sample(measurement, sample):
+    def on_sample(measurement: Measurement, sample: ReferenceSample | None) -> None:
         if measurement.t - last[0] >= 1.0 / 30.0:
             last[0] = measurement.t
             viewer.display(measurement.q)
@@ -187,7 +204,7 @@ def _live_view(robot, scenario, args):
     return viewer, on_sample
 
 
-def _reproduce(args) -> int:
+def _reproduce(args: argparse.Namespace) -> int:
     from .experiments.reproduce import format_metrics_table, format_metrics_text, metrics_rows, reproduce
 
     if args.duration is not None and not args.duration > 0:
@@ -201,7 +218,7 @@ def _reproduce(args) -> int:
     return 0
 
 
-def _add_run_commands(commands) -> None:
+def _add_run_commands(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """The ``simulate`` and ``reproduce`` commands."""
     from .controllers.registry import CONTROLLERS
 
@@ -233,7 +250,7 @@ def _add_run_commands(commands) -> None:
     reproduce.set_defaults(run=_reproduce)
 
 
-def _add_campaign_command(commands) -> None:
+def _add_campaign_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """The ``campaign`` command (robustness campaigns, parallel_adaptive.experiments.campaigns)."""
     from .experiments.campaigns.command import add_campaign_command
 
@@ -282,6 +299,16 @@ def main(argv: list[str] | None = None) -> int:
 
     A malformed command line exits (``SystemExit``) with status 2 after one line on
     stderr; an error of the library's family returns 2 after one line on stderr.
+
+    Args:
+        argv: The arguments after the program's name.
+
+    Returns:
+        0 on success, 2 after an error of the library's family, 130 after an
+        interruption (Ctrl-C; ``view`` is stopped that way and returns 0).
+
+    Raises:
+        SystemExit: A malformed command line (status 2), or ``--help`` (status 0).
     """
     parser = build_parser()
     args, unknown = parser.parse_known_args(argv)
