@@ -1,5 +1,15 @@
-"""parallel_adaptive: closed-chain robots from URDF, their kinematics, dynamics and
-adaptive control, built on Pinocchio."""
+"""parallel_adaptive: closed-chain robots from URDF, their kinematics, dynamics and adaptive control.
+
+Built on Pinocchio. The subpackages follow the data flow: ``description`` (the
+sidecar and its URDFs), ``model`` (the closed-loop model and its data),
+``kinematics`` (:class:`ParallelRobot`, :func:`load_robot`), ``dynamics``,
+``identification`` (:class:`LinearParametrization`), ``controllers``,
+``simulation`` (:func:`simulate`, :class:`SimulationResult`), ``analysis``
+(metrics, figures), ``experiments`` (the paper's comparison, :func:`run_campaign`)
+and ``viewer`` (:class:`Viewer`), on top of the foundation modules (the error
+family, argument checks, atomic output files, reference trajectories). This
+module gathers the public names of all of them; see docs/architecture.md.
+"""
 
 from .analysis.metrics import Metrics, compute_metrics
 from .controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity

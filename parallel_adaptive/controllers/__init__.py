@@ -1,4 +1,14 @@
-"""Controllers: the paper's adaptive backstepping, its contrast, and baselines."""
+"""Controllers: the paper's adaptive backstepping, its contrast, and baselines.
+
+:mod:`~parallel_adaptive.controllers.base` holds the interface (:class:`Controller`,
+:class:`ControlOutput`) and what the adaptive laws share (:class:`Projection`, the
+checks of gains and references); :mod:`~parallel_adaptive.controllers.adaptive` the
+adaptive laws on a :class:`~parallel_adaptive.LinearParametrization`;
+:mod:`~parallel_adaptive.controllers.model_based` the fixed-model baselines;
+:mod:`~parallel_adaptive.controllers.faults` the actuator faults that wrap any
+controller; :mod:`~parallel_adaptive.controllers.registry` the table of controllers
+known by name.
+"""
 
 from .adaptive import AdaptiveBackstepping, AdaptiveJacobian
 from .base import Controller, ControlOutput, Projection
