@@ -218,7 +218,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_run_commands(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_run_commands(commands: argparse._SubParsersAction[_Parser]) -> None:
     """The ``simulate`` and ``reproduce`` commands."""
     from .controllers.registry import CONTROLLERS
 
@@ -250,7 +250,7 @@ def _add_run_commands(commands: argparse._SubParsersAction[argparse.ArgumentPars
     reproduce.set_defaults(run=_reproduce)
 
 
-def _add_campaign_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_campaign_command(commands: argparse._SubParsersAction[_Parser]) -> None:
     """The ``campaign`` command (robustness campaigns, parallel_adaptive.experiments.campaigns)."""
     from .experiments.campaigns.command import add_campaign_command
 

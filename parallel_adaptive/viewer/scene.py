@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import warnings
 import xml.etree.ElementTree as ElementTree
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -62,7 +63,7 @@ class Part:
     mesh: str | None = None
 
 
-def _rgb(rgba: ArrayLike) -> int:
+def _rgb(rgba: Sequence[float] | np.ndarray) -> int:
     r, g, b = (int(round(255 * min(max(float(c), 0.0), 1.0))) for c in rgba[:3])
     return (r << 16) + (g << 8) + b
 

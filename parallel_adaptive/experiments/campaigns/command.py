@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import statistics
 import sys
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from .spec import SYNTAX
 
@@ -32,7 +32,7 @@ def _seconds(text: str) -> float | str:
         return text
 
 
-def add_campaign_command(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def add_campaign_command(commands: argparse._SubParsersAction[Any]) -> None:
     """Add the ``campaign`` sub-command to an argparse sub-parsers object.
 
     The sub-command's parser is made by ``commands.add_parser``, so it is of the

@@ -25,7 +25,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeGuard
 
 from .errors import CampaignSpecError, ExecutorError
 
@@ -138,7 +138,7 @@ def _shutdown(executor: cf.Executor) -> Callable[[bool], None]:
     return close
 
 
-def _is_dask_client(value: object) -> bool:
+def _is_dask_client(value: object) -> TypeGuard[Client]:
     return type(value).__name__ == "Client" and type(value).__module__.startswith("distributed")
 
 
