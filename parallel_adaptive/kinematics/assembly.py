@@ -132,16 +132,16 @@ def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_act
     return solve_passive(model, data, q, check_singularity)
 
 
-def _passive_functions(model: cl.ClosedLoopModel, data: cl.ClosedLoopData):
+def _passive_functions(model: cl.ClosedLoopModel, data: cl.ClosedLoopData) -> tuple[Callable, Callable]:
     """The closure residual and its Jacobian over the passive velocities, for Newton."""
     tree, pdata, passive = model.tree, data.pin, model.idx_v_passive
     residual_of = ks.closure_residual
 
-    def residual(q):
+    def residual(q: np.ndarray) -> np.ndarray:
         pin.framesForwardKinematics(tree, pdata, q)
         return residual_of(model, data)
 
-    def jacobian(q):
+    def jacobian(q: np.ndarray) -> np.ndarray:
         pin.computeJointJacobians(tree, pdata, q)  # the frame calls place their frames
         return ks.constraint_rows(model, data).take(passive, axis=1)
 

@@ -123,8 +123,10 @@ class ClosedLoopPlant:
         return assembly.forward_kinematics(self.robot, self.data, q_active, q_guess, check_singularity)
 
     def acceleration(self, q: np.ndarray, v_active: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Active acceleration (n_active,) at an assembled configuration q (nq,), for the
-        active velocity (n_active,) and torques (n_active,) [N m]."""
+        """Active acceleration (n_active,) at an assembled configuration q (nq,).
+
+        For the active velocity (n_active,) and torques (n_active,) [N m].
+        """
         return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau)
 
     def _derivative(self, q, v_active, tau, check: bool = False):

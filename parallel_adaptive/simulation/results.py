@@ -243,7 +243,6 @@ def load_result(path: str | Path) -> SimulationResult:
             archive, damaged (truncated or corrupted), of another format version, or
             its header or arrays are not those of a result (the message says which).
     """
-
     path = Path(path)
     header, arrays, signals = read_result_file(path)
     result = SimulationResult(

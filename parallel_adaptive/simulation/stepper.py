@@ -18,8 +18,11 @@ _FLOAT = np.dtype(float)
 
 
 def _finite(x: np.ndarray) -> bool:
-    """Whether every entry of a short vector is finite (a Python loop over the
-    entries beats two array calls at the sizes of torques and active velocities)."""
+    """Whether every entry of a short vector is finite.
+
+    A Python loop over the entries beats two array calls at the sizes of torques and
+    active velocities.
+    """
     return all(map(math.isfinite, x.tolist()))
 
 

@@ -11,7 +11,7 @@ import pinocchio as pin
 from .scene import Part
 
 
-def meshcat_object(part: Part):
+def meshcat_object(part: Part) -> tuple[object, np.ndarray]:
     """The meshcat geometry and material of a part, and the extra transform the shape needs."""
     import meshcat.geometry as mg
 
