@@ -82,8 +82,9 @@ def _passive_inverse(model: ClosedLoopModel, data: ClosedLoopData, A, q, check: 
     data.checked_passive = Ap
     inverse = None
     if model.square:
-        inverse, data.sigma_bound, data.orientation = inverse_bound_orientation(Ap)
-        if data.sigma_bound >= model.singularity_tolerance:
+        inverse, bound, data.orientation = inverse_bound_orientation(Ap)
+        data.sigma_bound = bound
+        if bound >= model.singularity_tolerance:
             return inverse
     sigma_min = passive_sigma_min(model, data)
     data.sigma_bound = sigma_min
@@ -148,20 +149,18 @@ def compute_state(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, v
     return P, Pdot, data.J_T, data.J_T_dot
 
 
-def _positions_pass(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, check: bool,
-                    inverse: bool = True):
-    """One Jacobian pass at q: the frame rows ``X``, ``A`` and (with ``inverse``) ``A_p⁻¹``.
+def _positions_pass(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray, check: bool):
+    """One Jacobian pass at q: the frame rows ``X``, ``A`` and ``A_p⁻¹``.
 
     ``A`` and ``A_p⁻¹`` are None without closures.
     """
     pin.computeJointJacobians(model.tree, data.pin, q)
     J, X, _, _ = _frame_jacobians(model, data, rate=False)
-    if not model.n_constraints:
-        data.A = X[:0]
+    if not model.n_constraints:  # data.A: the empty rows made with the data
         return X, None, None
     A, _ = _closure_rows(model, data, J, X)
     data.A = A
-    return X, A, _passive_inverse(model, data, A, q, check) if inverse else None
+    return X, A, _passive_inverse(model, data, A, q, check)
 
 
 def constraint_rows(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray:
@@ -291,8 +290,10 @@ def task_from(model: ClosedLoopModel, translation: np.ndarray, R: np.ndarray) ->
 
 def task_values(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray:
     """End-effector task coordinates (task_dim,) [m, rad] at the placements of the last pass."""
-    model.require_end_effector()
-    return task_from(model, *data.task_views)
+    views = data.task_views
+    if views is None:
+        model.require_end_effector()  # raises
+    return task_from(model, *views)
 
 
 def task_error(model: ClosedLoopModel, x: np.ndarray, x_target: np.ndarray) -> np.ndarray:
@@ -321,7 +322,9 @@ class SingularityMargins:
 
 def singularity_margins(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) -> SingularityMargins:
     """σ_min of ``A_p`` and of ``J_T`` at q, by SVD (no error is raised near zero)."""
-    X, A, _ = _positions_pass(model, data, q, check=False, inverse=False)
+    pin.computeJointJacobians(model.tree, data.pin, q)
+    J, X, _, _ = _frame_jacobians(model, data, rate=False)
+    A = _closure_rows(model, data, J, X)[0] if model.n_constraints else None
     parallel = math.inf
     if A is not None and model.idx_v_passive.size:
         parallel = _sigma_min(model, A.take(model.idx_v_passive, axis=1))

@@ -203,6 +203,8 @@ class ClosedLoopData:
         self.P_identity = np.zeros((nv, na))
         self.P_identity[model.idx_v_active, np.arange(na)] = 1.0
         self.A = self.Adot = self.P = self.Pdot = self.J_T = self.J_T_dot = None
+        if not m:  # no closure: the rows of A are none, at every state
+            self.A = self.Adot = np.zeros((0, nv))
         self.sigma_bound = math.nan if m else math.inf
         self.orientation = 0.0
         #: functions of the assembly's solvers bound to this data, made on first use
