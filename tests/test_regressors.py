@@ -268,6 +268,11 @@ def test_base_columns_do_not_depend_on_the_random_states(name, inertia, parametr
     par = parametrization(name, inertia)
     other = LinearParametrization(par.robot, par.uncertain, inertia=inertia, seed=7)
     assert np.array_equal(other.base_columns, par.base_columns)
+    # the relations between columns: least squares to the samples' accuracy, and the
+    # same to the bit where they are simple ratios (the five-bar's and the Delta's rods)
+    assert np.abs(other.base_map - par.base_map).max() <= 1e-9
+    if name in ("five_bar", "delta"):
+        assert np.array_equal(other.base_map, par.base_map)
     for report in (par.report, other.report):
         decision = report.rank_decision
         assert decision.rows >= 2 * report.rank

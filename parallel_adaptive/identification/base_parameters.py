@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -160,11 +161,7 @@ def reduce_to_base(setup: LiftingSetup, lifting: Lifting, batch: SampleBatch, n_
         states += random_states(robot, setup.uncertain, -(-2 * rank // robot.n_active) - len(states), rng)
     stacked = np.array(rows).reshape(len(rows), -1, len(lifting.exponents), len(setup.inertial_names))
     columns, dependent = nonzero[independent], nonzero[~independent]
-    K = np.linalg.lstsq(W[:, columns], W[:, dependent], rcond=None)[0]  # W_dep = W_ind K
-    K[np.abs(K) < 1e-9 * max(1.0, float(np.abs(K).max(initial=0.0)))] = 0.0  # round-off, not relations
-    residual = 0.0
-    if dependent.size:
-        residual = float(np.abs(W[:, columns] @ K - W[:, dependent]).max() / np.abs(W).max())
+    K, residual = _relations(W, columns, dependent)
     B = np.zeros((rank, W.shape[1]))
     B[np.arange(rank), columns] = 1.0
     B[:, dependent] = K
@@ -173,6 +170,38 @@ def reduce_to_base(setup: LiftingSetup, lifting: Lifting, batch: SampleBatch, n_
         rank_decision=RankDecision(W.shape[0], zero_gap, rank_gap), residual=residual, column_norms=norms,
         monomial_norms=np.linalg.norm(stacked, axis=(0, 3)),
     )
+
+
+#: Largest denominator of the simple ratios that the relations between columns are snapped to.
+RELATION_DENOMINATOR = 24
+
+
+def _relations(W: np.ndarray, columns: np.ndarray, dependent: np.ndarray) -> tuple[np.ndarray, float]:
+    """``K`` with ``W_dep = W_ind K``, and the relative residual of that relation.
+
+    By least squares, ``K`` is known only to the accuracy of the stacked samples
+    times the conditioning of the independent columns (on the Delta, about 1e-8),
+    and its last digits follow the round-off of the samples, which differs between
+    machines. The relations of a mechanism's lifted parameters are simple ratios
+    (a rod's centre of mass at half its length, one rod's gravity torque the sum of
+    two others'), so each coefficient within 1e-6 of a fraction with a denominator
+    up to :data:`RELATION_DENOMINATOR` is snapped to it, and the snapped ``K`` is
+    kept when it explains the samples as well as the least-squares one (residual
+    no more than twice as large); otherwise the least-squares ``K`` is kept.
+    """
+    if not dependent.size:
+        return np.zeros((columns.size, 0)), 0.0
+    W_ind, W_dep, scale = W[:, columns], W[:, dependent], float(np.abs(W).max())
+    K = np.linalg.lstsq(W_ind, W_dep, rcond=None)[0]
+    K[np.abs(K) < 1e-9 * max(1.0, float(np.abs(K).max(initial=0.0)))] = 0.0  # round-off, not relations
+    residual = float(np.abs(W_ind @ K - W_dep).max() / scale)
+    simple = np.array([float(Fraction(x).limit_denominator(RELATION_DENOMINATOR)) for x in K.ravel().tolist()])
+    simple = simple.reshape(K.shape)
+    snapped = np.where(np.abs(simple - K) <= 1e-6 * np.maximum(1.0, np.abs(K)), simple, K)
+    snapped_residual = float(np.abs(W_ind @ snapped - W_dep).max() / scale)
+    if snapped_residual <= 2.0 * residual + 1e-15:
+        return snapped, snapped_residual
+    return K, residual
 
 
 def _base_name(row: np.ndarray, lifted_names) -> str:
