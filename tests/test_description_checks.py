@@ -13,6 +13,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 from conftest import ROBOTS_DIR
@@ -444,3 +445,16 @@ def test_the_shipped_sidecars_pass_the_checks():
     for folder in sorted(p for p in ROBOTS_DIR.iterdir() if p.is_dir()):
         for sidecar in folder.glob("*.yaml"):
             assert load_description(sidecar).name == folder.name
+
+
+def test_a_joint_limit_without_lower_and_upper_is_read_as_the_specification_says(write_sidecar):
+    """The URDF specification lets ``lower`` and ``upper`` default to 0 (robots in the
+    example-parallel-robots collection rely on it); other URDF errors are still refused."""
+    limit = re.compile(r'(<joint name="A" type="revolute">.*?)<limit [^>]*/>', re.S)
+    urdf = limit.sub(r'\1<limit effort="10.0" velocity="20.0"/>', URDF_TEXT, count=1)
+    assert urdf != URDF_TEXT
+    robot = load_robot(write_sidecar(urdf=urdf))
+    assert np.allclose(robot.constraint_residual(robot.default_configuration()), 0.0, atol=1e-12)
+    missing_effort = limit.sub(r'\1<limit velocity="20.0"/>', URDF_TEXT, count=1)
+    with pytest.raises(DescriptionError, match="invalid URDF: .*effort"):
+        load_robot(write_sidecar(urdf=missing_effort))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import re
 import warnings
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
@@ -37,6 +38,12 @@ def _quiet(function, *args, **kwargs):
         return function(*args, **kwargs)
 
 
+#: What yourdfpy reports but the URDF specification allows: a joint ``<limit>``
+#: without ``lower`` or ``upper``, which default to 0 (Pinocchio reads it so; the
+#: package's models do not enforce joint limits).
+_SPEC_DEFAULT = re.compile(r"Tag <limit> of joint is missing attribute '(lower|upper)'\.$")
+
+
 def check_urdf(path: Path) -> yourdfpy.URDF:
     """Parse and validate a URDF with yourdfpy before Pinocchio sees it."""
     try:  # yourdfpy recovers from broken XML and fails later with an unrelated message
@@ -48,8 +55,9 @@ def check_urdf(path: Path) -> yourdfpy.URDF:
     except Exception as error:  # yourdfpy raises ValueError, KeyError, lxml errors...
         raise DescriptionError(path, f"malformed URDF ({type(error).__name__}: {error})") from error
     if not _quiet(urdf.validate):
-        problems = "; ".join(str(e) for e in urdf.errors)
-        raise DescriptionError(path, f"invalid URDF: {problems}")
+        problems = [str(e) for e in urdf.errors if not _SPEC_DEFAULT.search(str(e))]
+        if problems:
+            raise DescriptionError(path, f"invalid URDF: {'; '.join(problems)}")
     for link in urdf.robot.links:
         _check_inertial(link, path)
     for joint in urdf.robot.joints:
