@@ -27,6 +27,7 @@ from .mechanism_keys import (
     read_tree,
 )
 from .parameter_keys import read_parameter_sets, read_parameters, read_rods
+from .scenarios import check_scenarios
 from .specs import (
     ClosureSpec,
     FrameSpec,
@@ -98,8 +99,6 @@ def _initial_guess(value: Any, path: Path) -> dict[str, float]:
 
 
 def _scenarios(value: Any, path: Path) -> dict[str, Any]:
-    from .scenarios import check_scenarios  # scenarios.py reads its values with this module's helpers
-
     return check_scenarios(mapping(value, path, "scenarios"), path)
 
 

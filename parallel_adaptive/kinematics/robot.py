@@ -25,7 +25,6 @@ from ..exceptions import (
     InvalidInputError,
     MobilityError,
     NameNotFoundError,
-    ParallelAdaptiveError,
     SingularityError,
 )
 from ..model.closed_loop import ClosedLoopModel
@@ -404,7 +403,4 @@ def load_robot(name_or_path: str | Path, parameters: str | None = "actual") -> P
     """
     blueprint = load_blueprint(find_sidecar(name_or_path).resolve())
     lengths, masses, set_name = parameter_values(blueprint, parameters)
-    try:
-        return ParallelRobot(blueprint, lengths, masses, set_name)
-    except ParallelAdaptiveError:
-        raise
+    return ParallelRobot(blueprint, lengths, masses, set_name)
