@@ -17,6 +17,7 @@ import pinocchio as pin
 import yourdfpy
 
 from ..exceptions import DescriptionError, NameNotFoundError
+from .conversions import convert_joints
 from .specs import RobotDescription, RodSpec
 from .urdf_checks import INERTIA_TOLERANCE, build_model, check_frame_names, check_urdf, frame_kind, urdf_text
 
@@ -167,7 +168,7 @@ class Blueprint:
         self.description = description
         xml, urdfs = compose_urdf(description)
         source = description.urdf if description.urdf is not None and not description.legs else description.path
-        model = build_model(xml, source)
+        model = convert_joints(build_model(xml, source), description.conversions, description.path)
         check_frame_names(model, source)
         self.link_inertias = _link_inertias(model, urdfs, description)
         self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})

@@ -16,7 +16,7 @@ from typing import Any
 
 from ..exceptions import DescriptionError
 from ..native_output import call_quietly, one_line
-from .specs import ClosureSpec, FrameSpec, LegSpec
+from .specs import ClosureSpec, FrameSpec, JointConversion, LegSpec
 from .values import (
     axis_name,
     existing_file,
@@ -36,6 +36,14 @@ CLOSURE_ROWS = ("tx", "ty", "tz", "rx", "ry", "rz")
 TASK_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 CLOSURE_TYPES = ("planar_point", "point", "revolute", "weld", "rows")
+
+#: Pinocchio joints a URDF joint can be turned into (``joints``): a ball joint
+#: (quaternion configuration, or ZYX Euler angles), a universal joint of two axes, a
+#: joint locked at its neutral value, a 3-D translation, a planar joint and a free flyer.
+JOINT_TYPES = ("spherical", "spherical_zyx", "universal", "fixed", "translation", "planar", "free_flyer")
+
+#: The example-parallel-robots convention's ``joint_type`` values and theirs here.
+_GEPETTO_JOINT_TYPES = {"SPHERICAL": "spherical", "FIXED": "fixed"}
 
 
 # -- convention, closures, actuation -------------------------------------------------------
@@ -137,6 +145,79 @@ def read_actuation(content: dict, path: Path, gepetto: bool) -> tuple[tuple[str,
     return actuated, tuple(closures)
 
 
+# -- joint conversions ----------------------------------------------------------------
+def _universal_axes(value: Any, path: Path, key: str) -> tuple[int, int]:
+    text = value if isinstance(value, str) else None
+    if text is None or len(text) != 2 or any(c not in "xyz" for c in text) or text[0] == text[1]:
+        raise DescriptionError(
+            path, f"a universal joint's axes are two different axis names such as xy or zx, got {value!r}", key
+        )
+    return "xyz".index(text[0]), "xyz".index(text[1])
+
+
+def _conversion(joint: str, value: Any, path: Path, key: str) -> JointConversion:
+    """One conversion: a type name (``universal_xy`` names the axes), or ``{type, axes}``."""
+    if isinstance(value, dict):
+        item = mapping(value, path, key, ("type", "axes"))
+        kind, axes = item.get("type"), item.get("axes")
+    else:
+        kind, axes = value, None
+        if isinstance(kind, str) and kind.startswith("universal_"):
+            kind, axes = "universal", kind[len("universal_"):]
+    if kind not in JOINT_TYPES:
+        raise DescriptionError(
+            path, f"unknown joint type {kind!r}; types are: {', '.join(JOINT_TYPES)} (universal_xy names the "
+            "axes of a universal joint)", key,
+        )
+    if kind == "universal":
+        if axes is None:
+            raise DescriptionError(path, "a universal joint needs its axes, e.g. universal_xy or "
+                                   "{type: universal, axes: xy}", key)
+        return JointConversion(joint, kind, _universal_axes(axes, path, f"{key}.axes"))
+    if axes is not None:
+        raise DescriptionError(path, f"axes are given for universal joints only, not {kind}", f"{key}.axes")
+    return JointConversion(joint, kind)
+
+
+def _gepetto_conversions(content: dict, path: Path) -> list[JointConversion]:
+    """``joint_name`` and ``joint_type`` of the example-parallel-robots convention."""
+    names = string_list(content.get("joint_name"), path, "joint_name")
+    types = content.get("joint_type") or []
+    if not isinstance(types, list) or len(types) != len(names):
+        raise DescriptionError(path, "joint_name and joint_type must be lists of the same length", "joint_type")
+    conversions = []
+    for index, (name, kind) in enumerate(zip(names, types, strict=True)):
+        key = f"joint_type[{index}]"
+        text = kind.upper() if isinstance(kind, str) else kind
+        if text in _GEPETTO_JOINT_TYPES:
+            conversions.append(JointConversion(name, _GEPETTO_JOINT_TYPES[text], required=False))
+        elif isinstance(text, str) and text.startswith("UJOINT_"):
+            axes = _universal_axes(text[7:].lower(), path, key)
+            conversions.append(JointConversion(name, "universal", axes, required=False))
+        else:
+            raise DescriptionError(
+                path, f"joint types are SPHERICAL, FIXED or UJOINT_<two axes> such as UJOINT_XY, got {kind!r}", key
+            )
+    return conversions
+
+
+def read_conversions(content: dict, path: Path) -> tuple[JointConversion, ...]:
+    """The joint conversions: ``joints`` (a mapping), or ``joint_name``/``joint_type`` lists."""
+    gepetto = "joint_name" in content or "joint_type" in content
+    if gepetto and "joints" in content:
+        raise DescriptionError(path, "give joints, or joint_name and joint_type, not both", "joints")
+    if gepetto:
+        conversions = _gepetto_conversions(content, path)
+    else:
+        conversions = [_conversion(string(name, path, "joints"), value, path, f"joints.{name}")
+                       for name, value in mapping(content.get("joints"), path, "joints").items()]
+    names = [c.joint for c in conversions]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise DescriptionError(path, f"joints are converted twice: {repeated}", "joint_name" if gepetto else "joints")
+    return tuple(conversions)
+
+
 # -- frames, end-effector ------------------------------------------------------------------
 def read_frames(value: Any, path: Path) -> tuple[FrameSpec, ...]:
     """The operational frames of ``frames``."""
@@ -223,6 +304,14 @@ def _leg(item: Any, index: int, base: Path, path: Path) -> LegSpec:
     )
 
 
+def _gepetto_urdf(folder: Path) -> Path | None:
+    """``robot.urdf`` of the folder, else its only URDF file (None without one)."""
+    if (folder / "robot.urdf").is_file():
+        return (folder / "robot.urdf").resolve()
+    urdfs = sorted(folder.glob("*.urdf"))
+    return urdfs[0].resolve() if len(urdfs) == 1 else None
+
+
 def read_tree(content: dict, path: Path, gepetto: bool) -> tuple[Path | None, tuple[LegSpec, ...]]:
     """The main URDF (``urdf``, ``source`` or ``robot.urdf``) and the legs."""
     base = path.parent
@@ -236,9 +325,10 @@ def read_tree(content: dict, path: Path, gepetto: bool) -> tuple[Path | None, tu
         urdf = _example_robot_data_urdf(source["example_robot_data"], path)
     elif "urdf" in content:
         urdf = existing_file(content["urdf"], base, path, "urdf")
-    elif gepetto and (base / "robot.urdf").is_file():
-        urdf = (base / "robot.urdf").resolve()
+    elif gepetto:
+        urdf = _gepetto_urdf(base)
     legs = tuple(_leg(item, i, base, path) for i, item in enumerate(list_of(content.get("legs"), path, "legs", "legs")))
     if urdf is None and not legs:
-        raise DescriptionError(path, "no robot tree: give 'urdf', 'source' or 'legs'")
+        hint = " (or put robot.urdf beside the sidecar)" if gepetto else ""
+        raise DescriptionError(path, f"no robot tree: give 'urdf', 'source' or 'legs'{hint}")
     return urdf, legs

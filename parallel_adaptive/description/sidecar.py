@@ -20,7 +20,9 @@ from .mechanism_keys import (
     CLOSURE_ROWS,
     CLOSURE_TYPES,
     TASK_COORDINATES,
+    JOINT_TYPES,
     read_actuation,
+    read_conversions,
     read_convention,
     read_end_effector,
     read_frames,
@@ -31,6 +33,7 @@ from .scenarios import check_scenarios
 from .specs import (
     ClosureSpec,
     FrameSpec,
+    JointConversion,
     LegSpec,
     ParameterBinding,
     ParameterSet,
@@ -43,9 +46,11 @@ from .yaml_loader import read_yaml
 __all__ = [
     "CLOSURE_ROWS",
     "CLOSURE_TYPES",
+    "JOINT_TYPES",
     "TASK_COORDINATES",
     "ClosureSpec",
     "FrameSpec",
+    "JointConversion",
     "LegSpec",
     "ParameterBinding",
     "ParameterSet",
@@ -65,6 +70,7 @@ _TOP_LEVEL_KEYS = {
     "actuated",
     "frames",
     "closures",
+    "joints",
     "end_effector",
     "parameters",
     "rods",
@@ -76,6 +82,8 @@ _TOP_LEVEL_KEYS = {
     "closed_loop",
     "type",
     "name_mot",
+    "joint_name",
+    "joint_type",
 }
 
 
@@ -146,6 +154,7 @@ def load_description(path: str | Path) -> RobotDescription:
         urdf_parameter_set=urdf_set,
         initial_guess=guess,
         scenarios=_scenarios(content.get("scenarios"), path),
+        conversions=read_conversions(content, path),
         text=text,
         summary=" ".join(str(content.get("description") or "").split()),
     )

@@ -38,6 +38,26 @@ class LegSpec:
 
 
 @dataclass(frozen=True)
+class JointConversion:
+    """A URDF joint turned into another Pinocchio joint when the tree is built.
+
+    Attributes:
+        joint: Name of the URDF joint.
+        kind: One of :data:`~parallel_adaptive.description.mechanism_keys.JOINT_TYPES`.
+        axes: For ``universal``: the indices (0, 1, 2) of its two axes in the joint's
+            frame, the first one carried by the parent.
+        required: The joint must exist. The example-parallel-robots convention's
+            loader skips names that are not joints; read in that convention, such a
+            name is skipped with a warning.
+    """
+
+    joint: str
+    kind: str
+    axes: tuple[int, int] | None = None
+    required: bool = True
+
+
+@dataclass(frozen=True)
 class FrameSpec:
     """An operational frame added by the sidecar on top of the URDF's frames."""
 
@@ -118,5 +138,6 @@ class RobotDescription:
     urdf_parameter_set: str | None
     initial_guess: dict[str, float]
     scenarios: dict[str, Any] = field(default_factory=dict)
+    conversions: tuple[JointConversion, ...] = ()
     text: str = ""
     summary: str = ""  # the sidecar's `description`, on one line

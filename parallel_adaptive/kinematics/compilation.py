@@ -4,7 +4,8 @@
 actuated joint exists and has one coordinate, and compiles each
 :class:`~parallel_adaptive.description.specs.ClosureSpec` to a
 :class:`~parallel_adaptive.model.closed_loop.Closure` (frame ids and rows) after
-checking that it joins two different branches.
+checking that it joins two different bodies (a loop may close onto an ancestor
+body: the rows are the same difference of frame Jacobians).
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ def compile_closure(model: pin.Model, spec: ClosureSpec, path: Path) -> Closure:
 
     Raises:
         NameNotFoundError: A frame does not exist.
-        DescriptionError: The two frames are on one body or one branch.
+        DescriptionError: The two frames are on one body.
     """
     where = f"{path.name}, closure '{spec.name}'"
     ids = []
@@ -69,15 +70,8 @@ def compile_closure(model: pin.Model, spec: ClosureSpec, path: Path) -> Closure:
         raise DescriptionError(
             path,
             f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' of the same body "
-            f"(both move with joint '{model.names[j1]}'); a closure joins two different branches",
-            "closures",
-        )
-    moving_ancestor = (j1 != 0 and j1 in model.supports[j2]) or (j2 != 0 and j2 in model.supports[j1])
-    if moving_ancestor:
-        raise DescriptionError(
-            path,
-            f"closure '{spec.name}' joins frames '{spec.frames[0]}' and '{spec.frames[1]}' on the same branch "
-            f"(joint '{model.names[min(j1, j2)]}' carries both); a closure joins two different branches",
+            f"(both move with joint '{model.names[j1]}'), whose placement cannot change; a closure joins frames "
+            "of two different bodies",
             "closures",
         )
     rows = [_ROW_INDEX[r] for r in spec.rows]

@@ -1,0 +1,107 @@
+"""Joint conversions: URDF joints turned into other Pinocchio joints.
+
+URDF knows revolute, prismatic, continuous, planar, floating and fixed joints; a
+parallel robot also needs ball and universal joints. The sidecar's ``joints`` key
+(or the ``joint_name``/``joint_type`` lists of the example-parallel-robots
+convention) names URDF joints to turn into one of
+:data:`~parallel_adaptive.description.mechanism_keys.JOINT_TYPES`. The new joint
+keeps the URDF joint's name, its placement in its parent and the bodies and frames
+it carries; a ``fixed`` conversion locks the joint at its neutral value (Pinocchio's
+``buildReducedModel``), its bodies then move with its parent.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import pinocchio as pin
+
+from ..exceptions import DescriptionError, NameNotFoundError
+from .specs import JointConversion
+
+_AXES = (pin.XAxis, pin.YAxis, pin.ZAxis)
+
+
+def joint_model(conversion: JointConversion) -> pin.JointModel:
+    """The Pinocchio joint of a (non-fixed) conversion."""
+    kind = conversion.kind
+    if kind == "spherical":
+        return pin.JointModelSpherical()
+    if kind == "spherical_zyx":
+        return pin.JointModelSphericalZYX()
+    if kind == "universal":
+        first, second = conversion.axes
+        return pin.JointModelUniversal(_AXES[first], _AXES[second])
+    if kind == "translation":
+        return pin.JointModelTranslation()
+    if kind == "planar":
+        return pin.JointModelPlanar()
+    if kind == "free_flyer":
+        return pin.JointModelFreeFlyer()
+    raise ValueError(f"no Pinocchio joint for conversion {kind!r}")  # the reader admits no other
+
+
+def _existing(model: pin.Model, conversions: tuple[JointConversion, ...], path: Path) -> list[JointConversion]:
+    """The conversions of joints of the tree; a missing required one raises, others warn."""
+    names = list(model.names)[1:]
+    fixed = {f.name for f in model.frames if f.type == pin.FrameType.FIXED_JOINT}
+    existing = []
+    for conversion in conversions:
+        if model.existJointName(conversion.joint):
+            existing.append(conversion)
+            continue
+        if not conversion.required:
+            warnings.warn(f'{path.name}: joint_name lists "{conversion.joint}", which is not a moving joint of the '
+                          f"URDF; it is skipped, as the example-parallel-robots loader does", UserWarning, stacklevel=4)
+            continue
+        if conversion.joint in fixed:
+            raise DescriptionError(
+                path, f'joint "{conversion.joint}" is a fixed joint of the URDF; only moving joints can be '
+                f"converted (make it revolute in the URDF to turn it into a {conversion.kind} joint)", "joints",
+            )
+        raise NameNotFoundError("joint", conversion.joint, names, f"{path.name}, joints")
+    return existing
+
+
+def convert_joints(model: pin.Model, conversions: tuple[JointConversion, ...], path: Path) -> pin.Model:
+    """A copy of ``model`` with the conversions applied (``model`` itself when there are none).
+
+    Joint ids and frame ids are kept for every conversion but ``fixed``; fixed ones
+    are removed by ``pin.buildReducedModel`` at the neutral configuration, which
+    renumbers what follows them.
+
+    Args:
+        model: The tree built from the URDF.
+        conversions: The sidecar's conversions.
+        path: The sidecar, for messages.
+
+    Raises:
+        NameNotFoundError: A conversion names no joint of the tree.
+        DescriptionError: It names a fixed joint.
+    """
+    conversions = _existing(model, conversions, path)
+    if not conversions:
+        return model
+    by_name = {c.joint: c for c in conversions}
+    new = pin.Model()
+    new.name = model.name
+    new.gravity = model.gravity
+    for jid in range(1, model.njoints):
+        name, joint = model.names[jid], model.joints[jid]
+        conversion = by_name.get(name)
+        if conversion is None or conversion.kind == "fixed":
+            q, v = slice(joint.idx_q, joint.idx_q + joint.nq), slice(joint.idx_v, joint.idx_v + joint.nv)
+            new_id = new.addJoint(model.parents[jid], joint, model.jointPlacements[jid], name,
+                                  model.effortLimit[v], model.velocityLimit[v],
+                                  model.lowerPositionLimit[q], model.upperPositionLimit[q])
+            new.armature[new.joints[new_id].idx_v:new.joints[new_id].idx_v + joint.nv] = model.armature[v]
+        else:
+            new_id = new.addJoint(model.parents[jid], joint_model(conversion), model.jointPlacements[jid], name)
+        new.inertias[new_id] = model.inertias[jid]
+    for frame in list(model.frames)[1:]:
+        new.addFrame(pin.Frame(frame), False)
+    locked = [new.getJointId(c.joint) for c in conversions if c.kind == "fixed"]
+    if locked:
+        new = pin.buildReducedModel(new, locked, pin.neutral(new))
+    return new
