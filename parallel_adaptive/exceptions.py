@@ -60,16 +60,33 @@ class NameNotFoundError(ParallelAdaptiveError, KeyError):
 
 
 class MobilityError(ParallelAdaptiveError):
-    """The mechanism's mobility does not match its actuators."""
+    """The mechanism's mobility does not match its actuators.
 
-    def __init__(self, mobility: int, n_actuated: int, nv: int, rank: int) -> None:
+    Attributes:
+        mobility: ``nv`` minus the rank of the constraint Jacobian.
+        n_actuated: Number of actuated joints.
+        idle: Number of idle motions (they need no actuator).
+        free_joints: Joints moved by the motions left free with the actuators still.
+    """
+
+    def __init__(self, mobility: int, n_actuated: int, nv: int, rank: int, idle: int = 0,
+                 free_joints: Iterable[str] = (), n_free: int = 0) -> None:
         self.mobility = mobility
         self.n_actuated = n_actuated
-        super().__init__(
+        self.idle = idle
+        self.free_joints = tuple(free_joints)
+        needed = n_actuated + n_free if n_free else mobility - idle
+        message = (
             f"the mechanism has mobility {mobility} (nv = {nv} minus constraint rank {rank}) "
-            f"but {n_actuated} actuated joint(s); list exactly {mobility} actuated joint(s) "
-            "or change the closures"
+            f"but {n_actuated} actuated joint(s); list exactly {needed} actuated joint(s) or change the closures"
         )
+        if n_free:
+            message += (f": with the actuators still, {n_free} motion(s) remain free, moving joints "
+                        f"{', '.join(self.free_joints)}; actuate {n_free} of them")
+        if idle:
+            message += (f" ({idle} idle motion(s), which move neither the end-effector nor a closure point, "
+                        "are locked and need no actuator)")
+        super().__init__(message)
 
 
 class InvalidInputError(ParallelAdaptiveError, ValueError):

@@ -248,9 +248,11 @@ def test_closure_frames_on_the_same_body(write_sidecar):
         load_robot(path)
 
 
-def test_closure_frames_on_the_same_branch(write_sidecar):
-    path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "AB"]))
-    with pytest.raises(DescriptionError, match=r"closure 'C' joins frames 'C' and 'AB' on the same branch"):
+def test_closure_frames_on_the_same_body(write_sidecar):
+    path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "BC"]))
+    with pytest.raises(DescriptionError, match=r"closure 'C' joins frames 'C' and 'BC' of the same body \(both move "
+                       r"with joint 'B'\), whose placement cannot change; a closure joins frames of two different "
+                       r"bodies"):
         load_robot(path)
 
 

@@ -115,7 +115,7 @@ def damped_newton(tree: pin.Model, q: np.ndarray, residual: Callable[[np.ndarray
 
 
 def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_active: ArrayLike,
-                       q_guess: ArrayLike, check_singularity: bool = True) -> np.ndarray:
+                       q_guess: ArrayLike, check_singularity: bool = True, least_squares: bool = False) -> np.ndarray:
     """Assemble the mechanism: the full ``q`` (nq,) of active coordinates ``q_active``.
 
     Newton starts from ``q_guess`` (nq,) with its actives replaced, so that the
@@ -129,7 +129,7 @@ def forward_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q_act
     q_active = check_vector(q_active, model.n_active, "q_active")
     q = check_configuration(model, q_guess).copy()
     q[model.idx_q_active] = q_active
-    return solve_passive(model, data, q, check_singularity)
+    return solve_passive(model, data, q, check_singularity, least_squares)
 
 
 def _passive_functions(model: cl.ClosedLoopModel, data: cl.ClosedLoopData) -> tuple[Callable, Callable]:
@@ -149,11 +149,13 @@ def _passive_functions(model: cl.ClosedLoopModel, data: cl.ClosedLoopData) -> tu
 
 
 def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarray,
-                  check_singularity: bool = True) -> np.ndarray:
+                  check_singularity: bool = True, least_squares: bool = False) -> np.ndarray:
     """Forward kinematics on a checked ``q`` holding the actives and the passive guess.
 
     The residual alone is evaluated first and after each step (frame placements);
-    Jacobians only when a step is needed. ``q`` may be modified.
+    Jacobians only when a step is needed. ``q`` may be modified. ``least_squares``
+    takes least-squares (minimum-norm) steps, for passive coordinates that the
+    closures do not determine (idle motions not yet locked).
 
     Raises:
         ConvergenceError: The closure residual did not reach :data:`FK_TOLERANCE`.
@@ -168,7 +170,8 @@ def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndar
         if check_singularity:
             ks.compute_positions(model, data, q, check=True)  # raises at a singularity
         return q
-    result = damped_newton(model.tree, q, residual, jacobian, model.idx_v_passive, 0.5, first=first)
+    result = damped_newton(model.tree, q, residual, jacobian, model.idx_v_passive, 0.5, first=first,
+                           least_squares=least_squares)
     if result.converged:
         if check_singularity:
             ks.compute_positions(model, data, result.q, check=True)  # raises at a singularity

@@ -29,15 +29,16 @@ def constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray)
 
 
 def check_mobility(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) -> None:
-    """The mobility at ``q`` is the number of actuated joints.
+    """The mobility at ``q`` is the number of actuated joints plus the locked idle motions.
 
     Raises:
         MobilityError: It is not.
     """
     rank = constraint_rank(model, data, q)
     mobility = model.tree.nv - rank
-    if mobility != model.n_active:
-        raise MobilityError(mobility, model.n_active, model.tree.nv, rank)
+    idle = model.idx_v_locked.size
+    if mobility != model.n_active + idle:
+        raise MobilityError(mobility, model.n_active, model.tree.nv, rank, idle)
 
 
 def generic_constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray, samples: int = 8) -> int:

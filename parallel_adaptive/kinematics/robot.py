@@ -33,7 +33,8 @@ from . import assembly
 from . import state as ks
 from .compilation import check_actuated_joints, compile_closure
 from .loading import ROBOTS_DIR, find_sidecar, load_blueprint, parameter_values
-from .mobility import check_mobility, generic_constraint_rank
+from . import idle
+from .mobility import check_mobility, constraint_rank, generic_constraint_rank
 from .state import SingularityMargins
 
 if TYPE_CHECKING:
@@ -75,6 +76,9 @@ class ParallelRobot(ClosedLoopModel):
         parameter_set: Name of the parameter set the values come from, or ``"custom"``.
         check: Assemble the default configuration and check the mobility (the
             sample models of regressor lifting skip it).
+        locked: Velocity indices of the idle motions' locked coordinates. None:
+            found by the check (:mod:`parallel_adaptive.kinematics.idle`); copies
+            pass their robot's.
 
     Raises:
         NameNotFoundError: An actuated joint or the end-effector frame does not exist.
@@ -99,7 +103,7 @@ class ParallelRobot(ClosedLoopModel):
     """
 
     def __init__(self, blueprint: Blueprint, lengths: dict[str, float], masses: dict[str, float], parameter_set: str,
-                 check: bool = True) -> None:
+                 check: bool = True, locked: np.ndarray | None = None) -> None:
         description = blueprint.description
         self._blueprint = blueprint
         self.description = description
@@ -122,7 +126,9 @@ class ParallelRobot(ClosedLoopModel):
         for n in self.passive_joints:
             joint = model.joints[model.getJointId(n)]
             passive.extend(range(joint.idx_v, joint.idx_v + joint.nv))
-        self.idx_v_passive = np.array(passive, dtype=int)
+        find_idle = locked is None and bool(description.closures)
+        locked = np.zeros(0, dtype=int) if locked is None else np.asarray(locked, dtype=int)
+        self.idx_v_passive = np.array([i for i in passive if i not in set(locked.tolist())], dtype=int)
         closures = tuple(compile_closure(model, spec, description.path) for spec in description.closures)
         ee_frame_id = None
         if description.end_effector is not None:
@@ -130,16 +136,16 @@ class ParallelRobot(ClosedLoopModel):
                 raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
             ee_frame_id = model.getFrameId(description.end_effector)
         ClosedLoopModel.__init__(self, self.name, model, closures, self.idx_q_active, self.idx_v_active,
-                                 self.idx_v_passive, ee_frame_id, tuple(description.task))
+                                 self.idx_v_passive, ee_frame_id, tuple(description.task), idx_v_locked=locked)
         self._data = self.create_data()
         self.data = self._data.pin  # the pin.Data of the wrappers' data
         self._default_q = None
         if check:
-            self._check_assembly()
+            self._check_assembly(find_idle)
 
     # -- construction check ----------------------------------------------
-    def _check_assembly(self) -> None:
-        """Assemble the default configuration and check the mobility there.
+    def _check_assembly(self, find_idle: bool) -> None:
+        """Assemble the default configuration, lock the idle motions and check the mobility there.
 
         Raises:
             MobilityError: The mobility does not match the actuators.
@@ -149,12 +155,12 @@ class ParallelRobot(ClosedLoopModel):
         """
         where = self.description.path.name
         try:
-            q0 = self.default_configuration()
+            guess, q0 = self._assemble_default(check_singularity=not find_idle, least_squares=find_idle)
         except (ConvergenceError, SingularityError) as error:
             # too many or too few actuators make the assembly fail first: name that cause
             rank = generic_constraint_rank(self, self._data, self._initial_guess())
             mobility = self.model.nv - rank
-            if mobility != self.n_active:
+            if mobility != self.n_active + self.idx_v_locked.size:
                 raise MobilityError(mobility, self.n_active, self.model.nv, rank) from error
             error.args = (
                 f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
@@ -162,7 +168,35 @@ class ParallelRobot(ClosedLoopModel):
                 "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
             )
             raise
+        if find_idle:
+            split = idle.split_motions(self, self._data, q0)
+            if split.free.shape[1]:
+                rank = constraint_rank(self, self._data, q0)
+                raise MobilityError(self.model.nv - rank, self.n_active, self.model.nv, rank, split.idle.shape[1],
+                                    idle.moving_joints(self.model, split.free), split.free.shape[1])
+            if split.idle.shape[1]:
+                self._lock(idle.choose_locked(self, split.idle))
+                try:  # the default configuration of copies: locked coordinates at their guess values
+                    q0 = assembly.forward_kinematics(self, self._data, guess[self.idx_q_active], guess)
+                except ConvergenceError:
+                    pass  # the assembly found (a locked coordinate moved far from its guess) is kept
+            ks.compute_positions(self, self._data, q0, check=True)  # raises at a singularity
         check_mobility(self, self._data, q0)
+        self._default_q = q0
+
+    def _lock(self, locked: np.ndarray) -> None:
+        """Hold the velocity coordinates ``locked`` still: the model without them as passives."""
+        passive = [i for i in self.idx_v_passive.tolist() if i not in set(locked.tolist())]
+        ClosedLoopModel.__init__(self, self.name, self.model, self.closures, self.idx_q_active, self.idx_v_active,
+                                 np.array(passive, dtype=int), self.ee_frame_id, self.task_coordinates,
+                                 idx_v_locked=locked)
+        self._data = self.create_data()
+        self.data = self._data.pin
+
+    @property
+    def locked_coordinates(self) -> list[str]:
+        """The coordinates held still to lock the idle motions (joint names, ``[k]`` for a joint of several)."""
+        return idle.coordinate_names(self.model, self.idx_v_locked)
 
     # -- sizes ----------------------------------------------------------------
     @property
@@ -216,11 +250,12 @@ class ParallelRobot(ClosedLoopModel):
         """
         values = dict(self.parameters)
         values.update(lengths)
-        return ParallelRobot(self._blueprint, values, self.masses, "custom", check=False)
+        return ParallelRobot(self._blueprint, values, self.masses, "custom", check=False, locked=self.idx_v_locked)
 
     def copy(self) -> ParallelRobot:
         """An independent robot with the same parameters (its own scratch data)."""
-        return ParallelRobot(self._blueprint, self.parameters, self.masses, self.parameter_set)
+        return ParallelRobot(self._blueprint, self.parameters, self.masses, self.parameter_set,
+                             locked=self.idx_v_locked)
 
     def with_parameter_set(self, name: str | None) -> ParallelRobot:
         """The same robot with another of its sidecar's parameter sets (None: the URDF's values).
@@ -264,15 +299,33 @@ class ParallelRobot(ClosedLoopModel):
                 if value <= 0:
                     raise InvalidInputError(f"mass of link '{key}' must be positive, got {value}")
                 new_masses[key] = float(value)
-        return ParallelRobot(self._blueprint, new_lengths, new_masses, "custom")
+        return ParallelRobot(self._blueprint, new_lengths, new_masses, "custom", locked=self.idx_v_locked)
 
     # -- kinematics (see kinematics.state and kinematics.assembly) ------------------
     def default_configuration(self) -> np.ndarray:
         """An assembled configuration in the default assembly mode (Pinocchio order)."""
         if self._default_q is None:
-            q = self._initial_guess()
-            self._default_q = assembly.forward_kinematics(self, self._data, q[self.idx_q_active], q)
+            self._default_q = self._assemble_default()[1]
         return self._default_q.copy()
+
+    def _assemble_default(self, check_singularity: bool = True, least_squares: bool = False,
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """The guess and the default configuration assembled from it.
+
+        The guess is the sidecar's initial guess. Without one, when the actives'
+        zero pose does not assemble (CAD exports need not be assembled at zero), it
+        is the assembly nearest the neutral configuration, every joint moved.
+        """
+        guess = self._initial_guess()
+        try:
+            return guess, assembly.forward_kinematics(self, self._data, guess[self.idx_q_active], guess,
+                                                      check_singularity, least_squares)
+        except ConvergenceError:
+            assembled = None if self.description.initial_guess else assembly.close_loops(self, self._data, guess)
+            if assembled is None:
+                raise
+        return assembled, assembly.forward_kinematics(self, self._data, assembled[self.idx_q_active], assembled,
+                                                      check_singularity, least_squares)
 
     def _initial_guess(self) -> np.ndarray:
         """The neutral configuration with the sidecar's initial_guess angles set."""

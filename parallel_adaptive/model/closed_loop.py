@@ -99,21 +99,25 @@ class ClosedLoopModel:
         closures: The compiled closures.
         idx_q_active: Configuration indices of the actuated joints (n_active,).
         idx_v_active: Their velocity indices (n_active,).
-        idx_v_passive: Velocity indices of every other degree of freedom, in Pinocchio order.
+        idx_v_passive: Velocity indices of the passive degrees of freedom, in Pinocchio order.
         ee_frame_id: The end-effector frame, or None.
         task_coordinates: Names of the task coordinates (keys of :data:`TASK_ROWS`).
         singularity_tolerance: σ_min(A_p) below which a state is parallel-singular.
+        idx_v_locked: Velocity indices held still: neither active nor passive (the
+            locked idle motions, :mod:`parallel_adaptive.kinematics.idle`).
     """
 
     def __init__(self, name: str, tree: pin.Model, closures: tuple[Closure, ...], idx_q_active: np.ndarray,
                  idx_v_active: np.ndarray, idx_v_passive: np.ndarray, ee_frame_id: int | None,
-                 task_coordinates: tuple[str, ...], singularity_tolerance: float = 1e-7) -> None:
+                 task_coordinates: tuple[str, ...], singularity_tolerance: float = 1e-7,
+                 idx_v_locked: np.ndarray | None = None) -> None:
         self.name = name
         self.tree = tree
         self.closures = tuple(closures)
         self.idx_q_active = np.asarray(idx_q_active, dtype=int)
         self.idx_v_active = np.asarray(idx_v_active, dtype=int)
         self.idx_v_passive = np.asarray(idx_v_passive, dtype=int)
+        self.idx_v_locked = np.zeros(0, dtype=int) if idx_v_locked is None else np.asarray(idx_v_locked, dtype=int)
         self.ee_frame_id = ee_frame_id
         self.task_coordinates = tuple(task_coordinates)
         self.task_rows = np.array([TASK_ROWS[t] for t in self.task_coordinates], dtype=int)

@@ -1,0 +1,127 @@
+"""Idle motions: what the closures allow with the actuators still, and that moves nothing that matters.
+
+With the actuators held, the closures leave the motions ``K = null([A; S_a])``
+(``S_a`` selects the actuated velocities). A well-actuated mechanism has none. An
+*idle* motion is one of them that moves neither the end-effector (its 6-D twist) nor
+the origin of any closure frame: the spin of a rod between two ball joints (or two
+revolute triples) about its own axis, or two welded bodies turning together about a
+common hinge axis. A motion of ``K`` that moves one of those is a genuine lack of
+actuation.
+
+Idle motions are *locked*: for each, one passive velocity coordinate is removed from
+the passive set and held (its rate is zero, its value that of the configuration it
+starts from). The coordinates are chosen by column-pivoted QR of the idle basis, so
+that the locked coordinates pin every idle motion down and the other passive
+coordinates still close the loops. Locking is an ideal constraint: it does no work,
+so energy is conserved, and where the idle motion carries no inertia (a thin rod's
+spin) it changes nothing of the dynamics. ``docs/kinematics.md`` ("Idle motions")
+has the details.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+import scipy.spatial
+
+from ..model.closed_loop import LWA, ClosedLoopData, ClosedLoopModel
+from . import state as ks
+
+#: A motion of K is idle when it moves the end-effector and the closure frames' origins
+#: by less than this fraction of the robot's size per unit rate (joint rates normalized).
+IDLE_TOLERANCE = 1e-2
+
+
+@dataclass(frozen=True)
+class MotionSplit:
+    """The motions left with the actuators still, at one configuration.
+
+    Attributes:
+        idle: Orthonormal basis (nv, n_idle) of the idle motions.
+        free: Orthonormal basis (nv, n_free) of the others, which a missing
+            actuator should drive.
+    """
+
+    idle: np.ndarray
+    free: np.ndarray
+
+
+def _null_space(matrix: np.ndarray, nv: int) -> np.ndarray:
+    """Orthonormal basis of the null space (singular values below ``1e-9 × max(1, σ_max)``)."""
+    if not matrix.shape[0]:
+        return np.eye(nv)
+    _, s, vt = np.linalg.svd(matrix)
+    rank = int(np.sum(s > 1e-9 * max(1.0, s[0])))
+    return vt[rank:].T.copy()
+
+
+def robot_size(model: ClosedLoopModel, data: ClosedLoopData) -> float:
+    """The largest distance [m] between two joint origins at the placements of the last pass (≥ 1 mm)."""
+    origins = np.array([data.pin.oMi[j].translation for j in range(model.tree.njoints)])
+    return max(1e-3, float(np.max(scipy.spatial.distance.pdist(origins)))) if len(origins) > 1 else 1.0
+
+
+def split_motions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
+                  tolerance: float = IDLE_TOLERANCE) -> MotionSplit:
+    """The idle and the free motions of the mechanism at ``q`` (assembled).
+
+    Args:
+        model: The mechanism, every non-actuated coordinate passive.
+        data: Its data.
+        q: An assembled configuration (nq,).
+        tolerance: See :data:`IDLE_TOLERANCE`.
+    """
+    nv = model.nv
+    A = ks.compute_constraint_jacobian(model, data, q)
+    S = np.zeros((model.n_active, nv))
+    S[np.arange(model.n_active), model.idx_v_active] = 1.0
+    K = _null_space(np.vstack([A, S]), nv)
+    if not K.shape[1]:
+        return MotionSplit(K, K)
+    pin.framesForwardKinematics(model.tree, data.pin, q)  # the Jacobians are those of the pass above
+    size = robot_size(model, data)
+    rows = [pin.getFrameJacobian(model.tree, data.pin, f, LWA)[:3] / size
+            for closure in model.closures for f in closure.frame_ids]
+    if model.has_task:
+        J = pin.getFrameJacobian(model.tree, data.pin, model.ee_frame_id, LWA)
+        rows += [J[:3] / size, J[3:]]
+    G = np.vstack(rows).dot(K) if rows else np.zeros((0, K.shape[1]))
+    if not G.shape[0]:
+        return MotionSplit(K, K[:, :0])
+    _, s, vt = np.linalg.svd(G)
+    s = np.concatenate([s, np.zeros(K.shape[1] - s.size)])
+    moving = int(np.sum(s > tolerance))
+    return MotionSplit(idle=K.dot(vt[moving:].T), free=K.dot(vt[:moving].T))
+
+
+def choose_locked(model: ClosedLoopModel, idle: np.ndarray) -> np.ndarray:
+    """Passive velocity indices to lock, one per idle motion (pivoted QR of the idle basis).
+
+    Each idle motion moves passive coordinates only (the actuators are still); the
+    coordinates chosen are those whose rows of the basis are the best conditioned.
+    """
+    passive = model.idx_v_passive
+    _, _, pivots = scipy.linalg.qr(idle[passive].T, pivoting=True, mode="economic")
+    return np.sort(passive[pivots[: idle.shape[1]]])
+
+
+def coordinate_names(tree: pin.Model, indices: np.ndarray) -> list[str]:
+    """Names of velocity coordinates: the joint's name, with ``[k]`` for a joint of several."""
+    names = []
+    for index in indices:
+        joint = next(j for j in range(1, tree.njoints)
+                     if tree.joints[j].idx_v <= index < tree.joints[j].idx_v + tree.joints[j].nv)
+        nv = tree.joints[joint].nv
+        names.append(tree.names[joint] + (f"[{index - tree.joints[joint].idx_v}]" if nv > 1 else ""))
+    return names
+
+
+def moving_joints(tree: pin.Model, motions: np.ndarray, threshold: float = 1e-6) -> list[str]:
+    """Names of the joints that the motions (nv, k) move, in Pinocchio order."""
+    weight = np.abs(motions).max(axis=1) if motions.size else np.zeros(tree.nv)
+    return [tree.names[j] for j in range(1, tree.njoints)
+            if tree.joints[j].nv and weight[tree.joints[j].idx_v:tree.joints[j].idx_v + tree.joints[j].nv].max()
+            > threshold]
