@@ -242,14 +242,6 @@ def test_unknown_closure_frame(write_sidecar):
 
 def test_closure_frames_on_the_same_body(write_sidecar):
     path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "BC"]))
-    with pytest.raises(
-        DescriptionError, match=r"closure 'C' joins frames 'C' and 'BC' of the same body \(both move with joint 'B'\)"
-    ):
-        load_robot(path)
-
-
-def test_closure_frames_on_the_same_body(write_sidecar):
-    path = write_sidecar(lambda d: d["closures"][0].update(frames=["C", "BC"]))
     with pytest.raises(DescriptionError, match=r"closure 'C' joins frames 'C' and 'BC' of the same body \(both move "
                        r"with joint 'B'\), whose placement cannot change; a closure joins frames of two different "
                        r"bodies"):

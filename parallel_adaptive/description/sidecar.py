@@ -19,11 +19,11 @@ from ..exceptions import DescriptionError
 from .mechanism_keys import (
     CLOSURE_ROWS,
     CLOSURE_TYPES,
-    TASK_COORDINATES,
     JOINT_TYPES,
+    TASK_COORDINATES,
     read_actuation,
-    read_conversions,
     read_convention,
+    read_conversions,
     read_end_effector,
     read_frames,
     read_tree,

@@ -29,11 +29,10 @@ from ..exceptions import (
 )
 from ..model.closed_loop import ClosedLoopModel
 from ..validation import check_configuration, check_finite_scalar, check_vector
-from . import assembly
+from . import assembly, idle
 from . import state as ks
 from .compilation import check_actuated_joints, compile_closure
 from .loading import ROBOTS_DIR, find_sidecar, load_blueprint, parameter_values
-from . import idle
 from .mobility import check_mobility, constraint_rank, generic_constraint_rank
 from .state import SingularityMargins
 
