@@ -3,10 +3,12 @@
 With the actuators held, the closures leave the motions ``K = null([A; S_a])``
 (``S_a`` selects the actuated velocities). A well-actuated mechanism has none. An
 *idle* motion is one of them that moves neither the end-effector (its 6-D twist) nor
-the origin of any closure frame: the spin of a rod between two ball joints (or two
-revolute triples) about its own axis, or two welded bodies turning together about a
-common hinge axis. A motion of ``K`` that moves one of those is a genuine lack of
-actuation.
+the origin of any joint: the spin of a rod between two ball joints (or two revolute
+triples) about the line through their centres, or two welded bodies turning
+together about a common hinge axis. A motion of ``K`` that moves one of those is a
+genuine lack of actuation. (A passive joint that carries no closure frame and no
+end-effector, which would pass this test, is refused before:
+:func:`dangling_joints`.)
 
 Idle motions are *locked*: for each, one passive velocity coordinate is removed from
 the passive set and held (its rate is zero, its value that of the configuration it
@@ -30,8 +32,10 @@ import scipy.spatial
 from ..model.closed_loop import LWA, ClosedLoopData, ClosedLoopModel
 from . import state as ks
 
-#: A motion of K is idle when it moves the end-effector and the closure frames' origins
-#: by less than this fraction of the robot's size per unit rate (joint rates normalized).
+#: A motion of K is idle when it moves the end-effector and every joint origin by less
+#: than this fraction of the robot's size per unit rate (joint rates normalized). Exact
+#: idle motions score about 1e-15; a rod whose axis misses a ball centre by a CAD
+#: export's error (about 1e-3) is still idle; a missing actuator scores 0.1 to 1.
 IDLE_TOLERANCE = 1e-2
 
 
@@ -81,12 +85,12 @@ def split_motions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
     K = _null_space(np.vstack([A, S]), nv)
     if not K.shape[1]:
         return MotionSplit(K, K)
-    pin.framesForwardKinematics(model.tree, data.pin, q)  # the Jacobians are those of the pass above
+    tree, pdata = model.tree, data.pin
+    pin.framesForwardKinematics(tree, pdata, q)  # the Jacobians are those of the pass above
     size = robot_size(model, data)
-    rows = [pin.getFrameJacobian(model.tree, data.pin, f, LWA)[:3] / size
-            for closure in model.closures for f in closure.frame_ids]
+    rows = [pin.getJointJacobian(tree, pdata, j, LWA)[:3] / size for j in range(1, tree.njoints)]
     if model.has_task:
-        J = pin.getFrameJacobian(model.tree, data.pin, model.ee_frame_id, LWA)
+        J = pin.getFrameJacobian(tree, pdata, model.ee_frame_id, LWA)
         rows += [J[:3] / size, J[3:]]
     G = np.vstack(rows).dot(K) if rows else np.zeros((0, K.shape[1]))
     if not G.shape[0]:
@@ -95,6 +99,17 @@ def split_motions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
     s = np.concatenate([s, np.zeros(K.shape[1] - s.size)])
     moving = int(np.sum(s > tolerance))
     return MotionSplit(idle=K.dot(vt[moving:].T), free=K.dot(vt[:moving].T))
+
+
+def dangling_joints(model: ClosedLoopModel) -> list[str]:
+    """Passive joints that carry no closure frame and no end-effector: nothing determines them."""
+    tree = model.tree
+    ends = {tree.frames[f].parentJoint for c in model.closures for f in c.frame_ids}
+    if model.has_task:
+        ends.add(tree.frames[model.ee_frame_id].parentJoint)
+    passive = set(model.idx_v_passive.tolist())
+    return [tree.names[j] for j in range(1, tree.njoints)
+            if tree.joints[j].nv and tree.joints[j].idx_v in passive and not ends & set(tree.subtrees[j])]
 
 
 def choose_locked(model: ClosedLoopModel, idle: np.ndarray) -> np.ndarray:

@@ -153,6 +153,14 @@ class ParallelRobot(ClosedLoopModel):
             SingularityError: It assembles at a parallel singularity.
         """
         where = self.description.path.name
+        dangling = idle.dangling_joints(self)
+        if dangling:
+            raise DescriptionError(
+                self.description.path,
+                f"passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so nothing "
+                f"determines them; actuate them, lock them (joints: {{{dangling[0]}: fixed}}) or close a loop "
+                "through them", "actuated",
+            )
         try:
             guess, q0 = self._assemble_default(check_singularity=not find_idle, least_squares=find_idle)
         except (ConvergenceError, SingularityError) as error:
