@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 import yaml
 from scipy.optimize import brentq
-from urdf_builder import CRANK, D, H, ROCKER, ROD, ancestor_four_bar, rssr, welded_five_bar
+from urdf_builder import CRANK, ROCKER, ROD, D, H, ancestor_four_bar, rssr, welded_five_bar
 
 import parallel_adaptive as pa
 from parallel_adaptive import DescriptionError, MobilityError, NameNotFoundError
@@ -175,10 +175,16 @@ def test_welded_five_bar_in_the_gepetto_convention(tmp_path):
     q0 = robot.default_configuration()
     q = robot.forward_kinematics(q0[robot.idx_q_active] + [0.05, -0.05], q0)
     assert np.max(np.abs(robot.constraint_residual(q))) < 1e-12
-    result = pa.simulate(robot, lambda t, q, v: np.zeros(2), duration=0.5, dt=1e-3, q0=q0, record_energy=True,
+    # gravity in the mechanism's plane, so that it swings (and away from its singular poses)
+    swinging = robot.with_gravity([0.0, 9.81, 0.0])
+    result = pa.simulate(swinging, lambda t, q, v: np.zeros(2), duration=0.3, dt=1e-3, q0=q0, record_energy=True,
                          progress=False)
+    assert result.status == "completed"
+    assert np.ptp(result.q[:, robot.idx_q_active[0]]) > 0.5  # it moved
     assert np.max(np.abs(robot.constraint_residual(result.q[-1]))) < 1e-10
-    assert np.max(np.abs(result.energy - result.energy[0])) < 1e-6
+    # the lock is an ideal constraint: the plant must hold it (the tree's constraintDynamics alone
+    # would let the welded pair spin, and the projection then drains energy: 1e-4 J here)
+    assert np.max(np.abs(result.energy - result.energy[0])) < 1e-8 * abs(result.energy[0])
 
 
 # -- a loop closed onto an ancestor body --------------------------------------------------------
@@ -203,7 +209,8 @@ def test_a_loop_closed_onto_an_ancestor_matches_another_cut(tmp_path):
     pivot = oMf[branches.model.getFrameId("rocker_link")].translation
     tip = oMf[branches.model.getFrameId("loop_a")].translation
     direction = coupler.T @ (pivot - tip)
-    names = {n: float(q_b[branches.model.joints[branches.model.getJointId(n)].idx_q]) for n in ("swing", "crank", "coupler")}
+    joints = branches.model.joints
+    names = {n: float(q_b[joints[branches.model.getJointId(n)].idx_q]) for n in ("swing", "crank", "coupler")}
     ancestor = four_bar(tmp_path, "ancestor", {**names, "rocker": float(math.atan2(direction[1], direction[0]))})
     for q_active in ([0.2, 1.6], [0.5, 1.4], [-0.3, 1.9]):
         qb = branches.forward_kinematics(q_active)

@@ -179,7 +179,9 @@ class ClosedLoopPlant:
         closures as bilateral constraints); after the step the passive coordinates
         are re-solved by Newton's method (the closure holds to 1e-12) and the
         velocity is projected, ``v = P v_a``. The same solution as :meth:`step` to
-        the integrator's order, at a fraction of the cost.
+        the integrator's order, at a fraction of the cost. A robot with locked idle
+        motions takes :meth:`step` instead: ``constraintDynamics`` knows the
+        closures but not the locks, and would let the idle motions move.
 
         Args:
             q: Assembled full configuration (nq,).
@@ -191,6 +193,8 @@ class ClosedLoopPlant:
         Returns:
             The new full configuration (nq,) and active velocity (n_active,).
         """
+        if self.robot.idx_v_locked.size:
+            return self.step(q, v_active, tau, dt)
         model = self.robot.model
         if v is None:
             v = ks.compute_positions(self.robot, self.data, kin.check_configuration(self.robot, q))[0] @ v_active
