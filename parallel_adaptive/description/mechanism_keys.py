@@ -35,6 +35,9 @@ CLOSURE_ROWS = ("tx", "ty", "tz", "rx", "ry", "rz")
 #: and rotation angles about a fixed world axis (for ends that rotate about it only).
 TASK_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
 
+#: The task of a full pose (3-D position and orientation on SE(3)); given alone.
+POSE_TASK = "pose"
+
 CLOSURE_TYPES = ("planar_point", "point", "revolute", "weld", "rows")
 
 
@@ -162,10 +165,18 @@ def read_end_effector(value: Any, path: Path) -> tuple[str | None, tuple[str, ..
     item = mapping(value, path, "end_effector", ("frame", "task"))
     frame = string(item.get("frame"), path, "end_effector.frame")
     task = string_list(item.get("task"), path, "end_effector.task")
+    if POSE_TASK in task:
+        if len(task) != 1:
+            raise DescriptionError(
+                path, f"the task '{POSE_TASK}' (the full pose on SE(3)) is given alone, as task: [{POSE_TASK}]; "
+                f"got {list(task)}", "end_effector.task",
+            )
+        return frame, task
     bad = [t for t in task if t not in TASK_COORDINATES]
     if bad or len(set(task)) != len(task):
         raise DescriptionError(
-            path, f"task coordinates are distinct names among {', '.join(TASK_COORDINATES)}, got {list(task)}",
+            path, f"task coordinates are distinct names among {', '.join(TASK_COORDINATES)}, or [{POSE_TASK}] "
+            f"alone for the full pose, got {list(task)}",
             "end_effector.task",
         )
     return frame, task

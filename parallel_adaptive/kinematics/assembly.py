@@ -28,6 +28,7 @@ from ..exceptions import ConvergenceError, UnreachableTargetError
 from ..linalg import solve
 from ..model import closed_loop as cl
 from ..validation import check_configuration, check_vector
+from . import pose
 from . import state as ks
 
 if TYPE_CHECKING:
@@ -196,16 +197,18 @@ def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np
     """
     model.require_end_effector()
     tree, pdata, rows = model.tree, data.pin, model.task_rows
+    if model.pose_task:
+        residual, jacobian = _pose_functions(model, data, x)
+    else:
+        def residual(q: np.ndarray) -> np.ndarray:
+            pin.computeJointJacobians(tree, pdata, q)
+            pin.updateFramePlacements(tree, pdata)
+            return np.concatenate([ks.closure_residual(model, data),
+                                   ks.task_error(model, ks.task_values(model, data), x)])
 
-    def residual(q: np.ndarray) -> np.ndarray:
-        pin.computeJointJacobians(tree, pdata, q)
-        pin.updateFramePlacements(tree, pdata)
-        return np.concatenate([ks.closure_residual(model, data),
-                               ks.task_error(model, ks.task_values(model, data), x)])
-
-    def jacobian(_q: np.ndarray) -> np.ndarray:
-        frame = pin.getFrameJacobian(tree, pdata, model.ee_frame_id, cl.LWA)[rows]
-        return np.vstack([ks.constraint_rows(model, data), frame])
+        def jacobian(_q: np.ndarray) -> np.ndarray:
+            frame = pin.getFrameJacobian(tree, pdata, model.ee_frame_id, cl.LWA)[rows]
+            return np.vstack([ks.constraint_rows(model, data), frame])
 
     result = damped_newton(tree, q, residual, jacobian, None, max_step=0.3, max_iterations=2 * FK_MAX_ITERATIONS,
                            least_squares=True, patience=15)
@@ -219,10 +222,44 @@ def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np
     else:
         reason = (f" (residual {result.residual:.3e} > {FK_TOLERANCE:.0e}); it is likely outside the workspace "
                   "of this assembly mode")
+    target = _target_text(x)
     raise UnreachableTargetError(
-        f"inverse kinematics of '{model.name}': target x = {np.round(x, 6).tolist()} is not reached{reason}",
+        f"inverse kinematics of '{model.name}': target x = {target} is not reached{reason}",
         result.residual, count,
     )
+
+
+def _target_text(x) -> str:
+    """A target in a message: a vector's rounded entries, or a placement's translation and rotation vector."""
+    if isinstance(x, pin.SE3):
+        return (f"SE3(translation {np.round(x.translation, 6).tolist()}, rotation vector "
+                f"{np.round(pin.log3(x.rotation), 6).tolist()})")
+    return str(np.round(x, 6).tolist())
+
+
+def _pose_functions(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, target: pin.SE3):
+    """The closure residual and the pose error ``(p − p_d, log3(R R_dᵀ))``, and their Jacobian.
+
+    The pose error's Jacobian is ``blockdiag(I, J_l⁻¹(e_R))`` times the frame's
+    LOCAL_WORLD_ALIGNED Jacobian (:mod:`~parallel_adaptive.kinematics.pose`), so
+    Newton's steps are exact to first order on SE(3).
+    """
+    tree, pdata, frame_id = model.tree, data.pin, model.ee_frame_id
+    last = {}
+
+    def residual(q: np.ndarray) -> np.ndarray:
+        pin.computeJointJacobians(tree, pdata, q)
+        pin.updateFramePlacements(tree, pdata)
+        error = pose.placement_error(pdata.oMf[frame_id], target)
+        last["error"] = error
+        return np.concatenate([ks.closure_residual(model, data), error])
+
+    def jacobian(_q: np.ndarray) -> np.ndarray:
+        frame = pin.getFrameJacobian(tree, pdata, frame_id, cl.LWA)
+        frame[3:] = pose.log_jacobian(last["error"][3:]).dot(frame[3:])
+        return np.vstack([ks.constraint_rows(model, data), frame])
+
+    return residual, jacobian
 
 
 def close_loops(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarray) -> np.ndarray | None:

@@ -34,6 +34,7 @@ from . import state as ks
 from .compilation import check_actuated_joints, compile_closure
 from .loading import ROBOTS_DIR, find_sidecar, load_blueprint, parameter_values
 from .mobility import check_mobility, generic_constraint_rank
+from .pose import check_placement
 from .state import SingularityMargins
 
 if TYPE_CHECKING:
@@ -92,7 +93,11 @@ class ParallelRobot(ClosedLoopModel):
         active_joints: Actuated joint names, in the sidecar's order.
         passive_joints: Non-actuated joint names with degrees of freedom, in Pinocchio order.
         closures: Compiled loop closures.
-        task_coordinates: Names of the task coordinates, e.g. ``("x", "y")``.
+        task_coordinates: Names of the task coordinates, e.g. ``("x", "y")``, or ``("pose",)``.
+        task_dim: Rows of the task Jacobian and of the task error (6 for a pose).
+        task_value_dim: Size of the task values in measurements and recordings (7 for a pose:
+            translation and quaternion x, y, z, w).
+        pose_task: Whether the task is the full pose (values on SE(3)).
         parameters: Current kinematic parameter values [m], by name.
         masses: Current link masses [kg], by link name.
         parameter_set: Name of the parameter set applied, or ``"custom"``.
@@ -169,11 +174,6 @@ class ParallelRobot(ClosedLoopModel):
     def blueprint(self) -> Blueprint:
         """The compiled description the robot's models are built from (read-only)."""
         return self._blueprint
-
-    @property
-    def task_dim(self) -> int:
-        """Number of task coordinates."""
-        return len(self.task_coordinates)
 
     def with_gravity(self, gravity: ArrayLike) -> ParallelRobot:
         """A copy with another gravity vector (3,) [m/s²] in the world frame."""
@@ -314,25 +314,55 @@ class ParallelRobot(ClosedLoopModel):
         Newton on every coordinate, the closures and the task together, started from
         ``q_guess`` so that its assembly mode is kept.
 
+        For a pose task ``x`` is a ``pin.SE3`` and Newton works on the log error
+        ``(p − p_d, log3(R R_dᵀ))``.
+
         Args:
-            x: Task coordinates (task_dim,) [m, rad].
+            x: Task coordinates (task_dim,) [m, rad], or a ``pin.SE3`` for a pose task.
             q_guess: Starting configuration (nq,); the default configuration if None.
 
         Raises:
+            InvalidInputError: ``x`` is not a target of the task (see :meth:`check_task_target`).
             ParallelAdaptiveError: The robot has no end-effector.
             UnreachableTargetError: No assembled configuration reaches ``x`` from the guess.
             SingularityError: The solution is at a parallel singularity.
         """
         q_guess = self.default_configuration() if q_guess is None else q_guess
         self.require_end_effector()
-        x = check_vector(x, self.task_dim, "x")
+        x = self.check_task_target(x, "x")
         return assembly.inverse_kinematics(self, self._data, x, check_configuration(self, q_guess).copy())
 
-    def end_effector(self, q: ArrayLike) -> np.ndarray:
-        """Task coordinates ``x`` of the end-effector (task_dim,) [m, rad]."""
+    def check_task_target(self, x: object, name: str = "x") -> np.ndarray | pin.SE3:
+        """A task target of this robot: a ``pin.SE3`` for a pose task, else a vector (task_dim,).
+
+        Raises:
+            InvalidInputError: A pose task's target that is not a ``pin.SE3``, or a
+                ``pin.SE3`` (or a vector of the wrong size) for a vector task.
+        """
+        where = f"the {'pose task' if self.pose_task else 'task'} of '{self.name}'"
+        if self.pose_task:
+            return check_placement(x, name, f"{where} (position and 3-D orientation)")
+        if isinstance(x, pin.SE3):
+            raise InvalidInputError(
+                f"{name} = {x!r} is a pin.SE3 placement, but {where} is the vector "
+                f"({', '.join(self.task_coordinates)}); give {self.task_dim} numbers, or declare "
+                "'task: [pose]' in the sidecar for a full-pose task"
+            )
+        return check_vector(x, self.task_dim, name)
+
+    def end_effector(self, q: ArrayLike) -> np.ndarray | pin.SE3:
+        """Task values of the end-effector: ``x`` (task_dim,) [m, rad], or its ``pin.SE3`` for a pose task."""
         self.require_end_effector()
         ks.compute_placements(self, self._data, check_configuration(self, q))
+        if self.pose_task:
+            return ks.task_placement(self, self._data)
         return ks.task_values(self, self._data)
+
+    def end_effector_placement(self, q: ArrayLike) -> pin.SE3:
+        """The end-effector frame's placement in the world (a ``pin.SE3``), whatever the task."""
+        self.require_end_effector()
+        ks.compute_placements(self, self._data, check_configuration(self, q))
+        return ks.task_placement(self, self._data)
 
     def constraint_residual(self, q: ArrayLike) -> np.ndarray:
         """Closure errors (n_constraints,): translations [m] in the world, rotations [rad]."""
@@ -358,7 +388,12 @@ class ParallelRobot(ClosedLoopModel):
         return self._rates(q, v_active)[0].dot(w)
 
     def task_jacobian(self, q: ArrayLike) -> np.ndarray:
-        """Task Jacobian ``J_T`` (task_dim, n_active) with ``ẋ = J_T v_active`` (paper eq. 1)."""
+        """Task Jacobian ``J_T`` (task_dim, n_active) with ``ẋ = J_T v_active`` (paper eq. 1).
+
+        Its rows are the task's rows of the end-effector frame's LOCAL_WORLD_ALIGNED
+        Jacobian; for a pose task all six: the origin's linear velocity, then the
+        angular velocity, both in world axes.
+        """
         self.require_end_effector()
         return ks.compute_positions(self, self._data, check_configuration(self, q))[1]
 

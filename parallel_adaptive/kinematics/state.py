@@ -29,6 +29,7 @@ import pinocchio as pin
 from ..exceptions import SingularityError
 from ..linalg import inverse_bound_orientation
 from ..model.closed_loop import LWA, TASK_ROWS, ClosedLoopData, ClosedLoopModel, Closure
+from .pose import placement_vector
 
 
 # -- passes ----------------------------------------------------------------------
@@ -271,10 +272,15 @@ def closure_residual(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray
 
 
 def task_from(model: ClosedLoopModel, translation: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Task coordinates from the end-effector's translation and rotation."""
+    """Task coordinates from the end-effector's translation and rotation.
+
+    For a pose task, the 7-vector ``(p, quaternion x, y, z, w)`` of the placement.
+    """
     index = model.task_translation_index
     if index is not None:  # translations only
         return translation[index]
+    if model.pose_task:
+        return placement_vector(pin.SE3(R, translation))
     values = []
     for name in model.task_coordinates:
         if name in ("x", "y", "z"):
@@ -289,11 +295,18 @@ def task_from(model: ClosedLoopModel, translation: np.ndarray, R: np.ndarray) ->
 
 
 def task_values(model: ClosedLoopModel, data: ClosedLoopData) -> np.ndarray:
-    """End-effector task coordinates (task_dim,) [m, rad] at the placements of the last pass."""
+    """End-effector task coordinates (task_value_dim,) [m, rad] at the placements of the last pass."""
     views = data.task_views
     if views is None:
         model.require_end_effector()  # raises
     return task_from(model, *views)
+
+
+def task_placement(model: ClosedLoopModel, data: ClosedLoopData) -> pin.SE3:
+    """The end-effector's placement (a copy) at the placements of the last pass."""
+    if data.task_views is None:
+        model.require_end_effector()  # raises
+    return pin.SE3(data.pin.oMf[model.ee_frame_id])
 
 
 def task_error(model: ClosedLoopModel, x: np.ndarray, x_target: np.ndarray) -> np.ndarray:

@@ -28,6 +28,10 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: Task coordinate names and their rows in a frame's 6-D (linear, angular) Jacobian.
 TASK_ROWS = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
 
+#: The task name of a full pose (alone in a task): the frame's placement on SE(3),
+#: all six rows of its Jacobian (linear velocity of the origin, then angular velocity).
+POSE = "pose"
+
 
 @dataclass(frozen=True)
 class Closure:
@@ -101,7 +105,8 @@ class ClosedLoopModel:
         idx_v_active: Their velocity indices (n_active,).
         idx_v_passive: Velocity indices of every other degree of freedom, in Pinocchio order.
         ee_frame_id: The end-effector frame, or None.
-        task_coordinates: Names of the task coordinates (keys of :data:`TASK_ROWS`).
+        task_coordinates: Names of the task coordinates (keys of :data:`TASK_ROWS`), or
+            ``("pose",)`` (:data:`POSE`) for the full pose.
         singularity_tolerance: σ_min(A_p) below which a state is parallel-singular.
     """
 
@@ -116,7 +121,14 @@ class ClosedLoopModel:
         self.idx_v_passive = np.asarray(idx_v_passive, dtype=int)
         self.ee_frame_id = ee_frame_id
         self.task_coordinates = tuple(task_coordinates)
-        self.task_rows = np.array([TASK_ROWS[t] for t in self.task_coordinates], dtype=int)
+        #: whether the task is the full pose (values on SE(3), errors through the log map)
+        self.pose_task = self.task_coordinates == (POSE,)
+        names = tuple(TASK_ROWS) if self.pose_task else self.task_coordinates
+        self.task_rows = np.array([TASK_ROWS[t] for t in names], dtype=int)
+        #: rows of the task Jacobian, and of the task velocity and error
+        self.task_dim = self.task_rows.size
+        #: size of the task's values: 7 (translation, quaternion x, y, z, w) for a pose, else task_dim
+        self.task_value_dim = 7 if self.pose_task else self.task_dim
         #: task_rows when every task coordinate is a translation (x, y, z), else None
         self.task_translation_index = self.task_rows if np.all(self.task_rows < 3) else None
         self.singularity_tolerance = float(singularity_tolerance)
