@@ -2,7 +2,12 @@
 
 A reference is any object with ``evaluate(t) -> ReferenceSample`` giving the desired
 task position, velocity and acceleration at time ``t`` [s] (the :class:`Reference`
-protocol). :class:`SetPoint` and :class:`Circle` are the paper's two scenarios.
+protocol). :class:`SetPoint` and :class:`Circle` are the paper's two scenarios;
+:class:`PoseCircle` is a full-pose trajectory (a circle of the origin while the
+frame turns about a fixed axis), for a robot whose task is ``pose``.
+
+For a pose task a sample's position is a ``pin.SE3`` and its velocity and
+acceleration are the twist ``(ṗ, ω)`` and its rate ``(p̈, ω̇)`` (6,), world axes.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+import pinocchio as pin
 
 from .exceptions import InvalidInputError
 from .validation import check_finite_scalar, check_numbers, short_repr
@@ -25,12 +31,12 @@ class ReferenceSample:
     """Desired task coordinates at one instant.
 
     Attributes:
-        position: ``x_d`` (task_dim,) [m, rad].
-        velocity: ``ẋ_d`` (task_dim,) [m/s, rad/s].
-        acceleration: ``ẍ_d`` (task_dim,) [m/s², rad/s²].
+        position: ``x_d`` (task_dim,) [m, rad], or the target placement (a ``pin.SE3``) of a pose task.
+        velocity: ``ẋ_d`` (task_dim,) [m/s, rad/s]; for a pose, ``(ṗ_d, ω_d)`` (6,) in world axes.
+        acceleration: ``ẍ_d`` (task_dim,) [m/s², rad/s²]; for a pose, ``(p̈_d, ω̇_d)`` (6,).
     """
 
-    position: np.ndarray
+    position: np.ndarray | pin.SE3
     velocity: np.ndarray
     acceleration: np.ndarray
 
@@ -53,13 +59,13 @@ def _vector(value: object, name: str) -> np.ndarray:
     return array.copy()
 
 
-def _axes(axes, size: int) -> tuple[int, int]:
+def _axes(axes, size: int, what: str = "the centre's length") -> tuple[int, int]:
     """Two distinct task-coordinate indices below ``size``."""
     valid = (isinstance(axes, tuple | list) and len(axes) == 2
              and all(isinstance(a, int | np.integer) and not isinstance(a, bool) for a in axes))
     if not valid or not all(0 <= a < size for a in axes) or axes[0] == axes[1]:
         raise InvalidInputError(
-            f"axes must be two distinct integer indices below {size} (the centre's length), got {short_repr(axes)}"
+            f"axes must be two distinct integer indices below {size} ({what}), got {short_repr(axes)}"
         )
     return int(axes[0]), int(axes[1])
 
@@ -68,21 +74,30 @@ class SetPoint:
     """A constant target ``x_d`` (zero velocity and acceleration).
 
     Args:
-        x: The target task coordinates (task_dim,) [m, rad].
+        x: The target task coordinates (task_dim,) [m, rad], or a ``pin.SE3``
+            placement for a robot whose task is the full pose.
 
     Attributes:
-        target: The target, a float vector (task_dim,).
+        target: The target, a float vector (task_dim,) or a ``pin.SE3`` (a copy).
+        pose: Whether the target is a placement.
     """
 
-    def __init__(self, x: ArrayLike) -> None:
-        self.target = _vector(x, "x")
-        zero = np.zeros_like(self.target)
+    def __init__(self, x: ArrayLike | pin.SE3) -> None:
+        self.pose = isinstance(x, pin.SE3)
+        if self.pose:
+            if not (np.all(np.isfinite(x.rotation)) and np.all(np.isfinite(x.translation))):
+                raise InvalidInputError(f"x must be a finite pin.SE3 placement, got {x}")
+            self.target = pin.SE3(x)
+            zero = np.zeros(6)
+        else:
+            self.target = _vector(x, "x")
+            zero = np.zeros_like(self.target)
         self._sample = ReferenceSample(self.target, zero, zero)
 
     @property
     def dim(self) -> int:
-        """Number of task coordinates."""
-        return self.target.size
+        """Number of task coordinates (6 for a placement: the rows of its error)."""
+        return 6 if self.pose else self.target.size
 
     def evaluate(self, t: float) -> ReferenceSample:
         """The target with zero velocity and acceleration, whatever ``t`` [s].
@@ -92,6 +107,9 @@ class SetPoint:
         return self._sample
 
     def __repr__(self) -> str:
+        if self.pose:
+            return (f"SetPoint(SE3(translation={self.target.translation.tolist()}, "
+                    f"rotation vector={pin.log3(self.target.rotation).tolist()}))")
         return f"SetPoint({self.target.tolist()})"
 
 
@@ -141,3 +159,75 @@ class Circle:
 
     def __repr__(self) -> str:
         return f"Circle(center={self.center.tolist()}, radius={self.radius}, omega={self.omega})"
+
+
+class PoseCircle:
+    """A full-pose trajectory: the origin on a circle while the frame turns about a fixed axis.
+
+    .. code-block:: text
+
+        p_d(t) = p_0 + radius (cos(ω t + phase) − cos(phase)) a + radius (sin(ω t + phase) − sin(phase)) b
+        R_d(t) = exp3(Ω t) R_0
+
+    with ``a``, ``b`` the world axes ``axes``: the circle passes through ``start``'s
+    origin at t = 0, and the frame turns at the constant world angular velocity
+    ``Ω`` (so ``ω_d = Ω``, ``ω̇_d = 0``).
+
+    Args:
+        start: The placement at t = 0 (a ``pin.SE3``).
+        radius: Radius [m], positive (0 with ``angular_velocity`` for a pure rotation).
+        omega: Angular rate on the circle [rad/s].
+        angular_velocity: ``Ω`` (3,) [rad/s], world axes; zero keeps the orientation.
+        phase: Angle on the circle at t = 0 [rad].
+        axes: The two world axes (0, 1, 2) that span the circle's plane.
+
+    Attributes:
+        pose: Always True: its samples are placements.
+    """
+
+    pose = True
+
+    def __init__(self, start: pin.SE3, radius: float, omega: float = 1.0,
+                 angular_velocity: ArrayLike = (0.0, 0.0, 0.0), phase: float = 0.0,
+                 axes: tuple[int, int] | list[int] = (0, 1)) -> None:
+        if not isinstance(start, pin.SE3):
+            raise InvalidInputError(f"start must be a pin.SE3 placement (pin.SE3(R, p)), got {short_repr(start)}")
+        self.start = pin.SE3(start)
+        self.radius = check_finite_scalar(radius, "radius")
+        if self.radius < 0:
+            raise InvalidInputError(f"radius must be a non-negative number, got {radius!r}")
+        self.omega = check_finite_scalar(omega, "omega")
+        self.phase = check_finite_scalar(phase, "phase")
+        self.angular_velocity = np.array(check_numbers(angular_velocity, "angular_velocity", "3 numbers [rad/s]"),
+                                         dtype=float)
+        if self.angular_velocity.shape != (3,) or not np.all(np.isfinite(self.angular_velocity)):
+            raise InvalidInputError(
+                f"angular_velocity must be 3 finite numbers [rad/s], got {short_repr(angular_velocity)}"
+            )
+        self.axes = _axes(axes, 3, "world axes x, y, z")
+
+    @property
+    def dim(self) -> int:
+        """Rows of the pose error: 6."""
+        return 6
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        """Placement, twist ``(ṗ, ω)`` and its rate at time ``t`` [s], world axes; fresh objects."""
+        angle = self.omega * t + self.phase
+        c, s = math.cos(angle), math.sin(angle)
+        r, w = self.radius, self.omega
+        i, j = self.axes
+        position = self.start.translation.copy()
+        position[i] += r * (c - math.cos(self.phase))
+        position[j] += r * (s - math.sin(self.phase))
+        velocity = np.zeros(6)
+        acceleration = np.zeros(6)
+        velocity[i], velocity[j] = -r * w * s, r * w * c
+        acceleration[i], acceleration[j] = -r * w * w * c, -r * w * w * s
+        velocity[3:] = self.angular_velocity
+        rotation = pin.exp3(self.angular_velocity * t).dot(self.start.rotation)
+        return ReferenceSample(pin.SE3(rotation, position), velocity, acceleration)
+
+    def __repr__(self) -> str:
+        return (f"PoseCircle(start translation={self.start.translation.tolist()}, radius={self.radius}, "
+                f"omega={self.omega}, angular_velocity={self.angular_velocity.tolist()})")

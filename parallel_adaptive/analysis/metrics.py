@@ -47,6 +47,8 @@ class Metrics:
 
     The norm runs over every task coordinate, so for a task that holds an angle
     (a 3-RRR's x, y, φ) it adds metres and radians, as the controllers' ``e`` does.
+    For a pose task the errors are the position's |p − p_d| [m] alone, and the
+    orientation's angle |log3(R R_dᵀ)| [rad] is reported apart (``orientation_*``).
 
     Attributes:
         controller: Controller name from the result.
@@ -77,8 +79,13 @@ class Metrics:
             truth, ρ recorded and β1, β2 known), else NaN.
         rate_variation: Total variation of each active rate (n_active,) [rad/s]: how
             much the joint velocities oscillate (paper Figs. 9–10, 18–19).
-        speed_variation: Total variation of the end-effector speed |ẋ| [m/s] (Figs. 6, 15).
+        speed_variation: Total variation of the end-effector speed |ẋ| [m/s] (Figs. 6, 15);
+            of the origin's speed |ṗ| for a pose task.
         joints: Names of the active joints, the order of the per-joint arrays.
+        orientation_rms_error: RMS of the orientation error angle of a pose task [rad]; NaN for other tasks.
+        orientation_max_error: Its maximum over the run [rad].
+        orientation_rms_error_final: Its RMS over the last 20 % [rad].
+        orientation_final_error: At the last sample [rad].
     """
 
     controller: str
@@ -111,6 +118,10 @@ class Metrics:
     rate_variation: np.ndarray | None = None
     speed_variation: float = math.nan
     joints: tuple[str, ...] = ()
+    orientation_rms_error: float = math.nan
+    orientation_max_error: float = math.nan
+    orientation_rms_error_final: float = math.nan
+    orientation_final_error: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         """Plain Python values (lists for arrays), ready for JSON or CSV."""
@@ -138,6 +149,14 @@ class Metrics:
             f"torque variation   {per_joint(self.torque_variation, '.4g')} N m"
             f"   (sum: {self.torque_variation_all:.4g})",
         ]
+        if not math.isnan(self.orientation_rms_error):
+            lines[1] = lines[1].replace("rms |e|   ", "rms |p-p_d|")
+            lines[2] = lines[2].replace("max |e|   ", "max |p-p_d|")
+            degrees = 180.0 / math.pi
+            lines.insert(3, f"rms angle error    {degrees * self.orientation_rms_error:.4g} deg   "
+                         f"(last 20 %: {degrees * self.orientation_rms_error_final:.4g} deg)")
+            lines.insert(4, f"max angle error    {degrees * self.orientation_max_error:.4g} deg   "
+                         f"(final: {degrees * self.orientation_final_error:.4g} deg)")
         if self.rate_variation is not None:
             lines.append(f"rate variation     {per_joint(self.rate_variation, '.4g')} rad/s   "
                          f"(speed |ẋ|: {self.speed_variation:.4g} m/s)")
@@ -194,11 +213,28 @@ def _rate_variation(result) -> np.ndarray | None:
     return total_variation(result.v[:, columns])
 
 
+def _pose(result) -> bool:
+    """Whether a run's task is the full pose."""
+    return bool(getattr(result, "pose_task", False))
+
+
 def error_norm(result: SimulationResult) -> np.ndarray:
-    """|x − x_d| at every sample (T,) [m]; NaN everywhere without a reference."""
+    """|x − x_d| at every sample (T,) [m]; NaN everywhere without a reference.
+
+    For a pose task, the position error |p − p_d| alone (see :func:`orientation_error`).
+    """
     if result.x_desired is None:
         return np.full(len(result.t), math.nan)
+    if _pose(result):
+        return np.linalg.norm(result.x[:, :3] - result.x_desired[:, :3], axis=1)
     return np.linalg.norm(result.x - result.x_desired, axis=1)
+
+
+def orientation_error(result: SimulationResult) -> np.ndarray:
+    """The angle |log3(R R_dᵀ)| of a pose task at every sample (T,) [rad]; NaN for other tasks."""
+    if result.x_desired is None or not _pose(result):
+        return np.full(len(result.t), math.nan)
+    return np.linalg.norm(result.error[:, 3:], axis=1)
 
 
 def settling_time(t: np.ndarray, values: np.ndarray, tolerance: float = SETTLING_TOLERANCE) -> float:
@@ -302,7 +338,7 @@ def lyapunov(result: SimulationResult, truth: ParallelRobot, parametrization: Li
         raise InvalidInputError("the run has no reference, so no task error for V")
     index = np.arange(len(result.t)) if samples is None else np.atleast_1d(np.asarray(samples, dtype=int))
     data = truth.create_data()
-    e = result.x - result.x_desired
+    e = result.error
     rho = result.signals["rho"]
     v_active = result.v[:, truth.idx_v_active]
     values = np.empty(index.size)
@@ -356,9 +392,14 @@ def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None
         peak_torque_all=float(np.max(np.abs(tau))),
         torque_variation_all=float(variation.sum()),
         rate_variation=_rate_variation(result),
-        speed_variation=float(total_variation(np.linalg.norm(result.x_dot, axis=1))),
+        speed_variation=float(total_variation(np.linalg.norm(
+            result.x_dot[:, :3] if _pose(result) else result.x_dot, axis=1))),
         joints=tuple(result.meta.get("active_joints") or ()),
     )
+    if _pose(result) and result.x_desired is not None:
+        angle = orientation_error(result)
+        values.update(orientation_rms_error=float(_rms(angle)), orientation_max_error=float(np.max(angle)),
+                      orientation_rms_error_final=float(_rms(angle[final])), orientation_final_error=float(angle[-1]))
     if truth is not None and parametrization is not None and result.estimates is not None:
         error1, error7 = parameter_errors(result, truth, parametrization)
         start1, start7 = parameter_errors(result, truth, parametrization, 0)

@@ -13,6 +13,12 @@ derivative
 
 with ``J̇_i`` the time variations along the measured motion and ``dθ̂7/dt`` the
 current adaptation rate, so no past samples are differentiated.
+
+For a pose task (``task: [pose]``) the error is ``e = (p − p_d, log3(R R_dᵀ))``
+with ``ė = B ẋ − ν_d`` (:mod:`~parallel_adaptive.kinematics.pose`); every law
+above holds with ``Ĵ_T`` replaced by the error Jacobian ``Ĵ_e = B Ĵ_T``, ``Y7`` by
+``B Y7``, ``ẋ_d`` by ``ν_d`` and ``ẍ_d`` by ``ν̇_d`` (with ``Ḃ`` in the derivative
+of ``Ĵ_e``); ``docs/dynamics.md`` redoes the Lyapunov argument.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from .base import (
     check_gain_matrix,
     check_reference,
     inverse_task_jacobian,
+    pose_task_error,
 )
 
 if TYPE_CHECKING:
@@ -150,6 +157,8 @@ class _AdaptiveTaskController(Controller):
         # Ĵ_T and J̇_0 + Σ θ̂7_i J̇_i in one product
         J_hat, J_hat_dot = weights.dot(bases.reshape(weights.size, -1)).reshape(bases.shape[1:])
         basis = bases[1:, 0]
+        if self.robot.pose_task:
+            return self._pose_kinematics(measurement, sample, alpha, evaluation, J_hat, J_hat_dot, basis)
         e = measurement.x - sample.position
         e_dot = measurement.x_dot - sample.velocity
         Y7t = basis.dot(evaluation.v_active)  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
@@ -160,6 +169,28 @@ class _AdaptiveTaskController(Controller):
         J_hat_dot_qr = J_hat_dot.dot(qr_dot) + theta7_rate.dot(basis.dot(qr_dot))
         qr_ddot = J_hat_inv.dot(sample.acceleration - alpha * e_dot - J_hat_dot_qr)
         return evaluation, e, e_dot, J_hat, Y7t, qr_dot, qr_ddot, theta7_rate
+
+
+    def _pose_kinematics(self, measurement, sample, alpha, evaluation, J_hat, J_hat_dot, basis):
+        """:meth:`_kinematics` of a pose task: ``Ĵ_T`` and ``Y7`` become ``B Ĵ_T`` and ``B Y7``.
+
+        With the pose error ``ė = B ẋ − ν_d`` (:func:`~parallel_adaptive.kinematics.pose.pose_error`),
+        ``q̇_r = Ĵ_e⁻¹(ν_d − α e)`` with ``Ĵ_e = B Ĵ_T``, and
+        ``q̈_r = Ĵ_e⁻¹(ν̇_d − α ė − Ḃ Ĵ_T q̇_r − B (dĴ_T/dt) q̇_r)``.
+        """
+        error = pose_task_error(measurement, sample)
+        e, e_dot, W = error.error, error.rate, error.weight
+        J_e = error.apply(J_hat)
+        Y7t = basis.dot(evaluation.v_active)  # rows J_i v_a; B applied to each
+        Y7t[:, 3:] = Y7t[:, 3:].dot(W.T)
+        J_e_inv = inverse_task_jacobian(J_e, self.jacobian_tolerance, measurement.q)
+        qr_dot = J_e_inv.dot(error.desired - alpha * e)
+        theta7_rate = self._theta7_rate(Y7t, e, e_dot)
+        # d(B Ĵ_T)/dt q̇_r = Ḃ Ĵ_T q̇_r + B ((J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r)
+        rate = J_hat_dot.dot(qr_dot) + theta7_rate.dot(basis.dot(qr_dot))
+        rate[3:] = W.dot(rate[3:]) + error.weight_rate.dot(J_hat[3:].dot(qr_dot))
+        qr_ddot = J_e_inv.dot(error.desired_rate - alpha * e_dot - rate)
+        return evaluation, e, e_dot, J_e, Y7t, qr_dot, qr_ddot, theta7_rate
 
 
 class AdaptiveBackstepping(_AdaptiveTaskController):

@@ -17,6 +17,8 @@ import numpy as np
 
 from .. import validation
 from ..exceptions import InvalidInputError, ParallelAdaptiveError, SingularityError, UnreachableTargetError
+from ..kinematics import pose
+from ..kinematics.pose import PoseError
 from ..linalg import inverse_with_bound
 from ..references import Reference, ReferenceSample, SetPoint
 
@@ -48,11 +50,14 @@ class MeasuredState(Protocol):
 
     @property
     def x(self) -> np.ndarray:
-        """End-effector task coordinates (task_dim,), empty without an end-effector."""
+        """End-effector task coordinates (task_value_dim,), empty without an end-effector.
+
+        For a pose task, the placement as ``(p, quaternion x, y, z, w)`` (7,).
+        """
 
     @property
     def x_dot(self) -> np.ndarray:
-        """Their rates (task_dim,)."""
+        """Their rates (task_dim,); for a pose task the twist ``(ṗ, ω)`` (6,), world axes."""
 
 
 @dataclass
@@ -159,6 +164,18 @@ def check_reference(robot: ParallelRobot, reference: Reference | None, q: ArrayL
     """
     if reference is None:
         raise InvalidInputError(f"{controller} needs a reference (SetPoint, Circle, ...)")
+    pose = getattr(reference, "pose", None)
+    if pose is not None and bool(pose) != robot.pose_task:
+        if robot.pose_task:
+            raise InvalidInputError(
+                f"the task of '{robot.name}' is the full pose, so its reference gives pin.SE3 placements "
+                f"(SetPoint(pin.SE3(R, p)), PoseCircle), got {validation.short_repr(reference)}"
+            )
+        raise InvalidInputError(
+            f"the reference {validation.short_repr(reference)} gives pin.SE3 placements, but the task of "
+            f"'{robot.name}' is the vector ({', '.join(robot.task_coordinates)}); give SetPoint of "
+            f"{robot.task_dim} numbers, or declare 'task: [pose]' in the sidecar for a full-pose task"
+        )
     dim = getattr(reference, "dim", robot.task_dim)
     if dim != robot.task_dim:
         raise InvalidInputError(
@@ -169,11 +186,21 @@ def check_reference(robot: ParallelRobot, reference: Reference | None, q: ArrayL
         try:
             robot.inverse_kinematics(reference.target, q)
         except UnreachableTargetError as error:
+            target = reference if robot.pose_task else np.round(reference.target, 6).tolist()
             raise UnreachableTargetError(
-                f"set point {np.round(reference.target, 6).tolist()} is outside the workspace of '{robot.name}' "
+                f"set point {target} is outside the workspace of '{robot.name}' "
                 f"(no assembled configuration reaches it from the start); choose a target inside it. {error}",
                 error.residual, error.iterations,
             ) from error
+
+
+def pose_task_error(measurement: MeasuredState, sample: ReferenceSample) -> PoseError:
+    """The pose error of a measurement (its ``x`` a 7-vector, ``x_dot`` the twist) against a pose sample.
+
+    See :func:`parallel_adaptive.kinematics.pose.pose_error`.
+    """
+    return pose.pose_error(pose.vector_placement(measurement.x), measurement.x_dot, sample.position,
+                           sample.velocity, sample.acceleration)
 
 
 def controller_name(controller: object) -> str:

@@ -11,7 +11,15 @@ from .. import validation
 from ..exceptions import InvalidInputError
 from ..kinematics import state as ks
 from ..kinematics.robot import ParallelRobot
-from .base import Controller, ControlOutput, MeasuredState, check_gain, check_reference, solve_task_jacobian
+from .base import (
+    Controller,
+    ControlOutput,
+    MeasuredState,
+    check_gain,
+    check_reference,
+    pose_task_error,
+    solve_task_jacobian,
+)
 
 if TYPE_CHECKING:
     from ..references import Reference, ReferenceSample
@@ -66,6 +74,9 @@ class ComputedTorque(_ModelController):
     """Exact-model task-space computed torque, no adaptation.
 
     ``v̇_a = J_T⁻¹ (ẍ_d − k_d ė − k_p e − J̇_T v_a)``, ``τ = M1 v̇_a + C1 v_a + G1``.
+    For a pose task, ``e = (p − p_d, log3(R R_dᵀ))`` and
+    ``v̇_a = J_e⁻¹ (ν̇_d − k_d ė − k_p e − Ḃ ẋ − B J̇_T v_a)`` with ``J_e = B J_T``
+    (:mod:`~parallel_adaptive.kinematics.pose`), so that ``ë = −k_d ė − k_p e``.
 
     Args:
         robot: The model used (pass the true robot for an exact-model baseline).
@@ -93,8 +104,17 @@ class ComputedTorque(_ModelController):
                 Jacobian is (σ_min below 1e-9).
         """
         P, Pdot, J_T, drift, v_active = self._kinematics(measurement)
-        e, e_dot = self._errors(measurement, sample)
-        task_acceleration = sample.acceleration - self.kd * e_dot - self.kp * e
+        if self.robot.pose_task:
+            # ë = Ḃ ẋ + B (J_T v̇_a + J̇_T v_a) − ν̇_d = −k_d ė − k_p e
+            error = pose_task_error(measurement, sample)
+            e, e_dot = error.error, error.rate
+            drift = error.apply(drift)
+            drift[3:] += error.weight_rate.dot(measurement.x_dot[3:])
+            task_acceleration = error.desired_rate - self.kd * e_dot - self.kp * e
+            J_T = error.apply(J_T)
+        else:
+            e, e_dot = self._errors(measurement, sample)
+            task_acceleration = sample.acceleration - self.kd * e_dot - self.kp * e
         a_active = solve_task_jacobian(J_T, task_acceleration - drift, 1e-9, measurement.q)
         # τ = M1 v̇_a + C1 v_a + G1 = Pᵀ (M a + c + g) with a = P v̇_a + Ṗ v_a: one RNEA
         a = P @ a_active + Pdot @ v_active
@@ -104,6 +124,8 @@ class ComputedTorque(_ModelController):
 
 class PDGravity(_ModelController):
     """Task-space PD plus gravity compensation: ``τ = −J_Tᵀ (k_p e + k_d ė) + G1``.
+
+    For a pose task, ``J_T`` is replaced by the error Jacobian ``J_e = B J_T``.
 
     Args:
         robot: The model used for ``J_T`` and the gravity torques ``G1``.
@@ -128,7 +150,11 @@ class PDGravity(_ModelController):
             SingularityError: The model's state is parallel-singular.
         """
         P, _, J_T, _, _ = self._kinematics(measurement)
-        e, e_dot = self._errors(measurement, sample)
+        if self.robot.pose_task:  # the error Jacobian B J_T, the gradient of ½|e|²
+            error = pose_task_error(measurement, sample)
+            e, e_dot, J_T = error.error, error.rate, error.apply(J_T)
+        else:
+            e, e_dot = self._errors(measurement, sample)
         gravity = P.T @ pin.computeGeneralizedGravity(self.robot.model, self.data.pin, measurement.q)
         tau = -J_T.T @ (self.kp * e + self.kd * e_dot) + gravity
         return ControlOutput(tau=tau, state_derivative=np.zeros(0), signals={"e": e})

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
+import pinocchio as pin
 
 from .. import validation as kin
 from ..controllers.base import Controller, ControlOutput, check_controller_object, controller_name
@@ -286,7 +287,22 @@ def check_sample(sample: ReferenceSample, robot: ParallelRobot, reference: Refer
             "ReferenceSample(position, velocity, acceleration)"
         )
     coordinates = f"{robot.task_dim} finite task coordinates of '{robot.name}' ({', '.join(robot.task_coordinates)})"
-    for name in ("position", "velocity", "acceleration"):
+    names = ("position", "velocity", "acceleration")
+    if robot.pose_task:
+        if not isinstance(sample.position, pin.SE3):
+            raise InvalidInputError(
+                f"{who} gives the position {kin.short_repr(sample.position)} at t = 0 s; the task of "
+                f"'{robot.name}' is the full pose, so it must be a pin.SE3 placement"
+            )
+        coordinates = "6 finite numbers, the twist (linear, angular) or its rate in world axes of the pose task"
+        names = ("velocity", "acceleration")
+    elif isinstance(sample.position, pin.SE3):
+        raise InvalidInputError(
+            f"{who} gives a pin.SE3 position at t = 0 s, but the task of '{robot.name}' is the vector "
+            f"({', '.join(robot.task_coordinates)}); it must be {coordinates}, or declare 'task: [pose]' in the "
+            "sidecar for a full-pose task"
+        )
+    for name in names:
         value = getattr(sample, name)
         try:
             kin.check_vector(value, robot.task_dim, name)

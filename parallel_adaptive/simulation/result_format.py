@@ -143,11 +143,17 @@ def _check_arrays(path: Path, arrays: dict, meta: dict) -> dict:
         if len(value) != n:
             raise ResultFileError(path, f"array '{name}' has {len(value)} samples but t has {n}")
     columns = arrays["x"].shape[1]
+    pose = meta.get("task_coordinates") == ["pose"]  # x: (p, quaternion) (7), x_dot: the twist (6)
     for name in _SAME_COLUMNS_AS_X:
-        if name in arrays and arrays[name].shape[1] != columns:
+        expected = 6 if pose and name == "x_dot" else columns
+        if name in arrays and arrays[name].shape[1] != expected:
             raise ResultFileError(path, f"array '{name}' has {arrays[name].shape[1]} columns but x has {columns}")
+    if pose and columns != 7:
+        raise ResultFileError(path, f"array 'x' has {columns} columns but a pose task's has 7 (p, quaternion)")
     for key, name in (("active_joints", "tau"), ("task_coordinates", "x")):
         listed = meta.get(key)
+        if key == "task_coordinates" and pose:
+            continue
         if isinstance(listed, list) and len(listed) != arrays[name].shape[1]:
             raise ResultFileError(path, f"array '{name}' has {arrays[name].shape[1]} columns but meta "
                                   f"'{key}' lists {len(listed)}")

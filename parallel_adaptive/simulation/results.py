@@ -11,9 +11,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pinocchio as pin
 
 from ..exceptions import ParallelAdaptiveError
 from ..files import OutputError, atomic_file
+from ..kinematics.pose import placement_vector, pose_errors
+from ..model.closed_loop import POSE
 from .result_format import FORMAT, read_result_file
 
 if TYPE_CHECKING:  # for the type hints only
@@ -33,9 +36,10 @@ class SimulationResult:
         t: Sample times (T,) [s].
         q: Full configurations (T, nq), Pinocchio order.
         v: Full velocities (T, nv).
-        x: End-effector task coordinates (T, task_dim) [m, rad].
-        x_dot: Task velocities (T, task_dim).
-        x_desired: Reference positions (T, task_dim), or None without a reference.
+        x: End-effector task coordinates (T, task_dim) [m, rad]; for a pose task the
+            placements as (p, quaternion x, y, z, w) (T, 7).
+        x_dot: Task velocities (T, task_dim); for a pose task the twists (ṗ, ω) (T, 6), world axes.
+        x_desired: Reference positions (T, task_dim), or None without a reference; (T, 7) for a pose.
         tau: Active torques applied from each sample on (T, n_active) [N m].
         energy: Total mechanical energy (T,) [J], when recorded.
         estimates: Controller state (T, n_state), for adaptive controllers.
@@ -100,7 +104,7 @@ class SimulationResult:
         }
         if hasattr(controller, "describe"):
             meta["controller_settings"] = controller.describe()
-        m = robot.task_dim
+        m, values = robot.task_dim, robot.task_value_dim
         if directory is None:
             empty = _empty_in_memory
         else:
@@ -115,10 +119,10 @@ class SimulationResult:
             t=empty("t", (n_records,)),
             q=empty("q", (n_records, robot.nq)),
             v=empty("v", (n_records, robot.nv)),
-            x=empty("x", (n_records, m)),
+            x=empty("x", (n_records, values)),
             x_dot=empty("x_dot", (n_records, m)),
             tau=empty("tau", (n_records, robot.n_active)),
-            x_desired=empty("x_desired", (n_records, m)) if with_reference else None,
+            x_desired=empty("x_desired", (n_records, values)) if with_reference else None,
             energy=empty("energy", (n_records,)) if energy else None,
             estimates=empty("estimates", (n_records, n_state)) if n_state else None,
             meta=meta,
@@ -156,7 +160,8 @@ class SimulationResult:
         self.x_dot[i] = measurement.x_dot
         self.tau[i] = tau
         if self.x_desired is not None and sample is not None:
-            self.x_desired[i] = sample.position
+            position = sample.position
+            self.x_desired[i] = placement_vector(position) if isinstance(position, pin.SE3) else position
         if self.energy is not None and energy is not None:
             self.energy[i] = energy
         if self.estimates is not None and estimates is not None:
@@ -182,10 +187,20 @@ class SimulationResult:
         return self.status == "completed"
 
     @property
+    def pose_task(self) -> bool:
+        """Whether the run's task is the full pose (``x`` holds 7-vectors: p, quaternion x, y, z, w)."""
+        return self.meta.get("task_coordinates") == [POSE]
+
+    @property
     def error(self) -> np.ndarray:
-        """Task error ``x − x_d`` (T, task_dim); requires a reference."""
+        """Task error ``x − x_d`` (T, task_dim); requires a reference.
+
+        For a pose task, ``(p − p_d, log3(R R_dᵀ))`` (T, 6) [m, rad], world axes.
+        """
         if self.x_desired is None:
             raise ParallelAdaptiveError("this run has no reference, so no task error")
+        if self.pose_task:
+            return pose_errors(self.x, self.x_desired)
         return self.x - self.x_desired
 
     def __len__(self) -> int:

@@ -62,7 +62,7 @@ def check_motion(robot: ParallelRobot, result: Motion) -> tuple[np.ndarray, np.n
     x_desired = getattr(result, "x_desired", None)
     if x_desired is not None:
         x_desired = np.asarray(x_desired, dtype=float)
-        if robot.task_dim == 0 or x_desired.shape != (len(t), robot.task_dim):
+        if robot.task_dim == 0 or x_desired.shape != (len(t), robot.task_value_dim):
             raise InvalidInputError(
-                f"result.x_desired must have shape ({len(t)}, {robot.task_dim}), got {x_desired.shape}")
+                f"result.x_desired must have shape ({len(t)}, {robot.task_value_dim}), got {x_desired.shape}")
     return t, q, x_desired

@@ -248,10 +248,11 @@ class Viewer:
             raise InvalidInputError(f"task coordinates must be numbers, got {x!r}") from error
         shape = x.shape
         x = x.reshape(1, -1) if x.ndim == 1 else x
-        if x.ndim != 2 or x.shape[1] != robot.task_dim or x.shape[0] == 0:
+        width = robot.task_value_dim  # a pose's 7-vector (p, quaternion): its first three columns are drawn
+        if x.ndim != 2 or x.shape[1] != width or x.shape[0] == 0:
             raise InvalidInputError(
-                f"task coordinates ({', '.join(robot.task_coordinates)}) must have shape ({robot.task_dim},) or "
-                f"(N, {robot.task_dim}), got shape {shape}")
+                f"task coordinates ({', '.join(robot.task_coordinates)}) must have shape ({width},) or "
+                f"(N, {width}), got shape {shape}")
         if not np.all(np.isfinite(x)):
             raise InvalidInputError("task coordinates hold NaN or infinite values")
         fill = self.end_effector_position() if fill is None else np.asarray(fill, dtype=float)
