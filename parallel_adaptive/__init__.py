@@ -29,7 +29,7 @@ from .experiments.campaigns import run_campaign
 from .files import OutputError
 from .identification.parametrization import LinearParametrization
 from .kinematics.robot import ParallelRobot, load_robot
-from .references import Circle, ReferenceSample, SetPoint
+from .references import Circle, PoseCircle, ReferenceSample, SetPoint
 from .simulation import simulate
 from .simulation.result_format import ResultFileError
 from .simulation.results import SimulationResult, load_result
@@ -51,6 +51,7 @@ __all__ = [
     "NameNotFoundError",
     "OutputError",
     "PDGravity",
+    "PoseCircle",
     "ParallelAdaptiveError",
     "ParallelRobot",
     "ParametrizationError",
