@@ -232,8 +232,10 @@ def test_pose_backstepping_reference_acceleration_is_exact(arm):
                       control_period=h, q0=q0, progress=False)
     assert result.completed, result.message
     qd_dot, qd_ddot = result.signals["qd_dot"], result.signals["qd_ddot"]
-    difference = (qd_dot[2:] - qd_dot[:-2]) / (2.0 * h)
-    assert np.max(np.abs(difference - qd_ddot[1:-1])) <= 1e-3 * np.max(np.abs(qd_ddot))
+    difference = np.abs((qd_dot[2:] - qd_dot[:-2]) / (2.0 * h) - qd_ddot[1:-1]) / np.max(np.abs(qd_ddot))
+    # the start from rest on a moving reference is the sharpest: 8e-4 there, O(h²) (checked at h/2, 2h)
+    assert np.max(difference) <= 2e-3
+    assert np.max(difference[50:]) <= 1e-4
 
 
 def test_pose_result_file_round_trip(arm, tmp_path):
