@@ -58,9 +58,15 @@ def _info(args: argparse.Namespace) -> int:
         print("closures     none (serial: P = I)")
     if robot.task_dim:
         frame = model.frames[robot.ee_frame_id].name
-        x = robot.end_effector(q)
         print(f"task         {', '.join(robot.task_coordinates)} of frame {frame}")
-        print(f"x default    {np.array2string(x, precision=5)}")
+        if robot.pose_task:
+            import pinocchio as pin
+
+            placement = robot.end_effector_placement(q)
+            print(f"p default    {np.array2string(placement.translation, precision=5)}")
+            print(f"R default    rotation vector {np.array2string(pin.log3(placement.rotation), precision=5)}")
+        else:
+            print(f"x default    {np.array2string(robot.end_effector(q), precision=5)}")
     else:
         print("task         none (no end_effector in the sidecar)")
     names = ", ".join(f"{n} = {v:.4g}" for n, v in robot.parameters.items())
