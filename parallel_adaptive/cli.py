@@ -48,6 +48,9 @@ def _info(args: argparse.Namespace) -> int:
     print(f"DOF          {robot.n_active}  ({sizes})")
     print(f"active       {', '.join(robot.active_joints)}")
     print(f"passive      {', '.join(robot.passive_joints) or '-'}")
+    if robot.locked_coordinates:
+        print(f"idle         {len(robot.locked_coordinates)} idle motion(s), locked at: "
+              f"{', '.join(robot.locked_coordinates)}")
     if robot.closures:
         for closure in robot.closures:
             rows = [f"t{'xyz'[r]}" for r in closure.translation_rows]

@@ -147,12 +147,11 @@ def test_a_free_motion_is_a_mobility_error_naming_its_joints(tmp_path):
 
 
 def test_a_dangling_passive_joint_is_refused(tmp_path):
-    sidecar = rssr_sidecar({"ball": "spherical"})  # the mount carries the rocker: not dangling
-    sidecar["closures"] = []
-    sidecar["end_effector"] = {"frame": "rod_end", "task": ["x"]}
-    with pytest.raises(DescriptionError, match=r"passive joint\(s\) mount, rocker carry no closure frame and no "
-                       r"end-effector"):
-        pa.load_robot(write(tmp_path, rssr(), sidecar))
+    """A pendulum in no loop moves no other joint: it would pass for idle, but it swings."""
+    with pytest.raises(DescriptionError, match=r"key 'actuated': passive joint\(s\) pendulum carry no closure frame "
+                       r"and no end-effector, so nothing determines them; actuate them, lock them \(joints: "
+                       r"\{pendulum: fixed\}\) or close a loop through them"):
+        pa.load_robot(write(tmp_path, rssr(pendulum=True), rssr_sidecar()))
 
 
 # -- the passive RSSR: energy is conserved with the idle spin locked -------------------------

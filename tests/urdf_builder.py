@@ -72,14 +72,21 @@ def urdf(name: str, joints: list[J], frames: dict[str, tuple[str, tuple]] | None
 CRANK, ROD, ROCKER, D, H = 0.1, 0.3, 0.2, 0.25, 0.1
 
 
-def rssr(ball: str = "revolute") -> str:
-    """The RSSR's URDF; the joint ``ball`` (a URDF revolute) is to be converted by the sidecar."""
-    return urdf("rssr", [
+def rssr(ball: str = "revolute", pendulum: bool = False) -> str:
+    """The RSSR's URDF; the joint ``ball`` (a URDF revolute) is to be converted by the sidecar.
+
+    ``pendulum`` hangs a rod from the crank's tip by a revolute joint, in no loop.
+    """
+    joints = [
         J("crank", "revolute", "base", "crank_link", rod=(CRANK, 0, 0)),
         J("ball", ball, "crank_link", "rod", xyz=(CRANK, 0, 0), rod=(ROD, 0, 0)),
         J("mount", "revolute", "base", "mount_link", xyz=(D, 0, H), axis=(0, 0, 1)),
         J("rocker", "revolute", "mount_link", "rocker_link", axis=(0, 1, 0), rod=(ROCKER, 0, 0)),
-    ], frames={"rod_end": ("rod", (ROD, 0, 0)), "rocker_end": ("rocker_link", (ROCKER, 0, 0))})
+    ]
+    if pendulum:
+        joints.append(J("pendulum", "revolute", "crank_link", "pendulum_link", xyz=(CRANK, 0, 0), axis=(1, 0, 0),
+                        rod=(0, 0, -0.1)))
+    return urdf("rssr", joints, frames={"rod_end": ("rod", (ROD, 0, 0)), "rocker_end": ("rocker_link", (ROCKER, 0, 0))})
 
 
 #: Planar five-bar in the example-parallel-robots style: each leg's last link carries a

@@ -158,7 +158,7 @@ class ParallelRobot(ClosedLoopModel):
             SingularityError: It assembles at a parallel singularity.
         """
         where = self.description.path.name
-        dangling = idle.dangling_joints(self)
+        dangling = idle.dangling_joints(self) if find_idle else []  # else the mobility check names them
         if dangling:
             raise DescriptionError(
                 self.description.path,
