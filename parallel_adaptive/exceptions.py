@@ -67,14 +67,16 @@ class MobilityError(ParallelAdaptiveError):
         n_actuated: Number of actuated joints.
         idle: Number of idle motions (they need no actuator).
         free_joints: Joints moved by the motions left free with the actuators still.
+        coupled: Actuated joints that the closures couple (redundant actuation).
     """
 
     def __init__(self, mobility: int, n_actuated: int, nv: int, rank: int, idle: int = 0,
-                 free_joints: Iterable[str] = (), n_free: int = 0) -> None:
+                 free_joints: Iterable[str] = (), n_free: int = 0, coupled: Iterable[str] = ()) -> None:
         self.mobility = mobility
         self.n_actuated = n_actuated
         self.idle = idle
         self.free_joints = tuple(free_joints)
+        self.coupled = tuple(coupled)
         needed = n_actuated + n_free if n_free else mobility - idle
         message = (
             f"the mechanism has mobility {mobility} (nv = {nv} minus constraint rank {rank}) "
@@ -83,8 +85,12 @@ class MobilityError(ParallelAdaptiveError):
         if n_free:
             message += (f": with the actuators still, {n_free} motion(s) remain free, moving joints "
                         f"{', '.join(self.free_joints)}; actuate {n_free} of them")
+        coupled = tuple(coupled)
+        if coupled:
+            message += (f": the closures couple the actuated joints {', '.join(coupled)}, which cannot all move "
+                        "independently (redundant actuation is not supported)")
         if idle:
-            message += (f" ({idle} idle motion(s), which move neither the end-effector nor a closure point, "
+            message += (f" ({idle} idle motion(s), which move neither the end-effector nor a joint origin, "
                         "are locked and need no actuator)")
         super().__init__(message)
 

@@ -112,8 +112,8 @@ def test_gepetto_conversion_keys(tmp_path):
 def test_a_gepetto_conversion_of_a_missing_joint_is_skipped_with_a_warning(tmp_path):
     sidecar = {"closed_loop": [["rod_end", "rocker_end"]], "type": ["3d"], "name_mot": ["crank"],
                "joint_name": ["ball", "mount", "bal"], "joint_type": ["SPHERICAL", "FIXED", "SPHERICAL"]}
-    with pytest.warns(UserWarning, match=r'joint_name lists "bal", which is not a moving joint of the URDF; it is '
-                      r"skipped"):
+    with pytest.warns(UserWarning, match=r'joint_name lists "bal", which is not a moving joint of the URDF \(did you '
+                      r"mean 'ball'\?\); it is skipped"):
         pa.load_robot(write(tmp_path, rssr(), sidecar))
 
 
@@ -216,3 +216,24 @@ def test_a_loop_closed_onto_an_ancestor_matches_another_cut(tmp_path):
         qa = ancestor.forward_kinematics(q_active)
         np.testing.assert_allclose(ancestor.end_effector(qa), branches.end_effector(qb), atol=1e-12)
         np.testing.assert_allclose(ancestor.task_jacobian(qa), branches.task_jacobian(qb), atol=1e-12)
+
+
+def test_coupled_actuators_are_named(tmp_path):
+    """The crank and the rocker of a four-bar cannot both be driven."""
+    sidecar = rssr_sidecar()
+    sidecar["actuated"] = ["crank", "rocker"]
+    sidecar["end_effector"]["task"] = ["x", "z"]
+    with pytest.raises(MobilityError, match=r"mobility 2 \(nv = 5 minus constraint rank 3\) but 2 actuated joint\(s\); "
+                       r"list exactly 1 actuated joint\(s\) or change the closures: the closures couple the actuated "
+                       r"joints crank, rocker, which cannot all move independently") as info:
+        pa.load_robot(write(tmp_path, rssr(), sidecar))
+    assert info.value.coupled == ("crank", "rocker")
+
+
+def test_a_dangling_joint_of_a_gepetto_sidecar_is_locked_with_a_warning(tmp_path):
+    sidecar = {"closed_loop": [["rod_end", "rocker_end"]], "type": ["3d"], "name_mot": ["crank"],
+               "joint_name": ["ball", "mount"], "joint_type": ["SPHERICAL", "FIXED"]}
+    with pytest.warns(UserWarning, match=r"passive joint\(s\) pendulum carry no closure frame and no end-effector, so "
+                      r"nothing determines them; they are locked at their initial values"):
+        robot = pa.load_robot(write(tmp_path, rssr(pendulum=True), sidecar))
+    assert "pendulum" in robot.locked_coordinates and len(robot.locked_coordinates) == 2  # and the rod's spin

@@ -12,6 +12,7 @@ it carries; a ``fixed`` conversion locks the joint at its neutral value (Pinocch
 
 from __future__ import annotations
 
+import difflib
 import warnings
 from pathlib import Path
 
@@ -52,8 +53,11 @@ def _existing(model: pin.Model, conversions: tuple[JointConversion, ...], path: 
             existing.append(conversion)
             continue
         if not conversion.required:
+            close = difflib.get_close_matches(conversion.joint, names, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
             warnings.warn(f'{path.name}: joint_name lists "{conversion.joint}", which is not a moving joint of the '
-                          f"URDF; it is skipped, as the example-parallel-robots loader does", UserWarning, stacklevel=4)
+                          f"URDF{hint}; it is skipped, as the example-parallel-robots loader does", UserWarning,
+                          stacklevel=4)
             continue
         if conversion.joint in fixed:
             raise DescriptionError(

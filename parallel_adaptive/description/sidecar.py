@@ -155,6 +155,7 @@ def load_description(path: str | Path) -> RobotDescription:
         initial_guess=guess,
         scenarios=_scenarios(content.get("scenarios"), path),
         conversions=read_conversions(content, path),
+        lenient=gepetto,
         text=text,
         summary=" ".join(str(content.get("description") or "").split()),
     )

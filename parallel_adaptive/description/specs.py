@@ -139,5 +139,8 @@ class RobotDescription:
     initial_guess: dict[str, float]
     scenarios: dict[str, Any] = field(default_factory=dict)
     conversions: tuple[JointConversion, ...] = ()
+    #: True for the example-parallel-robots convention (``name_mot``, ``closed_loop``),
+    #: which is read as its own loader would: where that loader is lenient, with warnings
+    lenient: bool = False
     text: str = ""
     summary: str = ""  # the sidecar's `description`, on one line

@@ -73,15 +73,16 @@ def split_motions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
     """The idle and the free motions of the mechanism at ``q`` (assembled).
 
     Args:
-        model: The mechanism, every non-actuated coordinate passive.
+        model: The mechanism (its locked coordinates are held with the actuators).
         data: Its data.
         q: An assembled configuration (nq,).
         tolerance: See :data:`IDLE_TOLERANCE`.
     """
     nv = model.nv
     A = ks.compute_constraint_jacobian(model, data, q)
-    S = np.zeros((model.n_active, nv))
-    S[np.arange(model.n_active), model.idx_v_active] = 1.0
+    held = np.concatenate([model.idx_v_active, model.idx_v_locked])  # the actuators, and what is locked
+    S = np.zeros((held.size, nv))
+    S[np.arange(held.size), held] = 1.0
     K = _null_space(np.vstack([A, S]), nv)
     if not K.shape[1]:
         return MotionSplit(K, K)
@@ -99,6 +100,26 @@ def split_motions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
     s = np.concatenate([s, np.zeros(K.shape[1] - s.size)])
     moving = int(np.sum(s > tolerance))
     return MotionSplit(idle=K.dot(vt[moving:].T), free=K.dot(vt[:moving].T))
+
+
+def coupled_actuators(model: ClosedLoopModel, A: np.ndarray) -> list[str]:
+    """Actuated joints that the closures couple: those in the constraint ``(I − A_p A_p⁺) A_d v_a = 0``.
+
+    With the passive coordinates free, the closures leave the actuated rates that
+    satisfy it; a non-zero column names a joint that cannot move on its own.
+    """
+    Ap = A.take(model.idx_v_passive, axis=1)
+    Ad = A.take(model.idx_v_active, axis=1)
+    C = Ad - Ap.dot(np.linalg.lstsq(Ap, Ad, rcond=None)[0]) if Ap.size else Ad
+    scale = max(1.0, float(np.abs(A).max(initial=0.0)))
+    return [name for name, column in zip(_active_names(model), C.T, strict=True)
+            if np.abs(column).max() > 1e-9 * scale]
+
+
+def _active_names(model: ClosedLoopModel) -> list[str]:
+    tree = model.tree
+    by_v = {tree.joints[j].idx_v: tree.names[j] for j in range(1, tree.njoints) if tree.joints[j].nv}
+    return [by_v[int(i)] for i in model.idx_v_active]
 
 
 def dangling_joints(model: ClosedLoopModel) -> list[str]:
@@ -121,6 +142,15 @@ def choose_locked(model: ClosedLoopModel, idle: np.ndarray) -> np.ndarray:
     passive = model.idx_v_passive
     _, _, pivots = scipy.linalg.qr(idle[passive].T, pivoting=True, mode="economic")
     return np.sort(passive[pivots[: idle.shape[1]]])
+
+
+def velocity_indices(tree: pin.Model, joints: list[str]) -> np.ndarray:
+    """The velocity indices of the named joints, in order."""
+    indices = []
+    for name in joints:
+        joint = tree.joints[tree.getJointId(name)]
+        indices.extend(range(joint.idx_v, joint.idx_v + joint.nv))
+    return np.array(indices, dtype=int)
 
 
 def coordinate_names(tree: pin.Model, indices: np.ndarray) -> list[str]:

@@ -17,6 +17,7 @@ from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
 from ..validation import check_configuration
 from . import assembly
 from . import state as ks
+from .idle import coupled_actuators
 
 
 def constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) -> int:
@@ -36,9 +37,10 @@ def check_mobility(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) 
     """
     rank = constraint_rank(model, data, q)
     mobility = model.tree.nv - rank
-    idle = model.idx_v_locked.size
-    if mobility != model.n_active + idle:
-        raise MobilityError(mobility, model.n_active, model.tree.nv, rank, idle)
+    locked = model.idx_v_locked.size
+    if mobility != model.n_active + locked:
+        coupled = coupled_actuators(model, data.A) if mobility < model.n_active + locked else []
+        raise MobilityError(mobility, model.n_active, model.tree.nv, rank, locked, coupled=coupled)
 
 
 def generic_constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray, samples: int = 8) -> int:
@@ -56,9 +58,17 @@ def generic_constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, guess:
         guess: The initial guess (nq,).
         samples: Number of random perturbations of the guess.
     """
+    return generic_configuration(model, data, guess, samples)[0]
+
+
+def generic_configuration(model: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray,
+                          samples: int = 8) -> tuple[int, np.ndarray | None]:
+    """:func:`generic_constraint_rank` and an assembled configuration of that rank (None if none closes)."""
     rng = np.random.default_rng(0)
     starts = [guess] + [
         pin.integrate(model.tree, guess, rng.uniform(-1.0, 1.0, model.tree.nv)) for _ in range(samples)
     ]
     closed = [q for q in (assembly.close_loops(model, data, q) for q in starts) if q is not None]
-    return max(constraint_rank(model, data, q) for q in closed or starts)
+    ranks = [constraint_rank(model, data, q) for q in closed or starts]
+    best = int(np.argmax(ranks))
+    return ranks[best], closed[best] if closed else None

@@ -11,6 +11,7 @@ the methods here are thin, documented entry points to them.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -33,7 +34,7 @@ from . import assembly, idle
 from . import state as ks
 from .compilation import check_actuated_joints, compile_closure
 from .loading import ROBOTS_DIR, find_sidecar, load_blueprint, parameter_values
-from .mobility import check_mobility, constraint_rank, generic_constraint_rank
+from .mobility import check_mobility, constraint_rank, generic_configuration
 from .pose import check_placement
 from .state import SingularityMargins
 
@@ -159,7 +160,14 @@ class ParallelRobot(ClosedLoopModel):
         """
         where = self.description.path.name
         dangling = idle.dangling_joints(self) if find_idle else []  # else the mobility check names them
-        if dangling:
+        if dangling and self.description.lenient:
+            warnings.warn(
+                f"{where}: passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so "
+                "nothing determines them; they are locked at their initial values (the example-parallel-robots "
+                "loader leaves them free)", UserWarning, stacklevel=4,
+            )
+            self._lock(np.concatenate([self.idx_v_locked, idle.velocity_indices(self.model, dangling)]))
+        elif dangling:
             raise DescriptionError(
                 self.description.path,
                 f"passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so nothing "
@@ -170,9 +178,20 @@ class ParallelRobot(ClosedLoopModel):
             guess, q0 = self._assemble_default(check_singularity=not find_idle, least_squares=find_idle)
         except (ConvergenceError, SingularityError) as error:
             # too many or too few actuators make the assembly fail first: name that cause
-            rank = generic_constraint_rank(self, self._data, self._initial_guess())
+            rank, q_generic = generic_configuration(self, self._data, self._initial_guess())
             mobility = self.model.nv - rank
-            if mobility != self.n_active + self.idx_v_locked.size:
+            held = self.n_active + self.idx_v_locked.size
+            if find_idle and q_generic is not None:  # the idle motions there need no actuator either
+                split = idle.split_motions(self, self._data, q_generic)
+                if split.free.shape[1]:
+                    raise MobilityError(mobility, self.n_active, self.model.nv, rank, split.idle.shape[1],
+                                        idle.moving_joints(self.model, split.free), split.free.shape[1]) from error
+                held += split.idle.shape[1]
+                if mobility < held:
+                    A = ks.compute_constraint_jacobian(self, self._data, q_generic)
+                    raise MobilityError(mobility, self.n_active, self.model.nv, rank, split.idle.shape[1],
+                                        coupled=idle.coupled_actuators(self, A)) from error
+            if mobility != held:
                 raise MobilityError(mobility, self.n_active, self.model.nv, rank) from error
             error.args = (
                 f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
@@ -187,7 +206,7 @@ class ParallelRobot(ClosedLoopModel):
                 raise MobilityError(self.model.nv - rank, self.n_active, self.model.nv, rank, split.idle.shape[1],
                                     idle.moving_joints(self.model, split.free), split.free.shape[1])
             if split.idle.shape[1]:
-                self._lock(idle.choose_locked(self, split.idle))
+                self._lock(np.sort(np.concatenate([self.idx_v_locked, idle.choose_locked(self, split.idle)])))
                 try:  # the default configuration of copies: locked coordinates at their guess values
                     q0 = assembly.forward_kinematics(self, self._data, guess[self.idx_q_active], guess)
                 except ConvergenceError:
