@@ -399,15 +399,33 @@ def test_call_quietly_captures_and_restores_the_descriptors(capfd):
 
 
 # -- names ---------------------------------------------------------------------------------------
-def test_a_link_named_like_a_joint(write_sidecar):
-    """Pinocchio makes a frame of each link and of each joint: "B" would be two frames."""
-    urdf = URDF_TEXT.replace('name="BC"', 'name="B"').replace('link="BC"', 'link="B"')
+def test_a_link_named_like_the_joint_that_carries_it(write_sidecar):
+    """URDF keeps links and joints apart: link "D" carried by joint "D" is one frame of the model."""
+    urdf = URDF_TEXT.replace('name="CD"', 'name="D"').replace('link="CD"', 'link="D"')
+
+    def edit(d):
+        d["rods"]["D"] = d["rods"].pop("CD")
+        for values in d["parameter_sets"].values():
+            values["masses"]["D"] = values["masses"].pop("CD")
+
+    robot = load_robot(write_sidecar(edit, urdf=urdf))
+    five_bar = load_robot(FIVE_BAR / "five_bar.yaml")
+    q = robot.forward_kinematics([1.7, 1.1])
+    assert np.allclose(robot.end_effector(q), five_bar.end_effector(five_bar.forward_kinematics([1.7, 1.1])),
+                       atol=1e-14)
+    assert robot.masses["D"] == five_bar.masses["CD"]
+
+
+def test_a_link_named_like_a_joint_elsewhere(write_sidecar):
+    """Link "B" (the old BC, carried by joint B) is fine; link "A" carried by joint B is at another place."""
+    urdf = URDF_TEXT.replace('name="BC"', 'name="A"').replace('link="BC"', 'link="A"')
     path = write_sidecar(urdf=urdf)
     with pytest.raises(DescriptionError) as info:
         load_robot(path)
     assert str(info.value) == (
-        f"{path.parent / 'five_bar.urdf'}: links and joints must have distinct names (each is a frame of the model, "
-        'and frames share one namespace); given more than once: "B" (joint and link); rename all but one'
+        f"{path.parent / 'five_bar.urdf'}: a link and a joint share a name but are at different places (each is a "
+        'frame of the model, and frames are found by name); given more than once: "A" (joint and link); rename all '
+        "but one"
     )
 
 

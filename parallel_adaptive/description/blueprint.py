@@ -19,7 +19,15 @@ import yourdfpy
 from ..exceptions import DescriptionError, NameNotFoundError
 from .conversions import convert_joints
 from .specs import RobotDescription, RodSpec
-from .urdf_checks import INERTIA_TOLERANCE, build_model, check_frame_names, check_urdf, frame_kind, urdf_text
+from .urdf_checks import (
+    INERTIA_TOLERANCE,
+    build_model,
+    check_frame_names,
+    check_urdf,
+    find_frame,
+    frame_kind,
+    urdf_text,
+)
 
 __all__ = ["INERTIA_TOLERANCE", "Blueprint", "check_urdf", "compose_urdf", "rod_inertia"]
 
@@ -178,17 +186,17 @@ class Blueprint:
             model.gravity = pin.Motion(np.array(description.gravity), np.zeros(3))
         for spec in description.frames:
             if model.existFrame(spec.name):
-                existing = frame_kind(model.frames[model.getFrameId(spec.name)])
+                existing = frame_kind(model.frames[find_frame(model, spec.name)])
                 raise DescriptionError(
                     description.path, f'the model has a {existing} named "{spec.name}" already; give the frame '
                     "another name", f"frames.{spec.name}",
                 )
             if not model.existFrame(spec.parent):
                 raise NameNotFoundError("frame", spec.parent, [f.name for f in model.frames], description.path.name)
-            parent = model.frames[model.getFrameId(spec.parent)]
+            parent = model.frames[find_frame(model, spec.parent)]
             local = pin.SE3(pin.rpy.rpyToMatrix(np.array(spec.rpy)), np.array(spec.xyz))
             model.addFrame(
-                pin.Frame(spec.name, parent.parentJoint, model.getFrameId(spec.parent), parent.placement * local,
+                pin.Frame(spec.name, parent.parentJoint, find_frame(model, spec.parent), parent.placement * local,
                           pin.FrameType.OP_FRAME)
             )
         self.model = model
@@ -208,7 +216,7 @@ class Blueprint:
             raise NameNotFoundError("joint", binding.target, list(model.names)[1:] + fixed, where)
         if not model.existFrame(binding.target):
             raise NameNotFoundError("frame", binding.target, [f.name for f in model.frames], where)
-        return "frame", model.getFrameId(binding.target)
+        return "frame", find_frame(model, binding.target)
 
     def _read_parameter(self, name: str) -> float:
         values = []
@@ -292,7 +300,7 @@ class Blueprint:
                     raise DescriptionError(
                         self.description.path, f"rod '{link}' has no mass in the URDF nor in the parameter set", "rods"
                     )
-                joint = model.frames[model.getFrameId(link)].parentJoint
+                joint = model.frames[find_frame(model, link)].parentJoint
                 start, end = self.rod_points(model, rods[link])
                 inertias[joint] = inertias[joint] + rod_inertia(masses[link], start, end)
         for joint in range(model.njoints):
@@ -313,12 +321,12 @@ class Blueprint:
         where = f"{self.description.path.name}, rod '{rod.link}'"
         if not model.existFrame(rod.link):
             raise NameNotFoundError("link", rod.link, self.link_names, where)
-        joint = model.frames[model.getFrameId(rod.link)].parentJoint
+        joint = model.frames[find_frame(model, rod.link)].parentJoint
         points = []
         for name in (rod.start, rod.end):
             if not model.existFrame(name):
                 raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
-            frame = model.frames[model.getFrameId(name)]
+            frame = model.frames[find_frame(model, name)]
             if frame.parentJoint == joint:
                 points.append(frame.placement.translation.copy())
             elif model.parents[frame.parentJoint] == joint and np.allclose(frame.placement.translation, 0.0):

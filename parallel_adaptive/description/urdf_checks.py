@@ -151,16 +151,36 @@ def frame_kind(frame: pin.Frame) -> str:
     return "frame"
 
 
-def check_frame_names(model: pin.Model, path: Path) -> None:
-    """Links and joints have distinct names: each is a Pinocchio frame, in one namespace."""
-    kinds: dict[str, list[str]] = {}
-    for frame in model.frames:
-        kinds.setdefault(frame.name, []).append(frame_kind(frame))
-    shared = {name: found for name, found in kinds.items() if len(found) > 1}
-    if shared:
-        listed = ", ".join(f'"{name}" ({" and ".join(found)})' for name, found in shared.items())
-        raise DescriptionError(
-            path, f"links and joints must have distinct names (each is a frame of the model, and frames share one "
-            f"namespace); given more than once: {listed}; rename all but one",
-        )
+def find_frame(model: pin.Model, name: str) -> int:
+    """The id of the frame called ``name`` (``model.existFrame(name)`` must hold).
 
+    A link and the joint that carries it may share a name; they are then one
+    place (:func:`check_frame_names`), and the first of them is returned, where
+    ``model.getFrameId`` would refuse the ambiguity.
+    """
+    return next(index for index, frame in enumerate(model.frames) if frame.name == name)
+
+
+def check_frame_names(model: pin.Model, path: Path) -> None:
+    """A name given to a link and a joint names one place: the joint carries the link.
+
+    URDF keeps links and joints in separate namespaces, Pinocchio makes both frames.
+    A link named like the joint that carries it is the same frame (a link's frame is
+    its parent joint's frame), so names resolve to either; a link and a joint of one
+    name at different places are ambiguous, and refused.
+    """
+    found: dict[str, list[pin.Frame]] = {}
+    for frame in model.frames:
+        found.setdefault(frame.name, []).append(frame)
+    ambiguous = {}
+    for name, frames in found.items():
+        first = frames[0]
+        if any(f.parentJoint != first.parentJoint or not f.placement.isApprox(first.placement, 1e-12)
+               for f in frames[1:]):
+            ambiguous[name] = [frame_kind(f) for f in frames]
+    if ambiguous:
+        listed = ", ".join(f'"{name}" ({" and ".join(kinds)})' for name, kinds in ambiguous.items())
+        raise DescriptionError(
+            path, f"a link and a joint share a name but are at different places (each is a frame of the model, "
+            f"and frames are found by name); given more than once: {listed}; rename all but one",
+        )

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..description.blueprint import rod_inertia
+from ..description.urdf_checks import find_frame
 from ..dynamics import reduced as dyn
 from ..dynamics.regressors import closed_loop_slotine_li
 from ..exceptions import ConvergenceError, ParametrizationError, SingularityError
@@ -90,7 +91,7 @@ def inertial_units(robot: ParallelRobot, inertia: str) -> tuple[InertialUnit, ..
     if inertia == "general":
         return tuple(InertialUnit("body", body_name.get(j, model.names[j]), j) for j in range(1, model.njoints))
     rods = {rod.link: rod for rod in robot.description.rods}
-    units = [InertialUnit("rod", rod.link, model.frames[model.getFrameId(rod.link)].parentJoint, rod)
+    units = [InertialUnit("rod", rod.link, model.frames[find_frame(model, rod.link)].parentJoint, rod)
              for rod in robot.description.rods]
     others = sorted({joint for link, (joint, body) in robot.blueprint.link_inertias.items()
                      if link not in rods and body.mass > 0})

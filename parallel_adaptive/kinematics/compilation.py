@@ -15,6 +15,7 @@ from pathlib import Path
 import pinocchio as pin
 
 from ..description.specs import ClosureSpec, RobotDescription
+from ..description.urdf_checks import find_frame
 from ..exceptions import DescriptionError, NameNotFoundError
 from ..model.closed_loop import Closure
 
@@ -64,7 +65,7 @@ def compile_closure(model: pin.Model, spec: ClosureSpec, path: Path) -> Closure:
     for name in spec.frames:
         if not model.existFrame(name):
             raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
-        ids.append(model.getFrameId(name))
+        ids.append(find_frame(model, name))
     j1, j2 = (model.frames[i].parentJoint for i in ids)
     if j1 == j2:
         raise DescriptionError(

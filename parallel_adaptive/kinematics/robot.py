@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..description.blueprint import Blueprint
+from ..description.urdf_checks import find_frame
 from ..exceptions import (
     ConvergenceError,
     DescriptionError,
@@ -139,7 +140,7 @@ class ParallelRobot(ClosedLoopModel):
         if description.end_effector is not None:
             if not model.existFrame(description.end_effector):
                 raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
-            ee_frame_id = model.getFrameId(description.end_effector)
+            ee_frame_id = find_frame(model, description.end_effector)
         ClosedLoopModel.__init__(self, self.name, model, closures, self.idx_q_active, self.idx_v_active,
                                  self.idx_v_passive, ee_frame_id, tuple(description.task), idx_v_locked=locked)
         self._data = self.create_data()

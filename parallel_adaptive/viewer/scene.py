@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import validation as kin
+from ..description.urdf_checks import find_frame
 from ..exceptions import DescriptionError
 from ..native_output import call_quietly, native_errors, one_line
 
@@ -338,7 +339,7 @@ def robot_parts(robot: ParallelRobot, q: ArrayLike | None = None, visuals: bool 
     for link, rod in rods.items():
         start, end = robot.blueprint.rod_points(model, rod)
         radius, color = rod_style.get(link, (None, ROD_COLOR))
-        joint = model.frames[model.getFrameId(link)].parentJoint
+        joint = model.frames[find_frame(model, link)].parentJoint
         parts.append(Part(f"rod_{link}", joint, _segment(start, end), "cylinder",
                           (float(np.linalg.norm(end - start)), radius or 0.017 * size), color))
     carried = {part.joint for part in parts}
