@@ -25,6 +25,8 @@ from ..native_output import call_quietly, native_errors, one_line
 
 #: Relative tolerance of the inertia checks (positive semi-definite, triangle inequality).
 INERTIA_TOLERANCE = 1e-9
+#: Inertias [kg m²] below this are round-off, whatever their sign.
+INERTIA_FLOOR = 1e-18
 
 
 def _quiet(function, *args, **kwargs):
@@ -90,7 +92,9 @@ def _check_inertial(link: yourdfpy.Link, path: Path) -> None:
     if not np.all(np.isfinite(inertia)):
         raise DescriptionError(path, f"{where}: the inertia must be finite, got {named}")
     moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))  # ascending
-    tolerance = INERTIA_TOLERANCE * float(np.max(np.abs(moments)))
+    # relative, with a floor far below any physical inertia (1 mg at 1 µm): round-off
+    # in a file's zero inertia, such as 2e-35, is no negative moment
+    tolerance = max(INERTIA_TOLERANCE * float(np.max(np.abs(moments))), INERTIA_FLOOR)
     shown = "[" + ", ".join(f"{m:.6g}" for m in moments) + "]"
     if moments[0] < -tolerance:
         raise DescriptionError(

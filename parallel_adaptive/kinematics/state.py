@@ -40,11 +40,12 @@ def _frame_jacobians(model: ClosedLoopModel, data: ClosedLoopData, rate: bool):
     Jacobians by one constant matrix (``model.selection``).
     """
     tree, pdata, nv = model.tree, data.pin, model.nv
-    J = np.array([pin.getFrameJacobian(tree, pdata, frame, LWA) for frame in model.frames])
+    J = np.array([pin.getFrameJacobian(tree, pdata, frame, LWA) for frame in model.frames]).reshape(-1, 6, nv)
     X = model.selection.dot(J.reshape(-1, nv))
     if not rate:
         return J, X, None, None
-    dJ = np.array([pin.getFrameJacobianTimeVariation(tree, pdata, frame, LWA) for frame in model.frames])
+    dJ = np.array([pin.getFrameJacobianTimeVariation(tree, pdata, frame, LWA)
+                   for frame in model.frames]).reshape(-1, 6, nv)
     return J, X, dJ, model.selection.dot(dJ.reshape(-1, nv))
 
 

@@ -174,7 +174,7 @@ class ClosedLoopModel:
         for i, r in enumerate(task):
             selection[len(translation) + i, ee, r] = 1.0
         self.frames = tuple(slot.frames)
-        self.selection = selection.reshape(len(selection), -1)
+        self.selection = selection.reshape(len(selection), 6 * len(slot.frames))
         #: the closure frames alone, and the map from their Jacobians to the translation rows
         self.closure_frames = self.frames[:n_closure_frames]
         self.closure_selection = selection[:len(translation), :n_closure_frames].reshape(
