@@ -109,14 +109,16 @@ def main() -> list[Path]:
         "stewart_leg",
         [
             uw.body_link("base", sphere=0.015),
+            uw.body_link("cross"),
             uw.rod_link("cylinder", m_cylinder, (0.0, 0.0, CYLINDER_LENGTH), radius=0.015),
             uw.body_link("cylinder_end"),
             uw.rod_link("piston", m_piston, (0.0, 0.0, 0.0), start=(0.0, 0.0, -PISTON_LENGTH), radius=0.008),
             uw.body_link("piston_foot"),
         ],
         [
-            # a revolute placeholder, made a universal joint (x then y) by the sidecar
-            uw.joint("u", "base", "cylinder", axis=(1.0, 0.0, 0.0)),
+            # the universal joint: about x, then about y (a massless cross between them)
+            uw.joint("u1", "base", "cross", axis=(1.0, 0.0, 0.0)),
+            uw.joint("u2", "cross", "cylinder", axis=(0.0, 1.0, 0.0)),
             uw.joint("cylinder_top", "cylinder", "cylinder_end", xyz=(0.0, 0.0, CYLINDER_LENGTH), kind="fixed"),
             # the actuator: its coordinate is the leg length, U centre to tip (the piston frame's origin)
             uw.joint("slider", "cylinder", "piston", axis=z, kind="prismatic"),

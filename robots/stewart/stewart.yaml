@@ -10,8 +10,7 @@
 # the platform is level, its joint plane 0.5 m above the base's.
 #
 # In each leg's frame z points along the leg at the home pose (the mount rpy below),
-# so the universal joint u (a revolute placeholder made universal_xy: about x, then
-# y) is at zero there. The prismatic joint 'slider' (along z) carries the piston,
+# so the universal joint (u1 about x, a massless cross, u2 about y) is at zero there. The prismatic joint 'slider' (along z) carries the piston,
 # whose frame origin is the leg's tip: the actuated coordinate is the leg length,
 # U centre to ball centre. Cylinder and piston are uniform rods 0.3 m long.
 #
@@ -43,12 +42,6 @@ legs:
   - {urdf: platform.urdf, prefix: platform_, parent: leg1_piston, joint: revolute,
      rpy: [-0.05677951110663981, 0.35158995269517, -0.010088287766602644]}
 joints:
-  leg1_u: universal_xy
-  leg2_u: universal_xy
-  leg3_u: universal_xy
-  leg4_u: universal_xy
-  leg5_u: universal_xy
-  leg6_u: universal_xy
   platform_mount: spherical
 gravity: [0.0, 0.0, -9.81]
 actuated: [leg1_slider, leg2_slider, leg3_slider, leg4_slider, leg5_slider, leg6_slider]
@@ -62,33 +55,33 @@ end_effector:
   frame: platform_centre
   task: [pose]
 parameters:
-  # base circle radius: each leg's mount frame and U joint, at the angle of b_i
+  # base circle radius: each leg's mount frame and first U joint, at the angle of b_i
   # (the factors are cos and sin of it)
   r_base:
     - {joint: leg1_mount, axis: x, scale: 0.9659258262890683}
     - {joint: leg1_mount, axis: y, scale: -0.25881904510252074}
-    - {joint: leg1_u, axis: x, scale: 0.9659258262890683}
-    - {joint: leg1_u, axis: y, scale: -0.25881904510252074}
+    - {joint: leg1_u1, axis: x, scale: 0.9659258262890683}
+    - {joint: leg1_u1, axis: y, scale: -0.25881904510252074}
     - {joint: leg2_mount, axis: x, scale: 0.9659258262890683}
     - {joint: leg2_mount, axis: y, scale: 0.25881904510252074}
-    - {joint: leg2_u, axis: x, scale: 0.9659258262890683}
-    - {joint: leg2_u, axis: y, scale: 0.25881904510252074}
+    - {joint: leg2_u1, axis: x, scale: 0.9659258262890683}
+    - {joint: leg2_u1, axis: y, scale: 0.25881904510252074}
     - {joint: leg3_mount, axis: x, scale: -0.25881904510252085}
     - {joint: leg3_mount, axis: y, scale: 0.9659258262890683}
-    - {joint: leg3_u, axis: x, scale: -0.25881904510252085}
-    - {joint: leg3_u, axis: y, scale: 0.9659258262890683}
+    - {joint: leg3_u1, axis: x, scale: -0.25881904510252085}
+    - {joint: leg3_u1, axis: y, scale: 0.9659258262890683}
     - {joint: leg4_mount, axis: x, scale: -0.7071067811865475}
     - {joint: leg4_mount, axis: y, scale: 0.7071067811865476}
-    - {joint: leg4_u, axis: x, scale: -0.7071067811865475}
-    - {joint: leg4_u, axis: y, scale: 0.7071067811865476}
+    - {joint: leg4_u1, axis: x, scale: -0.7071067811865475}
+    - {joint: leg4_u1, axis: y, scale: 0.7071067811865476}
     - {joint: leg5_mount, axis: x, scale: -0.7071067811865477}
     - {joint: leg5_mount, axis: y, scale: -0.7071067811865475}
-    - {joint: leg5_u, axis: x, scale: -0.7071067811865477}
-    - {joint: leg5_u, axis: y, scale: -0.7071067811865475}
+    - {joint: leg5_u1, axis: x, scale: -0.7071067811865477}
+    - {joint: leg5_u1, axis: y, scale: -0.7071067811865475}
     - {joint: leg6_mount, axis: x, scale: -0.25881904510252063}
     - {joint: leg6_mount, axis: y, scale: -0.9659258262890683}
-    - {joint: leg6_u, axis: x, scale: -0.25881904510252063}
-    - {joint: leg6_u, axis: y, scale: -0.9659258262890683}
+    - {joint: leg6_u1, axis: x, scale: -0.25881904510252063}
+    - {joint: leg6_u1, axis: y, scale: -0.9659258262890683}
   # platform circle radius. The plate hangs on attachment 1 at -a_1 (factors
   # -cos, -sin of a_1's angle); attachment i at a_i - a_1 (factors cos - cos and
   # sin - sin; attachment 2's x offset is zero for every radius, so unbound).
@@ -107,17 +100,17 @@ parameters:
   # height of the task point above the plate's centre (the joint plane)
   h_tool: {joint: platform_plate_centre, axis: z}
 rods:
-  leg1_cylinder: [leg1_u, leg1_cylinder_end]
+  leg1_cylinder: [leg1_u2, leg1_cylinder_end]
   leg1_piston: [leg1_piston_foot, leg1_piston]
-  leg2_cylinder: [leg2_u, leg2_cylinder_end]
+  leg2_cylinder: [leg2_u2, leg2_cylinder_end]
   leg2_piston: [leg2_piston_foot, leg2_piston]
-  leg3_cylinder: [leg3_u, leg3_cylinder_end]
+  leg3_cylinder: [leg3_u2, leg3_cylinder_end]
   leg3_piston: [leg3_piston_foot, leg3_piston]
-  leg4_cylinder: [leg4_u, leg4_cylinder_end]
+  leg4_cylinder: [leg4_u2, leg4_cylinder_end]
   leg4_piston: [leg4_piston_foot, leg4_piston]
-  leg5_cylinder: [leg5_u, leg5_cylinder_end]
+  leg5_cylinder: [leg5_u2, leg5_cylinder_end]
   leg5_piston: [leg5_piston_foot, leg5_piston]
-  leg6_cylinder: [leg6_u, leg6_cylinder_end]
+  leg6_cylinder: [leg6_u2, leg6_cylinder_end]
   leg6_piston: [leg6_piston_foot, leg6_piston]
 parameter_sets:
   actual:    # as built
