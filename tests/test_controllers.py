@@ -53,6 +53,10 @@ FIVE_BAR_DURATION = 10.0  # [s]; |e| < 1 mm from t ≈ 3.6 s on
 #: gains; the five-bar reuses its 10 s run.
 SCENARIO_DURATION = {"five_bar": FIVE_BAR_DURATION}
 DEFAULT_SCENARIO_DURATION = 5.0  # [s]
+#: Gains other than the paper's for a robot's default scenario. The Stewart platform
+#: (a 3 kg platform on 1 m/s legs) settles to 1 mm only after about 10 s with
+#: k2 = 1; with these |e| (m and rad) stays below 1e-3 from t = 2.4 s on.
+SCENARIO_GAINS = {"stewart": {"k1": 2.0, "k2": 20.0, "beta1": 0.1, "beta2": 1.0}}
 SCENARIO_ROBOTS = [name for name in ROBOT_NAMES if scenario_names(shipped_robot(name))]
 
 
@@ -67,11 +71,15 @@ def parametrization(name: str, scenario: str | None = None) -> LinearParametriza
 
 
 @cache
-def backstepping_run(name: str, duration: float, scenario: str | None = None):
-    """Backstepping with the paper's gains on a scenario of a robot; the true plant is ``actual``."""
+def backstepping_run(name: str, duration: float, scenario: str | None = None, gains: tuple = ()):
+    """Backstepping on a scenario of a robot; the true plant is ``actual``.
+
+    The gains are the paper's unless ``gains`` gives (name, value) pairs.
+    """
     actual = shipped_robot(name)
     chosen = load_scenario(actual, scenario)
-    controller = AdaptiveBackstepping(parametrization(name, scenario), k1=1.0, k2=1.0, beta1=1.0, beta2=1.0)
+    controller = AdaptiveBackstepping(parametrization(name, scenario),
+                                      **({"k1": 1.0, "k2": 1.0, "beta1": 1.0, "beta2": 1.0} | dict(gains)))
     result = simulate(actual, controller, chosen.reference, duration, q0=chosen.initial_configuration(actual),
                       progress=False)
     return controller, result
@@ -210,11 +218,12 @@ def test_computed_torque_tracks_the_circle_up_to_the_hold():
 # -- every robot's default scenario -------------------------------------------------------
 @pytest.mark.parametrize("name", SCENARIO_ROBOTS)
 def test_default_scenario_converges(name):
-    """Backstepping with the paper's gains (β1 = β2 = k1 = k2 = 1) reaches the default
-    set point of each robot; measured settling to 1 mm at 3.5-3.7 s everywhere."""
+    """Backstepping with the paper's gains (β1 = β2 = k1 = k2 = 1), or those of
+    SCENARIO_GAINS, reaches the default set point of each robot; measured settling
+    to 1 mm at 3.5-3.7 s with the paper's gains, 2.4 s on the Stewart with its own."""
     duration = SCENARIO_DURATION.get(name, DEFAULT_SCENARIO_DURATION)
     scenario = load_scenario(shipped_robot(name)).name
-    _, result = backstepping_run(name, duration, scenario)
+    _, result = backstepping_run(name, duration, scenario, tuple(SCENARIO_GAINS.get(name, {}).items()))
     assert result.completed, result.message
     assert error_norm(result)[0] > 10 * CONVERGED
     assert settling_time(result) < duration

@@ -14,7 +14,13 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import ROBOT_NAMES, assembled_configurations, shipped_robot
+from conftest import (
+    REVOLUTE_PERTURBATION,
+    ROBOT_NAMES,
+    _perturbation_amplitudes,
+    assembled_configurations,
+    shipped_robot,
+)
 
 H = 1e-6  # finite-difference step
 FD_TOLERANCE = 1e-6  # relative
@@ -31,8 +37,20 @@ def assert_fd_close(fd: np.ndarray, analytic: np.ndarray, what: str) -> None:
     )
 
 
-def task_difference(robot, x_plus: np.ndarray, x_minus: np.ndarray) -> np.ndarray:
-    """x_plus - x_minus, with angle coordinates wrapped to (-pi, pi]."""
+def task_value(robot, q: np.ndarray) -> np.ndarray | pin.SE3:
+    """The task coordinates at q, or the end-effector's placement for a pose task."""
+    return robot.end_effector_placement(q) if robot.pose_task else robot.end_effector(q)
+
+
+def task_difference(robot, x_plus, x_minus) -> np.ndarray:
+    """x_plus - x_minus, with angle coordinates wrapped to (-pi, pi].
+
+    For a pose task, on SE(3) in the convention of J_T's twist (world axes): the
+    difference of the origins, then ``log3(R_plus R_minusᵀ)``.
+    """
+    if robot.pose_task:
+        return np.concatenate([x_plus.translation - x_minus.translation,
+                               pin.log3(x_plus.rotation @ x_minus.rotation.T)])
     delta = np.asarray(x_plus, dtype=float) - np.asarray(x_minus, dtype=float)
     for i, name in enumerate(robot.task_coordinates):
         if name in ANGLES:
@@ -157,8 +175,8 @@ def test_task_jacobian_matches_finite_differences_of_forward_kinematics(robot):
         for i in range(robot.n_active):
             step = np.zeros(robot.n_active)
             step[i] = H
-            x_plus = robot.end_effector(robot.forward_kinematics(qa + step, q))
-            x_minus = robot.end_effector(robot.forward_kinematics(qa - step, q))
+            x_plus = task_value(robot, robot.forward_kinematics(qa + step, q))
+            x_minus = task_value(robot, robot.forward_kinematics(qa - step, q))
             fd[:, i] = task_difference(robot, x_plus, x_minus) / (2.0 * H)
         assert_fd_close(fd, J, "J_T")
 
@@ -181,20 +199,23 @@ def test_task_acceleration_at_constant_active_velocity(robot):
     """ẍ = J̇_T v_a when q̈_a = 0: second differences of x(FK(q_a + t v_a)), no J_T involved.
 
     FK closes the loops to 1e-12 only, which a second difference divides by h²; so h
-    is large and the O(h²) truncation is removed by Richardson extrapolation.
+    is large and the O(h²) truncation is removed by Richardson extrapolation. The
+    O(h⁴) left is largest on the Stewart platform, where a unit leg rate (1 m/s)
+    turns the platform at several rad/s: 1 cm there leaves 3e-5 of it, 5 mm 2e-6.
     """
     require_end_effector(robot)
     rng = np.random.default_rng(5)
-    h = 1e-2
+    prismatic = (_perturbation_amplitudes(robot) < REVOLUTE_PERTURBATION).any()
+    h = 5e-3 if prismatic else 1e-2
 
     def second_difference(q, v_active, x0, step):
-        x_plus = robot.end_effector(assembled_motion(robot, q, v_active, step))
-        x_minus = robot.end_effector(assembled_motion(robot, q, v_active, -step))
+        x_plus = task_value(robot, assembled_motion(robot, q, v_active, step))
+        x_minus = task_value(robot, assembled_motion(robot, q, v_active, -step))
         return (task_difference(robot, x_plus, x0) - task_difference(robot, x0, x_minus)) / step**2
 
     for q in assembled_configurations(robot):
         v_active = unit(rng, robot.n_active)
-        x0 = robot.end_effector(q)
+        x0 = task_value(robot, q)
         coarse = second_difference(q, v_active, x0, h)
         fine = second_difference(q, v_active, x0, h / 2.0)
         assert_fd_close((4.0 * fine - coarse) / 3.0, robot.task_jacobian_time_variation(q, v_active), "ẍ at q̈_a = 0")
@@ -206,11 +227,12 @@ def test_inverse_kinematics_round_trip(robot):
     model = robot.model
     guess = robot.default_configuration()
     for q in assembled_configurations(robot):
-        x = robot.end_effector(q)
+        x = task_value(robot, q)
         q_ik = robot.inverse_kinematics(x, guess)
         assert np.max(np.abs(robot.constraint_residual(q_ik)), initial=0.0) <= CLOSURE_TOLERANCE
-        x_ik = robot.end_effector(q_ik)
-        assert np.max(np.abs(task_difference(robot, x_ik, x))) <= CLOSURE_TOLERANCE * max(1.0, np.linalg.norm(x))
+        x_ik = task_value(robot, q_ik)
+        size = np.linalg.norm(x.translation if robot.pose_task else x)
+        assert np.max(np.abs(task_difference(robot, x_ik, x))) <= CLOSURE_TOLERANCE * max(1.0, size)
         if robot.task_dim == robot.n_active:
             active = pin.difference(model, q, q_ik)[robot.idx_v_active]
             np.testing.assert_allclose(active, 0.0, atol=1e-9)

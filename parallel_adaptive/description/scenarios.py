@@ -16,6 +16,16 @@ the controller's initial estimates come from. For example (the five-bar)::
         start: reference          # at rest at the reference's t = 0 point
         duration: 20.0
 
+A robot whose task is the full pose (``task: [pose]``) takes placements: a set
+point ``{type: setpoint, xyz: [x, y, z], rpy: [roll, pitch, yaw]}`` (world axes,
+URDF roll-pitch-yaw, angles in radians or strings such as ``"5 deg"``; ``rpy``
+defaults to zero), and a ``pose_circle`` (:class:`~parallel_adaptive.references.PoseCircle`)
+that starts at such a placement, its origin on a circle in the world ``plane``
+while the frame turns at the constant world ``angular_velocity``::
+
+    reference: {type: pose_circle, xyz: [0.0, 0.0, 0.55], rpy: [0, 0, 0], radius: 0.02,
+                omega: 1.0, angular_velocity: [0.0, 0.02, 0.03], plane: xy}
+
 ``adaptation`` may also give ``mass_error`` (relative error applied to every link
 mass of the nominal set, e.g. 0.1) and ``nominal`` may be ``"actual"`` for a study
 whose only uncertainty is that error.
@@ -32,10 +42,11 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 import numpy as np
+import pinocchio as pin
 
 from ..exceptions import DescriptionError, InvalidInputError, NameNotFoundError
-from ..references import Circle, Reference, SetPoint
-from .values import mapping, number, number_list, parse_angle, positive_number, string
+from ..references import Circle, PoseCircle, Reference, SetPoint
+from .values import mapping, number, number_list, parse_angle, positive_number, string, vector3
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -45,7 +56,12 @@ if TYPE_CHECKING:
 _RESERVED = ("default", "adaptation")
 _SCENARIO_KEYS = ("reference", "start", "duration", "adaptation")
 _ADAPTATION_KEYS = ("uncertain", "inertia", "nominal", "mass_error")
-_REFERENCE_KEYS = {"setpoint": ("type", "x"), "circle": ("type", "center", "radius", "omega", "phase")}
+_REFERENCE_KEYS = {
+    "setpoint": ("type", "x", "xyz", "rpy"),
+    "circle": ("type", "center", "radius", "omega", "phase"),
+    "pose_circle": ("type", "xyz", "rpy", "radius", "omega", "angular_velocity", "phase", "plane"),
+}
+_PLANES = {"xy": (0, 1), "yz": (1, 2), "xz": (0, 2), "zx": (0, 2)}
 _INERTIAS = ("rods", "general")
 
 
@@ -94,6 +110,14 @@ class ScenarioRobot(Protocol):
         """Number of task coordinates."""
 
     @property
+    def task_coordinates(self) -> tuple[str, ...]:
+        """Names of the task coordinates, or ``("pose",)``."""
+
+    @property
+    def pose_task(self) -> bool:
+        """Whether the task is the full pose (a placement)."""
+
+    @property
     def parameters(self) -> dict[str, float]:
         """Kinematic parameter values [m], by name."""
 
@@ -104,8 +128,8 @@ class ScenarioRobot(Protocol):
     def forward_kinematics(self, q_active: ArrayLike, q_guess: ArrayLike | None = None) -> np.ndarray:
         """The assembled configuration (nq,) of active coordinates ``q_active`` (n_active,)."""
 
-    def inverse_kinematics(self, x: ArrayLike, q_guess: ArrayLike | None = None) -> np.ndarray:
-        """An assembled configuration (nq,) that places the end-effector at ``x`` (task_dim,)."""
+    def inverse_kinematics(self, x: ArrayLike | pin.SE3, q_guess: ArrayLike | None = None) -> np.ndarray:
+        """An assembled configuration (nq,) that places the end-effector at ``x`` (task_dim,) or a placement."""
 
     def with_parameter_set(self: RobotT, name: str | None) -> RobotT:
         """The same robot with another of its sidecar's parameter sets."""
@@ -138,7 +162,7 @@ class Scenario:
 
     Attributes:
         name: Scenario name.
-        reference: ``SetPoint`` or ``Circle`` (a :class:`~parallel_adaptive.references.Reference`).
+        reference: ``SetPoint``, ``Circle`` or ``PoseCircle`` (a :class:`~parallel_adaptive.references.Reference`).
         start: Active coordinates by joint name, or None to start on the reference.
         duration: Simulated time [s].
         adaptation: The uncertainty model of the adaptive controllers.
@@ -153,8 +177,8 @@ class Scenario:
     def initial_configuration(self, robot: ScenarioRobot) -> np.ndarray:
         """The full assembled configuration (nq,) the run starts from, at rest.
 
-        Without a ``start``, inverse kinematics of the reference's position at
-        t = 0; else forward kinematics of the start's active coordinates. Both
+        Without a ``start``, inverse kinematics of the reference's position (or
+        placement) at t = 0; else forward kinematics of the start's active coordinates. Both
         begin from the robot's default configuration, so keep its assembly mode.
 
         Args:
@@ -191,20 +215,62 @@ class Scenario:
         return nominal
 
 
+def _placement(item, path, key) -> pin.SE3:
+    """The placement of ``xyz`` [m] and ``rpy`` [rad] (URDF roll, pitch, yaw; zero by default)."""
+    xyz = vector3(item["xyz"], path, f"{key}.xyz")
+    rpy = item.get("rpy", [0.0, 0.0, 0.0])
+    if not isinstance(rpy, list) or len(rpy) != 3:
+        raise DescriptionError(path, f'rpy is a list of 3 angles such as [0, "5 deg", 0.1], got {rpy!r}', f"{key}.rpy")
+    angles = [parse_angle(angle, path, f"{key}.rpy[{i}]") for i, angle in enumerate(rpy)]
+    return pin.SE3(pin.rpy.rpyToMatrix(np.array(angles)), np.array(xyz))
+
+
+def _setpoint(item, path, key) -> SetPoint:
+    """A SetPoint of task coordinates (``x``) or of a placement (``xyz`` and ``rpy``)."""
+    if "x" in item and ("xyz" in item or "rpy" in item):
+        raise DescriptionError(path, "a set point gives x (task coordinates) or xyz and rpy (a placement, for a "
+                               "pose task), not both", key)
+    if "x" in item:
+        return SetPoint(number_list(item["x"], path, f"{key}.x"))
+    if "xyz" not in item:
+        raise DescriptionError(path, "a setpoint reference needs 'x' (task coordinates), or 'xyz' and 'rpy' "
+                               "(a placement, for a pose task)", key)
+    return SetPoint(_placement(item, path, key))
+
+
+def _pose_circle(item, path, key) -> PoseCircle:
+    for name in ("xyz", "radius"):
+        if name not in item:
+            raise DescriptionError(path, f"a pose_circle reference needs '{name}'", key)
+    radius = number(item["radius"], path, f"{key}.radius")
+    if radius < 0.0:
+        raise DescriptionError(path, f"radius must be a non-negative number, got {radius}", f"{key}.radius")
+    plane = item.get("plane", "xy")
+    if plane not in _PLANES:
+        raise DescriptionError(path, f"plane must be one of xy, yz, xz, zx, got {plane!r}", f"{key}.plane")
+    return PoseCircle(
+        _placement(item, path, key), radius, number(item.get("omega", 1.0), path, f"{key}.omega"),
+        vector3(item.get("angular_velocity"), path, f"{key}.angular_velocity"),
+        parse_angle(item.get("phase", 0.0), path, f"{key}.phase"), _PLANES[plane],
+    )
+
+
 def _reference(item, path, key):
-    """A SetPoint or Circle from a reference mapping, checked key by key."""
+    """A SetPoint, Circle or PoseCircle from a reference mapping, checked key by key."""
+    types = ", ".join(_REFERENCE_KEYS)
     if not isinstance(item, dict) or "type" not in item:
-        raise DescriptionError(path, "a reference needs a 'type': setpoint or circle", key)
+        raise DescriptionError(path, f"a reference needs a 'type': {types}", key)
     kind = item["type"]
     if not isinstance(kind, str) or kind not in _REFERENCE_KEYS:
-        raise DescriptionError(path, f"reference type must be setpoint or circle, got {kind!r}", f"{key}.type")
+        raise DescriptionError(path, f"reference type must be one of {types}, got {kind!r}", f"{key}.type")
     mapping(item, path, key, _REFERENCE_KEYS[kind])
-    required = "x" if kind == "setpoint" else "center"
-    for name in (required, "radius") if kind == "circle" else (required,):
+    if kind == "setpoint":
+        return _setpoint(item, path, key)
+    if kind == "pose_circle":
+        return _pose_circle(item, path, key)
+    for name in ("center", "radius"):
         if name not in item:
             raise DescriptionError(path, f"a {kind} reference needs '{name}'", key)
-    if kind == "setpoint":
-        return SetPoint(number_list(item["x"], path, f"{key}.x"))
     center = number_list(item["center"], path, f"{key}.center")
     if len(center) < 2:
         raise DescriptionError(path, f"a circle spans the first two task coordinates, got {list(center)}",
@@ -323,6 +389,16 @@ def load_scenario(robot: ScenarioRobot, name: str | None = None) -> Scenario:
         raise NameNotFoundError("scenario", name, names, path.name)
     key = f"scenarios.{name}"
     reference, start, duration, overrides = _scenario(scenarios[name], path, key)
+    pose = bool(getattr(reference, "pose", False))
+    if pose != robot.pose_task:
+        wanted = ("a placement: {type: setpoint, xyz: [...], rpy: [...]} or {type: pose_circle, ...}"
+                  if robot.pose_task else f"task coordinates ({', '.join(robot.task_coordinates)}): "
+                  "{type: setpoint, x: [...]} or {type: circle, ...}")
+        raise DescriptionError(
+            path, f"the reference is {'a placement' if pose else 'task coordinates'}, but the task of "
+            f"'{robot.name}' is {'the full pose' if robot.pose_task else 'not a pose'}; give {wanted}",
+            f"{key}.reference",
+        )
     if reference.dim != robot.task_dim:
         raise DescriptionError(
             path, f"the reference has {reference.dim} coordinates, the task has {robot.task_dim}", f"{key}.reference"

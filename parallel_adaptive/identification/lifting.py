@@ -400,7 +400,8 @@ def fit_lifting(setup: LiftingSetup, degree: int | None = None) -> tuple[Lifting
 
     Raises:
         ParametrizationError: No degree is exact; names the lengths that do not
-            enter polynomially and gives the residual.
+            enter polynomially and gives the residual. Its ``refused`` attribute
+            holds those names (empty when only their combination fails).
     """
     for d in (1, 2, 3) if degree is None else (int(degree),):
         lifting = build_lifting(setup, d)
@@ -410,10 +411,12 @@ def fit_lifting(setup: LiftingSetup, degree: int | None = None) -> tuple[Lifting
     bad = [f"{name} (residual {probe:.2e})" for name in setup.uncertain
            if (probe := _quadratic_miss(setup, name)) > EXACT]
     names = ", ".join(bad) if bad else ", ".join(setup.uncertain) + " (jointly)"
-    raise ParametrizationError(
+    error = ParametrizationError(
         f"uncertain parameter(s) {names} do not enter the dynamics of '{setup.robot.name}' as a polynomial of "
         f"degree <= {lifting.degree}: the lifted regressor's relative residual is {residual:.2e}"
     )
+    error.refused = tuple(name for name in setup.uncertain if any(b.startswith(f"{name} ") for b in bad))
+    raise error
 
 
 def _quadratic_miss(setup: LiftingSetup, name: str) -> float:

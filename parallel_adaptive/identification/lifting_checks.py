@@ -13,6 +13,8 @@ parametrization's report:
 * :func:`row_wise_lifting`: one Vandermonde system per row of the regressor, over
   the monomials it uses, with fewer sample models.
 
+:func:`what_would_work` completes a refusal with the lengths that could be adapted.
+
 A candidate lifting must pass the check of the first one
 (:func:`~parallel_adaptive.identification.lifting.checked_residual`); when it does not, the
 lifting before it is kept and the report says so.
@@ -24,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..exceptions import ParametrizationError
 from .base_parameters import BaseParameters, split_at_gap
 from .lifting import (
     EXACT,
@@ -91,6 +94,45 @@ def check_kinematics(setup: LiftingSetup, batch: SampleBatch) -> KinematicCheck:
                 nonlinear.append(name)
         nonlinear = nonlinear or list(uncertain)
     return KinematicCheck(worst, offset, tuple(nonlinear))
+
+
+def what_would_work(setup: LiftingSetup, refused: tuple[str, ...]) -> str:
+    """The sentence of a refusal that lists the robot's lengths that could be adapted instead.
+
+    Each other kinematic parameter is tried alone, with the checks of the
+    construction: its lifting must be exact (:func:`~parallel_adaptive.identification.lifting.fit_lifting`)
+    and ``J_T`` affine in it (:func:`check_kinematics`). Those that pass and leave
+    ``J_T`` unchanged at measured joint values are marked: ``Y7`` has nothing to
+    adapt them from.
+
+    Args:
+        setup: The refused parametrization's setup.
+        refused: The lengths refused, left out of the candidates.
+    """
+    from .lifting import fit_lifting  # the lifting's fit, beside the checks made here
+
+    robot = setup.robot
+    usable = []
+    for name in (n for n in robot.parameters if n not in refused):
+        single = LiftingSetup(robot, (name,), setup.units, setup.spread, setup.seed)
+        try:
+            lifting, _ = fit_lifting(single)
+            batch = sample_batch(lifting)
+            check = check_kinematics(single, batch) if robot.task_dim else None
+        except ParametrizationError:
+            continue
+        if check is not None and check.nonlinear:
+            continue
+        note = ""
+        if check is not None:
+            state = random_states(robot, (name,), 1, np.random.default_rng(setup.seed + 11))[0]
+            basis = batch.evaluate(state.q, np.zeros(robot.nv))[1][:, 0]
+            if np.abs(basis[1]).max() <= EXACT * max(np.abs(basis[0]).max(), 1e-300):
+                note = " (J_T does not depend on it at measured joint values: nothing to adapt)"
+        usable.append(name + note)
+    listed = ", ".join(usable) if usable else "none"
+    return (f"lengths of '{robot.name}' that pass both checks alone: {listed}; with no uncertain length "
+            "(uncertain=[]) the masses and inertias are still adapted")
 
 
 @dataclass(frozen=True, eq=False)

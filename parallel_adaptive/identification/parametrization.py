@@ -43,7 +43,13 @@ from .lifting import (
     monomials,
     sample_batch,
 )
-from .lifting_checks import check_kinematics, choose_kinematics, prune_monomials, row_wise_lifting
+from .lifting_checks import (
+    check_kinematics,
+    choose_kinematics,
+    prune_monomials,
+    row_wise_lifting,
+    what_would_work,
+)
 from .results import ParametrizationEvaluation, ParametrizationReport
 
 if TYPE_CHECKING:
@@ -87,7 +93,8 @@ class LinearParametrization:
     Raises:
         NameNotFoundError: An uncertain name is not a kinematic parameter.
         ParametrizationError: A parameter does not enter polynomially (dynamics) or
-            affinely (kinematics); the message names it and gives the residual.
+            affinely (kinematics); the message names it, gives the residual and
+            lists the robot's lengths that pass both checks alone.
 
     Attributes:
         robot: The nominal robot.
@@ -113,13 +120,20 @@ class LinearParametrization:
         self._data = robot.create_data()
         self.units = inertial_units(robot, inertia)
         setup = LiftingSetup(robot, self.uncertain, self.units, spread, seed)
-        lifting, residual = fit_lifting(setup, degree)
+        try:
+            lifting, residual = fit_lifting(setup, degree)
+        except ParametrizationError as error:
+            refused = getattr(error, "refused", None)
+            if refused is None:  # not a refusal of the lengths
+                raise
+            raise ParametrizationError(f"{error}; {what_would_work(setup, refused)}") from None
         kinematics = choose_kinematics(setup, lifting)
         check = check_kinematics(setup, kinematics.batch)
         if check.nonlinear:
             raise ParametrizationError(
                 f"uncertain parameter(s) {', '.join(check.nonlinear)} do not enter J_T affinely "
-                f"(relative residual {check.residual:.2e}); they cannot be adapted by Y7"
+                f"(relative residual {check.residual:.2e}); they cannot be adapted by Y7; "
+                f"{what_would_work(setup, check.nonlinear)}"
             )
         base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
         pruning = prune_monomials(setup, lifting, base, rank_tolerance)

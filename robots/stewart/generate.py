@@ -56,7 +56,7 @@ def expected_legs(r_base: float, r_platform: float) -> list[dict]:
     # the platform's ball joint sits on leg 1's tip; its frame is the world's at the home pose
     rotation = mount_rotation(home_legs(r_base, r_platform)[0][1]).T
     legs.append({"urdf": "platform.urdf", "prefix": "platform_", "parent": "leg1_piston", "joint": "revolute",
-                 "rpy": [float(x) for x in pin.rpy.matrixToRpy(rotation)]})
+                 "axis": [1.0, 0.0, 0.0], "rpy": [float(x) for x in pin.rpy.matrixToRpy(rotation)]})
     return legs
 
 
@@ -64,8 +64,8 @@ def check_sidecar(sidecar: dict, r_base: float, r_platform: float) -> None:
     expected = expected_legs(r_base, r_platform)
     for have, want in zip(sidecar["legs"], expected, strict=True):
         for key, value in want.items():
-            given = have.get(key, [0.0, 0.0, 0.0] if key in ("xyz", "rpy") else None)
-            same = np.allclose(given, value, atol=1e-12) if key in ("xyz", "rpy") else given == value
+            given = have.get(key, [0.0, 0.0, 0.0] if key in ("xyz", "rpy", "axis") else None)
+            same = np.allclose(given, value, atol=1e-12) if key in ("xyz", "rpy", "axis") else given == value
             if not same:
                 raise SystemExit(f"legs entry {have.get('prefix')}: {key} must be {value}, got {given}\n"
                                  f"expected legs:\n" + "\n".join(f"  - {e}" for e in expected))
@@ -130,12 +130,17 @@ def main() -> list[Path]:
     platform = uw.write(
         "stewart_platform",
         [
+            uw.body_link("cross1"),
+            uw.body_link("cross2"),
             uw.body_link("attach1"),
             disc_link("plate", mass["platform_plate"], r_platform),
             uw.body_link("centre", sphere=0.01),
             *(uw.body_link(f"attach{i}") for i in range(2, 7)),
         ],
         [
+            # the ball joint on leg 1's tip: the sidecar's mount joint about x (root: cross1), then y, then z
+            uw.joint("ball_y", "cross1", "cross2", axis=(0.0, 1.0, 0.0)),
+            uw.joint("ball_z", "cross2", "attach1", axis=(0.0, 0.0, 1.0)),
             # attachment 1 is leg 1's tip, the ball joint's centre; the plate's centre is -a_1 from there
             uw.joint("attach1_plate", "attach1", "plate", xyz=-a1, kind="fixed"),
             uw.joint("plate_centre", "plate", "centre", xyz=(0.0, 0.0, h_tool), kind="fixed"),

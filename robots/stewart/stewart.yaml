@@ -14,10 +14,11 @@
 # whose frame origin is the leg's tip: the actuated coordinate is the leg length,
 # U centre to ball centre. Cylinder and piston are uniform rods 0.3 m long.
 #
-# The platform (platform.urdf) hangs on leg 1's tip through a ball joint (a
-# revolute placeholder made spherical): its root frame is attachment 1, oriented so
-# that the ball joint is at its neutral value at the home pose; the plate's centre
-# is -a_1 from there, the task frame 'centre' h_tool above the plate's centre. The
+# The platform (platform.urdf) hangs on leg 1's tip through a ball joint made of
+# three revolutes (the mount joint about x, ball_y, ball_z, massless crosses
+# between them), all at zero at the home pose, where the platform frame is the
+# world's. Its frames hang on ball_z: attachment 1 at the ball's centre, the
+# plate's centre -a_1 from there, the task frame 'centre' h_tool above the plate's centre. The
 # tips of legs 2-6 close on attachments 2-6 with point closures (ball joints).
 # Mobility: 6 x 3 + 3 = 21 velocities, 5 x 3 = 15 closure rows, 6 actuators.
 #
@@ -39,10 +40,8 @@ legs:
      rpy: [-0.3336590474836201, 0.12639207912245265, -0.02131132747989506]}
   - {urdf: leg.urdf, prefix: leg6_, xyz: [-0.07764571353075618, -0.2897777478867205, 0.0],
      rpy: [-0.28205239908274615, 0.22010808511523816, -0.03137264235104187]}
-  - {urdf: platform.urdf, prefix: platform_, parent: leg1_piston, joint: revolute,
+  - {urdf: platform.urdf, prefix: platform_, parent: leg1_piston, joint: revolute, axis: [1.0, 0.0, 0.0],
      rpy: [-0.05677951110663981, 0.35158995269517, -0.010088287766602644]}
-joints:
-  platform_mount: spherical
 gravity: [0.0, 0.0, -9.81]
 actuated: [leg1_slider, leg2_slider, leg3_slider, leg4_slider, leg5_slider, leg6_slider]
 closures:
@@ -127,7 +126,11 @@ parameter_sets:
              leg5_piston: 0.2, leg6_piston: 0.2, platform_plate: 3.0}
 urdf_parameter_set: nominal
 # Default assembly: every leg at the home length of the nominal set (the U joints
-# and the ball joint at zero there).
+# and the ball joint at zero there). Universal and ball joints are revolute
+# chains rather than the joints a 'joints' conversion makes: Pinocchio 4.1's
+# Coriolis matrix misses the bias of its universal joint, and the quaternion ball's
+# velocity is not the rate of its coordinates, so a Coriolis matrix by
+# polarization of the regressor is not the one with skew M1' - 2 C1.
 initial_guess:
   leg1_slider: 0.5334395126529348
   leg2_slider: 0.5334395126529348
@@ -135,3 +138,26 @@ initial_guess:
   leg4_slider: 0.5334395126529348
   leg5_slider: 0.5334395126529348
   leg6_slider: 0.5334395126529348
+# Scenarios. 'pose_setpoint' moves the task frame from the default pose (level,
+# 0.5492 m above the base with the actual set) by (12, 10, -12.5) mm, 2.0 cm, and
+# turns it by roll 3 deg, pitch -4 deg, 5.0 deg about one axis, from rest.
+# 'pose_circle' follows a 2 cm circle at 1 rad/s in a horizontal plane while the
+# platform turns at a constant 0.036 rad/s about a tilted axis (21 deg in 10 s).
+# The adaptive controllers adapt h_tool, the height of the task point above the
+# platform (it enters J_T affinely, and the dynamics not at all); their model is
+# the nominal set, every mass about 10 % off. The attachment radii r_base and
+# r_platform cannot be adapted: the leg Jacobian's inverse is affine in the
+# attachment points, J_T itself is not.
+scenarios:
+  default: pose_setpoint
+  adaptation: {uncertain: [h_tool], inertia: rods, nominal: nominal}
+  pose_setpoint:
+    reference: {type: setpoint, xyz: [0.012, 0.010, 0.5367], rpy: [3 deg, -4 deg, 0.0]}
+    start: {leg1_slider: 0.5334395126529348, leg2_slider: 0.5334395126529348, leg3_slider: 0.5334395126529348,
+            leg4_slider: 0.5334395126529348, leg5_slider: 0.5334395126529348, leg6_slider: 0.5334395126529348}
+    duration: 10.0
+  pose_circle:
+    reference: {type: pose_circle, xyz: [0.0, 0.0, 0.55], rpy: [0.0, 0.0, 0.0], radius: 0.02, omega: 1.0,
+                angular_velocity: [0.0, 0.02, 0.03], plane: xy}
+    start: reference
+    duration: 10.0
