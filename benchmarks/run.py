@@ -540,22 +540,35 @@ def step_ratios(names, budget: Budget) -> dict:
     here run 1 of each robot, then run 2 of each, …, and each ratio is the median of
     the per-run ratios.
     """
-    calls = {}
+    calls, plant_calls = {}, {}
     for name in ["five_bar"] + [n for n in names if n != "five_bar"]:
         robot = pa.load_robot(name)
         q = robot.default_configuration()
-        v_active = 0.2 * np.random.default_rng(0).standard_normal(robot.n_active)
+        rng = np.random.default_rng(0)
+        v_active = 0.2 * rng.standard_normal(robot.n_active)
+        tau = 0.01 * rng.standard_normal(robot.n_active)
         scenario, parametrization = scenario_parametrization(robot)
-        measurement = ClosedLoopPlant(robot).measure(0.0, q, v_active)
+        plant = ClosedLoopPlant(robot)
+        measurement = plant.measure(0.0, q, v_active)
         sample = scenario.reference.evaluate(0.0)
         controller = pa.AdaptiveBackstepping(parametrization)
         controller.reset(robot, measurement, scenario.reference)
         calls[name] = lambda c=controller, m=measurement, s=sample: c.compute(m, s)
+        v = robot.velocity(q, v_active)
+        plant_calls[name] = lambda p=plant, q=q, va=v_active, t=tau, v=v: p.step_projected(q, va, t, DT, v=v)
     timings = dict(zip(calls, measure(*calls.values(), budget=budget), strict=True))
-    five = timings["five_bar"]
+    plants = dict(zip(plant_calls, measure(*plant_calls.values(), budget=budget), strict=True))
+    five, five_plant = timings["five_bar"], plants["five_bar"]
     return {name: {"ratio_cpu": _ratio(timing, five, "cpu"), "cpu_median": timing.cpu_median,
-                   "five_bar_cpu_median": five.cpu_median}
+                   "five_bar_cpu_median": five.cpu_median,
+                   "plant_ratio_cpu": _ratio(plants[name], five_plant, "cpu"),
+                   "plant_cpu_median": plants[name].cpu_median, "five_bar_plant_cpu_median": five_plant.cpu_median}
             for name, timing in timings.items() if name != "five_bar"}
+
+
+#: Largest ratio of a robot's backstepping step to the five-bar's (and of its plant step).
+RATIO_TARGETS = {"three_rrr": 3.0, "delta": 3.0, "stewart": 6.0}
+PLANT_RATIO_TARGETS = {"stewart": 6.0}
 
 
 def evaluate_targets(robots: dict, drift: dict | None, run: dict | None, ratios: dict | None = None) -> list[dict]:
@@ -576,13 +589,23 @@ def evaluate_targets(robots: dict, drift: dict | None, run: dict | None, ratios:
         plant = five["timings"]["plant_step"]["cpu_median"]
         add("five-bar backstepping step", "≤ 100 µs", step, "µs", step <= 100.0)
         add("five-bar RK4 plant step", "≤ 80 µs", plant, "µs", plant <= 80.0)
-        for other in ("three_rrr", "delta"):
+        for other, limit in RATIO_TARGETS.items():
             if ratios and other in ratios:
                 ratio = ratios[other]["ratio_cpu"]
-                add(f"{other} backstepping step / five-bar's (alternating runs)", "≤ 3", ratio, "×", ratio <= 3.0)
+                add(f"{other} backstepping step / five-bar's (alternating runs)", f"≤ {limit:g}", ratio, "×",
+                    ratio <= limit)
+                if other in PLANT_RATIO_TARGETS:
+                    ratio, plant_limit = ratios[other]["plant_ratio_cpu"], PLANT_RATIO_TARGETS[other]
+                    add(f"{other} RK4 plant step / five-bar's (alternating runs)", f"≤ {plant_limit:g}", ratio, "×",
+                        ratio <= plant_limit)
             elif other in robots:
                 ratio = robots[other]["timings"]["step_backstepping"]["cpu_median"] / step
-                add(f"{other} backstepping step / five-bar's", "≤ 3", ratio, "×", ratio <= 3.0)
+                add(f"{other} backstepping step / five-bar's", f"≤ {limit:g}", ratio, "×", ratio <= limit)
+                if other in PLANT_RATIO_TARGETS:
+                    ratio = robots[other]["timings"]["plant_step"]["cpu_median"] / plant
+                    plant_limit = PLANT_RATIO_TARGETS[other]
+                    add(f"{other} RK4 plant step / five-bar's", f"≤ {plant_limit:g}", ratio, "×",
+                        ratio <= plant_limit)
     if drift is not None:
         swing = drift["plants"][0]["cpu_per_step_us"]
         add(f"five-bar RK4 plant step, mean over the {drift['duration']:g} s swing", "≤ 80 µs", swing, "µs",
@@ -678,7 +701,7 @@ def main(argv=None) -> int:
         print(f"  runs: done at {time.perf_counter() - started:.0f} s", file=sys.stderr)
     if not args.no_profile:
         report["profile"] = profile_five_bar(number=60 if args.quick else 180)
-    others = [n for n in ("three_rrr", "delta") if n in names]
+    others = [n for n in RATIO_TARGETS if n in names]
     if "five_bar" in names and others:
         report["step_ratios"] = step_ratios(others, budget)
     report["targets"] = evaluate_targets(report["robots"], report.get("drift"), report.get("closed_loop_run"),

@@ -113,7 +113,7 @@ rods:
   leg6_piston: [leg6_piston_foot, leg6_piston]
 parameter_sets:
   actual:    # as built
-    lengths: {r_base: 0.306, r_platform: 0.147, h_tool: 0.052}
+    lengths: {r_base: 0.303, r_platform: 0.148, h_tool: 0.052}
     masses: {leg1_cylinder: 0.38, leg2_cylinder: 0.32, leg3_cylinder: 0.37, leg4_cylinder: 0.33,
              leg5_cylinder: 0.385, leg6_cylinder: 0.34,
              leg1_piston: 0.22, leg2_piston: 0.18, leg3_piston: 0.215, leg4_piston: 0.185,
@@ -139,7 +139,7 @@ initial_guess:
   leg5_slider: 0.5334395126529348
   leg6_slider: 0.5334395126529348
 # Scenarios. 'pose_setpoint' moves the task frame from the default pose (level,
-# 0.5492 m above the base with the actual set) by (12, 10, -12.5) mm, 2.0 cm, and
+# 0.5505 m above the base with the actual set) by (12, 10, -12.5) mm, 2.0 cm, and
 # turns it by roll 3 deg, pitch -4 deg, 5.0 deg about one axis, from rest.
 # 'pose_circle' follows a 2 cm circle at 1 rad/s in a horizontal plane while the
 # platform turns at a constant 0.036 rad/s about a tilted axis (21 deg in 10 s).
@@ -152,7 +152,7 @@ scenarios:
   default: pose_setpoint
   adaptation: {uncertain: [h_tool], inertia: rods, nominal: nominal}
   pose_setpoint:
-    reference: {type: setpoint, xyz: [0.012, 0.010, 0.5367], rpy: [3 deg, -4 deg, 0.0]}
+    reference: {type: setpoint, xyz: [0.012, 0.010, 0.5380], rpy: [3 deg, -4 deg, 0.0]}
     start: {leg1_slider: 0.5334395126529348, leg2_slider: 0.5334395126529348, leg3_slider: 0.5334395126529348,
             leg4_slider: 0.5334395126529348, leg5_slider: 0.5334395126529348, leg6_slider: 0.5334395126529348}
     duration: 10.0
