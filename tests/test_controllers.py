@@ -53,9 +53,9 @@ FIVE_BAR_DURATION = 10.0  # [s]; |e| < 1 mm from t ≈ 3.6 s on
 #: gains; the five-bar reuses its 10 s run.
 SCENARIO_DURATION = {"five_bar": FIVE_BAR_DURATION}
 DEFAULT_SCENARIO_DURATION = 5.0  # [s]
-#: Gains other than the paper's for a robot's default scenario. The Stewart platform
-#: (a 3 kg platform on 1 m/s legs) settles to 1 mm only after about 10 s with
-#: k2 = 1; with these |e| (m and rad) stays below 1e-3 from t = 2.4 s on.
+#: Gains other than the paper's for a robot's default scenario. With the paper's the
+#: Stewart platform (3.3 kg on six legs) is still 3.7 mm off at 7 s; with these |e|
+#: (m and rad) stays below 1e-3 from t = 2.4 s on.
 SCENARIO_GAINS = {"stewart": {"k1": 2.0, "k2": 20.0, "beta1": 0.1, "beta2": 1.0}}
 SCENARIO_ROBOTS = [name for name in ROBOT_NAMES if scenario_names(shipped_robot(name))]
 

@@ -39,7 +39,7 @@ N_POSES = 12
 ROUND_TRIP = 1e-10  # [m, rad]
 FD_STEP = 1e-6  # [m] of leg length
 FD_TOLERANCE = 1e-6  # relative
-#: Backstepping gains: the paper's k1 = k2 = β1 = β2 = 1 leave 1.3 mm and 0.08 deg
+#: Backstepping gains: the paper's k1 = k2 = β1 = β2 = 1 leave 0.39 mm and 0.095 deg
 #: after 10 s here (k2 = 1 N s/m barely damps a 3.3 kg platform).
 GAINS = {"k1": 2.0, "k2": 20.0, "beta1": 0.1, "beta2": 1.0}
 
