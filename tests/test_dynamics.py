@@ -9,7 +9,10 @@
   (``pin.constraintDynamics``: proximal solver of the tree's KKT system with the
   closures as rigid constraints), an algorithm that shares nothing with the
   reduction ``τ_a = Pᵀ(M a + c + g)`` besides the tree model; robots without
-  closures are compared with ``pin.aba``.
+  closures are compared with ``pin.aba``. ``constraintDynamics`` knows the closures
+  but not the locks of idle motions (a rod's spin between two ball joints); those
+  robots are compared on a copy of the tree with an armature on the locked
+  coordinates (:func:`oracle_model`).
 
 States: :func:`conftest.assembled_configurations` (perturbed default
 configuration, assembled by forward kinematics) with a seeded random ``v_a``.
@@ -24,6 +27,7 @@ from conftest import assembled_configurations
 
 import parallel_adaptive as pa
 from parallel_adaptive.dynamics import reduced as dyn
+from parallel_adaptive.kinematics.idle import split_motions
 
 N_STATES = 5
 SEED = 31
@@ -101,10 +105,29 @@ def test_reduced_model_matches_inverse_dynamics(robot):
         assert relative_error(tau, dyn.inverse_dynamics(robot, data, q, v_active, a_active)) <= INVERSE_TOLERANCE
 
 
-def constraint_models(robot):
+def oracle_model(robot, armature: float = 1.0) -> pin.Model:
+    """The tree for ``constraintDynamics``: the robot's, with ``armature`` on its locked coordinates.
+
+    The locked dynamics minimise Gauss's function ``½ (a − a₀)ᵀ M (a − a₀)`` over
+    the accelerations that keep the closures and the locks; ``constraintDynamics``
+    minimises it keeping the closures only. Every admissible acceleration of the
+    latter is one of the former plus an idle motion ``k`` (the locked coordinates
+    pin the idle motions down). Where the idle motions carry no inertia
+    (``M k = 0``, no generalized force along them: a thin rod's spin), ``k`` changes
+    nothing of Gauss's function but the armature's ``½ ε |k_L|²``, so the minimum
+    is at ``k = 0``: the locked accelerations, for any ε > 0. Without the armature
+    ``M`` is singular along the spins, and the spins' accelerations are arbitrary.
+    The precondition ``M k = 0`` is checked by the test.
+    """
+    model = pin.Model(robot.model)
+    model.armature[robot.idx_v_locked] = armature
+    return model
+
+
+def constraint_models(robot, model: pin.Model | None = None):
     """One pin.RigidConstraintModel per closure: CONTACT_3D for point closures,
     CONTACT_6D when rotation rows are constrained, LOCAL_WORLD_ALIGNED."""
-    model = robot.model
+    model = robot.model if model is None else model
     models = pin.StdVec_RigidConstraintModel()
     for closure in robot.closures:
         frame1, frame2 = (model.frames[i] for i in closure.frame_ids)
@@ -125,10 +148,10 @@ def constraint_models(robot):
 
 def test_forward_dynamics_matches_pinocchio_constraint_dynamics(robot):
     rng = np.random.default_rng(SEED + 3)
-    model = robot.model
+    model = oracle_model(robot)
     data = robot.create_data()
     oracle_data = model.createData()
-    models = constraint_models(robot)
+    models = constraint_models(robot, model)
     datas = pin.StdVec_RigidConstraintData()
     for constraint in models:
         datas.append(constraint.createData())
@@ -138,6 +161,12 @@ def test_forward_dynamics_matches_pinocchio_constraint_dynamics(robot):
         tau_active = rng.standard_normal(robot.n_active)
         state = dyn.closed_loop_state(robot, data, q, v_active)
         a_active = dyn.forward_dynamics(robot, data, q, v_active, tau_active)
+        if robot.idx_v_locked.size:  # the oracle's precondition: the idle motions carry no inertia
+            idle_motions = split_motions(robot, robot.create_data(), q).idle
+            assert idle_motions.shape[1] == robot.idx_v_locked.size
+            M = pin.crba(robot.model, robot.model.createData(), q)
+            M = np.triu(M) + np.triu(M, 1).T
+            assert np.abs(M @ idle_motions).max() <= 1e-12 * np.abs(M).max()
         tau = np.zeros(model.nv)
         tau[robot.idx_v_active] = tau_active
         if robot.closures:

@@ -71,11 +71,12 @@ def test_forward_kinematics_keeps_the_active_coordinates(robot):
 
 
 def test_mobility_equals_number_of_actuators(robot):
+    """The closures leave one motion per actuator, and one per locked idle motion (a rod's spin)."""
     for q in [robot.default_configuration(), *assembled_configurations(robot)]:
         A = robot.constraint_jacobian(q)
         assert A.shape == (robot.n_constraints, robot.model.nv)
         rank = np.linalg.matrix_rank(A) if A.size else 0
-        assert robot.model.nv - rank == robot.n_active
+        assert robot.model.nv - rank == robot.n_active + robot.idx_v_locked.size
 
 
 # -- constraint Jacobian and dependency matrix -------------------------------------

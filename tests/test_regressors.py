@@ -35,6 +35,7 @@ from parallel_adaptive import (
 )
 from parallel_adaptive.dynamics import reduced as dyn
 from parallel_adaptive.dynamics import regressors
+from parallel_adaptive.dynamics.lie_groups import LieGroupCorrection
 from parallel_adaptive.identification.base_parameters import GAP_MARGIN, split_at_gap
 
 N_STATES = 5
@@ -49,6 +50,7 @@ PROXIMAL = {
     "five_bar": (["l11", "l21"], {"l11": 0.17, "l21": 0.23}, []),
     "three_rrr": (["l1_1", "l1_2", "l1_3"], {"l1_1": 0.17, "l1_2": 0.19, "l1_3": 0.185}, ["r_platform"]),
     "delta": (["la_1", "la_2", "la_3"], {"la_1": 0.19, "la_2": 0.21, "la_3": 0.205}, ["lf_1", "lf_2", "lf_3"]),
+    "delta_ss": (["la_1", "la_2", "la_3"], {"la_1": 0.24, "la_2": 0.26, "la_3": 0.255}, ["lf_1", "lf_2", "lf_3"]),
 }
 
 
@@ -163,6 +165,68 @@ def test_slotine_li_polarization_matches_christoffel_coriolis(robot):
         wrong = pin.computeJointTorqueRegressor(model, data, q, w_r, a_r) @ pi
         if model.nv > 1:
             assert relative_error(wrong, expected) > BROKEN
+
+
+def lie_group_tree() -> pin.Model:
+    """A chain of ball, planar, free-flyer, revolute and translation joints, random inertias.
+
+    (Pinocchio 4.1's ``computeCoriolisMatrix`` is not Christoffel-consistent on the
+    joints whose motion subspace depends on q, universal and spherical ZYX: neither
+    ``C v = c`` nor the skew symmetry of ``Ṁ − 2C`` holds there, so they are no oracle.)
+    """
+    rng = np.random.default_rng(SEED + 5)
+    model = pin.Model()
+    joints = [pin.JointModelFreeFlyer(), pin.JointModelSpherical(), pin.JointModelRX(), pin.JointModelPlanar(),
+              pin.JointModelRY(), pin.JointModelTranslation(), pin.JointModelSpherical()]
+    parent = 0
+    for index, joint in enumerate(joints):
+        placement = pin.SE3(pin.exp3(rng.standard_normal(3)), rng.uniform(-0.3, 0.3, 3))
+        parent = model.addJoint(parent, joint, placement, f"j{index}")
+        rotation = pin.exp3(rng.standard_normal(3))
+        principal = rng.uniform(0.01, 0.1, 3)
+        inertia = rotation @ np.diag([principal[1] + principal[2], principal[0] + principal[2],
+                                      principal[0] + principal[1]]) @ rotation.T
+        model.appendBodyToJoint(parent, pin.Inertia(rng.uniform(0.5, 2.0), rng.uniform(-0.1, 0.1, 3), inertia),
+                                pin.SE3.Identity())
+    return model
+
+
+def test_slotine_li_regressor_is_exact_on_lie_group_joints():
+    """Ball, planar and free-flyer joints: the velocity is a twist whose components do not
+    commute, and Pinocchio's C is not the polarization of c(u) = C(q, u) u; the
+    regressor with its correction matches C, the polarization alone does not."""
+    model = lie_group_tree()
+    data, oracle = model.createData(), model.createData()
+    pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
+    correction = LieGroupCorrection(model)
+    assert correction and correction.angular.shape == (2, 3) and correction.planar.shape == (1, 3)
+    rng = np.random.default_rng(SEED + 6)
+    for _ in range(N_STATES):
+        q = pin.integrate(model, pin.neutral(model), rng.uniform(-np.pi, np.pi, model.nv))
+        v, w_r, a_r = (rng.standard_normal(model.nv) for _ in range(3))
+        M = pin.crba(model, oracle, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        expected = M @ a_r + pin.computeCoriolisMatrix(model, oracle, q, v) @ w_r + pin.computeGeneralizedGravity(
+            model, oracle, q)
+        assert relative_error(regressors.slotine_li_regressor(model, data, q, v, w_r, a_r) @ pi, expected) <= EXACT
+        twin = regressors.gravity_free(model)
+        polarized = regressors.polarized_regressor(model, twin, data, q, 0.5 * (v + w_r), 0.5 * (v - w_r), a_r,
+                                                   np.zeros(model.nv))
+        assert relative_error(polarized @ pi, expected) > BROKEN
+        # the correction is bilinear and vanishes for w_r = v (the bias c(v) is exact)
+        np.testing.assert_allclose(correction.delta(v, v), 0.0, atol=1e-15)
+        # batched: one v against a stack of references
+        stack = np.array([w_r, -2.0 * w_r, a_r])
+        np.testing.assert_allclose(correction.delta(v, stack)[1], -2.0 * correction.delta(v, w_r), atol=1e-14)
+
+
+def test_slotine_li_regressor_of_revolute_trees_is_the_polarization():
+    """No joint of the five-bar needs the correction: it leaves a_r as it is."""
+    robot = load_robot("five_bar")
+    correction = LieGroupCorrection(robot.model)
+    assert not correction
+    a_r = np.arange(robot.nv, dtype=float)
+    assert correction.corrected(a_r, a_r, a_r) is a_r
 
 
 # -- LinearParametrization, five-bar -------------------------------------------------------------
@@ -293,7 +357,7 @@ def test_rank_decision_without_a_clear_gap_is_refused():
     assert keep.tolist() == [True, True, False, False] and (gap.zero, gap.nonzero) == (1e-14, 1e-3)
 
 
-@pytest.mark.parametrize("name", ["three_rrr", "delta"])
+@pytest.mark.parametrize("name", ["three_rrr", "delta", "delta_ss"])
 def test_rods_nominal_regressors_reproduce_a_truth(name, parametrization):
     """Masses and all lengths as the actual robot's, except the known lengths that enter."""
     require_robot(name)

@@ -5,7 +5,10 @@
   ``pin.computeJointTorqueRegressor``:
   ``Y(q, 0, a_r) + ¼ [Y(q, v + w_r, 0) − Y(q, v − w_r, 0)]``, evaluated in two
   calls with a gravity-free twin of the model (:func:`polarized_regressor`, which
-  the lifting's batched evaluation calls for each sample model too).
+  the lifting's batched evaluation calls for each sample model too). The
+  polarization gives Pinocchio's ``C`` for joints whose velocity is ``q̇``; a ball
+  joint's velocity is its angular velocity, whose components do not commute, and
+  :class:`LieGroupCorrection` adds the missing part to ``a_r``.
 * :func:`dynamic_regressor`: its closed-loop projection
   ``Y1 = Pᵀ Y_SL(q, v, P w, P ẇ + Ṗ w)``, so that
   ``Y1 π = M1 ẇ + C1 w + G1`` (paper Property 3, with ``w = q̇_d``).
@@ -24,11 +27,13 @@ import pinocchio as pin
 from .. import validation
 from ..model.closed_loop import ClosedLoopData
 from . import reduced as dyn
+from .lie_groups import LieGroupCorrection
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from ..kinematics.robot import ParallelRobot
+
 
 def gravity_free(model: pin.Model) -> pin.Model:
     """A copy of ``model`` without gravity, for the second call of :func:`polarized_regressor`."""
@@ -72,8 +77,13 @@ def polarized_regressor(model: pin.Model, twin: pin.Model, data: pin.Data, q: np
 
 
 def slotine_li_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, w_r: np.ndarray,
-                         a_r: np.ndarray, twin: pin.Model | None = None) -> np.ndarray:
+                         a_r: np.ndarray, twin: pin.Model | None = None,
+                         correction: LieGroupCorrection | None = None) -> np.ndarray:
     """Tree regressor (nv, 10 n_bodies) of ``M a_r + C(q, v) w_r + g`` (:func:`polarized_regressor`).
+
+    ``C`` is Pinocchio's (``pin.computeCoriolisMatrix``), on every joint type:
+    :class:`LieGroupCorrection` completes the polarization on ball, planar and
+    free-flyer joints.
 
     Args:
         model: The tree (its gravity enters ``g``).
@@ -83,9 +93,12 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.
         w_r: Reference velocity (nv,).
         a_r: Reference acceleration (nv,).
         twin: ``gravity_free(model)`` if already made (else made here).
+        correction: ``LieGroupCorrection(model)`` if already made (else made here).
     """
     twin = gravity_free(model) if twin is None else twin
-    return polarized_regressor(model, twin, data, q, 0.5 * (v + w_r), 0.5 * (v - w_r), a_r, np.zeros(model.nv))
+    correction = LieGroupCorrection(model) if correction is None else correction
+    return polarized_regressor(model, twin, data, q, 0.5 * (v + w_r), 0.5 * (v - w_r),
+                               correction.corrected(v, w_r, a_r), np.zeros(model.nv))
 
 
 def closed_loop_slotine_li(robot: ParallelRobot, data: ClosedLoopData, state: dyn.ClosedLoopState, w: np.ndarray,
@@ -96,7 +109,7 @@ def closed_loop_slotine_li(robot: ParallelRobot, data: ClosedLoopData, state: dy
     """
     P = state.P
     return P.T @ slotine_li_regressor(robot.model, data.pin, state.q, state.v, P @ w, P @ w_dot + state.Pdot @ w,
-                                      robot.gravity_free_tree)
+                                      robot.gravity_free_tree, robot.lie_group_correction)
 
 
 def dynamic_regressor(robot: ParallelRobot, data: ClosedLoopData, q: ArrayLike, v: ArrayLike, w: ArrayLike,

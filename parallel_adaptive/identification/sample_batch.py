@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics.lie_groups import LieGroupCorrection
 from ..dynamics.regressors import gravity_free, polarized_regressor
 from ..linalg import solve
 from .sample_batch_maps import fetch_plan, regressor_trees, row_map, shared_passive_maps, skew_rows
@@ -200,6 +201,7 @@ class SampleBatch:
         for model, data in samples:
             self._twins.append((gravity_free(model), data))
         self._kept = kept
+        self._correction = LieGroupCorrection(samples[0][0])  # the samples share the tree's joints
         nv = samples[0][0].nv
         self._zero = np.zeros(nv)
         self._Y = np.empty((self.K, nv, 10 * (samples[0][0].njoints - 1)))
@@ -408,9 +410,12 @@ class SampleBatch:
 
         Polarization with a gravity-free twin of each model
         (:func:`~parallel_adaptive.dynamics.regressors.polarized_regressor`):
-        ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``.
+        ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``,
+        ``a_r`` completed on ball joints (:class:`~parallel_adaptive.dynamics.lie_groups.LieGroupCorrection`).
         """
         zero = self._zero
+        if self._correction:
+            a_r = self._correction.corrected(2.0 * half_v, 2.0 * half_w_r, a_r)
         for (model, data), (twin, _), first, second, a, out in zip(
                 self._samples, self._twins, half_v + half_w_r, half_v - half_w_r, a_r, self._Y_rows, strict=True):
             polarized_regressor(model, twin, data, q, first, second, a, zero, out)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics.lie_groups import LieGroupCorrection
 from ..exceptions import ParallelAdaptiveError
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -145,6 +146,8 @@ class ClosedLoopModel:
         #: the tree without gravity: the second call of the polarized Slotine–Li regressor
         self.gravity_free_tree = pin.Model(tree)
         self.gravity_free_tree.gravity = pin.Motion.Zero()
+        #: what the polarized regressor misses on ball, planar and free-flyer joints
+        self.lie_group_correction = LieGroupCorrection(tree)
 
     def _plan_rows(self) -> None:
         """Frames of a Jacobian pass, and the constant map from their Jacobians to the rows.
