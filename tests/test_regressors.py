@@ -35,8 +35,8 @@ from parallel_adaptive import (
 )
 from parallel_adaptive.dynamics import reduced as dyn
 from parallel_adaptive.dynamics import regressors
-from parallel_adaptive.dynamics.lie_groups import LieGroupCorrection
 from parallel_adaptive.identification.base_parameters import GAP_MARGIN, split_at_gap
+from parallel_adaptive.model.lie_groups import LieGroupCorrection
 
 N_STATES = 5
 SEED = 57

@@ -26,8 +26,8 @@ import pinocchio as pin
 
 from .. import validation
 from ..model.closed_loop import ClosedLoopData
+from ..model.lie_groups import LieGroupCorrection
 from . import reduced as dyn
-from .lie_groups import LieGroupCorrection
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike

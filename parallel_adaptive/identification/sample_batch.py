@@ -38,9 +38,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.lie_groups import LieGroupCorrection
 from ..dynamics.regressors import gravity_free, polarized_regressor
 from ..linalg import solve
+from ..model.lie_groups import LieGroupCorrection
 from .sample_batch_maps import fetch_plan, regressor_trees, row_map, shared_passive_maps, skew_rows
 
 if TYPE_CHECKING:
@@ -411,7 +411,7 @@ class SampleBatch:
         Polarization with a gravity-free twin of each model
         (:func:`~parallel_adaptive.dynamics.regressors.polarized_regressor`):
         ``Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g``,
-        ``a_r`` completed on ball joints (:class:`~parallel_adaptive.dynamics.lie_groups.LieGroupCorrection`).
+        ``a_r`` completed on ball joints (:class:`~parallel_adaptive.model.lie_groups.LieGroupCorrection`).
         """
         zero = self._zero
         if self._correction:

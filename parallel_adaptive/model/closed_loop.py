@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.lie_groups import LieGroupCorrection
 from ..exceptions import ParallelAdaptiveError
+from .lie_groups import LieGroupCorrection
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -1,4 +1,4 @@
-"""The polarized Slotine–Li regressor's correction on joints whose velocity is a twist.
+"""What the polarized Slotine–Li regressor misses on joints whose velocity is a twist.
 
 :func:`~parallel_adaptive.dynamics.regressors.polarized_regressor` gives the
 symmetric bilinear form of the bias ``c(u) = C(q, u) u``; on a ball, planar or
