@@ -157,13 +157,19 @@ def _noise_model(spec, robot, seed):
     if not spec:
         return None
     rng = np.random.default_rng(seed)
+    model = robot.model
 
     def add(measurement):
         noisy = {}
         for name in ("q", "v", "x", "x_dot"):
             value = getattr(measurement, name)
             sigma = spec.get(name, 0.0)
-            noisy[name] = value + sigma * rng.standard_normal(value.shape) if sigma else value
+            if not sigma:
+                noisy[name] = value
+            elif name == "q":  # on the configuration manifold: a ball joint's quaternion stays a unit one
+                noisy[name] = pin.integrate(model, value, sigma * rng.standard_normal(model.nv))
+            else:
+                noisy[name] = value + sigma * rng.standard_normal(value.shape)
         return Measurement(measurement.t, noisy["q"], noisy["v"], noisy["x"], noisy["x_dot"])
 
     return add

@@ -77,7 +77,9 @@ def simulate(
         record_energy: Record the total mechanical energy [J] in ``result.energy``.
         sensor_noise: Standard deviations of white measurement noise seen by the
             controller, by signal: ``{"q": 1e-4, "v": 1e-3, "x": 1e-5, "x_dot": 1e-4}``.
-            The recorded states are the true ones.
+            The noise of ``q`` is drawn in the tangent space (nv components) and
+            applied with ``pin.integrate``, so a ball joint's quaternion stays a unit
+            one. The recorded states are the true ones.
         torque_limit: Symmetric torque saturation [N m], scalar or per actuator (n_active,).
         seed: Seed of the noise generator.
         stream_to: Path of an ``.npz`` file: the samples are written as the run goes
