@@ -534,28 +534,40 @@ def closed_loop_run(duration: float, repeat: int = 3) -> dict:
 
 
 def step_ratios(names, budget: Budget) -> dict:
-    """Backstepping step of each robot against the five-bar's, timed in alternating runs.
+    """Backstepping step and default plant step of each robot against the five-bar's, in alternating runs.
 
     Robots timed one after the other can meet different speeds of a shared machine;
-    here run 1 of each robot, then run 2 of each, …, and each ratio is the median of
-    the per-run ratios.
+    here run 1 of each call, then run 2 of each, …, and each ratio is the median of
+    the per-run ratios. The plant step is the default one at dt = 1 ms
+    (``ClosedLoopPlant.step_projected``; a robot with locked idle motions takes the
+    reduced step there).
     """
-    calls = {}
+    calls, plants = {}, {}
     for name in ["five_bar"] + [n for n in names if n != "five_bar"]:
         robot = pa.load_robot(name)
         q = robot.default_configuration()
-        v_active = 0.2 * np.random.default_rng(0).standard_normal(robot.n_active)
+        rng = np.random.default_rng(0)
+        v_active = 0.2 * rng.standard_normal(robot.n_active)
+        tau = 0.01 * rng.standard_normal(robot.n_active)
         scenario, parametrization = scenario_parametrization(robot)
-        measurement = ClosedLoopPlant(robot).measure(0.0, q, v_active)
+        plant = ClosedLoopPlant(robot)
+        measurement = plant.measure(0.0, q, v_active)
         sample = scenario.reference.evaluate(0.0)
         controller = pa.AdaptiveBackstepping(parametrization)
         controller.reset(robot, measurement, scenario.reference)
         calls[name] = lambda c=controller, m=measurement, s=sample: c.compute(m, s)
-    timings = dict(zip(calls, measure(*calls.values(), budget=budget), strict=True))
-    five = timings["five_bar"]
+        plants[name] = (lambda p=plant, m=measurement, va=v_active, t=tau:
+                        p.step_projected(m.q, va, t, DT, v=m.v))
+    timed = measure(*calls.values(), *plants.values(), budget=budget)
+    steps = dict(zip(calls, timed[:len(calls)], strict=True))
+    plant_steps = dict(zip(plants, timed[len(calls):], strict=True))
+    five, five_plant = steps["five_bar"], plant_steps["five_bar"]
     return {name: {"ratio_cpu": _ratio(timing, five, "cpu"), "cpu_median": timing.cpu_median,
-                   "five_bar_cpu_median": five.cpu_median}
-            for name, timing in timings.items() if name != "five_bar"}
+                   "five_bar_cpu_median": five.cpu_median,
+                   "plant_ratio_cpu": _ratio(plant_steps[name], five_plant, "cpu"),
+                   "plant_cpu_median": plant_steps[name].cpu_median,
+                   "five_bar_plant_cpu_median": five_plant.cpu_median}
+            for name, timing in steps.items() if name != "five_bar"}
 
 
 def evaluate_targets(robots: dict, drift: dict | None, run: dict | None, ratios: dict | None = None) -> list[dict]:
@@ -678,7 +690,7 @@ def main(argv=None) -> int:
         print(f"  runs: done at {time.perf_counter() - started:.0f} s", file=sys.stderr)
     if not args.no_profile:
         report["profile"] = profile_five_bar(number=60 if args.quick else 180)
-    others = [n for n in ("three_rrr", "delta") if n in names]
+    others = [n for n in names if n != "five_bar"]
     if "five_bar" in names and others:
         report["step_ratios"] = step_ratios(others, budget)
     report["targets"] = evaluate_targets(report["robots"], report.get("drift"), report.get("closed_loop_run"),

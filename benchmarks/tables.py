@@ -121,6 +121,18 @@ def format_tables(report: dict) -> str:
                    f"{run['wall_s']:.2f} s wall (real-time factor {run['real_time_factor_wall']:.1f}); "
                    f"{run['cpu_per_step_us']:.0f} µs CPU per step; final |e| = {run['final_error']:.1e}, "
                    f"closure residual ≤ {run['closure_residual']:.1e}\n")
+    ratios = report.get("step_ratios")
+    if ratios:
+        out.append("### Steps against the five-bar's, timed in alternating runs in this run: median ratio of CPU "
+                   "times (robot / five-bar median µs)\n")
+        out.append("| robot | backstepping step | default RK4 plant step (1 ms) |")
+        out.append("|---|---|---|")
+        for name, r in ratios.items():
+            plant = (f"{r['plant_ratio_cpu']:.2f}× ({r['plant_cpu_median']:.0f} / {r['five_bar_plant_cpu_median']:.0f})"
+                     if "plant_ratio_cpu" in r else "—")
+            out.append(f"| {name} | {r['ratio_cpu']:.2f}× ({r['cpu_median']:.0f} / {r['five_bar_cpu_median']:.0f}) "
+                       f"| {plant} |")
+        out.append("")
     targets = report.get("targets")
     if targets:
         out.append("### Targets (CPU medians unless said)\n")

@@ -230,6 +230,23 @@ def test_plant_dynamics_against_constraint_dynamics_with_the_locks(robot):
             assert np.linalg.norm(a - expected) <= 1e-9 * np.linalg.norm(expected), (armature, a - expected)
 
 
+def test_the_projected_plant_step_is_the_reduced_one(robot):
+    """The default plant integrates the tree on constraintDynamics with an armature on the
+    locked coordinates (the rods' spins carry nothing), then projects: the same step as the
+    reduced one (re-assembled at every stage) to the integrator's order."""
+    plant = ClosedLoopPlant(robot)
+    assert plant.projected
+    rng = np.random.default_rng(14)
+    for q in assembled_configurations(robot)[:3]:
+        v_active, tau = rng.standard_normal(3), rng.standard_normal(3)
+        q_projected, va_projected = plant.step_projected(q, v_active, tau, 1e-3)
+        q_reduced, va_reduced = plant.step(q, v_active, tau, 1e-3)
+        assert np.abs(pin.difference(robot.model, q_reduced, q_projected)).max() <= 1e-10
+        assert np.abs(va_projected - va_reduced).max() <= 1e-9 * max(1.0, np.abs(va_reduced).max())
+        locked = pin.difference(robot.model, q, q_projected)[robot.idx_v_locked]
+        assert np.abs(locked).max() <= 1e-12  # the locked coordinates stay
+
+
 def test_the_passive_robot_conserves_energy(robot):
     """From rest the platform falls 0.2 s under gravity (the shoulders swing 0.8 rad, 2 J of
     potential energy turn kinetic); the total stays within 1e-8 of that exchange."""

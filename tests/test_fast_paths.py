@@ -24,7 +24,7 @@ from parallel_adaptive.identification.lifting import monomial_name, sample_batch
 from parallel_adaptive.kinematics import state as ks
 from parallel_adaptive.simulation import ClosedLoopPlant
 
-ROBOTS = ["five_bar", "three_rrr", "delta", "double_pendulum"]
+ROBOTS = ["five_bar", "three_rrr", "delta", "double_pendulum", "delta_ss"]
 
 
 def _state(robot, seed=0):

@@ -21,6 +21,7 @@ from urdf_builder import CRANK, ROCKER, ROD, D, H, ancestor_four_bar, rssr, weld
 
 import parallel_adaptive as pa
 from parallel_adaptive import DescriptionError, MobilityError, NameNotFoundError
+from parallel_adaptive.simulation import ClosedLoopPlant
 
 
 def write(folder, urdf_text: str, sidecar: dict, name: str = "robot"):
@@ -156,6 +157,7 @@ def test_a_dangling_passive_joint_is_refused(tmp_path):
 
 # -- the passive RSSR: energy is conserved with the idle spin locked -------------------------
 def test_passive_rssr_conserves_energy(rssr_robot):
+    assert ClosedLoopPlant(rssr_robot).projected  # the thin rod's spin carries nothing
     result = pa.simulate(rssr_robot, lambda t, q, v: np.zeros(1), duration=1.0, dt=1e-3, q_active0=[0.3],
                          record_energy=True, progress=False)
     drift = np.max(np.abs(result.energy - result.energy[0]))
@@ -182,7 +184,9 @@ def test_welded_five_bar_in_the_gepetto_convention(tmp_path):
     assert np.ptp(result.q[:, robot.idx_q_active[0]]) > 0.5  # it moved
     assert np.max(np.abs(robot.constraint_residual(result.q[-1]))) < 1e-10
     # the lock is an ideal constraint: the plant must hold it (the tree's constraintDynamics alone
-    # would let the welded pair spin, and the projection then drains energy: 1e-4 J here)
+    # would let the welded pair spin, and the projection then drains energy: 1e-4 J here); the
+    # pair's turning carries inertia, so the plant takes the reduced step
+    assert not ClosedLoopPlant(swinging).projected
     assert np.max(np.abs(result.energy - result.energy[0])) < 1e-8 * abs(result.energy[0])
 
 

@@ -18,6 +18,7 @@ from ..dynamics import reduced as dyn
 from ..exceptions import ConvergenceError
 from ..kinematics import assembly
 from ..kinematics import state as ks
+from ..kinematics.idle import split_motions
 from ..kinematics.robot import ParallelRobot
 
 
@@ -45,17 +46,55 @@ class Measurement:
 _RK4_WEIGHTS = np.array([1.0, 2.0, 2.0, 1.0])
 
 
+def idle_motions_carry_nothing(robot: ParallelRobot, q: np.ndarray, tolerance: float = 1e-12) -> bool:
+    """Whether the idle motions at ``q`` carry no inertia and no generalized force.
+
+    ``M k = 0``, ``kᵀ g = 0`` and ``kᵀ c(q, v) = 0`` (two random velocities) for every
+    idle motion ``k``, relative to the sizes of ``M``, ``g`` and ``c``: a thin rod's
+    spin about its axis. Then an armature on the locked coordinates turns
+    ``constraintDynamics`` into the locked dynamics (:class:`TreeDynamics`).
+    """
+    model = robot.model
+    idle = split_motions(robot, robot.create_data(), q).idle
+    if idle.shape[1] != robot.idx_v_locked.size:
+        return False
+    data = model.createData()
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    g = pin.computeGeneralizedGravity(model, data, q)
+    checks = [(M @ idle, M), (g @ idle, g)]
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        bias = pin.rnea(model, data, q, rng.standard_normal(model.nv), np.zeros(model.nv)) - g
+        checks.append((bias @ idle, bias))
+    return all(np.abs(along).max(initial=0.0) <= tolerance * max(np.abs(whole).max(initial=0.0), 1e-300)
+               for along, whole in checks)
+
+
 class TreeDynamics:
     """Pinocchio's constrained forward dynamics of the tree with the closures.
+
+    ``constraintDynamics`` knows the closures but not the locks of the idle motions.
+    With ``lock_armature``, the tree gets that armature on the locked coordinates:
+    where the idle motions carry no inertia and no force
+    (:func:`idle_motions_carry_nothing`), any admissible acceleration is a locked
+    one plus an idle motion ``k`` that changes nothing in Gauss's function but the
+    armature's ``½ ε |k_L|²``, so the minimum is the locked dynamics (for any ε > 0;
+    without the armature ``M`` is singular along the idle motions).
 
     Args:
         robot: The mechanism.
         baumgarte: Optional ``(Kp, Kd)`` gains [1/s², 1/s] of Baumgarte stabilisation
             of the closures (none by default: the default plant projects instead).
+        lock_armature: Armature [kg m² or kg] on the locked coordinates, or None for none.
     """
 
-    def __init__(self, robot: ParallelRobot, baumgarte: tuple[float, float] | None = None):
+    def __init__(self, robot: ParallelRobot, baumgarte: tuple[float, float] | None = None,
+                 lock_armature: float | None = None):
         model = robot.model
+        if lock_armature is not None and robot.idx_v_locked.size:
+            model = pin.Model(model)
+            model.armature[robot.idx_v_locked] += lock_armature
         self.model = model
         self.data = model.createData()
         self.idx_v_active = robot.idx_v_active
@@ -115,7 +154,17 @@ class ClosedLoopPlant:
         self.robot = robot
         self.data = robot.create_data()  # assembly, projection, reduced dynamics, energy
         self.measured = robot.create_data()  # the measurement's (its σ_min check and det(A_p) sign)
-        self._tree = TreeDynamics(robot)
+        #: whether step_projected may take constraintDynamics: no locks, or locks of idle motions
+        #: that carry nothing (then with an armature on the locked coordinates, see TreeDynamics)
+        self.projected = True
+        armature = None
+        if robot.idx_v_locked.size:
+            q0 = robot.default_configuration()
+            self.projected = idle_motions_carry_nothing(robot, q0)
+            if self.projected:  # of the size of the tree's inertias, for the conditioning
+                diagonal = np.diag(pin.crba(robot.model, robot.model.createData(), q0))
+                armature = float(np.mean(diagonal[diagonal > 0.0]))
+        self._tree = TreeDynamics(robot, lock_armature=armature)
         self._rk4_dt, self._rk4_weights = None, None  # (dt / 6) [1, 2, 2, 1] of the last step's dt
 
     def assemble(self, q_active: np.ndarray, q_guess: np.ndarray, check_singularity: bool = True) -> np.ndarray:
@@ -179,9 +228,11 @@ class ClosedLoopPlant:
         closures as bilateral constraints); after the step the passive coordinates
         are re-solved by Newton's method (the closure holds to 1e-12) and the
         velocity is projected, ``v = P v_a``. The same solution as :meth:`step` to
-        the integrator's order, at a fraction of the cost. A robot with locked idle
-        motions takes :meth:`step` instead: ``constraintDynamics`` knows the
-        closures but not the locks, and would let the idle motions move.
+        the integrator's order, at a fraction of the cost. ``constraintDynamics``
+        knows the closures but not the locks of idle motions: a robot whose idle
+        motions carry no inertia (thin rods spinning) gets an armature on the locked
+        coordinates, which makes it the locked dynamics (:class:`TreeDynamics`); any
+        other robot with locked idle motions takes :meth:`step` instead.
 
         Args:
             q: Assembled full configuration (nq,).
@@ -193,7 +244,7 @@ class ClosedLoopPlant:
         Returns:
             The new full configuration (nq,) and active velocity (n_active,).
         """
-        if self.robot.idx_v_locked.size:
+        if not self.projected:
             return self.step(q, v_active, tau, dt)
         model = self.robot.model
         if v is None:
