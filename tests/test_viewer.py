@@ -170,7 +170,7 @@ def test_rods_follow_changed_lengths(five_bar):
     np.testing.assert_allclose(rods["rod_AB"].placement[:3, 3], [0.125, 0.0, 0.0], atol=1e-12)
 
 
-@pytest.mark.parametrize("name", ["five_bar", "double_pendulum", "three_rrr"])
+@pytest.mark.parametrize("name", ["five_bar", "double_pendulum", "three_rrr", "delta_ss"])
 def test_every_robot_has_parts(name):
     robot = pa.load_robot(name)
     parts = scene.robot_parts(robot)
