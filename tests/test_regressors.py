@@ -36,6 +36,7 @@ from parallel_adaptive import (
 from parallel_adaptive.dynamics import reduced as dyn
 from parallel_adaptive.dynamics import regressors
 from parallel_adaptive.identification.base_parameters import GAP_MARGIN, split_at_gap
+from parallel_adaptive.model.closed_loop import ClosedLoopModel
 from parallel_adaptive.model.lie_groups import LieGroupCorrection
 
 N_STATES = 5
@@ -531,3 +532,38 @@ def test_off_manifold_state_is_rejected(parametrization):
     assert residual > par.manifold_tolerance  # the draw is really off the mechanism
     with pytest.raises(InvalidInputError, match=r"q is off the mechanism: closure residual"):
         par.dynamic_regressor(q, np.zeros(robot.nv), np.zeros(2), np.zeros(2))
+
+
+def test_coriolis_matrix_on_joints_where_pinocchio_is_wrong():
+    """Universal and ZYX ball joints beside ball, planar and revolute ones: C by polarization.
+
+    Oracles: ``Ṁ = C + Cᵀ`` with ``Ṁ`` by central differences of the mass matrix along
+    ``q ⊕ t v``, and ``C v`` the velocity terms of the gravity-free RNEA.
+    """
+    rng = np.random.default_rng(SEED + 7)
+    model = pin.Model()
+    parent = 0
+    for index, joint in enumerate([pin.JointModelUniversal(pin.XAxis, pin.YAxis), pin.JointModelSphericalZYX(),
+                                   pin.JointModelSpherical(), pin.JointModelRX(), pin.JointModelPlanar()]):
+        parent = model.addJoint(parent, joint, pin.SE3(pin.exp3(rng.standard_normal(3)), rng.uniform(-0.3, 0.3, 3)),
+                                f"j{index}")
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+    tree = ClosedLoopModel("chain", model, (), np.array([0]), np.array([0]), np.arange(1, model.nv), None, ())
+    assert tree.coriolis_by_polarization
+    data, twin = model.createData(), regressors.gravity_free(model)
+    for _ in range(N_STATES):
+        q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
+        v = rng.standard_normal(model.nv)
+        C = dyn.coriolis_matrix(tree, data, q, v)
+        h = 1e-6
+
+        def mass(x):
+            M = pin.crba(model, data, x)
+            return np.triu(M) + np.triu(M, 1).T
+
+        M_dot = (mass(pin.integrate(model, q, h * v)) - mass(pin.integrate(model, q, -h * v))) / (2 * h)
+        assert np.abs(M_dot - C - C.T).max() <= 1e-7 * max(1.0, np.abs(M_dot).max())
+        bias = pin.rnea(twin, twin.createData(), q, v, np.zeros(model.nv))
+        np.testing.assert_allclose(C @ v, bias, atol=1e-12 * max(1.0, np.abs(bias).max()))
+        pinocchio = pin.computeCoriolisMatrix(model, data, q, v)
+        assert np.abs(pinocchio @ v - bias).max() > 1e-3 * np.abs(bias).max()  # why the polarization is needed

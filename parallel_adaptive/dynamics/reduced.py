@@ -98,7 +98,7 @@ class ReducedDynamics:
 
     Attributes:
         M1: Inertia matrix (n_active, n_active) [kg m² or kg].
-        C1: Coriolis matrix (n_active, n_active), Christoffel-consistent.
+        C1: Coriolis matrix (n_active, n_active), with ``Ṁ1 = C1 + C1ᵀ``.
         G1: Gravity torques (n_active,) [N m or N].
         state: The shared kinematic quantities.
     """
@@ -107,6 +107,33 @@ class ReducedDynamics:
     C1: np.ndarray
     G1: np.ndarray
     state: ClosedLoopState
+
+
+#: Joints on which Pinocchio 4.1's ``computeCoriolisMatrix`` leaves the joint's own bias
+#: out: neither ``C v = c`` nor ``Ṁ = C + Cᵀ`` holds there.
+PINOCCHIO_CORIOLIS_WRONG = frozenset({"JointModelUniversal", "JointModelSphericalZYX"})
+
+
+def coriolis_matrix(robot: cl.ClosedLoopModel, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The tree's ``C(q, v)`` (nv, nv), with ``Ṁ = C + Cᵀ`` and ``C v = c``, for every joint type.
+
+    Pinocchio's ``computeCoriolisMatrix`` where it is right; on a tree with a joint
+    of :data:`PINOCCHIO_CORIOLIS_WRONG`, the polarization: column ``k`` is
+    ``c(v/2 + e_k/2) − c(v/2 − e_k/2)`` (the gravity-free RNEA) plus ``M δ(v, e_k)``,
+    the Lie-group correction of ball, planar and free-flyer joints
+    (:class:`~parallel_adaptive.model.lie_groups.LieGroupCorrection`).
+    """
+    model = robot.tree
+    if not robot.coriolis_by_polarization:
+        return pin.computeCoriolisMatrix(model, data, q, v)
+    twin, correction = robot.gravity_free_tree, robot.lie_group_correction
+    zero = np.zeros(model.nv)
+    C = np.empty((model.nv, model.nv))
+    for k, e in enumerate(np.eye(model.nv)):
+        C[:, k] = pin.rnea(twin, data, q, 0.5 * (v + e), zero) - pin.rnea(twin, data, q, 0.5 * (v - e), zero)
+        if correction:
+            C[:, k] += pin.rnea(twin, data, q, zero, correction.delta(v, e))  # M δ
+    return C
 
 
 def _mass_matrix(model, data, q) -> np.ndarray:
@@ -127,7 +154,7 @@ def reduced_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike
     state = closed_loop_state(robot, data, q, v_active)
     model, data = robot.model, data.pin
     M = _mass_matrix(model, data, state.q)
-    C = pin.computeCoriolisMatrix(model, data, state.q, state.v)
+    C = coriolis_matrix(robot, data, state.q, state.v)
     g = pin.computeGeneralizedGravity(model, data, state.q)
     P, Pdot = state.P, state.Pdot
     return ReducedDynamics(M1=P.T @ M @ P, C1=P.T @ (M @ Pdot + C @ P), G1=P.T @ g, state=state)

@@ -148,6 +148,11 @@ class ClosedLoopModel:
         self.gravity_free_tree.gravity = pin.Motion.Zero()
         #: what the polarized regressor misses on ball, planar and free-flyer joints
         self.lie_group_correction = LieGroupCorrection(tree)
+        #: the tree has a joint on which Pinocchio's computeCoriolisMatrix is wrong
+        #: (``dynamics.reduced.PINOCCHIO_CORIOLIS_WRONG``): C is polarized instead
+        self.coriolis_by_polarization = any(
+            tree.joints[j].shortname() in ("JointModelUniversal", "JointModelSphericalZYX")
+            for j in range(1, tree.njoints))
 
     def _plan_rows(self) -> None:
         """Frames of a Jacobian pass, and the constant map from their Jacobians to the rows.
