@@ -241,3 +241,12 @@ def test_a_dangling_joint_of_a_gepetto_sidecar_is_locked_with_a_warning(tmp_path
                       r"nothing determines them; they are locked at their initial values"):
         robot = pa.load_robot(write(tmp_path, rssr(pendulum=True), sidecar))
     assert "pendulum" in robot.locked_coordinates and len(robot.locked_coordinates) == 2  # and the rod's spin
+
+
+def test_loops_that_cannot_close_name_the_worst_closure():
+    """Five-bar legs of 2 cm each on a 21 cm base cannot meet, whatever the actuation."""
+    five_bar = pa.load_robot("five_bar")
+    with pytest.raises(pa.ConvergenceError, match=r"^the loops of 'five_bar' do not close near its initial guess, "
+                       r"whatever the actuation: .* the least-squares fit leaves a closure residual of 0\.1[67]\d*, "
+                       r"the largest at closure 'C' \(C = C_right, planar_point: 0\.1[67]\d*\)"):
+        five_bar.with_parameters(l11=0.01, l12=0.01, l21=0.01, l22=0.01)

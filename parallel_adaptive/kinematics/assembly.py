@@ -270,6 +270,13 @@ def close_loops(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarra
 
     None if Newton fails. The mobility check uses it, whatever the actuation.
     """
+    result = close_loops_newton(model, data, q)
+    return result.q if result.converged else None
+
+
+def close_loops_newton(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarray, max_step: float = 0.5,
+                       max_iterations: int = FK_MAX_ITERATIONS) -> NewtonResult:
+    """Least-squares Newton on every coordinate, closure residual to 1e-10, from ``q``."""
     tree, pdata = model.tree, data.pin
 
     def residual(q: np.ndarray) -> np.ndarray:
@@ -281,5 +288,5 @@ def close_loops(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndarra
         pin.updateFramePlacements(tree, pdata)
         return ks.constraint_rows(model, data)
 
-    result = damped_newton(tree, q, residual, jacobian, None, max_step=0.5, tolerance=1e-10, least_squares=True)
-    return result.q if result.converged else None
+    return damped_newton(tree, q, residual, jacobian, None, max_step=max_step, max_iterations=max_iterations,
+                         tolerance=1e-10, least_squares=True)

@@ -180,6 +180,8 @@ class ParallelRobot(ClosedLoopModel):
         except (ConvergenceError, SingularityError) as error:
             # too many or too few actuators make the assembly fail first: name that cause
             rank, q_generic = generic_configuration(self, self._data, self._initial_guess())
+            if q_generic is None and isinstance(error, ConvergenceError):
+                raise self._unclosed_loops(error) from error
             mobility = self.model.nv - rank
             held = self.n_active + self.idx_v_locked.size
             if find_idle and q_generic is not None:  # the idle motions there need no actuator either
@@ -215,6 +217,30 @@ class ParallelRobot(ClosedLoopModel):
             ks.compute_positions(self, self._data, q0, check=True)  # raises at a singularity
         check_mobility(self, self._data, q0)
         self._default_q = q0
+
+    def _unclosed_loops(self, error: ConvergenceError) -> ConvergenceError:
+        """The error when no configuration near the guess closes the loops, naming the worst closure."""
+        # the least-squares fit of the closures, run long enough to settle: the worst closure is the suspect
+        result = assembly.close_loops_newton(self, self._data, self._initial_guess(), max_step=0.2,
+                                             max_iterations=5 * assembly.FK_MAX_ITERATIONS)
+        ks.compute_placements(self, self._data, result.q)
+        residual = ks.closure_residual(self, self._data)
+        worst, start = None, 0
+        for closure in self.closures:
+            size = float(np.abs(residual[start:start + closure.dim]).max(initial=0.0))
+            if worst is None or size > worst[1]:
+                worst = (closure, size)
+            start += closure.dim
+        closure, size = worst
+        return ConvergenceError(
+            f"the loops of '{self.name}' do not close near its initial guess, whatever the actuation: Newton on "
+            f"every joint, from the guess and from 8 perturbations of it, does not close them; the least-squares "
+            f"fit leaves a closure residual of {result.residual:.3g}, the largest at closure '{closure.name}' "
+            f"({closure.frames[0]} = "
+            f"{closure.frames[1]}, {closure.kind}: {size:.3g}); check that closure's frames and type (a weld "
+            f"needs the two frames' orientations to meet too), and the joints of its loop ({error})",
+            result.residual, result.iterations,
+        )
 
     def _lock(self, locked: np.ndarray) -> None:
         """Hold the velocity coordinates ``locked`` still: the model without them as passives."""
