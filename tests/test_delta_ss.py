@@ -138,8 +138,8 @@ def test_the_rod_spins_are_the_idle_motions_and_the_locks_pin_them(robot):
         S = np.zeros((3, model.nv))
         S[range(3), robot.idx_v_active] = 1.0
         assert model.nv - np.linalg.matrix_rank(np.vstack([A, S])) == 6
-        # the loader's idle motions are these spins, and its locks pin each of them
-        idle = split_motions(robot, robot.create_data(), q).idle
+        # the loader's idle motions (those its locks hold) are these spins, and its locks pin each of them
+        idle = split_motions(robot, robot.create_data(), q, hold_locked=False).idle
         assert idle.shape[1] == 6
         projector = idle @ np.linalg.pinv(idle)
         assert np.abs(projector @ K - K).max() <= 1e-10

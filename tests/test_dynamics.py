@@ -162,7 +162,7 @@ def test_forward_dynamics_matches_pinocchio_constraint_dynamics(robot):
         state = dyn.closed_loop_state(robot, data, q, v_active)
         a_active = dyn.forward_dynamics(robot, data, q, v_active, tau_active)
         if robot.idx_v_locked.size:  # the oracle's precondition: the idle motions carry no inertia
-            idle_motions = split_motions(robot, robot.create_data(), q).idle
+            idle_motions = split_motions(robot, robot.create_data(), q, hold_locked=False).idle
             assert idle_motions.shape[1] == robot.idx_v_locked.size
             M = pin.crba(robot.model, robot.model.createData(), q)
             M = np.triu(M) + np.triu(M, 1).T

@@ -69,18 +69,20 @@ def robot_size(model: ClosedLoopModel, data: ClosedLoopData) -> float:
 
 
 def split_motions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
-                  tolerance: float = IDLE_TOLERANCE) -> MotionSplit:
+                  tolerance: float = IDLE_TOLERANCE, hold_locked: bool = True) -> MotionSplit:
     """The idle and the free motions of the mechanism at ``q`` (assembled).
 
     Args:
-        model: The mechanism (its locked coordinates are held with the actuators).
+        model: The mechanism.
         data: Its data.
         q: An assembled configuration (nq,).
         tolerance: See :data:`IDLE_TOLERANCE`.
+        hold_locked: Hold the locked coordinates with the actuators (the motions
+            still to lock); False: the idle motions that the locks hold.
     """
     nv = model.nv
     A = ks.compute_constraint_jacobian(model, data, q)
-    held = np.concatenate([model.idx_v_active, model.idx_v_locked])  # the actuators, and what is locked
+    held = np.concatenate([model.idx_v_active, model.idx_v_locked]) if hold_locked else model.idx_v_active
     S = np.zeros((held.size, nv))
     S[np.arange(held.size), held] = 1.0
     K = _null_space(np.vstack([A, S]), nv)

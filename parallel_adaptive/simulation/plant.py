@@ -55,7 +55,7 @@ def idle_motions_carry_nothing(robot: ParallelRobot, q: np.ndarray, tolerance: f
     ``constraintDynamics`` into the locked dynamics (:class:`TreeDynamics`).
     """
     model = robot.model
-    idle = split_motions(robot, robot.create_data(), q).idle
+    idle = split_motions(robot, robot.create_data(), q, hold_locked=False).idle
     if idle.shape[1] != robot.idx_v_locked.size:
         return False
     data = model.createData()
