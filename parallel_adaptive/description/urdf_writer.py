@@ -101,6 +101,34 @@ def body_link(name: str, mass: float = 0.0, com: ArrayLike = (0.0, 0.0, 0.0), in
     return yourdfpy.Link(name=name, inertial=inertial, visuals=visuals)
 
 
+def disc_link(name: str, mass: float, radius: float, thickness: float = 0.01) -> yourdfpy.Link:
+    """A uniform disc of ``mass`` [kg], ``radius`` and ``thickness`` [m], centred on the link frame, axis z."""
+    ixx = mass * (3.0 * radius**2 + thickness**2) / 12.0
+    visual = yourdfpy.Visual(
+        name=f"{name}_visual",
+        origin=transform(),
+        geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=radius, length=thickness)),
+        material=yourdfpy.Material(name="link"),
+    )
+    inertia = np.diag([ixx, ixx, mass * radius**2 / 2.0])
+    return yourdfpy.Link(
+        name=name, inertial=yourdfpy.Inertial(origin=transform(), mass=mass, inertia=inertia), visuals=[visual]
+    )
+
+
+def check_leg_mounts(legs: list[dict], radius: float, angles: Iterable[float]) -> None:
+    """The sidecar's first legs are mounted on the base circle of ``radius`` [m] at ``angles`` [rad], axes radial.
+
+    Raises:
+        SystemExit: A leg's ``xyz`` or ``rpy`` is not that (a generator's check of its sidecar).
+    """
+    for leg, angle in zip(legs, angles, strict=False):
+        xyz = np.array([radius * np.cos(angle), radius * np.sin(angle), 0.0])
+        rpy = np.array([0.0, 0.0, angle])
+        if not (np.allclose(leg["xyz"], xyz, atol=1e-12) and np.allclose(leg["rpy"], rpy, atol=1e-12)):
+            raise SystemExit(f"{leg['prefix']} must be mounted at xyz {list(xyz)} rpy {list(rpy)}")
+
+
 def joint(name: str, parent: str, child: str, xyz: ArrayLike = (0.0, 0.0, 0.0), rpy: ArrayLike = (0.0, 0.0, 0.0),
           axis: ArrayLike = (0.0, 0.0, 1.0), kind: str = "revolute") -> yourdfpy.Joint:
     """A revolute (default), continuous, prismatic or fixed joint.

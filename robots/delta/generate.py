@@ -34,32 +34,6 @@ def small_body(name: str) -> yourdfpy.Link:
     return uw.body_link(name, CROSS_MASS, inertia=inertia, sphere=CROSS_RADIUS)
 
 
-def disc_link(name: str, mass: float, radius: float, thickness: float = 0.01) -> yourdfpy.Link:
-    """A uniform disc of ``radius`` and ``thickness`` [m], centred on the link frame, axis z."""
-    ixx = mass * (3.0 * radius**2 + thickness**2) / 12.0
-    visual = yourdfpy.Visual(
-        name=f"{name}_visual",
-        origin=uw.transform(),
-        geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=radius, length=thickness)),
-        material=yourdfpy.Material(name="link"),
-    )
-    inertia = np.diag([ixx, ixx, mass * radius**2 / 2.0])
-    return yourdfpy.Link(
-        name=name, inertial=yourdfpy.Inertial(origin=uw.transform(), mass=mass, inertia=inertia), visuals=[visual]
-    )
-
-
-def check_legs(sidecar: dict, r_base: float) -> None:
-    for leg, angle in zip(sidecar["legs"][:3], LEG_ANGLES, strict=True):
-        xyz = np.array([r_base * math.cos(angle), r_base * math.sin(angle), 0.0])
-        rpy = np.array([0.0, 0.0, angle])
-        if not (np.allclose(leg["xyz"], xyz, atol=1e-12) and np.allclose(leg["rpy"], rpy, atol=1e-12)):
-            raise SystemExit(f"{leg['prefix']} must be mounted at xyz {list(xyz)} rpy {list(rpy)}")
-    platform = sidecar["legs"][3]
-    if platform.get("joint") != "fixed" or np.any(platform.get("xyz", 0.0)) or np.any(platform.get("rpy", 0.0)):
-        raise SystemExit("the platform is fixed to leg1_end with no offset: attachment 1 is its root frame")
-
-
 def main() -> list[Path]:
     sidecar = load_yaml_file(HERE / "delta.yaml")
     values = sidecar["parameter_sets"][sidecar["urdf_parameter_set"]]
@@ -68,7 +42,7 @@ def main() -> list[Path]:
     lf = _same(length, [f"lf_{i}" for i in (1, 2, 3)], "forearm length")
     m_arm = _same(mass, [p + "upper_arm" for p in LEGS], "upper-arm mass")
     m_fore = _same(mass, [p + "forearm" for p in LEGS], "forearm mass")
-    check_legs(sidecar, length["r_base"])
+    uw.check_leg_mounts(sidecar["legs"][:3], length["r_base"], LEG_ANGLES)
     x, y = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
     leg = uw.write(
         "delta_leg",
@@ -94,7 +68,7 @@ def main() -> list[Path]:
         "delta_platform",
         [
             uw.body_link("attach1"),
-            disc_link("plate", mass["platform_plate"], rp),
+            uw.disc_link("plate", mass["platform_plate"], rp),
             uw.body_link("centre", sphere=0.008),
             uw.body_link("attach2"),
             uw.body_link("attach3"),

@@ -17,7 +17,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import yourdfpy
 
 from parallel_adaptive.description import urdf_writer as uw
 from parallel_adaptive.description.values import parse_angle
@@ -37,29 +36,6 @@ def _same(values: dict, names, what: str) -> float:
     if max(numbers) - min(numbers) > 1e-12:
         raise SystemExit(f"one leg URDF holds one {what}, but the set gives {dict(zip(names, numbers, strict=True))}")
     return numbers[0]
-
-
-def disc_link(name: str, mass: float, radius: float, thickness: float = 0.01) -> yourdfpy.Link:
-    """A uniform disc of ``radius`` and ``thickness`` [m], centred on the link frame, axis z."""
-    ixx = mass * (3.0 * radius**2 + thickness**2) / 12.0
-    visual = yourdfpy.Visual(
-        name=f"{name}_visual",
-        origin=uw.transform(),
-        geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=radius, length=thickness)),
-        material=yourdfpy.Material(name="link"),
-    )
-    inertia = np.diag([ixx, ixx, mass * radius**2 / 2.0])
-    return yourdfpy.Link(
-        name=name, inertial=yourdfpy.Inertial(origin=uw.transform(), mass=mass, inertia=inertia), visuals=[visual]
-    )
-
-
-def check_legs(sidecar: dict, r_base: float) -> None:
-    for leg, angle in zip(sidecar["legs"][:3], LEG_ANGLES, strict=True):
-        xyz = np.array([r_base * math.cos(angle), r_base * math.sin(angle), 0.0])
-        rpy = np.array([0.0, 0.0, angle])
-        if not (np.allclose(leg["xyz"], xyz, atol=1e-12) and np.allclose(leg["rpy"], rpy, atol=1e-12)):
-            raise SystemExit(f"{leg['prefix']} must be mounted at xyz {list(xyz)} rpy {list(rpy)}")
 
 
 def rod_angle(r_base: float, la: float, lf: float, shoulder: float) -> float:
@@ -87,7 +63,7 @@ def main() -> list[Path]:
     m_fore = _same(mass, [p + f"forearm_{s}" for p in LEGS for s in "ab"], "forearm mass")
     shoulder = _same({p: parse_angle(sidecar["initial_guess"][p + "shoulder"], HERE, "initial_guess")
                       for p in LEGS}, LEGS, "default shoulder angle")
-    check_legs(sidecar, length["r_base"])
+    uw.check_leg_mounts(sidecar["legs"][:3], length["r_base"], LEG_ANGLES)
     phi = rod_angle(length["r_base"], la, lf, shoulder)
     half = 0.5 * WIDTH
     y = (0.0, 1.0, 0.0)
@@ -117,7 +93,7 @@ def main() -> list[Path]:
     # forearm's): its root frame is that ball's centre, turned by φ about y from the world
     turn = np.array([[math.cos(phi), 0.0, math.sin(phi)], [0.0, 1.0, 0.0], [-math.sin(phi), 0.0, math.cos(phi)]])
     centre = turn.T @ np.array([-R_PLATFORM, -half, 0.0])
-    links = [uw.body_link("root"), disc_link("plate", mass["platform_plate"], R_PLATFORM + half),
+    links = [uw.body_link("root"), uw.disc_link("plate", mass["platform_plate"], R_PLATFORM + half),
              uw.body_link("centre", sphere=0.008)]
     joints = [uw.joint("root_plate", "root", "plate", xyz=centre, rpy=(0.0, -phi, 0.0), kind="fixed"),
               uw.joint("plate_centre", "plate", "centre", kind="fixed")]

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
 
 from parallel_adaptive.description import urdf_writer as uw
 from parallel_adaptive.description.yaml_loader import load_yaml_file
@@ -76,19 +75,6 @@ def check_sidecar(sidecar: dict, r_base: float, r_platform: float) -> None:
             raise SystemExit(f"initial_guess.{prefix}slider must be the home leg length {length!r}, got {guess}")
 
 
-def disc_link(name: str, mass: float, radius: float, thickness: float = 0.02) -> yourdfpy.Link:
-    """A uniform disc of ``radius`` and ``thickness`` [m], centred on the link frame, axis z."""
-    ixx = mass * (3.0 * radius**2 + thickness**2) / 12.0
-    visual = yourdfpy.Visual(
-        name=f"{name}_visual", origin=uw.transform(),
-        geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=radius, length=thickness)),
-        material=yourdfpy.Material(name="link"),
-    )
-    inertia = np.diag([ixx, ixx, mass * radius**2 / 2.0])
-    return yourdfpy.Link(name=name, inertial=yourdfpy.Inertial(origin=uw.transform(), mass=mass, inertia=inertia),
-                         visuals=[visual])
-
-
 def _same(values: dict, names, what: str) -> float:
     numbers = [values[n] for n in names]
     if max(numbers) - min(numbers) > 1e-12:
@@ -133,7 +119,7 @@ def main() -> list[Path]:
             uw.body_link("cross1"),
             uw.body_link("cross2"),
             uw.body_link("attach1"),
-            disc_link("plate", mass["platform_plate"], r_platform),
+            uw.disc_link("plate", mass["platform_plate"], r_platform, thickness=0.02),
             uw.body_link("centre", sphere=0.01),
             *(uw.body_link(f"attach{i}") for i in range(2, 7)),
         ],
