@@ -272,3 +272,20 @@ def test_pose_with_other_task_names_is_refused(tmp_path):
     with pytest.raises(DescriptionError, match=r"the task 'pose' \(the full pose on SE\(3\)\) is given alone, as "
                        r"task: \[pose\]; got \['pose', 'x'\]"):
         load_robot(path)
+
+
+@pytest.mark.parametrize(
+    ("task", "message"),
+    [
+        (["x", "y", "z", "roll", "pitch", "yaw"], r"the task has the angles roll, pitch, yaw: rotations about two axes "
+         r"do not commute, so the angles are not the integrals of their Jacobian rows; use task: \[pose\]"),
+        (["x", "y", "z", "yaw"], r"task angle yaw is the angle about the world's z axis, but frame 'tool0' also turns "
+         r"about x and y at the default configuration, so the angle is not the integral of its Jacobian row; use "
+         r"task: \[pose\]"),
+    ],
+)
+def test_task_angles_of_a_frame_that_turns_in_3d_are_refused(tmp_path, task, message):
+    """The UR5's tool turns about every axis: its angles are no task coordinates, its pose is."""
+    path = _write(tmp_path, lambda d: d["end_effector"].update(task=task))
+    with pytest.raises(DescriptionError, match=message):
+        load_robot(path)

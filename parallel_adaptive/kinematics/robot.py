@@ -216,7 +216,42 @@ class ParallelRobot(ClosedLoopModel):
                     pass  # the assembly found (a locked coordinate moved far from its guess) is kept
             ks.compute_positions(self, self._data, q0, check=True)  # raises at a singularity
         check_mobility(self, self._data, q0)
+        self._check_task_angles(q0)
         self._default_q = q0
+
+    def _check_task_angles(self, q: np.ndarray) -> None:
+        """Task angles (roll, pitch, yaw) are angles about one fixed world axis: the end-effector turns about it only.
+
+        Their rows are the angular velocity's component about that axis, the time
+        integral of which is the angle only when the frame turns about that axis
+        alone; otherwise the angles are not the integrals of their rows.
+
+        Raises:
+            DescriptionError: The end-effector turns about another axis, or the task
+                has two angles.
+        """
+        angles = [t for t in self.task_coordinates if t in ("roll", "pitch", "yaw")]
+        if not angles:
+            return
+        if len(angles) > 1:
+            raise DescriptionError(
+                self.description.path, f"the task has the angles {', '.join(angles)}: rotations about two axes do "
+                "not commute, so the angles are not the integrals of their Jacobian rows; use task: [pose] for a 3-D "
+                "orientation (an error on SO(3))", "end_effector.task",
+            )
+        P, _ = ks.compute_positions(self, self._data, q, check=False)
+        J = pin.getFrameJacobian(self.model, self._data.pin, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)[3:].dot(P)
+        axis = "xyz"[("roll", "pitch", "yaw").index(angles[0])]
+        others = [i for i in range(3) if "xyz"[i] != axis]
+        scale = max(1.0, float(np.abs(J).max(initial=0.0)))
+        turning = [f"{'xyz'[i]}" for i in others if np.abs(J[i]).max(initial=0.0) > 1e-9 * scale]
+        if turning:
+            raise DescriptionError(
+                self.description.path, f"task angle {angles[0]} is the angle about the world's {axis} axis, but "
+                f"frame '{self.model.frames[self.ee_frame_id].name}' also turns about {' and '.join(turning)} "
+                "at the default configuration, so the angle is not the integral of its Jacobian row; "
+                "use task: [pose] for a 3-D orientation (an error on SO(3))", "end_effector.task",
+            )
 
     def _unclosed_loops(self, error: ConvergenceError) -> ConvergenceError:
         """The error when no configuration near the guess closes the loops, naming the worst closure."""
