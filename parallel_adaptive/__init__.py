@@ -12,7 +12,7 @@ module gathers the public names of all of them; see docs/architecture.md.
 """
 
 from .analysis.metrics import Metrics, compute_metrics
-from .controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, PDGravity
+from .controllers import AdaptiveBackstepping, AdaptiveJacobian, ComputedTorque, Gains, PDGravity
 from .exceptions import (
     ConvergenceError,
     DescriptionError,
@@ -21,6 +21,7 @@ from .exceptions import (
     NameNotFoundError,
     ParallelAdaptiveError,
     ParametrizationError,
+    SamplingWarning,
     SingularityError,
     UnreachableTargetError,
     ViewerError,
@@ -44,6 +45,7 @@ __all__ = [
     "ComputedTorque",
     "ConvergenceError",
     "DescriptionError",
+    "Gains",
     "InvalidInputError",
     "LinearParametrization",
     "Metrics",
@@ -57,6 +59,7 @@ __all__ = [
     "ParametrizationError",
     "ReferenceSample",
     "ResultFileError",
+    "SamplingWarning",
     "SetPoint",
     "SimulationResult",
     "SingularityError",

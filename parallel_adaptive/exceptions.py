@@ -154,3 +154,7 @@ class ViewerError(ParallelAdaptiveError):
         self.host = host
         self.port = port
         super().__init__(message)
+
+
+class SamplingWarning(UserWarning):
+    """The control period puts a controller's sampled loop near instability (docs/gains.md)."""

@@ -4,7 +4,8 @@
 :class:`ControlOutput`) and what the adaptive laws share (:class:`Projection`, the
 checks of gains and references); :mod:`~parallel_adaptive.controllers.adaptive` the
 adaptive laws on a :class:`~parallel_adaptive.LinearParametrization`;
-:mod:`~parallel_adaptive.controllers.model_based` the fixed-model baselines;
+:mod:`~parallel_adaptive.controllers.gains` the scale-free gains of the backstepping law and
+the check of its sampled loop; :mod:`~parallel_adaptive.controllers.model_based` the fixed-model baselines;
 :mod:`~parallel_adaptive.controllers.faults` the actuator faults that wrap any
 controller; :mod:`~parallel_adaptive.controllers.registry` the table of controllers
 known by name.
@@ -12,6 +13,7 @@ known by name.
 
 from .adaptive import AdaptiveBackstepping, AdaptiveJacobian
 from .base import Controller, ControlOutput, Projection
+from .gains import Gains
 from .model_based import ComputedTorque, PDGravity
 from .registry import CONTROLLERS, ControllerKind, controller_kind
 
@@ -22,6 +24,7 @@ __all__ = [
     "ComputedTorque",
     "ControlOutput",
     "ControllerKind",
+    "Gains",
     "Controller",
     "PDGravity",
     "Projection",

@@ -24,11 +24,12 @@ of ``Ĵ_e``); ``docs/dynamics.md`` redoes the Lyapunov argument.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, SamplingWarning
 from ..identification.parametrization import LinearParametrization
 from ..validation import check_vector, short_repr
 from .base import (
@@ -42,6 +43,7 @@ from .base import (
     inverse_task_jacobian,
     pose_task_error,
 )
+from .gains import Gains, SamplingMargin, ScaledGains, raw_gains, sampling_margin, scale_gains
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -224,16 +226,95 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
 
     name = "backstepping"
 
-    def __init__(self, parametrization: LinearParametrization, k1: float = 1.0, k2: float = 1.0,
-                 beta1: float = 1.0, beta2: float = 1.0, theta1_0: ArrayLike | None = None,
+    def __init__(self, parametrization: LinearParametrization, k1: float | None = None, k2: float | None = None,
+                 beta1: float | None = None, beta2: float | None = None, theta1_0: ArrayLike | None = None,
                  theta7_0: ArrayLike | None = None, projection: float | Projection | None = None,
-                 jacobian_tolerance: float = 1e-6) -> None:
-        self.k1, self.k2 = check_gain(k1, "k1"), check_gain(k2, "k2")
-        self.beta1, self.beta2 = check_gain(beta1, "beta1"), check_gain(beta2, "beta2")
+                 jacobian_tolerance: float = 1e-6, gains: Gains | dict | None = None) -> None:
+        raw = {"k1": k1, "k2": k2, "beta1": beta1, "beta2": beta2}
+        if gains is not None:
+            given = [name for name, value in raw.items() if value is not None]
+            if given:
+                raise InvalidInputError(
+                    f"give either the paper's raw gains (k1, k2, beta1, beta2) or scale-free gains, not both: "
+                    f"got gains and {', '.join(given)}"
+                )
+            self.gains = Gains.from_mapping(gains)
+            # the matrices are made at the start of a run (reset); until then no raw gains
+            self.k1 = self.k2 = self.beta1 = self.beta2 = math.nan
+        else:
+            self.gains = None
+            raw = {name: 1.0 if value is None else value for name, value in raw.items()}
+            self.k1, self.k2 = check_gain(raw["k1"], "k1"), check_gain(raw["k2"], "k2")
+            self.beta1, self.beta2 = check_gain(raw["beta1"], "beta1"), check_gain(raw["beta2"], "beta2")
+        #: The law's matrices at the start of the last run (set by reset); None before.
+        self.scaled: ScaledGains | None = None
+        self._P = self._K2 = None
+        self._gamma1, self._gamma7 = -1.0 / self.beta1, 1.0 / self.beta2
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
 
+    def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
+        """As for the base class; scale-free gains are mapped through the model at the start (``measurement.q``).
+
+        Raises:
+            InvalidInputError: As for the base class, or a model at the start whose
+                ``M̂1`` is not positive definite or whose ``Ĵ_T`` is singular.
+        """
+        super().reset(robot, measurement, reference)
+        if self.gains is None:
+            try:  # only for the sampling check: a model the check cannot linearize skips it
+                self.scaled = raw_gains(self.k1, self.k2, self.beta1, self.beta2, self.parametrization,
+                                        measurement.q, self.theta1_0, self.theta7_0)
+            except InvalidInputError:
+                self.scaled = None
+            return
+        self.scaled = scaled = scale_gains(self.gains, self.parametrization, measurement.q, self.theta1_0,
+                                           self.theta7_0)
+        self.k1 = scaled.k1
+        self._P, self._K2 = scaled.P, scaled.K2
+        self._gamma1, self._gamma7 = -scaled.gamma1, scaled.gamma7
+
+    def check_period(self, period: float) -> SamplingMargin | None:
+        """Warn when the control period puts the sampled loop near instability (docs/gains.md).
+
+        Called by ``simulate`` after :meth:`reset`, with the run's control period [s].
+
+        Returns:
+            The margin (None before a reset).
+
+        Warns:
+            SamplingWarning: The period exceeds a quarter of the shortest period at which
+                the loop, linearized at the start, is unstable; the message names the
+                period (and, for the paper's gains, the scale-free gains) that would do.
+        """
+        if self.scaled is None:
+            return None
+        margin = sampling_margin(self.scaled, period)
+        if margin.near:
+            if self.gains is None:
+                remedy = ("or use the scale-free gains (gains=Gains(), the default of the command line and the "
+                          "scenarios)")
+            else:
+                limit = self.gains.bandwidth * margin.safe_period / period
+                remedy = f"or lower the bandwidth to {limit:.3g} rad/s or less"
+            warnings.warn(
+                f"{self.name} on '{self.robot.name}': the control period {period:.3g} s is {margin.ratio:.2g} of the "
+                f"shortest period at which its sampled loop is unstable ({margin.critical:.3g} s, linearized at the "
+                f"start); sample at {1.0 / margin.safe_period:.3g} Hz or faster (control_period <= "
+                f"{margin.safe_period:.3g} s), {remedy}",
+                SamplingWarning, stacklevel=3,
+            )
+        return margin
+
+    def _rate1(self, Y1t_rho: np.ndarray) -> np.ndarray:
+        """dθ̂1/dt from ``Y1ᵀ ρ``: ``−Y1ᵀρ/β1``, or ``−Γ1 Y1ᵀ ρ`` with scale-free gains."""
+        if self._P is None:
+            return Y1t_rho * self._gamma1
+        return self._gamma1.dot(Y1t_rho)
+
     def _theta7_rate(self, Y7t, e, e_dot):
-        return Y7t.dot(e) * (1.0 / self.beta2)
+        if self._P is None:
+            return Y7t.dot(e) * self._gamma7
+        return Y7t.dot(self._P.dot(e)) * self._gamma7
 
     def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """Torques and estimate rates of the backstepping law at one measurement.
@@ -249,17 +330,31 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
         rho = evaluation.v_active - qd_dot
         Y1 = self.parametrization.dynamic_regressor(measurement.q, measurement.v, qd_dot, qd_ddot,
                                                     evaluation=evaluation, check=False)
-        tau = Y1.dot(self.state[:self.n1]) - e.dot(J_hat) - self.k2 * rho
+        if self._P is None:
+            tau = Y1.dot(self.state[:self.n1]) - e.dot(J_hat) - self.k2 * rho
+        else:
+            tau = Y1.dot(self.state[:self.n1]) - self._P.dot(e).dot(J_hat) - self._K2.dot(rho)
         return ControlOutput(
             tau=tau,
-            state_derivative=np.concatenate([rho.dot(Y1) * (-1.0 / self.beta1), theta7_rate]),
+            state_derivative=np.concatenate([self._rate1(rho.dot(Y1)), theta7_rate]),
             signals={"e": e, "rho": rho, "qd_dot": qd_dot, "qd_ddot": qd_ddot},
         )
 
     def describe(self) -> dict[str, Any]:
-        """The name, the gains, the adaptation weights and whether the estimates are projected."""
-        return {"name": self.name, "k1": self.k1, "k2": self.k2, "beta1": self.beta1, "beta2": self.beta2,
-                "projection": self.projection is not None}
+        """The name, the gains, the adaptation weights and whether the estimates are projected.
+
+        With scale-free gains, also ``gains`` (the four settings) and, after a reset,
+        the matrices they gave: ``k1``, ``k2`` (K2), ``P``, ``beta1`` (the matrix ``Γ1⁻¹``),
+        ``beta2`` (the diagonal of ``Γ7⁻¹``) and the energy scale ``energy``; these are the weights of V.
+        """
+        settings = {"name": self.name, "k1": self.k1, "k2": self.k2, "beta1": self.beta1, "beta2": self.beta2,
+                    "projection": self.projection is not None}
+        if self.gains is not None:
+            settings["gains"] = self.gains.as_dict()
+            if self._P is not None:
+                settings.update(k2=self._K2.tolist(), P=self._P.tolist(), beta1=np.linalg.inv(-self._gamma1).tolist(),
+                                beta2=(1.0 / self._gamma7).tolist(), energy=self.scaled.energy)
+        return settings
 
 
 class AdaptiveJacobian(_AdaptiveTaskController):

@@ -100,6 +100,11 @@ class ActuatorFault:
         self._joints = tuple(robot.active_joints)
         self.controller.reset(robot, measurement, reference)
 
+    def check_period(self, period: float) -> object:
+        """The wrapped controller's check of the control period, if it has one (see ``simulate``)."""
+        check = getattr(self.controller, "check_period", None)
+        return check(period) if callable(check) else None
+
     def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """The wrapped controller's output, its torques scaled by the gains from the fault's time on.
 

@@ -64,6 +64,9 @@ class Stepper:
         self.orientation = plant.measured.orientation  # the sign of det(A_p) the run must keep
         if settings.stateful:
             controller.reset(robot, self.measurement, reference)
+            check_period = getattr(controller, "check_period", None)
+            if callable(check_period):  # warns when the sampled loop is near instability
+                check_period(settings.control_period)
         self.tau = np.zeros(robot.n_active)
         self.sample = self.output = self.estimates = None
         self._torque_shape = (robot.n_active,)
