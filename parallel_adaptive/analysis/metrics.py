@@ -309,7 +309,9 @@ def lyapunov(result: SimulationResult, truth: ParallelRobot, parametrization: Li
              beta1: float | None = None, beta2: float | None = None, samples: ArrayLike | None = None) -> np.ndarray:
     """The paper's Lyapunov function along a run, ``V(t)`` (T,) [J-like units].
 
-    ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²`` with ``e = x − x_d``, ``ρ`` the
+    ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²`` (with scale-free gains
+    ``½eᵀPe + ½ρᵀM1ρ + ½θ̃1ᵀΓ1⁻¹θ̃1 + ½θ̃7ᵀΓ7⁻¹θ̃7``, ``P`` and the weights read from
+    the controller settings) with ``e = x − x_d``, ``ρ`` the
     recorded ``signals["rho"]``, ``M1`` of the true robot at each recorded state and
     ``θ̃ = θ̂ − θ`` from the recorded estimates.
 
@@ -342,11 +344,22 @@ def lyapunov(result: SimulationResult, truth: ParallelRobot, parametrization: Li
     rho = result.signals["rho"]
     v_active = result.v[:, truth.idx_v_active]
     values = np.empty(index.size)
+    settings = result.meta.get("controller_settings") or {}
+    P = np.asarray(settings["P"], dtype=float) if "P" in settings else None
     for k, i in enumerate(index):
         M1 = dyn.reduced_dynamics(truth, data, result.q[i], v_active[i]).M1
         error1, error7 = parameter_errors(result, truth, parametrization, i)
-        values[k] = 0.5 * (e[i] @ e[i] + rho[i] @ M1 @ rho[i] + beta1 * error1 @ error1 + beta2 * error7 @ error7)
+        task = e[i] @ e[i] if P is None else e[i] @ P @ e[i]
+        values[k] = 0.5 * (task + rho[i] @ M1 @ rho[i] + _weighted(beta1, error1) + _weighted(beta2, error7))
     return values
+
+
+def _weighted(weight, error: np.ndarray) -> float:
+    """``errorᵀ B error`` for a weight B given as a scalar, a diagonal (vector) or a matrix."""
+    weight = np.asarray(weight, dtype=float)
+    if weight.ndim == 2:
+        return float(error @ weight @ error)
+    return float(np.sum(weight * error * error))
 
 
 def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None,

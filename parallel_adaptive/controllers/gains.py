@@ -56,9 +56,9 @@ class Gains:
         kinematic_adaptation: γ7, the same for the kinematic estimates.
     """
 
-    bandwidth: float = 3.0
+    bandwidth: float = 4.0
     damping: float = 0.7
-    adaptation: float = 1.0
+    adaptation: float = 2.0
     kinematic_adaptation: float = 1.0
 
     def __post_init__(self) -> None:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from ..exceptions import NameNotFoundError
 from .adaptive import AdaptiveBackstepping, AdaptiveJacobian
+from .gains import Gains
 from .model_based import ComputedTorque, PDGravity
 
 
@@ -30,11 +31,27 @@ class ControllerKind:
     adaptive: bool
 
     @property
-    def options(self) -> tuple[str, ...]:
-        """Keyword arguments of the class that a user may set (gains and settings)."""
-        skipped = {"self", "parametrization", "robot", "theta1_0", "theta7_0"}
-        return tuple(p for p in inspect.signature(self.cls.__init__).parameters if p not in skipped)
+    def scale_free(self) -> bool:
+        """Whether the class takes scale-free gains (``gains=Gains(...)``)."""
+        return "gains" in inspect.signature(self.cls.__init__).parameters
 
+    @property
+    def options(self) -> tuple[str, ...]:
+        """Numeric keyword arguments of the class that a user may set (gains and settings).
+
+        For a class with scale-free gains, the fields of :class:`~parallel_adaptive.Gains`
+        (``bandwidth``, ``damping``, ``adaptation``, ``kinematic_adaptation``) too.
+        """
+        skipped = {"self", "parametrization", "robot", "theta1_0", "theta7_0", "gains"}
+        names = tuple(p for p in inspect.signature(self.cls.__init__).parameters if p not in skipped)
+        return names + (GAIN_FIELDS if self.scale_free else ())
+
+
+#: The settings of :class:`~parallel_adaptive.Gains`, and the paper's raw gains of the backstepping law.
+GAIN_FIELDS: tuple[str, ...] = tuple(Gains().as_dict())
+RAW_GAINS: tuple[str, ...] = ("k1", "k2", "beta1", "beta2")
+#: The paper's gains (Zou & Schueller, Section 4), which ``reproduce`` uses.
+PAPER_GAINS: dict[str, float] = {"k1": 1.0, "k2": 1.0, "beta1": 1.0, "beta2": 1.0}
 
 _KINDS = (
     ControllerKind("backstepping", AdaptiveBackstepping, adaptive=True),

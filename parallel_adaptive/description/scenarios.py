@@ -26,6 +26,12 @@ while the frame turns at the constant world ``angular_velocity``::
     reference: {type: pose_circle, xyz: [0.0, 0.0, 0.55], rpy: [0, 0, 0], radius: 0.02,
                 omega: 1.0, angular_velocity: [0.0, 0.02, 0.03], plane: xy}
 
+A scenario may set the backstepping law's ``gains``: scale-free ones
+(``{bandwidth: 4.0, damping: 0.7, adaptation: 2.0, kinematic_adaptation: 1.0}``, any
+of them, the others the defaults of :class:`~parallel_adaptive.Gains`) or the
+paper's raw ones (``{k1: 1, k2: 1, beta1: 1, beta2: 1}``, the others 1), not a mix;
+without ``gains`` the command line and campaigns use the scale-free defaults.
+
 ``adaptation`` may also give ``mass_error`` (relative error applied to every link
 mass of the nominal set, e.g. 0.1) and ``nominal`` may be ``"actual"`` for a study
 whose only uncertainty is that error.
@@ -54,7 +60,9 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 _RESERVED = ("default", "adaptation")
-_SCENARIO_KEYS = ("reference", "start", "duration", "adaptation")
+_SCENARIO_KEYS = ("reference", "start", "duration", "adaptation", "gains")
+_SCALE_FREE_GAINS = ("bandwidth", "damping", "adaptation", "kinematic_adaptation")
+_RAW_GAINS = ("k1", "k2", "beta1", "beta2")
 _ADAPTATION_KEYS = ("uncertain", "inertia", "nominal", "mass_error")
 _REFERENCE_KEYS = {
     "setpoint": ("type", "x", "xyz", "rpy"),
@@ -166,6 +174,9 @@ class Scenario:
         start: Active coordinates by joint name, or None to start on the reference.
         duration: Simulated time [s].
         adaptation: The uncertainty model of the adaptive controllers.
+        gains: The backstepping law's gains by name: fields of the scale-free
+            :class:`~parallel_adaptive.Gains` (``bandwidth``, ...) or the paper's raw
+            gains (``k1``, ...; see :attr:`raw_gains`), or None for the default scale-free gains.
     """
 
     name: str
@@ -173,6 +184,12 @@ class Scenario:
     start: dict[str, float] | None
     duration: float
     adaptation: Adaptation
+    gains: dict[str, float] | None = None
+
+    @property
+    def raw_gains(self) -> bool:
+        """Whether ``gains`` are the paper's raw gains (k1, k2, beta1, beta2) rather than scale-free ones."""
+        return bool(self.gains) and all(name in _RAW_GAINS for name in self.gains)
 
     def initial_configuration(self, robot: ScenarioRobot) -> np.ndarray:
         """The full assembled configuration (nq,) the run starts from, at rest.
@@ -317,6 +334,28 @@ def _adaptation(value, path, key) -> dict:
     return spec
 
 
+def _gains(value, path, key) -> dict[str, float] | None:
+    """Scale-free gains, or the paper's raw gains, by name, from a scenario's ``gains`` mapping."""
+    if value is None:
+        return None
+    if not isinstance(value, dict) or not value:
+        raise DescriptionError(path, f"gains is a mapping of scale-free gains ({', '.join(_SCALE_FREE_GAINS)}) or "
+                               f"of the paper's raw gains ({', '.join(_RAW_GAINS)}), got {value!r}", key)
+    unknown = [name for name in value if name not in _SCALE_FREE_GAINS + _RAW_GAINS]
+    if unknown:
+        raise DescriptionError(path, f"unknown gain(s) {unknown}; scale-free gains are {', '.join(_SCALE_FREE_GAINS)}, "
+                               f"the paper's raw gains {', '.join(_RAW_GAINS)}", key)
+    raw = [name for name in value if name in _RAW_GAINS]
+    if raw and len(raw) != len(value):
+        raise DescriptionError(path, f"gains are either scale-free ({', '.join(_SCALE_FREE_GAINS)}) or the paper's "
+                               f"raw gains ({', '.join(_RAW_GAINS)}), not both: got {sorted(value)}", key)
+    numbers = {name: positive_number(number, path, f"{key}.{name}", name) for name, number in value.items()}
+    if numbers.get("damping", 0.0) >= 1.0:
+        raise DescriptionError(path, f"damping is a damping ratio in (0, 1), got {numbers['damping']}",
+                               f"{key}.damping")
+    return numbers
+
+
 def _scenario(item, path, key) -> tuple:
     """(reference, start, duration, adaptation keys) of one scenario mapping."""
     if not isinstance(item, dict):
@@ -325,7 +364,8 @@ def _scenario(item, path, key) -> tuple:
     reference = _reference(item.get("reference"), path, f"{key}.reference")
     start = _start(item.get("start", "reference"), path, f"{key}.start")
     duration = positive_number(item.get("duration", 20.0), path, f"{key}.duration", "duration [s]")
-    return reference, start, duration, _adaptation(item.get("adaptation"), path, f"{key}.adaptation")
+    gains = _gains(item.get("gains"), path, f"{key}.gains")
+    return reference, start, duration, _adaptation(item.get("adaptation"), path, f"{key}.adaptation"), gains
 
 
 def check_scenarios(scenarios: dict[str, Any], path: Path) -> dict[str, Any]:
@@ -388,7 +428,7 @@ def load_scenario(robot: ScenarioRobot, name: str | None = None) -> Scenario:
     if name not in names:
         raise NameNotFoundError("scenario", name, names, path.name)
     key = f"scenarios.{name}"
-    reference, start, duration, overrides = _scenario(scenarios[name], path, key)
+    reference, start, duration, overrides, gains = _scenario(scenarios[name], path, key)
     pose = bool(getattr(reference, "pose", False))
     if pose != robot.pose_task:
         wanted = ("a placement: {type: setpoint, xyz: [...], rpy: [...]} or {type: pose_circle, ...}"
@@ -419,4 +459,5 @@ def load_scenario(robot: ScenarioRobot, name: str | None = None) -> Scenario:
         uncertain=uncertain, inertia=spec.get("inertia", "rods"), nominal=nominal,
         mass_error=spec.get("mass_error", 0.0),
     )
-    return Scenario(name=name, reference=reference, start=start, duration=duration, adaptation=adaptation)
+    return Scenario(name=name, reference=reference, start=start, duration=duration, adaptation=adaptation,
+                    gains=gains)

@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..analysis.metrics import Metrics, compute_metrics
-from ..controllers.registry import controller_kind
+from ..controllers.registry import PAPER_GAINS, controller_kind
+from ..exceptions import InvalidInputError
 from ..files import Outputs, atomic_file, check_output_folder, write_text
 
 if TYPE_CHECKING:
@@ -62,8 +63,12 @@ def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario,
                     options: dict[str, Any] | None = None) -> tuple[Controller, LinearParametrization | None]:
     """A controller of the given kind that knows only the scenario's nominal model.
 
-    Gains are the controller's defaults; ``options`` (keyword arguments of the
-    controller's class, e.g. ``{"projection": 0.5, "k1": 2.0}``) override them.
+    The backstepping law gets the scale-free default :class:`~parallel_adaptive.Gains`,
+    unless the scenario sets ``gains`` (raw or scale-free, docs/gains.md) or
+    ``options`` do: ``options`` are keyword arguments of the controller's class
+    (e.g. ``{"projection": 0.5}``, the paper's raw ``{"k1": 2.0}``, the others then
+    1) or fields of ``Gains`` (``{"bandwidth": 3.0}``, the others the defaults, or
+    the scenario's). The other controllers keep their class's defaults.
 
     Args:
         kind: A controller name (:data:`~parallel_adaptive.controllers.registry.CONTROLLERS`).
@@ -83,6 +88,8 @@ def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario,
     controller = controller_kind(kind)
     nominal = scenario.nominal_robot(truth)
     gains = dict(options or {})
+    if controller.scale_free:
+        gains = _backstepping_gains(gains, scenario)
     if not controller.adaptive:
         return controller.cls(nominal, **gains), None
     adaptation = scenario.adaptation
@@ -90,9 +97,35 @@ def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario,
     return controller.cls(parametrization, **gains), parametrization
 
 
+def _backstepping_gains(options: dict[str, Any], scenario: Scenario) -> dict[str, Any]:
+    """The keyword arguments of the backstepping law: raw gains, or ``gains=Gains(...)``.
+
+    Raw gains in ``options`` win; else the fields of Gains in ``options`` over the
+    scenario's scale-free gains over the defaults; raw gains of the scenario are used
+    when ``options`` set no gain.
+    """
+    from ..controllers.gains import Gains
+    from ..controllers.registry import GAIN_FIELDS, RAW_GAINS
+
+    raw = [key for key in RAW_GAINS if key in options]
+    fields = {key: options.pop(key) for key in GAIN_FIELDS if key in options}
+    if raw and (fields or "gains" in options):
+        raise InvalidInputError(
+            f"give either the paper's raw gains ({', '.join(RAW_GAINS)}) or scale-free gains "
+            f"({', '.join(GAIN_FIELDS)}), not both: got {', '.join(raw + list(fields))}"
+        )
+    if raw or "gains" in options:
+        return options
+    if scenario.raw_gains and not fields:
+        return {**options, **scenario.gains}
+    base = {} if scenario.raw_gains else dict(scenario.gains or {})
+    return {**options, "gains": Gains(**{**base, **fields})}
+
+
 def run(truth: ParallelRobot, scenario: Scenario, kind: str, duration: float | None = None,
         progress: bool | None = None,
-        on_sample: Callable[[Measurement, ReferenceSample | None], object] | None = None) -> Run:
+        on_sample: Callable[[Measurement, ReferenceSample | None], object] | None = None,
+        options: dict[str, Any] | None = None) -> Run:
     """Simulate one scenario with one controller (plant = ``truth``) and summarise it.
 
     Args:
@@ -102,6 +135,7 @@ def run(truth: ParallelRobot, scenario: Scenario, kind: str, duration: float | N
         duration: Simulated time [s]; the scenario's if None.
         progress: Progress bar of the simulation (see ``simulate``).
         on_sample: Called at every recorded sample (see ``simulate``).
+        options: The controller's options (:func:`make_controller`).
 
     Returns:
         The run, with the scenario's name in ``result.meta["scenario"]`` and its
@@ -109,7 +143,7 @@ def run(truth: ParallelRobot, scenario: Scenario, kind: str, duration: float | N
     """
     from ..simulation import simulate
 
-    controller, parametrization = make_controller(kind, truth, scenario)
+    controller, parametrization = make_controller(kind, truth, scenario, options)
     start = time.perf_counter()
     result = simulate(truth, controller, scenario.reference, duration or scenario.duration, PLANT_STEP,
                       q0=scenario.initial_configuration(truth), progress=progress, on_sample=on_sample)
@@ -124,7 +158,9 @@ def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Ite
               progress: bool | None = None, log: Callable[[str], None] | None = None) -> list[Run]:
     """Run the paper's comparison and write everything into ``out_dir``.
 
-    Writes ``<scenario>_<controller>.npz`` per run, the figure set of
+    The backstepping law runs with the paper's raw gains (``k1 = k2 = β1 = β2 = 1``,
+    :data:`~parallel_adaptive.controllers.registry.PAPER_GAINS`), whatever the scenario's
+    ``gains``. Writes ``<scenario>_<controller>.npz`` per run, the figure set of
     :func:`~parallel_adaptive.analysis.plotting.plot_paper_figures` per scenario, and
     ``metrics.csv``, ``metrics.md`` and ``metrics.json``, each file atomically.
     ``out_dir`` is checked before the first run. If a write into it still fails
@@ -156,7 +192,8 @@ def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Ite
         scenario = load_scenario(truth, scenario_name)
         overlay = {}
         for kind in controllers:
-            item = run(truth, scenario, kind, duration, progress)
+            options = dict(PAPER_GAINS) if controller_kind(kind).scale_free else None
+            item = run(truth, scenario, kind, duration, progress, options=options)
             outputs.write(lambda folder, item=item, name=f"{scenario_name}_{kind}.npz": item.result.save(folder / name))
             overlay[kind] = item.result
             runs.append(item)
