@@ -69,9 +69,15 @@ def simulate(
             straightforward path); ``"solve_ivp"``: scipy's DOP853 over each step.
         control_period: Sampling period of the control law [s] with zero-order hold,
             a whole multiple of ``dt``. If None: ``dt`` for a callable controller;
-            for a controller object its ``period`` attribute (1 ms for the
-            library's controllers), which must then be a whole multiple of ``dt``,
-            or ``dt`` when the period is shorter than ``dt`` (sampled at every step).
+            for a controller object its own ``period`` attribute (1 ms, 1 kHz, for
+            the library's controllers), not ``dt``: the period must then be a whole
+            multiple of ``dt``, or is ``dt`` when shorter than ``dt`` (sampled at every
+            step). So lowering ``dt`` alone refines the plant's integration but keeps
+            a library controller at 1 kHz; pass ``control_period`` (or set the
+            controller's ``period``) to sample it faster. A controller with a
+            ``check_period(period)`` method (the backstepping law) is asked, after its
+            reset, whether this period puts its sampled loop near instability; it then
+            warns with a :class:`~parallel_adaptive.SamplingWarning` (docs/gains.md).
         record_every: Record one plant step in this many.
         progress: Show a progress bar; by default only for runs of 10 000 steps or more.
         record_energy: Record the total mechanical energy [J] in ``result.energy``.
