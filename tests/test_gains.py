@@ -13,13 +13,15 @@
   ``∫ (k1 eᵀPe + ρᵀK2ρ) dt``.
 * The sampled-loop criterion: the critical period of the linearized loop matches the
   Jury conditions derived by hand; the warning fires when the paper's gains make a
-  gram-scale robot diverge at 1 kHz, names a period at which the run then stays
-  bounded, and stays silent for the defaults.
+  gram-scale robot diverge at 1 kHz and names a period at which the run then stays
+  bounded, fires for them on the Stewart platform at 1 kHz but not at 10 kHz, and
+  stays silent for the defaults.
 * Scenario gains are read (raw or scale-free) and malformed ones refused.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -30,7 +32,8 @@ from conftest import ROBOT_NAMES, shipped_robot
 import parallel_adaptive as pa
 from parallel_adaptive import AdaptiveBackstepping, Gains, LinearParametrization, SamplingWarning, SetPoint, simulate
 from parallel_adaptive.analysis.metrics import lyapunov
-from parallel_adaptive.controllers.gains import ScaledGains, critical_period, sampling_margin
+from parallel_adaptive.controllers.gains import ScaledGains, critical_period, sampled_loop, sampling_margin
+from parallel_adaptive.controllers.registry import PAPER_GAINS
 from parallel_adaptive.description.scenarios import load_scenario, scenario_names
 from parallel_adaptive.experiments.reproduce import make_controller
 
@@ -218,22 +221,49 @@ def test_the_paper_gains_warn_on_a_gram_scale_robot_and_name_a_period_that_works
 
 
 @pytest.mark.parametrize("name", ["five_bar", "stewart"])
-def test_no_warning_for_the_defaults_or_for_the_paper_gains_on_the_shipped_robots(name):
-    """The defaults' critical period is min(1/(ζω), 4ζ/ω) = 0.36 s (exact in the linearization);
-    the paper's gains on the shipped five-bar leave a factor 20 at 1 kHz."""
+def test_no_warning_for_the_defaults(name):
+    """Without the estimates the defaults' map is the same on every robot, with the critical
+    period min(1/(ζω), 4ζ/ω) = 0.36 s of the Jury bound; with the estimates' integral
+    action it is 42 ms (five-bar) and 28 ms (Stewart), 28 times 1 ms or more."""
     actual = _actual(name)
     scenario = load_scenario(actual)
-    for options in ({}, {"k1": 1.0}):
-        controller, _ = make_controller("backstepping", actual, scenario, options)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", SamplingWarning)
-            simulate(actual, controller, scenario.reference, 0.002, q0=scenario.initial_configuration(actual),
-                     progress=False)
-        margin = sampling_margin(controller.scaled, 1e-3)
-        assert not margin.near
-        if not options:
-            zeta, omega = Gains().damping, Gains().bandwidth
-            assert margin.critical == pytest.approx(min(1 / (zeta * omega), 4 * zeta / omega), rel=1e-2)
+    controller, _ = make_controller("backstepping", actual, scenario)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SamplingWarning)
+        simulate(actual, controller, scenario.reference, 0.002, q0=scenario.initial_configuration(actual),
+                 progress=False)
+    margin = sampling_margin(controller.scaled, 1e-3)
+    assert not margin.near and margin.critical > 0.02
+    zeta, omega = Gains().damping, Gains().bandwidth
+    frozen = critical_period(dataclasses.replace(controller.scaled, gravity=None))
+    assert frozen == pytest.approx(min(1 / (zeta * omega), 4 * zeta / omega), rel=1e-2)
+
+
+def test_the_paper_gains_warn_on_the_stewart_platform_at_1_khz_but_not_at_10_khz():
+    """With k1 = k2 = β = 1 the Stewart's estimates adapt fast (β = 1 against gravity
+    regressors of ~10 N per parameter): the linearized sampled loop, estimates included,
+    has a spectral radius of 1.0008 at 1 kHz (a slowly growing oscillation; the study of
+    docs/gains.md shows V rising there) and 0.99999 at 10 kHz. The warning fires at 1 kHz
+    and not at 10 kHz; on the shipped five-bar the same gains leave a factor 28."""
+    actual = _actual("stewart")
+    scenario = load_scenario(actual)
+    controller, _ = make_controller("backstepping", actual, scenario, dict(PAPER_GAINS))
+    q0 = scenario.initial_configuration(actual)
+    with pytest.warns(SamplingWarning, match="use the scale-free gains"):
+        simulate(actual, controller, scenario.reference, 0.002, q0=q0, progress=False)
+    assert np.max(np.abs(np.linalg.eigvals(sampled_loop(controller.scaled, 1e-3)))) > 1.0
+    assert np.max(np.abs(np.linalg.eigvals(sampled_loop(controller.scaled, 1e-4)))) < 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SamplingWarning)
+        simulate(actual, controller, scenario.reference, 0.002, dt=1e-4, control_period=1e-4, q0=q0,
+                 progress=False)
+    five_bar = _actual("five_bar")
+    controller, _ = make_controller("backstepping", five_bar, load_scenario(five_bar), dict(PAPER_GAINS))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SamplingWarning)
+        simulate(five_bar, controller, load_scenario(five_bar).reference, 0.002,
+                 q0=load_scenario(five_bar).initial_configuration(five_bar), progress=False)
+    assert sampling_margin(controller.scaled, 1e-3).ratio < 0.05
 
 
 def test_a_high_bandwidth_warns_and_names_a_lower_one():
@@ -290,8 +320,6 @@ def test_scenario_gains_are_used(tmp_path):
     controller, _ = make_controller("backstepping", free, load_scenario(free, "setpoint"), {"damping": 0.5})
     assert controller.gains == Gains(bandwidth=2.5, damping=0.5)
     # reproduce keeps the paper's gains whatever the scenario says
-    from parallel_adaptive.controllers.registry import PAPER_GAINS
-
     controller, _ = make_controller("backstepping", free, load_scenario(free, "setpoint"), dict(PAPER_GAINS))
     assert controller.gains is None and controller.k1 == controller.k2 == 1.0
 

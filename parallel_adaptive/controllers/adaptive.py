@@ -206,22 +206,34 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
 
     With ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²``, ``V̇ = −k1|e|² − k2|ρ|²``.
 
+    These are the paper's raw gains (all 1 by default). With scale-free ``gains``
+    (:class:`~parallel_adaptive.Gains`) the law becomes ``τ = Y1 θ̂1 − Ĵ_Tᵀ P e − K2 ρ``,
+    ``dθ̂1/dt = −Γ1 Y1ᵀ ρ``, ``dθ̂7/dt = Γ7 Y7ᵀ P e`` with constant matrices mapped
+    through the model at the start of each run (:func:`~parallel_adaptive.controllers.gains.scale_gains`,
+    docs/gains.md); ``V`` and ``V̇`` take the same weights.
+
     Args:
         parametrization: Regressors and the nominal robot (initial estimates).
-        k1: Task-error gain (positive) [1/s].
-        k2: Velocity-error gain (positive).
-        beta1: Adaptation weight of θ1 (positive; larger is slower).
-        beta2: Adaptation weight of θ7 (positive; larger is slower).
+        k1: Task-error gain (positive) [1/s]; 1 if None.
+        k2: Velocity-error gain (positive); 1 if None.
+        beta1: Adaptation weight of θ1 (positive; larger is slower); 1 if None.
+        beta2: Adaptation weight of θ7 (positive; larger is slower); 1 if None.
         theta1_0: Initial dynamic estimates (n_dynamic,); the nominal robot's if None.
         theta7_0: Initial kinematic estimates (n_kinematic,) [m]; the nominal robot's if None.
         projection: Optional box bounds on the estimates: a relative width around
             the nominal values (e.g. ``0.5``) or a :class:`Projection`. Off by default.
         jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
+        gains: Scale-free gains (a :class:`~parallel_adaptive.Gains` or a mapping of its
+            fields), instead of the raw ``k1``, ``k2``, ``beta1``, ``beta2``.
+
+    Attributes:
+        scaled: The law's matrices at the start of the last run
+            (:class:`~parallel_adaptive.controllers.gains.ScaledGains`), None before one.
 
     Raises:
         InvalidInputError: Not a LinearParametrization, a robot without as many task
-            coordinates as actuators, a gain that is not positive, or initial
-            estimates or a projection of the wrong size.
+            coordinates as actuators, a gain that is not positive, raw and scale-free
+            gains together, or initial estimates or a projection of the wrong size.
     """
 
     name = "backstepping"
@@ -246,7 +258,6 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
             raw = {name: 1.0 if value is None else value for name, value in raw.items()}
             self.k1, self.k2 = check_gain(raw["k1"], "k1"), check_gain(raw["k2"], "k2")
             self.beta1, self.beta2 = check_gain(raw["beta1"], "beta1"), check_gain(raw["beta2"], "beta2")
-        #: The law's matrices at the start of the last run (set by reset); None before.
         self.scaled: ScaledGains | None = None
         self._P = self._K2 = None
         self._gamma1, self._gamma7 = -1.0 / self.beta1, 1.0 / self.beta2

@@ -109,6 +109,8 @@ class ScaledGains:
         M1: The model's ``M̂1(q0)``.
         J: The model's ``Ĵ_T(q0)``.
         energy: The energy scale ``E`` (NaN for the paper's gains).
+        gravity: The gravity regressor ``Y1(q0, 0, 0, 0)`` (n_active, n_dynamic), for the
+            sampled loop's adaptation; None to leave the adaptation out.
     """
 
     k1: float
@@ -119,6 +121,7 @@ class ScaledGains:
     M1: np.ndarray
     J: np.ndarray
     energy: float = math.nan
+    gravity: np.ndarray | None = None
 
 
 def _magnitudes(values: np.ndarray) -> np.ndarray:
@@ -222,41 +225,54 @@ def scale_gains(gains: Gains, parametrization: LinearParametrization, q: np.ndar
         k1=zeta * omega, K2=zeta * omega * M1, P=omega**2 * (1.0 - zeta**2) * 0.5 * (Lambda + Lambda.T),
         gamma1=0.5 * (Gamma1 + Gamma1.T),
         gamma7=gains.kinematic_adaptation * _magnitudes(theta7) ** 2 / energy,
-        M1=M1, J=J, energy=energy,
+        M1=M1, J=J, energy=energy, gravity=gravity,
     )
 
 
 def raw_gains(k1: float, k2: float, beta1: float, beta2: float, parametrization: LinearParametrization,
               q: np.ndarray, theta1: np.ndarray, theta7: np.ndarray) -> ScaledGains:
     """The paper's scalar gains in the form of :class:`ScaledGains` (for the sampling check)."""
-    M1, J, _, _ = model_at(parametrization, q, theta1, theta7)
+    M1, J, gravity, _ = model_at(parametrization, q, theta1, theta7)
     n, m = M1.shape[0], J.shape[0]
     return ScaledGains(k1=k1, K2=k2 * np.eye(n), P=np.eye(m), gamma1=np.eye(theta1.size) / beta1,
-                       gamma7=np.full(theta7.size, 1.0 / beta2), M1=M1, J=J)
+                       gamma7=np.full(theta7.size, 1.0 / beta2), M1=M1, J=J, gravity=gravity)
 
 
 # -- the sampled loop -------------------------------------------------------------------
 def sampled_loop(gains: ScaledGains, period: float) -> np.ndarray:
-    """The one-period map of the loop linearized at rest, with the torque held (2n, 2n).
+    """The one-period map of the loop linearized at rest, with the torque held (3n, 3n).
 
-    In the active coordinates ``y`` (``e = Ĵ_T y``) and ``v``, with an exact model
-    and the estimates frozen, the law held over a period is ``v̇ = −D v − S y`` with
-    ``D = k1 I + M̂1⁻¹ K2`` and ``S = M̂1⁻¹ (Ĵ_Tᵀ P Ĵ_T + k1 K2)``; over one period
-    ``T`` the state moves by ``y⁺ = y + T v + ½T² v̇``, ``v⁺ = v + T v̇``.
+    In the active coordinates ``y`` (``e = Ĵ_T y``) and ``v``, with an exact model, the
+    law held over a period is ``v̇ = −D v − S y − M̂1⁻¹ u`` with ``D = k1 I + M̂1⁻¹ K2``,
+    ``S = M̂1⁻¹ (Ĵ_Tᵀ P Ĵ_T + k1 K2)`` and ``u = Y_g θ̃1`` the torque error of the
+    estimates (``Y_g`` the gravity regressor). Over one period ``T`` the state moves by
+    ``y⁺ = y + T v + ½T² v̇``, ``v⁺ = v + T v̇``, and the controller's explicit step of
+    the estimates gives ``u⁺ = u + T Y_g Γ1 Y_gᵀ (v + k1 y)``. The kinematic estimates
+    and the error of ``Ĵ_T`` enter only at second order at rest. Without
+    ``gains.gravity`` the estimates are left out (2n, 2n).
     """
     M1_inv = np.linalg.inv(gains.M1)
     n = gains.M1.shape[0]
     identity = np.eye(n)
     D = gains.k1 * identity + M1_inv.dot(gains.K2)
     S = M1_inv.dot(gains.J.T.dot(gains.P).dot(gains.J) + gains.k1 * gains.K2)
-    acceleration = -np.hstack([S, D])  # v̇ = −S y − D v
-    step = np.vstack([np.hstack([identity, period * identity]), np.hstack([np.zeros((n, n)), identity])])
-    drive = np.vstack([0.5 * period**2 * identity, period * identity])
-    return step + drive.dot(acceleration)
+    acceleration = -np.hstack([S, D])  # v̇ = −S y − D v (− M̂1⁻¹ u)
+    if gains.gravity is not None:
+        acceleration = np.hstack([acceleration, -M1_inv])
+    size = acceleration.shape[1]
+    step = np.eye(size)
+    step[:n, n:2 * n] = period * identity
+    step[:2 * n] += np.vstack([0.5 * period**2 * identity, period * identity]).dot(acceleration)
+    if gains.gravity is not None:
+        rate = gains.gravity.dot(np.asarray(gains.gamma1)).dot(gains.gravity.T)  # Y_g Γ1 Y_gᵀ (n, n)
+        step[2 * n:, :n] += period * gains.k1 * rate
+        step[2 * n:, n:2 * n] += period * rate
+    return step
 
 
 def _stable(gains: ScaledGains, period: float) -> bool:
-    return float(np.max(np.abs(np.linalg.eigvals(sampled_loop(gains, period))))) < 1.0
+    """Spectral radius of the period map at most 1 (up to 1e-9: estimates that hardly adapt are neutral)."""
+    return float(np.max(np.abs(np.linalg.eigvals(sampled_loop(gains, period))))) <= 1.0 + 1e-9
 
 
 def critical_period(gains: ScaledGains, longest: float = 10.0) -> float:
