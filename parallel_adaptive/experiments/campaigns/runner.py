@@ -183,9 +183,10 @@ def _estimate_bounds(result: SimulationResult, n1: int) -> dict[str, float]:
     if estimates is None or len(estimates) == 0:
         return values
     for k, block in ((1, estimates[:, :n1]), (7, estimates[:, n1:])):
-        start = float(np.linalg.norm(block[0])) if block.size else 0.0
+        norms = np.linalg.norm(block, axis=1)  # one computation, so the ratio at t = 0 is exactly 1
+        start = float(norms[0]) if block.size else 0.0
         if start > 0:
-            values[f"theta{k}_max_ratio"] = float(np.linalg.norm(block, axis=1).max() / start)
+            values[f"theta{k}_max_ratio"] = float(norms.max() / start)
             values[f"theta{k}_max_drift"] = float(np.linalg.norm(block - block[0], axis=1).max() / start)
     return values
 
