@@ -141,7 +141,7 @@ def test_exponents_without_a_dot_are_numbers(write_sidecar):
     ("edit", "key", "message"),
     [
         pytest.param(scenario()(lambda s: s.update(duraton=5.0)), "scenarios.setpoint",
-                     "unknown key(s) ['duraton']; valid keys: adaptation, duration, reference, start; "
+                     "unknown key(s) ['duraton']; valid keys: adaptation, duration, gains, reference, start; "
                      "did you mean 'duration'?", id="scenario"),
         pytest.param(scenario()(lambda s: s.update(adaptation={"uncertian": ["l11"]})),
                      "scenarios.setpoint.adaptation",
