@@ -334,3 +334,14 @@ def test_scenario_gains_are_used(tmp_path):
 def test_malformed_scenario_gains_are_refused(tmp_path, gains, message):
     with pytest.raises(pa.DescriptionError, match=message):
         pa.load_robot(_sidecar_with_gains(tmp_path, gains))
+
+
+def test_campaign_options_take_scale_free_gains():
+    from parallel_adaptive.experiments.campaigns.spec import CampaignSpecError, ControllerSpec
+
+    spec = ControllerSpec.parse("backstepping:bandwidth=3,damping=0.5")
+    actual = _actual("five_bar")
+    controller, _ = make_controller(spec.kind, actual, load_scenario(actual), dict(spec.options))
+    assert controller.gains == Gains(bandwidth=3.0, damping=0.5)
+    with pytest.raises(CampaignSpecError, match="has no option 'bandwidth'"):
+        ControllerSpec.parse("adaptive-jacobian:bandwidth=3")
