@@ -11,7 +11,6 @@ the methods here are thin, documented entry points to them.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,20 +21,15 @@ import pinocchio as pin
 from ..description.blueprint import Blueprint
 from ..description.urdf_checks import find_frame
 from ..exceptions import (
-    ConvergenceError,
-    DescriptionError,
     InvalidInputError,
-    MobilityError,
     NameNotFoundError,
-    SingularityError,
 )
-from ..model.closed_loop import ClosedLoopModel
+from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
 from ..validation import check_configuration, check_finite_scalar, check_vector
-from . import assembly, idle
+from . import assembly, construction, idle
 from . import state as ks
 from .compilation import check_actuated_joints, compile_closure
 from .loading import ROBOTS_DIR, find_sidecar, load_blueprint, parameter_values
-from .mobility import check_mobility, constraint_rank, generic_configuration
 from .pose import check_placement
 from .state import SingularityMargins
 
@@ -153,138 +147,19 @@ class ParallelRobot(ClosedLoopModel):
     def _check_assembly(self, find_idle: bool) -> None:
         """Assemble the default configuration, lock the idle motions and check the mobility there.
 
-        Raises:
-            MobilityError: The mobility does not match the actuators.
-            ConvergenceError: The default configuration does not assemble from the
-                sidecar's initial guess.
-            SingularityError: It assembles at a parallel singularity.
+        See :func:`~parallel_adaptive.kinematics.construction.check_assembly`.
         """
-        where = self.description.path.name
-        dangling = idle.dangling_joints(self) if find_idle else []  # else the mobility check names them
-        if dangling and self.description.lenient:
-            warnings.warn(
-                f"{where}: passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so "
-                "nothing determines them; they are locked at their initial values (the example-parallel-robots "
-                "loader leaves them free)", UserWarning, stacklevel=4,
-            )
-            self._lock(np.concatenate([self.idx_v_locked, idle.velocity_indices(self.model, dangling)]))
-        elif dangling:
-            raise DescriptionError(
-                self.description.path,
-                f"passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so nothing "
-                f"determines them; actuate them, lock them (joints: {{{dangling[0]}: fixed}}) or close a loop "
-                "through them", "actuated",
-            )
-        try:
-            guess, q0 = self._assemble_default(check_singularity=not find_idle, least_squares=find_idle)
-        except (ConvergenceError, SingularityError) as error:
-            # too many or too few actuators make the assembly fail first: name that cause
-            rank, q_generic = generic_configuration(self, self._data, self._initial_guess())
-            if q_generic is None and isinstance(error, ConvergenceError):
-                raise self._unclosed_loops(error) from error
-            mobility = self.model.nv - rank
-            held = self.n_active + self.idx_v_locked.size
-            if find_idle and q_generic is not None:  # the idle motions there need no actuator either
-                split = idle.split_motions(self, self._data, q_generic)
-                if split.free.shape[1]:
-                    raise MobilityError(mobility, self.n_active, self.model.nv, rank, split.idle.shape[1],
-                                        idle.moving_joints(self.model, split.free), split.free.shape[1]) from error
-                held += split.idle.shape[1]
-                if mobility < held:
-                    A = ks.compute_constraint_jacobian(self, self._data, q_generic)
-                    raise MobilityError(mobility, self.n_active, self.model.nv, rank, split.idle.shape[1],
-                                        coupled=idle.coupled_actuators(self, A)) from error
-            if mobility != held:
-                raise MobilityError(mobility, self.n_active, self.model.nv, rank) from error
-            error.args = (
-                f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
-                f"does not assemble from the initial_guess of {where}: change initial_guess (away from singular "
-                "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
-            )
-            raise
-        if find_idle:
-            split = idle.split_motions(self, self._data, q0)
-            if split.free.shape[1]:
-                rank = constraint_rank(self, self._data, q0)
-                raise MobilityError(self.model.nv - rank, self.n_active, self.model.nv, rank, split.idle.shape[1],
-                                    idle.moving_joints(self.model, split.free), split.free.shape[1])
-            if split.idle.shape[1]:
-                self._lock(np.sort(np.concatenate([self.idx_v_locked, idle.choose_locked(self, split.idle)])))
-                try:  # the default configuration of copies: locked coordinates at their guess values
-                    q0 = assembly.forward_kinematics(self, self._data, guess[self.idx_q_active], guess)
-                except ConvergenceError:
-                    pass  # the assembly found (a locked coordinate moved far from its guess) is kept
-            ks.compute_positions(self, self._data, q0, check=True)  # raises at a singularity
-        check_mobility(self, self._data, q0)
-        self._check_task_angles(q0)
-        self._default_q = q0
+        self._default_q = construction.check_assembly(self, self._data, find_idle, self._lock)
 
-    def _check_task_angles(self, q: np.ndarray) -> None:
-        """Task angles (roll, pitch, yaw) are angles about one fixed world axis: the end-effector turns about it only.
-
-        Their rows are the angular velocity's component about that axis, the time
-        integral of which is the angle only when the frame turns about that axis
-        alone; otherwise the angles are not the integrals of their rows.
-
-        Raises:
-            DescriptionError: The end-effector turns about another axis, or the task
-                has two angles.
-        """
-        angles = [t for t in self.task_coordinates if t in ("roll", "pitch", "yaw")]
-        if not angles:
-            return
-        if len(angles) > 1:
-            raise DescriptionError(
-                self.description.path, f"the task has the angles {', '.join(angles)}: rotations about two axes do "
-                "not commute, so the angles are not the integrals of their Jacobian rows; use task: [pose] for a 3-D "
-                "orientation (an error on SO(3))", "end_effector.task",
-            )
-        P, _ = ks.compute_positions(self, self._data, q, check=False)
-        J = pin.getFrameJacobian(self.model, self._data.pin, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)[3:].dot(P)
-        axis = "xyz"[("roll", "pitch", "yaw").index(angles[0])]
-        others = [i for i in range(3) if "xyz"[i] != axis]
-        scale = max(1.0, float(np.abs(J).max(initial=0.0)))
-        turning = [f"{'xyz'[i]}" for i in others if np.abs(J[i]).max(initial=0.0) > 1e-9 * scale]
-        if turning:
-            raise DescriptionError(
-                self.description.path, f"task angle {angles[0]} is the angle about the world's {axis} axis, but "
-                f"frame '{self.model.frames[self.ee_frame_id].name}' also turns about {' and '.join(turning)} "
-                "at the default configuration, so the angle is not the integral of its Jacobian row; "
-                "use task: [pose] for a 3-D orientation (an error on SO(3))", "end_effector.task",
-            )
-
-    def _unclosed_loops(self, error: ConvergenceError) -> ConvergenceError:
-        """The error when no configuration near the guess closes the loops, naming the worst closure."""
-        # the least-squares fit of the closures, run long enough to settle: the worst closure is the suspect
-        result = assembly.close_loops_newton(self, self._data, self._initial_guess(), max_step=0.2,
-                                             max_iterations=5 * assembly.FK_MAX_ITERATIONS)
-        ks.compute_placements(self, self._data, result.q)
-        residual = ks.closure_residual(self, self._data)
-        worst, start = None, 0
-        for closure in self.closures:
-            size = float(np.abs(residual[start:start + closure.dim]).max(initial=0.0))
-            if worst is None or size > worst[1]:
-                worst = (closure, size)
-            start += closure.dim
-        closure, size = worst
-        return ConvergenceError(
-            f"the loops of '{self.name}' do not close near its initial guess, whatever the actuation: Newton on "
-            f"every joint, from the guess and from 8 perturbations of it, does not close them; the least-squares "
-            f"fit leaves a closure residual of {result.residual:.3g}, the largest at closure '{closure.name}' "
-            f"({closure.frames[0]} = "
-            f"{closure.frames[1]}, {closure.kind}: {size:.3g}); check that closure's frames and type (a weld "
-            f"needs the two frames' orientations to meet too), and the joints of its loop ({error})",
-            result.residual, result.iterations,
-        )
-
-    def _lock(self, locked: np.ndarray) -> None:
-        """Hold the velocity coordinates ``locked`` still: the model without them as passives."""
+    def _lock(self, locked: np.ndarray) -> ClosedLoopData:
+        """Hold the velocity coordinates ``locked`` still: the model without them as passives; its new data."""
         passive = [i for i in self.idx_v_passive.tolist() if i not in set(locked.tolist())]
         ClosedLoopModel.__init__(self, self.name, self.model, self.closures, self.idx_q_active, self.idx_v_active,
                                  np.array(passive, dtype=int), self.ee_frame_id, self.task_coordinates,
                                  idx_v_locked=locked)
         self._data = self.create_data()
         self.data = self._data.pin
+        return self._data
 
     @property
     def locked_coordinates(self) -> list[str]:
@@ -393,44 +268,8 @@ class ParallelRobot(ClosedLoopModel):
     def default_configuration(self) -> np.ndarray:
         """An assembled configuration in the default assembly mode (Pinocchio order)."""
         if self._default_q is None:
-            self._default_q = self._assemble_default()[1]
+            self._default_q = construction.assemble_default(self, self._data)[1]
         return self._default_q.copy()
-
-    def _assemble_default(self, check_singularity: bool = True, least_squares: bool = False,
-                          ) -> tuple[np.ndarray, np.ndarray]:
-        """The guess and the default configuration assembled from it.
-
-        The guess is the sidecar's initial guess. Without one, when the actives'
-        zero pose does not assemble (CAD exports need not be assembled at zero), it
-        is the assembly nearest the neutral configuration, every joint moved.
-        """
-        guess = self._initial_guess()
-        try:
-            return guess, assembly.forward_kinematics(self, self._data, guess[self.idx_q_active], guess,
-                                                      check_singularity, least_squares)
-        except ConvergenceError:
-            assembled = None if self.description.initial_guess else assembly.close_loops(self, self._data, guess)
-            if assembled is None:
-                raise
-        return assembled, assembly.forward_kinematics(self, self._data, assembled[self.idx_q_active], assembled,
-                                                      check_singularity, least_squares)
-
-    def _initial_guess(self) -> np.ndarray:
-        """The neutral configuration with the sidecar's initial_guess angles set."""
-        q = pin.neutral(self.model)
-        for name, angle in self.description.initial_guess.items():
-            if not self.model.existJointName(name):
-                raise NameNotFoundError(
-                    "joint", name, list(self.model.names)[1:], f"{self.description.path.name}, initial_guess"
-                )
-            joint = self.model.joints[self.model.getJointId(name)]
-            if joint.nq != 1:
-                raise DescriptionError(
-                    self.description.path, f'initial_guess sets one angle, but joint "{name}" has nq = {joint.nq}',
-                    "initial_guess",
-                )
-            q[joint.idx_q] = angle
-        return q
 
     def forward_kinematics(self, q_active: ArrayLike, q_guess: ArrayLike | None = None) -> np.ndarray:
         """Assemble the mechanism: full ``q`` (Pinocchio order) from active coordinates.

@@ -1,0 +1,204 @@
+"""Construction checks of a robot: its default configuration, idle motions, mobility and task.
+
+:class:`~parallel_adaptive.kinematics.robot.ParallelRobot` runs
+:func:`check_assembly` when it is built: the default configuration is assembled
+(:func:`assemble_default`, from :func:`initial_guess`), the idle motions are found
+and locked (:mod:`parallel_adaptive.kinematics.idle`), the mobility is checked
+(:mod:`parallel_adaptive.kinematics.mobility`), and so are the task's angles
+(:func:`check_task_angles`). Each failure names its cause: a missing or superfluous
+actuator (and the joints concerned), loops that do not close
+(:func:`unclosed_loops_error`), a singular guess. The functions take the robot (a
+``ParallelRobot``: a closed-loop model with its description) and a data of it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import ConvergenceError, DescriptionError, MobilityError, NameNotFoundError, SingularityError
+from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
+from . import assembly, idle
+from . import state as ks
+from .mobility import check_mobility, constraint_rank, generic_configuration
+
+
+def check_assembly(robot: ClosedLoopModel, data: ClosedLoopData, find_idle: bool,
+               lock: Callable[[np.ndarray], ClosedLoopData]) -> np.ndarray:
+    """Assemble the default configuration, lock the idle motions and check the mobility there.
+
+    Args:
+        robot: The robot being built.
+        data: Its data.
+        find_idle: Find the idle motions and lock them (the robot has closures and
+            no locks yet).
+        lock: ``lock(indices)`` holds those velocity coordinates still and returns
+            the robot's new data.
+
+    Returns:
+        The default configuration (nq,).
+
+    Raises:
+        MobilityError: The mobility does not match the actuators.
+        ConvergenceError: The default configuration does not assemble from the
+            sidecar's initial guess.
+        SingularityError: It assembles at a parallel singularity.
+    """
+    where = robot.description.path.name
+    dangling = idle.dangling_joints(robot) if find_idle else []  # else the mobility check names them
+    if dangling and robot.description.lenient:
+        warnings.warn(
+            f"{where}: passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so "
+            "nothing determines them; they are locked at their initial values (the example-parallel-robots "
+            "loader leaves them free)", UserWarning, stacklevel=4,
+        )
+        data = lock(np.concatenate([robot.idx_v_locked, idle.velocity_indices(robot.model, dangling)]))
+    elif dangling:
+        raise DescriptionError(
+            robot.description.path,
+            f"passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so nothing "
+            f"determines them; actuate them, lock them (joints: {{{dangling[0]}: fixed}}) or close a loop "
+            "through them", "actuated",
+        )
+    try:
+        guess, q0 = assemble_default(robot, data, check_singularity=not find_idle, least_squares=find_idle)
+    except (ConvergenceError, SingularityError) as error:
+        # too many or too few actuators make the assembly fail first: name that cause
+        rank, q_generic = generic_configuration(robot, data, initial_guess(robot))
+        if q_generic is None and isinstance(error, ConvergenceError):
+            raise unclosed_loops_error(robot, data, error) from error
+        mobility = robot.model.nv - rank
+        held = robot.n_active + robot.idx_v_locked.size
+        if find_idle and q_generic is not None:  # the idle motions there need no actuator either
+            split = idle.split_motions(robot, data, q_generic)
+            if split.free.shape[1]:
+                raise MobilityError(mobility, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
+                                    idle.moving_joints(robot.model, split.free), split.free.shape[1]) from error
+            held += split.idle.shape[1]
+            if mobility < held:
+                A = ks.compute_constraint_jacobian(robot, data, q_generic)
+                raise MobilityError(mobility, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
+                                    coupled=idle.coupled_actuators(robot, A)) from error
+        if mobility != held:
+            raise MobilityError(mobility, robot.n_active, robot.model.nv, rank) from error
+        error.args = (
+            f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
+            f"does not assemble from the initial_guess of {where}: change initial_guess (away from singular "
+            "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
+        )
+        raise
+    if find_idle:
+        split = idle.split_motions(robot, data, q0)
+        if split.free.shape[1]:
+            rank = constraint_rank(robot, data, q0)
+            raise MobilityError(robot.model.nv - rank, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
+                                idle.moving_joints(robot.model, split.free), split.free.shape[1])
+        if split.idle.shape[1]:
+            data = lock(np.sort(np.concatenate([robot.idx_v_locked, idle.choose_locked(robot, split.idle)])))
+            try:  # the default configuration of copies: locked coordinates at their guess values
+                q0 = assembly.forward_kinematics(robot, data, guess[robot.idx_q_active], guess)
+            except ConvergenceError:
+                pass  # the assembly found (a locked coordinate moved far from its guess) is kept
+        ks.compute_positions(robot, data, q0, check=True)  # raises at a singularity
+    check_mobility(robot, data, q0)
+    check_task_angles(robot, data, q0)
+    return q0
+
+def check_task_angles(robot: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) -> None:
+    """Task angles (roll, pitch, yaw) are angles about one fixed world axis: the end-effector turns about it only.
+
+    Their rows are the angular velocity's component about that axis, the time
+    integral of which is the angle only when the frame turns about that axis
+    alone; otherwise the angles are not the integrals of their rows.
+
+    Raises:
+        DescriptionError: The end-effector turns about another axis, or the task
+            has two angles.
+    """
+    angles = [t for t in robot.task_coordinates if t in ("roll", "pitch", "yaw")]
+    if not angles:
+        return
+    if len(angles) > 1:
+        raise DescriptionError(
+            robot.description.path, f"the task has the angles {', '.join(angles)}: rotations about two axes do "
+            "not commute, so the angles are not the integrals of their Jacobian rows; use task: [pose] for a 3-D "
+            "orientation (an error on SO(3))", "end_effector.task",
+        )
+    P, _ = ks.compute_positions(robot, data, q, check=False)
+    J = pin.getFrameJacobian(robot.model, data.pin, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)[3:].dot(P)
+    axis = "xyz"[("roll", "pitch", "yaw").index(angles[0])]
+    others = [i for i in range(3) if "xyz"[i] != axis]
+    scale = max(1.0, float(np.abs(J).max(initial=0.0)))
+    turning = [f"{'xyz'[i]}" for i in others if np.abs(J[i]).max(initial=0.0) > 1e-9 * scale]
+    if turning:
+        raise DescriptionError(
+            robot.description.path, f"task angle {angles[0]} is the angle about the world's {axis} axis, but "
+            f"frame '{robot.model.frames[robot.ee_frame_id].name}' also turns about {' and '.join(turning)} "
+            "at the default configuration, so the angle is not the integral of its Jacobian row; "
+            "use task: [pose] for a 3-D orientation (an error on SO(3))", "end_effector.task",
+        )
+
+def unclosed_loops_error(robot: ClosedLoopModel, data: ClosedLoopData, error: ConvergenceError,
+                         ) -> ConvergenceError:
+    """The error when no configuration near the guess closes the loops, naming the worst closure."""
+    # the least-squares fit of the closures, run long enough to settle: the worst closure is the suspect
+    result = assembly.close_loops_newton(robot, data, initial_guess(robot), max_step=0.2,
+                                         max_iterations=5 * assembly.FK_MAX_ITERATIONS)
+    ks.compute_placements(robot, data, result.q)
+    residual = ks.closure_residual(robot, data)
+    worst, start = None, 0
+    for closure in robot.closures:
+        size = float(np.abs(residual[start:start + closure.dim]).max(initial=0.0))
+        if worst is None or size > worst[1]:
+            worst = (closure, size)
+        start += closure.dim
+    closure, size = worst
+    return ConvergenceError(
+        f"the loops of '{robot.name}' do not close near its initial guess, whatever the actuation: Newton on "
+        f"every joint, from the guess and from 8 perturbations of it, does not close them; the least-squares "
+        f"fit leaves a closure residual of {result.residual:.3g}, the largest at closure '{closure.name}' "
+        f"({closure.frames[0]} = "
+        f"{closure.frames[1]}, {closure.kind}: {size:.3g}); check that closure's frames and type (a weld "
+        f"needs the two frames' orientations to meet too), and the joints of its loop ({error})",
+        result.residual, result.iterations,
+    )
+
+
+def assemble_default(robot: ClosedLoopModel, data: ClosedLoopData, check_singularity: bool = True,
+                 least_squares: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The guess and the default configuration assembled from it.
+
+    The guess is the sidecar's initial guess. Without one, when the actives'
+    zero pose does not assemble (CAD exports need not be assembled at zero), it
+    is the assembly nearest the neutral configuration, every joint moved.
+    """
+    guess = initial_guess(robot)
+    try:
+        return guess, assembly.forward_kinematics(robot, data, guess[robot.idx_q_active], guess,
+                                                  check_singularity, least_squares)
+    except ConvergenceError:
+        assembled = None if robot.description.initial_guess else assembly.close_loops(robot, data, guess)
+        if assembled is None:
+            raise
+    return assembled, assembly.forward_kinematics(robot, data, assembled[robot.idx_q_active], assembled,
+                                                  check_singularity, least_squares)
+
+def initial_guess(robot: ClosedLoopModel) -> np.ndarray:
+    """The neutral configuration with the sidecar's initial_guess angles set."""
+    q = pin.neutral(robot.model)
+    for name, angle in robot.description.initial_guess.items():
+        if not robot.model.existJointName(name):
+            raise NameNotFoundError(
+                "joint", name, list(robot.model.names)[1:], f"{robot.description.path.name}, initial_guess"
+            )
+        joint = robot.model.joints[robot.model.getJointId(name)]
+        if joint.nq != 1:
+            raise DescriptionError(
+                robot.description.path, f'initial_guess sets one angle, but joint "{name}" has nq = {joint.nq}',
+                "initial_guess",
+            )
+        q[joint.idx_q] = angle
+    return q
