@@ -435,10 +435,14 @@ def test_regressor_does_not_depend_on_the_uncertain_values_in_the_description(na
 # -- lengths that enter in other ways ----------------------------------------------------------------
 def test_base_width_enters_nothing_in_the_five_bar():
     """l0 (half the base width) does not enter the five-bar's closed-loop model at measured
-    angles: as an uncertain parameter it is accepted, its Y7 column is zero, and the
-    nominal-built regressor reproduces a truth with another l0."""
+    angles: as an uncertain parameter it is accepted with a warning (its Y7 column is zero,
+    its estimate cannot move), and the nominal-built regressor reproduces a truth with
+    another l0."""
     robot = nominal("five_bar")
-    par = LinearParametrization(robot, ["l0"], inertia="rods")
+    with pytest.warns(UserWarning, match=r"uncertain parameter\(s\) l0 of 'five_bar' do not change J_T at measured "
+                      r"joint values: Y7 has nothing to adapt them from"):
+        par = LinearParametrization(robot, ["l0"], inertia="rods")
+    assert par.report.kinematic_without_effect == ("l0",)
     assert par.report.kinematic_offset == pytest.approx(1.0)  # J_T = J_0, no l0 part
     actual = load_robot("five_bar", "actual")
     truth = robot.with_parameters(l0=0.105, masses=actual.masses)
@@ -447,7 +451,8 @@ def test_base_width_enters_nothing_in_the_five_bar():
     for q, _, v_active, _, _ in truth_states(truth):
         assert np.abs(par.kinematic_regressor(q, v_active)).max() <= 1e-12
         assert relative_error(par.task_jacobian(q, [0.105]), truth.task_jacobian(q)) <= LIFTED
-    general = LinearParametrization(robot, ["l0"], inertia="general")
+    with pytest.warns(UserWarning, match="l0"):
+        general = LinearParametrization(robot, ["l0"], inertia="general")
     assert general.report.lifting_residual <= 1e-8
 
 
@@ -567,3 +572,23 @@ def test_coriolis_matrix_on_joints_where_pinocchio_is_wrong():
         np.testing.assert_allclose(C @ v, bias, atol=1e-12 * max(1.0, np.abs(bias).max()))
         pinocchio = pin.computeCoriolisMatrix(model, data, q, v)
         assert np.abs(pinocchio @ v - bias).max() > 1e-3 * np.abs(bias).max()  # why the polarization is needed
+
+
+def test_the_sampling_of_a_parametrization_passes_its_own_state_check():
+    """A distal link and the base radius of the 3-RRR: truths drawn ±10 % around the nominal leave
+    the nominal loops open by up to 57 mm, more than a quarter of the shorter length (45 mm, the
+    former tolerance); every such state must pass ``evaluate``'s check, and an unassembled one not."""
+    from parallel_adaptive.identification.lifting import random_states
+
+    robot = nominal("three_rrr")
+    try:
+        with pytest.warns(UserWarning, match="r_base of 'three_rrr' do not change J_T"):  # at measured angles
+            par = LinearParametrization(robot, ["l1_2", "r_base"], inertia="rods")
+    except ParametrizationError as error:  # the lengths may be refused by the lifting: then say so
+        pytest.fail(f"the lengths are refused: {error}")
+    assert par.manifold_tolerance > 0.25 * min(robot.parameters["l1_2"], robot.parameters["r_base"])
+    for state in random_states(robot, par.uncertain, 8, np.random.default_rng(SEED + 9)):
+        par.evaluate(state.q, state.v)  # raises if the check trips
+    off = pin.integrate(robot.model, robot.default_configuration(), np.full(robot.nv, 0.8))
+    with pytest.raises(InvalidInputError, match="q is off the mechanism"):
+        par.evaluate(off, np.zeros(robot.nv))

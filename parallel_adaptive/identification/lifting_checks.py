@@ -60,12 +60,15 @@ class KinematicCheck:
     residual: float
     offset: float
     nonlinear: tuple[str, ...]
+    without_effect: tuple[str, ...] = ()
 
 
 def check_kinematics(setup: LiftingSetup, batch: SampleBatch) -> KinematicCheck:
     """The affine ``J_T`` of ``batch`` against the task Jacobians of robots with random lengths.
 
-    When it misses, each length changed alone finds the culprits.
+    When it misses, each length changed alone finds the culprits. A length whose
+    coefficient in ``J_T`` is zero at every state tried is ``without_effect``: ``Y7``
+    has nothing to adapt it from.
 
     Raises:
         ParallelAdaptiveError: The robot has no end-effector.
@@ -75,6 +78,7 @@ def check_kinematics(setup: LiftingSetup, batch: SampleBatch) -> KinematicCheck:
     rng = np.random.default_rng(setup.seed + 2)
     worst, offset = 0.0, 0.0
     nonlinear = []
+    effect = np.zeros(len(uncertain))  # the largest |∂J_T/∂ℓ_i| relative to |J_T|
     for state in random_states(robot, uncertain, 4, rng):
         basis = batch.evaluate(state.q, np.zeros(robot.nv))[1][:, 0]
         J = setup.variant(state.lengths).task_jacobian(state.q)
@@ -82,6 +86,8 @@ def check_kinematics(setup: LiftingSetup, batch: SampleBatch) -> KinematicCheck:
         scale = max(np.abs(J).max(), 1e-300)
         worst = max(worst, float(np.abs(predicted - J).max() / scale))
         offset = max(offset, float(np.abs(basis[0]).max() / scale))
+        effect = np.maximum(effect, np.abs(basis[1:]).reshape(len(uncertain), -1).max(axis=1) / scale)
+    without_effect = tuple(name for name, size in zip(uncertain, effect, strict=True) if size <= EXACT)
     if worst > EXACT:
         for i, name in enumerate(uncertain):
             state = random_states(robot, uncertain, 1, rng)[0]
@@ -93,7 +99,7 @@ def check_kinematics(setup: LiftingSetup, batch: SampleBatch) -> KinematicCheck:
             if np.abs(predicted - J).max() > EXACT * max(np.abs(J).max(), 1e-300):
                 nonlinear.append(name)
         nonlinear = nonlinear or list(uncertain)
-    return KinematicCheck(worst, offset, tuple(nonlinear))
+    return KinematicCheck(worst, offset, tuple(nonlinear), without_effect)
 
 
 def what_would_work(setup: LiftingSetup, refused: tuple[str, ...]) -> str:

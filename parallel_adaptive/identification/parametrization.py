@@ -23,6 +23,7 @@ regressor computed with nominal lengths is wrong whenever they are. The remedy i
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
@@ -41,6 +42,7 @@ from .lifting import (
     lifted_regressor,
     monomial_name,
     monomials,
+    random_states,
     sample_batch,
 )
 from .lifting_checks import (
@@ -96,6 +98,10 @@ class LinearParametrization:
             affinely (kinematics); the message names it, gives the residual and
             lists the robot's lengths that pass both checks alone.
 
+    Warns:
+        UserWarning: An uncertain length does not change ``J_T`` at measured joint
+            values: its kinematic estimate cannot move (``report.kinematic_without_effect``).
+
     Attributes:
         robot: The nominal robot.
         uncertain: The uncertain lengths' names.
@@ -116,8 +122,8 @@ class LinearParametrization:
         self.uncertain = _checked_arguments(robot, uncertain, inertia)
         self.inertia = inertia
         self.nominal_lengths = np.array([robot.parameters[n] for n in self.uncertain])
-        self.manifold_tolerance = 0.25 * float(np.min(np.abs(self.nominal_lengths))) if uncertain else 1e-6
         self._data = robot.create_data()
+        self.manifold_tolerance = self._manifold_tolerance(seed)
         self.units = inertial_units(robot, inertia)
         setup = LiftingSetup(robot, self.uncertain, self.units, spread, seed)
         try:
@@ -134,6 +140,13 @@ class LinearParametrization:
                 f"uncertain parameter(s) {', '.join(check.nonlinear)} do not enter J_T affinely "
                 f"(relative residual {check.residual:.2e}); they cannot be adapted by Y7; "
                 f"{what_would_work(setup, check.nonlinear)}"
+            )
+        if check.without_effect:
+            warnings.warn(
+                f"uncertain parameter(s) {', '.join(check.without_effect)} of '{robot.name}' do not change J_T at "
+                "measured joint values: Y7 has nothing to adapt them from, and their kinematic estimates will "
+                "not move (their effect on the dynamics, if any, is still adapted through Y1); "
+                "par.report.kinematic_without_effect lists them", UserWarning, stacklevel=2,
             )
         base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
         pruning = prune_monomials(setup, lifting, base, rank_tolerance)
@@ -162,6 +175,7 @@ class LinearParametrization:
             degree=lifting.degree, lifting_residual=residual, n_lifted=len(lifting.lifted_names), rank=base.rank,
             rank_tolerance=rank_tolerance, reduction_residual=base.residual, kinematic_residual=check.residual,
             kinematic_offset=check.offset, nonlinear_kinematic=check.nonlinear,
+            kinematic_without_effect=check.without_effect,
             pruned_monomials=tuple(name(e) for e in pruning.left_out), sample_models=len(lifting.samples),
             row_monomials=rows, rank_decision=base.rank_decision, kinematics_mode=kinematics.mode.name,
             kinematics_reason=kinematics.reason, pruning_reason=pruning.reason,
@@ -259,6 +273,25 @@ class LinearParametrization:
         self._check_structure(robot)
         return np.array([robot.parameters[n] for n in self.uncertain])
 
+    def _manifold_tolerance(self, seed: int) -> float:
+        """How far off its loops (with the nominal lengths) a measured q may be [m or rad].
+
+        A quarter of the shortest nominal uncertain length, or four times the largest
+        residual at configurations assembled with the uncertain lengths drawn ±10 %
+        around the nominal (the states the construction's own checks use), whichever
+        is larger: truths within the lifting's range pass, unassembled q do not.
+        """
+        if not self.uncertain:
+            return 1e-6
+        tolerance = 0.25 * float(np.min(np.abs(self.nominal_lengths)))
+        if not self.robot.closures:
+            return tolerance
+        worst = 0.0
+        for state in random_states(self.robot, self.uncertain, 4, np.random.default_rng(seed + 13)):
+            ks.compute_placements(self.robot, self._data, state.q)
+            worst = max(worst, float(np.max(np.abs(ks.closure_residual(self.robot, self._data)))))
+        return max(tolerance, 4.0 * worst)
+
     def _check_structure(self, robot: ParallelRobot) -> None:
         if robot.description.path != self.robot.description.path or robot.model.nv != self.robot.model.nv:
             raise InvalidInputError(
@@ -272,8 +305,7 @@ class LinearParametrization:
 
         The measured q closes the loops of the *true* robot, whose uncertain lengths
         differ from the nominal ones, so the nominal closure residual is not zero;
-        it must stay below ``manifold_tolerance`` [m] (default: a quarter of the
-        shortest nominal uncertain length).
+        it must stay below ``manifold_tolerance`` (:meth:`_manifold_tolerance`).
         """
         robot = self.robot
         q = validation.check_configuration(robot, q)

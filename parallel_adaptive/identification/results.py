@@ -65,6 +65,8 @@ class ParametrizationReport:
         kinematic_residual: Worst relative error of the affine ``J_T`` model.
         kinematic_offset: Largest relative size of ``J_0`` (0 when ``J_T = Y7 θ7`` exactly).
         nonlinear_kinematic: Uncertain parameters that do not enter ``J_T`` affinely.
+        kinematic_without_effect: Uncertain parameters that do not change ``J_T`` at
+            measured joint values (``Y7`` cannot adapt them).
         pruned_monomials: Monomials whose coefficients are identically zero, left out
             of the lifting (one sample model fewer each), e.g. ``("1",)``.
         sample_models: Number of sample models (two torque-regressor calls each per step).
@@ -87,6 +89,7 @@ class ParametrizationReport:
     kinematic_residual: float
     kinematic_offset: float
     nonlinear_kinematic: tuple[str, ...]
+    kinematic_without_effect: tuple[str, ...] = ()
     pruned_monomials: tuple[str, ...] = ()
     sample_models: int = 0
     row_monomials: tuple[tuple[str, ...], ...] | None = None
