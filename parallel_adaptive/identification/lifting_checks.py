@@ -86,7 +86,8 @@ def check_kinematics(setup: LiftingSetup, batch: SampleBatch) -> KinematicCheck:
         scale = max(np.abs(J).max(), 1e-300)
         worst = max(worst, float(np.abs(predicted - J).max() / scale))
         offset = max(offset, float(np.abs(basis[0]).max() / scale))
-        effect = np.maximum(effect, np.abs(basis[1:]).reshape(len(uncertain), -1).max(axis=1) / scale)
+        if uncertain:
+            effect = np.maximum(effect, np.abs(basis[1:]).reshape(len(uncertain), -1).max(axis=1) / scale)
     without_effect = tuple(name for name, size in zip(uncertain, effect, strict=True) if size <= EXACT)
     if worst > EXACT:
         for i, name in enumerate(uncertain):
