@@ -30,6 +30,7 @@ from ..exceptions import (
     SingularityError,
 )
 from ..model.closed_loop import ClosedLoopModel
+from ..model.units import Units, joint_kind
 from ..validation import check_configuration, check_finite_scalar, check_vector
 from . import assembly, idle
 from . import state as ks
@@ -103,6 +104,8 @@ class ParallelRobot(ClosedLoopModel):
         task_value_dim: Size of the task values in measurements and recordings (7 for a pose:
             translation and quaternion x, y, z, w).
         pose_task: Whether the task is the full pose (values on SE(3)).
+        units: Units of the task coordinates and of the actuators (m or rad per task
+            coordinate; N and m/s, or N·m and rad/s, per actuator from its joint type).
         parameters: Current kinematic parameter values [m], by name.
         masses: Current link masses [kg], by link name.
         parameter_set: Name of the parameter set applied, or ``"custom"``.
@@ -128,6 +131,8 @@ class ParallelRobot(ClosedLoopModel):
         )
         self.idx_q_active = np.array([model.joints[model.getJointId(n)].idx_q for n in self.active_joints], dtype=int)
         self.idx_v_active = np.array([model.joints[model.getJointId(n)].idx_v for n in self.active_joints], dtype=int)
+        self.units = Units.of(description.task, self.active_joints,
+                              [joint_kind(model.joints[model.getJointId(n)].shortname()) for n in self.active_joints])
         passive = []
         for n in self.passive_joints:
             joint = model.joints[model.getJointId(n)]

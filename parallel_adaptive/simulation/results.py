@@ -40,13 +40,15 @@ class SimulationResult:
             placements as (p, quaternion x, y, z, w) (T, 7).
         x_dot: Task velocities (T, task_dim); for a pose task the twists (ṗ, ω) (T, 6), world axes.
         x_desired: Reference positions (T, task_dim), or None without a reference; (T, 7) for a pose.
-        tau: Active torques applied from each sample on (T, n_active) [N m].
+        tau: Actuator efforts applied from each sample on (T, n_active): torques [N·m] of
+            revolute actuators, forces [N] of prismatic ones (``meta["actuator_types"]``).
         energy: Total mechanical energy (T,) [J], when recorded.
         estimates: Controller state (T, n_state), for adaptive controllers.
         status: ``"completed"``, ``"singularity"``, ``"assembly_failed"``, ``"diverged"``, or
             ``"interrupted"`` (a streamed run that raised; see ``simulate``'s ``stream_to``).
         message: Why the run stopped early, empty when completed.
-        meta: Robot name, parameter set, joint names, dt, controller, ...
+        meta: Robot name, parameter set, joint names, actuator types (``"revolute"`` or
+            ``"prismatic"`` per active joint), task coordinates, dt, controller, ...
         signals: Named controller signals (T, n) such as ``"e"`` and ``"rho"``.
     """
 
@@ -94,6 +96,7 @@ class SimulationResult:
             "parameters": robot.parameters,
             "masses": robot.masses,
             "active_joints": list(robot.active_joints),
+            "actuator_types": list(robot.units.actuators),
             "idx_q_active": [int(i) for i in robot.idx_q_active],
             "idx_v_active": [int(i) for i in robot.idx_v_active],
             "task_coordinates": list(robot.task_coordinates),
@@ -137,7 +140,7 @@ class SimulationResult:
 
         Args:
             measurement: The true state (its t, q, v, x, x_dot).
-            tau: The torques applied from it on (n_active,) [N m].
+            tau: The efforts applied from it on (n_active,) [N·m or N, per actuator].
             sample: The reference sample (its position goes into ``x_desired``), or None.
             estimates: The controller's state (n_state,), or None.
             energy: The total mechanical energy [J], or None.
