@@ -19,7 +19,7 @@ spaced; integrals use the trapezoidal rule.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
 
@@ -27,6 +27,7 @@ import numpy as np
 
 from ..dynamics import reduced as dyn
 from ..exceptions import InvalidInputError, ParallelAdaptiveError
+from ..model.units import Units
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -43,49 +44,59 @@ FINAL_FRACTION = 0.2
 
 @dataclass(frozen=True)
 class Metrics:
-    """Summary of one run. Errors are the Euclidean norm ``|e| = |x − x_d|``.
+    """Summary of one run. Errors are Euclidean norms of the task error ``e = x − x_d``.
 
-    The norm runs over every task coordinate, so for a task that holds an angle
-    (a 3-RRR's x, y, φ) it adds metres and radians, as the controllers' ``e`` does.
-    For a pose task the errors are the position's |p − p_d| [m] alone, and the
-    orientation's angle |log3(R R_dᵀ)| [rad] is reported apart (``orientation_*``).
+    Lengths and angles are never added in one norm (:mod:`~parallel_adaptive.model.units`):
+    the errors (``rms_error``, ...) are of the position, the norm over the task's
+    lengths (x, y, z; a pose task's |p − p_d|) [m], and the ``orientation_*`` fields
+    are of the angle, the norm over the task's angles (a planar task's |Δyaw|; a
+    pose task's |log3(R R_dᵀ)|) [rad]. A task without angles has NaN ones; a task
+    without lengths has NaN position errors. The settling time is the position's.
+
+    Efforts are per actuator in its own unit (``actuator_types``): N·m for a
+    revolute actuator, N for a prismatic one; rates in rad/s or m/s. The ``*_all``
+    aggregates run over every actuator, so they are of one unit only when the
+    actuators are of one type (:meth:`effort_groups` splits them by unit).
 
     Attributes:
         controller: Controller name from the result.
         status: The run's status (``"completed"``, ``"diverged"``, ...).
         duration: Recorded time span [s].
-        rms_error: RMS of |e| over the run [m].
-        max_error: Maximum of |e| over the run [m].
-        rms_error_final: RMS of |e| over the last 20 % of the run [m].
-        max_error_final: Maximum of |e| over the last 20 % [m].
-        final_error: |e| at the last sample [m].
-        settling_time: First time after which |e| stays below ``settling_tolerance``
+        rms_error: RMS of the position error |e_p| over the run [m].
+        max_error: Maximum of |e_p| over the run [m].
+        rms_error_final: RMS of |e_p| over the last 20 % of the run [m].
+        max_error_final: Maximum of |e_p| over the last 20 % [m].
+        final_error: |e_p| at the last sample [m].
+        settling_time: First time after which |e_p| stays below ``settling_tolerance``
             until the end [s]; ``inf`` if the last sample is not below it.
         settling_tolerance: The threshold used [m].
-        integral_error: ∫|e| dt [m s].
-        rms_torque: RMS per joint (n_active,) [N m].
-        peak_torque: max |τ_j| per joint (n_active,) [N m].
-        torque_variation: Total variation Σ_k |τ_j(k+1) − τ_j(k)| per joint (n_active,)
-            [N m]; a smooth torque has a small one.
-        rms_torque_all: RMS over all joints and samples [N m].
-        peak_torque_all: Largest |τ_j| over all joints and samples [N m].
-        torque_variation_all: Sum of the per-joint total variations [N m].
+        integral_error: ∫|e_p| dt [m s].
+        rms_torque: RMS effort per actuator (n_active,) [N·m or N].
+        peak_torque: max |τ_j| per actuator (n_active,) [N·m or N].
+        torque_variation: Total variation Σ_k |τ_j(k+1) − τ_j(k)| per actuator (n_active,)
+            [N·m or N]; a smooth effort has a small one.
+        rms_torque_all: RMS over all actuators and samples.
+        peak_torque_all: Largest |τ_j| over all actuators and samples.
+        torque_variation_all: Sum of the per-actuator total variations.
         theta1_error: Final θ̂1 − θ1 (n1,), or None without the truth.
-        theta7_error: Final θ̂7 − θ7 (n7,), or None without the truth.
+        theta7_error: Final θ̂7 − θ7 (n7,) [m], or None without the truth.
         theta1_error_norm, theta7_error_norm: Their norms.
         theta1_relative_error, theta7_relative_error: Norms divided by |θ1|, |θ7|.
         theta1_initial_error_norm, theta7_initial_error_norm: The same norms at t = 0.
         lyapunov_initial, lyapunov_final: V at the first and last sample (with the
             truth, ρ recorded and β1, β2 known), else NaN.
-        rate_variation: Total variation of each active rate (n_active,) [rad/s]: how
-            much the joint velocities oscillate (paper Figs. 9–10, 18–19).
-        speed_variation: Total variation of the end-effector speed |ẋ| [m/s] (Figs. 6, 15);
-            of the origin's speed |ṗ| for a pose task.
+        rate_variation: Total variation of each active rate (n_active,) [rad/s or m/s]:
+            how much the joint velocities oscillate (paper Figs. 9–10, 18–19).
+        speed_variation: Total variation of the end-effector's linear speed |ṗ| [m/s],
+            over the task's lengths (Figs. 6, 15).
         joints: Names of the active joints, the order of the per-joint arrays.
-        orientation_rms_error: RMS of the orientation error angle of a pose task [rad]; NaN for other tasks.
+        orientation_rms_error: RMS of the angle error of the task [rad]; NaN for a task without angles.
         orientation_max_error: Its maximum over the run [rad].
         orientation_rms_error_final: Its RMS over the last 20 % [rad].
         orientation_final_error: At the last sample [rad].
+        task_coordinates: The task's coordinate names (``("pose",)`` for a pose task).
+        actuator_types: ``"revolute"`` or ``"prismatic"`` per active joint (``"unknown"``
+            when the run does not say).
     """
 
     controller: str
@@ -122,6 +133,28 @@ class Metrics:
     orientation_max_error: float = math.nan
     orientation_rms_error_final: float = math.nan
     orientation_final_error: float = math.nan
+    task_coordinates: tuple[str, ...] = ()
+    actuator_types: tuple[str, ...] = ()
+
+    @property
+    def units(self) -> Units:
+        """The units of the run's task and actuators."""
+        joints = self.joints or tuple(f"a{i + 1}" for i in range(len(self.rms_torque)))
+        return Units.of(self.task_coordinates, joints, self.actuator_types or None)
+
+    def effort_groups(self) -> list[tuple[str, float, float, float]]:
+        """``(unit, rms, peak, total variation)`` over the actuators of each effort unit.
+
+        One group, equal to the ``*_all`` aggregates, when every actuator is of one type.
+        """
+        groups = []
+        rms, peak, variation = (np.asarray(a, dtype=float) for a in (self.rms_torque, self.peak_torque,
+                                                                      self.torque_variation))
+        for unit, indices in self.units.effort_groups().items():
+            columns = list(indices)
+            groups.append((unit, float(np.sqrt(np.mean(np.square(rms[columns])))), float(np.max(peak[columns])),
+                           float(np.sum(variation[columns]))))
+        return groups
 
     def as_dict(self) -> dict[str, Any]:
         """Plain Python values (lists for arrays), ready for JSON or CSV."""
@@ -132,34 +165,53 @@ class Metrics:
         return out
 
     def summary(self) -> str:
-        """A few lines for a terminal."""
-        joints = self.joints or tuple(f"a{i + 1}" for i in range(len(self.rms_torque)))
+        """A few lines for a terminal, each quantity in its unit (lengths in mm, angles in deg)."""
+        units = self.units
+        joints = units.joints
+        degrees = 180.0 / math.pi
 
-        def per_joint(values: Iterable[float], spec: str) -> str:
-            return ", ".join(f"{name} {value:{spec}}" for name, value in zip(joints, values, strict=True))
+        def per_joint(values: Iterable[float], unit_of: Callable[[int], str]) -> str:
+            """``A 1, E 2 N·m`` for one unit, ``A 1 N·m, P 2 N`` for several."""
+            cells = [(name, value, unit_of(j)) for j, (name, value) in enumerate(zip(joints, values, strict=True))]
+            if len({unit for *_, unit in cells}) == 1:
+                return ", ".join(f"{name} {value:.4g}" for name, value, _ in cells) + f" {cells[0][2]}"
+            return ", ".join(f"{name} {value:.4g} {unit}" for name, value, unit in cells)
 
-        lines = [
-            f"status             {self.status}   ({self.duration:.3f} s recorded)",
-            f"rms |e|            {1e3 * self.rms_error:.4g} mm   (last 20 %: {1e3 * self.rms_error_final:.4g} mm)",
-            f"max |e|            {1e3 * self.max_error:.4g} mm   (final: {1e3 * self.final_error:.4g} mm)",
-            f"{f'settling to {1e3 * self.settling_tolerance:g} mm':<19}{self.settling_time:.4g} s",
-            f"integral |e| dt    {1e3 * self.integral_error:.4g} mm s",
-            f"rms torque         {per_joint(self.rms_torque, '.4g')} N m   (all: {self.rms_torque_all:.4g})",
-            f"peak |torque|      {per_joint(self.peak_torque, '.4g')} N m",
-            f"torque variation   {per_joint(self.torque_variation, '.4g')} N m"
-            f"   (sum: {self.torque_variation_all:.4g})",
+        groups = self.effort_groups()
+
+        def aggregate(index: int, word: str) -> str:
+            if len(groups) == 1:
+                return f"{word}: {groups[0][index]:.4g}"
+            return ", ".join(f"{word} {group[0]}: {group[index]:.4g}" for group in groups)
+
+        angles = bool(units.angle_rows) or not math.isnan(self.orientation_rms_error)
+        lengths = bool(units.position_rows) or not self.task_coordinates
+        position = "|p-p_d|" if angles else "|e|"
+        lines = [f"status             {self.status}   ({self.duration:.3f} s recorded)"]
+        if lengths:
+            lines += [
+                f"{f'rms {position}':<19}{1e3 * self.rms_error:.4g} mm   "
+                f"(last 20 %: {1e3 * self.rms_error_final:.4g} mm)",
+                f"{f'max {position}':<19}{1e3 * self.max_error:.4g} mm   (final: {1e3 * self.final_error:.4g} mm)",
+            ]
+        if angles:
+            lines += [f"rms angle error    {degrees * self.orientation_rms_error:.4g} deg   "
+                      f"(last 20 %: {degrees * self.orientation_rms_error_final:.4g} deg)",
+                      f"max angle error    {degrees * self.orientation_max_error:.4g} deg   "
+                      f"(final: {degrees * self.orientation_final_error:.4g} deg)"]
+        if lengths:
+            lines += [f"{f'settling to {1e3 * self.settling_tolerance:g} mm':<19}{self.settling_time:.4g} s",
+                      f"{'integral |e| dt' if not angles else '∫|p-p_d| dt':<19}{1e3 * self.integral_error:.4g} mm s"]
+        effort = units.effort_name
+        lines += [
+            f"{f'rms {effort}':<19}{per_joint(self.rms_torque, units.effort_unit)}   ({aggregate(1, 'all')})",
+            f"{f'peak |{effort}|':<19}{per_joint(self.peak_torque, units.effort_unit)}",
+            f"{f'{effort} variation':<19}{per_joint(self.torque_variation, units.effort_unit)}"
+            f"   ({aggregate(3, 'sum')})",
         ]
-        if not math.isnan(self.orientation_rms_error):
-            lines[1] = lines[1].replace("rms |e|   ", "rms |p-p_d|")
-            lines[2] = lines[2].replace("max |e|   ", "max |p-p_d|")
-            degrees = 180.0 / math.pi
-            lines.insert(3, f"rms angle error    {degrees * self.orientation_rms_error:.4g} deg   "
-                         f"(last 20 %: {degrees * self.orientation_rms_error_final:.4g} deg)")
-            lines.insert(4, f"max angle error    {degrees * self.orientation_max_error:.4g} deg   "
-                         f"(final: {degrees * self.orientation_final_error:.4g} deg)")
         if self.rate_variation is not None:
-            lines.append(f"rate variation     {per_joint(self.rate_variation, '.4g')} rad/s   "
-                         f"(speed |ẋ|: {self.speed_variation:.4g} m/s)")
+            lines.append(f"rate variation     {per_joint(self.rate_variation, units.rate_unit)}   "
+                         f"(speed |ṗ|: {self.speed_variation:.4g} m/s)")
         if self.theta7_error is not None:
             lines += [
                 f"|θ̃7|               {1e3 * self.theta7_initial_error_norm:.4g} -> "
@@ -173,8 +225,9 @@ class Metrics:
         return "\n".join(lines)
 
     def __repr__(self) -> str:
+        efforts = ", ".join(f"{rms:.4g} {unit}" for unit, rms, _, _ in self.effort_groups())
         return (f"Metrics({self.controller!r}, rms |e| = {self.rms_error:.4g} m, settling = "
-                f"{self.settling_time:.4g} s, rms τ = {self.rms_torque_all:.4g} N m)")
+                f"{self.settling_time:.4g} s, rms τ = {efforts})")
 
 
 def active_indices(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
@@ -213,28 +266,76 @@ def _rate_variation(result) -> np.ndarray | None:
     return total_variation(result.v[:, columns])
 
 
+def result_units(result: SimulationResult) -> Units:
+    """The units of a run's task and actuators, from its metadata.
+
+    A result recorded without ``meta["actuator_types"]`` has them from its robot,
+    loaded by name; when that fails too, its actuators are of unknown type (their
+    units are printed as "N or N·m"). A result without ``meta["task_coordinates"]``
+    has its task coordinates counted as lengths.
+    """
+    meta = result.meta
+    joints = meta.get("active_joints") or [f"a{i + 1}" for i in range(np.shape(result.tau)[1])]
+    task = meta.get("task_coordinates") or [f"x{i + 1}" for i in range(np.shape(result.x)[1])]
+    kinds = meta.get("actuator_types")
+    if kinds is None and "robot" in meta:
+        from ..kinematics.robot import load_robot
+
+        try:
+            kinds = load_robot(meta["robot"], parameters=meta.get("parameter_set")).units.actuators
+        except ParallelAdaptiveError:
+            kinds = None
+    return Units.of(task, joints, kinds)
+
+
 def _pose(result) -> bool:
     """Whether a run's task is the full pose."""
     return bool(getattr(result, "pose_task", False))
 
 
-def error_norm(result: SimulationResult) -> np.ndarray:
-    """|x − x_d| at every sample (T,) [m]; NaN everywhere without a reference.
+def _task_units(result) -> Units:
+    """The units of a run's task rows (coordinates without names count as lengths)."""
+    names = result.meta.get("task_coordinates") or [f"x{i + 1}" for i in range(np.shape(result.x)[1])]
+    return Units.of(names, ())
 
-    For a pose task, the position error |p − p_d| alone (see :func:`orientation_error`).
+
+def _error_rows(result, rows: tuple[int, ...], angles: bool = False) -> np.ndarray:
+    """The norm of some rows of the task error at every sample (T,); NaN without a reference or rows.
+
+    With ``angles``, the differences of coordinates are wrapped to [−π, π) first.
     """
-    if result.x_desired is None:
+    if result.x_desired is None or not rows:
         return np.full(len(result.t), math.nan)
     if _pose(result):
-        return np.linalg.norm(result.x[:, :3] - result.x_desired[:, :3], axis=1)
-    return np.linalg.norm(result.x - result.x_desired, axis=1)
+        return np.linalg.norm(result.error[:, list(rows)], axis=1)
+    difference = result.x[:, list(rows)] - result.x_desired[:, list(rows)]
+    if angles:
+        difference = np.remainder(difference + math.pi, 2 * math.pi) - math.pi
+    return np.linalg.norm(difference, axis=1)
+
+
+def error_norm(result: SimulationResult) -> np.ndarray:
+    """The position error |e_p| at every sample (T,) [m]: the norm over the task's lengths.
+
+    For a pose task |p − p_d|; for a planar x, y, yaw task |(Δx, Δy)|, the angle
+    being :func:`orientation_error`'s. NaN everywhere without a reference, or for a
+    task without lengths.
+    """
+    return _error_rows(result, _task_units(result).position_rows)
 
 
 def orientation_error(result: SimulationResult) -> np.ndarray:
-    """The angle |log3(R R_dᵀ)| of a pose task at every sample (T,) [rad]; NaN for other tasks."""
-    if result.x_desired is None or not _pose(result):
-        return np.full(len(result.t), math.nan)
-    return np.linalg.norm(result.error[:, 3:], axis=1)
+    """The angle error at every sample (T,) [rad]: the norm over the task's angles.
+
+    For a pose task |log3(R R_dᵀ)|; for a planar x, y, yaw task |Δyaw|, wrapped to
+    [−π, π). NaN for a task without angles, or without a reference.
+    """
+    return _error_rows(result, _task_units(result).angle_rows, angles=True)
+
+
+def _linear_speed(result) -> np.ndarray:
+    """|ṗ|, the norm of the task velocity over the task's lengths (T,) [m/s]."""
+    return np.linalg.norm(np.asarray(result.x_dot)[:, list(_task_units(result).position_rows)], axis=1)
 
 
 def settling_time(t: np.ndarray, values: np.ndarray, tolerance: float = SETTLING_TOLERANCE) -> float:
@@ -370,6 +471,7 @@ def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None
     if t.size == 0:
         raise InvalidInputError("the run recorded no samples")
     norm = error_norm(result)
+    units = result_units(result)
     final = _final_window(t)
     tau = np.asarray(result.tau, dtype=float)
     variation = total_variation(tau)
@@ -392,11 +494,12 @@ def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None
         peak_torque_all=float(np.max(np.abs(tau))),
         torque_variation_all=float(variation.sum()),
         rate_variation=_rate_variation(result),
-        speed_variation=float(total_variation(np.linalg.norm(
-            result.x_dot[:, :3] if _pose(result) else result.x_dot, axis=1))),
-        joints=tuple(result.meta.get("active_joints") or ()),
+        speed_variation=float(total_variation(_linear_speed(result))),
+        joints=units.joints,
+        task_coordinates=tuple(result.meta.get("task_coordinates") or ()),
+        actuator_types=units.actuators,
     )
-    if _pose(result) and result.x_desired is not None:
+    if units.angle_rows and result.x_desired is not None:
         angle = orientation_error(result)
         values.update(orientation_rms_error=float(_rms(angle)), orientation_max_error=float(np.max(angle)),
                       orientation_rms_error_final=float(_rms(angle[final])), orientation_final_error=float(angle[-1]))
