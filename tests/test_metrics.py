@@ -38,8 +38,8 @@ def synthetic_result(t, error, tau, x_dot=None, estimates=None, name="fake", sta
     x_desired = np.tile([0.1, 0.28], (n, 1))
     x = x_desired + np.c_[error, np.zeros(n)]
     q = np.c_[np.linspace(0.0, 1.0, n), np.zeros(n), np.linspace(1.0, 0.5, n)]
-    meta = {"robot": "fake", "controller": name, "active_joints": ["A", "E"], "idx_q_active": [0, 2],
-            "idx_v_active": [0, 2], "task_coordinates": ["x", "y"]}
+    meta = {"robot": "fake", "controller": name, "active_joints": ["A", "E"], "actuator_types": ["revolute"] * 2,
+            "idx_q_active": [0, 2], "idx_v_active": [0, 2], "task_coordinates": ["x", "y"]}
     result = SimulationResult(t=t, q=q, v=np.gradient(q, t, axis=0), x=x,
                               x_dot=np.zeros((n, 2)) if x_dot is None else x_dot, tau=tau, x_desired=x_desired,
                               estimates=estimates, status=status, meta=meta)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..files import check_output_file, check_output_folder, save_figure
-from .metrics import active_indices
+from .metrics import active_indices, error_norm, orientation_error, result_units
 
 if TYPE_CHECKING:
     from ..simulation.results import SimulationResult
@@ -28,6 +28,8 @@ PAPER_FIRST_FIGURE = {"setpoint": 4, "circle": 13}
 #: Line styles cycled over the runs of a comparison.
 _STYLES = ({"color": "tab:blue", "linestyle": "-"}, {"color": "tab:red", "linestyle": "--"},
            {"color": "tab:green", "linestyle": "-."}, {"color": "tab:purple", "linestyle": ":"})
+#: Axis words of the efforts, by ``Units.effort_name``.
+_EFFORTS = {"torque": "torques", "force": "forces", "force/torque": "forces/torques"}
 _REFERENCE_STYLE = {"color": "0.35", "linestyle": ":", "linewidth": 1.2}
 
 
@@ -42,9 +44,6 @@ def _joint_names(result) -> list[str]:
     return list(names) if names else [f"a{i + 1}" for i in range(result.tau.shape[1])]
 
 
-def _task_names(result) -> list[str]:
-    names = result.meta.get("task_coordinates")
-    return list(names) if names else [f"x{i + 1}" for i in range(result.x.shape[1])]
 
 
 def _label(name: str, result) -> str:
@@ -63,10 +62,11 @@ def _draw_path(axes, results: dict) -> None:
     for (name, result), style in zip(results.items(), _cycle(len(results)), strict=True):
         axes.plot(result.x[:, 0], result.x[:, 1], label=_label(name, result), **style)
         axes.plot(result.x[0, 0], result.x[0, 1], marker="o", color=style["color"], markersize=4)
-    names = _task_names(next(iter(results.values())))
-    axes.set_xlabel(f"{names[0]} [m]")
-    axes.set_ylabel(f"{names[1]} [m]")
-    axes.set_aspect("equal", adjustable="datalim")
+    units = result_units(next(iter(results.values())))
+    axes.set_xlabel(units.coordinate_label(0))
+    axes.set_ylabel(units.coordinate_label(1))
+    if units.task_units[0] == units.task_units[1]:
+        axes.set_aspect("equal", adjustable="datalim")
 
 
 def _cycle(count: int):
@@ -74,20 +74,22 @@ def _cycle(count: int):
 
 
 def _series(result, quantity: str, joint: int = 0) -> tuple[np.ndarray, str]:
-    """A time series of a run and its axis label."""
+    """A time series of a run and its axis label, in the unit of the run's task or actuator."""
     names = _joint_names(result)
+    units = result_units(result)
     if quantity == "error":
-        if result.x_desired is None:
-            return np.full(len(result.t), np.nan), "|e| [mm]"
-        return 1e3 * np.linalg.norm(result.x - result.x_desired, axis=1), "|e| = |x − x_d| [mm]"
+        label = "|p − p_d| [mm]" if units.angle_rows else "|e| = |x − x_d| [mm]"
+        return 1e3 * error_norm(result), label
+    if quantity == "angle_error":
+        return np.degrees(orientation_error(result)), "angle error [deg]"
     if quantity == "speed":
-        return np.linalg.norm(result.x_dot, axis=1), "|ẋ| [m/s]"
+        return np.linalg.norm(result.x_dot[:, list(units.position_rows)], axis=1), "|ṗ| [m/s]"
     if quantity == "q":
-        return result.q[:, active_indices(result)[0][joint]], f"q_{names[joint]} [rad]"
+        return result.q[:, active_indices(result)[0][joint]], f"q_{names[joint]} [{units.coordinate_unit(joint)}]"
     if quantity == "qdot":
-        return result.v[:, active_indices(result)[1][joint]], f"q̇_{names[joint]} [rad/s]"
+        return result.v[:, active_indices(result)[1][joint]], f"q̇_{names[joint]} [{units.rate_unit(joint)}]"
     if quantity == "torque":
-        return result.tau[:, joint], f"τ_{names[joint]} [N m]"
+        return result.tau[:, joint], f"τ_{names[joint]} [{units.effort_unit(joint)}]"
     raise ValueError(f"unknown quantity {quantity!r}")
 
 
@@ -102,11 +104,11 @@ def _draw_series(axes, results: dict, quantity: str, joint: int = 0, log: bool =
     axes.grid(True, alpha=0.3)
 
 
-def _limit_log_axis(axes, results: dict) -> None:
+def _limit_log_axis(axes, results: dict, quantity: str = "error") -> None:
     """Keep a log axis of |e| readable: a run that starts on its reference has |e(0)| ≈ 1e-14."""
     floor = []
     for result in results.values():
-        values, _ = _series(result, "error")
+        values, _ = _series(result, quantity)
         late = values[result.t >= result.t[0] + 0.02 * (result.t[-1] - result.t[0])]
         late = late[np.isfinite(late) & (late > 0)]
         if late.size:
@@ -120,7 +122,7 @@ def _save(figure, path: Path, dpi: int) -> Path:
 
 
 def paper_figure_list(joint_names: Sequence[str], scenario_name: str,
-                      first: int | None = None) -> list[tuple[str, str, int]]:
+                      first: int | None = None, angles: bool = False) -> list[tuple[str, str, int]]:
     """``(file stem, quantity, joint)`` of each figure, numbered from the paper's first one.
 
     Args:
@@ -128,17 +130,23 @@ def paper_figure_list(joint_names: Sequence[str], scenario_name: str,
         scenario_name: Part of the stems; also picks the paper's first number
             (:data:`PAPER_FIRST_FIGURE`, 1 for other names).
         first: Number of the first figure, instead of the paper's.
+        angles: Whether the task holds angles: then an angle-error figure follows
+            the (position) error's.
     """
     number = PAPER_FIRST_FIGURE.get(scenario_name, 1) if first is None else first
-    items = [("path", "path", 0), ("error", "error", 0), ("speed", "speed", 0)]
+    items = [("path", "path", 0), ("error", "error", 0)]
+    if angles:
+        items.append(("angle_error", "angle_error", 0))
+    items.append(("speed", "speed", 0))
     for quantity, stem in (("q", "q"), ("qdot", "qdot"), ("torque", "torque")):
         items += [(f"{stem}_{name}", quantity, j) for j, name in enumerate(joint_names)]
     return [(f"fig{number + k:02d}_{scenario_name}_{stem}", quantity, joint)
             for k, (stem, quantity, joint) in enumerate(items)]
 
 
-_TITLES = {"path": "End-effector path", "error": "Task error", "speed": "End-effector speed",
-           "q": "Active joint {joint}", "qdot": "Rate of joint {joint}", "torque": "Torque at joint {joint}"}
+_TITLES = {"path": "End-effector path", "error": "Task error", "angle_error": "Task angle error",
+           "speed": "End-effector speed",
+           "q": "Active joint {joint}", "qdot": "Rate of joint {joint}", "torque": "{effort} at joint {joint}"}
 
 
 def plot_paper_figures(results: dict[str, SimulationResult], scenario_name: str, out_dir: str | Path,
@@ -154,11 +162,15 @@ def plot_paper_figures(results: dict[str, SimulationResult], scenario_name: str,
         dpi: Resolution of the PNG files.
 
     The task-error figure has two panels, linear (as in the paper) and logarithmic.
+    Axes are labelled in the units of the robot's task and actuators: the
+    position error in mm and the angle error in deg, apart; each actuator's
+    coordinate, rate and effort in m, m/s and N (prismatic) or rad, rad/s and N·m
+    (revolute).
 
     Returns:
         The paths written, in figure order: ``figNN_<scenario>_path.png``, ``_error``,
-        ``_speed``, then ``_q_<joint>``, ``_qdot_<joint>``, ``_torque_<joint>`` for
-        each active joint.
+        ``_angle_error`` (a task with angles), ``_speed``, then ``_q_<joint>``, ``_qdot_<joint>``,
+        ``_torque_<joint>`` for each active joint.
 
     Raises:
         OutputError: ``out_dir`` cannot be written (checked before drawing).
@@ -167,19 +179,23 @@ def plot_paper_figures(results: dict[str, SimulationResult], scenario_name: str,
     if not results:
         raise ValueError("plot_paper_figures needs at least one result")
     out_dir = check_output_folder(out_dir)
-    joint_names = _joint_names(next(iter(results.values())))
+    first_result = next(iter(results.values()))
+    joint_names = _joint_names(first_result)
+    units = result_units(first_result)
+    angles = bool(units.angle_rows)
     paths = []
-    for stem, quantity, joint in paper_figure_list(joint_names, scenario_name, first):
+    for stem, quantity, joint in paper_figure_list(joint_names, scenario_name, first, angles=angles):
         number = int(stem[3:5])
-        title = f"Fig. {number}: {_TITLES[quantity].format(joint=joint_names[joint])} ({scenario_name})"
-        if quantity == "error":
+        effort = "Force" if units.effort_unit(joint) == "N" else "Torque"
+        title = f"Fig. {number}: {_TITLES[quantity].format(joint=joint_names[joint], effort=effort)} ({scenario_name})"
+        if quantity in ("error", "angle_error"):
             figure = _figure((6.4, 5.6))
             linear, logarithmic = figure.subplots(2, 1, sharex=True)
-            _draw_series(linear, results, "error")
-            _draw_series(logarithmic, results, "error", log=True)
-            _limit_log_axis(logarithmic, results)
+            _draw_series(linear, results, quantity)
+            _draw_series(logarithmic, results, quantity, log=True)
+            _limit_log_axis(logarithmic, results, quantity)
             linear.set_xlabel("")
-            logarithmic.set_ylabel("|e| [mm], log scale")
+            logarithmic.set_ylabel(f"{_series(first_result, quantity)[1]}, log scale")
             axes = linear
         else:
             figure = _figure((5.2, 4.6) if quantity == "path" else (6.4, 3.6))
@@ -195,7 +211,11 @@ def plot_paper_figures(results: dict[str, SimulationResult], scenario_name: str,
 
 
 def plot_result(result: SimulationResult, path: str | Path, name: str | None = None, dpi: int = 100) -> Path:
-    """A one-page overview of one run: path, |e|, |ẋ|, active coordinates, rates, torques.
+    """A one-page overview of one run: path, |e|, |ṗ|, active coordinates, rates, efforts.
+
+    Axes are labelled in the units of the robot's task and actuators; a task with
+    angles has its angle error [deg] on a right-hand axis of the error panel, and
+    a robot with prismatic and revolute actuators names each one's unit in the legends.
 
     Args:
         result: The run.
@@ -223,15 +243,30 @@ def plot_result(result: SimulationResult, path: str | Path, name: str | None = N
         grid[0, 0].legend(fontsize=8)
     else:
         grid[0, 0].set_axis_off()
-    _draw_series(grid[0, 1], single, "error", log=result.x_desired is not None)
-    if result.x_desired is not None:
+    units = result_units(result)
+    log = result.x_desired is not None
+    _draw_series(grid[0, 1], single, "error", log=log)
+    if log:
         _limit_log_axis(grid[0, 1], single)
+    if units.angle_rows and units.position_rows:
+        angle_axes = grid[0, 1].twinx()
+        values, label = _series(result, "angle_error")
+        (angle_axes.semilogy if log else angle_axes.plot)(result.t, values, color="tab:orange", linestyle="--",
+                                                           linewidth=1.0, label="angle")
+        if log:
+            _limit_log_axis(angle_axes, single, "angle_error")
+        angle_axes.set_ylabel(f"{label} (dashed)")
     _draw_series(grid[0, 2], single, "speed")
-    labels = {"q": "active coordinates [rad]", "qdot": "active rates [rad/s]", "torque": "torques τ [N m]"}
+    labels = {"q": f"active coordinates [{units.coordinate_label_of_actuators}]",
+              "qdot": f"active rates [{units.rate_label}]",
+              "torque": f"{_EFFORTS[units.effort_name]} τ [{units.effort_label}]"}
+    mixed = len(units.effort_groups()) > 1
+    unit_of = {"q": units.coordinate_unit, "qdot": units.rate_unit, "torque": units.effort_unit}
     for cell, quantity in zip(grid[1], labels, strict=True):
         for joint, joint_name in enumerate(_joint_names(result)):
             values, _ = _series(result, quantity, joint)
-            cell.plot(result.t, values, label=joint_name, linewidth=1.2)
+            name = f"{joint_name} [{unit_of[quantity](joint)}]" if mixed else joint_name
+            cell.plot(result.t, values, label=name, linewidth=1.2)
         cell.set_xlabel("t [s]")
         cell.set_ylabel(labels[quantity])
         cell.grid(True, alpha=0.3)

@@ -171,27 +171,84 @@ def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Ite
 
 
 # -- the metrics table -------------------------------------------------------------
-#: (Markdown header, CSV column, value from Metrics, format).
-TABLE_COLUMNS = (
-    ("rms \\|e\\| [mm]", "rms_error_mm", lambda m: 1e3 * m.rms_error, ".3f"),
-    ("rms \\|e\\|, last 20 % [mm]", "rms_error_last20_mm", lambda m: 1e3 * m.rms_error_final, ".3g"),
-    ("max \\|e\\| [mm]", "max_error_mm", lambda m: 1e3 * m.max_error, ".2f"),
-    ("settling to 1 mm [s]", "settling_time_1mm_s", lambda m: m.settling_time, ".2f"),
-    ("∫\\|e\\|dt [mm s]", "integral_error_mm_s", lambda m: 1e3 * m.integral_error, ".2f"),
-    ("rms τ [N m]", "rms_torque_Nm", lambda m: m.rms_torque_all, ".4f"),
-    ("peak \\|τ\\| [N m]", "peak_torque_Nm", lambda m: m.peak_torque_all, ".4f"),
-    ("τ total variation [N m]", "torque_variation_Nm", lambda m: m.torque_variation_all, ".3f"),
-    ("final \\|θ̃7\\| [mm]", "theta7_error_mm", lambda m: 1e3 * m.theta7_error_norm, ".2f"),
-    ("final \\|θ̃1\\|/\\|θ1\\|", "theta1_relative_error", lambda m: m.theta1_relative_error, ".3f"),
-)
+#: CSV name of each effort unit, in column names.
+_UNIT_NAMES = {"N·m": "Nm", "N": "N", "N or N·m": "unknown"}
+_DEGREES = 180.0 / math.pi
+
+
+def _effort(unit: str, index: int) -> Callable[[Metrics], float]:
+    """The aggregate ``index`` (1 rms, 2 peak, 3 total variation) of a run's actuators of one effort unit."""
+    def value(metrics: Metrics) -> float:
+        return next((group[index] for group in metrics.effort_groups() if group[0] == unit), math.nan)
+
+    return value
+
+
+def table_columns(angles: bool = False, effort_units: Iterable[str] = ("N·m",)) -> tuple[tuple, ...]:
+    """The table's columns: (Markdown header, CSV column, value from Metrics, format).
+
+    Errors are in mm (the position's) and deg (the angle's, for a task with
+    angles: then the position columns say |p − p_d|); efforts get a column per
+    unit that occurs, N·m for revolute actuators and N for prismatic ones, the
+    CSV name saying which (``rms_torque_Nm``, ``rms_force_N``).
+
+    Args:
+        angles: Whether the task holds angles.
+        effort_units: The effort units of the actuators.
+    """
+    e = "\\|p−p_d\\|" if angles else "\\|e\\|"
+    columns = [
+        (f"rms {e} [mm]", "rms_error_mm", lambda m: 1e3 * m.rms_error, ".3f"),
+        (f"rms {e}, last 20 % [mm]", "rms_error_last20_mm", lambda m: 1e3 * m.rms_error_final, ".3g"),
+        (f"max {e} [mm]", "max_error_mm", lambda m: 1e3 * m.max_error, ".2f"),
+    ]
+    if angles:
+        columns += [
+            ("rms angle error [deg]", "rms_angle_error_deg", lambda m: _DEGREES * m.orientation_rms_error, ".3g"),
+            ("max angle error [deg]", "max_angle_error_deg", lambda m: _DEGREES * m.orientation_max_error, ".3g"),
+        ]
+    columns += [
+        ("settling to 1 mm [s]", "settling_time_1mm_s", lambda m: m.settling_time, ".2f"),
+        (f"∫{e}dt [mm s]", "integral_error_mm_s", lambda m: 1e3 * m.integral_error, ".2f"),
+    ]
+    for unit in dict.fromkeys(effort_units):
+        word, suffix = "force" if unit == "N" else "torque", _UNIT_NAMES.get(unit, "unknown")
+        columns += [
+            (f"rms τ [{unit}]", f"rms_{word}_{suffix}", _effort(unit, 1), ".4f"),
+            (f"peak \\|τ\\| [{unit}]", f"peak_{word}_{suffix}", _effort(unit, 2), ".4f"),
+            (f"τ total variation [{unit}]", f"{word}_variation_{suffix}", _effort(unit, 3), ".3f"),
+        ]
+    columns += [
+        ("final \\|θ̃7\\| [mm]", "theta7_error_mm", lambda m: 1e3 * m.theta7_error_norm, ".2f"),
+        ("final \\|θ̃1\\|/\\|θ1\\|", "theta1_relative_error", lambda m: m.theta1_relative_error, ".3f"),
+    ]
+    return tuple(columns)
+
+
+#: The columns of the paper's robot (a task of lengths, revolute actuators).
+TABLE_COLUMNS = table_columns()
+
+
+def _columns_of(metrics: Iterable[Metrics]) -> tuple[tuple, ...]:
+    """The columns for some runs: angle columns if a task holds angles, a set per effort unit."""
+    metrics = list(metrics)
+    if not metrics:
+        return TABLE_COLUMNS
+    angles = any(m.units.angle_rows or not math.isnan(m.orientation_rms_error) for m in metrics)
+    return table_columns(angles, [unit for m in metrics for unit in m.units.effort_units])
 
 
 def metrics_rows(entries: Iterable[tuple[str, str, Metrics]]) -> list[dict[str, Any]]:
-    """One dict per run: scenario, controller, status and every table column (CSV names)."""
+    """One dict per run: scenario, controller, status and every table column (CSV names).
+
+    The columns are those of :func:`table_columns` for the runs' tasks and actuators.
+    """
+    entries = list(entries)
+    columns = _columns_of(m for _, _, m in entries)
     rows = []
     for scenario, controller, metrics in entries:
         row = {"scenario": scenario, "controller": controller, "status": metrics.status}
-        row.update({column: float(value(metrics)) for _, column, value, _ in TABLE_COLUMNS})
+        row.update({column: float(value(metrics)) for _, column, value, _ in columns})
         rows.append(row)
     return rows
 
@@ -204,19 +261,29 @@ def _cell(value: float, spec: str) -> str:
     return format(value, spec)
 
 
+def _row_columns(rows: list[dict]) -> tuple[tuple, ...]:
+    """The columns that rows of :func:`metrics_rows` hold, in :func:`table_columns`' order."""
+    names = {name for row in rows for name in row}
+    units = [unit for unit, suffix in _UNIT_NAMES.items()
+             if f"rms_{'force' if unit == 'N' else 'torque'}_{suffix}" in names]
+    return table_columns("rms_angle_error_deg" in names, units)
+
+
 def _table_cells(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
-    headers = ["scenario", "controller"] + [header for header, *_ in TABLE_COLUMNS]
+    columns = _row_columns(rows)
+    headers = ["scenario", "controller"] + [header for header, *_ in columns]
     body = []
     for row in rows:
         name = row["controller"] if row["status"] == "completed" else f"{row['controller']} ({row['status']})"
-        body.append([row["scenario"], name] + [_cell(row[column], spec) for _, column, _, spec in TABLE_COLUMNS])
+        body.append([row["scenario"], name] + [_cell(row.get(column, math.nan), spec)
+                                               for _, column, _, spec in columns])
     return headers, body
 
 
 def format_metrics_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table (runs that did not complete are marked)."""
     headers, body = _table_cells(rows)
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * 2 + "---:|" * len(TABLE_COLUMNS)]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * 2 + "---:|" * (len(headers) - 2)]
     lines += ["| " + " | ".join(cells) + " |" for cells in body]
     return "\n".join(lines) + "\n"
 
