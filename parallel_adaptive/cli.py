@@ -37,6 +37,7 @@ if TYPE_CHECKING:
 
 def _info(args: argparse.Namespace) -> int:
     from .kinematics.robot import load_robot
+    from .model.units import ACTUATOR_UNITS
 
     robot = load_robot(args.robot, parameters=args.parameters)
     q = robot.default_configuration()
@@ -47,6 +48,12 @@ def _info(args: argparse.Namespace) -> int:
     sizes = f"tree: nq = {model.nq}, nv = {model.nv}, constraints = {robot.n_constraints}"
     print(f"DOF          {robot.n_active}  ({sizes})")
     print(f"active       {', '.join(robot.active_joints)}")
+    units = robot.units
+    kinds = {}
+    for joint, kind, unit in zip(robot.active_joints, units.actuators, units.effort_units, strict=True):
+        kinds.setdefault((kind, unit), []).append(joint)
+    print("actuators    " + "; ".join(
+        f"{kind} ({', '.join(ACTUATOR_UNITS[kind])}): {', '.join(joints)}" for (kind, _), joints in kinds.items()))
     print(f"passive      {', '.join(robot.passive_joints) or '-'}")
     if robot.locked_coordinates:
         print(f"idle         {len(robot.locked_coordinates)} idle motion(s), locked at: "
@@ -61,15 +68,20 @@ def _info(args: argparse.Namespace) -> int:
         print("closures     none (serial: P = I)")
     if robot.task_dim:
         frame = model.frames[robot.ee_frame_id].name
-        print(f"task         {', '.join(robot.task_coordinates)} of frame {frame}")
+        if robot.pose_task:
+            coordinates = "pose: position p [m], orientation R [rad]"
+        else:
+            coordinates = ", ".join(units.coordinate_label(row) for row in range(len(units.task)))
+        print(f"task         {coordinates} of frame {frame}")
         if robot.pose_task:
             import pinocchio as pin
 
             placement = robot.end_effector_placement(q)
-            print(f"p default    {np.array2string(placement.translation, precision=5)}")
-            print(f"R default    rotation vector {np.array2string(pin.log3(placement.rotation), precision=5)}")
+            print(f"p default    {np.array2string(placement.translation, precision=5)} m")
+            print(f"R default    rotation vector {np.array2string(pin.log3(placement.rotation), precision=5)} rad")
         else:
-            print(f"x default    {np.array2string(robot.end_effector(q), precision=5)}")
+            print(f"x default    {np.array2string(robot.end_effector(q), precision=5)}  "
+                  f"[{', '.join(units.task_units)}]")
     else:
         print("task         none (no end_effector in the sidecar)")
     names = ", ".join(f"{n} = {v:.4g}" for n, v in robot.parameters.items())

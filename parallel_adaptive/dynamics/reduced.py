@@ -99,7 +99,7 @@ class ReducedDynamics:
     Attributes:
         M1: Inertia matrix (n_active, n_active) [kg m² or kg].
         C1: Coriolis matrix (n_active, n_active), with ``Ṁ1 = C1 + C1ᵀ``.
-        G1: Gravity torques (n_active,) [N m or N].
+        G1: Gravity torques (n_active,) [N·m or N].
         state: The shared kinematic quantities.
     """
 

@@ -57,7 +57,7 @@ class RunSettings:
         v_active0: Initial active velocity (n_active,).
         sample_reference: ``reference.evaluate(t) -> ReferenceSample``, None without a reference.
         noise: Adds the sensor noise to a :class:`Measurement`, None without noise.
-        limit: Symmetric torque limit per actuator (n_active,) [N m], or None.
+        limit: Symmetric torque limit per actuator (n_active,) [N·m or N], or None.
         stream_to: The ``.npz`` file the run streams to, or None.
         parts: The folder of the streamed samples (``<stream_to>.parts``), or None.
         on_sample: Called as ``on_sample(measurement, reference_sample)`` at every

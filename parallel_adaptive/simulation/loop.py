@@ -80,7 +80,7 @@ def simulate(
             The noise of ``q`` is drawn in the tangent space (nv components) and
             applied with ``pin.integrate``, so a ball joint's quaternion stays a unit
             one. The recorded states are the true ones.
-        torque_limit: Symmetric torque saturation [N m], scalar or per actuator (n_active,).
+        torque_limit: Symmetric torque saturation [N·m or N], scalar or per actuator (n_active,).
         seed: Seed of the noise generator.
         stream_to: Path of an ``.npz`` file: the samples are written as the run goes
             to memory-mapped files in ``<stream_to>.parts/`` (so a long run does not

@@ -118,10 +118,10 @@ class TreeDynamics:
             pin.initConstraintDynamics(model, self.data, self.models, self.datas)
 
     def torques(self, tau_active: np.ndarray) -> np.ndarray:
-        """The tree's torques (nv,) [N m], zero on the passive joints.
+        """The tree's torques (nv,) [N·m or N], zero on the passive joints.
 
         Args:
-            tau_active: Active torques (n_active,) [N m].
+            tau_active: Active torques (n_active,) [N·m or N].
 
         Returns:
             A buffer that the next call overwrites (Pinocchio copies its inputs).
@@ -136,7 +136,7 @@ class TreeDynamics:
         Args:
             q: Configuration of the tree (nq,).
             v: Its velocity (nv,).
-            tau: The tree's torques (nv,) [N m], see :meth:`torques`.
+            tau: The tree's torques (nv,) [N·m or N], see :meth:`torques`.
         """
         if self._free:
             return pin.aba(self.model, self.data, q, v, tau)
@@ -174,7 +174,7 @@ class ClosedLoopPlant:
     def acceleration(self, q: np.ndarray, v_active: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Active acceleration (n_active,) at an assembled configuration q (nq,).
 
-        For the active velocity (n_active,) and torques (n_active,) [N m].
+        For the active velocity (n_active,) and torques (n_active,) [N·m or N].
         """
         return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau)
 
@@ -189,7 +189,7 @@ class ClosedLoopPlant:
         return self.assemble(guess[self.robot.idx_q_active], guess, check_singularity=False)
 
     def step(self, q: np.ndarray, v_active: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """One RK4 step of length dt [s] with the torque (n_active,) [N m] held constant.
+        """One RK4 step of length dt [s] with the torque (n_active,) [N·m or N] held constant.
 
         Each stage's configuration is re-assembled by Newton's method from a
         first-order guess ``q ⊕ P Δq_a``. σ_min(A_p) is checked at the step's start
@@ -198,7 +198,7 @@ class ClosedLoopPlant:
         Args:
             q: Assembled full configuration (nq,).
             v_active: Active velocity (n_active,).
-            tau: Active torques (n_active,) [N m].
+            tau: Active torques (n_active,) [N·m or N].
             dt: Step [s].
 
         Returns:
@@ -237,7 +237,7 @@ class ClosedLoopPlant:
         Args:
             q: Assembled full configuration (nq,).
             v_active: Active velocity (n_active,).
-            tau: Active torques (n_active,) [N m], held over the step.
+            tau: Active torques (n_active,) [N·m or N], held over the step.
             dt: Step [s].
             v: The full velocity (nv,) at q, ``P v_active`` if None.
 
@@ -277,7 +277,7 @@ class ClosedLoopPlant:
         Args:
             q: Assembled full configuration (nq,).
             v_active: Active velocity (n_active,).
-            tau: Active torques (n_active,) [N m], held over the step.
+            tau: Active torques (n_active,) [N·m or N], held over the step.
             dt: Step [s].
             method: The ``scipy.integrate.solve_ivp`` method.
             rtol: Its relative tolerance.

@@ -43,7 +43,7 @@ class Stepper:
         step: Plant steps done; the time is ``step * settings.dt`` [s].
         v_active: Active velocity (n_active,) at this step.
         measurement: The true state at this step.
-        tau: Torques (n_active,) [N m] applied from the last sampling instant on,
+        tau: Torques (n_active,) [N·m or N] applied from the last sampling instant on,
             saturated at the torque limit.
         sample: The reference sample of the last sampling instant, None without a reference.
         output: The last output of a controller object, None for a callable.

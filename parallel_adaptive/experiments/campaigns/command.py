@@ -113,8 +113,11 @@ def run_command(args: argparse.Namespace) -> int:
         completed = [row for row in rows if row["status"] == "completed"]
         rms = [row["rms_error"] for row in completed if math.isfinite(row["rms_error"])]
         median = f"{1e3 * statistics.median(rms):.3g} mm" if rms else "–"
+        angles = [row["orientation_rms_error"] for row in completed
+                  if math.isfinite(row.get("orientation_rms_error", math.nan))]
+        angle = f", median rms angle error {math.degrees(statistics.median(angles)):.3g} deg" if angles else ""
         print(f"{label:<32} success {sum(r['success'] for r in rows)}/{len(rows)}, completed "
-              f"{len(completed)}/{len(rows)}, median rms |e| {median}")
+              f"{len(completed)}/{len(rows)}, median rms {'|p-p_d|' if angle else '|e|'} {median}{angle}")
     print(f"written to   {args.out}/ (runs.csv, report.md, {len(result.figures)} figures); "
           f"{result.executed} runs executed, {result.skipped} already done")
     return 0

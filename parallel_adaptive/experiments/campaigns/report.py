@@ -11,6 +11,7 @@ and the Wilcoxon signed-rank test of the RMS errors (from 6 pairs on).
 from __future__ import annotations
 
 import itertools
+import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -18,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ...files import save_figure, write_text
+from ...model.units import Units
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -25,12 +27,14 @@ if TYPE_CHECKING:
 
     from .spec import CampaignSpec
 
-#: (column, label, scale to the unit shown, format) of the distributions.
+_DEGREES = 180.0 / math.pi
+#: (column, label, scale to the unit shown, format) of the distributions, for a
+#: task of lengths and revolute actuators (see :func:`distributions` for the others).
 DISTRIBUTIONS = (
     ("settling_time", "settling time [s]", 1.0, ".3g"),
     ("rms_error", "rms \\|e\\| [mm]", 1e3, ".3g"),
     ("final_error", "final \\|e\\| [mm]", 1e3, ".3g"),
-    ("peak_torque_all", "peak \\|τ\\| [N m]", 1.0, ".3g"),
+    ("peak_torque_all", "peak \\|τ\\| [N·m]", 1.0, ".3g"),
     ("theta7_error_norm", "final \\|θ̃7\\| [mm]", 1e3, ".3g"),
     ("theta1_relative_error", "final \\|θ̃1\\|/\\|θ1\\|", 1.0, ".3g"),
     ("theta1_max_ratio", "max_t \\|θ̂1\\|/\\|θ̂1(0)\\|", 1.0, ".4g"),
@@ -38,6 +42,27 @@ DISTRIBUTIONS = (
     ("theta1_max_drift", "max_t \\|θ̂1 − θ̂1(0)\\|/\\|θ̂1(0)\\|", 1.0, ".3g"),
     ("theta7_max_drift", "max_t \\|θ̂7 − θ̂7(0)\\|/\\|θ̂7(0)\\|", 1.0, ".3g"),
 )
+
+
+def distributions(units: Units) -> tuple[tuple[str, str, float, str], ...]:
+    """The distributions' rows for a robot: errors in mm and deg apart, efforts in its actuators' unit.
+
+    A task with angles has its position error called |p − p_d| and the angle
+    error's rows (in deg) after it; the peak effort is in N·m (revolute
+    actuators), N (prismatic), or both units for a robot with both (the peak is
+    then the largest number over all actuators, each in its own unit).
+    """
+    e = "\\|p−p_d\\|" if units.angle_rows else "\\|e\\|"
+    rows = [("settling_time", "settling time [s]", 1.0, ".3g"),
+            ("rms_error", f"rms {e} [mm]", 1e3, ".3g"),
+            ("final_error", f"final {e} [mm]", 1e3, ".3g")]
+    if units.angle_rows:
+        rows += [("orientation_rms_error", "rms angle error [deg]", _DEGREES, ".3g"),
+                 ("orientation_final_error", "final angle error [deg]", _DEGREES, ".3g")]
+    rows.append(("peak_torque_all", f"peak \\|τ\\| [{units.effort_label}]", 1.0, ".3g"))
+    return (*rows, *DISTRIBUTIONS[4:])
+
+
 FAILURE_STATUSES = ("diverged", "singularity", "assembly_failed", "unreachable", "timeout", "error")
 #: Failed runs listed in the report.
 MAX_LISTED_FAILURES = 30
@@ -48,7 +73,8 @@ def _by_controller(spec: CampaignSpec, rows: list[dict[str, Any]]) -> dict[str, 
 
 
 def _completed(rows: list[dict[str, Any]], column: str, scale: float = 1.0) -> np.ndarray:
-    values = np.array([scale * row[column] for row in rows if row["status"] == "completed"], dtype=float)
+    values = np.array([scale * row.get(column, math.nan) for row in rows if row["status"] == "completed"],
+                      dtype=float)
     return values[np.isfinite(values)]
 
 
@@ -71,10 +97,10 @@ def _outcomes(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
     return lines
 
 
-def _distributions(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
+def _distributions(groups: dict[str, list[dict[str, Any]]], units: Units) -> list[str]:
     labels = list(groups)
     lines = ["| metric | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
-    for column, name, scale, spec in DISTRIBUTIONS:
+    for column, name, scale, spec in distributions(units):
         cells = []
         for rows in groups.values():
             values = _completed(rows, column, scale)
@@ -88,11 +114,13 @@ def _distributions(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
     return lines
 
 
-def _paired(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
+def _paired(groups: dict[str, list[dict[str, Any]]], units: Units) -> list[str]:
     from scipy.stats import wilcoxon
 
-    lines = ["| A vs B | draws | success both / A only / B only / neither | A lower rms \\|e\\| | "
-             "median Δ rms \\|e\\| (B − A) [mm] | median Δ peak \\|τ\\| [N m] | Wilcoxon p (rms \\|e\\|) |",
+    e = "\\|p−p_d\\|" if units.angle_rows else "\\|e\\|"
+    lines = [f"| A vs B | draws | success both / A only / B only / neither | A lower rms {e} | "
+             f"median Δ rms {e} (B − A) [mm] | median Δ peak \\|τ\\| [{units.effort_label}] | "
+             f"Wilcoxon p (rms {e}) |",
              "|---|---:|---|---:|---:|---:|---:|"]
     for (a, rows_a), (b, rows_b) in itertools.combinations(groups.items(), 2):
         by_run_b = {row["run"]: row for row in rows_b}
@@ -129,20 +157,25 @@ def _failures(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def write_report(spec: CampaignSpec, rows: list[dict[str, Any]],
-                 out_dir: str | os.PathLike[str]) -> tuple[Path, list[Path]]:
+def write_report(spec: CampaignSpec, rows: list[dict[str, Any]], out_dir: str | os.PathLike[str],
+                 units: Units | None = None) -> tuple[Path, list[Path]]:
     """Write ``report.md`` and the figures into ``out_dir``, each atomically.
 
     The report gives the settings, the outcomes per controller, the distributions
     of the metrics over the completed runs, the paired comparison of the
     controllers (with more than one) and the failed runs; the figures are PNGs
     (success rates, settling time, RMS error, peak torque, parameter errors, and
-    the paired RMS errors with more than one controller).
+    the paired RMS errors with more than one controller). Every quantity is in
+    the robot's units: position errors in mm, angle errors (a task with angles)
+    in deg, efforts and the torque limit in N·m for revolute actuators and N for
+    prismatic ones.
 
     Args:
         spec: The campaign.
         rows: Its rows (``runs.csv``'s, typed as :func:`~.store.parse_row` reads them).
         out_dir: The folder to write into.
+        units: The units of the campaign's robot (``robot.units``); if None, its
+            robot is loaded for them.
 
     Returns:
         ``(report, figures)``: the path of ``report.md`` and those of the figures.
@@ -150,27 +183,33 @@ def write_report(spec: CampaignSpec, rows: list[dict[str, Any]],
     Raises:
         OutputError: A file cannot be written.
     """
+    if units is None:
+        from ...kinematics.robot import load_robot
+
+        units = load_robot(spec.robot, parameters=spec.around).units
     out_dir = Path(out_dir)
     groups = _by_controller(spec, rows)
-    figures = _figures(spec, groups, out_dir)
+    figures = _figures(spec, groups, out_dir, units)
     values = spec.to_dict()
+    e = "|p−p_d|" if units.angle_rows else "|e|"
     settings = [("robot", values["robot"]), ("scenario", values["scenario"]), ("draws", values["runs"]),
                 ("seed", values["seed"]), ("controllers", ", ".join(values["controllers"])),
                 ("draws around", f"parameter set '{values['around']}'"), ("perturbation", values["perturb"]),
                 ("noise (σ)", values["noise"]), ("fault", values["fault"]),
-                ("torque limit [N m]", values["torque_limit"]), ("duration [s]", values["duration"]),
-                ("plant step [s]", values["dt"]), ("success", f"completed and final |e| < "
+                (f"{units.effort_name} limit [{units.effort_label}]", values["torque_limit"]),
+                ("duration [s]", values["duration"]),
+                ("plant step [s]", values["dt"]), ("success", f"completed and final {e} < "
                                                               f"{1e3 * spec.tolerance:g} mm")]
     text = [f"# Campaign: {spec.robot} / {spec.scenario}", "", "| setting | value |", "|---|---|"]
     text += [f"| {key} | {str(value).replace('|', chr(92) + '|')} |" for key, value in settings]
     text += ["", "## Outcomes", "", *_outcomes(groups), "",
              "## Distributions", "",
              "Median [min, max] over the runs that completed (settling time: over those that settled).", "",
-             *_distributions(groups), ""]
+             *_distributions(groups, units), ""]
     if len(groups) > 1:
         text += ["## Paired comparison", "",
                  "On the same draws (same robot, same noise); Δ is B − A over the draws both completed.", "",
-                 *_paired(groups), ""]
+                 *_paired(groups, units), ""]
     text += ["## Failed runs", "", *_failures(rows), "", "## Figures", ""]
     text += [f"![{path.stem.replace('_', ' ')}]({path.name})" for path in figures]
     path = write_text(out_dir / "report.md", "\n".join(text) + "\n")
@@ -205,7 +244,8 @@ def _save(figure: Figure, path: Path) -> Path:
     return save_figure(figure, path, dpi=110)
 
 
-def _figures(spec: CampaignSpec, groups: dict[str, list[dict[str, Any]]], out_dir: Path) -> list[Path]:
+def _figures(spec: CampaignSpec, groups: dict[str, list[dict[str, Any]]], out_dir: Path,
+             units: Units) -> list[Path]:
     paths = []
     labels = list(groups)
     figure = _figure()
@@ -217,13 +257,15 @@ def _figures(spec: CampaignSpec, groups: dict[str, list[dict[str, Any]]], out_di
                       bar.get_height()), ha="center", va="bottom", fontsize=8)
     axes.set_xticks(range(len(labels)), labels, rotation=15, ha="right", fontsize=8)
     axes.set_ylim(0, 110)
-    axes.set_ylabel(f"success [%] (final |e| < {1e3 * spec.tolerance:g} mm)")
+    e = "|p−p_d|" if units.angle_rows else "|e|"
+    axes.set_ylabel(f"success [%] (final {e} < {1e3 * spec.tolerance:g} mm)")
     paths.append(_save(figure, out_dir / "success_rate.png"))
-    for column, name, ylabel, scale in (
-        ("settling_time", "settling_time", "settling time [s] (runs that settled)", 1.0),
-        ("rms_error", "rms_error", "rms |e| [mm]", 1e3),
-        ("peak_torque_all", "peak_torque", "peak |τ| [N m]", 1.0),
-    ):
+    strips = [("settling_time", "settling_time", "settling time [s] (runs that settled)", 1.0),
+              ("rms_error", "rms_error", f"rms {e} [mm]", 1e3)]
+    if units.angle_rows:
+        strips.append(("orientation_rms_error", "rms_angle_error", "rms angle error [deg]", _DEGREES))
+    strips.append(("peak_torque_all", "peak_torque", f"peak |τ| [{units.effort_label}]", 1.0))
+    for column, name, ylabel, scale in strips:
         figure = _figure()
         _strip(figure.add_subplot(), groups, column, scale, ylabel)
         paths.append(_save(figure, out_dir / f"{name}.png"))
@@ -233,11 +275,11 @@ def _figures(spec: CampaignSpec, groups: dict[str, list[dict[str, Any]]], out_di
     _strip(right, groups, "theta1_relative_error", 1.0, "final |θ̃1| / |θ1|")
     paths.append(_save(figure, out_dir / "parameter_errors.png"))
     if len(groups) > 1:
-        paths.append(_paired_figure(groups, out_dir / "paired_rms_error.png"))
+        paths.append(_paired_figure(groups, out_dir / "paired_rms_error.png", e))
     return paths
 
 
-def _paired_figure(groups: dict[str, list[dict[str, Any]]], path: Path) -> Path:
+def _paired_figure(groups: dict[str, list[dict[str, Any]]], path: Path, e: str = "|e|") -> Path:
     """Draw by draw, the RMS error of every other controller minus the first one's."""
     (first, reference), *others = groups.items()
     figure = _figure((6.4, 3.6))
@@ -255,7 +297,7 @@ def _paired_figure(groups: dict[str, list[dict[str, Any]]], path: Path) -> Path:
 
     axes.xaxis.set_major_locator(MaxNLocator(integer=True))
     axes.set_xlabel("run (draw)")
-    axes.set_ylabel(f"rms |e| − rms |e| of {first} [mm]")
+    axes.set_ylabel(f"rms {e} − rms {e} of {first} [mm]")
     axes.grid(True, alpha=0.3)
     if others:
         axes.legend(fontsize=8)

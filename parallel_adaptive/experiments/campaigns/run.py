@@ -37,7 +37,7 @@ class CampaignResult:
     Attributes:
         spec: The campaign.
         rows: Every row with ``run < spec.runs``, by run id then controller order;
-            columns as in ``runs.csv`` (SI units: m, s, N m; see docs/campaigns.md).
+            columns as in ``runs.csv`` (SI units: m, rad, s, N·m or N; see docs/campaigns.md).
         out_dir: The output folder, or None.
         executed: Runs executed by this call.
         skipped: Runs found finished in the output folder and not executed again.
@@ -122,7 +122,7 @@ def run_campaign(robot: str | Path | ParallelRobot, runs: int,
         perturb: Relative half-widths ``"lengths=0.05,masses=0.1"`` (or a dict).
         noise: Measurement noise ``"q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4"`` (or a dict).
         fault: Actuator fault ``"t=5,gain=0.5,joint=A"`` (or a dict); ranges ``LOW..HIGH``.
-        torque_limit: Saturation [N m]: a number, or ``"LOW..HIGH"`` drawn per run.
+        torque_limit: Saturation [N·m or N]: a number, or ``"LOW..HIGH"`` drawn per run.
         duration: Simulated time per run [s]; the scenario's if None.
         seed: Campaign seed (a non-negative integer).
         around: Parameter set the draws centre on; the scenario's nominal set if None.
@@ -167,7 +167,8 @@ def run_campaign(robot: str | Path | ParallelRobot, runs: int,
     spec = make_spec(robot, runs, controllers, scenario, perturb, noise, fault, torque_limit, duration, seed,
                      around, dt, tolerance)
     say = log or (lambda line: None)
-    names = columns(spec, load_robot(spec.robot, parameters=spec.around))
+    base = load_robot(spec.robot, parameters=spec.around)
+    names = columns(spec, base)
     identity = robot_identity(spec.robot)
     folder = CampaignFolder(out_dir, spec, names, identity) if out_dir is not None else None
     finished = _open(folder, spec, run_timeout, say) if folder is not None else {}
@@ -192,7 +193,7 @@ def run_campaign(robot: str | Path | ParallelRobot, runs: int,
         from .report import write_report
 
         try:
-            result.report, result.figures = write_report(spec, rows, folder.path)
+            result.report, result.figures = write_report(spec, rows, folder.path, base.units)
         except OutputError as error:
             raise OutputError(error.path, f"{error}; the {len(rows)} finished runs are kept in {folder.runs_path}: "
                               "the same campaign run again writes the report") from error

@@ -41,13 +41,17 @@ if TYPE_CHECKING:
 #: Columns every row has first, in this order.
 RUN_COLUMNS = ("run", "controller", "seed", "status", "success", "reason")
 #: Metrics recorded per run (fields of :class:`~parallel_adaptive.analysis.metrics.Metrics`, SI units:
-#: m, s, N m), then the largest estimate norms relative to the initial (nominal) ones.
+#: errors of the position in m, times in s, efforts in each actuator's unit, N·m or N), then the
+#: largest estimate norms relative to the initial (nominal) ones.
 METRIC_COLUMNS = (
     "duration", "final_error", "rms_error", "max_error", "rms_error_final", "max_error_final", "settling_time",
     "integral_error", "rms_torque_all", "peak_torque_all", "torque_variation_all", "theta1_error_norm",
     "theta1_relative_error", "theta7_error_norm", "theta7_relative_error", "lyapunov_initial", "lyapunov_final",
     "theta1_max_ratio", "theta7_max_ratio", "theta1_max_drift", "theta7_max_drift",
 )
+
+#: Metrics of the angle error [rad] (Metrics fields), recorded when the task holds angles.
+ANGLE_COLUMNS = ("orientation_rms_error", "orientation_final_error")
 
 
 _TIMED_OUT = re.compile(r"timed out after (\S+) s")
@@ -76,7 +80,7 @@ class Draw:
         masses: Every link mass of the true robot [kg].
         noise_seed: Seed of the measurement noise (``simulate``'s ``seed``).
         fault_time, fault_gain: The fault, NaN without one.
-        torque_limit: The saturation [N m], NaN without one.
+        torque_limit: The saturation [N·m or N], NaN without one.
     """
 
     lengths: dict[str, float]
@@ -122,13 +126,15 @@ def columns(spec: CampaignSpec, robot: ParallelRobot) -> list[str]:
     """Every CSV column of a campaign, in order.
 
     :data:`RUN_COLUMNS`, the drawn values (:func:`draw_columns`),
-    :data:`METRIC_COLUMNS` and ``wall_time`` [s].
+    :data:`METRIC_COLUMNS`, :data:`ANGLE_COLUMNS` when the task holds angles, and
+    ``wall_time`` [s].
 
     Args:
         spec: The campaign.
-        robot: Its robot (its lengths and link masses name columns).
+        robot: Its robot (its lengths and link masses name columns, its task the angle columns).
     """
-    return [*RUN_COLUMNS, *draw_columns(spec, robot), *METRIC_COLUMNS, "wall_time"]
+    angles = ANGLE_COLUMNS if robot.units.angle_rows else ()
+    return [*RUN_COLUMNS, *draw_columns(spec, robot), *METRIC_COLUMNS, *angles, "wall_time"]
 
 
 def draw_run(spec: CampaignSpec, base: ParallelRobot, seed: int) -> Draw:
@@ -283,7 +289,8 @@ def _simulate(spec: CampaignSpec, label: str, seed: int, row: dict[str, Any], st
     stages.enter("metrics")
     metrics = compute_metrics(result, truth, parametrization, settling_tolerance=spec.tolerance)
     n1 = parametrization.dynamic_parameters(truth).size if parametrization is not None else 0
-    row.update({name: float(getattr(metrics, name)) for name in METRIC_COLUMNS[:-4]})
+    angles = ANGLE_COLUMNS if truth.units.angle_rows else ()
+    row.update({name: float(getattr(metrics, name)) for name in (*METRIC_COLUMNS[:-4], *angles)})
     row.update(_estimate_bounds(result, n1))
     row["status"], row["reason"] = result.status, result.message
     row["success"] = bool(result.completed and metrics.final_error < spec.tolerance)
@@ -326,6 +333,8 @@ def simulate_run(spec: CampaignSpec, run_id: int, label: str, *, run_timeout: fl
         result = _simulate(spec, label, seed, row, stages)
     except _TimedOut as timeout:
         row.update({name: math.nan for name in METRIC_COLUMNS})
+        for name in ANGLE_COLUMNS:
+            row.pop(name, None)
         row["status"], row["success"], row["reason"] = "timeout", False, str(timeout)
     except Exception as error:  # a failed run is recorded, never raised
         row["status"] = _status_of(error)

@@ -12,7 +12,7 @@ canonical text form stored in ``campaign.json``:
 * fault ``t=5,gain=0.5,joint=A``: from ``t`` [s] on, actuator ``A`` delivers
   ``gain`` times its command (several joints ``joint=A+E``; all without ``joint``).
   ``t`` and ``gain`` may be ranges ``LOW..HIGH``, drawn per run.
-* torque limit ``2.0`` or ``1.5..3`` [N m]: symmetric saturation, fixed or drawn.
+* torque limit ``2.0`` or ``1.5..3`` [N·m or N]: symmetric saturation, fixed or drawn.
 * controller ``NAME[:option=value,...]``: ``backstepping:projection=0.5``.
 """
 
@@ -37,7 +37,8 @@ SYNTAX = {
                "e.g. l0=0)",
     "noise": "q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4 (standard deviations >= 0 of some of q, v, x, x_dot)",
     "fault": "t=5,gain=0.5[,joint=A[+E]] (t [s] >= 0 and gain >= 0, each a number or a range LOW..HIGH)",
-    "torque_limit": "2.0 or LOW..HIGH (a positive number of N m, or a range drawn per run)",
+    "torque_limit": "2.0 or LOW..HIGH (a positive number, N·m for a revolute actuator and N for a prismatic one, "
+                    "or a range drawn per run)",
     "controller": "NAME[:option=value,...], e.g. backstepping:projection=0.5",
 }
 NOISE_SIGNALS = ("q", "v", "x", "x_dot")
@@ -298,7 +299,7 @@ class FaultSpec:
 
 
 def parse_torque_limit(value: float | str | tuple[float, float] | Range | None) -> Range | None:
-    """A torque limit [N m]: a positive number, or a range ``"LOW..HIGH"`` (or a pair) drawn per run.
+    """A torque limit [N·m or N]: a positive number, or a range ``"LOW..HIGH"`` (or a pair) drawn per run.
 
     Args:
         value: The limit; None, ``""`` or ``"none"`` for none. A :class:`Range` is
@@ -376,7 +377,7 @@ class CampaignSpec:
         perturb: Widths of the drawn lengths and masses, around the ``around`` set.
         noise: ``((signal, sigma), ...)`` of the measurement noise.
         fault: Actuator fault, or None.
-        torque_limit: Torque saturation [N m], or None.
+        torque_limit: Torque saturation [N·m or N], or None.
         duration: Simulated time of each run [s].
         around: Parameter set the draws are centred on (the scenario's nominal one by default).
         dt: Plant step [s].
