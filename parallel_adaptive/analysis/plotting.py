@@ -265,8 +265,8 @@ def plot_result(result: SimulationResult, path: str | Path, name: str | None = N
     for cell, quantity in zip(grid[1], labels, strict=True):
         for joint, joint_name in enumerate(_joint_names(result)):
             values, _ = _series(result, quantity, joint)
-            name = f"{joint_name} [{unit_of[quantity](joint)}]" if mixed else joint_name
-            cell.plot(result.t, values, label=name, linewidth=1.2)
+            legend = f"{joint_name} [{unit_of[quantity](joint)}]" if mixed else joint_name
+            cell.plot(result.t, values, label=legend, linewidth=1.2)
         cell.set_xlabel("t [s]")
         cell.set_ylabel(labels[quantity])
         cell.grid(True, alpha=0.3)
