@@ -167,7 +167,8 @@ def test_a_yaw_error_is_an_angle_not_millimetres():
     table = format_metrics_text(metrics_rows([("hold", "none", metrics)]))
     assert "rms angle error [deg]" in table and "rms |p−p_d| [mm]" in table
     rows = metrics_rows([("hold", "none", metrics)])
-    assert rows[0]["rms_angle_error_deg"] == pytest.approx(math.degrees(0.1)) and rows[0]["rms_error_mm"] == pytest.approx(2.0)
+    assert rows[0]["rms_angle_error_deg"] == pytest.approx(math.degrees(0.1))
+    assert rows[0]["rms_error_mm"] == pytest.approx(2.0)
 
 
 def test_planar_figures_have_the_angle_error_apart(tmp_path, monkeypatch):
