@@ -105,6 +105,9 @@ LIFTINGS = [
 ]
 
 
+# a distal length of the five-bar does not enter J_T at measured angles (v_C ⊥ C − B whatever |BC|):
+# the parametrization warns that Y7 cannot adapt it (tested in test_regressors.py)
+@pytest.mark.filterwarnings("ignore:uncertain parameter\\(s\\) l12 of 'five_bar' do not change J_T")
 @pytest.mark.parametrize(("name", "uncertain", "shared"), LIFTINGS)
 def test_parametrization_fast_evaluation_matches_reference(name, uncertain, shared):
     robot = pa.load_robot(name, "nominal") if name != "double_pendulum" else pa.load_robot(name)
