@@ -88,13 +88,22 @@ def test_rssr_task_jacobian_against_the_loop_equation(rssr_robot, theta):
 
 
 def test_universal_conversion_has_no_idle_motion(tmp_path):
+    """A universal joint is two revolutes (about z, then y): exact kinematics and their rates."""
     path = write(tmp_path, rssr(), rssr_sidecar({"ball": "universal_zy", "mount": "fixed"}))
     robot = pa.load_robot(path)
-    ball = robot.model.joints[robot.model.getJointId("ball")]
-    assert (ball.nq, ball.nv) == (2, 2)
+    model = robot.model
+    assert [model.joints[model.getJointId(n)].shortname() for n in ("ball", "ball_y")] == ["JointModelRZ",
+                                                                                          "JointModelRY"]
+    assert model.frames[model.getFrameId("rod", pin.FrameType.BODY)].parentJoint == model.getJointId("ball_y")
     assert robot.locked_coordinates == []
     q = robot.forward_kinematics([0.4])
-    assert q[robot.model.joints[robot.model.getJointId("rocker")].idx_q] == pytest.approx(rocker_angle(0.4), abs=1e-10)
+    assert q[model.joints[model.getJointId("rocker")].idx_q] == pytest.approx(rocker_angle(0.4), abs=1e-10)
+    # J̇_T v_a against central differences of J_T along the motion, J_T from the loop equation
+    h, rate = 1e-4, 0.7
+    x = [D + ROCKER * math.cos(rocker_angle(0.4 + s * h * rate + t)) for s in (1, -1) for t in (h, -h)]
+    slope = [(x[0] - x[1]) / (2 * h), (x[2] - x[3]) / (2 * h)]  # dx/dθ at θ ± h·rate
+    assert robot.task_jacobian_time_variation(q, [rate])[0] == pytest.approx((slope[0] - slope[1]) / (2 * h) * rate,
+                                                                             rel=1e-4)
 
 
 def test_gepetto_conversion_keys(tmp_path):
@@ -106,7 +115,7 @@ def test_gepetto_conversion_keys(tmp_path):
     assert len(robot.locked_coordinates) == 1
     sidecar["joint_type"] = ["UJOINT_ZY", "FIXED"]
     robot = pa.load_robot(write(tmp_path / "b", rssr(), sidecar))
-    assert robot.model.joints[robot.model.getJointId("ball")].nv == 2
+    assert robot.model.existJointName("ball_y") and robot.model.joints[robot.model.getJointId("ball")].nv == 1
     assert robot.locked_coordinates == []
 
 

@@ -22,18 +22,16 @@ from ..exceptions import DescriptionError, NameNotFoundError
 from .specs import JointConversion
 
 _AXES = (pin.XAxis, pin.YAxis, pin.ZAxis)
+_REVOLUTES = (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ)
 
 
 def joint_model(conversion: JointConversion) -> pin.JointModel:
-    """The Pinocchio joint of a (non-fixed) conversion."""
+    """The Pinocchio joint of a conversion other than ``fixed`` and ``universal`` (two revolutes)."""
     kind = conversion.kind
     if kind == "spherical":
         return pin.JointModelSpherical()
     if kind == "spherical_zyx":
         return pin.JointModelSphericalZYX()
-    if kind == "universal":
-        first, second = conversion.axes
-        return pin.JointModelUniversal(_AXES[first], _AXES[second])
     if kind == "translation":
         return pin.JointModelTranslation()
     if kind == "planar":
@@ -71,9 +69,14 @@ def _existing(model: pin.Model, conversions: tuple[JointConversion, ...], path: 
 def convert_joints(model: pin.Model, conversions: tuple[JointConversion, ...], path: Path) -> pin.Model:
     """A copy of ``model`` with the conversions applied (``model`` itself when there are none).
 
-    Joint ids and frame ids are kept for every conversion but ``fixed``; fixed ones
-    are removed by ``pin.buildReducedModel`` at the neutral configuration, which
-    renumbers what follows them.
+    A ``universal`` conversion of joint ``J`` about axes ``a`` then ``b`` makes two
+    revolute joints at ``J``'s placement: ``J`` about ``a`` (massless), then ``J_b``
+    about ``b``, which carries ``J``'s bodies, frames and children (the frame ``J``
+    stays on the first). Pinocchio 4.1's ``JointModelUniversal`` has the same
+    configuration space, but its Jacobian time variation and Coriolis matrix leave
+    the joint's own bias out. Other conversions keep joint and frame ids; ``fixed``
+    ones are removed by ``pin.buildReducedModel`` at the neutral configuration,
+    which renumbers what follows them.
 
     Args:
         model: The tree built from the URDF.
@@ -91,20 +94,38 @@ def convert_joints(model: pin.Model, conversions: tuple[JointConversion, ...], p
     new = pin.Model()
     new.name = model.name
     new.gravity = model.gravity
+    carrier = {0: 0}  # old joint id -> new joint id that carries its bodies, frames and children
+    first = {0: 0}  # old joint id -> new id of its first joint (its placement and name)
     for jid in range(1, model.njoints):
         name, joint = model.names[jid], model.joints[jid]
         conversion = by_name.get(name)
+        parent = carrier[model.parents[jid]]
         if conversion is None or conversion.kind == "fixed":
             q, v = slice(joint.idx_q, joint.idx_q + joint.nq), slice(joint.idx_v, joint.idx_v + joint.nv)
-            new_id = new.addJoint(model.parents[jid], joint, model.jointPlacements[jid], name,
+            new_id = new.addJoint(parent, joint, model.jointPlacements[jid], name,
                                   model.effortLimit[v], model.velocityLimit[v],
                                   model.lowerPositionLimit[q], model.upperPositionLimit[q])
             new.armature[new.joints[new_id].idx_v:new.joints[new_id].idx_v + joint.nv] = model.armature[v]
+            first[jid] = new_id
+        elif conversion.kind == "universal":
+            a, b = conversion.axes
+            first[jid] = new.addJoint(parent, _REVOLUTES[a](), model.jointPlacements[jid], name)
+            new_id = new.addJoint(first[jid], _REVOLUTES[b](), pin.SE3.Identity(), f"{name}_{'xyz'[b]}")
         else:
-            new_id = new.addJoint(model.parents[jid], joint_model(conversion), model.jointPlacements[jid], name)
+            new_id = first[jid] = new.addJoint(parent, joint_model(conversion), model.jointPlacements[jid], name)
+        carrier[jid] = new_id
         new.inertias[new_id] = model.inertias[jid]
-    for frame in list(model.frames)[1:]:
-        new.addFrame(pin.Frame(frame), False)
+    frame_ids = {0: 0}
+    for index, frame in list(enumerate(model.frames))[1:]:
+        copy = pin.Frame(frame)
+        own = frame.type == pin.FrameType.JOINT and frame.name == model.names[frame.parentJoint]
+        copy.parentJoint = (first if own else carrier)[frame.parentJoint]
+        copy.parentFrame = frame_ids.get(frame.parentFrame, 0)
+        frame_ids[index] = new.addFrame(copy, False)
+        if own and carrier[frame.parentJoint] != first[frame.parentJoint]:  # the second joint of a universal
+            second = carrier[frame.parentJoint]
+            new.addFrame(pin.Frame(new.names[second], second, frame_ids[index], pin.SE3.Identity(),
+                                   pin.FrameType.JOINT), False)
     locked = [new.getJointId(c.joint) for c in conversions if c.kind == "fixed"]
     if locked:
         new = pin.buildReducedModel(new, locked, pin.neutral(new))

@@ -95,16 +95,14 @@ def main() -> list[Path]:
         "stewart_leg",
         [
             uw.body_link("base", sphere=0.015),
-            uw.body_link("cross"),
             uw.rod_link("cylinder", m_cylinder, (0.0, 0.0, CYLINDER_LENGTH), radius=0.015),
             uw.body_link("cylinder_end"),
             uw.rod_link("piston", m_piston, (0.0, 0.0, 0.0), start=(0.0, 0.0, -PISTON_LENGTH), radius=0.008),
             uw.body_link("piston_foot"),
         ],
         [
-            # the universal joint: about x, then about y (a massless cross between them)
-            uw.joint("u1", "base", "cross", axis=(1.0, 0.0, 0.0)),
-            uw.joint("u2", "cross", "cylinder", axis=(0.0, 1.0, 0.0)),
+            # the universal joint: a placeholder the sidecar converts (universal_xy: u about x, then u_y about y)
+            uw.joint("u", "base", "cylinder", axis=(1.0, 0.0, 0.0)),
             uw.joint("cylinder_top", "cylinder", "cylinder_end", xyz=(0.0, 0.0, CYLINDER_LENGTH), kind="fixed"),
             # the actuator: its coordinate is the leg length, U centre to tip (the piston frame's origin)
             uw.joint("slider", "cylinder", "piston", axis=z, kind="prismatic"),
@@ -116,17 +114,13 @@ def main() -> list[Path]:
     platform = uw.write(
         "stewart_platform",
         [
-            uw.body_link("cross1"),
-            uw.body_link("cross2"),
             uw.body_link("attach1"),
             uw.disc_link("plate", mass["platform_plate"], r_platform, thickness=0.02),
             uw.body_link("centre", sphere=0.01),
             *(uw.body_link(f"attach{i}") for i in range(2, 7)),
         ],
         [
-            # the ball joint on leg 1's tip: the sidecar's mount joint about x (root: cross1), then y, then z
-            uw.joint("ball_y", "cross1", "cross2", axis=(0.0, 1.0, 0.0)),
-            uw.joint("ball_z", "cross2", "attach1", axis=(0.0, 0.0, 1.0)),
+            # the ball joint on leg 1's tip is the sidecar's mount joint, converted to spherical (root: attach1)
             # attachment 1 is leg 1's tip, the ball joint's centre; the plate's centre is -a_1 from there
             uw.joint("attach1_plate", "attach1", "plate", xyz=-a1, kind="fixed"),
             uw.joint("plate_centre", "plate", "centre", xyz=(0.0, 0.0, h_tool), kind="fixed"),

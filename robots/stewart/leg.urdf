@@ -9,7 +9,6 @@
       <material name="joint"/>
     </visual>
   </link>
-  <link name="cross"/>
   <link name="cylinder">
     <inertial>
       <origin xyz="0.0 0.0 0.15" rpy="0.0 -0.0 0.0"/>
@@ -40,18 +39,11 @@
     </visual>
   </link>
   <link name="piston_foot"/>
-  <joint name="u1" type="revolute">
+  <joint name="u" type="revolute">
     <parent link="base"/>
-    <child link="cross"/>
-    <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    <axis xyz="1.0 0.0 0.0"/>
-    <limit effort="10.0" velocity="20.0" lower="-6.283185307179586" upper="6.283185307179586"/>
-  </joint>
-  <joint name="u2" type="revolute">
-    <parent link="cross"/>
     <child link="cylinder"/>
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    <axis xyz="0.0 1.0 0.0"/>
+    <axis xyz="1.0 0.0 0.0"/>
     <limit effort="10.0" velocity="20.0" lower="-6.283185307179586" upper="6.283185307179586"/>
   </joint>
   <joint name="cylinder_top" type="fixed">

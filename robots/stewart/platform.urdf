@@ -1,7 +1,5 @@
 <?xml version='1.0' encoding='ASCII'?>
 <robot name="stewart_platform">
-  <link name="cross1"/>
-  <link name="cross2"/>
   <link name="attach1"/>
   <link name="plate">
     <inertial>
@@ -31,20 +29,6 @@
   <link name="attach4"/>
   <link name="attach5"/>
   <link name="attach6"/>
-  <joint name="ball_y" type="revolute">
-    <parent link="cross1"/>
-    <child link="cross2"/>
-    <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    <axis xyz="0.0 1.0 0.0"/>
-    <limit effort="10.0" velocity="20.0" lower="-6.283185307179586" upper="6.283185307179586"/>
-  </joint>
-  <joint name="ball_z" type="revolute">
-    <parent link="cross2"/>
-    <child link="attach1"/>
-    <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    <axis xyz="0.0 0.0 1.0"/>
-    <limit effort="10.0" velocity="20.0" lower="-6.283185307179586" upper="6.283185307179586"/>
-  </joint>
   <joint name="attach1_plate" type="fixed">
     <parent link="attach1"/>
     <child link="plate"/>

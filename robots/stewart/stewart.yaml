@@ -10,14 +10,16 @@
 # the platform is level, its joint plane 0.5 m above the base's.
 #
 # In each leg's frame z points along the leg at the home pose (the mount rpy below),
-# so the universal joint (u1 about x, a massless cross, u2 about y) is at zero there. The prismatic joint 'slider' (along z) carries the piston,
+# so the universal joint (the URDF revolute 'u', converted to 'u' about x then
+# 'u_y' about y) is at zero there. The prismatic joint 'slider' (along z) carries
+# the piston,
 # whose frame origin is the leg's tip: the actuated coordinate is the leg length,
 # U centre to ball centre. Cylinder and piston are uniform rods 0.3 m long.
 #
-# The platform (platform.urdf) hangs on leg 1's tip through a ball joint made of
-# three revolutes (the mount joint about x, ball_y, ball_z, massless crosses
-# between them), all at zero at the home pose, where the platform frame is the
-# world's. Its frames hang on ball_z: attachment 1 at the ball's centre, the
+# The platform (platform.urdf) hangs on leg 1's tip through a ball joint (its mount
+# joint, converted to spherical: a quaternion, no gimbal lock), at the identity at
+# the home pose, where the platform frame is the world's. Its frames: attachment 1
+# at the ball's centre, the
 # plate's centre -a_1 from there, the task frame 'centre' h_tool above the plate's centre. The
 # tips of legs 2-6 close on attachments 2-6 with point closures (ball joints).
 # Mobility: 6 x 3 + 3 = 21 velocities, 5 x 3 = 15 closure rows, 6 actuators.
@@ -43,6 +45,8 @@ legs:
   - {urdf: platform.urdf, prefix: platform_, parent: leg1_piston, joint: revolute, axis: [1.0, 0.0, 0.0],
      rpy: [-0.05677951110663981, 0.35158995269517, -0.010088287766602644]}
 gravity: [0.0, 0.0, -9.81]
+joints: {leg1_u: universal_xy, leg2_u: universal_xy, leg3_u: universal_xy, leg4_u: universal_xy,
+         leg5_u: universal_xy, leg6_u: universal_xy, platform_mount: spherical}
 actuated: [leg1_slider, leg2_slider, leg3_slider, leg4_slider, leg5_slider, leg6_slider]
 closures:
   - {name: S2, frames: [leg2_piston, platform_attach2], type: point}
@@ -59,28 +63,28 @@ parameters:
   r_base:
     - {joint: leg1_mount, axis: x, scale: 0.9659258262890683}
     - {joint: leg1_mount, axis: y, scale: -0.25881904510252074}
-    - {joint: leg1_u1, axis: x, scale: 0.9659258262890683}
-    - {joint: leg1_u1, axis: y, scale: -0.25881904510252074}
+    - {joint: leg1_u, axis: x, scale: 0.9659258262890683}
+    - {joint: leg1_u, axis: y, scale: -0.25881904510252074}
     - {joint: leg2_mount, axis: x, scale: 0.9659258262890683}
     - {joint: leg2_mount, axis: y, scale: 0.25881904510252074}
-    - {joint: leg2_u1, axis: x, scale: 0.9659258262890683}
-    - {joint: leg2_u1, axis: y, scale: 0.25881904510252074}
+    - {joint: leg2_u, axis: x, scale: 0.9659258262890683}
+    - {joint: leg2_u, axis: y, scale: 0.25881904510252074}
     - {joint: leg3_mount, axis: x, scale: -0.25881904510252085}
     - {joint: leg3_mount, axis: y, scale: 0.9659258262890683}
-    - {joint: leg3_u1, axis: x, scale: -0.25881904510252085}
-    - {joint: leg3_u1, axis: y, scale: 0.9659258262890683}
+    - {joint: leg3_u, axis: x, scale: -0.25881904510252085}
+    - {joint: leg3_u, axis: y, scale: 0.9659258262890683}
     - {joint: leg4_mount, axis: x, scale: -0.7071067811865475}
     - {joint: leg4_mount, axis: y, scale: 0.7071067811865476}
-    - {joint: leg4_u1, axis: x, scale: -0.7071067811865475}
-    - {joint: leg4_u1, axis: y, scale: 0.7071067811865476}
+    - {joint: leg4_u, axis: x, scale: -0.7071067811865475}
+    - {joint: leg4_u, axis: y, scale: 0.7071067811865476}
     - {joint: leg5_mount, axis: x, scale: -0.7071067811865477}
     - {joint: leg5_mount, axis: y, scale: -0.7071067811865475}
-    - {joint: leg5_u1, axis: x, scale: -0.7071067811865477}
-    - {joint: leg5_u1, axis: y, scale: -0.7071067811865475}
+    - {joint: leg5_u, axis: x, scale: -0.7071067811865477}
+    - {joint: leg5_u, axis: y, scale: -0.7071067811865475}
     - {joint: leg6_mount, axis: x, scale: -0.25881904510252063}
     - {joint: leg6_mount, axis: y, scale: -0.9659258262890683}
-    - {joint: leg6_u1, axis: x, scale: -0.25881904510252063}
-    - {joint: leg6_u1, axis: y, scale: -0.9659258262890683}
+    - {joint: leg6_u, axis: x, scale: -0.25881904510252063}
+    - {joint: leg6_u, axis: y, scale: -0.9659258262890683}
   # platform circle radius. The plate hangs on attachment 1 at -a_1 (factors
   # -cos, -sin of a_1's angle); attachment i at a_i - a_1 (factors cos - cos and
   # sin - sin; attachment 2's x offset is zero for every radius, so unbound).
@@ -99,17 +103,17 @@ parameters:
   # height of the task point above the plate's centre (the joint plane)
   h_tool: {joint: platform_plate_centre, axis: z}
 rods:
-  leg1_cylinder: [leg1_u2, leg1_cylinder_end]
+  leg1_cylinder: [leg1_u_y, leg1_cylinder_end]
   leg1_piston: [leg1_piston_foot, leg1_piston]
-  leg2_cylinder: [leg2_u2, leg2_cylinder_end]
+  leg2_cylinder: [leg2_u_y, leg2_cylinder_end]
   leg2_piston: [leg2_piston_foot, leg2_piston]
-  leg3_cylinder: [leg3_u2, leg3_cylinder_end]
+  leg3_cylinder: [leg3_u_y, leg3_cylinder_end]
   leg3_piston: [leg3_piston_foot, leg3_piston]
-  leg4_cylinder: [leg4_u2, leg4_cylinder_end]
+  leg4_cylinder: [leg4_u_y, leg4_cylinder_end]
   leg4_piston: [leg4_piston_foot, leg4_piston]
-  leg5_cylinder: [leg5_u2, leg5_cylinder_end]
+  leg5_cylinder: [leg5_u_y, leg5_cylinder_end]
   leg5_piston: [leg5_piston_foot, leg5_piston]
-  leg6_cylinder: [leg6_u2, leg6_cylinder_end]
+  leg6_cylinder: [leg6_u_y, leg6_cylinder_end]
   leg6_piston: [leg6_piston_foot, leg6_piston]
 parameter_sets:
   actual:    # as built
@@ -126,11 +130,7 @@ parameter_sets:
              leg5_piston: 0.2, leg6_piston: 0.2, platform_plate: 3.0}
 urdf_parameter_set: nominal
 # Default assembly: every leg at the home length of the nominal set (the U joints
-# and the ball joint at zero there). Universal and ball joints are revolute
-# chains rather than the joints a 'joints' conversion makes: Pinocchio 4.1's
-# Coriolis matrix misses the bias of its universal joint, and the quaternion ball's
-# velocity is not the rate of its coordinates, so a Coriolis matrix by
-# polarization of the regressor is not the one with skew M1' - 2 C1.
+# and the ball joint at zero there).
 initial_guess:
   leg1_slider: 0.5334395126529348
   leg2_slider: 0.5334395126529348
