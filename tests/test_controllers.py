@@ -216,6 +216,9 @@ def test_computed_torque_tracks_the_circle_up_to_the_hold():
 
 
 # -- every robot's default scenario -------------------------------------------------------
+# raw gains, within a factor 4 of the sampled loop's limit on some robots: the run converges, and the
+# warning that says so is tested in test_gains.py
+@pytest.mark.filterwarnings("ignore::parallel_adaptive.SamplingWarning")
 @pytest.mark.parametrize("name", SCENARIO_ROBOTS)
 def test_default_scenario_converges(name):
     """Backstepping with the paper's gains (β1 = β2 = k1 = k2 = 1), or those of

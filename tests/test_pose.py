@@ -205,6 +205,9 @@ def adaptive_run(arm):
     return result, parametrization
 
 
+# raw gains, within a factor 4 of the sampled loop's limit on some robots: the run converges, and the
+# warning that says so is tested in test_gains.py
+@pytest.mark.filterwarnings("ignore::parallel_adaptive.SamplingWarning")
 def test_backstepping_converges_with_an_uncertain_length(adaptive_run):
     """Measured: 6e-6 m and 3e-5 rad at 3 s, from 41 mm / 12°."""
     result, _ = adaptive_run

@@ -240,6 +240,9 @@ def test_passive_platform_conserves_energy(stewart):
 
 
 # -- control -------------------------------------------------------------------------------------
+# raw gains, within a factor 4 of the sampled loop's limit on some robots: the run converges, and the
+# warning that says so is tested in test_gains.py
+@pytest.mark.filterwarnings("ignore::parallel_adaptive.SamplingWarning")
 def test_backstepping_reaches_the_pose_set_point(stewart):
     """From the default pose to 2 cm and 5° away: within 0.1 mm and 0.01° after 10 s.
 
