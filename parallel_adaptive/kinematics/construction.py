@@ -47,65 +47,90 @@ def check_assembly(robot: ClosedLoopModel, data: ClosedLoopData, find_idle: bool
             sidecar's initial guess.
         SingularityError: It assembles at a parallel singularity.
     """
-    where = robot.description.path.name
-    dangling = idle.dangling_joints(robot) if find_idle else []  # else the mobility check names them
-    if dangling and robot.description.lenient:
-        warnings.warn(
-            f"{where}: passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so "
-            "nothing determines them; they are locked at their initial values (the example-parallel-robots "
-            "loader leaves them free)", UserWarning, stacklevel=4,
-        )
-        data = lock(np.concatenate([robot.idx_v_locked, idle.velocity_indices(robot.model, dangling)]))
-    elif dangling:
-        raise DescriptionError(
-            robot.description.path,
-            f"passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so nothing "
-            f"determines them; actuate them, lock them (joints: {{{dangling[0]}: fixed}}) or close a loop "
-            "through them", "actuated",
-        )
+    data = _lock_dangling(robot, data, find_idle, lock)
     try:
         guess, q0 = assemble_default(robot, data, check_singularity=not find_idle, least_squares=find_idle)
     except (ConvergenceError, SingularityError) as error:
-        # too many or too few actuators make the assembly fail first: name that cause
-        rank, q_generic = generic_configuration(robot, data, initial_guess(robot))
-        if q_generic is None and isinstance(error, ConvergenceError):
-            raise unclosed_loops_error(robot, data, error) from error
-        mobility = robot.model.nv - rank
-        held = robot.n_active + robot.idx_v_locked.size
-        if find_idle and q_generic is not None:  # the idle motions there need no actuator either
-            split = idle.split_motions(robot, data, q_generic)
-            if split.free.shape[1]:
-                raise MobilityError(mobility, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
-                                    idle.moving_joints(robot.model, split.free), split.free.shape[1]) from error
-            held += split.idle.shape[1]
-            if mobility < held:
-                A = ks.compute_constraint_jacobian(robot, data, q_generic)
-                raise MobilityError(mobility, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
-                                    coupled=idle.coupled_actuators(robot, A)) from error
-        if mobility != held:
-            raise MobilityError(mobility, robot.n_active, robot.model.nv, rank) from error
-        error.args = (
-            f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
-            f"does not assemble from the initial_guess of {where}: change initial_guess (away from singular "
-            "poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
-        )
-        raise
+        cause = _cause_of(robot, data, error, find_idle)
+        if cause is error:  # the guess is to blame: the error itself, with a hint
+            raise
+        raise cause from error
     if find_idle:
-        split = idle.split_motions(robot, data, q0)
-        if split.free.shape[1]:
-            rank = constraint_rank(robot, data, q0)
-            raise MobilityError(robot.model.nv - rank, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
-                                idle.moving_joints(robot.model, split.free), split.free.shape[1])
-        if split.idle.shape[1]:
-            data = lock(np.sort(np.concatenate([robot.idx_v_locked, idle.choose_locked(robot, split.idle)])))
-            try:  # the default configuration of copies: locked coordinates at their guess values
-                q0 = assembly.forward_kinematics(robot, data, guess[robot.idx_q_active], guess)
-            except ConvergenceError:
-                pass  # the assembly found (a locked coordinate moved far from its guess) is kept
+        data, q0 = _lock_idle(robot, data, guess, q0, lock)
         ks.compute_positions(robot, data, q0, check=True)  # raises at a singularity
     check_mobility(robot, data, q0)
     check_task_angles(robot, data, q0)
     return q0
+
+
+def _lock_dangling(robot: ClosedLoopModel, data: ClosedLoopData, find_idle: bool,
+                   lock: Callable[[np.ndarray], ClosedLoopData]) -> ClosedLoopData:
+    """Refuse the passive joints that carry no closure frame and no end-effector, or lock them (lenient)."""
+    dangling = idle.dangling_joints(robot) if find_idle else []  # else the mobility check names them
+    if not dangling:
+        return data
+    if robot.description.lenient:
+        warnings.warn(
+            f"{robot.description.path.name}: passive joint(s) {', '.join(dangling)} carry no closure frame and "
+            "no end-effector, so nothing determines them; they are locked at their initial values (the "
+            "example-parallel-robots loader leaves them free)", UserWarning, stacklevel=5,
+        )
+        return lock(np.concatenate([robot.idx_v_locked, idle.velocity_indices(robot.model, dangling)]))
+    raise DescriptionError(
+        robot.description.path,
+        f"passive joint(s) {', '.join(dangling)} carry no closure frame and no end-effector, so nothing "
+        f"determines them; actuate them, lock them (joints: {{{dangling[0]}: fixed}}) or close a loop "
+        "through them", "actuated",
+    )
+
+
+def _cause_of(robot: ClosedLoopModel, data: ClosedLoopData, error: Exception, find_idle: bool) -> Exception:
+    """Why the default configuration does not assemble: the actuation, open loops, or the guess.
+
+    Too many or too few actuators make the assembly fail first, so the mobility is
+    decided at generic assembled configurations before the guess is blamed.
+    """
+    rank, q_generic = generic_configuration(robot, data, initial_guess(robot))
+    if q_generic is None and isinstance(error, ConvergenceError):
+        return unclosed_loops_error(robot, data, error)
+    mobility = robot.model.nv - rank
+    held = robot.n_active + robot.idx_v_locked.size
+    if find_idle and q_generic is not None:  # the idle motions there need no actuator either
+        split = idle.split_motions(robot, data, q_generic)
+        if split.free.shape[1]:
+            return MobilityError(mobility, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
+                                 idle.moving_joints(robot.model, split.free), split.free.shape[1])
+        held += split.idle.shape[1]
+        if mobility < held:
+            A = ks.compute_constraint_jacobian(robot, data, q_generic)
+            return MobilityError(mobility, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
+                                 coupled=idle.coupled_actuators(robot, A))
+    if mobility != held:
+        return MobilityError(mobility, robot.n_active, robot.model.nv, rank)
+    error.args = (
+        f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
+        f"does not assemble from the initial_guess of {robot.description.path.name}: change initial_guess (away "
+        "from singular poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
+    )
+    return error
+
+
+def _lock_idle(robot: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray, q0: np.ndarray,
+               lock: Callable[[np.ndarray], ClosedLoopData]) -> tuple[ClosedLoopData, np.ndarray]:
+    """Refuse a free motion at ``q0``, lock the idle ones; the robot's data and its default configuration."""
+    split = idle.split_motions(robot, data, q0)
+    if split.free.shape[1]:
+        rank = constraint_rank(robot, data, q0)
+        raise MobilityError(robot.model.nv - rank, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
+                            idle.moving_joints(robot.model, split.free), split.free.shape[1])
+    if split.idle.shape[1]:
+        data = lock(np.sort(np.concatenate([robot.idx_v_locked, idle.choose_locked(robot, split.idle)])))
+        try:  # the default configuration of copies: locked coordinates at their guess values
+            q0 = assembly.forward_kinematics(robot, data, guess[robot.idx_q_active], guess)
+        except ConvergenceError:
+            pass  # the assembly found (a locked coordinate moved far from its guess) is kept
+    return data, q0
+
 
 def check_task_angles(robot: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) -> None:
     """Task angles (roll, pitch, yaw) are angles about one fixed world axis: the end-effector turns about it only.
