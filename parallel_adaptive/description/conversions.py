@@ -21,7 +21,6 @@ import pinocchio as pin
 from ..exceptions import DescriptionError, NameNotFoundError
 from .specs import JointConversion
 
-_AXES = (pin.XAxis, pin.YAxis, pin.ZAxis)
 _REVOLUTES = (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ)
 
 

@@ -109,16 +109,11 @@ class ReducedDynamics:
     state: ClosedLoopState
 
 
-#: Joints on which Pinocchio 4.1's ``computeCoriolisMatrix`` leaves the joint's own bias
-#: out: neither ``C v = c`` nor ``Ṁ = C + Cᵀ`` holds there.
-PINOCCHIO_CORIOLIS_WRONG = frozenset({"JointModelUniversal", "JointModelSphericalZYX"})
-
-
 def coriolis_matrix(robot: cl.ClosedLoopModel, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """The tree's ``C(q, v)`` (nv, nv), with ``Ṁ = C + Cᵀ`` and ``C v = c``, for every joint type.
 
     Pinocchio's ``computeCoriolisMatrix`` where it is right; on a tree with a joint
-    of :data:`PINOCCHIO_CORIOLIS_WRONG`, the polarization: column ``k`` is
+    of :data:`~parallel_adaptive.model.closed_loop.PINOCCHIO_CORIOLIS_WRONG`, the polarization: column ``k`` is
     ``c(v/2 + e_k/2) − c(v/2 − e_k/2)`` (the gravity-free RNEA) plus ``M δ(v, e_k)``,
     the Lie-group correction of ball, planar and free-flyer joints
     (:class:`~parallel_adaptive.model.lie_groups.LieGroupCorrection`).

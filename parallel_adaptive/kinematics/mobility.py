@@ -43,8 +43,9 @@ def check_mobility(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) 
         raise MobilityError(mobility, model.n_active, model.tree.nv, rank, locked, coupled=coupled)
 
 
-def generic_constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray, samples: int = 8) -> int:
-    """Rank of ``A`` at generic assembled configurations, whatever the actuation.
+def generic_configuration(model: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray,
+                          samples: int = 8) -> tuple[int, np.ndarray | None]:
+    """Rank of ``A`` at generic assembled configurations, whatever the actuation, and one of them.
 
     The rank drops at singular configurations (a leg stretched straight) and is
     largest at generic ones, so this is the largest rank at configurations where
@@ -57,13 +58,10 @@ def generic_constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, guess:
         data: A data of ``model``.
         guess: The initial guess (nq,).
         samples: Number of random perturbations of the guess.
+
+    Returns:
+        The rank, and an assembled configuration of that rank (None if none closes).
     """
-    return generic_configuration(model, data, guess, samples)[0]
-
-
-def generic_configuration(model: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray,
-                          samples: int = 8) -> tuple[int, np.ndarray | None]:
-    """:func:`generic_constraint_rank` and an assembled configuration of that rank (None if none closes)."""
     rng = np.random.default_rng(0)
     starts = [guess] + [
         pin.integrate(model.tree, guess, rng.uniform(-1.0, 1.0, model.tree.nv)) for _ in range(samples)

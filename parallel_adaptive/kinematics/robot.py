@@ -133,7 +133,8 @@ class ParallelRobot(ClosedLoopModel):
             passive.extend(range(joint.idx_v, joint.idx_v + joint.nv))
         find_idle = locked is None and bool(description.closures)
         locked = np.zeros(0, dtype=int) if locked is None else np.asarray(locked, dtype=int)
-        self.idx_v_passive = np.array([i for i in passive if i not in set(locked.tolist())], dtype=int)
+        held = set(locked.tolist())
+        self.idx_v_passive = np.array([i for i in passive if i not in held], dtype=int)
         closures = tuple(compile_closure(model, spec, description.path) for spec in description.closures)
         ee_frame_id = None
         if description.end_effector is not None:
@@ -158,7 +159,8 @@ class ParallelRobot(ClosedLoopModel):
 
     def _lock(self, locked: np.ndarray) -> ClosedLoopData:
         """Hold the velocity coordinates ``locked`` still: the model without them as passives; its new data."""
-        passive = [i for i in self.idx_v_passive.tolist() if i not in set(locked.tolist())]
+        held = set(locked.tolist())
+        passive = [i for i in self.idx_v_passive.tolist() if i not in held]
         ClosedLoopModel.__init__(self, self.name, self.model, self.closures, self.idx_q_active, self.idx_v_active,
                                  np.array(passive, dtype=int), self.ee_frame_id, self.task_coordinates,
                                  idx_v_locked=locked)

@@ -26,6 +26,11 @@ from .lie_groups import LieGroupCorrection
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+#: Joints on which Pinocchio 4.1's ``computeCoriolisMatrix`` leaves the joint's own bias
+#: out: neither ``C v = c`` nor ``Ṁ = C + Cᵀ`` holds there
+#: (:func:`parallel_adaptive.dynamics.reduced.coriolis_matrix` polarizes instead).
+PINOCCHIO_CORIOLIS_WRONG = frozenset({"JointModelUniversal", "JointModelSphericalZYX"})
+
 #: Task coordinate names and their rows in a frame's 6-D (linear, angular) Jacobian.
 TASK_ROWS = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
 
@@ -149,10 +154,9 @@ class ClosedLoopModel:
         #: what the polarized regressor misses on ball, planar and free-flyer joints
         self.lie_group_correction = LieGroupCorrection(tree)
         #: the tree has a joint on which Pinocchio's computeCoriolisMatrix is wrong
-        #: (``dynamics.reduced.PINOCCHIO_CORIOLIS_WRONG``): C is polarized instead
+        #: (:data:`PINOCCHIO_CORIOLIS_WRONG`): C is polarized instead
         self.coriolis_by_polarization = any(
-            tree.joints[j].shortname() in ("JointModelUniversal", "JointModelSphericalZYX")
-            for j in range(1, tree.njoints))
+            tree.joints[j].shortname() in PINOCCHIO_CORIOLIS_WRONG for j in range(1, tree.njoints))
 
     def _plan_rows(self) -> None:
         """Frames of a Jacobian pass, and the constant map from their Jacobians to the rows.
