@@ -287,8 +287,8 @@ def test_a_folder_of_another_campaign_is_refused(tmp_path):
     ({"noise": "q=1e-4,w=1"}, "noise 'q=1e-4,w=1': unknown signal 'w'; syntax: q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4"),
     ({"noise": "q=-1"}, "noise 'q=-1': q must be a number >= 0, got '-1'"),
     ({"fault": "gain=0.5"}, "fault 'gain=0.5': give both t and gain; syntax: t=5,gain=0.5[,joint=A[+E]]"),
-    ({"fault": "t=1,gain=0.5,joint=C"}, "fault 't=1,gain=0.5,joint=C': 'C' is not an active joint of five_bar; "
-                                        "active joints are: A, E"),
+    ({"fault": "t=1,gain=0.5,joint=C"}, "fault 't=1,gain=0.5,joint=C': 'C' is not an actuated joint of five_bar; "
+                                        "actuated joints are: A, E"),
     ({"fault": "t=2..1,gain=0.5"}, "fault 't=2..1,gain=0.5': the range of t has LOW > HIGH"),
     ({"fault": "t=1,gain=0.5,when=3"}, "fault 't=1,gain=0.5,when=3': unknown key(s) ['when']"),
     ({"torque_limit": "0"}, "torque_limit '0': the limit must be a number > 0, got '0'; syntax: 2.0 or LOW..HIGH"),
@@ -335,7 +335,7 @@ def test_actuator_fault_scales_the_delivered_torque_from_its_time_on():
     first = int(np.flatnonzero(~before)[0])  # same state as the healthy run, so gain x its command
     np.testing.assert_array_equal(faulty.tau[first], healthy.tau[first] * np.array([1.0, 0.25]))
     assert faulty.meta["controller_settings"]["fault"] == {"time": 0.01, "gains": {"E": 0.25}}
-    with pytest.raises(pa.NameNotFoundError, match='Active joint "B" is not in five_bar'):
+    with pytest.raises(pa.NameNotFoundError, match='Actuated joint "B" is not in five_bar'):
         run(ActuatorFault(pa.PDGravity(robot), time=0.0, gains={"B": 0.5}))
     with pytest.raises(pa.InvalidInputError, match=r"fault gains must be finite numbers >= 0, got \[-1.0\]"):
         ActuatorFault(pa.PDGravity(robot), time=0.0, gains=-1)
@@ -372,7 +372,7 @@ def test_campaign_command(tmp_path, capsys):
 @pytest.mark.parametrize(("option", "value", "start"), [
     ("--perturb", "lengths=0.1,x", "error: perturb 'lengths=0.1,x': 'x' is not key=value"),
     ("--noise", "q=big", "error: noise 'q=big': q must be a number >= 0, got 'big'"),
-    ("--fault", "t=5,gain=0.5,joint=Z", "error: fault 't=5,gain=0.5,joint=Z': 'Z' is not an active joint"),
+    ("--fault", "t=5,gain=0.5,joint=Z", "error: fault 't=5,gain=0.5,joint=Z': 'Z' is not an actuated joint"),
     ("--torque-limit", "-2", "error: torque_limit '-2': the limit must be a number > 0"),
     ("--executor", "ray://127.0.0.1:1", "error: unknown executor 'ray://127.0.0.1:1'"),
 ])

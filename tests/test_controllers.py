@@ -370,9 +370,9 @@ def test_bad_reference_arguments_are_named(build, message):
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(gains=[[0.5, 0.5]]), "fault gains must be a scalar, one per active joint or a mapping of joint names to "
+    (dict(gains=[[0.5, 0.5]]), "fault gains must be a scalar, one per actuated joint or a mapping of joint names to "
                                "gains, got shape (1, 2)"),
-    (dict(gains={1: 0.5}), "fault gains map active joint names to gains, got the key 1"),
+    (dict(gains={1: 0.5}), "fault gains map actuated joint names to gains, got the key 1"),
     (dict(gains={"A": [0.5, 0.5]}), "fault gain of A must be one number >= 0, got [0.5, 0.5]"),
     (dict(gains="half"), "fault gains must be numbers >= 0, got 'half'"),
     (dict(gains=["0.5", "0.5"]), "fault gains must be numbers >= 0, got ['0.5', '0.5']"),

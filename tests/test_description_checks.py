@@ -176,7 +176,8 @@ def test_exponents_without_a_dot_are_numbers(write_sidecar):
         pytest.param(lambda d: d.update(gravty=[0, 0, -9.81]), None,
                      "unknown key(s) ['gravty']; valid keys: actuated, closed_loop, closures, description, "
                      "end_effector, frames, gravity, initial_guess, joint_name, joint_type, joints, legs, name, "
-                     "name_mot, parameter_sets, parameters, rods, scenarios, source, type, urdf, urdf_parameter_set; "
+                     "name_mot, parameter_sets, parameters, redundant, rods, scenarios, source, type, urdf, "
+                     "urdf_parameter_set; "
                      "did you mean 'gravity'?",
                      id="top-level"),
     ],

@@ -197,7 +197,7 @@ def test_a_header_that_is_not_a_json_object(saved, tmp_path, header, message):
     (lambda a: a.update(energy=a["energy"][:, None]), "array 'energy' has shape (21, 1), not (samples,)"),
     (lambda a: a.update(v=a["v"][:, 0]), "array 'v' has shape (21,), not (samples, columns)"),
     (lambda a: a.update(x_dot=a["x_dot"][:, :1]), "array 'x_dot' has 1 columns but x has 2"),
-    (lambda a: a.update(tau=np.zeros((21, 3))), "array 'tau' has 3 columns but meta 'active_joints' lists 2"),
+    (lambda a: a.update(tau=np.zeros((21, 3))), "array 'tau' has 3 columns but meta 'actuated_joints' lists 2"),
     (lambda a: a.update(q=a["q"].astype(str)), "array 'q' holds <U32, not real numbers"),
     (lambda a: a.update(x=a["x"] > 0), "array 'x' holds bool, not real numbers"),
     (lambda a: a.update(t=a["t"][::-1].copy()), "t is not finite and increasing (t[1] = 0.019)"),

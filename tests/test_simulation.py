@@ -277,8 +277,8 @@ def test_nan_torque_stops_the_run_as_diverged(five_bar, bad):
         (dict(dt="1e-3"), r"^dt must be a positive number, got '1e-3'$"),
         (dict(control_period="5e-3"), r"^control_period must be None or a number of seconds, got '5e-3'$"),
         (dict(control_period=float("inf")), r"^control_period \(inf\) must be a positive multiple of dt"),
-        (dict(torque_limit=[1.0, 2.0, 3.0]), r"^torque_limit must be a positive number, or 2 of them \(one per active "
-                                             r"joint: A, E\), got shape \(3,\)$"),
+        (dict(torque_limit=[1.0, 2.0, 3.0]), r"^torque_limit must be a positive number, or 2 of them \(one per "
+                                             r"actuated joint: A, E\), got shape \(3,\)$"),
         (dict(torque_limit="strong"), r"^torque_limit must be a positive number, or 2 of them .*, got 'strong'$"),
         (dict(torque_limit=[1.0, float("nan")]), r"^torque_limit must be .*, got \[1\.0, nan\]$"),
         (dict(torque_limit=0.0), r"^torque_limit must be .*, got \[0\.0, 0\.0\]$"),
@@ -334,7 +334,7 @@ def test_the_settings_of_a_run_are_checked_once_and_frozen(five_bar):
         settings.n_steps = 3
 
 
-EXPECTED_TORQUES = "it must return 2 finite torques, one per active joint (A, E)"
+EXPECTED_TORQUES = "it must return 2 finite torques, one per actuated joint (A, E)"
 
 
 @pytest.mark.parametrize("returned, message", [

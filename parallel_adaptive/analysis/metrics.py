@@ -275,7 +275,8 @@ def result_units(result: SimulationResult) -> Units:
     has its task coordinates counted as lengths.
     """
     meta = result.meta
-    joints = meta.get("active_joints") or [f"a{i + 1}" for i in range(np.shape(result.tau)[1])]
+    joints = (meta.get("actuated_joints") or meta.get("active_joints")
+              or [f"a{i + 1}" for i in range(np.shape(result.tau)[1])])
     task = meta.get("task_coordinates") or [f"x{i + 1}" for i in range(np.shape(result.x)[1])]
     kinds = meta.get("actuator_types")
     if kinds is None and "robot" in meta:

@@ -40,7 +40,7 @@ def _figure(size=(6.4, 4.0)):
 
 
 def _joint_names(result) -> list[str]:
-    names = result.meta.get("active_joints")
+    names = result.meta.get("actuated_joints") or result.meta.get("active_joints")
     return list(names) if names else [f"a{i + 1}" for i in range(result.tau.shape[1])]
 
 

@@ -44,6 +44,7 @@ from .base import (
     pose_task_error,
 )
 from .gains import Gains, SamplingMargin, ScaledGains, raw_gains, sampling_margin, scale_gains
+from .redundancy import Allocation, Posture, check_task_size, null_space_acceleration, null_space_velocity
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -70,15 +71,13 @@ class _AdaptiveTaskController(Controller):
                  jacobian_tolerance: float = 1e-6) -> None:
         super().__init__()
         robot = _robot_of(parametrization, type(self).__name__)
-        if robot.ee_frame_id is None:
-            raise InvalidInputError(f"robot '{robot.name}' has no end-effector to control")
-        if robot.task_dim != robot.n_active:
-            raise InvalidInputError(
-                f"task-space control needs as many task coordinates as actuators: '{robot.name}' has "
-                f"{robot.task_dim} and {robot.n_active}"
-            )
+        check_task_size(robot, type(self).__name__)
         self.parametrization = parametrization
         self.robot = robot
+        #: a task smaller than the independent coordinates: the null space follows the posture
+        self.redundant_task = robot.task_dim < robot.n_active
+        self.posture = Posture(robot)
+        self.allocation = Allocation(robot)
         nominal1 = parametrization.dynamic_parameters(robot)
         nominal7 = parametrization.kinematic_parameters(robot)
         self.theta1_0 = nominal1 if theta1_0 is None else check_vector(theta1_0, nominal1.size, "theta1_0").copy()
@@ -138,6 +137,7 @@ class _AdaptiveTaskController(Controller):
             )
         check_reference(robot, reference, measurement.q, self.name)
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
+        self.posture.reset(measurement.q)
 
     def advance(self, output: ControlOutput, period: float) -> None:
         """Integrate the estimates over one control period, then project them into the box if any."""
@@ -165,12 +165,32 @@ class _AdaptiveTaskController(Controller):
         e_dot = measurement.x_dot - sample.velocity
         Y7t = basis.dot(evaluation.v_active)  # (k, task_dim): row i is J_i v_a, Y7 = Y7t.T
         J_hat_inv = inverse_task_jacobian(J_hat, self.jacobian_tolerance, measurement.q)
-        qr_dot = J_hat_inv.dot(sample.velocity - alpha * e)
+        u = sample.velocity - alpha * e
+        qr_dot = J_hat_inv.dot(u)
         theta7_rate = self._theta7_rate(Y7t, e, e_dot)
+        if self.redundant_task:
+            # dĴ_T/dt = J̇_0 + Σ θ̂7_i J̇_i + Σ (dθ̂7_i/dt) J_i, with the null-space terms (module redundancy)
+            rate = J_hat_dot + np.tensordot(theta7_rate, basis, 1)
+            u_dot = sample.acceleration - alpha * e_dot
+            return (evaluation, e, e_dot, J_hat, Y7t,
+                    *self._redundant(measurement, alpha, J_hat, J_hat_inv, rate, u, u_dot), theta7_rate)
         # (dĴ_T/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
         J_hat_dot_qr = J_hat_dot.dot(qr_dot) + theta7_rate.dot(basis.dot(qr_dot))
         qr_ddot = J_hat_inv.dot(sample.acceleration - alpha * e_dot - J_hat_dot_qr)
         return evaluation, e, e_dot, J_hat, Y7t, qr_dot, qr_ddot, theta7_rate
+
+    def _redundant(self, measurement, alpha, J, J_inv, J_dot, u, u_dot):
+        """``q̇_r = Ĵ⁺u + Nζ`` and its exact rate, for a task smaller than the independent coordinates.
+
+        ``J`` is the task's (or, for a pose, the error's) estimated Jacobian, ``J_dot``
+        its full time derivative, ``u`` the task part of the reference velocity and
+        ``u_dot`` its rate (:mod:`~parallel_adaptive.controllers.redundancy`).
+        """
+        zeta, zeta_dot = self.posture.velocity(measurement.q, measurement.v, alpha)
+        qr_dot = J_inv.dot(u) + null_space_velocity(J_inv, J, zeta)
+        qr_ddot = (J_inv.dot(u_dot - J_dot.dot(qr_dot))
+                   + null_space_acceleration(J_inv, J, J_dot, u, zeta, zeta_dot))
+        return qr_dot, qr_ddot
 
 
     def _pose_kinematics(self, measurement, sample, alpha, evaluation, J_hat, J_hat_dot, basis):
@@ -188,6 +208,14 @@ class _AdaptiveTaskController(Controller):
         J_e_inv = inverse_task_jacobian(J_e, self.jacobian_tolerance, measurement.q)
         qr_dot = J_e_inv.dot(error.desired - alpha * e)
         theta7_rate = self._theta7_rate(Y7t, e, e_dot)
+        if self.redundant_task:
+            # d(B Ĵ_T)/dt = Ḃ Ĵ_T + B (J̇_0 + Σ θ̂7_i J̇_i + Σ (dθ̂7_i/dt) J_i)
+            rate = error.apply(J_hat_dot + np.tensordot(theta7_rate, basis, 1))
+            rate[3:] += error.weight_rate.dot(J_hat[3:])
+            return (evaluation, e, e_dot, J_e, Y7t,
+                    *self._redundant(measurement, alpha, J_e, J_e_inv, rate, error.desired - alpha * e,
+                                     error.desired_rate - alpha * e_dot),
+                    theta7_rate)
         # d(B Ĵ_T)/dt q̇_r = Ḃ Ĵ_T q̇_r + B ((J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r)
         rate = J_hat_dot.dot(qr_dot) + theta7_rate.dot(basis.dot(qr_dot))
         rate[3:] = W.dot(rate[3:]) + error.weight_rate.dot(J_hat[3:].dot(qr_dot))
@@ -346,7 +374,7 @@ class AdaptiveBackstepping(_AdaptiveTaskController):
         else:
             tau = Y1.dot(self.state[:self.n1]) - self._P.dot(e).dot(J_hat) - self._K2.dot(rho)
         return ControlOutput(
-            tau=tau,
+            tau=self.allocation.torques(measurement.q, tau),
             state_derivative=np.concatenate([self._rate1(rho.dot(Y1)), theta7_rate]),
             signals={"e": e, "rho": rho, "qd_dot": qd_dot, "qd_ddot": qd_ddot},
         )
@@ -433,7 +461,7 @@ class AdaptiveJacobian(_AdaptiveTaskController):
         tau = -J_hat.T.dot(self.kv.dot(e_dot) + self.kp.dot(e)) - self.k * s + Y1.dot(self.theta1)
         rate1 = -self.ld * Y1.T.dot(s)
         return ControlOutput(
-            tau=tau, state_derivative=np.concatenate([rate1, rate7]),
+            tau=self.allocation.torques(measurement.q, tau), state_derivative=np.concatenate([rate1, rate7]),
             signals={"e": e, "rho": s, "qd_dot": qr_dot, "qd_ddot": qr_ddot},
         )
 

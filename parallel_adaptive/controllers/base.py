@@ -9,6 +9,7 @@ and integrates the state over each control period with :meth:`Controller.advance
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NoReturn, Protocol
@@ -250,7 +251,7 @@ def check_output(output: object, controller: object) -> ControlOutput:
 
 def check_torques(value: object, joints: Sequence[str], controller: object, t: float,
                   finite: bool = True) -> np.ndarray:
-    """A controller's torques as a float vector, one per active joint, or a clear error.
+    """A controller's torques as a float vector, one per actuated joint, or a clear error.
 
     Args:
         value: What the controller returned as torques.
@@ -260,10 +261,10 @@ def check_torques(value: object, joints: Sequence[str], controller: object, t: f
         finite: Refuse NaN and infinite torques too.
 
     Raises:
-        InvalidInputError: Not numbers, not one per active joint, or (with ``finite``) not finite.
+        InvalidInputError: Not numbers, not one per actuated joint, or (with ``finite``) not finite.
     """
     who = f"the controller {controller_name(controller)}"
-    expected = f"it must return {len(joints)} finite torques, one per active joint ({', '.join(joints)})"
+    expected = f"it must return {len(joints)} finite torques, one per actuated joint ({', '.join(joints)})"
     try:
         tau = validation.check_numbers(value, "torques")
     except InvalidInputError as error:
@@ -314,21 +315,27 @@ def check_gain_matrix(value: object, size: int, name: str, allow_zero: bool = Fa
 
 
 def inverse_task_jacobian(J: np.ndarray, tolerance: float, q: ArrayLike) -> np.ndarray:
-    """``J⁻¹`` of a square task Jacobian, with a clear error near a singularity.
+    """``J⁻¹`` of a square task Jacobian, or ``J⁺ = Jᵀ(JJᵀ)⁻¹`` of a wide one, with a clear error near a singularity.
 
     The guard uses ``1/‖J⁻¹‖_F``, a lower bound of σ_min(J) within a factor √n of it
     (``‖·‖_2 ≤ ‖·‖_F ≤ √n ‖·‖_2``): one inversion instead of an SVD per step, and an
-    error raised at the latest when σ_min falls below the tolerance.
+    error raised at the latest when σ_min falls below the tolerance. For a wide
+    ``J`` (a redundant task), the bound is ``(1/‖(JJᵀ)⁻¹‖_F)^½ ≤ σ_min(J)``.
 
     Args:
-        J: The (estimated) task Jacobian (n, n).
+        J: The (estimated) task Jacobian (m, n), m ≤ n.
         tolerance: The bound below which it counts as singular.
         q: The configuration, named in the error.
 
     Raises:
-        SingularityError: ``1/‖J⁻¹‖_F`` is below ``tolerance`` (kind ``"task"``).
+        SingularityError: The bound is below ``tolerance`` (kind ``"task"``).
     """
-    inverse, bound = inverse_with_bound(J)
+    if J.shape[0] < J.shape[1]:
+        gram_inverse, bound = inverse_with_bound(J.dot(J.T))
+        bound = math.sqrt(bound)
+        inverse = None if gram_inverse is None else J.T.dot(gram_inverse)
+    else:
+        inverse, bound = inverse_with_bound(J)
     if bound < tolerance:
         raise SingularityError(
             "task", bound, np.asarray(q, dtype=float), tolerance,

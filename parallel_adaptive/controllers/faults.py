@@ -37,7 +37,7 @@ class ActuatorFault:
         controller: The controller object that computes the commanded torques.
         time: Time the fault occurs [s] (non-negative).
         gains: Torque gains after the fault: a scalar for every actuator, a vector
-            ordered as ``robot.active_joints``, or a mapping of some active joint
+            ordered as ``robot.actuated_joints``, or a mapping of some actuated joint
             names to gains (the others keep 1). Each is a finite number ≥ 0.
 
     Raises:
@@ -62,7 +62,7 @@ class ActuatorFault:
             self.gains = _check_gains(gains, "gains")
             if np.ndim(gains) > 1:
                 raise InvalidInputError(
-                    f"fault gains must be a scalar, one per active joint or a mapping of joint names to gains, "
+                    f"fault gains must be a scalar, one per actuated joint or a mapping of joint names to gains, "
                     f"got shape {np.shape(gains)}"
                 )
             self.gains = self.gains.reshape(np.shape(gains))
@@ -93,11 +93,11 @@ class ActuatorFault:
         """Resolve the gains against the robot's active joints, then reset the wrapped controller.
 
         Raises:
-            NameNotFoundError: A mapping of gains names a joint that is not active.
-            InvalidInputError: A vector of gains is not one per active joint.
+            NameNotFoundError: A mapping of gains names a joint that is not actuated.
+            InvalidInputError: A vector of gains is not one per actuated joint.
         """
         self._gain_vector = self._resolve(robot)
-        self._joints = tuple(robot.active_joints)
+        self._joints = tuple(robot.actuated_joints)
         self.controller.reset(robot, measurement, reference)
 
     def check_period(self, period: float) -> object:
@@ -137,20 +137,20 @@ class ActuatorFault:
 
     # -- gains -------------------------------------------------------------------------
     def _resolve(self, robot: ParallelRobot) -> np.ndarray:
-        """The gain of each active joint (n_active,)."""
-        joints = list(robot.active_joints)
+        """The gain of each actuated joint (n_actuators,)."""
+        joints = list(robot.actuated_joints)
         if isinstance(self.gains, Mapping):
             vector = np.ones(len(joints))
             for joint, gain in self.gains.items():
                 if joint not in joints:
-                    raise NameNotFoundError("active joint", str(joint), joints, robot.name)
+                    raise NameNotFoundError("actuated joint", str(joint), joints, robot.name)
                 vector[joints.index(joint)] = gain
             return vector
         if self.gains.ndim == 0:
             return np.full(len(joints), float(self.gains))
         if self.gains.shape != (len(joints),):
             raise InvalidInputError(
-                f"fault gains must be a scalar or one per active joint ({', '.join(joints)}), "
+                f"fault gains must be a scalar or one per actuated joint ({', '.join(joints)}), "
                 f"got shape {self.gains.shape}"
             )
         return self.gains.copy()
@@ -158,7 +158,7 @@ class ActuatorFault:
 
 def _joint_name(joint) -> str:
     if not isinstance(joint, str):
-        raise InvalidInputError(f"fault gains map active joint names to gains, got the key {joint!r}")
+        raise InvalidInputError(f"fault gains map actuated joint names to gains, got the key {joint!r}")
     return joint
 
 

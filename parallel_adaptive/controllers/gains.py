@@ -9,7 +9,7 @@ configuration ``q0`` (its ``M̂1``, ``Ĵ_T`` and nominal parameters):
 
 .. code-block:: text
 
-    k1 = ζ ω,   K2 = ζ ω M̂1(q0),   P = ω² (1 − ζ²) Λ̂(q0),   Λ̂ = Ĵ_T⁻ᵀ M̂1 Ĵ_T⁻¹
+    k1 = ζ ω,   K2 = ζ ω M̂1(q0),   P = ω² (1 − ζ²) Λ̂(q0),   Λ̂ = (Ĵ_T M̂1⁻¹ Ĵ_Tᵀ)⁻¹
     Γ1 = γ1 diag(θ̄1²) / E,   Γ7 = γ7 diag(θ̄7²) / E
 
 in the law ``τ = Y1 θ̂1 − Ĵ_Tᵀ P e − K2 ρ``, ``dθ̂1/dt = −Γ1 Y1ᵀ ρ``,
@@ -171,7 +171,7 @@ def model_at(parametrization: LinearParametrization, q: np.ndarray, theta1: np.n
     if sigma[-1] <= 1e-9 * max(sigma[0], 1e-300):
         raise InvalidInputError(f"the model's task Jacobian at the start of '{robot.name}' is singular "
                                 f"(sigma_min = {sigma[-1]:.3e})")
-    J_inv = np.linalg.inv(J)
+    J_inv = np.linalg.pinv(J)  # J⁻¹, or the pseudo-inverse of a redundant task's
     task = [regressor(J_inv.dot(STANDARD_GRAVITY * np.eye(J.shape[0])[j])) - gravity for j in range(J.shape[0])]
     return M1, J, gravity, task
 
@@ -200,8 +200,9 @@ def scale_gains(gains: Gains, parametrization: LinearParametrization, q: np.ndar
     omega, zeta = gains.bandwidth, gains.damping
     M1, J, gravity, task = model_at(parametrization, q, theta1, theta7)
     n = M1.shape[0]
-    J_inv = np.linalg.inv(J)
-    Lambda = J_inv.T.dot(M1).dot(J_inv)
+    # the task-space inertia (Ĵ M̂1⁻¹ Ĵᵀ)⁻¹: Ĵ⁻ᵀ M̂1 Ĵ⁻¹ for a square Ĵ, and for a redundant task
+    # the stiffness ω²(1 − ζ²) along the task's directions
+    Lambda = np.linalg.inv(J.dot(np.linalg.solve(M1, J.T)))
     scale1 = _magnitudes(theta1)
     # Z = M̂1^(-1/2) Y diag(θ̄1): the regressor in relative errors, torques in the M̂1⁻¹ metric
     eigenvalues, vectors = np.linalg.eigh(M1)

@@ -20,6 +20,7 @@ from .base import (
     pose_task_error,
     solve_task_jacobian,
 )
+from .redundancy import Allocation, Posture, check_task_size, null_space_velocity
 
 if TYPE_CHECKING:
     from ..references import Reference, ReferenceSample
@@ -35,14 +36,13 @@ class _ModelController(Controller):
                 f"{type(self).__name__} needs the ParallelRobot whose model it uses (load_robot(...)), "
                 f"got {validation.short_repr(robot)}"
             )
-        if robot.ee_frame_id is None or robot.task_dim != robot.n_active:
-            raise InvalidInputError(
-                f"task-space control of '{robot.name}' needs an end-effector with as many task coordinates "
-                f"({robot.task_dim}) as actuators ({robot.n_active})"
-            )
+        check_task_size(robot, type(self).__name__)
         self.kp, self.kd = check_gain(kp, "kp"), check_gain(kd, "kd")
         self.robot = robot
         self.data = robot.create_data()
+        self.redundant_task = robot.task_dim < robot.n_active
+        self.posture = Posture(robot)
+        self.allocation = Allocation(robot)
 
     def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
         """Check that the plant is the model's robot and the reference can be followed.
@@ -55,6 +55,7 @@ class _ModelController(Controller):
         if robot.description.path != self.robot.description.path or robot.nv != self.robot.nv:
             raise InvalidInputError(f"the controller was built for '{self.robot.name}', not '{robot.name}'")
         check_reference(robot, reference, measurement.q, self.name)
+        self.posture.reset(measurement.q)
 
     def _kinematics(self, measurement: MeasuredState):
         """``P``, ``Ṗ``, ``J_T`` and ``J̇_T v_a`` of the controller's model, in one pass."""
@@ -76,7 +77,10 @@ class ComputedTorque(_ModelController):
     ``v̇_a = J_T⁻¹ (ẍ_d − k_d ė − k_p e − J̇_T v_a)``, ``τ = M1 v̇_a + C1 v_a + G1``.
     For a pose task, ``e = (p − p_d, log3(R R_dᵀ))`` and
     ``v̇_a = J_e⁻¹ (ν̇_d − k_d ė − k_p e − Ḃ ẋ − B J̇_T v_a)`` with ``J_e = B J_T``
-    (:mod:`~parallel_adaptive.kinematics.pose`), so that ``ë = −k_d ė − k_p e``.
+    (:mod:`~parallel_adaptive.kinematics.pose`), so that ``ë = −k_d ė − k_p e``. For a
+    task smaller than the independent coordinates, ``J⁻¹`` is the pseudo-inverse and
+    ``N (−k_d v_a − k_p (q_a − q_a*))`` is added, ``N`` the projector onto the null
+    space of ``J`` and ``q_a*`` the start: the self-motion settles there.
 
     Args:
         robot: The model used (pass the true robot for an exact-model baseline).
@@ -116,16 +120,22 @@ class ComputedTorque(_ModelController):
             e, e_dot = self._errors(measurement, sample)
             task_acceleration = sample.acceleration - self.kd * e_dot - self.kp * e
         a_active = solve_task_jacobian(J_T, task_acceleration - drift, 1e-9, measurement.q)
+        if self.redundant_task:  # the null space held near the start: N (−k_d v_a − k_p (q_a − q_a*))
+            position, rate = self.posture.velocity(measurement.q, measurement.v, 1.0)
+            a_active += null_space_velocity(np.linalg.pinv(J_T), J_T, self.kp * position + self.kd * rate)
         # τ = M1 v̇_a + C1 v_a + G1 = Pᵀ (M a + c + g) with a = P v̇_a + Ṗ v_a: one RNEA
         a = P @ a_active + Pdot @ v_active
         tau = P.T @ pin.rnea(self.robot.model, self.data.pin, measurement.q, measurement.v, a)
-        return ControlOutput(tau=tau, state_derivative=np.zeros(0), signals={"e": e})
+        return ControlOutput(tau=self.allocation.torques(measurement.q, tau, P), state_derivative=np.zeros(0),
+                             signals={"e": e})
 
 
 class PDGravity(_ModelController):
     """Task-space PD plus gravity compensation: ``τ = −J_Tᵀ (k_p e + k_d ė) + G1``.
 
-    For a pose task, ``J_T`` is replaced by the error Jacobian ``J_e = B J_T``.
+    For a pose task, ``J_T`` is replaced by the error Jacobian ``J_e = B J_T``. A
+    redundant task leaves the self-motion free (undamped); its energy, and so the
+    motion, stays bounded.
 
     Args:
         robot: The model used for ``J_T`` and the gravity torques ``G1``.
@@ -157,4 +167,5 @@ class PDGravity(_ModelController):
             e, e_dot = self._errors(measurement, sample)
         gravity = P.T @ pin.computeGeneralizedGravity(self.robot.model, self.data.pin, measurement.q)
         tau = -J_T.T @ (self.kp * e + self.kd * e_dot) + gravity
-        return ControlOutput(tau=tau, state_derivative=np.zeros(0), signals={"e": e})
+        return ControlOutput(tau=self.allocation.torques(measurement.q, tau, P), state_derivative=np.zeros(0),
+                             signals={"e": e})

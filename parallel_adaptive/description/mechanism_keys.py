@@ -2,7 +2,8 @@
 
 The tree is a URDF (``urdf``, ``source``, or ``robot.urdf`` of the
 example-parallel-robots convention) and its ``legs``; ``frames`` adds operational
-frames, ``end_effector`` names the task; ``actuated`` and ``closures`` (or
+frames, ``end_effector`` names the task; ``actuated`` (and ``redundant``, the
+actuated joints of a redundantly actuated mechanism that the others determine) and ``closures`` (or
 ``name_mot``, ``closed_loop`` and ``type`` of the example-parallel-robots
 convention) give the actuation and the loop closures. Each reader takes the
 sidecar's content or value and its path, and raises a
@@ -129,6 +130,26 @@ def _gepetto_closures(content: dict, path: Path) -> list[ClosureSpec]:
         spec = {"name": f"closed_loop{index}", "frames": pair, "type": "weld" if kind == "6d" else "point"}
         closures.append(_closure(spec, index, path))
     return closures
+
+
+def read_redundant(content: dict, actuated: tuple[str, ...], path: Path) -> tuple[str, ...]:
+    """The ``redundant`` actuated joints: some of ``actuated``, not all, without repeats."""
+    if content.get("redundant") is None:
+        return ()
+    redundant = string_list(content["redundant"], path, "redundant")
+    unknown = [name for name in redundant if name not in actuated]
+    if unknown:
+        raise DescriptionError(
+            path, f"redundant names actuated joints whose motion the closures determine, but {unknown} "
+            f"{'is' if len(unknown) == 1 else 'are'} not actuated; the actuated joints are {list(actuated)}",
+            "redundant",
+        )
+    if len(set(redundant)) != len(redundant):
+        raise DescriptionError(path, f"redundant joints are listed twice: {list(redundant)}", "redundant")
+    if redundant and len(redundant) == len(actuated):
+        raise DescriptionError(path, "redundant lists every actuated joint; at least one must drive the mechanism",
+                               "redundant")
+    return tuple(redundant)
 
 
 def read_actuation(content: dict, path: Path, gepetto: bool) -> tuple[tuple[str, ...], tuple[ClosureSpec, ...]]:

@@ -26,6 +26,7 @@ from .mechanism_keys import (
     read_conversions,
     read_end_effector,
     read_frames,
+    read_redundant,
     read_tree,
 )
 from .parameter_keys import read_parameter_sets, read_parameters, read_rods
@@ -68,6 +69,7 @@ _TOP_LEVEL_KEYS = {
     "legs",
     "gravity",
     "actuated",
+    "redundant",
     "frames",
     "closures",
     "joints",
@@ -131,6 +133,7 @@ def load_description(path: str | Path) -> RobotDescription:
     gepetto = read_convention(content, path)
     urdf, legs = read_tree(content, path, gepetto)
     actuated, closures = read_actuation(content, path, gepetto)
+    redundant = read_redundant(content, actuated, path)
     end_effector, task = read_end_effector(content.get("end_effector"), path)
     parameters = read_parameters(content.get("parameters"), path)
     sets, urdf_set = read_parameter_sets(content, parameters, path)
@@ -155,6 +158,7 @@ def load_description(path: str | Path) -> RobotDescription:
         initial_guess=guess,
         scenarios=_scenarios(content.get("scenarios"), path),
         conversions=read_conversions(content, path),
+        redundant=redundant,
         lenient=gepetto,
         text=text,
         summary=" ".join(str(content.get("description") or "").split()),

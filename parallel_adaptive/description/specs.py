@@ -139,6 +139,9 @@ class RobotDescription:
     initial_guess: dict[str, float]
     scenarios: dict[str, Any] = field(default_factory=dict)
     conversions: tuple[JointConversion, ...] = ()
+    #: actuated joints whose motion the closures determine from the others (redundant
+    #: actuation): they add torque, not coordinates
+    redundant: tuple[str, ...] = ()
     #: True for the example-parallel-robots convention (``name_mot``, ``closed_loop``),
     #: which is read as its own loader would: where that loader is lenient, with warnings
     lenient: bool = False

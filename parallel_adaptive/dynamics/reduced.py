@@ -27,6 +27,7 @@ import pinocchio as pin
 from ..kinematics import state as ks
 from ..model import closed_loop as cl
 from ..validation import check_configuration, check_vector
+from .actuation import generalized_forces
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -157,7 +158,10 @@ def reduced_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike
 
 def inverse_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike, v_active: ArrayLike,
                      a_active: ArrayLike) -> np.ndarray:
-    """Active torques ``τ_a`` (n_active,) that produce active acceleration ``a_active`` at (q, v_a).
+    """Generalized forces ``τ_a`` (n_active,) that produce active acceleration ``a_active`` at (q, v_a).
+
+    They are the actuator torques unless the mechanism is redundantly actuated; then
+    :func:`~parallel_adaptive.dynamics.actuation.minimum_norm_torques` distributes them.
 
     ``τ_a = Pᵀ rnea(q, v, P v̇_a + Ṗ v_a)``: one RNEA call, no mass matrix.
     """
@@ -169,20 +173,22 @@ def inverse_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike
 
 def forward_dynamics(robot: ParallelRobot, data: cl.ClosedLoopData, q: ArrayLike, v_active: ArrayLike,
                      tau_active: ArrayLike, state: ClosedLoopState | None = None) -> np.ndarray:
-    """Active acceleration ``v̇_a`` (n_active,) under torques ``tau_active`` at (q, v_a).
+    """Active acceleration ``v̇_a`` (n_active,) under actuator torques ``tau_active`` at (q, v_a).
 
-    ``v̇_a = M1⁻¹ (τ_a − Pᵀ(M Ṗ v_a + c + g))``, with the bias from one RNEA call.
+    ``v̇_a = M1⁻¹ (Wᵀτ − Pᵀ(M Ṗ v_a + c + g))``, with the bias from one RNEA call;
+    ``Wᵀτ`` is the generalized force of the torques (n_actuators,), ``τ`` itself
+    unless the mechanism is redundantly actuated (:mod:`~parallel_adaptive.dynamics.actuation`).
     Pass ``state`` (from :func:`closed_loop_state` at the same (q, v_a)) to reuse
     its kinematics; ``q`` and ``v_active`` are then not read.
     """
-    tau_active = check_vector(tau_active, robot.n_active, "tau_active")
+    tau_active = check_vector(tau_active, robot.n_actuators, "tau_active")
     if state is None:
         state = closed_loop_state(robot, data, q, v_active)
     model, data = robot.model, data.pin
     P = state.P
     bias = P.T @ pin.rnea(model, data, state.q, state.v, state.Pdot @ state.v_active)
     M1 = P.T @ _mass_matrix(model, data, state.q) @ P
-    return np.linalg.solve(M1, tau_active - bias)
+    return np.linalg.solve(M1, generalized_forces(robot, P, tau_active) - bias)
 
 
 def mechanical_energy(robot: ParallelRobot, data: cl.ClosedLoopData, q: np.ndarray,

@@ -90,7 +90,12 @@ class ParallelRobot(ClosedLoopModel):
         name: Robot name.
         description: The sidecar's validated content.
         model: The Pinocchio tree (all legs, closures open).
-        active_joints: Actuated joint names, in the sidecar's order.
+        actuated_joints: Actuated joint names, in the sidecar's order: the order of the torques.
+        redundant_joints: The actuated joints whose motion the closures determine from
+            the others (the sidecar's ``redundant``; empty unless redundantly actuated).
+        active_joints: The other actuated joints, in the sidecar's order: the independent
+            coordinates ``q_a``, ``v_a`` (all the actuated joints unless redundantly actuated).
+        n_actuators: Number of actuated joints (``n_active`` plus the redundant ones).
         passive_joints: Non-actuated joint names with degrees of freedom, in Pinocchio order.
         closures: Compiled loop closures.
         task_coordinates: Names of the task coordinates, e.g. ``("x", "y")``, or ``("pose",)``.
@@ -119,14 +124,21 @@ class ParallelRobot(ClosedLoopModel):
         where = description.path.name
         joint_names = [model.names[j] for j in range(1, model.njoints)]
         check_actuated_joints(model, description, joint_names)
-        self.active_joints = tuple(description.actuated)
+        #: every actuated joint, in the sidecar's order: the order of the torques
+        self.actuated_joints = tuple(description.actuated)
+        #: the actuated joints the closures determine from the others (redundant actuation)
+        self.redundant_joints = tuple(description.redundant)
+        self.active_joints = tuple(n for n in self.actuated_joints if n not in self.redundant_joints)
         self.passive_joints = tuple(
             n for n in joint_names if n not in self.active_joints and model.joints[model.getJointId(n)].nv > 0
         )
         self.idx_q_active = np.array([model.joints[model.getJointId(n)].idx_q for n in self.active_joints], dtype=int)
         self.idx_v_active = np.array([model.joints[model.getJointId(n)].idx_v for n in self.active_joints], dtype=int)
-        self.units = Units.of(description.task, self.active_joints,
-                              [joint_kind(model.joints[model.getJointId(n)].shortname()) for n in self.active_joints])
+        idx_v_actuated = np.array([model.joints[model.getJointId(n)].idx_v for n in self.actuated_joints],
+                                  dtype=int)
+        self.units = Units.of(description.task, self.actuated_joints,
+                              [joint_kind(model.joints[model.getJointId(n)].shortname())
+                               for n in self.actuated_joints])
         passive = []
         for n in self.passive_joints:
             joint = model.joints[model.getJointId(n)]
@@ -142,7 +154,8 @@ class ParallelRobot(ClosedLoopModel):
                 raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
             ee_frame_id = find_frame(model, description.end_effector)
         ClosedLoopModel.__init__(self, self.name, model, closures, self.idx_q_active, self.idx_v_active,
-                                 self.idx_v_passive, ee_frame_id, tuple(description.task), idx_v_locked=locked)
+                                 self.idx_v_passive, ee_frame_id, tuple(description.task), idx_v_locked=locked,
+                                 idx_v_actuated=idx_v_actuated)
         self._data = self.create_data()
         self.data = self._data.pin  # the pin.Data of the wrappers' data
         self._default_q = None
@@ -163,7 +176,7 @@ class ParallelRobot(ClosedLoopModel):
         passive = [i for i in self.idx_v_passive.tolist() if i not in held]
         ClosedLoopModel.__init__(self, self.name, self.model, self.closures, self.idx_q_active, self.idx_v_active,
                                  np.array(passive, dtype=int), self.ee_frame_id, self.task_coordinates,
-                                 idx_v_locked=locked)
+                                 idx_v_locked=locked, idx_v_actuated=self.idx_v_actuated)
         self._data = self.create_data()
         self.data = self._data.pin
         return self._data

@@ -116,12 +116,15 @@ class ClosedLoopModel:
         singularity_tolerance: σ_min(A_p) below which a state is parallel-singular.
         idx_v_locked: Velocity indices held still: neither active nor passive (the
             locked idle motions, :mod:`parallel_adaptive.kinematics.idle`).
+        idx_v_actuated: Velocity indices of every actuated joint, in the order of the
+            torques; ``idx_v_active`` if None. Beyond the active ones, they are passive
+            coordinates that also carry an actuator (redundant actuation).
     """
 
     def __init__(self, name: str, tree: pin.Model, closures: tuple[Closure, ...], idx_q_active: np.ndarray,
                  idx_v_active: np.ndarray, idx_v_passive: np.ndarray, ee_frame_id: int | None,
                  task_coordinates: tuple[str, ...], singularity_tolerance: float = 1e-7,
-                 idx_v_locked: np.ndarray | None = None) -> None:
+                 idx_v_locked: np.ndarray | None = None, idx_v_actuated: np.ndarray | None = None) -> None:
         self.name = name
         self.tree = tree
         self.closures = tuple(closures)
@@ -144,6 +147,12 @@ class ClosedLoopModel:
         self.singularity_tolerance = float(singularity_tolerance)
         self.nv = tree.nv
         self.n_active = self.idx_v_active.size
+        #: velocity indices of every actuated joint, in the order of the torques: the
+        #: independent ones and, for a redundantly actuated mechanism, the dependent ones
+        self.idx_v_actuated = self.idx_v_active if idx_v_actuated is None else np.asarray(idx_v_actuated, dtype=int)
+        self.n_actuators = self.idx_v_actuated.size
+        #: more actuators than independent coordinates: torques are distributed (dynamics.actuation)
+        self.redundantly_actuated = self.n_actuators > self.n_active
         self.n_constraints = sum(c.dim for c in self.closures)
         self.square = self.idx_v_passive.size == self.n_constraints
         self.has_task = ee_frame_id is not None

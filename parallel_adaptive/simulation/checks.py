@@ -224,11 +224,11 @@ def _check_control_period(controller, control_period, dt: float, stateful: bool)
 
 
 def _check_torque_limit(torque_limit, robot) -> np.ndarray | None:
-    """The symmetric torque limit per actuator (n_active,), or None."""
+    """The symmetric torque limit per actuator (n_actuators,), or None."""
     if torque_limit is None:
         return None
-    n, joints = robot.n_active, ", ".join(robot.active_joints)
-    expected = f"a positive number, or {n} of them (one per active joint: {joints})"
+    n, joints = robot.n_actuators, ", ".join(robot.actuated_joints)
+    expected = f"a positive number, or {n} of them (one per actuated joint: {joints})"
     limit = kin.check_numbers(torque_limit, "torque_limit", expected)
     if limit.ndim == 0:
         limit = np.full(n, float(limit))

@@ -50,7 +50,7 @@ def simulate(
     Args:
         robot: The true mechanism.
         controller: A callable ``f(t, q, v) -> τ_active`` (full coordinates in,
-            torques ordered as ``robot.active_joints`` out), or a controller object
+            torques ordered as ``robot.actuated_joints`` out), or a controller object
             with ``reset(robot, measurement, reference)`` and
             ``compute(measurement, reference_sample) -> ControlOutput``.
         reference: Optional task reference with ``evaluate(t)``; recorded as
@@ -86,7 +86,7 @@ def simulate(
             The noise of ``q`` is drawn in the tangent space (nv components) and
             applied with ``pin.integrate``, so a ball joint's quaternion stays a unit
             one. The recorded states are the true ones.
-        torque_limit: Symmetric torque saturation [N·m or N], scalar or per actuator (n_active,).
+        torque_limit: Symmetric torque saturation [N·m or N], scalar or per actuator (n_actuators,).
         seed: Seed of the noise generator.
         stream_to: Path of an ``.npz`` file: the samples are written as the run goes
             to memory-mapped files in ``<stream_to>.parts/`` (so a long run does not
@@ -108,7 +108,7 @@ def simulate(
     Raises:
         InvalidInputError: An argument is of the wrong type, shape or value, or the
             controller's first torques (or any later ones that are not a float
-            vector of ``n_active``) are not ``n_active`` finite numbers; the
+            vector of ``n_actuators``) are not ``n_actuators`` finite numbers; the
             message names the argument or the controller.
         OutputError: ``stream_to`` cannot be written (checked before the run).
         ConvergenceError, SingularityError: The initial state cannot be assembled.

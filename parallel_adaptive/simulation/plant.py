@@ -97,7 +97,7 @@ class TreeDynamics:
             model.armature[robot.idx_v_locked] += lock_armature
         self.model = model
         self.data = model.createData()
-        self.idx_v_active = robot.idx_v_active
+        self.idx_v_actuated = robot.idx_v_actuated
         self._tau = np.zeros(model.nv)
         self.models = pin.StdVec_RigidConstraintModel()
         self.datas = pin.StdVec_RigidConstraintData()
@@ -117,17 +117,17 @@ class TreeDynamics:
         if not self._free:
             pin.initConstraintDynamics(model, self.data, self.models, self.datas)
 
-    def torques(self, tau_active: np.ndarray) -> np.ndarray:
-        """The tree's torques (nv,) [N·m or N], zero on the passive joints.
+    def torques(self, tau_actuated: np.ndarray) -> np.ndarray:
+        """The tree's torques (nv,) [N·m or N], zero on the joints without an actuator.
 
         Args:
-            tau_active: Active torques (n_active,) [N·m or N].
+            tau_actuated: Actuator torques (n_actuators,) [N·m or N], ordered as ``robot.actuated_joints``.
 
         Returns:
             A buffer that the next call overwrites (Pinocchio copies its inputs).
         """
         tau = self._tau
-        tau[self.idx_v_active] = tau_active
+        tau[self.idx_v_actuated] = tau_actuated
         return tau
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -174,7 +174,7 @@ class ClosedLoopPlant:
     def acceleration(self, q: np.ndarray, v_active: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Active acceleration (n_active,) at an assembled configuration q (nq,).
 
-        For the active velocity (n_active,) and torques (n_active,) [N·m or N].
+        For the active velocity (n_active,) and the actuator torques (n_actuators,) [N·m or N].
         """
         return dyn.forward_dynamics(self.robot, self.data, q, v_active, tau)
 
@@ -189,7 +189,7 @@ class ClosedLoopPlant:
         return self.assemble(guess[self.robot.idx_q_active], guess, check_singularity=False)
 
     def step(self, q: np.ndarray, v_active: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """One RK4 step of length dt [s] with the torque (n_active,) [N·m or N] held constant.
+        """One RK4 step of length dt [s] with the actuator torques (n_actuators,) [N·m or N] held constant.
 
         Each stage's configuration is re-assembled by Newton's method from a
         first-order guess ``q ⊕ P Δq_a``. σ_min(A_p) is checked at the step's start
@@ -198,7 +198,7 @@ class ClosedLoopPlant:
         Args:
             q: Assembled full configuration (nq,).
             v_active: Active velocity (n_active,).
-            tau: Active torques (n_active,) [N·m or N].
+            tau: Actuator torques (n_actuators,) [N·m or N].
             dt: Step [s].
 
         Returns:
@@ -237,7 +237,7 @@ class ClosedLoopPlant:
         Args:
             q: Assembled full configuration (nq,).
             v_active: Active velocity (n_active,).
-            tau: Active torques (n_active,) [N·m or N], held over the step.
+            tau: Actuator torques (n_actuators,) [N·m or N], held over the step.
             dt: Step [s].
             v: The full velocity (nv,) at q, ``P v_active`` if None.
 
@@ -277,7 +277,7 @@ class ClosedLoopPlant:
         Args:
             q: Assembled full configuration (nq,).
             v_active: Active velocity (n_active,).
-            tau: Active torques (n_active,) [N·m or N], held over the step.
+            tau: Actuator torques (n_actuators,) [N·m or N], held over the step.
             dt: Step [s].
             method: The ``scipy.integrate.solve_ivp`` method.
             rtol: Its relative tolerance.

@@ -150,7 +150,8 @@ def _check_arrays(path: Path, arrays: dict, meta: dict) -> dict:
             raise ResultFileError(path, f"array '{name}' has {arrays[name].shape[1]} columns but x has {columns}")
     if pose and columns != 7:
         raise ResultFileError(path, f"array 'x' has {columns} columns but a pose task's has 7 (p, quaternion)")
-    for key, name in (("active_joints", "tau"), ("task_coordinates", "x")):
+    tau_key = "actuated_joints" if "actuated_joints" in meta else "active_joints"
+    for key, name in ((tau_key, "tau"), ("task_coordinates", "x")):
         listed = meta.get(key)
         if key == "task_coordinates" and pose:
             continue

@@ -40,7 +40,7 @@ class SimulationResult:
             placements as (p, quaternion x, y, z, w) (T, 7).
         x_dot: Task velocities (T, task_dim); for a pose task the twists (ṗ, ω) (T, 6), world axes.
         x_desired: Reference positions (T, task_dim), or None without a reference; (T, 7) for a pose.
-        tau: Actuator efforts applied from each sample on (T, n_active): torques [N·m] of
+        tau: Actuator efforts applied from each sample on (T, n_actuators): torques [N·m] of
             revolute actuators, forces [N] of prismatic ones (``meta["actuator_types"]``).
         energy: Total mechanical energy (T,) [J], when recorded.
         estimates: Controller state (T, n_state), for adaptive controllers.
@@ -96,6 +96,7 @@ class SimulationResult:
             "parameters": robot.parameters,
             "masses": robot.masses,
             "active_joints": list(robot.active_joints),
+            "actuated_joints": list(robot.actuated_joints),
             "actuator_types": list(robot.units.actuators),
             "idx_q_active": [int(i) for i in robot.idx_q_active],
             "idx_v_active": [int(i) for i in robot.idx_v_active],
@@ -124,7 +125,7 @@ class SimulationResult:
             v=empty("v", (n_records, robot.nv)),
             x=empty("x", (n_records, values)),
             x_dot=empty("x_dot", (n_records, m)),
-            tau=empty("tau", (n_records, robot.n_active)),
+            tau=empty("tau", (n_records, robot.n_actuators)),
             x_desired=empty("x_desired", (n_records, values)) if with_reference else None,
             energy=empty("energy", (n_records,)) if energy else None,
             estimates=empty("estimates", (n_records, n_state)) if n_state else None,
@@ -140,7 +141,7 @@ class SimulationResult:
 
         Args:
             measurement: The true state (its t, q, v, x, x_dot).
-            tau: The efforts applied from it on (n_active,) [N·m or N, per actuator].
+            tau: The efforts applied from it on (n_actuators,) [N·m or N, per actuator].
             sample: The reference sample (its position goes into ``x_desired``), or None.
             estimates: The controller's state (n_state,), or None.
             energy: The total mechanical energy [J], or None.

@@ -43,7 +43,7 @@ class Stepper:
         step: Plant steps done; the time is ``step * settings.dt`` [s].
         v_active: Active velocity (n_active,) at this step.
         measurement: The true state at this step.
-        tau: Torques (n_active,) [N·m or N] applied from the last sampling instant on,
+        tau: Torques (n_actuators,) [N·m or N] applied from the last sampling instant on,
             saturated at the torque limit.
         sample: The reference sample of the last sampling instant, None without a reference.
         output: The last output of a controller object, None for a callable.
@@ -67,9 +67,9 @@ class Stepper:
             check_period = getattr(controller, "check_period", None)
             if callable(check_period):  # warns when the sampled loop is near instability
                 check_period(settings.control_period)
-        self.tau = np.zeros(robot.n_active)
+        self.tau = np.zeros(robot.n_actuators)
         self.sample = self.output = self.estimates = None
-        self._torque_shape = (robot.n_active,)
+        self._torque_shape = (robot.n_actuators,)
 
     @property
     def t(self) -> float:
@@ -81,7 +81,7 @@ class Stepper:
 
         The controller sees the measurement with the sensor noise. Its first output
         (and the first reference sample) is checked in full, and any later torques
-        that are not a float vector (n_active,).
+        that are not a float vector (n_actuators,).
 
         Raises:
             InvalidInputError: The reference sample or the controller's output is not
@@ -103,7 +103,7 @@ class Stepper:
             tau = controller(t, seen.q, seen.v)
         # the full check on the first call, and whenever tau is not a float vector of the right size
         if step == 0 or type(tau) is not np.ndarray or tau.dtype != _FLOAT or tau.shape != self._torque_shape:
-            tau = check_torques(tau, self.robot.active_joints, controller, t, finite=step == 0)
+            tau = check_torques(tau, self.robot.actuated_joints, controller, t, finite=step == 0)
         if settings.stateful:
             if step == 0:
                 check_state_derivative(output, controller)

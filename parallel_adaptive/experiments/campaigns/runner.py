@@ -278,7 +278,7 @@ def _simulate(spec: CampaignSpec, label: str, seed: int, row: dict[str, Any], st
     choice = spec.controller(label)
     controller, parametrization = make_controller(choice.kind, truth, scenario, dict(choice.options))
     if spec.fault is not None:
-        gains = {joint: draw.fault_gain for joint in (spec.fault.joints or truth.active_joints)}
+        gains = {joint: draw.fault_gain for joint in (spec.fault.joints or truth.actuated_joints)}
         controller = ActuatorFault(controller, draw.fault_time, gains)
     stages.enter("simulation")
     result = simulate(

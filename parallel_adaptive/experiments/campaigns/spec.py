@@ -284,13 +284,13 @@ class FaultSpec:
             robot: The campaign's robot.
 
         Raises:
-            CampaignSpecError: A joint is not (the message lists the active joints).
+            CampaignSpecError: A joint is not (the message lists the actuated joints).
         """
         for joint in self.joints:
-            if joint not in robot.active_joints:
+            if joint not in robot.actuated_joints:
                 raise CampaignSpecError(
-                    "fault", str(self), f"'{joint}' is not an active joint of {robot.name}; active joints are: "
-                    f"{', '.join(robot.active_joints)}", SYNTAX["fault"],
+                    "fault", str(self), f"'{joint}' is not an actuated joint of {robot.name}; actuated joints are: "
+                    f"{', '.join(robot.actuated_joints)}", SYNTAX["fault"],
                 )
 
     def __str__(self) -> str:
