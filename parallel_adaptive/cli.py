@@ -48,13 +48,17 @@ def _info(args: argparse.Namespace) -> int:
     sizes = f"tree: nq = {model.nq}, nv = {model.nv}, constraints = {robot.n_constraints}"
     print(f"DOF          {robot.n_active}  ({sizes})")
     print(f"active       {', '.join(robot.active_joints)}")
+    if robot.redundant_joints:
+        print(f"redundant    {', '.join(robot.redundant_joints)}  ({robot.n_actuators} actuators for "
+              f"{robot.n_active} DOF: torques distributed by minimum norm)")
     units = robot.units
     kinds = {}
-    for joint, kind, unit in zip(robot.active_joints, units.actuators, units.effort_units, strict=True):
+    for joint, kind, unit in zip(robot.actuated_joints, units.actuators, units.effort_units, strict=True):
         kinds.setdefault((kind, unit), []).append(joint)
     print("actuators    " + "; ".join(
         f"{kind} ({', '.join(ACTUATOR_UNITS[kind])}): {', '.join(joints)}" for (kind, _), joints in kinds.items()))
-    print(f"passive      {', '.join(robot.passive_joints) or '-'}")
+    unactuated = [joint for joint in robot.passive_joints if joint not in robot.redundant_joints]
+    print(f"passive      {', '.join(unactuated) or '-'}")
     if robot.locked_coordinates:
         print(f"idle         {len(robot.locked_coordinates)} idle motion(s), locked at: "
               f"{', '.join(robot.locked_coordinates)}")

@@ -68,15 +68,19 @@ class MobilityError(ParallelAdaptiveError):
         idle: Number of idle motions (they need no actuator).
         free_joints: Joints moved by the motions left free with the actuators still.
         coupled: Actuated joints that the closures couple (redundant actuation).
+        redundant: Actuated joints the others determine, to declare as ``redundant``
+            when the actuation is redundant on purpose.
     """
 
     def __init__(self, mobility: int, n_actuated: int, nv: int, rank: int, idle: int = 0,
-                 free_joints: Iterable[str] = (), n_free: int = 0, coupled: Iterable[str] = ()) -> None:
+                 free_joints: Iterable[str] = (), n_free: int = 0, coupled: Iterable[str] = (),
+                 redundant: Iterable[str] = ()) -> None:
         self.mobility = mobility
         self.n_actuated = n_actuated
         self.idle = idle
         self.free_joints = tuple(free_joints)
         self.coupled = tuple(coupled)
+        self.redundant = tuple(redundant)
         needed = n_actuated + n_free if n_free else mobility - idle
         message = (
             f"the mechanism has mobility {mobility} (nv = {nv} minus constraint rank {rank}) "
@@ -88,7 +92,10 @@ class MobilityError(ParallelAdaptiveError):
         coupled = tuple(coupled)
         if coupled:
             message += (f": the closures couple the actuated joints {', '.join(coupled)}, which cannot all move "
-                        "independently (redundant actuation is not supported)")
+                        "independently")
+            if self.redundant:
+                message += (f"; if the mechanism is redundantly actuated, declare the actuated joints the others "
+                            f"determine, e.g. redundant: [{', '.join(self.redundant)}]")
         if idle:
             message += (f" ({idle} idle motion(s), which move neither the end-effector nor a joint origin, "
                         "are locked and need no actuator)")

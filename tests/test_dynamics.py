@@ -27,6 +27,7 @@ from conftest import assembled_configurations
 
 import parallel_adaptive as pa
 from parallel_adaptive.dynamics import reduced as dyn
+from parallel_adaptive.dynamics.actuation import minimum_norm_torques
 from parallel_adaptive.kinematics.idle import split_motions
 
 N_STATES = 5
@@ -88,8 +89,9 @@ def test_inverse_dynamics_inverts_forward_dynamics(robot):
     rng = np.random.default_rng(SEED + 1)
     data = robot.create_data()
     for q, v_active in random_states(robot):
-        tau = rng.standard_normal(robot.n_active)
-        a_active = dyn.forward_dynamics(robot, data, q, v_active, tau)
+        tau = rng.standard_normal(robot.n_active)  # generalized forces; the actuator torques exerting them:
+        P = dyn.closed_loop_state(robot, data, q, v_active).P
+        a_active = dyn.forward_dynamics(robot, data, q, v_active, minimum_norm_torques(robot, P, tau))
         tau_back = dyn.inverse_dynamics(robot, data, q, v_active, a_active)
         assert relative_error(tau_back, tau) <= INVERSE_TOLERANCE, (tau_back, tau)
 
@@ -158,7 +160,7 @@ def test_forward_dynamics_matches_pinocchio_constraint_dynamics(robot):
     if robot.closures:
         pin.initConstraintDynamics(model, oracle_data, models, datas)
     for q, v_active in random_states(robot):
-        tau_active = rng.standard_normal(robot.n_active)
+        tau_active = rng.standard_normal(robot.n_actuators)  # every actuator, the redundant ones too
         state = dyn.closed_loop_state(robot, data, q, v_active)
         a_active = dyn.forward_dynamics(robot, data, q, v_active, tau_active)
         if robot.idx_v_locked.size:  # the oracle's precondition: the idle motions carry no inertia
@@ -168,7 +170,7 @@ def test_forward_dynamics_matches_pinocchio_constraint_dynamics(robot):
             M = np.triu(M) + np.triu(M, 1).T
             assert np.abs(M @ idle_motions).max() <= 1e-12 * np.abs(M).max()
         tau = np.zeros(model.nv)
-        tau[robot.idx_v_active] = tau_active
+        tau[robot.idx_v_actuated] = tau_active
         if robot.closures:
             # mu > 0: planar closures leave a zero z row in the 3D contacts
             settings = pin.ProximalSettings(1e-13, 1e-13, 1e-9, 50)

@@ -241,6 +241,11 @@ def test_coupled_actuators_are_named(tmp_path):
                        r"joints crank, rocker, which cannot all move independently") as info:
         pa.load_robot(write(tmp_path, rssr(), sidecar))
     assert info.value.coupled == ("crank", "rocker")
+    # the advice, followed, gives a redundantly actuated robot of one degree of freedom
+    assert len(info.value.redundant) == 1 and f"redundant: [{info.value.redundant[0]}]" in str(info.value)
+    sidecar["redundant"] = list(info.value.redundant)
+    robot = pa.load_robot(write(tmp_path, rssr(), sidecar))
+    assert robot.redundant_joints == info.value.redundant and robot.n_active == 1 and robot.n_actuators == 2
 
 
 def test_a_dangling_joint_of_a_gepetto_sidecar_is_locked_with_a_warning(tmp_path):

@@ -71,9 +71,9 @@ class Metrics:
             until the end [s]; ``inf`` if the last sample is not below it.
         settling_tolerance: The threshold used [m].
         integral_error: ∫|e_p| dt [m s].
-        rms_torque: RMS effort per actuator (n_active,) [N·m or N].
-        peak_torque: max |τ_j| per actuator (n_active,) [N·m or N].
-        torque_variation: Total variation Σ_k |τ_j(k+1) − τ_j(k)| per actuator (n_active,)
+        rms_torque: RMS effort per actuator (n_actuators,) [N·m or N].
+        peak_torque: max |τ_j| per actuator (n_actuators,) [N·m or N].
+        torque_variation: Total variation Σ_k |τ_j(k+1) − τ_j(k)| per actuator (n_actuators,)
             [N·m or N]; a smooth effort has a small one.
         rms_torque_all: RMS over all actuators and samples.
         peak_torque_all: Largest |τ_j| over all actuators and samples.
@@ -85,7 +85,7 @@ class Metrics:
         theta1_initial_error_norm, theta7_initial_error_norm: The same norms at t = 0.
         lyapunov_initial, lyapunov_final: V at the first and last sample (with the
             truth, ρ recorded and β1, β2 known), else NaN.
-        rate_variation: Total variation of each active rate (n_active,) [rad/s or m/s]:
+        rate_variation: Total variation of each actuated joint's rate (n_actuators,) [rad/s or m/s]:
             how much the joint velocities oscillate (paper Figs. 9–10, 18–19).
         speed_variation: Total variation of the end-effector's linear speed |ṗ| [m/s],
             over the task's lengths (Figs. 6, 15).
@@ -230,23 +230,26 @@ class Metrics:
                 f"{self.settling_time:.4g} s, rms τ = {efforts})")
 
 
-def active_indices(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
-    """Columns of q and v that hold the active coordinates, in ``meta["active_joints"]`` order.
+def actuated_indices(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    """Columns of q and v that hold the actuated joints' coordinates, in the order of the torques.
 
-    From the result's metadata; a result without the indices has them from its
-    robot, loaded by name (``meta["robot"]``, ``meta["parameter_set"]``).
+    From the result's metadata (``idx_q_actuated``, ``idx_v_actuated``; a result
+    recorded before these keys has only the active ones, the same without redundant
+    actuation); a result without the indices has them from its robot, loaded by
+    name (``meta["robot"]``, ``meta["parameter_set"]``).
 
     Raises:
         KeyError: The metadata names no robot either.
         ParallelAdaptiveError: The robot named cannot be loaded.
     """
     meta = result.meta
-    if "idx_q_active" in meta and "idx_v_active" in meta:
-        return np.asarray(meta["idx_q_active"], dtype=int), np.asarray(meta["idx_v_active"], dtype=int)
+    for kind in ("actuated", "active"):
+        if f"idx_q_{kind}" in meta and f"idx_v_{kind}" in meta:
+            return np.asarray(meta[f"idx_q_{kind}"], dtype=int), np.asarray(meta[f"idx_v_{kind}"], dtype=int)
     from ..kinematics.robot import load_robot
 
     robot = load_robot(meta["robot"], parameters=meta.get("parameter_set"))
-    return robot.idx_q_active, robot.idx_v_active
+    return robot.idx_q_actuated, robot.idx_v_actuated
 
 
 def total_variation(values: np.ndarray) -> np.ndarray:
@@ -258,9 +261,9 @@ def total_variation(values: np.ndarray) -> np.ndarray:
 
 
 def _rate_variation(result) -> np.ndarray | None:
-    """Total variation of the active rates, None when the result does not say which columns they are."""
+    """Total variation of the actuated joints' rates, None when the result does not say which columns they are."""
     try:
-        columns = active_indices(result)[1]
+        columns = actuated_indices(result)[1]
     except (KeyError, ParallelAdaptiveError):
         return None
     return total_variation(result.v[:, columns])

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..files import check_output_file, check_output_folder, save_figure
-from .metrics import active_indices, error_norm, orientation_error, result_units
+from .metrics import actuated_indices, error_norm, orientation_error, result_units
 
 if TYPE_CHECKING:
     from ..simulation.results import SimulationResult
@@ -85,9 +85,9 @@ def _series(result, quantity: str, joint: int = 0) -> tuple[np.ndarray, str]:
     if quantity == "speed":
         return np.linalg.norm(result.x_dot[:, list(units.position_rows)], axis=1), "|ṗ| [m/s]"
     if quantity == "q":
-        return result.q[:, active_indices(result)[0][joint]], f"q_{names[joint]} [{units.coordinate_unit(joint)}]"
+        return result.q[:, actuated_indices(result)[0][joint]], f"q_{names[joint]} [{units.coordinate_unit(joint)}]"
     if quantity == "qdot":
-        return result.v[:, active_indices(result)[1][joint]], f"q̇_{names[joint]} [{units.rate_unit(joint)}]"
+        return result.v[:, actuated_indices(result)[1][joint]], f"q̇_{names[joint]} [{units.rate_unit(joint)}]"
     if quantity == "torque":
         return result.tau[:, joint], f"τ_{names[joint]} [{units.effort_unit(joint)}]"
     raise ValueError(f"unknown quantity {quantity!r}")

@@ -104,7 +104,7 @@ def _cause_of(robot: ClosedLoopModel, data: ClosedLoopData, error: Exception, fi
         if mobility < held:
             A = ks.compute_constraint_jacobian(robot, data, q_generic)
             return MobilityError(mobility, robot.n_active, robot.model.nv, rank, split.idle.shape[1],
-                                 coupled=idle.coupled_actuators(robot, A))
+                                 coupled=idle.coupled_actuators(robot, A), redundant=idle.redundant_choice(robot, A))
     if mobility != held:
         return MobilityError(mobility, robot.n_active, robot.model.nv, rank)
     error.args = (

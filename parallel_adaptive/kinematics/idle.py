@@ -104,18 +104,38 @@ def split_motions(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray,
     return MotionSplit(idle=K.dot(vt[moving:].T), free=K.dot(vt[:moving].T))
 
 
+def _actuator_coupling(model: ClosedLoopModel, A: np.ndarray) -> np.ndarray:
+    """``C = (I − A_p A_p⁺) A_d``: the constraints ``C v_a = 0`` the closures put on the actuated rates."""
+    Ap = A.take(model.idx_v_passive, axis=1)
+    Ad = A.take(model.idx_v_active, axis=1)
+    return Ad - Ap.dot(np.linalg.lstsq(Ap, Ad, rcond=None)[0]) if Ap.size else Ad
+
+
 def coupled_actuators(model: ClosedLoopModel, A: np.ndarray) -> list[str]:
     """Actuated joints that the closures couple: those in the constraint ``(I − A_p A_p⁺) A_d v_a = 0``.
 
     With the passive coordinates free, the closures leave the actuated rates that
     satisfy it; a non-zero column names a joint that cannot move on its own.
     """
-    Ap = A.take(model.idx_v_passive, axis=1)
-    Ad = A.take(model.idx_v_active, axis=1)
-    C = Ad - Ap.dot(np.linalg.lstsq(Ap, Ad, rcond=None)[0]) if Ap.size else Ad
+    C = _actuator_coupling(model, A)
     scale = max(1.0, float(np.abs(A).max(initial=0.0)))
     return [name for name, column in zip(_active_names(model), C.T, strict=True)
             if np.abs(column).max() > 1e-9 * scale]
+
+
+def redundant_choice(model: ClosedLoopModel, A: np.ndarray) -> list[str]:
+    """Actuated joints that the others determine, as many as the closures' constraints on them.
+
+    The columns that pivoted QR of ``C`` (:func:`coupled_actuators`) picks first: ``C``
+    restricted to them is invertible, so their rates follow from the others'. Listed
+    as ``redundant``, they leave the others independent.
+    """
+    C = _actuator_coupling(model, A)
+    scale = max(1.0, float(np.abs(A).max(initial=0.0)))
+    _, r, pivots = scipy.linalg.qr(C, pivoting=True, mode="economic")
+    rank = int(np.sum(np.abs(np.diag(r)) > 1e-9 * scale)) if r.size else 0
+    names = _active_names(model)
+    return [names[i] for i in sorted(pivots[:rank].tolist())]
 
 
 def _active_names(model: ClosedLoopModel) -> list[str]:

@@ -17,7 +17,7 @@ from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
 from ..validation import check_configuration
 from . import assembly
 from . import state as ks
-from .idle import coupled_actuators
+from .idle import coupled_actuators, redundant_choice
 
 
 def constraint_rank(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) -> int:
@@ -40,7 +40,9 @@ def check_mobility(model: ClosedLoopModel, data: ClosedLoopData, q: np.ndarray) 
     locked = model.idx_v_locked.size
     if mobility != model.n_active + locked:
         coupled = coupled_actuators(model, data.A) if mobility < model.n_active + locked else []
-        raise MobilityError(mobility, model.n_active, model.tree.nv, rank, locked, coupled=coupled)
+        redundant = redundant_choice(model, data.A) if coupled else []
+        raise MobilityError(mobility, model.n_active, model.tree.nv, rank, locked, coupled=coupled,
+                            redundant=redundant)
 
 
 def generic_configuration(model: ClosedLoopModel, data: ClosedLoopData, guess: np.ndarray,

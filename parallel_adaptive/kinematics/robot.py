@@ -136,6 +136,9 @@ class ParallelRobot(ClosedLoopModel):
         self.idx_v_active = np.array([model.joints[model.getJointId(n)].idx_v for n in self.active_joints], dtype=int)
         idx_v_actuated = np.array([model.joints[model.getJointId(n)].idx_v for n in self.actuated_joints],
                                   dtype=int)
+        #: configuration indices of the actuated joints, ordered as ``actuated_joints``
+        self.idx_q_actuated = np.array([model.joints[model.getJointId(n)].idx_q for n in self.actuated_joints],
+                                       dtype=int)
         self.units = Units.of(description.task, self.actuated_joints,
                               [joint_kind(model.joints[model.getJointId(n)].shortname())
                                for n in self.actuated_joints])

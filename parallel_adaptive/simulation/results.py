@@ -100,6 +100,8 @@ class SimulationResult:
             "actuator_types": list(robot.units.actuators),
             "idx_q_active": [int(i) for i in robot.idx_q_active],
             "idx_v_active": [int(i) for i in robot.idx_v_active],
+            "idx_q_actuated": [int(i) for i in robot.idx_q_actuated],
+            "idx_v_actuated": [int(i) for i in robot.idx_v_actuated],
             "task_coordinates": list(robot.task_coordinates),
             "sidecar": robot.description.path.name,
             "dt": dt,
