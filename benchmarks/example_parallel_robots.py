@@ -35,7 +35,7 @@ def check(path: Path, duration: float, speed: float, gravity: bool) -> str:
     q = robot.forward_kinematics(q0[robot.idx_q_active] + 0.01, q0)
     fk = float(np.max(np.abs(robot.constraint_residual(q)), initial=0.0))
     plant = robot if gravity else robot.with_gravity([0.0, 0.0, 0.0])
-    result = pa.simulate(plant, lambda t, q, v: np.zeros(robot.n_active), duration=duration, dt=1e-3, q0=q0,
+    result = pa.simulate(plant, lambda t, q, v: np.zeros(robot.n_actuators), duration=duration, dt=1e-3, q0=q0,
                          v_active0=np.full(robot.n_active, speed), record_energy=True, progress=False)
     energy = float(np.max(np.abs(result.energy - result.energy[0])) / max(abs(result.energy[0]), 1e-300))
     drift = float(np.max(np.abs(robot.constraint_residual(result.q[-1])), initial=0.0))

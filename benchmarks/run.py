@@ -186,14 +186,14 @@ class BaumgartePlant:
 
     def __init__(self, robot, kp: float = BAUMGARTE_KP, kd: float = BAUMGARTE_KD):
         self.model = robot.model
-        self.idx_v_active = robot.idx_v_active
+        self.idx_v_actuated = robot.idx_v_actuated
         self.acceleration = TreeDynamics(robot, baumgarte=(kp, kd)).acceleration
 
     def step(self, q, v, tau_active, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of the full state; returns the new (q, v) of the tree."""
         model = self.model
         tau = np.zeros(model.nv)
-        tau[self.idx_v_active] = tau_active
+        tau[self.idx_v_actuated] = tau_active
         h = 0.5 * dt
         a1 = self.acceleration(q, v, tau)
         v2 = v + h * a1
@@ -263,7 +263,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
     q = robot.default_configuration()
     va = 0.2 * rng.standard_normal(robot.n_active)
     v = robot.velocity(q, va)
-    tau = 0.01 * rng.standard_normal(robot.n_active)
+    tau = 0.01 * rng.standard_normal(robot.n_actuators)
     w, w_dot = rng.standard_normal((2, robot.n_active))
     plant = ClosedLoopPlant(robot)
     timings: dict[str, Timing | None] = dict.fromkeys(ROWS)
@@ -548,7 +548,7 @@ def step_ratios(names, budget: Budget) -> dict:
         q = robot.default_configuration()
         rng = np.random.default_rng(0)
         v_active = 0.2 * rng.standard_normal(robot.n_active)
-        tau = 0.01 * rng.standard_normal(robot.n_active)
+        tau = 0.01 * rng.standard_normal(robot.n_actuators)
         scenario, parametrization = scenario_parametrization(robot)
         plant = ClosedLoopPlant(robot)
         measurement = plant.measure(0.0, q, v_active)

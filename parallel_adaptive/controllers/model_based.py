@@ -17,6 +17,7 @@ from .base import (
     MeasuredState,
     check_gain,
     check_reference,
+    inverse_task_jacobian,
     pose_task_error,
     solve_task_jacobian,
 )
@@ -119,10 +120,13 @@ class ComputedTorque(_ModelController):
         else:
             e, e_dot = self._errors(measurement, sample)
             task_acceleration = sample.acceleration - self.kd * e_dot - self.kp * e
-        a_active = solve_task_jacobian(J_T, task_acceleration - drift, 1e-9, measurement.q)
-        if self.redundant_task:  # the null space held near the start: N (−k_d v_a − k_p (q_a − q_a*))
+        if self.redundant_task:  # J⁺(…) and the null space held near the start: N (−k_d v_a − k_p (q_a − q_a*))
+            J_inv = inverse_task_jacobian(J_T, 1e-9, measurement.q)
             position, rate = self.posture.velocity(measurement.q, measurement.v, 1.0)
-            a_active += null_space_velocity(np.linalg.pinv(J_T), J_T, self.kp * position + self.kd * rate)
+            a_active = (J_inv.dot(task_acceleration - drift)
+                        + null_space_velocity(J_inv, J_T, self.kp * position + self.kd * rate))
+        else:
+            a_active = solve_task_jacobian(J_T, task_acceleration - drift, 1e-9, measurement.q)
         # τ = M1 v̇_a + C1 v_a + G1 = Pᵀ (M a + c + g) with a = P v̇_a + Ṗ v_a: one RNEA
         a = P @ a_active + Pdot @ v_active
         tau = P.T @ pin.rnea(self.robot.model, self.data.pin, measurement.q, measurement.v, a)
