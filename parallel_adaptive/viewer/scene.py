@@ -354,7 +354,7 @@ def robot_parts(robot: ParallelRobot, q: ArrayLike | None = None, visuals: bool 
                 seen.append(end)
                 parts.append(Part(f"segment_{len(seen)}", j, _segment(np.zeros(3), end), "cylinder",
                                   (float(np.linalg.norm(end)), 0.012 * size), ROD_COLOR))
-    active = set(robot.active_joints)
+    active = set(robot.actuated_joints)  # every motor, the redundant ones too
     for j in range(1, model.njoints):
         if model.joints[j].nv:
             is_active = model.names[j] in active
