@@ -82,7 +82,7 @@ def test_the_redundant_five_bar_has_two_coordinates_and_three_actuators():
 
 
 def test_internal_forces_move_nothing_and_minimum_norm_torques_avoid_them():
-    """Measured: accelerations equal to 1e-12 relative; |τ·n| below 1e-15 |τ|."""
+    """Measured: accelerations equal to 2e-14 relative; |τ·n| at most 3e-16 |τ|."""
     robot = shipped_robot(ROBOT)
     rng = np.random.default_rng(3)
     data = robot.create_data()
@@ -128,7 +128,7 @@ def test_backstepping_tracks_the_circle_with_three_actuators(circle_run):
 
 def test_the_torques_along_the_run_never_fight_each_other(circle_run):
     """At every 100th sample, τ is orthogonal to the internal forces of the controller's model.
-    Measured: |τ·n| / |τ| at most 1e-16."""
+    Measured: |τ·n| / |τ| at most 3e-16."""
     result, nominal = circle_run
     for k in range(0, len(result.t), 100):
         internal = _internal_forces(nominal, result.q[k])
@@ -137,7 +137,7 @@ def test_the_torques_along_the_run_never_fight_each_other(circle_run):
 
 def test_lyapunov_function_never_increases_with_redundant_actuation():
     """Exact lengths (so the model's W is the plant's), masses 5-10 % off: V̇ = −k1 eᵀPe − ρᵀK2ρ.
-    Measured: largest increase between samples 20 ms apart below 1e-12 V(0)."""
+    Measured: largest change between samples 20 ms apart −2e-6 V(0) (a fall); |e(3 s)| 2e-3 |e(0)|."""
     robot = shipped_robot(ROBOT)  # the actual set
     nominal = robot.with_parameters(masses=robot.with_parameter_set("nominal").masses)
     parametrization = LinearParametrization(nominal, [], inertia="rods")
@@ -175,7 +175,7 @@ def planar_rrr(tmp_path_factory):
 
 def test_redundant_task_reference_acceleration_is_exact(planar_rrr):
     """q̈_d (null-space term and estimate rates included) against central differences of q̇_d,
-    on a circle, two uncertain lengths adapting, control and plant at 10 kHz. Measured: 3e-5 of max |q̈_d|."""
+    on a circle, two uncertain lengths adapting, control and plant at 10 kHz. Measured: 4e-6 of max |q̈_d|."""
     truth, nominal = planar_rrr
     parametrization = LinearParametrization(nominal, UNCERTAIN, inertia="rods")
     q0 = truth.default_configuration()
@@ -194,7 +194,8 @@ def test_redundant_task_reference_acceleration_is_exact(planar_rrr):
 def test_redundant_task_settles_keeps_v_falling_and_returns_to_the_posture(planar_rrr):
     """Set point 2 cm away, two lengths uncertain: V never increases (largest rise below 1e-6 V(0)),
     |e(10 s)| below 1 % of |e(0)|, and the null-space part of q_a − q_a(0) returns to zero.
-    Measured: rise at most −2e-8 V(0) (a fall); null-space part 1e-6 of the joints' motion."""
+    Measured: largest change −1e-12 V(0) (a fall); |e(10 s)| 2e-5 |e(0)|; null-space part 3e-5 of the
+    joints' motion (0.13 rad)."""
     truth, nominal = planar_rrr
     parametrization = LinearParametrization(nominal, UNCERTAIN, inertia="rods")
     q0 = truth.default_configuration()
