@@ -61,6 +61,7 @@ from kinematics import PATH_POINTS, active_path, discover_robots  # noqa: E402
 from kinematics import environment as kinematics_environment  # noqa: E402
 from oracles import kinematics as kinematics_oracle  # noqa: E402
 from oracles import lifting as lifting_oracle  # noqa: E402
+from oracles import plant as plant_oracle  # noqa: E402
 from oracles import regressors as regressor_oracle  # noqa: E402
 from profiling import pinocchio_share, profile_five_bar  # noqa: E402
 from tables import ROWS, format_load, format_tables  # noqa: E402
@@ -406,6 +407,13 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         "largest_difference": max(_largest((pin.difference(robot.model, q_slow, q_fast), 0.0)),
                                   _largest((va_fast, va_slow))),
     })
+    q_oracle, va_oracle = plant_oracle.step_projected(plant, q, v, tau, DT)
+    comparisons.append(_comparison(
+        "RK4 plant step (1 ms), compiled", "compiled (parallel_adaptive.native)",
+        lambda: plant.step_projected(q, va, tau, DT, v=v), "Python (oracle)",
+        lambda: plant_oracle.step_projected(plant, q, v, tau, DT),
+        max(_largest((pin.difference(robot.model, q_oracle, q_fast), 0.0)), _largest((va_fast, va_oracle))), budget,
+    ))
     # the backstepping step against a controller on each slower parametrization
     fast_controller = controllers["step_backstepping"]
     for label, fast_name, slow_name, slower in (

@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "parallel_adaptive"
 
 #: The layers in the order the data flows; a module may import only from its own
 #: layer or the layers before it.
-LAYERS = ["foundation", "description", "model", "kinematics", "dynamics", "identification", "controllers",
+LAYERS = ["foundation", "description", "model", "native", "kinematics", "dynamics", "identification", "controllers",
           "simulation", "analysis", "experiments", "viewer", "cli"]
 FOUNDATION = {"exceptions", "validation", "files", "native_output", "linalg", "references"}
 

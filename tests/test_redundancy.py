@@ -34,6 +34,7 @@ import pinocchio as pin
 import pytest
 import yaml
 from conftest import ROBOTS_DIR, shipped_robot
+from test_dynamics import constraint_models
 from test_mechanisms import rssr_sidecar, write
 from urdf_builder import rssr
 
@@ -60,12 +61,9 @@ def _internal_forces(robot, q) -> np.ndarray:
 def _oracle_acceleration(robot, q, v, tau_actuated):
     """The tree's acceleration under the closures by ``pin.constraintDynamics``."""
     model, data = robot.model, robot.model.createData()
-    models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
-    for closure in robot.closures:
-        f1, f2 = (model.frames[i] for i in closure.frame_ids)
-        constraint = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, f1.parentJoint, f1.placement,
-                                              f2.parentJoint, f2.placement, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        models.append(constraint)
+    models = constraint_models(robot)
+    datas = pin.StdVec_RigidConstraintData()
+    for constraint in models:
         datas.append(constraint.createData())
     pin.initConstraintDynamics(model, data, models, datas)
     tau = np.zeros(model.nv)

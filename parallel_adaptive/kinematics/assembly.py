@@ -177,17 +177,20 @@ def solve_passive(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, q: np.ndar
         if check_singularity:
             ks.compute_positions(model, data, result.q, check=True)  # raises at a singularity
         return result.q
-    q_active = result.q[model.idx_q_active]
-    count = result.iterations
+    raise convergence_error(model, result.residual, result.iterations, result.q[model.idx_q_active])
+
+
+def convergence_error(model: cl.ClosedLoopModel, residual: float, count: int,
+                      q_active: np.ndarray) -> ConvergenceError:
+    """The error of a forward kinematics that stopped at ``residual`` after ``count`` iterations."""
     where = f"after {count} iteration{'s' * (count != 1)} at q_active = {np.round(q_active, 6).tolist()}"
-    if not math.isfinite(result.residual):
-        message = (f"the closure residual became non-finite ({result.residual}) {where}; "
+    if not math.isfinite(residual):
+        message = (f"the closure residual became non-finite ({residual}) {where}; "
                    "check that the lengths and placements of the model are finite")
     else:
-        message = (f"closure residual {result.residual:.3e} > {FK_TOLERANCE:.0e} {where}; "
+        message = (f"closure residual {residual:.3e} > {FK_TOLERANCE:.0e} {where}; "
                    "the active coordinates may be outside the workspace, or the guess too far")
-    raise ConvergenceError(f"forward kinematics of '{model.name}' did not converge: {message}", result.residual,
-                           count)
+    return ConvergenceError(f"forward kinematics of '{model.name}' did not converge: {message}", residual, count)
 
 
 def inverse_kinematics(model: cl.ClosedLoopModel, data: cl.ClosedLoopData, x: np.ndarray,

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .. import native
 from .. import validation as kin
 from ..dynamics import reduced as dyn
 from ..exceptions import ConvergenceError
@@ -43,7 +44,6 @@ class Measurement:
     extras: dict = field(default_factory=dict)
 
 
-_RK4_WEIGHTS = np.array([1.0, 2.0, 2.0, 1.0])
 
 
 def idle_motions_carry_nothing(robot: ParallelRobot, q: np.ndarray, tolerance: float = 1e-12) -> bool:
@@ -165,7 +165,8 @@ class ClosedLoopPlant:
                 diagonal = np.diag(pin.crba(robot.model, robot.model.createData(), q0))
                 armature = float(np.mean(diagonal[diagonal > 0.0]))
         self._tree = TreeDynamics(robot, lock_armature=armature)
-        self._rk4_dt, self._rk4_weights = None, None  # (dt / 6) [1, 2, 2, 1] of the last step's dt
+        #: the compiled RK4 step with projection, on the tree of the accelerations
+        self._compiled = native.projected_plant(self._tree.model, robot) if self.projected else None
 
     def assemble(self, q_active: np.ndarray, q_guess: np.ndarray, check_singularity: bool = True) -> np.ndarray:
         """Full configuration (nq,) for active coordinates (n_active,), warm-started at q_guess (nq,)."""
@@ -228,7 +229,8 @@ class ClosedLoopPlant:
         closures as bilateral constraints); after the step the passive coordinates
         are re-solved by Newton's method (the closure holds to 1e-12) and the
         velocity is projected, ``v = P v_a``. The same solution as :meth:`step` to
-        the integrator's order, at a fraction of the cost. ``constraintDynamics``
+        the integrator's order, at a fraction of the cost; the step runs compiled
+        (:mod:`parallel_adaptive.native`). ``constraintDynamics``
         knows the closures but not the locks of idle motions: a robot whose idle
         motions carry no inertia (thin rods spinning) gets an armature on the locked
         coordinates, which makes it the locked dynamics (:class:`TreeDynamics`); any
@@ -243,31 +245,18 @@ class ClosedLoopPlant:
 
         Returns:
             The new full configuration (nq,) and active velocity (n_active,).
+
+        Raises:
+            ConvergenceError: The passive coordinates cannot be re-solved after the step.
         """
         if not self.projected:
             return self.step(q, v_active, tau, dt)
-        model = self.robot.model
         if v is None:
             v = ks.compute_positions(self.robot, self.data, kin.check_configuration(self.robot, q))[0] @ v_active
-        tau_full = self._tree.torques(tau)
-        acceleration = self._tree.acceleration
-        h = 0.5 * dt
-        a1 = acceleration(q, v, tau_full)
-        v2 = v + h * a1
-        a2 = acceleration(pin.integrate(model, q, h * v), v2, tau_full)
-        v3 = v + h * a2
-        a3 = acceleration(pin.integrate(model, q, h * v2), v3, tau_full)
-        v4 = v + dt * a3
-        a4 = acceleration(pin.integrate(model, q, dt * v3), v4, tau_full)
-        # the RK4 sums of the velocities and the accelerations in one product
-        if dt != self._rk4_dt:
-            self._rk4_dt, self._rk4_weights = dt, (dt / 6.0) * _RK4_WEIGHTS
-        sums = self._rk4_weights.dot(np.array([v, v2, v3, v4, a1, a2, a3, a4]).reshape(2, 4, -1))
-        q_new = assembly.solve_passive(self.robot, self.data, pin.integrate(model, q, sums[0]),
-                                       check_singularity=False)
-        velocity = sums[1]
-        velocity += v
-        return q_new, velocity[self.robot.idx_v_active]
+        status, q_new, v_new, iterations, residual = self._compiled.step(q, v, tau, dt)
+        if status != native.OK:
+            raise assembly.convergence_error(self.robot, residual, iterations, q_new[self.robot.idx_q_active])
+        return q_new, v_new
 
     def step_solve_ivp(self, q: np.ndarray, v_active: np.ndarray, tau: np.ndarray, dt: float,
                        method: str = "DOP853", rtol: float = 1e-10,

@@ -1,0 +1,75 @@
+"""The compiled per-step path: a C++ extension on Pinocchio's C++ API.
+
+The extension (:mod:`~parallel_adaptive.native.kernels`, built from ``src/`` by ``pip install``) computes, on the
+same ``pin.Model`` and the same plan of rows as the Python side
+(:class:`~parallel_adaptive.model.closed_loop.ClosedLoopModel`):
+
+* the closed-loop state ``A``, ``Ȧ``, ``P``, ``Ṗ``, ``J_T``, ``J̇_T`` and the σ bound
+  of :func:`parallel_adaptive.kinematics.state.compute_state`;
+* the closure residual and the damped Newton of
+  :func:`parallel_adaptive.kinematics.assembly.solve_passive`;
+* the default plant's RK4 step (``constraintDynamics``, then the projection) of
+  :meth:`parallel_adaptive.simulation.plant.ClosedLoopPlant.step_projected`.
+
+The model reaches C++ through Pinocchio's serialization (``pin.Model.saveToString``),
+so there is one source of truth. Every buffer is allocated once, in the kernel.
+``tests/test_native.py`` checks the results against the Python implementations on
+every shipped robot.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import pinocchio as pin  # noqa: F401  (loads libpinocchio_default, which the extension links against)
+
+from ..exceptions import ParallelAdaptiveError
+
+if TYPE_CHECKING:
+    from ..model.closed_loop import ClosedLoopModel
+
+try:
+    from . import kernels
+except ImportError as error:  # a source tree used without installing it
+    kernels = None
+    _IMPORT_ERROR = error
+else:
+    _IMPORT_ERROR = None
+
+#: Status codes of the kernels (``Status`` in src/closed_loop.hpp).
+OK, SINGULAR, NOT_CONVERGED, NOT_FINITE = 0, 1, 2, 3
+
+
+def extension():
+    """The compiled module, or a clear error when the package was not built.
+
+    Raises:
+        ParallelAdaptiveError: The extension is missing (a source checkout on the
+            path without ``pip install .``).
+    """
+    if kernels is None:
+        raise ParallelAdaptiveError(
+            "the compiled part of parallel_adaptive (parallel_adaptive.native.kernels) is missing: install the "
+            "package with 'pip install .' (it needs a C++17 compiler) instead of using the source tree "
+            f"({_IMPORT_ERROR})"
+        )
+    return kernels
+
+
+def closed_loop_kernel(model: ClosedLoopModel):
+    """The compiled closed-loop kernel of ``model``: its tree, closures and plan of rows."""
+    closures = [(c.frame_ids[0], c.frame_ids[1], list(c.translation_rows), list(c.rotation_rows),
+                 -1 if c.axis is None else c.axis) for c in model.closures]
+    slots = [(int(row), [int(i) for i in rows], int(s1), int(s2)) for row, rows, s1, s2 in model.rotation_slots]
+    return extension().ClosedLoopKernel(
+        model.tree.saveToString(), closures, [int(f) for f in model.frames], model.selection,
+        [int(f) for f in model.closure_frames], model.closure_selection, int(model.n_translation),
+        [int(i) for i in model.translation_order], slots, model.idx_q_active.tolist(), model.idx_v_active.tolist(),
+        model.idx_v_passive.tolist(), model.idx_v_actuated.tolist(), int(model.n_constraints), bool(model.square),
+        bool(model.has_task), float(model.singularity_tolerance),
+    )
+
+
+def projected_plant(dynamics: pin.Model, model: ClosedLoopModel):
+    """The compiled RK4 step with projection: accelerations on ``dynamics``, kinematics of ``model``."""
+    return extension().ProjectedPlant(dynamics.saveToString(), closed_loop_kernel(model))

@@ -1,0 +1,261 @@
+#include "closed_loop.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/spatial.hpp>
+
+namespace parallel_adaptive {
+
+namespace pin = pinocchio;
+
+namespace {
+
+constexpr double kFkTolerance = 1e-12;  // assembly.FK_TOLERANCE
+constexpr int kFkMaxIterations = 60;    // assembly.FK_MAX_ITERATIONS
+
+// max |r_i|: 0 if empty, NaN if any entry is not finite (assembly.max_abs)
+double max_abs(const Vector& r) {
+  double largest = 0.0;
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    if (!std::isfinite(r[i])) return std::numeric_limits<double>::quiet_NaN();
+    largest = std::max(largest, std::abs(r[i]));
+  }
+  return largest;
+}
+
+// the placement of a frame from its joint's (what the frame Jacobian calls leave in data.oMf)
+void place_frame(const pin::Model& model, pin::Data& data, int frame) {
+  const pin::Frame& f = model.frames[static_cast<size_t>(frame)];
+  data.oMf[static_cast<size_t>(frame)] = data.oMi[f.parentJoint] * f.placement;
+}
+
+}  // namespace
+
+ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
+    : model_(model), data_(model), plan_(std::move(plan)) {
+  const int nv = model_.nv;
+  const int na = static_cast<int>(plan_.idx_v_active.size());
+  const size_t n_frames = plan_.frames.size();
+  J_.assign(n_frames, Matrix::Zero(6, nv));
+  dJ_.assign(n_frames, Matrix::Zero(6, nv));
+  stacked_ = Matrix::Zero(6 * static_cast<Eigen::Index>(n_frames), nv);
+  stacked_rate_ = stacked_;
+  A = Matrix::Zero(plan_.n_constraints, nv);
+  Adot = A;
+  P_identity_ = Matrix::Zero(nv, na);
+  for (int j = 0; j < na; ++j) P_identity_(plan_.idx_v_active[static_cast<size_t>(j)], j) = 1.0;
+  P = P_identity_;
+  Pdot = Matrix::Zero(nv, na);
+  residual_ = Vector::Zero(plan_.n_constraints);
+}
+
+void ClosedLoopKernel::frame_jacobians(bool rate) {
+  const size_t n = plan_.frames.size();
+  for (size_t s = 0; s < n; ++s) {
+    const int frame = plan_.frames[s];
+    J_[s].setZero();
+    pin::getFrameJacobian(model_, data_, static_cast<pin::FrameIndex>(frame), pin::LOCAL_WORLD_ALIGNED, J_[s]);
+    place_frame(model_, data_, frame);
+    stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6) = J_[s];
+    if (rate) {
+      dJ_[s].setZero();
+      pin::getFrameJacobianTimeVariation(model_, data_, static_cast<pin::FrameIndex>(frame),
+                                         pin::LOCAL_WORLD_ALIGNED, dJ_[s]);
+      stacked_rate_.middleRows(6 * static_cast<Eigen::Index>(s), 6) = dJ_[s];
+    }
+  }
+  X_.noalias() = plan_.selection * stacked_;
+  if (rate) Xd_.noalias() = plan_.selection * stacked_rate_;
+}
+
+void ClosedLoopKernel::closure_rows(const Vector* v) {
+  const bool rate = v != nullptr;
+  for (int i = 0; i < plan_.n_translation; ++i) {
+    A.row(plan_.translation_order[static_cast<size_t>(i)]) = X_.row(i);
+    if (rate) Adot.row(plan_.translation_order[static_cast<size_t>(i)]) = Xd_.row(i);
+  }
+  for (const RotationSlot& slot : plan_.rotation_slots) {
+    const auto& R2 = data_.oMf[static_cast<size_t>(plan_.frames[static_cast<size_t>(slot.slot2)])].rotation();
+    const Matrix dw = J_[static_cast<size_t>(slot.slot1)].bottomRows(3) - J_[static_cast<size_t>(slot.slot2)].bottomRows(3);
+    const Matrix rows = R2.transpose() * dw;
+    Matrix rate_rows;
+    if (rate) {
+      const Eigen::Vector3d w2 = J_[static_cast<size_t>(slot.slot2)].bottomRows(3) * (*v);
+      const Matrix d = dJ_[static_cast<size_t>(slot.slot1)].bottomRows(3) -
+                       dJ_[static_cast<size_t>(slot.slot2)].bottomRows(3) - pin::skew(w2) * dw;
+      rate_rows = R2.transpose() * d;
+    }
+    for (size_t k = 0; k < slot.rows.size(); ++k) {
+      A.row(slot.row + static_cast<int>(k)) = rows.row(slot.rows[k]);
+      if (rate) Adot.row(slot.row + static_cast<int>(k)) = rate_rows.row(slot.rows[k]);
+    }
+  }
+}
+
+Status ClosedLoopKernel::passive_inverse(bool check) {
+  const Eigen::Index np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
+  Ap_.resize(A.rows(), np);
+  for (Eigen::Index j = 0; j < np; ++j) Ap_.col(j) = A.col(plan_.idx_v_passive[static_cast<size_t>(j)]);
+  auto sigma_min = [&]() {
+    if (Ap_.rows() < Ap_.cols()) return 0.0;
+    Eigen::JacobiSVD<Matrix> svd(Ap_);
+    return svd.singularValues().size() ? svd.singularValues().minCoeff() : 0.0;
+  };
+  auto pseudo_inverse = [&]() {
+    Eigen::JacobiSVD<Matrix> svd(Ap_, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const Vector& s = svd.singularValues();
+    const double cutoff = 1e-15 * (s.size() ? s.maxCoeff() : 0.0);
+    Vector inverse = Vector::Zero(s.size());
+    for (Eigen::Index i = 0; i < s.size(); ++i) inverse[i] = s[i] > cutoff ? 1.0 / s[i] : 0.0;
+    Ap_inv_ = svd.matrixV() * inverse.asDiagonal() * svd.matrixU().transpose();
+  };
+  bool inverted = false;
+  if (plan_.square) {
+    Eigen::PartialPivLU<Matrix> lu(Ap_);
+    Ap_inv_ = lu.inverse();
+    const double det = lu.determinant();
+    inverted = det != 0.0 && std::isfinite(det) && Ap_inv_.allFinite();
+    const double norm = inverted ? Ap_inv_.norm() : 0.0;
+    sigma_bound = norm > 0.0 && std::isfinite(norm) ? 1.0 / norm : 0.0;
+    orientation = det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
+    if (!check) {
+      if (!inverted) pseudo_inverse();
+      return Status::ok;
+    }
+    if (sigma_bound >= plan_.singularity_tolerance) return Status::ok;
+  } else if (!check) {
+    pseudo_inverse();
+    return Status::ok;
+  }
+  sigma_bound = sigma_min();
+  if (sigma_bound < plan_.singularity_tolerance) return Status::singular;
+  if (!inverted) pseudo_inverse();
+  return Status::ok;
+}
+
+void ClosedLoopKernel::dependency_rows() {
+  // P_p = −A_p⁻¹ A_d on the passive rows of P
+  Matrix Ad(A.rows(), static_cast<Eigen::Index>(plan_.idx_v_active.size()));
+  for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
+  const Matrix Pp = -Ap_inv_ * Ad;
+  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp.row(static_cast<Eigen::Index>(i));
+}
+
+Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool check) {
+  pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
+  frame_jacobians(true);
+  P = P_identity_;
+  Pdot.setZero();
+  if (plan_.n_constraints) {
+    closure_rows(&v);
+    const Status status = passive_inverse(check);
+    if (status != Status::ok) return status;
+    dependency_rows();
+    const Matrix Pdot_p = -Ap_inv_ * (Adot * P);
+    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p.row(static_cast<Eigen::Index>(i));
+  }
+  if (plan_.has_task) {
+    const Eigen::Index task = X_.rows() - plan_.n_translation;
+    J_T.noalias() = X_.bottomRows(task) * P;
+    J_T_dot.noalias() = Xd_.bottomRows(task) * P;
+    J_T_dot.noalias() += X_.bottomRows(task) * Pdot;
+  }
+  return Status::ok;
+}
+
+Status ClosedLoopKernel::compute_positions(const Vector& q, bool check) {
+  pin::computeJointJacobians(model_, data_, q);
+  frame_jacobians(false);
+  P = P_identity_;
+  if (plan_.n_constraints) {
+    closure_rows(nullptr);
+    const Status status = passive_inverse(check);
+    if (status != Status::ok) return status;
+    dependency_rows();
+  }
+  if (plan_.has_task) J_T.noalias() = X_.bottomRows(X_.rows() - plan_.n_translation) * P;
+  return Status::ok;
+}
+
+const Vector& ClosedLoopKernel::closure_residual(const Vector& q) {
+  pin::framesForwardKinematics(model_, data_, q);
+  Eigen::Index row = 0;
+  for (const Closure& c : plan_.closures) {
+    const pin::SE3& M1 = data_.oMf[static_cast<size_t>(c.frame1)];
+    const pin::SE3& M2 = data_.oMf[static_cast<size_t>(c.frame2)];
+    const Eigen::Vector3d t = M1.translation() - M2.translation();
+    for (int r : c.translation_rows) residual_[row++] = t[r];
+    if (c.rotation_rows.empty()) continue;
+    const Eigen::Matrix3d R = M2.rotation().transpose() * M1.rotation();
+    Eigen::Vector3d error;
+    if (c.axis < 0) {
+      error = pin::log3(R);
+    } else {
+      Eigen::Vector3d a = Eigen::Vector3d::Zero();
+      a[c.axis] = 1.0;
+      error = a.cross(R * a);
+    }
+    for (int r : c.rotation_rows) residual_[row++] = error[r];
+  }
+  return residual_;
+}
+
+void ClosedLoopKernel::constraint_rows_passive() {
+  // A from the closure frames' Jacobians (state.constraint_rows), passive columns
+  const size_t n = plan_.closure_frames.size();
+  Matrix stacked(6 * static_cast<Eigen::Index>(n), model_.nv);
+  for (size_t s = 0; s < n; ++s) {
+    J_[s].setZero();
+    pin::getFrameJacobian(model_, data_, static_cast<pin::FrameIndex>(plan_.closure_frames[s]),
+                          pin::LOCAL_WORLD_ALIGNED, J_[s]);
+    place_frame(model_, data_, plan_.closure_frames[s]);
+    stacked.middleRows(6 * static_cast<Eigen::Index>(s), 6) = J_[s];
+  }
+  X_.noalias() = plan_.closure_selection * stacked;
+  closure_rows(nullptr);
+  const Eigen::Index np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
+  newton_jacobian_.resize(A.rows(), np);
+  for (Eigen::Index j = 0; j < np; ++j) newton_jacobian_.col(j) = A.col(plan_.idx_v_passive[static_cast<size_t>(j)]);
+}
+
+Status ClosedLoopKernel::solve_passive(Vector& q, double max_step) {
+  iterations = 0;
+  residual_norm = 0.0;
+  if (!plan_.n_constraints) return Status::ok;
+  double value = std::numeric_limits<double>::infinity();
+  dv_ = Vector::Zero(model_.nv);
+  for (int iteration = 1; iteration <= kFkMaxIterations; ++iteration) {
+    iterations = iteration;
+    const Vector& r = closure_residual(q);
+    value = max_abs(r);
+    residual_norm = value;
+    if (value <= kFkTolerance) return Status::ok;
+    if (!std::isfinite(value)) return Status::not_finite;
+    pin::computeJointJacobians(model_, data_, q);
+    constraint_rows_passive();
+    const Matrix& J = newton_jacobian_;
+    bool solved = false;
+    if (J.rows() == J.cols()) {
+      Eigen::PartialPivLU<Matrix> lu(J);
+      const double det = lu.determinant();
+      if (det != 0.0 && std::isfinite(det)) {
+        step_ = lu.solve(-r);
+        solved = step_.allFinite();
+      }
+    }
+    if (!solved) step_ = J.completeOrthogonalDecomposition().solve(-r);
+    const double largest = max_abs(step_);
+    if (largest > max_step) step_ *= max_step / largest;
+    dv_.setZero();
+    for (size_t j = 0; j < plan_.idx_v_passive.size(); ++j) dv_[plan_.idx_v_passive[j]] = step_[static_cast<Eigen::Index>(j)];
+    q = pin::integrate(model_, q, dv_);
+  }
+  return std::isfinite(value) ? Status::not_converged : Status::not_finite;
+}
+
+}  // namespace parallel_adaptive

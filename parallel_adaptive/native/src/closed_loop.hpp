@@ -1,0 +1,92 @@
+// The closed-loop state of one configuration, and the assembly by Newton's method.
+//
+// The same computations as parallel_adaptive/kinematics/state.py and assembly.py,
+// on the same plan (which frame Jacobians give which rows), made by the Python
+// ClosedLoopModel and handed over at construction: A, Ȧ, P, Ṗ, J_T, J̇_T in one
+// Pinocchio pass, the closure residual, and the passive coordinates re-solved.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <pinocchio/multibody.hpp>
+
+namespace parallel_adaptive {
+
+using Matrix = Eigen::MatrixXd;
+using Vector = Eigen::VectorXd;
+using Indices = std::vector<int>;
+
+// A compiled loop closure (model.closed_loop.Closure).
+struct Closure {
+  int frame1, frame2;
+  Indices translation_rows;  // world axes
+  Indices rotation_rows;     // axes of the second frame
+  int axis;                  // hinge axis of a revolute closure, or -1
+};
+
+// The rotation rows of a closure in A (model.closed_loop.ClosedLoopModel.rotation_slots).
+struct RotationSlot {
+  int row;
+  Indices rows;
+  int slot1, slot2;
+};
+
+// Everything constant about the mechanism that the per-step functions need.
+struct Plan {
+  std::vector<Closure> closures;
+  Indices frames;            // frame ids, one slot each
+  Matrix selection;          // (n_translation + task_dim, 6 n_frames)
+  Indices closure_frames;    // the first slots, those of the closures
+  Matrix closure_selection;  // (n_translation, 6 n_closure_frames)
+  int n_translation;
+  Indices translation_order;
+  std::vector<RotationSlot> rotation_slots;
+  Indices idx_q_active, idx_v_active, idx_v_passive, idx_v_actuated;
+  int n_constraints;
+  bool square, has_task;
+  double singularity_tolerance;
+};
+
+// Outcome of a state evaluation that may meet a singularity.
+enum class Status { ok = 0, singular = 1, not_converged = 2, not_finite = 3 };
+
+class ClosedLoopKernel {
+ public:
+  ClosedLoopKernel(const pinocchio::Model& model, Plan plan);
+
+  // A, Ȧ, P, Ṗ and, with a task, J_T, J̇_T at (q, v) (state.compute_state).
+  Status compute_state(const Vector& q, const Vector& v, bool check);
+  // A, P and J_T at q (state.compute_positions).
+  Status compute_positions(const Vector& q, bool check);
+  // The closure errors at q (state.closure_residual after framesForwardKinematics).
+  const Vector& closure_residual(const Vector& q);
+  // Newton on the passive coordinates (assembly.solve_passive, no singularity check).
+  Status solve_passive(Vector& q, double max_step = 0.5);
+
+  const pinocchio::Model& model() const { return model_; }
+  const Plan& plan() const { return plan_; }
+
+  // results of the last evaluation
+  Matrix A, Adot, P, Pdot, J_T, J_T_dot;
+  double sigma_bound = 0.0, orientation = 0.0;
+  int iterations = 0;
+  double residual_norm = 0.0;
+
+ private:
+  void frame_jacobians(bool rate);
+  void closure_rows(const Vector* v);
+  Status passive_inverse(bool check);
+  void constraint_rows_passive();
+  void dependency_rows();
+
+  pinocchio::Model model_;
+  pinocchio::Data data_;
+  Plan plan_;
+  std::vector<Matrix> J_, dJ_;  // per slot, (6, nv)
+  Matrix stacked_, stacked_rate_, X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_;
+  Vector residual_, step_, dv_;
+};
+
+}  // namespace parallel_adaptive

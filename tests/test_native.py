@@ -1,0 +1,95 @@
+"""The compiled per-step path against the Python implementations, on every robot.
+
+* The closed-loop kernel's ``A``, ``Ȧ``, ``P``, ``Ṗ``, ``J_T``, ``J̇_T``, σ bound and
+  det(A_p) sign match :func:`parallel_adaptive.kinematics.state.compute_state`; its
+  closure residual and Newton match the Python assembly (tests/oracles and
+  :mod:`parallel_adaptive.kinematics.assembly`).
+* The compiled RK4 step of the default plant matches the Python step
+  (tests/oracles/plant.py) over 50 steps of a torque-driven motion, to 1e-12.
+* A step that cannot re-assemble raises the Python side's ConvergenceError.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import ROBOT_NAMES, assembled_configurations, shipped_robot
+from oracles import kinematics as oracle_kinematics
+from oracles.plant import step_projected as oracle_step
+
+import parallel_adaptive as pa
+from parallel_adaptive import native
+from parallel_adaptive.kinematics import assembly
+from parallel_adaptive.kinematics import state as ks
+from parallel_adaptive.simulation.plant import ClosedLoopPlant
+
+AGREEMENT = 1e-12
+#: the robots with closures (the serial ones have no residual and no Newton)
+CLOSED = [name for name in ROBOT_NAMES if shipped_robot(name).n_constraints]
+
+
+def _scale(a: np.ndarray) -> float:
+    return max(1.0, float(np.abs(a).max(initial=0.0)))
+
+
+def test_closed_loop_state_matches_the_python_one(robot):
+    kernel = native.closed_loop_kernel(robot)
+    data = robot.create_data()
+    rng = np.random.default_rng(7)
+    for q in assembled_configurations(robot, count=4):
+        v = robot.velocity(q, rng.standard_normal(robot.n_active))
+        P, Pdot, J_T, J_T_dot = ks.compute_state(robot, data, q, v, check=True)
+        assert kernel.compute_state(q, v, True) == native.OK
+        pairs = [(kernel.P, P), (kernel.Pdot, Pdot)]
+        if J_T is not None:
+            pairs += [(kernel.J_T, J_T), (kernel.J_T_dot, J_T_dot)]
+        if robot.n_constraints:
+            pairs += [(kernel.A, data.A), (kernel.Adot, data.Adot)]
+            assert kernel.sigma_bound == pytest.approx(data.sigma_bound, rel=1e-10)
+            if robot.square:
+                assert kernel.orientation == data.orientation
+        for compiled, python in pairs:
+            np.testing.assert_allclose(compiled, python, rtol=0.0, atol=AGREEMENT * _scale(python))
+
+
+@pytest.mark.parametrize("name", CLOSED)
+def test_closure_residual_and_newton_match_the_python_assembly(name):
+    robot = shipped_robot(name)
+    kernel = native.closed_loop_kernel(robot)
+    data = robot.model.createData()
+    rng = np.random.default_rng(8)
+    for q in assembled_configurations(robot, count=3):
+        moved = pin.integrate(robot.model, q, 1e-3 * rng.standard_normal(robot.nv))
+        expected = oracle_kinematics.closure_residual(robot, data, moved)
+        np.testing.assert_allclose(kernel.closure_residual(moved), expected, rtol=0.0, atol=1e-15)
+        status, solved, iterations, residual = kernel.solve_passive(moved)
+        python = assembly.solve_passive(robot, robot.create_data(), moved.copy(), check_singularity=False)
+        assert status == native.OK and residual <= assembly.FK_TOLERANCE and iterations >= 2
+        assert np.abs(pin.difference(robot.model, solved, python)).max() <= 1e-11
+
+
+def test_compiled_plant_step_matches_the_python_step(robot):
+    """50 steps of 1 ms from random states under random torques. Measured: 1e-16 to 1e-14."""
+    plant = ClosedLoopPlant(robot)
+    assert plant.projected  # every shipped robot's default plant takes the projected step
+    rng = np.random.default_rng(9)
+    q = assembled_configurations(robot, count=1)[0]
+    v_active = 0.2 * rng.standard_normal(robot.n_active)
+    tau = 0.05 * rng.standard_normal(robot.n_actuators)
+    for _ in range(50):
+        v = robot.velocity(q, v_active)
+        q_new, v_new = plant.step_projected(q, v_active, tau, 1e-3, v=v)
+        q_ref, v_ref = oracle_step(plant, q, v, tau, 1e-3)
+        assert np.abs(pin.difference(robot.model, q_new, q_ref)).max() <= AGREEMENT
+        np.testing.assert_allclose(v_new, v_ref, rtol=0.0, atol=AGREEMENT * _scale(v_ref))
+        q, v_active = q_new, v_new
+
+
+def test_a_step_that_cannot_assemble_raises_the_convergence_error():
+    robot = pa.load_robot("five_bar")
+    plant = ClosedLoopPlant(robot)
+    q = robot.default_configuration()
+    with pytest.raises(pa.ConvergenceError, match=r"forward kinematics of 'five_bar' did not converge: closure "
+                       r"residual .* after 60 iterations at q_active = "):
+        plant.step_projected(q, np.array([400.0, -400.0]), np.zeros(2), 1e-2)
