@@ -28,11 +28,44 @@ from ..exceptions import ParallelAdaptiveError
 if TYPE_CHECKING:
     from ..model.closed_loop import ClosedLoopModel
 
+
+
+def _installed_kernels():
+    """The compiled module of the installed distribution, for a source tree imported first.
+
+    ``python -m pytest`` or a script in a checkout puts the checkout's
+    ``parallel_adaptive`` (which holds the C++ sources, not the built module) ahead of
+    the installed one; the module built by ``pip install .`` of that checkout serves it.
+    """
+    import importlib.machinery
+    import importlib.metadata
+    import importlib.util
+    import sys
+
+    try:
+        files = importlib.metadata.distribution("parallel_adaptive").files or []
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    suffixes = tuple(importlib.machinery.EXTENSION_SUFFIXES)
+    for file in files:
+        if file.parent.as_posix() == "parallel_adaptive/native" and file.name.startswith("kernels.") \
+                and file.name.endswith(suffixes):
+            path = file.locate()
+            spec = importlib.util.spec_from_file_location(f"{__name__}.kernels", path)
+            if spec is None or spec.loader is None:
+                return None
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+            sys.modules[spec.name] = module
+            return module
+    return None
+
+
 try:
     from . import kernels
-except ImportError as error:  # a source tree used without installing it
-    kernels = None
-    _IMPORT_ERROR = error
+except ImportError as error:  # a source tree imported ahead of the installed package
+    kernels = _installed_kernels()
+    _IMPORT_ERROR = None if kernels is not None else error
 else:
     _IMPORT_ERROR = None
 
