@@ -3,17 +3,13 @@
 :func:`compute_metrics` summarises a :class:`~parallel_adaptive.SimulationResult` in
 one :class:`Metrics` record: tracking error (RMS, maximum, settling time, integral),
 torque (RMS, peak, total variation) and, when the true robot is known, the final
-parameter errors. :func:`lyapunov` evaluates
-
-.. math::
-
-    V = ½|e|² + ½ρᵀM_1ρ + ½β_1|θ̃_1|² + ½β_2|θ̃_7|²
-
-along a run, with ``M1`` of the true robot, whose derivative under the adaptive
-backstepping law is ``V̇ = −k1|e|² − k2|ρ|²`` (paper Section 3).
+parameter errors and the Lyapunov function ``V`` at both ends of the run.
 
 Sample statistics (RMS, maxima) are over the recorded samples, which are equally
-spaced; integrals use the trapezoidal rule.
+spaced; integrals use the trapezoidal rule. The quantities of a run sample by
+sample are in :mod:`~parallel_adaptive.analysis.series`, ``V`` along a run in
+:mod:`~parallel_adaptive.analysis.lyapunov`; both modules' public names can be
+imported from here too.
 """
 
 from __future__ import annotations
@@ -25,21 +21,44 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..dynamics import reduced as dyn
-from ..exceptions import InvalidInputError, ParallelAdaptiveError
+from ..exceptions import InvalidInputError
 from ..model.units import Units
+from .lyapunov import adaptation_weights, lyapunov, parameter_errors
+from .series import (
+    FINAL_FRACTION,
+    SETTLING_TOLERANCE,
+    actuated_indices,
+    error_norm,
+    final_window,
+    integral,
+    linear_speed,
+    orientation_error,
+    rate_variation,
+    result_units,
+    rms,
+    settling_time,
+    total_variation,
+)
 
 if TYPE_CHECKING:
-    from numpy.typing import ArrayLike
-
     from ..identification.parametrization import LinearParametrization
     from ..kinematics.robot import ParallelRobot
     from ..simulation.results import SimulationResult
 
-#: Error threshold of the settling time [m].
-SETTLING_TOLERANCE = 1e-3
-#: Fraction of the run, at its end, over which the "final" error statistics are taken.
-FINAL_FRACTION = 0.2
+__all__ = [
+    "FINAL_FRACTION",
+    "SETTLING_TOLERANCE",
+    "Metrics",
+    "actuated_indices",
+    "compute_metrics",
+    "error_norm",
+    "lyapunov",
+    "orientation_error",
+    "parameter_errors",
+    "result_units",
+    "settling_time",
+    "total_variation",
+]
 
 
 @dataclass(frozen=True)
@@ -230,243 +249,6 @@ class Metrics:
                 f"{self.settling_time:.4g} s, rms τ = {efforts})")
 
 
-def actuated_indices(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
-    """Columns of q and v that hold the actuated joints' coordinates, in the order of the torques.
-
-    From the result's metadata (``idx_q_actuated``, ``idx_v_actuated``; a result
-    recorded before these keys has only the active ones, the same without redundant
-    actuation); a result without the indices has them from its robot, loaded by
-    name (``meta["robot"]``, ``meta["parameter_set"]``).
-
-    Raises:
-        KeyError: The metadata names no robot either.
-        ParallelAdaptiveError: The robot named cannot be loaded.
-    """
-    meta = result.meta
-    for kind in ("actuated", "active"):
-        if f"idx_q_{kind}" in meta and f"idx_v_{kind}" in meta:
-            return np.asarray(meta[f"idx_q_{kind}"], dtype=int), np.asarray(meta[f"idx_v_{kind}"], dtype=int)
-    from ..kinematics.robot import load_robot
-
-    robot = load_robot(meta["robot"], parameters=meta.get("parameter_set"))
-    return robot.idx_q_actuated, robot.idx_v_actuated
-
-
-def total_variation(values: np.ndarray) -> np.ndarray:
-    """Σ_k |y(k+1) − y(k)| along the first axis."""
-    values = np.asarray(values, dtype=float)
-    if len(values) < 2:
-        return np.zeros(values.shape[1:])
-    return np.abs(np.diff(values, axis=0)).sum(axis=0)
-
-
-def _rate_variation(result) -> np.ndarray | None:
-    """Total variation of the actuated joints' rates, None when the result does not say which columns they are."""
-    try:
-        columns = actuated_indices(result)[1]
-    except (KeyError, ParallelAdaptiveError):
-        return None
-    return total_variation(result.v[:, columns])
-
-
-def result_units(result: SimulationResult) -> Units:
-    """The units of a run's task and actuators, from its metadata.
-
-    A result recorded without ``meta["actuator_types"]`` has them from its robot,
-    loaded by name; when that fails too, its actuators are of unknown type (their
-    units are printed as "N or N·m"). A result without ``meta["task_coordinates"]``
-    has its task coordinates counted as lengths.
-    """
-    meta = result.meta
-    joints = (meta.get("actuated_joints") or meta.get("active_joints")
-              or [f"a{i + 1}" for i in range(np.shape(result.tau)[1])])
-    task = meta.get("task_coordinates") or [f"x{i + 1}" for i in range(np.shape(result.x)[1])]
-    kinds = meta.get("actuator_types")
-    if kinds is None and "robot" in meta:
-        from ..kinematics.robot import load_robot
-
-        try:
-            kinds = load_robot(meta["robot"], parameters=meta.get("parameter_set")).units.actuators
-        except ParallelAdaptiveError:
-            kinds = None
-    return Units.of(task, joints, kinds)
-
-
-def _pose(result) -> bool:
-    """Whether a run's task is the full pose."""
-    return bool(getattr(result, "pose_task", False))
-
-
-def _task_units(result) -> Units:
-    """The units of a run's task rows (coordinates without names count as lengths)."""
-    names = result.meta.get("task_coordinates") or [f"x{i + 1}" for i in range(np.shape(result.x)[1])]
-    return Units.of(names, ())
-
-
-def _error_rows(result, rows: tuple[int, ...], angles: bool = False) -> np.ndarray:
-    """The norm of some rows of the task error at every sample (T,); NaN without a reference or rows.
-
-    With ``angles``, the differences of coordinates are wrapped to [−π, π) first.
-    """
-    if result.x_desired is None or not rows:
-        return np.full(len(result.t), math.nan)
-    if _pose(result):
-        return np.linalg.norm(result.error[:, list(rows)], axis=1)
-    difference = result.x[:, list(rows)] - result.x_desired[:, list(rows)]
-    if angles:
-        difference = np.remainder(difference + math.pi, 2 * math.pi) - math.pi
-    return np.linalg.norm(difference, axis=1)
-
-
-def error_norm(result: SimulationResult) -> np.ndarray:
-    """The position error |e_p| at every sample (T,) [m]: the norm over the task's lengths.
-
-    For a pose task |p − p_d|; for a planar x, y, yaw task |(Δx, Δy)|, the angle
-    being :func:`orientation_error`'s. NaN everywhere without a reference, or for a
-    task without lengths.
-    """
-    return _error_rows(result, _task_units(result).position_rows)
-
-
-def orientation_error(result: SimulationResult) -> np.ndarray:
-    """The angle error at every sample (T,) [rad]: the norm over the task's angles.
-
-    For a pose task |log3(R R_dᵀ)|; for a planar x, y, yaw task |Δyaw|, wrapped to
-    [−π, π). NaN for a task without angles, or without a reference.
-    """
-    return _error_rows(result, _task_units(result).angle_rows, angles=True)
-
-
-def _linear_speed(result) -> np.ndarray:
-    """|ṗ|, the norm of the task velocity over the task's lengths (T,) [m/s]."""
-    return np.linalg.norm(np.asarray(result.x_dot)[:, list(_task_units(result).position_rows)], axis=1)
-
-
-def settling_time(t: np.ndarray, values: np.ndarray, tolerance: float = SETTLING_TOLERANCE) -> float:
-    """First sample time after which ``values`` stays below ``tolerance`` to the end.
-
-    Returns ``t[0]`` if it never leaves the band, ``inf`` if the last sample is
-    outside it (or NaN), NaN for an empty run.
-    """
-    if len(t) == 0:
-        return math.nan
-    outside = ~(values < tolerance)
-    if not outside.any():
-        return float(t[0])
-    last = int(np.flatnonzero(outside)[-1])
-    return math.inf if last == len(t) - 1 else float(t[last + 1])
-
-
-def _rms(values: np.ndarray, axis=None):
-    return np.sqrt(np.mean(np.square(values), axis=axis)) if np.size(values) else math.nan
-
-
-def _integral(values: np.ndarray, t: np.ndarray) -> float:
-    """Trapezoidal ∫ values dt."""
-    if t.size < 2:
-        return 0.0
-    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(t)))
-
-
-def _final_window(t: np.ndarray) -> np.ndarray:
-    start = t[0] + (1.0 - FINAL_FRACTION) * (t[-1] - t[0])
-    return t >= start - 1e-12 * max(1.0, abs(t[-1]))
-
-
-def _adaptation_weights(result, beta1, beta2) -> tuple[float, float]:
-    """β1, β2 as given, or from the controller settings (β of backstepping, 1/L of the contrast)."""
-    settings = result.meta.get("controller_settings") or {}
-    if beta1 is None:
-        beta1 = settings.get("beta1", 1.0 / settings["ld"] if settings.get("ld") else None)
-    if beta2 is None:
-        beta2 = settings.get("beta2", 1.0 / settings["lk"] if settings.get("lk") else None)
-    return beta1, beta2
-
-
-def parameter_errors(result: SimulationResult, truth: ParallelRobot, parametrization: LinearParametrization,
-                     index: int = -1) -> tuple[np.ndarray, np.ndarray]:
-    """θ̂1 − θ1 (n_dynamic,) and θ̂7 − θ7 (n_kinematic,) at one recorded sample.
-
-    Args:
-        result: A run that recorded the estimates.
-        truth: The robot that played the plant (its parameters are θ1, θ7).
-        parametrization: The controller's LinearParametrization.
-        index: The sample; the last by default.
-
-    Raises:
-        InvalidInputError: The run recorded no estimates, or not as many as the
-            parametrization has parameters.
-    """
-    if result.estimates is None or len(result.estimates) == 0:
-        raise InvalidInputError("the run recorded no parameter estimates (not an adaptive controller)")
-    theta1 = parametrization.dynamic_parameters(truth)
-    theta7 = parametrization.kinematic_parameters(truth)
-    if result.estimates.shape[1] != theta1.size + theta7.size:
-        raise InvalidInputError(
-            f"the run recorded {result.estimates.shape[1]} estimates but the parametrization has "
-            f"{theta1.size} dynamic and {theta7.size} kinematic parameters"
-        )
-    estimate = result.estimates[index]
-    return estimate[: theta1.size] - theta1, estimate[theta1.size:] - theta7
-
-
-def lyapunov(result: SimulationResult, truth: ParallelRobot, parametrization: LinearParametrization,
-             beta1: float | None = None, beta2: float | None = None, samples: ArrayLike | None = None) -> np.ndarray:
-    """The paper's Lyapunov function along a run, ``V(t)`` (T,) [J-like units].
-
-    ``V = ½|e|² + ½ρᵀM1ρ + ½β1|θ̃1|² + ½β2|θ̃7|²`` (with scale-free gains
-    ``½eᵀPe + ½ρᵀM1ρ + ½θ̃1ᵀΓ1⁻¹θ̃1 + ½θ̃7ᵀΓ7⁻¹θ̃7``, ``P`` and the weights read from
-    the controller settings) with ``e = x − x_d``, ``ρ`` the
-    recorded ``signals["rho"]``, ``M1`` of the true robot at each recorded state and
-    ``θ̃ = θ̂ − θ`` from the recorded estimates.
-
-    Args:
-        result: A run of an adaptive controller with a reference.
-        truth: The robot that played the plant (its parameters are θ1, θ7).
-        parametrization: The controller's LinearParametrization.
-        beta1: Adaptation weight of θ1; read from the controller settings if None
-            (``beta1`` of backstepping, ``1/ld`` of the contrast).
-        beta2: Adaptation weight of θ7; likewise (``beta2``, or ``1/lk``).
-        samples: Indices of the samples to evaluate (all if None).
-
-    Returns:
-        ``V`` at each sample evaluated (T,), or (len(samples),).
-
-    Raises:
-        InvalidInputError: The weights are neither given nor in the settings, or
-            the run recorded no ``rho``, no reference or no estimates.
-    """
-    beta1, beta2 = _adaptation_weights(result, beta1, beta2)
-    if beta1 is None or beta2 is None:
-        raise InvalidInputError("give beta1 and beta2: the result's controller settings do not name them")
-    if "rho" not in result.signals:
-        raise InvalidInputError("the run recorded no signal 'rho' (not an adaptive controller)")
-    if result.x_desired is None:
-        raise InvalidInputError("the run has no reference, so no task error for V")
-    index = np.arange(len(result.t)) if samples is None else np.atleast_1d(np.asarray(samples, dtype=int))
-    data = truth.create_data()
-    e = result.error
-    rho = result.signals["rho"]
-    v_active = result.v[:, truth.idx_v_active]
-    values = np.empty(index.size)
-    settings = result.meta.get("controller_settings") or {}
-    P = np.asarray(settings["P"], dtype=float) if "P" in settings else None
-    for k, i in enumerate(index):
-        M1 = dyn.reduced_dynamics(truth, data, result.q[i], v_active[i]).M1
-        error1, error7 = parameter_errors(result, truth, parametrization, i)
-        task = e[i] @ e[i] if P is None else e[i] @ P @ e[i]
-        values[k] = 0.5 * (task + rho[i] @ M1 @ rho[i] + _weighted(beta1, error1) + _weighted(beta2, error7))
-    return values
-
-
-def _weighted(weight, error: np.ndarray) -> float:
-    """``errorᵀ B error`` for a weight B given as a scalar, a diagonal (vector) or a matrix."""
-    weight = np.asarray(weight, dtype=float)
-    if weight.ndim == 2:
-        return float(error @ weight @ error)
-    return float(np.sum(weight * error * error))
-
-
 def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None,
                     parametrization: LinearParametrization | None = None, beta1: float | None = None,
                     beta2: float | None = None, settling_tolerance: float = SETTLING_TOLERANCE) -> Metrics:
@@ -489,37 +271,37 @@ def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None
         raise InvalidInputError("the run recorded no samples")
     norm = error_norm(result)
     units = result_units(result)
-    final = _final_window(t)
+    final = final_window(t)
     tau = np.asarray(result.tau, dtype=float)
     variation = total_variation(tau)
     values = dict(
         controller=str(result.meta.get("controller", "")),
         status=result.status,
         duration=float(t[-1] - t[0]),
-        rms_error=float(_rms(norm)),
+        rms_error=float(rms(norm)),
         max_error=float(np.max(norm)),
-        rms_error_final=float(_rms(norm[final])),
+        rms_error_final=float(rms(norm[final])),
         max_error_final=float(np.max(norm[final])),
         final_error=float(norm[-1]),
         settling_time=settling_time(t, norm, settling_tolerance),
         settling_tolerance=float(settling_tolerance),
-        integral_error=_integral(norm, t),
-        rms_torque=_rms(tau, axis=0),
+        integral_error=integral(norm, t),
+        rms_torque=rms(tau, axis=0),
         peak_torque=np.max(np.abs(tau), axis=0),
         torque_variation=variation,
-        rms_torque_all=float(_rms(tau)),
+        rms_torque_all=float(rms(tau)),
         peak_torque_all=float(np.max(np.abs(tau))),
         torque_variation_all=float(variation.sum()),
-        rate_variation=_rate_variation(result),
-        speed_variation=float(total_variation(_linear_speed(result))),
+        rate_variation=rate_variation(result),
+        speed_variation=float(total_variation(linear_speed(result))),
         joints=units.joints,
         task_coordinates=tuple(result.meta.get("task_coordinates") or ()),
         actuator_types=units.actuators,
     )
     if units.angle_rows and result.x_desired is not None:
         angle = orientation_error(result)
-        values.update(orientation_rms_error=float(_rms(angle)), orientation_max_error=float(np.max(angle)),
-                      orientation_rms_error_final=float(_rms(angle[final])), orientation_final_error=float(angle[-1]))
+        values.update(orientation_rms_error=float(rms(angle)), orientation_max_error=float(np.max(angle)),
+                      orientation_rms_error_final=float(rms(angle[final])), orientation_final_error=float(angle[-1]))
     if truth is not None and parametrization is not None and result.estimates is not None:
         error1, error7 = parameter_errors(result, truth, parametrization)
         start1, start7 = parameter_errors(result, truth, parametrization, 0)
@@ -533,7 +315,7 @@ def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None
             theta1_initial_error_norm=float(np.linalg.norm(start1)),
             theta7_initial_error_norm=float(np.linalg.norm(start7)),
         )
-        weights = _adaptation_weights(result, beta1, beta2)
+        weights = adaptation_weights(result, beta1, beta2)
         if "rho" in result.signals and None not in weights and result.x_desired is not None:
             ends = lyapunov(result, truth, parametrization, *weights, samples=[0, len(t) - 1])
             values.update(lyapunov_initial=float(ends[0]), lyapunov_final=float(ends[1]))
