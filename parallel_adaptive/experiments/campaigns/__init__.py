@@ -8,12 +8,13 @@ Dask cluster; the same seed gives the same rows, bit for bit, on all of them.
 See docs/campaigns.md.
 """
 
+from .draws import FaultSpec, Perturbation, Range, parse_noise
 from .errors import CampaignFolderError, CampaignSpecError, ExecutorError, RobotChangedError
 from .identity import robot_identity
 from .report import write_report
 from .run import CampaignResult, run_campaign
 from .runner import draw_run, run_one, run_seed, simulate_run
-from .spec import CampaignSpec, ControllerSpec, FaultSpec, Perturbation, Range, make_spec, parse_noise
+from .spec import CampaignSpec, ControllerSpec, make_spec
 from .store import read_campaign
 
 __all__ = [

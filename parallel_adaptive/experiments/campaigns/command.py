@@ -7,7 +7,7 @@ import statistics
 import sys
 from typing import TYPE_CHECKING, Any
 
-from .spec import SYNTAX
+from .syntax import SYNTAX
 
 if TYPE_CHECKING:
     import argparse

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import RobotChangedError
-from .spec import format_number
+from .syntax import format_number
 
 #: Differences listed in a message; the rest are counted.
 _SHOWN = 8

@@ -14,12 +14,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ...files import OutputError
+from .draws import FaultSpec, Perturbation, Range
 from .errors import ExecutorError, RobotChangedError
 from .executors import CONNECT_TIMEOUT, ExecutorHandle, check_workers, open_executor
 from .identity import robot_identity
 from .runner import check_run_timeout, columns, run_one, timed_out_after
-from .spec import CampaignSpec, ControllerSpec, FaultSpec, Perturbation, Range, format_number, make_spec
+from .spec import CampaignSpec, ControllerSpec, make_spec
 from .store import CampaignFolder
+from .syntax import format_number
 
 if TYPE_CHECKING:
     from distributed import Client

@@ -29,7 +29,7 @@ from ...exceptions import ConvergenceError, SingularityError, UnreachableTargetE
 from ...validation import is_positive_number
 from .errors import CampaignSpecError
 from .identity import check_robot
-from .spec import format_number
+from .syntax import format_number
 
 if TYPE_CHECKING:
     from ...kinematics.robot import ParallelRobot

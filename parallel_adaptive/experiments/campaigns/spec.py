@@ -1,19 +1,11 @@
 """What a campaign is: the robot, the scenario, the controllers and what each run draws.
 
-Specs have a short text syntax (the command line's) and plain-value forms (dicts)
-for the Python API; both give the same frozen dataclasses, which print back in the
-canonical text form stored in ``campaign.json``:
-
-* perturbation ``lengths=0.05,masses=0.1``: relative half-widths of uniform draws,
-  every length ``ℓ = ℓ_nominal (1 + w u)`` and link mass likewise, ``u ~ U(−1, 1)``;
-  a length or link name sets its own width (``l0=0`` keeps ``l0`` nominal).
-* noise ``q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4``: standard deviations of the white
-  measurement noise (``simulate``'s ``sensor_noise``).
-* fault ``t=5,gain=0.5,joint=A``: from ``t`` [s] on, actuator ``A`` delivers
-  ``gain`` times its command (several joints ``joint=A+E``; all without ``joint``).
-  ``t`` and ``gain`` may be ranges ``LOW..HIGH``, drawn per run.
-* torque limit ``2.0`` or ``1.5..3`` [N·m or N]: symmetric saturation, fixed or drawn.
-* controller ``NAME[:option=value,...]``: ``backstepping:projection=0.5``.
+A :class:`CampaignSpec` holds the campaign's controllers (:class:`ControllerSpec`,
+written ``NAME[:option=value,...]``, e.g. ``backstepping:projection=0.5``) and what
+each run draws (:mod:`~parallel_adaptive.experiments.campaigns.draws`: perturbation,
+noise, fault, torque limit, with their text syntax); :func:`make_spec` checks it all
+against the robot. The specs print back in the canonical text form stored in
+``campaign.json``. The names of ``draws`` and ``syntax`` can be imported from here too.
 """
 
 from __future__ import annotations
@@ -25,298 +17,27 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...controllers.registry import CONTROLLERS, controller_kind
+from .draws import NOISE_SIGNALS, FaultSpec, Perturbation, Range, format_noise, parse_noise, parse_torque_limit
 from .errors import CampaignSpecError
+from .syntax import SYNTAX, format_number, parse_number, parse_pairs
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from ...kinematics.robot import ParallelRobot
 
-SYNTAX = {
-    "perturb": "lengths=0.05,masses=0.1 (relative half-widths in [0, 1); a length or link name sets its own, "
-               "e.g. l0=0)",
-    "noise": "q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4 (standard deviations >= 0 of some of q, v, x, x_dot)",
-    "fault": "t=5,gain=0.5[,joint=A[+E]] (t [s] >= 0 and gain >= 0, each a number or a range LOW..HIGH)",
-    "torque_limit": "2.0 or LOW..HIGH (a positive number, N·m for a revolute actuator and N for a prismatic one, "
-                    "or a range drawn per run)",
-    "controller": "NAME[:option=value,...], e.g. backstepping:projection=0.5",
-}
-NOISE_SIGNALS = ("q", "v", "x", "x_dot")
-#: Controller options that are not numbers a campaign can set.
-
-def format_number(value: float) -> str:
-    """Shortest text that reads back as the same float (``0.05``, ``1e-05``)."""
-    short = format(value, "g")
-    return short if float(short) == value else repr(float(value))
-
-
-def _pairs(option: str, text: str) -> list[tuple[str, str]]:
-    """``key=value`` items of a comma-separated spec; [] for '' or 'none'."""
-    if not isinstance(text, str):
-        raise CampaignSpecError(option, text, "expected text", SYNTAX[option])
-    text = text.strip()
-    if text.lower() in ("", "none"):
-        return []
-    items, seen = [], set()
-    for part in text.split(","):
-        key, sep, value = (s.strip() for s in part.partition("="))
-        if not sep or not key or not value:
-            raise CampaignSpecError(option, text, f"'{part.strip()}' is not key=value", SYNTAX[option])
-        if key in seen:
-            raise CampaignSpecError(option, text, f"'{key}' is given twice", SYNTAX[option])
-        seen.add(key)
-        items.append((key, value))
-    return items
-
-
-def _number(option: str, text: object, key: str, value: object, low: float = 0.0, high: float = math.inf,
-            strict: bool = False) -> float:
-    """A finite number in [low, high) (or (low, high) when strict)."""
-    try:
-        number = float(value) if not isinstance(value, bool) else math.nan
-    except (TypeError, ValueError):
-        number = math.nan
-    bad = not math.isfinite(number) or number < low or (strict and number == low) or number >= high
-    if bad:
-        bounds = f"{'>' if strict else '>='} {format_number(low)}" + (f" and < {format_number(high)}"
-                                                                       if math.isfinite(high) else "")
-        raise CampaignSpecError(option, text, f"{key} must be a number {bounds}, got {value!r}", SYNTAX[option])
-    return number
-
-
-@dataclass(frozen=True)
-class Range:
-    """A value, or a uniform range drawn per run (``low == high`` for a fixed value)."""
-
-    low: float
-    high: float
-
-    @classmethod
-    def parse(cls, option: str, text: object, key: str, value: object, strict: bool = False) -> Range:
-        """A range from ``"LOW..HIGH"``, a pair ``(low, high)`` or a single number (fixed).
-
-        Bounds are finite and >= 0 (> 0 with ``strict``), and LOW <= HIGH.
-
-        Args:
-            option: The spec the value belongs to (``"fault"``, ``"torque_limit"``), for the message.
-            text: The whole spec as given, for the message.
-            key: The item's name in the spec (``"t"``, ``"gain"``), for the message.
-            value: The item's value.
-            strict: Refuse zero.
-
-        Raises:
-            CampaignSpecError: Not a number or a range, a bound out of bounds, or LOW > HIGH.
-        """
-        if isinstance(value, str) and ".." in value:
-            low_text, _, high_text = value.partition("..")
-            low = _number(option, text, key, low_text, strict=strict)
-            high = _number(option, text, key, high_text, strict=strict)
-            if low > high:
-                raise CampaignSpecError(option, text, f"the range of {key} has LOW > HIGH", SYNTAX[option])
-            return cls(low, high)
-        if isinstance(value, list | tuple) and len(value) == 2:
-            return cls.parse(option, text, key, f"{value[0]}..{value[1]}", strict)
-        number = _number(option, text, key, value, strict=strict)
-        return cls(number, number)
-
-    def draw(self, rng: np.random.Generator) -> float:
-        """One value; consumes one uniform number even when fixed, so other draws do not shift.
-
-        Args:
-            rng: The run's stream for this kind of draw.
-        """
-        return self.low + (self.high - self.low) * rng.uniform()
-
-    def __str__(self) -> str:
-        low = format_number(self.low)
-        return low if self.low == self.high else f"{low}..{format_number(self.high)}"
-
-
-@dataclass(frozen=True)
-class Perturbation:
-    """Relative half-widths of the uniform draws of lengths and link masses.
-
-    Attributes:
-        lengths: Width of every length.
-        masses: Width of every link mass.
-        named: ``((name, width), ...)`` for single lengths or links, overriding those.
-    """
-
-    lengths: float = 0.0
-    masses: float = 0.0
-    named: tuple[tuple[str, float], ...] = ()
-
-    @classmethod
-    def parse(cls, value: str | Mapping[str, float] | Perturbation | None) -> Perturbation:
-        """A perturbation from its text (``"lengths=0.05,masses=0.1,l0=0"``) or a dict.
-
-        Widths are in [0, 1); None gives no perturbation, a :class:`Perturbation`
-        is returned as it is. Names other than ``lengths`` and ``masses`` are checked
-        against the robot later (:meth:`check`).
-
-        Args:
-            value: The spec.
-
-        Raises:
-            CampaignSpecError: Not ``key=width`` items, a key given twice, or a width
-                out of [0, 1).
-        """
-        if value is None or isinstance(value, Perturbation):
-            return value or cls()
-        items = list(value.items()) if isinstance(value, Mapping) else _pairs("perturb", value)
-        widths = {key: _number("perturb", value, key, width, high=1.0) for key, width in items}
-        return cls(widths.pop("lengths", 0.0), widths.pop("masses", 0.0), tuple(widths.items()))
-
-    def width(self, name: str, kind: str) -> float:
-        """Width of one length (kind ``"length"``) or link mass (``"mass"``)."""
-        named = dict(self.named)
-        return named.get(name, self.lengths if kind == "length" else self.masses)
-
-    def check(self, robot: ParallelRobot) -> None:
-        """Every named item is a length or a link with a mass of the robot.
-
-        Args:
-            robot: The campaign's robot.
-
-        Raises:
-            CampaignSpecError: A name is neither (the message lists the robot's).
-        """
-        known = list(robot.parameters) + list(robot.masses)
-        for name, _ in self.named:
-            if name not in known:
-                raise CampaignSpecError(
-                    "perturb", str(self), f"'{name}' is neither 'lengths', 'masses', a length nor a link of "
-                    f"{robot.name}; lengths: {', '.join(robot.parameters)}; links: {', '.join(robot.masses)}",
-                    SYNTAX["perturb"],
-                )
-
-    def __str__(self) -> str:
-        items = [("lengths", self.lengths), ("masses", self.masses), *self.named]
-        return ",".join(f"{k}={format_number(w)}" for k, w in items if w or k not in ("lengths", "masses")) or "none"
-
-
-def parse_noise(value: str | Mapping[str, float] | None) -> tuple[tuple[str, float], ...]:
-    """Standard deviations by signal, in the order q, v, x, x_dot (zeros left out).
-
-    Args:
-        value: ``"q=1e-4,v=1e-3"``, a dict of the same, or None for no noise.
-
-    Returns:
-        ``((signal, sigma), ...)``, as ``simulate``'s ``sensor_noise`` items.
-
-    Raises:
-        CampaignSpecError: An unknown signal, or a sigma that is not a finite number >= 0.
-    """
-    if value is None:
-        return ()
-    items = list(value.items()) if isinstance(value, Mapping) else _pairs("noise", value)
-    sigmas = {}
-    for key, sigma in items:
-        if key not in NOISE_SIGNALS:
-            raise CampaignSpecError("noise", value, f"unknown signal '{key}'", SYNTAX["noise"])
-        sigmas[key] = _number("noise", value, key, sigma)
-    return tuple((key, sigmas[key]) for key in NOISE_SIGNALS if sigmas.get(key))
-
-
-def format_noise(noise: Iterable[tuple[str, float]]) -> str:
-    """The text form of :func:`parse_noise`'s items (``"q=0.0001,v=0.001"``), ``"none"`` for none.
-
-    Args:
-        noise: ``((signal, sigma), ...)``.
-    """
-    return ",".join(f"{key}={format_number(sigma)}" for key, sigma in noise) or "none"
-
-
-@dataclass(frozen=True)
-class FaultSpec:
-    """A drop of actuator torque gain at a time, both possibly drawn per run.
-
-    Attributes:
-        time: Fault time [s].
-        gain: Torque gain after the fault.
-        joints: Active joints that lose torque; every actuator if empty.
-    """
-
-    time: Range
-    gain: Range
-    joints: tuple[str, ...] = ()
-
-    @classmethod
-    def parse(cls, value: str | Mapping[str, Any] | FaultSpec | None) -> FaultSpec | None:
-        """A fault from its text (``"t=5,gain=0.5,joint=A+E"``) or a dict.
-
-        ``t`` (or ``time``) and ``gain`` are numbers >= 0 or ranges ``LOW..HIGH``;
-        ``joint`` (or ``joints``) is ``A+E`` or a sequence of names, every actuator
-        when left out. A :class:`FaultSpec` is returned as it is. Joint names are
-        checked against the robot later (:meth:`check`).
-
-        Args:
-            value: The spec; None, ``""`` or ``"none"`` for no fault.
-
-        Returns:
-            The fault, or None without one.
-
-        Raises:
-            CampaignSpecError: An unknown key, ``t`` or ``gain`` missing, or a
-                malformed number or range.
-        """
-        if value is None or isinstance(value, FaultSpec):
-            return value
-        items = dict(value.items() if isinstance(value, Mapping) else _pairs("fault", value))
-        if not items:
-            return None
-        unknown = set(items) - {"t", "time", "gain", "joint", "joints"}
-        if unknown:
-            raise CampaignSpecError("fault", value, f"unknown key(s) {sorted(unknown)}", SYNTAX["fault"])
-        time = items.get("t", items.get("time"))
-        if time is None or "gain" not in items:
-            raise CampaignSpecError("fault", value, "give both t and gain", SYNTAX["fault"])
-        joints = items.get("joint", items.get("joints", ()))
-        if isinstance(joints, str):
-            joints = tuple(j.strip() for j in joints.split("+") if j.strip())
-        return cls(Range.parse("fault", value, "t", time), Range.parse("fault", value, "gain", items["gain"]),
-                   tuple(joints))
-
-    def check(self, robot: ParallelRobot) -> None:
-        """Every named joint is an active joint of the robot.
-
-        Args:
-            robot: The campaign's robot.
-
-        Raises:
-            CampaignSpecError: A joint is not (the message lists the actuated joints).
-        """
-        for joint in self.joints:
-            if joint not in robot.actuated_joints:
-                raise CampaignSpecError(
-                    "fault", str(self), f"'{joint}' is not an actuated joint of {robot.name}; actuated joints are: "
-                    f"{', '.join(robot.actuated_joints)}", SYNTAX["fault"],
-                )
-
-    def __str__(self) -> str:
-        joint = f",joint={'+'.join(self.joints)}" if self.joints else ""
-        return f"t={self.time},gain={self.gain}{joint}"
-
-
-def parse_torque_limit(value: float | str | tuple[float, float] | Range | None) -> Range | None:
-    """A torque limit [N·m or N]: a positive number, or a range ``"LOW..HIGH"`` (or a pair) drawn per run.
-
-    Args:
-        value: The limit; None, ``""`` or ``"none"`` for none. A :class:`Range` is
-            returned as it is.
-
-    Returns:
-        The limit as a range (``low == high`` when fixed), or None.
-
-    Raises:
-        CampaignSpecError: Not a positive number or range.
-    """
-    if value is None or isinstance(value, Range):
-        return value
-    if isinstance(value, str) and value.strip().lower() in ("", "none"):
-        return None
-    return Range.parse("torque_limit", value, "the limit", value.strip() if isinstance(value, str) else value,
-                       strict=True)
+__all__ = [
+    "NOISE_SIGNALS",
+    "SYNTAX",
+    "CampaignSpec",
+    "ControllerSpec",
+    "FaultSpec",
+    "Perturbation",
+    "Range",
+    "format_noise",
+    "format_number",
+    "make_spec",
+    "parse_noise",
+    "parse_torque_limit",
+]
 
 
 @dataclass(frozen=True)
@@ -347,11 +68,11 @@ class ControllerSpec:
             raise CampaignSpecError("controller", value, f"unknown controller '{kind}'", syntax)
         allowed = controller_kind(kind).options
         options = []
-        for key, text in _pairs("controller", rest) if rest else []:
+        for key, text in parse_pairs("controller", rest) if rest else []:
             if key not in allowed:
                 raise CampaignSpecError("controller", value, f"{kind} has no option '{key}'; its options are: "
                                         f"{', '.join(allowed)}", syntax)
-            options.append((key, _number("controller", value, key, text, strict=True)))
+            options.append((key, parse_number("controller", value, key, text, strict=True)))
         return cls(kind, tuple(options))
 
     @property
