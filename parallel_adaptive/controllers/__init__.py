@@ -1,9 +1,11 @@
 """Controllers: the paper's adaptive backstepping, its contrast, and baselines.
 
-:mod:`~parallel_adaptive.controllers.base` holds the interface (:class:`Controller`,
-:class:`ControlOutput`) and what the adaptive laws share (:class:`Projection`, the
-checks of gains and references); :mod:`~parallel_adaptive.controllers.adaptive` the
-adaptive laws on a :class:`~parallel_adaptive.LinearParametrization`;
+:mod:`~parallel_adaptive.controllers.interface` holds the interface (:class:`Controller`,
+:class:`ControlOutput`), :mod:`~parallel_adaptive.controllers.checks` the checks of
+gains, references and controller objects, and :mod:`~parallel_adaptive.controllers.base`
+what the task-space laws share (:class:`Projection`, the inverse of an estimated task
+Jacobian); :mod:`~parallel_adaptive.controllers.adaptive` the adaptive laws on a
+:class:`~parallel_adaptive.LinearParametrization`;
 :mod:`~parallel_adaptive.controllers.gains` the scale-free gains of the backstepping law and
 the check of its sampled loop; :mod:`~parallel_adaptive.controllers.model_based` the fixed-model baselines;
 :mod:`~parallel_adaptive.controllers.faults` the actuator faults that wrap any
@@ -12,8 +14,9 @@ known by name.
 """
 
 from .adaptive import AdaptiveBackstepping, AdaptiveJacobian
-from .base import Controller, ControlOutput, Projection
+from .base import Projection
 from .gains import Gains
+from .interface import Controller, ControlOutput
 from .model_based import ComputedTorque, PDGravity
 from .registry import CONTROLLERS, ControllerKind, controller_kind
 

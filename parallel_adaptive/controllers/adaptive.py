@@ -32,18 +32,10 @@ import numpy as np
 from ..exceptions import InvalidInputError, SamplingWarning
 from ..identification.parametrization import LinearParametrization
 from ..validation import check_vector, short_repr
-from .base import (
-    Controller,
-    ControlOutput,
-    MeasuredState,
-    Projection,
-    check_gain,
-    check_gain_matrix,
-    check_reference,
-    inverse_task_jacobian,
-    pose_task_error,
-)
+from .base import Projection, inverse_task_jacobian, pose_task_error
+from .checks import check_gain, check_gain_matrix, check_reference
 from .gains import Gains, SamplingMargin, ScaledGains, raw_gains, sampling_margin, scale_gains
+from .interface import Controller, ControlOutput, MeasuredState
 from .redundancy import Allocation, Posture, check_task_size, null_space_acceleration, null_space_velocity
 
 if TYPE_CHECKING:

@@ -21,7 +21,8 @@ import numpy as np
 
 from ..exceptions import InvalidInputError, NameNotFoundError
 from ..validation import check_numbers
-from .base import ControllerObject, ControlOutput, MeasuredState, check_controller_object, check_output, check_torques
+from .checks import check_controller_object, check_output, check_torques
+from .interface import ControllerObject, ControlOutput, MeasuredState
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike

@@ -11,16 +11,9 @@ from .. import validation
 from ..exceptions import InvalidInputError
 from ..kinematics import state as ks
 from ..kinematics.robot import ParallelRobot
-from .base import (
-    Controller,
-    ControlOutput,
-    MeasuredState,
-    check_gain,
-    check_reference,
-    inverse_task_jacobian,
-    pose_task_error,
-    solve_task_jacobian,
-)
+from .base import inverse_task_jacobian, pose_task_error, solve_task_jacobian
+from .checks import check_gain, check_reference
+from .interface import Controller, ControlOutput, MeasuredState
 from .redundancy import Allocation, Posture, check_task_size, null_space_velocity
 
 if TYPE_CHECKING:

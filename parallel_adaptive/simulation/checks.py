@@ -21,7 +21,8 @@ import numpy as np
 import pinocchio as pin
 
 from .. import validation as kin
-from ..controllers.base import Controller, ControlOutput, check_controller_object, controller_name
+from ..controllers.checks import check_controller_object, controller_name
+from ..controllers.interface import Controller, ControlOutput
 from ..exceptions import InvalidInputError
 from ..files import check_output_file
 from ..kinematics.robot import ParallelRobot

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..controllers.base import Controller
+from ..controllers.interface import Controller
 from ..exceptions import ConvergenceError, SingularityError
 from ..kinematics.robot import ParallelRobot
 from ..references import ReferenceSample

@@ -6,7 +6,7 @@ import shutil
 import sys
 from collections.abc import Callable
 
-from ..controllers.base import Controller
+from ..controllers.interface import Controller
 from ..kinematics.robot import ParallelRobot
 from .checks import RunSettings
 from .plant import ClosedLoopPlant

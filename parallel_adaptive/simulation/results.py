@@ -20,7 +20,7 @@ from ..model.closed_loop import POSE
 from .result_format import FORMAT, read_result_file
 
 if TYPE_CHECKING:  # for the type hints only
-    from ..controllers.base import Controller
+    from ..controllers.interface import Controller
     from ..kinematics.robot import ParallelRobot
     from ..references import ReferenceSample
     from .plant import Measurement

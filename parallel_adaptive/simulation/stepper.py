@@ -7,7 +7,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..controllers.base import Controller, check_output, check_torques
+from ..controllers.checks import check_output, check_torques
+from ..controllers.interface import Controller
 from ..exceptions import ConvergenceError, SingularityError
 from ..kinematics import state as ks
 from ..kinematics.robot import ParallelRobot
