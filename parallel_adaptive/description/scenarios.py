@@ -37,8 +37,10 @@ mass of the nominal set, e.g. 0.1) and ``nominal`` may be ``"actual"`` for a stu
 whose only uncertainty is that error.
 
 The form of every scenario (keys, types, numbers) is checked when the sidecar is
-read (:func:`check_scenarios`); the names it uses (joints, parameters, parameter
-sets) and the reference's size when one is loaded (:func:`load_scenario`).
+read (:func:`check_scenarios`, with the readers of
+:mod:`~parallel_adaptive.description.scenario_keys`); the names it uses (joints,
+parameters, parameter sets) and the reference's size when one is loaded
+(:func:`load_scenario`).
 """
 
 from __future__ import annotations
@@ -51,26 +53,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import DescriptionError, InvalidInputError, NameNotFoundError
-from ..references import Circle, PoseCircle, Reference, SetPoint
-from .values import mapping, number, number_list, parse_angle, positive_number, string, vector3
+from ..references import Reference
+from .scenario_keys import RAW_GAINS, RESERVED, read_adaptation, read_scenario
 
 if TYPE_CHECKING:
     from pathlib import Path
 
     from numpy.typing import ArrayLike
-
-_RESERVED = ("default", "adaptation")
-_SCENARIO_KEYS = ("reference", "start", "duration", "adaptation", "gains")
-_SCALE_FREE_GAINS = ("bandwidth", "damping", "adaptation", "kinematic_adaptation")
-_RAW_GAINS = ("k1", "k2", "beta1", "beta2")
-_ADAPTATION_KEYS = ("uncertain", "inertia", "nominal", "mass_error")
-_REFERENCE_KEYS = {
-    "setpoint": ("type", "x", "xyz", "rpy"),
-    "circle": ("type", "center", "radius", "omega", "phase"),
-    "pose_circle": ("type", "xyz", "rpy", "radius", "omega", "angular_velocity", "phase", "plane"),
-}
-_PLANES = {"xy": (0, 1), "yz": (1, 2), "xz": (0, 2), "zx": (0, 2)}
-_INERTIAS = ("rods", "general")
 
 
 class ScenarioDescription(Protocol):
@@ -189,7 +178,7 @@ class Scenario:
     @property
     def raw_gains(self) -> bool:
         """Whether ``gains`` are the paper's raw gains (k1, k2, beta1, beta2) rather than scale-free ones."""
-        return bool(self.gains) and all(name in _RAW_GAINS for name in self.gains)
+        return bool(self.gains) and all(name in RAW_GAINS for name in self.gains)
 
     def initial_configuration(self, robot: ScenarioRobot) -> np.ndarray:
         """The full assembled configuration (nq,) the run starts from, at rest.
@@ -232,142 +221,6 @@ class Scenario:
         return nominal
 
 
-def _placement(item, path, key) -> pin.SE3:
-    """The placement of ``xyz`` [m] and ``rpy`` [rad] (URDF roll, pitch, yaw; zero by default)."""
-    xyz = vector3(item["xyz"], path, f"{key}.xyz")
-    rpy = item.get("rpy", [0.0, 0.0, 0.0])
-    if not isinstance(rpy, list) or len(rpy) != 3:
-        raise DescriptionError(path, f'rpy is a list of 3 angles such as [0, "5 deg", 0.1], got {rpy!r}', f"{key}.rpy")
-    angles = [parse_angle(angle, path, f"{key}.rpy[{i}]") for i, angle in enumerate(rpy)]
-    return pin.SE3(pin.rpy.rpyToMatrix(np.array(angles)), np.array(xyz))
-
-
-def _setpoint(item, path, key) -> SetPoint:
-    """A SetPoint of task coordinates (``x``) or of a placement (``xyz`` and ``rpy``)."""
-    if "x" in item and ("xyz" in item or "rpy" in item):
-        raise DescriptionError(path, "a set point gives x (task coordinates) or xyz and rpy (a placement, for a "
-                               "pose task), not both", key)
-    if "x" in item:
-        return SetPoint(number_list(item["x"], path, f"{key}.x"))
-    if "xyz" not in item:
-        raise DescriptionError(path, "a setpoint reference needs 'x' (task coordinates), or 'xyz' and 'rpy' "
-                               "(a placement, for a pose task)", key)
-    return SetPoint(_placement(item, path, key))
-
-
-def _pose_circle(item, path, key) -> PoseCircle:
-    for name in ("xyz", "radius"):
-        if name not in item:
-            raise DescriptionError(path, f"a pose_circle reference needs '{name}'", key)
-    radius = number(item["radius"], path, f"{key}.radius")
-    if radius < 0.0:
-        raise DescriptionError(path, f"radius must be a non-negative number, got {radius}", f"{key}.radius")
-    plane = item.get("plane", "xy")
-    if plane not in _PLANES:
-        raise DescriptionError(path, f"plane must be one of xy, yz, xz, zx, got {plane!r}", f"{key}.plane")
-    return PoseCircle(
-        _placement(item, path, key), radius, number(item.get("omega", 1.0), path, f"{key}.omega"),
-        vector3(item.get("angular_velocity"), path, f"{key}.angular_velocity"),
-        parse_angle(item.get("phase", 0.0), path, f"{key}.phase"), _PLANES[plane],
-    )
-
-
-def _reference(item, path, key):
-    """A SetPoint, Circle or PoseCircle from a reference mapping, checked key by key."""
-    types = ", ".join(_REFERENCE_KEYS)
-    if not isinstance(item, dict) or "type" not in item:
-        raise DescriptionError(path, f"a reference needs a 'type': {types}", key)
-    kind = item["type"]
-    if not isinstance(kind, str) or kind not in _REFERENCE_KEYS:
-        raise DescriptionError(path, f"reference type must be one of {types}, got {kind!r}", f"{key}.type")
-    mapping(item, path, key, _REFERENCE_KEYS[kind])
-    if kind == "setpoint":
-        return _setpoint(item, path, key)
-    if kind == "pose_circle":
-        return _pose_circle(item, path, key)
-    for name in ("center", "radius"):
-        if name not in item:
-            raise DescriptionError(path, f"a {kind} reference needs '{name}'", key)
-    center = number_list(item["center"], path, f"{key}.center")
-    if len(center) < 2:
-        raise DescriptionError(path, f"a circle spans the first two task coordinates, got {list(center)}",
-                               f"{key}.center")
-    return Circle(
-        center,
-        positive_number(item["radius"], path, f"{key}.radius", "radius"),
-        number(item.get("omega", 1.0), path, f"{key}.omega"),
-        parse_angle(item.get("phase", 0.0), path, f"{key}.phase"),
-    )
-
-
-def _start(value, path, key) -> dict | None:
-    """None for 'reference', else the active joint angles by name."""
-    if value == "reference":
-        return None
-    if not isinstance(value, dict):
-        raise DescriptionError(path, f"start is 'reference' or a mapping of active joints to angles, got {value!r}",
-                               key)
-    return {joint: parse_angle(angle, path, f"{key}.{joint}") for joint, angle in value.items()}
-
-
-def _adaptation(value, path, key) -> dict:
-    """The keys of an adaptation mapping, checked (the defaults are not filled in)."""
-    spec = dict(mapping(value, path, key, _ADAPTATION_KEYS))
-    if "uncertain" in spec:
-        uncertain = spec["uncertain"]
-        if not isinstance(uncertain, list):
-            raise DescriptionError(path, f"expected a list of parameter names, got {uncertain!r}", f"{key}.uncertain")
-        names = tuple(string(name, path, f"{key}.uncertain[{i}]") for i, name in enumerate(uncertain))
-        if len(set(names)) != len(names):
-            raise DescriptionError(path, f"parameters are listed twice: {list(names)}", f"{key}.uncertain")
-        spec["uncertain"] = names
-    if "inertia" in spec and spec["inertia"] not in _INERTIAS:
-        raise DescriptionError(path, f"inertia must be rods or general, got {spec['inertia']!r}", f"{key}.inertia")
-    if "nominal" in spec:
-        string(spec["nominal"], path, f"{key}.nominal")
-    if "mass_error" in spec:
-        error = number(spec["mass_error"], path, f"{key}.mass_error")
-        if error <= -1.0:
-            raise DescriptionError(path, f"mass_error must be above -1 (masses stay positive), got {error}",
-                                   f"{key}.mass_error")
-        spec["mass_error"] = error
-    return spec
-
-
-def _gains(value, path, key) -> dict[str, float] | None:
-    """Scale-free gains, or the paper's raw gains, by name, from a scenario's ``gains`` mapping."""
-    if value is None:
-        return None
-    if not isinstance(value, dict) or not value:
-        raise DescriptionError(path, f"gains is a mapping of scale-free gains ({', '.join(_SCALE_FREE_GAINS)}) or "
-                               f"of the paper's raw gains ({', '.join(_RAW_GAINS)}), got {value!r}", key)
-    unknown = [name for name in value if name not in _SCALE_FREE_GAINS + _RAW_GAINS]
-    if unknown:
-        raise DescriptionError(path, f"unknown gain(s) {unknown}; scale-free gains are {', '.join(_SCALE_FREE_GAINS)}, "
-                               f"the paper's raw gains {', '.join(_RAW_GAINS)}", key)
-    raw = [name for name in value if name in _RAW_GAINS]
-    if raw and len(raw) != len(value):
-        raise DescriptionError(path, f"gains are either scale-free ({', '.join(_SCALE_FREE_GAINS)}) or the paper's "
-                               f"raw gains ({', '.join(_RAW_GAINS)}), not both: got {sorted(value)}", key)
-    numbers = {name: positive_number(number, path, f"{key}.{name}", name) for name, number in value.items()}
-    if numbers.get("damping", 0.0) >= 1.0:
-        raise DescriptionError(path, f"damping is a damping ratio in (0, 1), got {numbers['damping']}",
-                               f"{key}.damping")
-    return numbers
-
-
-def _scenario(item, path, key) -> tuple:
-    """(reference, start, duration, adaptation keys) of one scenario mapping."""
-    if not isinstance(item, dict):
-        raise DescriptionError(path, "a scenario is a mapping", key)
-    mapping(item, path, key, _SCENARIO_KEYS)
-    reference = _reference(item.get("reference"), path, f"{key}.reference")
-    start = _start(item.get("start", "reference"), path, f"{key}.start")
-    duration = positive_number(item.get("duration", 20.0), path, f"{key}.duration", "duration [s]")
-    gains = _gains(item.get("gains"), path, f"{key}.gains")
-    return reference, start, duration, _adaptation(item.get("adaptation"), path, f"{key}.adaptation"), gains
-
-
 def check_scenarios(scenarios: dict[str, Any], path: Path) -> dict[str, Any]:
     """Check the form of a sidecar's ``scenarios`` mapping.
 
@@ -382,10 +235,10 @@ def check_scenarios(scenarios: dict[str, Any], path: Path) -> dict[str, Any]:
         DescriptionError: A key is unknown, a value has the wrong type, a number is
             not finite or out of range, or ``default`` names no scenario.
     """
-    names = [name for name in scenarios if name not in _RESERVED]
+    names = [name for name in scenarios if name not in RESERVED]
     for name in names:
-        _scenario(scenarios[name], path, f"scenarios.{name}")
-    _adaptation(scenarios.get("adaptation"), path, "scenarios.adaptation")
+        read_scenario(scenarios[name], path, f"scenarios.{name}")
+    read_adaptation(scenarios.get("adaptation"), path, "scenarios.adaptation")
     if "default" in scenarios and (not isinstance(scenarios["default"], str) or scenarios["default"] not in names):
         raise DescriptionError(
             path, f"{scenarios['default']!r} is not a scenario; scenarios are: {', '.join(names) or 'none'}",
@@ -396,7 +249,7 @@ def check_scenarios(scenarios: dict[str, Any], path: Path) -> dict[str, Any]:
 
 def scenario_names(robot: ScenarioRobot) -> list[str]:
     """Names of the scenarios a robot's sidecar defines, in the sidecar's order."""
-    return [name for name in robot.description.scenarios if name not in _RESERVED]
+    return [name for name in robot.description.scenarios if name not in RESERVED]
 
 
 def load_scenario(robot: ScenarioRobot, name: str | None = None) -> Scenario:
@@ -428,7 +281,7 @@ def load_scenario(robot: ScenarioRobot, name: str | None = None) -> Scenario:
     if name not in names:
         raise NameNotFoundError("scenario", name, names, path.name)
     key = f"scenarios.{name}"
-    reference, start, duration, overrides, gains = _scenario(scenarios[name], path, key)
+    reference, start, duration, overrides, gains = read_scenario(scenarios[name], path, key)
     pose = bool(getattr(reference, "pose", False))
     if pose != robot.pose_task:
         wanted = ("a placement: {type: setpoint, xyz: [...], rpy: [...]} or {type: pose_circle, ...}"
@@ -446,7 +299,7 @@ def load_scenario(robot: ScenarioRobot, name: str | None = None) -> Scenario:
     for joint in start or {}:
         if joint not in robot.active_joints:
             raise NameNotFoundError("active joint", joint, robot.active_joints, f"{path.name}, {key}.start")
-    spec = _adaptation(scenarios.get("adaptation"), path, "scenarios.adaptation")
+    spec = read_adaptation(scenarios.get("adaptation"), path, "scenarios.adaptation")
     spec.update(overrides)
     uncertain = spec.get("uncertain", ())
     for parameter in uncertain:
