@@ -3,18 +3,21 @@
 :data:`ROBOTS_DIR` is the folder of the shipped robots, :func:`find_sidecar` resolves
 a robot's name or path to its sidecar, :func:`load_blueprint` compiles a sidecar to a
 :class:`~parallel_adaptive.description.blueprint.Blueprint` (cached until the file
-changes), and :func:`parameter_values` reads a parameter set of it;
+changes), :func:`parameter_values` reads a parameter set of it and :func:`changed_parameters`
+checks new values;
 :func:`~parallel_adaptive.kinematics.robot.load_robot` puts them together.
 """
 
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Mapping
 from pathlib import Path
 
 from ..description.blueprint import Blueprint
 from ..description.sidecar import load_description
-from ..exceptions import DescriptionError, NameNotFoundError
+from ..exceptions import DescriptionError, InvalidInputError, NameNotFoundError
+from ..validation import check_finite_scalar
 
 
 def _robots_dir() -> Path:
@@ -96,3 +99,49 @@ def parameter_values(blueprint: Blueprint, parameters: str | None) -> tuple[dict
         masses.update(values.masses)
         set_name = parameters
     return lengths, masses, set_name
+
+
+def changed_parameters(blueprint: Blueprint, robot: str, current_lengths: dict[str, float],
+                       current_masses: dict[str, float], lengths: Mapping[str, float] | None,
+                       masses: Mapping[str, float] | None,
+                       changes: Mapping[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+    """The lengths [m] and link masses [kg] of a robot with some of them changed, checked.
+
+    Args:
+        blueprint: The robot's compiled sidecar (the links whose mass may be set).
+        robot: The robot's name, for messages.
+        current_lengths: Its kinematic parameter values, by name.
+        current_masses: Its link masses, by link name.
+        lengths: New kinematic parameter values by name, or None.
+        masses: New link masses by link name, or None.
+        changes: Either kind by name (a length when the name is a kinematic parameter).
+
+    Returns:
+        New dictionaries of every length and of every link mass.
+
+    Raises:
+        NameNotFoundError: A name is neither a kinematic parameter nor a link with a mass.
+        InvalidInputError: A value is not a positive finite number.
+    """
+    new_lengths = dict(current_lengths)
+    new_masses = dict(current_masses)
+    links = blueprint.massive_links
+    items = [(k, v, "length") for k, v in (lengths or {}).items()]
+    items += [(k, v, "mass") for k, v in (masses or {}).items()]
+    for key, value in changes.items():
+        items.append((key, value, "length" if key in current_lengths else "mass"))
+    for key, value, kind in items:
+        check_finite_scalar(value, key)
+        if kind == "length":
+            if key not in current_lengths:
+                raise NameNotFoundError("parameter", key, current_lengths, robot)
+            new_lengths[key] = float(value)
+        else:
+            if key not in links:
+                raise NameNotFoundError(
+                    "parameter", key, sorted(current_lengths) + links, f"{robot} (lengths or link masses)"
+                )
+            if value <= 0:
+                raise InvalidInputError(f"mass of link '{key}' must be positive, got {value}")
+            new_masses[key] = float(value)
+    return new_lengths, new_masses

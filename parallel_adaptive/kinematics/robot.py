@@ -11,7 +11,6 @@ the methods here are thin, documented entry points to them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,40 +18,20 @@ import numpy as np
 import pinocchio as pin
 
 from ..description.blueprint import Blueprint
-from ..description.urdf_checks import find_frame
-from ..exceptions import (
-    InvalidInputError,
-    NameNotFoundError,
-)
+from ..exceptions import InvalidInputError
 from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
-from ..model.units import Units, joint_kind
-from ..validation import check_configuration, check_finite_scalar, check_vector
+from ..validation import check_configuration, check_vector
 from . import assembly, construction, idle
 from . import state as ks
-from .compilation import check_actuated_joints, compile_closure
-from .loading import ROBOTS_DIR, find_sidecar, load_blueprint, parameter_values
+from .compilation import compile_closure, end_effector_frame, joint_layout
+from .loading import ROBOTS_DIR, changed_parameters, find_sidecar, load_blueprint, parameter_values
 from .pose import check_placement
-from .state import SingularityMargins
+from .state import ConstraintJacobianSplit, SingularityMargins
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 __all__ = ["ROBOTS_DIR", "ConstraintJacobianSplit", "ParallelRobot", "find_sidecar", "load_robot"]
-
-
-@dataclass(frozen=True)
-class ConstraintJacobianSplit:
-    """The constraint Jacobian split by columns: ``A = [A_d A_p]`` up to ordering.
-
-    Attributes:
-        active: ``A_d``, columns of the active velocities, ordered as ``active_joints``.
-            Shape (n_constraints, n_active).
-        passive: ``A_p``, columns of the passive velocities in Pinocchio order.
-            Shape (n_constraints, n_passive_dofs).
-    """
-
-    active: np.ndarray
-    passive: np.ndarray
 
 
 class ParallelRobot(ClosedLoopModel):
@@ -121,44 +100,20 @@ class ParallelRobot(ClosedLoopModel):
         self.parameter_set = parameter_set
         self.model = blueprint.build(lengths, masses)
         model = self.model
-        where = description.path.name
-        joint_names = [model.names[j] for j in range(1, model.njoints)]
-        check_actuated_joints(model, description, joint_names)
-        #: every actuated joint, in the sidecar's order: the order of the torques
-        self.actuated_joints = tuple(description.actuated)
-        #: the actuated joints the closures determine from the others (redundant actuation)
-        self.redundant_joints = tuple(description.redundant)
-        self.active_joints = tuple(n for n in self.actuated_joints if n not in self.redundant_joints)
-        self.passive_joints = tuple(
-            n for n in joint_names if n not in self.active_joints and model.joints[model.getJointId(n)].nv > 0
-        )
-        self.idx_q_active = np.array([model.joints[model.getJointId(n)].idx_q for n in self.active_joints], dtype=int)
-        self.idx_v_active = np.array([model.joints[model.getJointId(n)].idx_v for n in self.active_joints], dtype=int)
-        idx_v_actuated = np.array([model.joints[model.getJointId(n)].idx_v for n in self.actuated_joints],
-                                  dtype=int)
-        #: configuration indices of the actuated joints, ordered as ``actuated_joints``
-        self.idx_q_actuated = np.array([model.joints[model.getJointId(n)].idx_q for n in self.actuated_joints],
-                                       dtype=int)
-        self.units = Units.of(description.task, self.actuated_joints,
-                              [joint_kind(model.joints[model.getJointId(n)].shortname())
-                               for n in self.actuated_joints])
-        passive = []
-        for n in self.passive_joints:
-            joint = model.joints[model.getJointId(n)]
-            passive.extend(range(joint.idx_v, joint.idx_v + joint.nv))
         find_idle = locked is None and bool(description.closures)
         locked = np.zeros(0, dtype=int) if locked is None else np.asarray(locked, dtype=int)
-        held = set(locked.tolist())
-        self.idx_v_passive = np.array([i for i in passive if i not in held], dtype=int)
+        layout = joint_layout(model, description, locked)
+        self.actuated_joints, self.redundant_joints = layout.actuated_joints, layout.redundant_joints
+        self.active_joints, self.passive_joints = layout.active_joints, layout.passive_joints
+        self.idx_q_active, self.idx_v_active = layout.idx_q_active, layout.idx_v_active
+        #: configuration indices of the actuated joints, ordered as ``actuated_joints``
+        self.idx_q_actuated = layout.idx_q_actuated
+        self.idx_v_passive = layout.idx_v_passive
+        self.units = layout.units
         closures = tuple(compile_closure(model, spec, description.path) for spec in description.closures)
-        ee_frame_id = None
-        if description.end_effector is not None:
-            if not model.existFrame(description.end_effector):
-                raise NameNotFoundError("frame", description.end_effector, [f.name for f in model.frames], where)
-            ee_frame_id = find_frame(model, description.end_effector)
         ClosedLoopModel.__init__(self, self.name, model, closures, self.idx_q_active, self.idx_v_active,
-                                 self.idx_v_passive, ee_frame_id, tuple(description.task), idx_v_locked=locked,
-                                 idx_v_actuated=idx_v_actuated)
+                                 self.idx_v_passive, end_effector_frame(model, description), tuple(description.task),
+                                 idx_v_locked=locked, idx_v_actuated=layout.idx_v_actuated)
         self._data = self.create_data()
         self.data = self._data.pin  # the pin.Data of the wrappers' data
         self._default_q = None
@@ -264,27 +219,8 @@ class ParallelRobot(ClosedLoopModel):
             NameNotFoundError: A name is neither a kinematic parameter nor a link with a mass.
             InvalidInputError: A value is not a positive finite number.
         """
-        new_lengths = dict(self.parameters)
-        new_masses = dict(self.masses)
-        links = self._blueprint.massive_links
-        items = [(k, v, "length") for k, v in (lengths or {}).items()]
-        items += [(k, v, "mass") for k, v in (masses or {}).items()]
-        for key, value in changes.items():
-            items.append((key, value, "length" if key in self.parameters else "mass"))
-        for key, value, kind in items:
-            check_finite_scalar(value, key)
-            if kind == "length":
-                if key not in self.parameters:
-                    raise NameNotFoundError("parameter", key, self.parameters, self.name)
-                new_lengths[key] = float(value)
-            else:
-                if key not in links:
-                    raise NameNotFoundError(
-                        "parameter", key, sorted(self.parameters) + links, f"{self.name} (lengths or link masses)"
-                    )
-                if value <= 0:
-                    raise InvalidInputError(f"mass of link '{key}' must be positive, got {value}")
-                new_masses[key] = float(value)
+        new_lengths, new_masses = changed_parameters(self._blueprint, self.name, self.parameters, self.masses,
+                                                     lengths, masses, changes)
         return ParallelRobot(self._blueprint, new_lengths, new_masses, "custom", locked=self.idx_v_locked)
 
     # -- kinematics (see kinematics.state and kinematics.assembly) ------------------

@@ -320,6 +320,21 @@ def task_error(model: ClosedLoopModel, x: np.ndarray, x_target: np.ndarray) -> n
 
 
 @dataclass(frozen=True)
+class ConstraintJacobianSplit:
+    """The constraint Jacobian split by columns: ``A = [A_d A_p]`` up to ordering.
+
+    Attributes:
+        active: ``A_d``, columns of the active velocities, ordered as ``active_joints``.
+            Shape (n_constraints, n_active).
+        passive: ``A_p``, columns of the passive velocities in Pinocchio order.
+            Shape (n_constraints, n_passive_dofs).
+    """
+
+    active: np.ndarray
+    passive: np.ndarray
+
+
+@dataclass(frozen=True)
 class SingularityMargins:
     """Distances to singularities at one configuration.
 
