@@ -1,11 +1,11 @@
-"""Lifting over uncertain lengths: the inertial model, the sample models, the check.
+"""Lifting over uncertain lengths: the sample models, the lifted regressor, the check.
 
 The construction steps of :class:`~parallel_adaptive.LinearParametrization` that
-make and check a lifting, as functions of a :class:`LiftingSetup`:
+make and check a lifting, as functions of a :class:`LiftingSetup` (whose inertial
+model, the parameters ``π`` and their map ``Φ(ℓ)`` to Pinocchio's, is
+:mod:`~parallel_adaptive.identification.inertial_model`; its names can be imported
+from here too):
 
-* :func:`inertial_units`, :func:`inertia_map`, :func:`inertial_parameters`: the
-  inertial parameters ``π`` (rods or general bodies), the map ``Φ(ℓ)`` to
-  Pinocchio's 10 per body, and ``π`` of a robot;
 * :func:`build_lifting`: the sample models at fixed lengths and the Vandermonde
   inverse (one system, or one per row of the regressor), a :class:`Lifting`;
 * :func:`lifted_regressor`: ``[Y_1 … Y_K]`` from the samples' regressors;
@@ -27,115 +27,45 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..description.blueprint import rod_inertia
-from ..description.urdf_checks import find_frame
 from ..dynamics import reduced as dyn
 from ..dynamics.regressors import closed_loop_slotine_li
 from ..exceptions import ConvergenceError, ParametrizationError, SingularityError
 from ..model.closed_loop import ClosedLoopData
 from ..validation import check_vector
+from .inertial_model import InertialUnit, inertia_map, inertial_parameters, inertial_units
 from .sample_batch import EVERY_SAMPLE, KinematicsMode, SampleBatch
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-    from ..description.sidecar import RodSpec
     from ..kinematics.robot import ParallelRobot
 
-_DYNAMIC_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+__all__ = [
+    "EXACT",
+    "InertialUnit",
+    "Lifting",
+    "LiftingSetup",
+    "RandomState",
+    "SampleModel",
+    "build_lifting",
+    "checked_residual",
+    "direct_regressor",
+    "fit_lifting",
+    "inertia_map",
+    "inertial_parameters",
+    "inertial_units",
+    "lifted_regressor",
+    "lifting_residual",
+    "monomial_exponents",
+    "monomial_name",
+    "monomials",
+    "random_states",
+    "sample_batch",
+]
+
 
 #: Relative residual below which a lifting (or the affine ``J_T``) counts as exact.
 EXACT = 1e-8
-
-
-@dataclass(frozen=True)
-class InertialUnit:
-    """One block of inertial parameters ``π``.
-
-    Attributes:
-        kind: ``"rod"`` (one mass) or ``"body"`` (10 parameters of a joint's body).
-        name: Link name (rod) or body name.
-        joint: Joint id that carries it.
-        rod: The rod spec for a rod, else None.
-    """
-
-    kind: str
-    name: str
-    joint: int
-    rod: RodSpec | None = None
-
-    @property
-    def size(self) -> int:
-        """Number of parameters: 1 for a rod (its mass), 10 for a body."""
-        return 1 if self.kind == "rod" else 10
-
-    @property
-    def names(self) -> list[str]:
-        """Their names: ``m[link]`` for a rod, Pinocchio's ``m``, ``mcx``, … ``Izz`` ``[body]`` for a body."""
-        if self.kind == "rod":
-            return [f"m[{self.name}]"]
-        return [f"{n}[{self.name}]" for n in _DYNAMIC_NAMES]
-
-
-def inertial_units(robot: ParallelRobot, inertia: str) -> tuple[InertialUnit, ...]:
-    """The blocks of ``π`` for an inertial model, ``"rods"`` or ``"general"``.
-
-    ``"rods"``: a mass per rod of the sidecar and 10 parameters per other massive
-    body; ``"general"``: 10 parameters per body.
-    """
-    model = robot.model
-    body_name = {}
-    for frame in model.frames:
-        if frame.type.name == "BODY" and frame.parentJoint not in body_name:
-            body_name[frame.parentJoint] = frame.name
-    if inertia == "general":
-        return tuple(InertialUnit("body", body_name.get(j, model.names[j]), j) for j in range(1, model.njoints))
-    rods = {rod.link: rod for rod in robot.description.rods}
-    units = [InertialUnit("rod", rod.link, model.frames[find_frame(model, rod.link)].parentJoint, rod)
-             for rod in robot.description.rods]
-    others = sorted({joint for link, (joint, body) in robot.blueprint.link_inertias.items()
-                     if link not in rods and body.mass > 0})
-    units += [InertialUnit("body", body_name.get(j, model.names[j]), j) for j in others]
-    return tuple(units)
-
-
-def inertia_map(robot: ParallelRobot, units: Iterable[InertialUnit]) -> np.ndarray:
-    """Φ (10 n_bodies, n_π): dynamic parameters of the tree from π, at the robot's lengths."""
-    model = robot.model
-    Phi = np.zeros((10 * (model.njoints - 1), sum(unit.size for unit in units)))
-    column = 0
-    for unit in units:
-        rows = slice(10 * (unit.joint - 1), 10 * unit.joint)
-        if unit.kind == "rod":
-            start, end = robot.blueprint.rod_points(model, unit.rod)
-            Phi[rows, column] = rod_inertia(1.0, start, end).toDynamicParameters()
-        else:
-            Phi[rows, column:column + 10] = np.eye(10)
-        column += unit.size
-    return Phi
-
-
-def inertial_parameters(robot: ParallelRobot, units: Sequence[InertialUnit], inertia: str) -> np.ndarray:
-    """``π`` of a robot (n_π,): its rods' masses, and the 10 parameters of its other bodies.
-
-    With ``"rods"``, a body's parameters are less those of the rods it carries.
-    """
-    rod_dynamic = {}
-    for unit in units:
-        if unit.kind == "rod":
-            start, end = robot.blueprint.rod_points(robot.model, unit.rod)
-            inertia_of_rod = rod_inertia(robot.masses[unit.name], start, end).toDynamicParameters()
-            rod_dynamic[unit.joint] = rod_dynamic.get(unit.joint, 0.0) + inertia_of_rod
-    result = []
-    for unit in units:
-        if unit.kind == "rod":
-            result.append(np.array([robot.masses[unit.name]]))
-        else:
-            parameters = robot.model.inertias[unit.joint].toDynamicParameters()
-            if inertia == "rods":
-                parameters = parameters - rod_dynamic.get(unit.joint, 0.0)
-            result.append(parameters)
-    return np.concatenate(result)
 
 
 def monomial_exponents(k: int, degree: int) -> list[tuple[int, ...]]:

@@ -33,12 +33,11 @@ from .. import validation
 from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
 from ..kinematics import state as ks
 from .base_parameters import BaseParameters, base_maps, reduce_to_base
+from .inertial_model import inertial_parameters, inertial_units
 from .lifting import (
     Lifting,
     LiftingSetup,
     fit_lifting,
-    inertial_parameters,
-    inertial_units,
     lifted_regressor,
     monomial_name,
     monomials,
@@ -106,7 +105,8 @@ class LinearParametrization:
         robot: The nominal robot.
         uncertain: The uncertain lengths' names.
         inertia: The inertial model, ``"rods"`` or ``"general"``.
-        units: Its blocks of inertial parameters (:class:`~parallel_adaptive.identification.lifting.InertialUnit`).
+        units: Its blocks of inertial parameters
+            (:class:`~parallel_adaptive.identification.inertial_model.InertialUnit`).
         lifting: The lifting in use (:class:`~parallel_adaptive.identification.lifting.Lifting`).
         base: Its base parameters (:class:`~parallel_adaptive.identification.base_parameters.BaseParameters`).
         report: What the checks at construction found, and which fast paths they chose.
