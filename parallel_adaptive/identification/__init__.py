@@ -7,5 +7,6 @@ lifts the regressors of an inertial model
 :mod:`~parallel_adaptive.identification.lifting_checks`), reduces them to base
 parameters (:mod:`~parallel_adaptive.identification.base_parameters`) and evaluates
 them per step in one batch (:mod:`~parallel_adaptive.identification.sample_batch`,
-its maps in :mod:`~parallel_adaptive.identification.sample_batch_maps`).
+its modes in :mod:`~parallel_adaptive.identification.sample_batch_modes`, its maps in
+:mod:`~parallel_adaptive.identification.sample_batch_maps`).
 """

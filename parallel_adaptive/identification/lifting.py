@@ -33,7 +33,8 @@ from ..exceptions import ConvergenceError, ParametrizationError, SingularityErro
 from ..model.closed_loop import ClosedLoopData
 from ..validation import check_vector
 from .inertial_model import InertialUnit, inertia_map, inertial_parameters, inertial_units
-from .sample_batch import EVERY_SAMPLE, KinematicsMode, SampleBatch
+from .sample_batch import SampleBatch
+from .sample_batch_modes import EVERY_SAMPLE, KinematicsMode
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike

@@ -38,7 +38,8 @@ from .lifting import (
     random_states,
     sample_batch,
 )
-from .sample_batch import EVERY_SAMPLE, Anchors, KinematicsMode, SampleBatch
+from .sample_batch import SampleBatch
+from .sample_batch_modes import EVERY_SAMPLE, Anchors, KinematicsMode
 
 #: Relative difference up to which a fast evaluation agrees with every sample's.
 AGREEMENT = 1e-10

@@ -23,8 +23,10 @@ number of samples, frames and closures:
    regressor when the lifting solves one Vandermonde system per row). The calls
    leave out the joints that support no body whose columns ``G`` uses.
 
-Which of 1–3 a batch does is its :class:`KinematicsMode`, given at construction:
-every sample evaluated, affine anchors, or affine anchors with a shared ``A_p``.
+Which of 1–3 a batch does is its :class:`~parallel_adaptive.identification.sample_batch_modes.KinematicsMode`,
+given at construction (:mod:`~parallel_adaptive.identification.sample_batch_modes`, whose
+names can be imported from here too): every sample evaluated, affine anchors, or
+affine anchors with a shared ``A_p``.
 Whether a mode is exact for a robot and its uncertain lengths is decided, and
 reported, by the construction of the parametrization (:mod:`parallel_adaptive.identification.lifting_checks`).
 """
@@ -32,7 +34,6 @@ reported, by the construction of the parametrization (:mod:`parallel_adaptive.id
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -42,64 +43,16 @@ from ..dynamics.regressors import gravity_free, polarized_regressor
 from ..linalg import solve
 from ..model.lie_groups import LieGroupCorrection
 from .sample_batch_maps import fetch_plan, regressor_trees, row_map, shared_passive_maps, skew_rows
+from .sample_batch_modes import EVERY_SAMPLE, Anchors, KinematicsMode
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from ..kinematics.robot import ParallelRobot
 
+__all__ = ["EVERY_SAMPLE", "Anchors", "KinematicsMode", "SampleBatch"]
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-@dataclass(frozen=True, eq=False)
-class Anchors:
-    """k+1 models whose kinematics stand for every sample's.
-
-    Attributes:
-        models: The anchors' trees (the structure of the sample models).
-        datas: One ``pin.Data`` per anchor (scratch space: it may be a sample
-            model's, filled again by the regressor calls after the kinematics).
-        lengths: Their uncertain lengths (k+1, k); ``[1 ℓ]`` must be invertible.
-    """
-
-    models: tuple[pin.Model, ...]
-    datas: tuple[pin.Data, ...]
-    lengths: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
-class KinematicsMode:
-    """How a :class:`SampleBatch` evaluates the kinematics of its samples.
-
-    Attributes:
-        anchors: None to evaluate every sample model; else the k+1 anchor models.
-            At measured (q, v) the frame Jacobians and their time variations are
-            affine in the lengths (the rotations are measured; lengths only move
-            joint origins), so ``A``, ``Ȧ`` and the end-effector rows of every
-            sample follow from the anchors: ``X_s = [1 ℓ_s] [1 ℓ_anchor]⁻¹ X_anchor``.
-        shared_passive: With anchors: ``A_p`` and ``Ȧ_p`` do not depend on the
-            lengths, so ``A_p`` is inverted once for all anchors and ``[P | Ṗ]``,
-            affine in the lengths as well, is mixed from the anchors'. Needs
-            closures with a square ``A_p``.
-    """
-
-    anchors: Anchors | None = None
-    shared_passive: bool = False
-
-    def __post_init__(self) -> None:
-        if self.shared_passive and self.anchors is None:
-            raise ValueError("a shared passive block needs anchors")
-
-    @property
-    def name(self) -> str:
-        """``"every sample"``, ``"affine anchors"`` or ``"affine anchors, shared A_p"``."""
-        if self.anchors is None:
-            return "every sample"
-        return "affine anchors, shared A_p" if self.shared_passive else "affine anchors"
-
-
-#: Every sample model evaluated: no anchors, no mixing.
-EVERY_SAMPLE = KinematicsMode()
 
 
 class SampleBatch:
