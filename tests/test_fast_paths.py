@@ -18,8 +18,8 @@ from oracles import regressors as regressor_oracle
 import parallel_adaptive as pa
 from parallel_adaptive import linalg
 from parallel_adaptive.dynamics import regressors as rg
+from parallel_adaptive.identification import construction as construction_module
 from parallel_adaptive.identification import lifting_checks
-from parallel_adaptive.identification import parametrization as parametrization_module
 from parallel_adaptive.identification.lifting import monomial_name, sample_batch
 from parallel_adaptive.kinematics import state as ks
 from parallel_adaptive.simulation import ClosedLoopPlant
@@ -169,14 +169,14 @@ def test_row_wise_lifting_falls_back_when_its_check_fails(monkeypatch):
     report says why."""
     robot = pa.load_robot("five_bar", "nominal")
     full = pa.LinearParametrization(robot, ROW_WISE["five_bar"], row_supports=False)
-    reduce_to_base = parametrization_module.reduce_to_base
+    reduce_to_base = construction_module.reduce_to_base
 
     def wrong_supports(*args, **kwargs):
         base = reduce_to_base(*args, **kwargs)
         base.monomial_norms[0, 1:] = 0.0
         return base
 
-    monkeypatch.setattr(parametrization_module, "reduce_to_base", wrong_supports)
+    monkeypatch.setattr(construction_module, "reduce_to_base", wrong_supports)
     par = pa.LinearParametrization(robot, ROW_WISE["five_bar"])
     assert "the row-wise lifting fails its check" in par.report.row_supports_reason
     assert par.report.row_monomials is None and par.report.sample_models == full.report.sample_models

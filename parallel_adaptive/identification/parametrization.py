@@ -19,59 +19,31 @@ regressor computed with nominal lengths is wrong whenever they are. The remedy i
 
 ``J_T`` is affine in the uncertain lengths at measured angles:
 ``J_T = J_0 + Σ_i ℓ_i J_i``; ``Y7 = [J_1 v_a … J_k v_a]`` and ``θ7 = ℓ``.
+
+The construction's steps, and the checks that choose its fast paths, are
+:mod:`~parallel_adaptive.identification.construction`'s.
 """
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import validation
-from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
+from ..exceptions import InvalidInputError
 from ..kinematics import state as ks
-from .base_parameters import BaseParameters, base_maps, reduce_to_base
+from .base_parameters import BaseParameters
+from .construction import check_arguments, construct
 from .inertial_model import inertial_parameters, inertial_units
-from .lifting import (
-    Lifting,
-    LiftingSetup,
-    fit_lifting,
-    lifted_regressor,
-    monomial_name,
-    monomials,
-    random_states,
-    sample_batch,
-)
-from .lifting_checks import (
-    check_kinematics,
-    choose_kinematics,
-    prune_monomials,
-    row_wise_lifting,
-    what_would_work,
-)
+from .lifting import Lifting, LiftingSetup, lifted_regressor, monomials, random_states
 from .results import ParametrizationEvaluation, ParametrizationReport
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from ..kinematics.robot import ParallelRobot
-
-
-def _checked_arguments(robot, uncertain, inertia: str) -> tuple[str, ...]:
-    """The uncertain names as a tuple, checked against the robot and the inertial model."""
-    if inertia not in ("rods", "general"):
-        raise InvalidInputError(f'inertia must be "rods" or "general", got {inertia!r}')
-    uncertain = [uncertain] if isinstance(uncertain, str) else list(uncertain)
-    for name in uncertain:
-        if name not in robot.parameters:
-            raise NameNotFoundError("parameter", name, robot.parameters, robot.name)
-    if len(set(uncertain)) != len(uncertain):
-        raise InvalidInputError(f"uncertain parameters are listed twice: {uncertain}")
-    if inertia == "rods" and not robot.description.rods:
-        raise ParametrizationError(f'robot "{robot.name}" declares no rods; use inertia="general"')
-    return tuple(uncertain)
 
 
 class LinearParametrization:
@@ -119,68 +91,18 @@ class LinearParametrization:
                  degree: int | None = None, n_samples: int = 40, seed: int = 0, rank_tolerance: float = 1e-9,
                  spread: float = 0.25, row_supports: bool = True) -> None:
         self.robot = robot
-        self.uncertain = _checked_arguments(robot, uncertain, inertia)
+        self.uncertain = check_arguments(robot, uncertain, inertia)
         self.inertia = inertia
         self.nominal_lengths = np.array([robot.parameters[n] for n in self.uncertain])
         self._data = robot.create_data()
         self.manifold_tolerance = self._manifold_tolerance(seed)
         self.units = inertial_units(robot, inertia)
-        setup = LiftingSetup(robot, self.uncertain, self.units, spread, seed)
-        try:
-            lifting, residual = fit_lifting(setup, degree)
-        except ParametrizationError as error:
-            refused = getattr(error, "refused", None)
-            if refused is None:  # not a refusal of the lengths
-                raise
-            raise ParametrizationError(f"{error}; {what_would_work(setup, refused)}") from None
-        kinematics = choose_kinematics(setup, lifting)
-        check = check_kinematics(setup, kinematics.batch)
-        if check.nonlinear:
-            raise ParametrizationError(
-                f"uncertain parameter(s) {', '.join(check.nonlinear)} do not enter J_T affinely "
-                f"(relative residual {check.residual:.2e}); they cannot be adapted by Y7; "
-                f"{what_would_work(setup, check.nonlinear)}"
-            )
-        if check.without_effect:
-            warnings.warn(
-                f"uncertain parameter(s) {', '.join(check.without_effect)} of '{robot.name}' do not change J_T at "
-                "measured joint values: Y7 has nothing to adapt them from, and their kinematic estimates will "
-                "not move (their effect on the dynamics, if any, is still adapted through Y1); "
-                "par.report.kinematic_without_effect lists them", UserWarning, stacklevel=2,
-            )
-        base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
-        pruning = prune_monomials(setup, lifting, base, rank_tolerance)
-        if pruning.lifting is not None:
-            lifting, residual = pruning.lifting, max(residual, pruning.residual)
-            kinematics = choose_kinematics(setup, lifting)
-            base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
-        row_wise = row_wise_lifting(setup, lifting, base, rank_tolerance, enabled=row_supports)
-        if row_wise.lifting is not None:
-            lifting, residual = row_wise.lifting, max(residual, row_wise.residual)
-            kinematics = choose_kinematics(setup, lifting)
-        self.lifting: Lifting = lifting
-        self.base: BaseParameters = base
-        self._batch = sample_batch(lifting, kinematics.mode, base_maps(lifting, base.columns))
-        self.report = self._report(residual, check, rank_tolerance, kinematics, pruning, row_wise)
-
-    def _report(self, residual, check, rank_tolerance, kinematics, pruning, row_wise) -> ParametrizationReport:
-        lifting, base = self.lifting, self.base
-
-        def name(exponent: tuple[int, ...]) -> str:
-            return monomial_name(self.uncertain, exponent) or "1"
-
-        rows = None if lifting.row_supports is None else tuple(
-            tuple(name(lifting.exponents[k]) for k in support) for support in lifting.row_supports)
-        return ParametrizationReport(
-            degree=lifting.degree, lifting_residual=residual, n_lifted=len(lifting.lifted_names), rank=base.rank,
-            rank_tolerance=rank_tolerance, reduction_residual=base.residual, kinematic_residual=check.residual,
-            kinematic_offset=check.offset, nonlinear_kinematic=check.nonlinear,
-            kinematic_without_effect=check.without_effect,
-            pruned_monomials=tuple(name(e) for e in pruning.left_out), sample_models=len(lifting.samples),
-            row_monomials=rows, rank_decision=base.rank_decision, kinematics_mode=kinematics.mode.name,
-            kinematics_reason=kinematics.reason, pruning_reason=pruning.reason,
-            row_supports_reason=row_wise.reason,
-        )
+        construction = construct(LiftingSetup(robot, self.uncertain, self.units, spread, seed), degree, n_samples,
+                                 rank_tolerance, row_supports)
+        self.lifting: Lifting = construction.lifting
+        self.base: BaseParameters = construction.base
+        self._batch = construction.batch
+        self.report: ParametrizationReport = construction.report
 
     # -- sizes and names -----------------------------------------------------------
     @property
