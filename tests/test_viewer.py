@@ -30,7 +30,7 @@ from PIL import Image
 import parallel_adaptive as pa
 from parallel_adaptive import cli
 from parallel_adaptive.viewer import process as _viewer_process
-from parallel_adaptive.viewer import scene
+from parallel_adaptive.viewer import scene, visuals
 from parallel_adaptive.viewer import viewer as visualization
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -345,7 +345,7 @@ def test_example_robot_data_meshes_are_found_in_its_installed_package():
     robot = pa.load_robot("double_pendulum")
     meshes = [Path(p.mesh) for p in scene.robot_parts(robot) if p.shape == "mesh"]
     assert len(meshes) == 3 and all(m.is_file() for m in meshes)
-    root = scene._example_robot_data_root()
+    root = visuals.example_robot_data_root()
     assert root is not None and all(m.is_relative_to(root) for m in meshes)
 
 
