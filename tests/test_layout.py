@@ -1,10 +1,14 @@
-"""The package's layout: the data flows one way, and modules keep their privates.
+"""The package's layout: the data flows one way, modules keep their privates, and stay short.
 
 The import graph is read from the sources with ``ast``, imports inside functions
 included. It must have no cycle, and no module may use another module's private
 name (``_name``): neither import it nor read it as an attribute of an imported
 module or of an object built elsewhere (``other._name``). Attributes a class
 defines in its own module may be read by that module only.
+
+A module holds one idea: at most ``MODULE_LINES`` lines. A function does one
+thing: at most ``FUNCTION_LINES`` lines of code, its docstring left out (nested
+functions count in their enclosing function, and on their own).
 """
 
 from __future__ import annotations
@@ -21,6 +25,10 @@ PACKAGE = Path(__file__).resolve().parent.parent / "parallel_adaptive"
 LAYERS = ["foundation", "description", "model", "kinematics", "dynamics", "identification", "controllers",
           "simulation", "analysis", "experiments", "viewer", "cli"]
 FOUNDATION = {"exceptions", "validation", "files", "native_output", "linalg", "references"}
+#: The longest a module may be [lines].
+MODULE_LINES = 420
+#: The longest a function's code may be [lines, from its first statement after the docstring to its end].
+FUNCTION_LINES = 60
 
 
 def _modules() -> dict[str, Path]:
@@ -182,3 +190,32 @@ def test_no_private_name_is_used_outside_its_module():
                     isinstance(node.value, ast.Name) and node.value.id in external):
                 used.append(f"{module}:{node.lineno} reads {ast.unparse(node)}")
     assert not used, "\n".join(used)
+
+
+def test_no_module_is_over_the_line_limit():
+    long = {f"{module or '__init__'} ({MODULES[module].relative_to(PACKAGE)})": count for module in sorted(MODULES)
+            if (count := len(MODULES[module].read_text().splitlines())) > MODULE_LINES}
+    assert not long, f"modules over {MODULE_LINES} lines (split each along a concept): {long}"
+
+
+def _code_lines(function: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """Lines of a function's code: from its first statement after the docstring to its last line."""
+    body = function.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) and isinstance(
+            body[0].value.value, str):
+        body = body[1:]
+    return function.end_lineno - body[0].lineno + 1 if body else 0
+
+
+def test_code_lines_counts_code_only():
+    source = 'def f():\n    """Doc.\n\n    More.\n    """\n    a = 1\n\n    return a\n\n\ndef g():\n    """Doc."""\n'
+    assert [_code_lines(node) for node in ast.parse(source).body] == [3, 0]
+
+
+def test_no_function_is_over_the_line_limit():
+    long = []
+    for path in sorted(MODULES.values()):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and _code_lines(node) > FUNCTION_LINES:
+                long.append(f"{path.relative_to(PACKAGE)}:{node.lineno} {node.name}: {_code_lines(node)} lines")
+    assert not long, f"functions over {FUNCTION_LINES} lines of code (split into named helpers):\n" + "\n".join(long)
