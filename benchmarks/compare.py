@@ -17,6 +17,7 @@ they compute the same torques.
     python benchmarks/compare.py a27d131
     python benchmarks/compare.py HEAD~3 --robots five_bar delta --rounds 31
     python benchmarks/compare.py a27d131 --robots five_bar --runs
+    python benchmarks/compare.py a27d131 --robots five_bar --runs --duration 10
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def submodule(package, *names: str):
     raise ModuleNotFoundError(f"{package.__name__} has none of {names}")
 
 
-def calls(package, robot_name: str, runs: bool = False) -> tuple[dict, np.ndarray]:
+def calls(package, robot_name: str, runs: bool = False, duration: float = 1.0) -> tuple[dict, np.ndarray]:
     """The timed calls of one version, and its backstepping torque at the test state."""
     scenarios = submodule(package, "description.scenarios", "scenarios")
     simulation = submodule(package, "simulation.plant", "simulation.simulate", "simulation")
@@ -90,8 +91,9 @@ def calls(package, robot_name: str, runs: bool = False) -> tuple[dict, np.ndarra
         "RK4 plant step": lambda: plant.step_projected(q, v_active, tau, 1e-3, v=measurement.v),
     }
     if runs:
-        timed["1 s closed loop"] = lambda: package.simulate(robot, package.AdaptiveBackstepping(parametrization),
-                                                            scenario.reference, duration=1.0, dt=1e-3, progress=False)
+        timed[f"{duration:g} s closed loop"] = lambda: package.simulate(
+            robot, package.AdaptiveBackstepping(parametrization), scenario.reference, duration=duration, dt=1e-3,
+            progress=False)
     return timed, controller.compute(measurement, sample).tau
 
 
@@ -120,15 +122,16 @@ def main(argv=None) -> int:
     parser.add_argument("--rounds", type=int, default=21, help="alternating rounds per call (default: 21)")
     parser.add_argument("--round-time", type=float, default=0.02, help="seconds per round and side (default: 0.02)")
     parser.add_argument("--runs", action="store_true",
-                        help="also 1 s closed-loop runs of the backstepping controller (7 rounds, one run each)")
+                        help="also closed-loop runs of the backstepping controller (7 rounds, one run each)")
+    parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds of a run (default: 1)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as directory:
         commit, old_package = import_commit(args.revision, Path(directory))
         print(f"CPU time per call, this checkout against {commit}; {args.rounds} alternating rounds, medians")
         print(f"{'robot':10s} {'call':18s} {commit:>9s} {'now':>9s} {'ratio':>7s}")
         for name in args.robots:
-            old, tau_old = calls(old_package, name, args.runs)
-            new, tau_new = calls(pa, name, args.runs)
+            old, tau_old = calls(old_package, name, args.runs, args.duration)
+            new, tau_new = calls(pa, name, args.runs, args.duration)
             difference = float(np.abs(tau_old - tau_new).max() / max(1.0, np.abs(tau_old).max()))
             for label in new:
                 start = time.process_time()
