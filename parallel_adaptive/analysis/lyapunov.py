@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from ..kinematics.robot import ParallelRobot
     from ..simulation.results import SimulationResult
 
+
 def adaptation_weights(result: SimulationResult, beta1: float | None,
                        beta2: float | None) -> tuple[float | None, float | None]:
     """β1, β2 as given, or from the controller settings (β of backstepping, 1/L of the contrast).

@@ -166,6 +166,7 @@ def check_task_angles(robot: ClosedLoopModel, data: ClosedLoopData, q: np.ndarra
             "use task: [pose] for a 3-D orientation (an error on SO(3))", "end_effector.task",
         )
 
+
 def unclosed_loops_error(robot: ClosedLoopModel, data: ClosedLoopData, error: ConvergenceError,
                          ) -> ConvergenceError:
     """The error when no configuration near the guess closes the loops, naming the worst closure."""
@@ -210,6 +211,7 @@ def assemble_default(robot: ClosedLoopModel, data: ClosedLoopData, check_singula
             raise
     return assembled, assembly.forward_kinematics(robot, data, assembled[robot.idx_q_active], assembled,
                                                   check_singularity, least_squares)
+
 
 def initial_guess(robot: ClosedLoopModel) -> np.ndarray:
     """The neutral configuration with the sidecar's initial_guess angles set."""
