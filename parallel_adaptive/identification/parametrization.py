@@ -15,7 +15,11 @@ regressor computed with nominal lengths is wrong whenever they are. The remedy i
    ``[Y_1 … Y_K]`` and its parameters are ``ℓ^{α_k} π``.
 3. Columns that are zero or dependent for every state and every length are
    removed in a fixed column order on stacked random samples (Gautier & Khalil), leaving
-   base parameters ``θ1 = B θ_lifted``.
+   base parameters ``θ_b = B θ_lifted``.
+4. The controllers adapt ``θ1 = θ_b`` by default. ``adapted`` names lifted parameters
+   to adapt instead (the paper's 14 entries on the five-bar): then ``θ1`` holds those,
+   ``θ_b = T θ1`` with ``T`` the columns of ``B`` they name, and ``Y1 = Y_b T``, so
+   the gradient law ``dθ1/dt = −Γ Y1ᵀ ρ`` is ``−Γ Tᵀ Y_bᵀ ρ`` (docs/dynamics.md).
 
 ``J_T`` is affine in the uncertain lengths at measured angles:
 ``J_T = J_0 + Σ_i ℓ_i J_i``; ``Y7 = [J_1 v_a … J_k v_a]`` and ``θ7 = ℓ``.
@@ -91,12 +95,18 @@ class LinearParametrization:
         row_supports: Solve one Vandermonde system per row of ``Y1``, over the
             monomials that row uses, with fewer sample models when that is exact
             (checked). False keeps one system over all monomials.
+        adapted: Names of lifted parameters (``lifted_names``) that make up ``θ1``,
+            instead of the base parameters; every lifted parameter the dynamics
+            depend on must be among them. None (the default) adapts the base parameters.
 
     Raises:
-        NameNotFoundError: An uncertain name is not a kinematic parameter.
+        NameNotFoundError: An uncertain name is not a kinematic parameter, or an
+            ``adapted`` name is not a lifted parameter.
+        InvalidInputError: ``adapted`` is empty or names a parameter twice.
         ParametrizationError: A parameter does not enter polynomially (dynamics) or
             affinely (kinematics); the message names it, gives the residual and
-            lists the robot's lengths that pass both checks alone.
+            lists the robot's lengths that pass both checks alone; or the dynamics
+            depend on lifted parameters that ``adapted`` leaves out (the message names them).
 
     Warns:
         UserWarning: An uncertain length does not change ``J_T`` at measured joint
@@ -109,6 +119,8 @@ class LinearParametrization:
         units: Its blocks of inertial parameters (:class:`~parallel_adaptive.identification.lifting.InertialUnit`).
         lifting: The lifting in use (:class:`~parallel_adaptive.identification.lifting.Lifting`).
         base: Its base parameters (:class:`~parallel_adaptive.identification.base_parameters.BaseParameters`).
+        adapted: The lifted parameters that make up ``θ1``, or None for the base parameters.
+        adapted_map: ``T`` (n_base, n_dynamic) with ``θ_b = T θ1``, or None for the base parameters.
         report: What the checks at construction found, and which fast paths they chose.
 
     An instance holds Pinocchio ``Data`` and buffers that every evaluation reuses:
@@ -117,7 +129,7 @@ class LinearParametrization:
 
     def __init__(self, robot: ParallelRobot, uncertain: str | Iterable[str], inertia: str = "rods",
                  degree: int | None = None, n_samples: int = 40, seed: int = 0, rank_tolerance: float = 1e-9,
-                 spread: float = 0.25, row_supports: bool = True) -> None:
+                 spread: float = 0.25, row_supports: bool = True, adapted: Iterable[str] | None = None) -> None:
         self.robot = robot
         self.uncertain = _checked_arguments(robot, uncertain, inertia)
         self.inertia = inertia
@@ -162,6 +174,42 @@ class LinearParametrization:
         self.base: BaseParameters = base
         self._batch = sample_batch(lifting, kinematics.mode, base_maps(lifting, base.columns))
         self.report = self._report(residual, check, rank_tolerance, kinematics, pruning, row_wise)
+        self.adapted: tuple[str, ...] | None = None
+        self.adapted_map: np.ndarray | None = None
+        if adapted is not None:
+            self.adapted, self.adapted_map = self._adapted_parameters(adapted)
+
+    def _adapted_parameters(self, adapted) -> tuple[tuple[str, ...], np.ndarray]:
+        """The names of ``adapted``, checked, and ``T``: the columns of ``B`` they name.
+
+        ``θ_b = B θ_lifted = T θ1`` holds for every robot when the lifted parameters
+        left out have zero columns in ``B`` (the dynamics do not depend on them).
+        """
+        names = [adapted] if isinstance(adapted, str) else list(adapted)
+        lifted = list(self.lifted_names)
+        if not names:
+            raise InvalidInputError(
+                "adapted names no parameter; give some of the lifted parameters "
+                f"({', '.join(lifted)}), or adapted=None for the base parameters"
+            )
+        for name in names:
+            if name not in lifted:
+                raise NameNotFoundError("lifted parameter", str(name), lifted, f"'{self.robot.name}'")
+        if len(set(names)) != len(names):
+            twice = sorted({name for name in names if names.count(name) > 1})
+            raise InvalidInputError(f"adapted names a lifted parameter twice: {', '.join(twice)}")
+        columns = [lifted.index(name) for name in names]
+        base_map = self.base_map
+        scale = np.abs(base_map).max(initial=0.0)
+        left_out = [name for j, name in enumerate(lifted)
+                    if j not in columns and np.abs(base_map[:, j]).max(initial=0.0) > 1e-12 * scale]
+        if left_out:
+            raise ParametrizationError(
+                f"the dynamics of '{self.robot.name}' depend on the lifted parameter(s) {', '.join(left_out)}, which "
+                "adapted leaves out, so Y1 T cannot represent them; add them to adapted, or pass adapted=None "
+                f"to adapt the {self.base.rank} base parameters"
+            )
+        return tuple(names), base_map[:, columns].copy()
 
     def _report(self, residual, check, rank_tolerance, kinematics, pruning, row_wise) -> ParametrizationReport:
         lifting, base = self.lifting, self.base
@@ -210,18 +258,28 @@ class LinearParametrization:
 
     @property
     def base_map(self) -> np.ndarray:
-        """``B`` with ``θ1 = B θ_lifted`` (n_dynamic, n_lifted)."""
+        """``B`` with ``θ_b = B θ_lifted`` (n_base, n_lifted)."""
         return self.base.base_map
 
     @property
-    def dynamic_parameter_names(self) -> list[str]:
+    def base_parameter_names(self) -> list[str]:
         """Names of the base parameters, e.g. ``m[BC]*l11 + m[CD]*l11``."""
         return list(self.base.names)
 
     @property
-    def n_dynamic(self) -> int:
-        """Number of base dynamic parameters (length of θ1)."""
+    def n_base(self) -> int:
+        """Number of base parameters: the directions of θ1 the dynamics can identify."""
         return self.base.rank
+
+    @property
+    def dynamic_parameter_names(self) -> list[str]:
+        """Names of the dynamic parameters θ1: the base parameters', or the ``adapted`` ones."""
+        return list(self.adapted) if self.adapted is not None else list(self.base.names)
+
+    @property
+    def n_dynamic(self) -> int:
+        """Number of dynamic parameters (length of θ1): ``n_base``, or the number of ``adapted`` ones."""
+        return len(self.adapted) if self.adapted is not None else self.base.rank
 
     @property
     def n_kinematic(self) -> int:
@@ -235,10 +293,11 @@ class LinearParametrization:
 
     def __repr__(self) -> str:
         r = self.report
+        adapted = "" if self.adapted is None else f", {len(self.adapted)} adapted lifted parameters"
         return (
             f"LinearParametrization({self.robot.name!r}, uncertain={list(self.uncertain)}, inertia={self.inertia!r}: "
-            f"degree {r.degree}, {r.sample_models} sample models, {r.n_lifted} lifted -> {r.rank} base parameters, "
-            f"{self.n_kinematic} kinematic)"
+            f"degree {r.degree}, {r.sample_models} sample models, {r.n_lifted} lifted -> {r.rank} base parameters"
+            f"{adapted}, {self.n_kinematic} kinematic)"
         )
 
     # -- parameters of a robot ---------------------------------------------------------
@@ -257,12 +316,36 @@ class LinearParametrization:
         return np.kron(monomials(lengths, self.exponents), self.inertial_parameters(robot))
 
     def dynamic_parameters(self, robot: ParallelRobot) -> np.ndarray:
-        """Base dynamic parameters ``θ1`` of a robot with the same structure (n_dynamic,).
+        """Dynamic parameters ``θ1`` of a robot with the same structure (n_dynamic,).
+
+        The base parameters ``B θ_lifted``, or with ``adapted`` those lifted parameters.
+
+        Raises:
+            InvalidInputError: The robot does not have this parametrization's structure.
+        """
+        lifted = self.lifted_parameters(robot)
+        if self.adapted is None:
+            return self.base_map @ lifted
+        return lifted[[self.lifted_names.index(name) for name in self.adapted]]
+
+    def base_parameters(self, robot: ParallelRobot) -> np.ndarray:
+        """Base parameters ``θ_b = B θ_lifted`` of a robot with the same structure (n_base,).
 
         Raises:
             InvalidInputError: The robot does not have this parametrization's structure.
         """
         return self.base_map @ self.lifted_parameters(robot)
+
+    def to_base(self, theta1: ArrayLike) -> np.ndarray:
+        """The base parameters ``T θ1`` that dynamic parameters (or estimates) stand for (n_base,).
+
+        The part of ``θ1`` the dynamics can identify; ``θ1`` itself (a copy) without ``adapted``.
+        Accepts a stack of them (..., n_dynamic) too.
+        """
+        theta1 = np.array(theta1, dtype=float)
+        if theta1.shape[-1:] != (self.n_dynamic,):
+            raise InvalidInputError(f"theta1 must have {self.n_dynamic} entries (last axis), got shape {theta1.shape}")
+        return theta1 if self.adapted_map is None else theta1 @ self.adapted_map.T
 
     def kinematic_parameters(self, robot: ParallelRobot) -> np.ndarray:
         """Kinematic parameters ``θ7`` (the uncertain lengths) of a robot (n_kinematic,) [m].
@@ -358,10 +441,11 @@ class LinearParametrization:
 
     def dynamic_regressor(self, q: ArrayLike, v: ArrayLike, w: ArrayLike, w_dot: ArrayLike,
                           evaluation: ParametrizationEvaluation | None = None, check: bool = True) -> np.ndarray:
-        """Base-parameter regressor ``Y1`` (n_active, n_dynamic).
+        """Regressor ``Y1`` (n_active, n_dynamic) of the dynamic parameters θ1.
 
         ``Y1 @ dynamic_parameters(truth) = M1 ẇ + C1 w + G1`` of the true robot at
-        its measured state (q, v), for any reference (w, ẇ) (n_active,).
+        its measured state (q, v), for any reference (w, ẇ) (n_active,). With
+        ``adapted``, ``Y1 = Y_b T`` (``Y_b`` the base-parameter regressor).
         Pass ``evaluation = self.evaluate(q, v)`` to reuse the state's kinematics
         (``q`` and ``v`` are then not read); ``check=False`` skips the checks of the
         state and of (w, ẇ), which must then be float arrays.
@@ -370,7 +454,8 @@ class LinearParametrization:
         if check:
             w = validation.check_vector(w, self.robot.n_active, "w")
             w_dot = validation.check_vector(w_dot, self.robot.n_active, "w_dot")
-        return self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
+        regressor = self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
+        return regressor if self.adapted_map is None else regressor.dot(self.adapted_map)
 
     def task_jacobian_basis(self, q: ArrayLike, v: ArrayLike | None = None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``.
