@@ -172,3 +172,15 @@ def test_to_base_checks_its_size(paper):
     message = "theta1 must have 14 entries (last axis), got shape (12,)"
     with pytest.raises(pa.InvalidInputError, match=re.escape(message)):
         paper.to_base(np.zeros(12))
+
+
+def test_metrics_report_the_identifiable_part_of_the_paper_estimates(paper_runs, paper, base, robots):
+    """Both laws start from the nominal robot, so T θ̂1(0) is the base law's θ̂1(0), and the emulated law keeps
+    T θ̂1(t) on the paper law's path."""
+    _, actual = robots
+    own = pa.compute_metrics(paper_runs["paper"], actual, paper)
+    emulated = pa.compute_metrics(paper_runs["emulated"], actual, base)
+    assert emulated.theta1_base_error_norm == emulated.theta1_error_norm
+    assert own.theta1_base_initial_error_norm == pytest.approx(emulated.theta1_initial_error_norm, rel=1e-12)
+    assert own.theta1_base_error_norm == pytest.approx(emulated.theta1_error_norm, rel=1e-9)
+    assert own.theta1_error_norm != own.theta1_base_error_norm  # 14 coordinates against 12

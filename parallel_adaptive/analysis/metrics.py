@@ -83,6 +83,11 @@ class Metrics:
         theta1_error_norm, theta7_error_norm: Their norms.
         theta1_relative_error, theta7_relative_error: Norms divided by |θ1|, |θ7|.
         theta1_initial_error_norm, theta7_initial_error_norm: The same norms at t = 0.
+        theta1_base_error_norm: Final |T θ̂1 − θ_b|: the error of the base parameters the
+            estimates stand for (``parametrization.to_base``), the part of θ̃1 the
+            dynamics can identify; equal to ``theta1_error_norm`` when θ1 is the base parameters.
+        theta1_base_relative_error: It divided by |θ_b|.
+        theta1_base_initial_error_norm: It at t = 0.
         lyapunov_initial, lyapunov_final: V at the first and last sample (with the
             truth, ρ recorded and β1, β2 known), else NaN.
         rate_variation: Total variation of each actuated joint's rate (n_actuators,) [rad/s or m/s]:
@@ -124,6 +129,9 @@ class Metrics:
     theta7_relative_error: float = math.nan
     theta1_initial_error_norm: float = math.nan
     theta7_initial_error_norm: float = math.nan
+    theta1_base_error_norm: float = math.nan
+    theta1_base_relative_error: float = math.nan
+    theta1_base_initial_error_norm: float = math.nan
     lyapunov_initial: float = math.nan
     lyapunov_final: float = math.nan
     rate_variation: np.ndarray | None = None
@@ -467,6 +475,24 @@ def _weighted(weight, error: np.ndarray) -> float:
     return float(np.sum(weight * error * error))
 
 
+def _base_errors(result, truth, parametrization) -> dict[str, float]:
+    """Final and initial |T θ̂1 − θ_b|, and the final one relative to |θ_b| (see :class:`Metrics`).
+
+    A parametrization without ``to_base`` adapts the base parameters themselves.
+    """
+    theta1 = parametrization.dynamic_parameters(truth)
+    to_base = getattr(parametrization, "to_base", None)
+    if to_base is None:
+        theta_b, to_base = theta1, np.asarray
+    else:
+        theta_b = parametrization.base_parameters(truth)
+    n1 = theta1.size
+    final, start = (np.linalg.norm(to_base(result.estimates[i, :n1]) - theta_b) for i in (-1, 0))
+    scale = np.linalg.norm(theta_b)
+    return {"theta1_base_error_norm": float(final), "theta1_base_initial_error_norm": float(start),
+            "theta1_base_relative_error": float(final / scale) if scale else math.nan}
+
+
 def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None,
                     parametrization: LinearParametrization | None = None, beta1: float | None = None,
                     beta2: float | None = None, settling_tolerance: float = SETTLING_TOLERANCE) -> Metrics:
@@ -533,6 +559,7 @@ def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None
             theta1_initial_error_norm=float(np.linalg.norm(start1)),
             theta7_initial_error_norm=float(np.linalg.norm(start7)),
         )
+        values.update(_base_errors(result, truth, parametrization))
         weights = _adaptation_weights(result, beta1, beta2)
         if "rho" in result.signals and None not in weights and result.x_desired is not None:
             ends = lyapunov(result, truth, parametrization, *weights, samples=[0, len(t) - 1])
