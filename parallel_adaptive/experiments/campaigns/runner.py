@@ -9,8 +9,8 @@ it is recorded with the status ``timeout``.
 
 Seeds: run ``i`` of a campaign with seed ``s`` has the seed
 ``SeedSequence(s, spawn_key=(i,)).generate_state(1, uint64)[0]``, recorded in its
-row. From that seed alone, :func:`draw_run` spawns five independent streams
-(lengths, masses, noise, fault, torque limit), so the draws of one kind do not
+row. From that seed alone, :func:`draw_run` spawns six independent streams
+(lengths, masses, noise, fault, torque limit, start), so the draws of one kind do not
 shift when another kind is switched on, and every controller of the campaign sees
 the same robot and the same noise on the same run.
 """
@@ -81,6 +81,7 @@ class Draw:
         noise_seed: Seed of the measurement noise (``simulate``'s ``seed``).
         fault_time, fault_gain: The fault, NaN without one.
         torque_limit: The saturation [N·m or N], NaN without one.
+        start: Shift of each active start coordinate [rad or m], by joint; empty without one.
     """
 
     lengths: dict[str, float]
@@ -89,6 +90,7 @@ class Draw:
     fault_time: float = math.nan
     fault_gain: float = math.nan
     torque_limit: float = math.nan
+    start: dict[str, float] | None = None
 
     def columns(self, spec: CampaignSpec) -> dict[str, float]:
         """The drawn values under their CSV column names (see :func:`draw_columns`).
@@ -103,6 +105,7 @@ class Draw:
             values.update(fault_time=self.fault_time, fault_gain=self.fault_gain)
         if spec.torque_limit is not None:
             values["torque_limit"] = self.torque_limit
+        values.update({f"start_{k}": v for k, v in (self.start or {}).items()})
         return values
 
 
@@ -112,13 +115,16 @@ def draw_columns(spec: CampaignSpec, robot: ParallelRobot) -> list[str]:
     Args:
         spec: The campaign: ``fault_time`` and ``fault_gain`` with a fault,
             ``torque_limit`` with a limit.
-        robot: The robot: ``length_<name>`` per length, ``mass_<link>`` per link mass.
+        robot: The robot: ``length_<name>`` per length, ``mass_<link>`` per link mass,
+            ``start_<joint>`` per active joint when the start is perturbed.
     """
     columns = [f"length_{k}" for k in robot.parameters] + [f"mass_{k}" for k in robot.masses]
     if spec.fault is not None:
         columns += ["fault_time", "fault_gain"]
     if spec.torque_limit is not None:
         columns.append("torque_limit")
+    if spec.perturb.start:
+        columns += [f"start_{joint}" for joint in robot.active_joints]
     return columns
 
 
@@ -142,15 +148,17 @@ def draw_run(spec: CampaignSpec, base: ParallelRobot, seed: int) -> Draw:
 
     Each length and link mass is its value in ``base`` times ``1 + w u``, ``w`` its
     width in ``spec.perturb`` and ``u ~ U(-1, 1)``; the fault and the torque limit
-    are drawn from their ranges. Each kind has its own stream, spawned from ``seed``.
+    are drawn from their ranges, the shift of each active start coordinate from
+    ``w_start u``. Each kind has its own stream, spawned from ``seed`` (a campaign
+    without a start shift draws the others as before it existed).
 
     Args:
         spec: The campaign.
         base: The robot with the parameter set the draws centre on (``spec.around``).
         seed: The run's seed (:func:`run_seed`).
     """
-    lengths_sequence, masses_sequence, noise_sequence, fault_sequence, limit_sequence = (
-        np.random.SeedSequence(seed).spawn(5)
+    lengths_sequence, masses_sequence, noise_sequence, fault_sequence, limit_sequence, start_sequence = (
+        np.random.SeedSequence(seed).spawn(6)
     )
     lengths_rng, masses_rng = np.random.default_rng(lengths_sequence), np.random.default_rng(masses_sequence)
     fault_rng, limit_rng = np.random.default_rng(fault_sequence), np.random.default_rng(limit_sequence)
@@ -164,6 +172,9 @@ def draw_run(spec: CampaignSpec, base: ParallelRobot, seed: int) -> Draw:
         values.update(fault_time=spec.fault.time.draw(fault_rng), fault_gain=spec.fault.gain.draw(fault_rng))
     if spec.torque_limit is not None:
         values["torque_limit"] = spec.torque_limit.draw(limit_rng)
+    if perturb.start:
+        start_rng = np.random.default_rng(start_sequence)
+        values["start"] = {joint: float(perturb.start * start_rng.uniform(-1.0, 1.0)) for joint in base.active_joints}
     noise_seed = int(noise_sequence.generate_state(1, np.uint64)[0])
     return Draw(lengths=lengths, masses=masses, noise_seed=noise_seed, **values)
 
@@ -274,6 +285,9 @@ def _simulate(spec: CampaignSpec, label: str, seed: int, row: dict[str, Any], st
     scenario = load_scenario(truth, spec.scenario)
     stages.enter("assembling the start")
     q0 = scenario.initial_configuration(truth)
+    if draw.start:
+        shift = np.array([draw.start[joint] for joint in truth.active_joints])
+        q0 = truth.forward_kinematics(q0[truth.idx_q_active] + shift, q0)
     stages.enter("building the controller")
     choice = spec.controller(label)
     controller, parametrization = make_controller(choice.kind, truth, scenario, dict(choice.options))

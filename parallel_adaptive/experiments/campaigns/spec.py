@@ -7,6 +7,8 @@ canonical text form stored in ``campaign.json``:
 * perturbation ``lengths=0.05,masses=0.1``: relative half-widths of uniform draws,
   every length ``ℓ = ℓ_nominal (1 + w u)`` and link mass likewise, ``u ~ U(−1, 1)``;
   a length or link name sets its own width (``l0=0`` keeps ``l0`` nominal).
+  ``start=0.05`` shifts the scenario's start: every active coordinate by ``w u``
+  (an absolute half-width, rad or m), the configuration then assembled from them.
 * noise ``q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4``: standard deviations of the white
   measurement noise (``simulate``'s ``sensor_noise``).
 * fault ``t=5,gain=0.5,joint=A``: from ``t`` [s] on, actuator ``A`` delivers
@@ -34,7 +36,7 @@ if TYPE_CHECKING:
 
 SYNTAX = {
     "perturb": "lengths=0.05,masses=0.1 (relative half-widths in [0, 1); a length or link name sets its own, "
-               "e.g. l0=0)",
+               "e.g. l0=0; start=0.05 shifts each active start coordinate by up to 0.05 rad or m)",
     "noise": "q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4 (standard deviations >= 0 of some of q, v, x, x_dot)",
     "fault": "t=5,gain=0.5[,joint=A[+E]] (t [s] >= 0 and gain >= 0, each a number or a range LOW..HIGH)",
     "torque_limit": "2.0 or LOW..HIGH (a positive number, N·m for a revolute actuator and N for a prismatic one, "
@@ -134,17 +136,19 @@ class Range:
 
 @dataclass(frozen=True)
 class Perturbation:
-    """Relative half-widths of the uniform draws of lengths and link masses.
+    """Relative half-widths of the uniform draws of lengths and link masses, and the start's.
 
     Attributes:
         lengths: Width of every length.
         masses: Width of every link mass.
         named: ``((name, width), ...)`` for single lengths or links, overriding those.
+        start: Half-width of the shift of each active start coordinate [rad or m], absolute.
     """
 
     lengths: float = 0.0
     masses: float = 0.0
     named: tuple[tuple[str, float], ...] = ()
+    start: float = 0.0
 
     @classmethod
     def parse(cls, value: str | Mapping[str, float] | Perturbation | None) -> Perturbation:
@@ -165,7 +169,8 @@ class Perturbation:
             return value or cls()
         items = list(value.items()) if isinstance(value, Mapping) else _pairs("perturb", value)
         widths = {key: _number("perturb", value, key, width, high=1.0) for key, width in items}
-        return cls(widths.pop("lengths", 0.0), widths.pop("masses", 0.0), tuple(widths.items()))
+        return cls(widths.pop("lengths", 0.0), widths.pop("masses", 0.0), start=widths.pop("start", 0.0),
+                   named=tuple(widths.items()))
 
     def width(self, name: str, kind: str) -> float:
         """Width of one length (kind ``"length"``) or link mass (``"mass"``)."""
@@ -191,8 +196,9 @@ class Perturbation:
                 )
 
     def __str__(self) -> str:
-        items = [("lengths", self.lengths), ("masses", self.masses), *self.named]
-        return ",".join(f"{k}={format_number(w)}" for k, w in items if w or k not in ("lengths", "masses")) or "none"
+        items = [("lengths", self.lengths), ("masses", self.masses), ("start", self.start), *self.named]
+        return ",".join(f"{k}={format_number(w)}" for k, w in items
+                        if w or k not in ("lengths", "masses", "start")) or "none"
 
 
 def parse_noise(value: str | Mapping[str, float] | None) -> tuple[tuple[str, float], ...]:
