@@ -230,16 +230,38 @@ def _live_view(robot: ParallelRobot, scenario: Scenario,
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .experiments.reproduce import format_metrics_table, format_metrics_text, metrics_rows, reproduce
+    from .experiments.reproduce import format_grouped_tables, format_metrics_text, metrics_rows, reproduce
 
     if args.duration is not None and not args.duration > 0:
         raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
+    if not args.time_constant >= 0:
+        raise InvalidInputError(f"--time-constant must be a number of seconds >= 0, got {args.time_constant}")
+    if not args.x_noise >= 0:
+        raise InvalidInputError(f"--x-noise must be a standard deviation >= 0 [m], got {args.x_noise}")
     check_output_folder(args.out, "--out")
-    runs = reproduce(args.out, args.duration, log=lambda line: print(line, flush=True))
+    if args.doc is not None:
+        from .experiments.results_doc import check_doc_target
+
+        check_doc_target(args.doc)
+    runs = reproduce(args.out, args.duration, log=lambda line: print(line, flush=True), long=args.long,
+                     measurement=args.measurement, time_constant=args.time_constant, x_noise=args.x_noise,
+                     save_runs=args.save_runs)
+    runs = [r for r in runs if r.variant is None or r.variant.group != "long"]
     rows = metrics_rows([(r.scenario, r.controller, r.metrics) for r in runs])
+    groups = {r.controller: r.variant.group for r in runs if r.variant is not None}
     print()
-    print(format_metrics_text(rows) if not args.markdown else format_metrics_table(rows), end="")
-    print(f"\nwritten to   {args.out}/ (figures fig*.png, metrics.csv, metrics.md, metrics.json, runs *.npz)")
+    if args.markdown:
+        print(format_grouped_tables(rows, groups), end="")
+    else:
+        for group in dict.fromkeys(groups.get(row["controller"], "comparison") for row in rows):
+            print(f"{group}:")
+            print(format_metrics_text([row for row in rows if groups.get(row["controller"], "comparison") == group]))
+    print(f"written to   {args.out}/ (figures *.png, metrics.csv, metrics.md, metrics.json, details.json, runs *.npz)")
+    if args.doc is not None:
+        from .experiments.results_doc import write_results_doc
+
+        written = write_results_doc(args.out, args.doc)
+        print(f"doc          {written[0]} (its data and figures: {', '.join(str(p) for p in written[1:])})")
     return 0
 
 
@@ -271,7 +293,22 @@ def _add_run_commands(commands: argparse._SubParsersAction[_Parser]) -> None:
     reproduce.add_argument("--out", default="results", help="output folder (default: results/)")
     reproduce.add_argument("--duration", type=float, default=None,
                            help="simulated time of every run [s] (default: each scenario's)")
-    reproduce.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    reproduce.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
+    reproduce.add_argument("--long", action="store_true",
+                           help="also run both laws for 80 s on each scenario (long_*.png, long_metrics.json)")
+    reproduce.add_argument("--measurement", choices=("ideal", "filtered"), default="ideal",
+                           help="what the controllers measure of the task velocity: ideal (the plant's xdot, the "
+                                "default) or filtered (from the measured x: backward difference through a first-order "
+                                "low-pass); the measurement group of variants keeps its own")
+    reproduce.add_argument("--time-constant", type=float, default=0.005,
+                           help="time constant of the filter of --measurement filtered [s] (default 0.005)")
+    reproduce.add_argument("--x-noise", type=float, default=0.0,
+                           help="standard deviation of white noise on the measured x [m] (default 0)")
+    reproduce.add_argument("--save-runs", choices=("comparison", "all", "none"), default="comparison",
+                           help="which runs to save as .npz (default: the comparison's)")
+    reproduce.add_argument("--doc", default=None,
+                           help="also write the results page (e.g. docs/results.md) from this run, with its data "
+                                "(<doc>/../results/*.json) and figures (<doc>/../images/results/)")
     reproduce.set_defaults(run=_reproduce)
 
 

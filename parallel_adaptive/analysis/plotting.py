@@ -51,7 +51,7 @@ def _label(name: str, result) -> str:
 
 
 def _draw_path(axes, results: dict) -> None:
-    """End-effector paths in the plane of the first two task coordinates, with the reference."""
+    """End-effector paths in the plane of the first two task coordinates, with the reference and the start."""
     reference = next((r.x_desired for r in results.values() if r.x_desired is not None), None)
     if reference is not None:
         if np.ptp(reference, axis=0).max() < 1e-12:
@@ -59,9 +59,13 @@ def _draw_path(axes, results: dict) -> None:
                       label="target")
         else:
             axes.plot(reference[:, 0], reference[:, 1], label="reference", **_REFERENCE_STYLE)
+    starts = []
     for (name, result), style in zip(results.items(), _cycle(len(results)), strict=True):
         axes.plot(result.x[:, 0], result.x[:, 1], label=_label(name, result), **style)
-        axes.plot(result.x[0, 0], result.x[0, 1], marker="o", color=style["color"], markersize=4)
+        start = (float(result.x[0, 0]), float(result.x[0, 1]))
+        axes.plot(*start, marker="o", color=style["color"], markersize=7, markerfacecolor="none", linestyle="none",
+                  label=None if starts else "start")
+        starts.append(start)
     units = result_units(next(iter(results.values())))
     axes.set_xlabel(units.coordinate_label(0))
     axes.set_ylabel(units.coordinate_label(1))

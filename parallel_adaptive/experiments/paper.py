@@ -25,3 +25,11 @@ PAPER_THETA1: tuple[tuple[str, str], ...] = (
 )
 #: The lifted parameters' names of :data:`PAPER_THETA1`, the ``adapted`` argument of the paper's law.
 PAPER_THETA1_LIFTED: tuple[str, ...] = tuple(lifted for _, lifted in PAPER_THETA1)
+
+#: Weight ``w`` of the torque total variation in the cost of the gain search
+#: (:mod:`~parallel_adaptive.experiments.tuning`).
+TUNING_TORQUE_WEIGHT = 1.0
+
+#: Gains found by the gain search of ``benchmarks/paper_tuning.py`` (docs/results.md),
+#: by controller: the backstepping law's raw gains and the contrast's.
+TUNED_GAINS: dict[str, dict[str, float]] = {}

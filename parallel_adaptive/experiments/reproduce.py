@@ -1,27 +1,39 @@
-"""The paper's comparison: scenarios × controllers, their figures and metrics table.
+"""The paper's comparison: scenarios × controller variants, their figures, metrics and details.
 
 :func:`run` simulates one scenario of a robot's sidecar with one controller against
 the robot's true parameters, the controller knowing only the scenario's nominal
-set; :func:`reproduce` runs the five-bar's set point and circle with the adaptive
-backstepping law and its contrast (Section 4 of the paper) and writes the runs, the
-figure set and the table of :func:`write_metrics_table` into one folder.
+set; :func:`run_variant` does so for a :class:`~parallel_adaptive.experiments.variants.Variant`
+(gains, the parameters adapted, the measurement). :func:`reproduce` runs the
+five-bar's set point and circle with the variants of
+:func:`~parallel_adaptive.experiments.variants.paper_variants` (Section 4 of the
+paper and its supplements) and writes the runs, the figures, the metrics tables
+(:mod:`~parallel_adaptive.experiments.metrics_table`) and the numbers of
+:mod:`~parallel_adaptive.experiments.details` into one folder, from which
+:mod:`~parallel_adaptive.experiments.results_doc` writes docs/results.md.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..analysis.metrics import Metrics, compute_metrics
 from ..controllers.registry import PAPER_GAINS, controller_kind
 from ..exceptions import InvalidInputError
-from ..files import Outputs, atomic_file, check_output_folder, write_text
+from ..files import Outputs, check_output_folder
+from .metrics_table import (
+    TABLE_COLUMNS,
+    format_grouped_tables,
+    format_metrics_table,
+    format_metrics_text,
+    metrics_rows,
+    table_columns,
+    write_metrics_table,
+)
+from .paper import PAPER_CONTROLLERS, PAPER_ROBOT, PAPER_SCENARIOS
 
 if TYPE_CHECKING:
     from ..controllers.base import Controller
@@ -31,13 +43,20 @@ if TYPE_CHECKING:
     from ..references import ReferenceSample
     from ..simulation.plant import Measurement
     from ..simulation.results import SimulationResult
+    from .variants import Variant
 
-#: The paper's comparison (Section 4.2).
-PAPER_ROBOT = "five_bar"
-PAPER_SCENARIOS = ("setpoint", "circle")
-PAPER_CONTROLLERS = ("backstepping", "adaptive-jacobian")
+__all__ = [
+    "LONG_DURATION", "NOISE_SEED", "PAPER_CONTROLLERS", "PAPER_ROBOT", "PAPER_SCENARIOS", "PLANT_STEP", "Run",
+    "TABLE_COLUMNS", "format_grouped_tables", "format_metrics_table", "format_metrics_text", "make_controller",
+    "metrics_rows", "reproduce", "run", "run_variant", "table_columns", "write_metrics_table",
+]
+
 #: Plant step and control period [s]: RK4 at 1 ms, control sampled at 1 kHz with zero-order hold.
 PLANT_STEP = 1e-3
+#: Simulated time of the long runs (``reproduce(long=True)``) [s].
+LONG_DURATION = 80.0
+#: Seed of the measurement noise of the variants that have some.
+NOISE_SEED = 1
 
 
 @dataclass(frozen=True)
@@ -50,6 +69,8 @@ class Run:
         result: The recorded run.
         metrics: Its summary, with parameter errors for the adaptive controllers.
         wall_time: Wall-clock time of the simulation [s].
+        variant: The variant run (:func:`run_variant`), or None.
+        parametrization: The adaptive controller's parametrization, or None.
     """
 
     scenario: str
@@ -57,10 +78,12 @@ class Run:
     result: SimulationResult
     metrics: Metrics
     wall_time: float
+    variant: Variant | None = None
+    parametrization: LinearParametrization | None = None
 
 
-def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario,
-                    options: dict[str, Any] | None = None) -> tuple[Controller, LinearParametrization | None]:
+def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario, options: dict[str, Any] | None = None,
+                    adapted: Iterable[str] | None = None) -> tuple[Controller, LinearParametrization | None]:
     """A controller of the given kind that knows only the scenario's nominal model.
 
     The backstepping law gets the scale-free default :class:`~parallel_adaptive.Gains`,
@@ -75,6 +98,8 @@ def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario,
         truth: The true robot; the scenario's nominal model is made from it.
         scenario: The scenario (its ``adaptation`` says what is uncertain).
         options: Keyword arguments of the controller's class.
+        adapted: Lifted parameters the adaptive controllers adapt as θ1
+            (``LinearParametrization(adapted=...)``); the base parameters if None.
 
     Returns:
         ``(controller, parametrization)``; the parametrization is None for the
@@ -93,7 +118,7 @@ def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario,
     if not controller.adaptive:
         return controller.cls(nominal, **gains), None
     adaptation = scenario.adaptation
-    parametrization = LinearParametrization(nominal, adaptation.uncertain, inertia=adaptation.inertia)
+    parametrization = LinearParametrization(nominal, adaptation.uncertain, inertia=adaptation.inertia, adapted=adapted)
     return controller.cls(parametrization, **gains), parametrization
 
 
@@ -153,215 +178,178 @@ def run(truth: ParallelRobot, scenario: Scenario, kind: str, duration: float | N
     return Run(scenario.name, kind, result, metrics, wall_time)
 
 
-def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Iterable[str] = PAPER_SCENARIOS,
-              controllers: Iterable[str] = PAPER_CONTROLLERS, robot: str = PAPER_ROBOT,
-              progress: bool | None = None, log: Callable[[str], None] | None = None) -> list[Run]:
-    """Run the paper's comparison and write everything into ``out_dir``.
+def run_variant(truth: ParallelRobot, scenario: Scenario, variant: Variant, duration: float | None = None,
+                progress: bool | None = None) -> Run:
+    """Simulate one scenario with one controller variant (plant = ``truth``) and summarise it.
 
-    The backstepping law runs with the paper's raw gains (``k1 = k2 = β1 = β2 = 1``,
-    :data:`~parallel_adaptive.controllers.registry.PAPER_GAINS`), whatever the scenario's
-    ``gains``. Writes ``<scenario>_<controller>.npz`` per run, the figure set of
-    :func:`~parallel_adaptive.analysis.plotting.plot_paper_figures` per scenario, and
-    ``metrics.csv``, ``metrics.md`` and ``metrics.json``, each file atomically.
-    ``out_dir`` is checked before the first run. If a write into it still fails
-    later, that output and every later one are written to a new folder in the
-    temporary directory instead (:class:`~parallel_adaptive.files.Outputs`), and
-    the error raised at the end names both.
+    The variant's options are the controller's (the backstepping law's raw gains
+    included); a ``"filtered"`` measurement wraps it in
+    :class:`~parallel_adaptive.controllers.measurement.FilteredTaskVelocity`, and noise
+    on x is drawn with the seed :data:`NOISE_SEED`.
+
+    Args:
+        truth: The plant.
+        scenario: The scenario.
+        variant: The controller variant.
+        duration: Simulated time [s]; the scenario's if None.
+        progress: Progress bar of the simulation.
+
+    Returns:
+        The run, named by the variant's label, with ``result.meta["scenario"]`` and
+        ``result.meta["variant"]`` set.
+    """
+    from ..controllers.measurement import FilteredTaskVelocity
+    from ..simulation import simulate
+
+    controller, parametrization = make_controller(variant.kind, truth, scenario, dict(variant.options),
+                                                  adapted=variant.adapted)
+    if variant.measurement == "filtered":
+        controller = FilteredTaskVelocity(controller, variant.time_constant)
+    noise = {"x": variant.x_noise} if variant.x_noise else None
+    start = time.perf_counter()
+    result = simulate(truth, controller, scenario.reference, duration or scenario.duration, PLANT_STEP,
+                      q0=scenario.initial_configuration(truth), progress=progress, sensor_noise=noise,
+                      seed=NOISE_SEED if noise else None)
+    wall_time = time.perf_counter() - start
+    result.meta["scenario"], result.meta["variant"] = scenario.name, variant.label
+    metrics = compute_metrics(result, truth, parametrization)
+    return Run(scenario.name, variant.label, result, metrics, wall_time, variant, parametrization)
+
+
+def _variants(robot: str, controllers: Iterable[str] | None, measurement: str, time_constant: float,
+              x_noise: float) -> tuple[Variant, ...]:
+    """The variants of a reproduction: the paper's, or one per controller name.
+
+    The backstepping law at the paper's gains, the others at their defaults.
+    """
+    from .variants import Variant, paper_variants
+
+    if controllers is None and robot == PAPER_ROBOT:
+        return paper_variants(measurement, time_constant, x_noise)
+    kinds = PAPER_CONTROLLERS if controllers is None else tuple(controllers)
+    for kind in kinds:
+        controller_kind(kind)  # an unknown name fails before any run
+    return tuple(Variant(kind, kind, tuple(PAPER_GAINS.items()) if controller_kind(kind).scale_free else (),
+                         measurement=measurement, time_constant=time_constant, x_noise=x_noise)
+                 for kind in kinds)
+
+
+def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Iterable[str] = PAPER_SCENARIOS,
+              controllers: Iterable[str] | None = None, robot: str = PAPER_ROBOT,
+              progress: bool | None = None, log: Callable[[str], None] | None = None, *,
+              variants: Iterable[Variant] | None = None, long: bool = False, measurement: str = "ideal",
+              time_constant: float | None = None, x_noise: float = 0.0, save_runs: str = "comparison") -> list[Run]:
+    """Run the paper's comparison and its supplements, and write everything into ``out_dir``.
+
+    The variants are :func:`~parallel_adaptive.experiments.variants.paper_variants` on the
+    five-bar (the backstepping law at the paper's raw gains ``k1 = k2 = β1 = β2 = 1``,
+    :data:`~parallel_adaptive.controllers.registry.PAPER_GAINS`, whatever the scenario's
+    ``gains``), or one per name of ``controllers``. Writes ``<scenario>_<label>.npz``
+    for the runs of the ``save_runs`` group, the figure set of
+    :func:`~parallel_adaptive.analysis.plotting.plot_paper_figures` per scenario (the
+    two laws of the paper's comparison) and the figures of
+    :mod:`~parallel_adaptive.analysis.study_plots`, ``metrics.csv``, ``metrics.md`` (a
+    table per group) and ``metrics.json``, and ``details.json``
+    (:func:`~parallel_adaptive.experiments.details.details`); with ``long``, also the
+    80 s runs of both laws (``long_metrics.json``, ``long_*.png``). Each file is written
+    atomically. ``out_dir`` is checked before the first run. If a write into it still
+    fails later, that output and every later one are written to a new folder in the
+    temporary directory instead (:class:`~parallel_adaptive.files.Outputs`), and the
+    error raised at the end names both.
 
     Args:
         out_dir: Output folder (created).
         duration: Simulated time of every run [s]; each scenario's own if None.
         scenarios: The scenarios of the robot's sidecar to run.
-        controllers: The controllers to run on each (names).
+        controllers: Controller names to run instead of the paper's variants.
         robot: Robot name or sidecar path; the plant is its ``actual`` set.
         progress: Progress bars of the simulations (see ``simulate``).
         log: Called with one line per finished run.
+        variants: The variants to run, instead of the paper's or ``controllers``.
+        long: Also run both laws for :data:`LONG_DURATION` on every scenario.
+        measurement: ``"ideal"`` or ``"filtered"``: what the controllers of the comparison,
+            K_v and tuned groups measure of ẋ (the measurement group keeps its own).
+        time_constant: The filter's time constant [s] (default 5 ms).
+        x_noise: Standard deviation of noise on their measured x [m].
+        save_runs: The group whose runs are saved as ``.npz`` (``"all"``, or ``"none"``).
+
+    Returns:
+        Every run, the long ones last (their variants are labelled ``<label>-long``, group ``"long"``).
 
     Raises:
         OutputError: ``out_dir`` cannot be written (before any run), or a late write
             failed (after every run, with the fallback folder in the message).
+        InvalidInputError: An unknown measurement, a negative noise or time constant,
+            or an unknown controller name.
     """
     from ..analysis.plotting import plot_paper_figures
+    from ..analysis.study_plots import plot_study_figures
+    from ..controllers.measurement import DEFAULT_TIME_CONSTANT
     from ..description.scenarios import load_scenario
     from ..kinematics.robot import load_robot
+    from .details import details, long_details
 
+    started = time.perf_counter()
     outputs = Outputs(check_output_folder(out_dir, "output folder"))
+    time_constant = DEFAULT_TIME_CONSTANT if time_constant is None else time_constant
+    chosen = tuple(variants) if variants is not None else _variants(robot, controllers, measurement, time_constant,
+                                                                     x_noise)
     truth = load_robot(robot, parameters="actual")
-    runs = []
+    runs, long_runs = [], []
     for scenario_name in scenarios:
         scenario = load_scenario(truth, scenario_name)
         overlay = {}
-        for kind in controllers:
-            options = dict(PAPER_GAINS) if controller_kind(kind).scale_free else None
-            item = run(truth, scenario, kind, duration, progress, options=options)
-            outputs.write(lambda folder, item=item, name=f"{scenario_name}_{kind}.npz": item.result.save(folder / name))
-            overlay[kind] = item.result
+        for variant in chosen:
+            item = run_variant(truth, scenario, variant, duration, progress)
+            if save_runs == "all" or variant.group == save_runs:
+                outputs.write(lambda folder, item=item, name=f"{scenario_name}_{variant.label}.npz":
+                              item.result.save(folder / name))
+            if variant.group == "comparison" and variant.kind in PAPER_CONTROLLERS and variant.adapted is None:
+                overlay[variant.kind] = item.result
             runs.append(item)
             if log is not None:
-                log(f"{scenario_name:<10} {kind:<18} {item.result.t[-1]:.1f} s simulated in "
-                    f"{item.wall_time:.0f} s, {item.result.status}")
-        outputs.write(lambda folder, overlay=overlay, name=scenario_name: plot_paper_figures(overlay, name, folder))
+                log(f"{scenario_name:<10} {variant.label:<36} {item.result.t[-1]:.1f} s simulated in "
+                    f"{item.wall_time:.1f} s, {item.result.status}")
+        if overlay:
+            outputs.write(lambda folder, overlay=overlay, name=scenario_name: plot_paper_figures(overlay, name, folder))
+        if long:
+            for variant in chosen:
+                if variant.group == "comparison" and variant.adapted is None:
+                    variant = replace(variant, label=f"{variant.label}-long", group="long")
+                    item = run_variant(truth, scenario, variant, LONG_DURATION, progress)
+                    long_runs.append(item)
+                    if log is not None:
+                        log(f"{scenario_name:<10} {variant.label:<36} {item.result.t[-1]:.1f} s "
+                            f"simulated in {item.wall_time:.1f} s, {item.result.status}")
     entries = [(r.scenario, r.controller, r.metrics) for r in runs]
-    outputs.write(lambda folder: write_metrics_table(entries, folder))
+    groups = {r.controller: r.variant.group if r.variant else "comparison" for r in runs}
+    annotations = {r.controller: _annotation(r) for r in runs}
+    outputs.write(lambda folder: write_metrics_table(entries, folder, groups=groups, annotations=annotations))
+    outputs.write(lambda folder: plot_study_figures(runs, truth, folder, long_runs=long_runs))
+    if long_runs:
+        outputs.write(lambda folder: _write_json(folder / "long_metrics.json", long_details(long_runs, truth)))
+    numbers = details(runs, truth)
+    numbers["wall_time"] = {"total": time.perf_counter() - started, "runs": sum(r.wall_time for r in runs),
+                            "long_runs": sum(r.wall_time for r in long_runs), "count": len(runs)}
+    outputs.write(lambda folder: _write_json(folder / "details.json", numbers))
     outputs.finish()
-    return runs
+    return runs + long_runs
 
 
-# -- the metrics table -------------------------------------------------------------
-#: CSV name of each effort unit, in column names.
-_UNIT_NAMES = {"N·m": "Nm", "N": "N", "N or N·m": "unknown"}
-_DEGREES = 180.0 / math.pi
+def _annotation(item: Run) -> dict[str, Any]:
+    """What ``metrics.json`` says of a run besides its metrics: its variant."""
+    variant = item.variant
+    if variant is None:
+        return {}
+    return {"kind": variant.kind, "group": variant.group, "options": dict(variant.options),
+            "adapted": list(variant.adapted) if variant.adapted else None, "measurement": variant.measurement,
+            "time_constant": variant.time_constant if variant.measurement == "filtered" else None,
+            "x_noise": variant.x_noise, "wall_time": item.wall_time}
 
 
-def _effort(unit: str, index: int) -> Callable[[Metrics], float]:
-    """The aggregate ``index`` (1 rms, 2 peak, 3 total variation) of a run's actuators of one effort unit."""
-    def value(metrics: Metrics) -> float:
-        return next((group[index] for group in metrics.effort_groups() if group[0] == unit), math.nan)
+def _write_json(path: Path, values: Any) -> Path:
+    import json
 
-    return value
+    from ..files import write_text
 
-
-def table_columns(angles: bool = False, effort_units: Iterable[str] = ("N·m",)) -> tuple[tuple, ...]:
-    """The table's columns: (Markdown header, CSV column, value from Metrics, format).
-
-    Errors are in mm (the position's) and deg (the angle's, for a task with
-    angles: then the position columns say |p − p_d|); efforts get a column per
-    unit that occurs, N·m for revolute actuators and N for prismatic ones, the
-    CSV name saying which (``rms_torque_Nm``, ``rms_force_N``).
-
-    Args:
-        angles: Whether the task holds angles.
-        effort_units: The effort units of the actuators.
-    """
-    e = "\\|p−p_d\\|" if angles else "\\|e\\|"
-    columns = [
-        (f"rms {e} [mm]", "rms_error_mm", lambda m: 1e3 * m.rms_error, ".3f"),
-        (f"rms {e}, last 20 % [mm]", "rms_error_last20_mm", lambda m: 1e3 * m.rms_error_final, ".3g"),
-        (f"max {e} [mm]", "max_error_mm", lambda m: 1e3 * m.max_error, ".2f"),
-    ]
-    if angles:
-        columns += [
-            ("rms angle error [deg]", "rms_angle_error_deg", lambda m: _DEGREES * m.orientation_rms_error, ".3g"),
-            ("max angle error [deg]", "max_angle_error_deg", lambda m: _DEGREES * m.orientation_max_error, ".3g"),
-        ]
-    columns += [
-        ("settling to 1 mm [s]", "settling_time_1mm_s", lambda m: m.settling_time, ".2f"),
-        (f"∫{e}dt [mm s]", "integral_error_mm_s", lambda m: 1e3 * m.integral_error, ".2f"),
-    ]
-    for unit in dict.fromkeys(effort_units):
-        word, suffix = "force" if unit == "N" else "torque", _UNIT_NAMES.get(unit, "unknown")
-        columns += [
-            (f"rms τ [{unit}]", f"rms_{word}_{suffix}", _effort(unit, 1), ".4f"),
-            (f"peak \\|τ\\| [{unit}]", f"peak_{word}_{suffix}", _effort(unit, 2), ".4f"),
-            (f"τ total variation [{unit}]", f"{word}_variation_{suffix}", _effort(unit, 3), ".3f"),
-        ]
-    columns += [
-        ("final \\|θ̃7\\| [mm]", "theta7_error_mm", lambda m: 1e3 * m.theta7_error_norm, ".2f"),
-        ("final \\|θ̃1\\|/\\|θ1\\|", "theta1_relative_error", lambda m: m.theta1_relative_error, ".3f"),
-    ]
-    return tuple(columns)
-
-
-#: The columns of the paper's robot (a task of lengths, revolute actuators).
-TABLE_COLUMNS = table_columns()
-
-
-def _columns_of(metrics: Iterable[Metrics]) -> tuple[tuple, ...]:
-    """The columns for some runs: angle columns if a task holds angles, a set per effort unit."""
-    metrics = list(metrics)
-    if not metrics:
-        return TABLE_COLUMNS
-    angles = any(m.units.angle_rows or not math.isnan(m.orientation_rms_error) for m in metrics)
-    return table_columns(angles, [unit for m in metrics for unit in m.units.effort_units])
-
-
-def metrics_rows(entries: Iterable[tuple[str, str, Metrics]]) -> list[dict[str, Any]]:
-    """One dict per run: scenario, controller, status and every table column (CSV names).
-
-    The columns are those of :func:`table_columns` for the runs' tasks and actuators.
-    """
-    entries = list(entries)
-    columns = _columns_of(m for _, _, m in entries)
-    rows = []
-    for scenario, controller, metrics in entries:
-        row = {"scenario": scenario, "controller": controller, "status": metrics.status}
-        row.update({column: float(value(metrics)) for _, column, value, _ in columns})
-        rows.append(row)
-    return rows
-
-
-def _cell(value: float, spec: str) -> str:
-    if math.isnan(value):
-        return "–"
-    if math.isinf(value):
-        return "never"
-    return format(value, spec)
-
-
-def _row_columns(rows: list[dict]) -> tuple[tuple, ...]:
-    """The columns that rows of :func:`metrics_rows` hold, in :func:`table_columns`' order."""
-    names = {name for row in rows for name in row}
-    units = [unit for unit, suffix in _UNIT_NAMES.items()
-             if f"rms_{'force' if unit == 'N' else 'torque'}_{suffix}" in names]
-    return table_columns("rms_angle_error_deg" in names, units)
-
-
-def _table_cells(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
-    columns = _row_columns(rows)
-    headers = ["scenario", "controller"] + [header for header, *_ in columns]
-    body = []
-    for row in rows:
-        name = row["controller"] if row["status"] == "completed" else f"{row['controller']} ({row['status']})"
-        body.append([row["scenario"], name] + [_cell(row.get(column, math.nan), spec)
-                                               for _, column, _, spec in columns])
-    return headers, body
-
-
-def format_metrics_table(rows: list[dict[str, Any]]) -> str:
-    """The rows as a Markdown table (runs that did not complete are marked)."""
-    headers, body = _table_cells(rows)
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * 2 + "---:|" * (len(headers) - 2)]
-    lines += ["| " + " | ".join(cells) + " |" for cells in body]
-    return "\n".join(lines) + "\n"
-
-
-def format_metrics_text(rows: list[dict[str, Any]]) -> str:
-    """The rows as aligned plain text for a terminal: one column per run, one line per metric."""
-    headers, body = _table_cells(rows)
-    headers = [header.replace("\\|", "|") for header in headers]
-    columns = [[f"{cells[0]}/{cells[1]}", *cells[2:]] for cells in body]
-    names = ["", *headers[2:]]
-    width = max(len(name) for name in names)
-    widths = [max(len(cell) for cell in column) for column in columns]
-    lines = []
-    for i, name in enumerate(names):
-        cells = [column[i].rjust(w) for column, w in zip(columns, widths, strict=True)]
-        lines.append("  ".join([name.ljust(width), *cells]).rstrip())
-    return "\n".join(lines) + "\n"
-
-
-def write_metrics_table(entries: Iterable[tuple[str, str, Metrics]], out_dir: str | Path) -> list[Path]:
-    """Write ``metrics.csv``, ``metrics.md`` and ``metrics.json`` (every field) into ``out_dir``, atomically.
-
-    Args:
-        entries: ``(scenario, controller, Metrics)`` per run.
-        out_dir: The folder (created if missing).
-
-    Returns:
-        The three paths.
-
-    Raises:
-        OutputError: A file cannot be written.
-    """
-    entries = list(entries)
-    out_dir = Path(out_dir)
-    rows = metrics_rows(entries)
-    csv_path, md_path, json_path = (out_dir / f"metrics.{suffix}" for suffix in ("csv", "md", "json"))
-    with atomic_file(csv_path, text=True, newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["scenario", "controller"])
-        writer.writeheader()
-        writer.writerows(rows)
-    write_text(md_path, format_metrics_table(rows))
-    full = [{"scenario": s, **m.as_dict(), "controller": c} for s, c, m in entries]
-    write_text(json_path, json.dumps(full, indent=1, default=str) + "\n")
-    return [csv_path, md_path, json_path]
+    return write_text(path, json.dumps(values, indent=1, default=float) + "\n")
