@@ -5,7 +5,7 @@ The paper's entries are products of a rod mass and a monomial of (l11, l21), so 
 is one of the lifted parameters. The script stacks the lifted regressor over random
 states, and reports: which lifted columns are identically zero, the rank of the
 paper's 14 columns, whether they span the whole regressor, and the linear map
-θ1(base) = T θ1(paper).
+θ1(base) = T θ1(paper) (``par.adapted_map`` of ``LinearParametrization(adapted=...)``).
 
 Run: python benchmarks/paper_theta1.py
 """
@@ -14,15 +14,8 @@ import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 import numpy as np
 
 import parallel_adaptive as pa
+from parallel_adaptive.experiments.paper import PAPER_THETA1 as PAPER  # (paper symbol, lifted parameter)
 from parallel_adaptive.identification import lifting
-
-PAPER = [  # paper symbol -> lifted parameter name (links: AB = 1, BC = 2, CD = 3, DE = 4)
-    ("m1 l11^2", "m[AB]*l11^2"), ("m2 l11^2", "m[BC]*l11^2"), ("m3 l11^2", "m[CD]*l11^2"),
-    ("m2 l11 l21", "m[BC]*l11*l21"), ("m3 l11 l21", "m[CD]*l11*l21"),
-    ("m1 l11", "m[AB]*l11"), ("m2 l11", "m[BC]*l11"), ("m3 l11", "m[CD]*l11"),
-    ("m2 l21^2", "m[BC]*l21^2"), ("m3 l21^2", "m[CD]*l21^2"), ("m4 l21^2", "m[DE]*l21^2"),
-    ("m2 l21", "m[BC]*l21"), ("m3 l21", "m[CD]*l21"), ("m4 l21", "m[DE]*l21"),
-]
 
 
 def main() -> None:

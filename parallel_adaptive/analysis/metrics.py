@@ -172,6 +172,21 @@ class Metrics:
             out[item.name] = value.tolist() if isinstance(value, np.ndarray) else value
         return out
 
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Metrics:
+        """The metrics of :meth:`as_dict` (JSON values: arrays as lists); keys that are no field are ignored."""
+        names = {item.name for item in fields(cls)}
+        arrays = {"rms_torque", "peak_torque", "torque_variation", "theta1_error", "theta7_error", "rate_variation"}
+        kept = {}
+        for name, value in values.items():
+            if name in names:
+                if name in arrays and value is not None:
+                    value = np.asarray(value, dtype=float)
+                elif name in ("joints", "task_coordinates", "actuator_types"):
+                    value = tuple(value)
+                kept[name] = value
+        return cls(**kept)
+
     def summary(self) -> str:
         """A few lines for a terminal, each quantity in its unit (lengths in mm, angles in deg)."""
         units = self.units

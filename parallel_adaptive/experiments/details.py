@@ -62,8 +62,12 @@ def run_details(item: Any, truth: ParallelRobot) -> dict[str, Any]:
         values["theta7_initial"] = theta7[0].tolist()
         values["theta7_final"] = theta7[-1].tolist()
         values["theta7_true"] = par.kinematic_parameters(truth).tolist()
-        values["theta1_path"] = float(np.sum(np.linalg.norm(np.diff(par.to_base(result.estimates[:, :n1]), axis=0),
-                                                             axis=1)))
+        base = par.to_base(result.estimates[:, :n1])
+        theta_b = par.base_parameters(truth)
+        relative = np.linalg.norm(base - theta_b, axis=1) / np.linalg.norm(theta_b)
+        values["theta1_base_relative_error"] = {"initial": float(relative[0]), "max": float(relative.max()),
+                                                "time_of_max": float(t[int(np.argmax(relative))])}
+        values["theta1_path"] = float(np.sum(np.linalg.norm(np.diff(base, axis=0), axis=1)))
         time_steps, margin = singularity_margin(result, truth)
         values["sigma_min"] = {"min": float(margin.min()), "time_of_min": float(time_steps[int(np.argmin(margin))]),
                                "median": float(np.median(margin))}
@@ -75,6 +79,7 @@ def run_details(item: Any, truth: ParallelRobot) -> dict[str, Any]:
         values["passages"] = [{"start": a, "end": b, "theta7_start": theta7[np.searchsorted(t, a)].tolist(),
                                "theta7_end": theta7[np.searchsorted(t, b)].tolist()} for a, b in windows]
         total = float(steps.sum())
+        values["passage_time_share"] = float(sum(b - a for a, b in windows) / (t[-1] - t[0]))
         values["theta7_path"] = total
         values["theta7_share_in_passages"] = float(steps[inside].sum() / total) if total > 0 else math.nan
         balance = _dissipation_balance(item, truth)
@@ -87,6 +92,12 @@ def _torque_difference(a: Any, b: Any) -> float | None:
     if a is None or b is None or a.result.tau.shape != b.result.tau.shape:
         return None
     return float(np.abs(a.result.tau - b.result.tau).max())
+
+
+def _error_difference(a: Any, b: Any) -> float | None:
+    if a is None or b is None or a.result.t.shape != b.result.t.shape:
+        return None
+    return float(np.abs(error_norm(a.result) - error_norm(b.result)).max())
 
 
 def details(runs: Iterable[Any], truth: ParallelRobot) -> dict[str, Any]:
@@ -108,8 +119,20 @@ def details(runs: Iterable[Any], truth: ParallelRobot) -> dict[str, Any]:
                 "kv0_torque": _torque_difference(mine.get("adaptive-jacobian-kv0"), mine.get("backstepping")),
                 "paper_theta1_torque": _torque_difference(mine.get("backstepping-paper-theta1"),
                                                           mine.get("backstepping")),
+                "contrast_torque": _torque_difference(mine.get("adaptive-jacobian"), mine.get("backstepping")),
+                "contrast_error": _error_difference(mine.get("adaptive-jacobian"), mine.get("backstepping")),
+                "paper_theta1_error": _error_difference(mine.get("backstepping-paper-theta1"),
+                                                        mine.get("backstepping")),
             },
         }
+    paper = next((r for r in runs if r.parametrization is not None and r.parametrization.adapted_map is not None), None)
+    if paper is not None:
+        T = paper.parametrization.adapted_map
+        eigenvalues = np.linalg.eigvalsh(T @ T.T)
+        out["adapted"] = {"n_adapted": int(T.shape[1]), "n_base": int(T.shape[0]),
+                          "rank": int(np.linalg.matrix_rank(T)), "gain_eigenvalues": eigenvalues.tolist(),
+                          "gain_eigenvalue_min": float(eigenvalues.min()),
+                          "gain_eigenvalue_max": float(eigenvalues.max())}
     return out
 
 

@@ -330,7 +330,8 @@ def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Ite
         outputs.write(lambda folder: _write_json(folder / "long_metrics.json", long_details(long_runs, truth)))
     numbers = details(runs, truth)
     numbers["wall_time"] = {"total": time.perf_counter() - started, "runs": sum(r.wall_time for r in runs),
-                            "long_runs": sum(r.wall_time for r in long_runs), "count": len(runs)}
+                            "long_runs": sum(r.wall_time for r in long_runs), "count": len(runs),
+                            "long_count": len(long_runs)}
     outputs.write(lambda folder: _write_json(folder / "details.json", numbers))
     outputs.finish()
     return runs + long_runs
