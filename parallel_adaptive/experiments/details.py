@@ -146,6 +146,6 @@ def long_details(runs: Iterable[Any], truth: ParallelRobot, window: float = LONG
         for a, b in zip(edges[:-1], edges[1:], strict=True):
             keep = (t >= a) & (t < b) if b < edges[-1] else (t >= a) & (t <= b)
             windows.append(float(np.sqrt(np.mean(norm[keep] ** 2))))
-        rows.append({"scenario": item.scenario, "controller": item.controller, "window": window,
-                     "rms_error_windows": windows, **item.metrics.as_dict()})
+        rows.append({**item.metrics.as_dict(), "scenario": item.scenario, "controller": item.controller,
+                     "window": window, "rms_error_windows": windows})
     return rows

@@ -229,7 +229,7 @@ def _format(value: Any, spec: str | None) -> str:
 
 
 def render(template: str, values: Mapping[str, Any]) -> str:
-    """Fill a template (see the module).
+    """Fill a template (see the module); runs of blank lines that blocks leave are made one.
 
     Raises:
         InvalidInputError: A placeholder names no value of the context.
@@ -252,7 +252,7 @@ def render(template: str, values: Mapping[str, Any]) -> str:
             raise InvalidInputError(f"the results template names {match.group(0)}, which the data do not hold "
                                     f"({type(error).__name__}: {error})") from None
 
-    return _PLACEHOLDER.sub(fill, template)
+    return re.sub(r"\n{3,}", "\n\n", _PLACEHOLDER.sub(fill, template))
 
 
 def render_results_doc(folder: str | Path, template: str | Path = TEMPLATE) -> str:
