@@ -5,7 +5,8 @@ link mass by up to ±10 %, and each active start coordinate by up to ±0.05 rad 
 circle then starts off its reference); the controllers keep the ``nominal`` model.
 Both laws run on the same draws (the campaign machinery's seeds), at the paper's gains
 (backstepping k = β = 1, the contrast's defaults with K_v = 0.5) and at the gains of
-``benchmarks/paper_tuning.py`` (``parallel_adaptive.experiments.paper.TUNED_GAINS``).
+``benchmarks/paper_tuning.py`` (``parallel_adaptive.experiments.paper.TUNED_GAINS``), and
+at the paper's gains with ẋ filtered (τ = 5 ms) from an x measured with 10 µm of noise.
 Each claim of ``parallel_adaptive.experiments.claims`` is tested on the pairs
 (median relative difference, 95 % interval of the mean, Wilcoxon signed-rank p).
 
@@ -23,18 +24,23 @@ from pathlib import Path
 
 import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 
+from parallel_adaptive.controllers.measurement import DEFAULT_TIME_CONSTANT
 from parallel_adaptive.controllers.registry import PAPER_GAINS
 from parallel_adaptive.experiments.claims import CLAIMS, GainSet, run_study
 from parallel_adaptive.experiments.paper import PAPER_ROBOT, PAPER_SCENARIOS, TUNED_GAINS
 from parallel_adaptive.experiments.tuning import label
+from parallel_adaptive.experiments.variants import X_NOISE
 
 
 def gain_sets() -> list[GainSet]:
-    """The paper's gains, and the tuned ones when there are some."""
+    """The paper's gains, the tuned ones when there are some, and the paper's with ẋ filtered from a noisy x."""
     sets = [GainSet("paper", label("backstepping", PAPER_GAINS), "adaptive-jacobian")]
     if TUNED_GAINS:
         sets.append(GainSet("tuned", label("backstepping", TUNED_GAINS["backstepping"]),
                             label("adaptive-jacobian", TUNED_GAINS["adaptive-jacobian"])))
+    filtered = {"velocity_filter": DEFAULT_TIME_CONSTANT}
+    sets.append(GainSet("paper, ẋ filtered, x noisy", label("backstepping", {**PAPER_GAINS, **filtered}),
+                        label("adaptive-jacobian", filtered), noise=f"x={X_NOISE:g}"))
     return sets
 
 

@@ -16,8 +16,8 @@ gives to ``backstepping / contrast − 1``.
   test of the paired differences a two-sided p below :data:`SIGNIFICANCE`.
 * :func:`run_study` draws the robots and starts through the campaign machinery
   (:func:`~parallel_adaptive.experiments.campaigns.simulate_run`: the same seeds and
-  draws as a campaign of that spec) and runs both laws at the paper's and at the
-  tuned gains on each draw.
+  draws as a campaign of that spec) and runs both laws of each gain set on each draw:
+  at the paper's and at the tuned gains, and with ẋ filtered from a noisy x.
 """
 
 from __future__ import annotations
@@ -181,11 +181,19 @@ def study_run(spec: Any, run_id: int, label: str) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class GainSet:
-    """The gains of both laws in one comparison: labels of campaign controllers."""
+    """The gains of both laws in one comparison: labels of campaign controllers, and the measurement noise.
+
+    Attributes:
+        name: The comparison's name.
+        backstepping: Campaign label of the backstepping law (``backstepping:k1=1,...``).
+        contrast: Campaign label of the contrast.
+        noise: Measurement noise of both (campaign syntax, ``"x=1e-5"``), or None.
+    """
 
     name: str
     backstepping: str
     contrast: str
+    noise: str | None = None
 
 
 def run_study(gain_sets: Iterable[GainSet], runs: int, *, robot: str = "five_bar",
@@ -213,28 +221,30 @@ def run_study(gain_sets: Iterable[GainSet], runs: int, *, robot: str = "five_bar
     from .campaigns.spec import make_spec
 
     gain_sets = list(gain_sets)
-    labels = list(dict.fromkeys(label for g in gain_sets for label in (g.backstepping, g.contrast)))
     rows: list[dict[str, Any]] = []
-    for scenario in scenarios:
-        spec = make_spec(robot, runs, labels, scenario, perturb, None, None, None, duration, seed, around)
-        tasks = [(spec, run_id, label) for run_id in range(runs) for label in labels]
-        if executor is None:
-            done = [study_run(*task) for task in tasks]
-        else:
-            done = list(executor.map(study_run, *zip(*tasks, strict=True)))
-        for values in done:
-            values["scenario"] = scenario
-        rows += done
-        if log is not None:
-            failed = sum(values["status"] != "completed" for values in done)
-            log(f"{scenario}: {len(done)} runs, {failed} did not complete")
+    for noise in dict.fromkeys(g.noise for g in gain_sets):
+        labels = list(dict.fromkeys(label for g in gain_sets if g.noise == noise
+                                    for label in (g.backstepping, g.contrast)))
+        for scenario in scenarios:
+            spec = make_spec(robot, runs, labels, scenario, perturb, noise, None, None, duration, seed, around)
+            tasks = [(spec, run_id, label) for run_id in range(runs) for label in labels]
+            if executor is None:
+                done = [study_run(*task) for task in tasks]
+            else:
+                done = list(executor.map(study_run, *zip(*tasks, strict=True)))
+            for values in done:
+                values["scenario"], values["noise"] = scenario, noise
+            rows += done
+            if log is not None:
+                failed = sum(values["status"] != "completed" for values in done)
+                log(f"{scenario}, noise {noise or 'none'}: {len(done)} runs, {failed} did not complete")
     claims: dict[str, dict[str, Any]] = {}
     for gains in gain_sets:
         claims[gains.name] = {}
         for claim in CLAIMS:
-            def values(label: str, claim: Claim = claim) -> list[float]:
-                mine = sorted((r for r in rows if r["scenario"] == claim.scenario and r["controller"] == label),
-                              key=lambda r: r["run"])
+            def values(label: str, claim: Claim = claim, noise: str | None = gains.noise) -> list[float]:
+                mine = sorted((r for r in rows if r["scenario"] == claim.scenario and r["controller"] == label
+                               and r["noise"] == noise), key=lambda r: r["run"])
                 return [r.get(claim.metric, math.nan) if r["status"] == "completed" else math.nan for r in mine]
 
             claims[gains.name][claim.key] = paired(claim, values(gains.backstepping), values(gains.contrast)).as_dict()

@@ -290,7 +290,13 @@ def _simulate(spec: CampaignSpec, label: str, seed: int, row: dict[str, Any], st
         q0 = truth.forward_kinematics(q0[truth.idx_q_active] + shift, q0)
     stages.enter("building the controller")
     choice = spec.controller(label)
-    controller, parametrization = make_controller(choice.kind, truth, scenario, dict(choice.options))
+    options = dict(choice.options)
+    time_constant = options.pop("velocity_filter", None)
+    controller, parametrization = make_controller(choice.kind, truth, scenario, options)
+    if time_constant is not None:
+        from ...controllers.measurement import FilteredTaskVelocity
+
+        controller = FilteredTaskVelocity(controller, time_constant)
     if spec.fault is not None:
         gains = {joint: draw.fault_gain for joint in (spec.fault.joints or truth.actuated_joints)}
         controller = ActuatorFault(controller, draw.fault_time, gains)

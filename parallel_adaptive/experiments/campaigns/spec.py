@@ -15,7 +15,8 @@ canonical text form stored in ``campaign.json``:
   ``gain`` times its command (several joints ``joint=A+E``; all without ``joint``).
   ``t`` and ``gain`` may be ranges ``LOW..HIGH``, drawn per run.
 * torque limit ``2.0`` or ``1.5..3`` [N·m or N]: symmetric saturation, fixed or drawn.
-* controller ``NAME[:option=value,...]``: ``backstepping:projection=0.5``.
+* controller ``NAME[:option=value,...]``: ``backstepping:projection=0.5``;
+  ``velocity_filter=0.005`` gives any controller ẋ filtered from the measured x.
 """
 
 from __future__ import annotations
@@ -44,6 +45,10 @@ SYNTAX = {
     "controller": "NAME[:option=value,...], e.g. backstepping:projection=0.5",
 }
 NOISE_SIGNALS = ("q", "v", "x", "x_dot")
+#: Controller options of every controller that set what it measures: ``velocity_filter=T`` gives it ẋ
+#: from the measured x through the filter of time constant T [s]
+#: (:class:`~parallel_adaptive.controllers.measurement.FilteredTaskVelocity`).
+MEASUREMENT_OPTIONS = ("velocity_filter",)
 #: Controller options that are not numbers a campaign can set.
 
 def format_number(value: float) -> str:
@@ -351,7 +356,7 @@ class ControllerSpec:
         kind, _, rest = value.strip().partition(":")
         if kind not in CONTROLLERS:
             raise CampaignSpecError("controller", value, f"unknown controller '{kind}'", syntax)
-        allowed = controller_kind(kind).options
+        allowed = controller_kind(kind).options + MEASUREMENT_OPTIONS
         options = []
         for key, text in _pairs("controller", rest) if rest else []:
             if key not in allowed:

@@ -1,9 +1,10 @@
-"""Campaigns that shift the scenario's start: ``--perturb start=W``.
+"""Campaigns that shift the scenario's start (``--perturb start=W``) or filter the measured ẋ.
 
 Each active start coordinate moves by ``W u`` (``u ~ U(−1, 1)``, absolute rad or m),
 drawn from its own stream, so a campaign without the shift draws every other
 value as before; the run starts at the shifted coordinates (read back from its
-recorded q), in the scenario's assembly mode.
+recorded q), in the scenario's assembly mode. A controller option
+``velocity_filter=T`` wraps the controller in FilteredTaskVelocity.
 """
 
 from __future__ import annotations
@@ -56,3 +57,14 @@ def test_a_run_starts_at_the_shifted_coordinates(scenario):
 def test_a_start_width_out_of_range_is_refused():
     with pytest.raises(CampaignSpecError, match="start must be a number >= 0 and < 1, got '2'"):
         make_spec("five_bar", 1, perturb="start=2")
+
+
+def test_a_controller_can_get_a_filtered_velocity():
+    label = "adaptive-jacobian:velocity_filter=0.004"
+    spec = make_spec("five_bar", 1, [label], perturb=None, noise="x=1e-5", duration=DURATION)
+    row, result = simulate_run(spec, 0, label)
+    assert row["status"] == "completed", row["reason"]
+    assert result.meta["controller_settings"]["measurement"] == {"x_dot": "filtered", "time_constant": 0.004}
+    assert "x_dot_filtered" in result.signals
+    with pytest.raises(CampaignSpecError, match="velocity_filter must be a number > 0, got '0'"):
+        make_spec("five_bar", 1, ["backstepping:velocity_filter=0"])
