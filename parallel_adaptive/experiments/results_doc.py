@@ -105,7 +105,7 @@ def _claims_table(runs: Mapping[str, Mapping[str, Any]], study: Mapping[str, Any
              and all(label in runs.get(s, {}) for s in ("setpoint", "circle") for label in p[2:])]
     sets = list(study["claims"]) if study else []
     headers = ["claim", "paper's figures", "metric"] + [title for _, title, *_ in pairs] + [
-        f"study, {name} gains (n, p)" for name in sets]
+        f"study: {name} (n, p)" for name in sets]
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * 3 + "---|" * (len(headers) - 3)]
     for claim in CLAIMS:
         cells = [f"{claim.scenario}: {claim.text}", claim.figures, f"`{claim.metric}` ({claim.direction})"]
