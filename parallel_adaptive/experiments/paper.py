@@ -32,4 +32,7 @@ TUNING_TORQUE_WEIGHT = 1.0
 
 #: Gains found by the gain search of ``benchmarks/paper_tuning.py`` (docs/results.md),
 #: by controller: the backstepping law's raw gains and the contrast's.
-TUNED_GAINS: dict[str, dict[str, float]] = {}
+TUNED_GAINS: dict[str, dict[str, float]] = {
+    "backstepping": {"k1": 1.0, "k2": 0.5, "beta1": 4.0, "beta2": 0.015625},
+    "adaptive-jacobian": {"alpha": 0.5, "kp": 1.0, "kv": 0.5, "k": 1.0, "ld": 1.0, "lk": 512.0},
+}
