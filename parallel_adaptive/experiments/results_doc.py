@@ -133,6 +133,28 @@ def _study_table(study: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _completion_table(study: Mapping[str, Any]) -> str:
+    """Per gain set and scenario: how many runs of each law completed, and when the others stopped."""
+    lines = ["| gains | scenario | backstepping completed | contrast completed | the others stopped |",
+             "|---|---|---:|---:|---|"]
+    rows = study["rows"]
+    for gains in study["settings"]["gain_sets"]:
+        for scenario in study["settings"]["scenarios"]:
+            cells, stopped = [], []
+            for law in ("backstepping", "contrast"):
+                mine = [r for r in rows if r["scenario"] == scenario and r["controller"] == gains[law]
+                        and r.get("noise") == gains.get("noise")]
+                cells.append(f"{sum(r['status'] == 'completed' for r in mine)}/{len(mine)}")
+                for status in sorted({r["status"] for r in mine} - {"completed"}):
+                    times = [float(m.group(1)) for r in mine if r["status"] == status
+                             for m in [re.match(r"t = ([0-9.]+) s", r["reason"])] if m]
+                    count = sum(r["status"] == status for r in mine)
+                    span = f" at t = {min(times):.2f}–{max(times):.2f} s" if times else ""
+                    stopped.append(f"{law}: {count} × {status.replace('_', ' ')}{span}")
+            lines.append(f"| {gains['name']} | {scenario} | {cells[0]} | {cells[1]} | {'; '.join(stopped) or '–'} |")
+    return "\n".join(lines)
+
+
 def _percent(value: float) -> str:
     return "–" if value is None or not math.isfinite(value) else f"{100 * value:+.1f} %"
 
@@ -153,6 +175,7 @@ def context(data: Mapping[str, Any]) -> dict[str, Any]:
     values["claims_table"] = _claims_table(runs, data.get("claims"))
     if data.get("claims"):
         values["study_table"] = _study_table(data["claims"])
+        values["completion_table"] = _completion_table(data["claims"])
     values["r"], values["v"] = {}, {}
     for claim in CLAIMS:
         for key, _, a, b in PAIRS:
