@@ -11,6 +11,7 @@ Each claim of ``parallel_adaptive.experiments.claims`` is tested on the pairs
 (median relative difference, 95 % interval of the mean, Wilcoxon signed-rank p).
 
     python benchmarks/paper_claims.py --out docs/results/claims.json     # ~10 min on 2 cores
+    python benchmarks/paper_claims.py --out docs/results/claims.json --retest   # the tests again, same runs
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import checkout  # noqa: F401  (this checkout's parallel_adaptive)
 
 from parallel_adaptive.controllers.measurement import DEFAULT_TIME_CONSTANT
 from parallel_adaptive.controllers.registry import PAPER_GAINS
-from parallel_adaptive.experiments.claims import CLAIMS, GainSet, run_study
+from parallel_adaptive.experiments.claims import CLAIMS, GainSet, claim_tests, run_study
 from parallel_adaptive.experiments.paper import PAPER_ROBOT, PAPER_SCENARIOS, TUNED_GAINS
 from parallel_adaptive.experiments.tuning import label
 from parallel_adaptive.experiments.variants import X_NOISE
@@ -51,12 +52,17 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=None, help="simulated time per run [s] (default 20)")
+    parser.add_argument("--retest", action="store_true", help="test the claims again on the runs of --out")
     args = parser.parse_args()
     start = time.perf_counter()
-    with cf.ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        study = run_study(gain_sets(), args.runs, robot=PAPER_ROBOT, scenarios=PAPER_SCENARIOS, seed=args.seed,
-                          duration=args.duration, executor=pool, log=print)
-    study["settings"]["tuned_gains"] = TUNED_GAINS
+    if args.retest:
+        study = json.loads(args.out.read_text())
+        study["claims"] = claim_tests(study["rows"], [GainSet(**g) for g in study["settings"]["gain_sets"]])
+    else:
+        with cf.ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            study = run_study(gain_sets(), args.runs, robot=PAPER_ROBOT, scenarios=PAPER_SCENARIOS, seed=args.seed,
+                              duration=args.duration, executor=pool, log=print)
+        study["settings"]["tuned_gains"] = TUNED_GAINS
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(study, indent=1) + "\n")
     for name, claims in study["claims"].items():

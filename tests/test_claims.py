@@ -13,7 +13,16 @@ import pytest
 
 from parallel_adaptive.analysis.metrics import compute_metrics
 from parallel_adaptive.experiments.campaigns import make_spec, simulate_run
-from parallel_adaptive.experiments.claims import CLAIMS, GainSet, metric_value, paired, run_study, study_run, verdict
+from parallel_adaptive.experiments.claims import (
+    CLAIMS,
+    GainSet,
+    median_interval,
+    metric_value,
+    paired,
+    run_study,
+    study_run,
+    verdict,
+)
 
 LESS = next(c for c in CLAIMS if c.key == "setpoint-torque")
 MORE = next(c for c in CLAIMS if c.key == "circle-convergence")
@@ -48,6 +57,13 @@ def test_the_paired_test_on_many_draws():
     assert mixed.p_value > 0.05 and mixed.verdict == "no significant difference"
     nan = paired(LESS, [math.nan, 1.0], [1.0, 1.0])
     assert nan.n == 1 and math.isnan(nan.p_value)
+
+
+def test_the_interval_of_the_median_is_the_sign_tests():
+    """n = 10: P(B ≤ 1) = 11/1024 ≤ 0.025 < P(B ≤ 2) = 56/1024, so the interval is (x_(2), x_(9))."""
+    values = np.arange(10.0)[::-1]
+    assert median_interval(values) == (1.0, 8.0)
+    assert all(math.isnan(v) for v in median_interval(np.arange(5.0)))  # P(B ≤ 0) = 1/32 > 0.025
 
 
 def test_a_study_run_gives_the_metrics_of_its_campaign_run():

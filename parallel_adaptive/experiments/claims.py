@@ -114,7 +114,8 @@ class Paired:
         n: Pairs with finite values.
         median: Median of ``backstepping / contrast − 1``.
         mean: Its mean.
-        low, high: The 95 % confidence interval of the mean (Student's t).
+        low, high: The distribution-free 95 % confidence interval of the median (order
+            statistics of the binomial sign test; NaN for fewer than 6 pairs).
         wins: Pairs in which the difference has the paper's sign.
         p_value: Two-sided p of the Wilcoxon signed-rank test of the paired differences (NaN for n < 2,
             1 when every difference is 0).
@@ -147,19 +148,37 @@ def paired(claim: Claim, backstepping: Iterable[float], contrast: Iterable[float
     if n == 0:
         return Paired(0, math.nan, math.nan, math.nan, math.nan, 0, math.nan, "no significant difference")
     mean = float(np.mean(relative))
+    differences = a - b
     if n > 1:
-        half = float(stats.t.ppf(0.975, n - 1) * np.std(relative, ddof=1) / math.sqrt(n))
-        differences = a - b
         p_value = 1.0 if not np.any(differences) else float(stats.wilcoxon(differences).pvalue)
     else:
-        half, p_value = math.nan, math.nan
+        p_value = math.nan
+    low, high = median_interval(relative)
     median = float(np.median(relative))
     wins = int(np.sum(relative * _sign(claim) > 0))
     significant = p_value < SIGNIFICANCE and abs(median) >= THRESHOLD
     outcome = "no significant difference"
     if significant:
         outcome = "holds" if median * _sign(claim) > 0 else "opposite"
-    return Paired(n, median, mean, mean - half, mean + half, wins, p_value, outcome)
+    return Paired(n, median, mean, low, high, wins, p_value, outcome)
+
+
+def median_interval(values: Iterable[float], level: float = 0.95) -> tuple[float, float]:
+    """Distribution-free confidence interval of the median: ``(x_(L), x_(n−L+1))``.
+
+    ``L`` is the largest rank with ``P(B ≤ L − 1) ≤ (1 − level)/2`` for ``B ~ Bin(n, ½)``;
+    ``(nan, nan)`` when no rank qualifies (fewer than 6 values at 95 %).
+    """
+    from scipy import stats
+
+    ordered = np.sort(np.asarray(list(values), dtype=float))
+    n = ordered.size
+    tail = 0.5 * (1.0 - level)
+    ranks = [rank for rank in range(1, n // 2 + 1) if stats.binom.cdf(rank - 1, n, 0.5) <= tail]
+    if not ranks:
+        return math.nan, math.nan
+    rank = max(ranks)
+    return float(ordered[rank - 1]), float(ordered[n - rank])
 
 
 # -- the study -------------------------------------------------------------------------------
@@ -238,6 +257,20 @@ def run_study(gain_sets: Iterable[GainSet], runs: int, *, robot: str = "five_bar
             if log is not None:
                 failed = sum(values["status"] != "completed" for values in done)
                 log(f"{scenario}, noise {noise or 'none'}: {len(done)} runs, {failed} did not complete")
+    settings = {"robot": robot, "scenarios": list(scenarios), "runs": runs, "perturb": perturb, "around": around,
+                "seed": seed, "duration": duration, "threshold": THRESHOLD, "significance": SIGNIFICANCE,
+                "gain_sets": [g.__dict__ for g in gain_sets]}
+    return {"settings": settings, "rows": rows, "claims": claim_tests(rows, gain_sets)}
+
+
+def claim_tests(rows: list[dict[str, Any]], gain_sets: Iterable[GainSet]) -> dict[str, dict[str, Any]]:
+    """Per gain set and claim, the :class:`Paired` test (as a dict) of the study's rows.
+
+    Args:
+        rows: The rows of :func:`run_study` (``scenario``, ``controller``, ``noise``, ``run``,
+            ``status`` and the claims' metrics).
+        gain_sets: The comparisons.
+    """
     claims: dict[str, dict[str, Any]] = {}
     for gains in gain_sets:
         claims[gains.name] = {}
@@ -248,7 +281,4 @@ def run_study(gain_sets: Iterable[GainSet], runs: int, *, robot: str = "five_bar
                 return [r.get(claim.metric, math.nan) if r["status"] == "completed" else math.nan for r in mine]
 
             claims[gains.name][claim.key] = paired(claim, values(gains.backstepping), values(gains.contrast)).as_dict()
-    settings = {"robot": robot, "scenarios": list(scenarios), "runs": runs, "perturb": perturb, "around": around,
-                "seed": seed, "duration": duration, "threshold": THRESHOLD, "significance": SIGNIFICANCE,
-                "gain_sets": [g.__dict__ for g in gain_sets]}
-    return {"settings": settings, "rows": rows, "claims": claims}
+    return claims

@@ -121,14 +121,14 @@ def _claims_table(runs: Mapping[str, Mapping[str, Any]], study: Mapping[str, Any
 
 
 def _study_table(study: Mapping[str, Any]) -> str:
-    """Per gain set and claim: the median and 95 % interval of ``backstepping / contrast − 1``, wins, p, verdict."""
-    lines = ["| gains | claim | median | 95 % interval of the mean | paper's way | Wilcoxon p | verdict |",
+    """Per gain set and claim: the median of ``backstepping / contrast − 1`` and its 95 % interval, wins, p, verdict."""
+    lines = ["| gains | claim | median | its 95 % interval | paper's way | Wilcoxon p | verdict |",
              "|---|---|---:|---:|---:|---:|---|"]
     for name, claims in study["claims"].items():
         for claim in CLAIMS:
             r = claims[claim.key]
             lines.append(f"| {name} | {claim.scenario}: {claim.text} | {_percent(r['median'])} | "
-                         f"{_percent(r['low'])} to {_percent(r['high'])} | {r['wins']}/{r['n']} | "
+                         f"{_interval(r['low'], r['high'])} | {r['wins']}/{r['n']} | "
                          f"{r['p_value']:.2g} | {r['verdict']} |")
     return "\n".join(lines)
 
@@ -153,6 +153,10 @@ def _completion_table(study: Mapping[str, Any]) -> str:
                     stopped.append(f"{law}: {count} × {status.replace('_', ' ')}{span}")
             lines.append(f"| {gains['name']} | {scenario} | {cells[0]} | {cells[1]} | {'; '.join(stopped) or '–'} |")
     return "\n".join(lines)
+
+
+def _interval(low: float, high: float) -> str:
+    return "–" if not (math.isfinite(low) and math.isfinite(high)) else f"{_percent(low)} to {_percent(high)}"
 
 
 def _percent(value: float) -> str:
