@@ -12,7 +12,7 @@ adaptive Jacobian contrast (α, K_p, K_v, K, L_d, L_k, from the class defaults 1
 moves, the gains found) as JSON; ``parallel_adaptive.experiments.paper.TUNED_GAINS``
 holds the gains found, and a test checks that they are the file's.
 
-    python benchmarks/paper_tuning.py --out docs/results/tuning.json     # ~15 min on 2 cores
+    python benchmarks/paper_tuning.py --out docs/results/tuning.json     # about 30 min on 2 cores
 """
 
 from __future__ import annotations
