@@ -86,6 +86,12 @@ def test_a_doc_that_cannot_be_written_is_refused_before_any_run(tmp_path, capsys
     assert "error: --doc" in capsys.readouterr().err
 
 
+def test_save_runs_names_a_group(tmp_path):
+    with pytest.raises(pa.InvalidInputError, match=re.escape("save_runs must be one of: all, none, comparison, "
+                                                             "measurement, kv, tuned, long; got 'some'")):
+        reproduce_module.reproduce(tmp_path, save_runs="some")
+
+
 def test_a_variant_names_a_known_measurement():
     with pytest.raises(pa.InvalidInputError, match=re.escape("measurement 'exact' of variant 'x' is not one of: "
                                                              "ideal, filtered")):

@@ -279,8 +279,8 @@ def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Ite
     Raises:
         OutputError: ``out_dir`` cannot be written (before any run), or a late write
             failed (after every run, with the fallback folder in the message).
-        InvalidInputError: An unknown measurement, a negative noise or time constant,
-            or an unknown controller name.
+        InvalidInputError: An unknown measurement or ``save_runs``, a negative noise or
+            time constant, or an unknown controller name.
     """
     from ..analysis.plotting import plot_paper_figures
     from ..analysis.study_plots import plot_study_figures
@@ -288,7 +288,10 @@ def reproduce(out_dir: str | Path, duration: float | None = None, scenarios: Ite
     from ..description.scenarios import load_scenario
     from ..kinematics.robot import load_robot
     from .details import details, long_details
+    from .variants import GROUPS
 
+    if save_runs not in ("all", "none", *GROUPS):
+        raise InvalidInputError(f"save_runs must be one of: all, none, {', '.join(GROUPS)}; got {save_runs!r}")
     started = time.perf_counter()
     outputs = Outputs(check_output_folder(out_dir, "output folder"))
     time_constant = DEFAULT_TIME_CONSTANT if time_constant is None else time_constant
