@@ -9,14 +9,16 @@ Jacobian); :mod:`~parallel_adaptive.controllers.adaptive` the adaptive laws on a
 :mod:`~parallel_adaptive.controllers.gains` the scale-free gains of the backstepping law and
 the check of its sampled loop; :mod:`~parallel_adaptive.controllers.model_based` the fixed-model baselines;
 :mod:`~parallel_adaptive.controllers.faults` the actuator faults that wrap any
-controller; :mod:`~parallel_adaptive.controllers.registry` the table of controllers
-known by name.
+controller; :mod:`~parallel_adaptive.controllers.measurement` the task velocity a
+controller measures (exact, or filtered from the measured x);
+:mod:`~parallel_adaptive.controllers.registry` the table of controllers known by name.
 """
 
 from .adaptive import AdaptiveBackstepping, AdaptiveJacobian
 from .base import Projection
 from .gains import Gains
 from .interface import Controller, ControlOutput
+from .measurement import FilteredTaskVelocity
 from .model_based import ComputedTorque, PDGravity
 from .registry import CONTROLLERS, ControllerKind, controller_kind
 
@@ -29,6 +31,7 @@ __all__ = [
     "ControllerKind",
     "Gains",
     "Controller",
+    "FilteredTaskVelocity",
     "PDGravity",
     "Projection",
     "controller_kind",

@@ -19,9 +19,11 @@ is a :class:`Construction`.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
 from .base_parameters import BaseParameters, base_maps, reduce_to_base
@@ -162,3 +164,41 @@ def _report(setup: LiftingSetup, lifting: Lifting, base: BaseParameters, residua
         kinematics_reason=kinematics.reason, pruning_reason=pruning.reason,
         row_supports_reason=row_wise.reason,
     )
+
+
+def adapted_parameters(adapted: str | Iterable[str], lifted_names: Sequence[str], base_map: np.ndarray,
+                       robot_name: str, rank: int) -> tuple[tuple[str, ...], np.ndarray]:
+    """The names of ``adapted``, checked, and ``T``: the columns of ``B`` they name.
+
+    ``θ_b = B θ_lifted = T θ1`` holds for every robot when the lifted parameters
+    left out have zero columns in ``B`` (the dynamics do not depend on them).
+
+    Raises:
+        InvalidInputError: No name, or a name twice.
+        NameNotFoundError: A name is not a lifted parameter.
+        ParametrizationError: The dynamics depend on a lifted parameter left out.
+    """
+    names = [adapted] if isinstance(adapted, str) else list(adapted)
+    lifted = list(lifted_names)
+    if not names:
+        raise InvalidInputError(
+            "adapted names no parameter; give some of the lifted parameters "
+            f"({', '.join(lifted)}), or adapted=None for the base parameters"
+        )
+    for name in names:
+        if name not in lifted:
+            raise NameNotFoundError("lifted parameter", str(name), lifted, f"'{robot_name}'")
+    if len(set(names)) != len(names):
+        twice = sorted({name for name in names if names.count(name) > 1})
+        raise InvalidInputError(f"adapted names a lifted parameter twice: {', '.join(twice)}")
+    columns = [lifted.index(name) for name in names]
+    scale = np.abs(base_map).max(initial=0.0)
+    left_out = [name for j, name in enumerate(lifted)
+                if j not in columns and np.abs(base_map[:, j]).max(initial=0.0) > 1e-12 * scale]
+    if left_out:
+        raise ParametrizationError(
+            f"the dynamics of '{robot_name}' depend on the lifted parameter(s) {', '.join(left_out)}, which "
+            "adapted leaves out, so Y1 T cannot represent them; add them to adapted, or pass adapted=None "
+            f"to adapt the {rank} base parameters"
+        )
+    return tuple(names), base_map[:, columns].copy()

@@ -1,7 +1,8 @@
 """What a campaign is: the robot, the scenario, the controllers and what each run draws.
 
 A :class:`CampaignSpec` holds the campaign's controllers (:class:`ControllerSpec`,
-written ``NAME[:option=value,...]``, e.g. ``backstepping:projection=0.5``) and what
+written ``NAME[:option=value,...]``, e.g. ``backstepping:projection=0.5``; the option
+``velocity_filter=0.005`` gives any controller ẋ filtered from the measured x) and what
 each run draws (:mod:`~parallel_adaptive.experiments.campaigns.draws`: perturbation,
 noise, fault, torque limit, with their text syntax); :func:`make_spec` checks it all
 against the robot. The specs print back in the canonical text form stored in
@@ -34,10 +35,16 @@ __all__ = [
     "Range",
     "format_noise",
     "format_number",
+    "MEASUREMENT_OPTIONS",
     "make_spec",
     "parse_noise",
     "parse_torque_limit",
 ]
+
+#: Controller options of every controller that set what it measures: ``velocity_filter=T`` gives it ẋ
+#: from the measured x through the filter of time constant T [s]
+#: (:class:`~parallel_adaptive.controllers.measurement.FilteredTaskVelocity`).
+MEASUREMENT_OPTIONS = ("velocity_filter",)
 
 
 @dataclass(frozen=True)
@@ -66,7 +73,7 @@ class ControllerSpec:
         kind, _, rest = value.strip().partition(":")
         if kind not in CONTROLLERS:
             raise CampaignSpecError("controller", value, f"unknown controller '{kind}'", syntax)
-        allowed = controller_kind(kind).options
+        allowed = controller_kind(kind).options + MEASUREMENT_OPTIONS
         options = []
         for key, text in parse_pairs("controller", rest) if rest else []:
             if key not in allowed:

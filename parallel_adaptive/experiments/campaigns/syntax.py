@@ -14,7 +14,7 @@ from .errors import CampaignSpecError
 #: The text syntax of each spec, as the messages and the command line's help give it.
 SYNTAX = {
     "perturb": "lengths=0.05,masses=0.1 (relative half-widths in [0, 1); a length or link name sets its own, "
-               "e.g. l0=0)",
+               "e.g. l0=0; start=0.05 shifts each active start coordinate by up to 0.05 rad or m)",
     "noise": "q=1e-4,v=1e-3,x=1e-5,x_dot=1e-4 (standard deviations >= 0 of some of q, v, x, x_dot)",
     "fault": "t=5,gain=0.5[,joint=A[+E]] (t [s] >= 0 and gain >= 0, each a number or a range LOW..HIGH)",
     "torque_limit": "2.0 or LOW..HIGH (a positive number, N·m for a revolute actuator and N for a prismatic one, "
