@@ -22,7 +22,7 @@ import numpy as np
 from ..exceptions import InvalidInputError, NameNotFoundError
 from ..validation import check_numbers
 from .checks import check_controller_object, check_output, check_torques
-from .interface import ControllerObject, ControlOutput, MeasuredState
+from .interface import ControllerObject, ControllerWrapper, ControlOutput, MeasuredState
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from ..references import Reference, ReferenceSample
 
 
-class ActuatorFault:
+class ActuatorFault(ControllerWrapper):
     """A controller whose actuator torques drop to ``gains`` times the command at ``time``.
 
     Args:
@@ -70,26 +70,7 @@ class ActuatorFault:
         self._gain_vector = None
         self._joints = ()
 
-    # -- the controller interface, delegated ------------------------------------------
-    @property
-    def name(self) -> str:
-        """The wrapped controller's name."""
-        return self.controller.name
-
-    @property
-    def period(self) -> float:
-        """The wrapped controller's sampling period [s]."""
-        return self.controller.period
-
-    @property
-    def state(self) -> np.ndarray:
-        """The wrapped controller's state (its own; the fault adds none)."""
-        return self.controller.state
-
-    @state.setter
-    def state(self, value: np.ndarray) -> None:
-        self.controller.state = value
-
+    # -- what the wrapper changes -----------------------------------------------------
     def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
         """Resolve the gains against the robot's active joints, then reset the wrapped controller.
 
@@ -100,11 +81,6 @@ class ActuatorFault:
         self._gain_vector = self._resolve(robot)
         self._joints = tuple(robot.actuated_joints)
         self.controller.reset(robot, measurement, reference)
-
-    def check_period(self, period: float) -> object:
-        """The wrapped controller's check of the control period, if it has one (see ``simulate``)."""
-        check = getattr(self.controller, "check_period", None)
-        return check(period) if callable(check) else None
 
     def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """The wrapped controller's output, its torques scaled by the gains from the fault's time on.
@@ -121,10 +97,6 @@ class ActuatorFault:
         # non-finite torques pass: simulate() stops the run as diverged
         tau = self._gain_vector * check_torques(output.tau, self._joints, self.controller, measurement.t, finite=False)
         return ControlOutput(tau=tau, state_derivative=output.state_derivative, signals=output.signals)
-
-    def advance(self, output: ControlOutput, period: float) -> None:
-        """Advance the wrapped controller; the output's state derivative is its own (only torques are scaled)."""
-        self.controller.advance(output, period)
 
     def describe(self) -> dict[str, Any]:
         """The wrapped controller's settings with ``"fault": {"time", "gains"}`` added, gains as given."""

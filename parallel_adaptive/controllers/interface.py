@@ -143,3 +143,44 @@ class Controller:
             ParallelAdaptiveError: Always; pass the controller object to ``simulate``.
         """
         raise ParallelAdaptiveError(f"{self.name} is a stateful controller; pass it to simulate()")
+
+
+class ControllerWrapper:
+    """A controller object that wraps another: name, period and state are the wrapped one's.
+
+    :class:`~parallel_adaptive.controllers.faults.ActuatorFault` and
+    :class:`~parallel_adaptive.controllers.measurement.FilteredTaskVelocity` change
+    what the wrapped controller sees or what it delivers; everything else is
+    delegated here. Subclasses set ``self.controller`` and provide ``reset`` and
+    ``compute``.
+    """
+
+    controller: ControllerObject
+
+    @property
+    def name(self) -> str:
+        """The wrapped controller's name."""
+        return self.controller.name
+
+    @property
+    def period(self) -> float:
+        """The wrapped controller's sampling period [s]."""
+        return self.controller.period
+
+    @property
+    def state(self) -> np.ndarray:
+        """The wrapped controller's state (a wrapper adds none)."""
+        return self.controller.state
+
+    @state.setter
+    def state(self, value: np.ndarray) -> None:
+        self.controller.state = value
+
+    def check_period(self, period: float) -> object:
+        """The wrapped controller's check of the control period, if it has one (see ``simulate``)."""
+        check = getattr(self.controller, "check_period", None)
+        return check(period) if callable(check) else None
+
+    def advance(self, output: ControlOutput, period: float) -> None:
+        """Advance the wrapped controller: the output's state derivative is its own."""
+        self.controller.advance(output, period)

@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..exceptions import InvalidInputError
-from .base import ControllerObject, ControlOutput, MeasuredState, check_controller_object, check_output
+from .checks import check_controller_object, check_output
+from .interface import ControllerObject, ControllerWrapper, ControlOutput, MeasuredState
 
 if TYPE_CHECKING:
     from ..kinematics.robot import ParallelRobot
@@ -49,7 +50,7 @@ class FilteredMeasurement:
     extras: dict = field(default_factory=dict)
 
 
-class FilteredTaskVelocity:
+class FilteredTaskVelocity(ControllerWrapper):
     """A controller that sees ẋ estimated from the measured x (see the module) instead of the measured ẋ.
 
     Args:
@@ -73,26 +74,7 @@ class FilteredTaskVelocity:
         self._last: tuple[float, np.ndarray] | None = None
         self._estimate = np.zeros(0)
 
-    # -- the controller interface, delegated ------------------------------------------
-    @property
-    def name(self) -> str:
-        """The wrapped controller's name."""
-        return self.controller.name
-
-    @property
-    def period(self) -> float:
-        """The wrapped controller's sampling period [s]."""
-        return self.controller.period
-
-    @property
-    def state(self) -> np.ndarray:
-        """The wrapped controller's state (the filter's own is not part of it)."""
-        return self.controller.state
-
-    @state.setter
-    def state(self, value: np.ndarray) -> None:
-        self.controller.state = value
-
+    # -- what the wrapper changes -----------------------------------------------------
     def reset(self, robot: ParallelRobot, measurement: MeasuredState, reference: Reference | None) -> None:
         """Start the filter at rest on the first measurement, then reset the wrapped controller with it.
 
@@ -108,11 +90,6 @@ class FilteredTaskVelocity:
         self._last = None
         self._estimate = np.zeros(len(measurement.x))
         self.controller.reset(robot, self._filtered(measurement), reference)
-
-    def check_period(self, period: float) -> object:
-        """The wrapped controller's check of the control period, if it has one (see ``simulate``)."""
-        check = getattr(self.controller, "check_period", None)
-        return check(period) if callable(check) else None
 
     def _filtered(self, measurement: MeasuredState) -> FilteredMeasurement:
         """The measurement with ``x_dot`` replaced by the filter's estimate, updated at a new time."""
@@ -142,10 +119,6 @@ class FilteredTaskVelocity:
         signals = dict(output.signals)
         signals["x_dot_filtered"] = seen.x_dot
         return ControlOutput(tau=output.tau, state_derivative=output.state_derivative, signals=signals)
-
-    def advance(self, output: ControlOutput, period: float) -> None:
-        """Advance the wrapped controller."""
-        self.controller.advance(output, period)
 
     def describe(self) -> dict[str, Any]:
         """The wrapped controller's settings with ``"measurement": {"x_dot": "filtered", "time_constant"}``."""
