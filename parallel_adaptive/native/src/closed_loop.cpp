@@ -52,6 +52,32 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
   P = P_identity_;
   Pdot = Matrix::Zero(nv, na);
   residual_ = Vector::Zero(plan_.n_constraints);
+  const Eigen::Index m = plan_.n_constraints, np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
+  const Eigen::Index rows = plan_.selection.rows();
+  X_ = Matrix::Zero(rows, nv);
+  Xd_ = Matrix::Zero(rows, nv);
+  closure_stacked_ = Matrix::Zero(6 * static_cast<Eigen::Index>(plan_.closure_frames.size()), nv);
+  Ap_ = Matrix::Zero(m, np);
+  Ap_inv_ = Matrix::Zero(np, m);
+  newton_jacobian_ = Matrix::Zero(m, np);
+  Ad_ = Matrix::Zero(m, na);
+  Pp_ = Matrix::Zero(np, na);
+  AdotP_ = Matrix::Zero(m, na);
+  Pdot_p_ = Matrix::Zero(np, na);
+  dw_.setZero(3, nv);
+  rotation_rows_.setZero(3, nv);
+  rotation_rate_.setZero(3, nv);
+  if (plan_.square && np) {
+    lu_ = Eigen::PartialPivLU<Matrix>(np);
+    newton_lu_ = Eigen::PartialPivLU<Matrix>(np);
+  }
+  step_ = Vector::Zero(np);
+  dv_ = Vector::Zero(nv);
+  q_next_ = Vector::Zero(model_.nq);
+  if (plan_.has_task) {
+    J_T = Matrix::Zero(rows - plan_.n_translation, na);
+    J_T_dot = J_T;
+  }
 }
 
 void ClosedLoopKernel::frame_jacobians(bool rate) {
@@ -81,25 +107,26 @@ void ClosedLoopKernel::closure_rows(const Vector* v) {
   }
   for (const RotationSlot& slot : plan_.rotation_slots) {
     const auto& R2 = data_.oMf[static_cast<size_t>(plan_.frames[static_cast<size_t>(slot.slot2)])].rotation();
-    const Matrix dw = J_[static_cast<size_t>(slot.slot1)].bottomRows(3) - J_[static_cast<size_t>(slot.slot2)].bottomRows(3);
-    const Matrix rows = R2.transpose() * dw;
-    Matrix rate_rows;
+    const size_t s1 = static_cast<size_t>(slot.slot1), s2 = static_cast<size_t>(slot.slot2);
+    dw_ = J_[s1].bottomRows(3) - J_[s2].bottomRows(3);
+    rotation_rows_.noalias() = R2.transpose() * dw_;
     if (rate) {
-      const Eigen::Vector3d w2 = J_[static_cast<size_t>(slot.slot2)].bottomRows(3) * (*v);
-      const Matrix d = dJ_[static_cast<size_t>(slot.slot1)].bottomRows(3) -
-                       dJ_[static_cast<size_t>(slot.slot2)].bottomRows(3) - pin::skew(w2) * dw;
-      rate_rows = R2.transpose() * d;
+      const Eigen::Vector3d w2 = J_[s2].bottomRows(3) * (*v);
+      const Eigen::Matrix3d w2_skew = pin::skew(w2);
+      // R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂)), in the buffers once their rows are used
+      rotation_rate_.noalias() = w2_skew * dw_;
+      dw_ = dJ_[s1].bottomRows(3) - dJ_[s2].bottomRows(3) - rotation_rate_;
+      rotation_rate_.noalias() = R2.transpose() * dw_;
     }
     for (size_t k = 0; k < slot.rows.size(); ++k) {
-      A.row(slot.row + static_cast<int>(k)) = rows.row(slot.rows[k]);
-      if (rate) Adot.row(slot.row + static_cast<int>(k)) = rate_rows.row(slot.rows[k]);
+      A.row(slot.row + static_cast<int>(k)) = rotation_rows_.row(slot.rows[k]);
+      if (rate) Adot.row(slot.row + static_cast<int>(k)) = rotation_rate_.row(slot.rows[k]);
     }
   }
 }
 
 Status ClosedLoopKernel::passive_inverse(bool check) {
   const Eigen::Index np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
-  Ap_.resize(A.rows(), np);
   for (Eigen::Index j = 0; j < np; ++j) Ap_.col(j) = A.col(plan_.idx_v_passive[static_cast<size_t>(j)]);
   auto sigma_min = [&]() {
     if (Ap_.rows() < Ap_.cols()) return 0.0;
@@ -116,9 +143,9 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
   };
   bool inverted = false;
   if (plan_.square) {
-    Eigen::PartialPivLU<Matrix> lu(Ap_);
-    Ap_inv_ = lu.inverse();
-    const double det = lu.determinant();
+    lu_.compute(Ap_);
+    Ap_inv_ = lu_.inverse();
+    const double det = lu_.determinant();
     inverted = det != 0.0 && std::isfinite(det) && Ap_inv_.allFinite();
     const double norm = inverted ? Ap_inv_.norm() : 0.0;
     sigma_bound = norm > 0.0 && std::isfinite(norm) ? 1.0 / norm : 0.0;
@@ -140,10 +167,9 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
 
 void ClosedLoopKernel::dependency_rows() {
   // P_p = −A_p⁻¹ A_d on the passive rows of P
-  Matrix Ad(A.rows(), static_cast<Eigen::Index>(plan_.idx_v_active.size()));
-  for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
-  const Matrix Pp = -Ap_inv_ * Ad;
-  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp.row(static_cast<Eigen::Index>(i));
+  for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad_.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
+  Pp_.noalias() = -Ap_inv_ * Ad_;
+  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
 }
 
 Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool check) {
@@ -156,8 +182,9 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
     const Status status = passive_inverse(check);
     if (status != Status::ok) return status;
     dependency_rows();
-    const Matrix Pdot_p = -Ap_inv_ * (Adot * P);
-    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p.row(static_cast<Eigen::Index>(i));
+    AdotP_.noalias() = Adot * P;
+    Pdot_p_.noalias() = -Ap_inv_ * AdotP_;
+    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
   }
   if (plan_.has_task) {
     const Eigen::Index task = X_.rows() - plan_.n_translation;
@@ -208,18 +235,16 @@ const Vector& ClosedLoopKernel::closure_residual(const Vector& q) {
 void ClosedLoopKernel::constraint_rows_passive() {
   // A from the closure frames' Jacobians (state.constraint_rows), passive columns
   const size_t n = plan_.closure_frames.size();
-  Matrix stacked(6 * static_cast<Eigen::Index>(n), model_.nv);
   for (size_t s = 0; s < n; ++s) {
     J_[s].setZero();
     pin::getFrameJacobian(model_, data_, static_cast<pin::FrameIndex>(plan_.closure_frames[s]),
                           pin::LOCAL_WORLD_ALIGNED, J_[s]);
     place_frame(model_, data_, plan_.closure_frames[s]);
-    stacked.middleRows(6 * static_cast<Eigen::Index>(s), 6) = J_[s];
+    closure_stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6) = J_[s];
   }
-  X_.noalias() = plan_.closure_selection * stacked;
+  X_.topRows(plan_.n_translation).noalias() = plan_.closure_selection * closure_stacked_;
   closure_rows(nullptr);
   const Eigen::Index np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
-  newton_jacobian_.resize(A.rows(), np);
   for (Eigen::Index j = 0; j < np; ++j) newton_jacobian_.col(j) = A.col(plan_.idx_v_passive[static_cast<size_t>(j)]);
 }
 
@@ -241,10 +266,10 @@ Status ClosedLoopKernel::solve_passive(Vector& q, double max_step) {
     const Matrix& J = newton_jacobian_;
     bool solved = false;
     if (J.rows() == J.cols()) {
-      Eigen::PartialPivLU<Matrix> lu(J);
-      const double det = lu.determinant();
+      newton_lu_.compute(J);
+      const double det = newton_lu_.determinant();
       if (det != 0.0 && std::isfinite(det)) {
-        step_ = lu.solve(-r);
+        step_.noalias() = -newton_lu_.solve(r);
         solved = step_.allFinite();
       }
     }
@@ -253,7 +278,8 @@ Status ClosedLoopKernel::solve_passive(Vector& q, double max_step) {
     if (largest > max_step) step_ *= max_step / largest;
     dv_.setZero();
     for (size_t j = 0; j < plan_.idx_v_passive.size(); ++j) dv_[plan_.idx_v_passive[j]] = step_[static_cast<Eigen::Index>(j)];
-    q = pin::integrate(model_, q, dv_);
+    pin::integrate(model_, q, dv_, q_next_);
+    q = q_next_;
   }
   return std::isfinite(value) ? Status::not_converged : Status::not_finite;
 }

@@ -84,9 +84,14 @@ class ClosedLoopKernel {
   pinocchio::Model model_;
   pinocchio::Data data_;
   Plan plan_;
+  // every buffer is sized once, at construction: an evaluation allocates nothing on the
+  // regular path (a singular A_p's SVD and a non-square one's pseudo-inverse do)
   std::vector<Matrix> J_, dJ_;  // per slot, (6, nv)
-  Matrix stacked_, stacked_rate_, X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_;
-  Vector residual_, step_, dv_;
+  Matrix stacked_, stacked_rate_, closure_stacked_, X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_;
+  Matrix Ad_, Pp_, AdotP_, Pdot_p_;            // (m, n_active), (n_passive, n_active), ...
+  Eigen::Matrix<double, 3, Eigen::Dynamic> dw_, rotation_rows_, rotation_rate_;  // (3, nv)
+  Eigen::PartialPivLU<Matrix> lu_, newton_lu_;
+  Vector residual_, step_, dv_, q_next_;
 };
 
 }  // namespace parallel_adaptive

@@ -22,6 +22,13 @@ ProjectedPlant::ProjectedPlant(const pin::Model& dynamics, std::shared_ptr<Close
   free_ = constraints_.empty();
   if (!free_) pin::initConstraintDynamics(model_, data_, constraints_, constraint_datas_);
   tau_ = Vector::Zero(model_.nv);
+  for (int i = 0; i < 4; ++i) {
+    a_[i] = Vector::Zero(model_.nv);
+    v_[i] = Vector::Zero(model_.nv);
+  }
+  q_stage_ = Vector::Zero(model_.nq);
+  dq_ = Vector::Zero(model_.nv);
+  velocity_ = Vector::Zero(model_.nv);
 }
 
 const Vector& ProjectedPlant::acceleration(const Vector& q, const Vector& v, const Vector& tau) {
@@ -34,21 +41,24 @@ Status ProjectedPlant::step(Vector& q, const Vector& v, const Vector& tau_actuat
   tau_.setZero();
   for (size_t i = 0; i < plan.idx_v_actuated.size(); ++i) tau_[plan.idx_v_actuated[i]] = tau_actuated[static_cast<Eigen::Index>(i)];
   const double h = 0.5 * dt;
+  // the stages (q + c v_i, v + c a_i) in the buffers sized at construction
+  const double steps[3] = {h, h, dt};
   v_[0] = v;
   a_[0] = acceleration(q, v_[0], tau_);
-  v_[1] = v + h * a_[0];
-  a_[1] = acceleration(pin::integrate(model_, q, h * v_[0]), v_[1], tau_);
-  v_[2] = v + h * a_[1];
-  a_[2] = acceleration(pin::integrate(model_, q, h * v_[1]), v_[2], tau_);
-  v_[3] = v + dt * a_[2];
-  a_[3] = acceleration(pin::integrate(model_, q, dt * v_[2]), v_[3], tau_);
+  for (int i = 1; i < 4; ++i) {
+    v_[i] = v + steps[i - 1] * a_[i - 1];
+    dq_ = steps[i - 1] * v_[i - 1];
+    pin::integrate(model_, q, dq_, q_stage_);
+    a_[i] = acceleration(q_stage_, v_[i], tau_);
+  }
   const double w = dt / 6.0;
   dq_ = w * (v_[0] + 2.0 * v_[1] + 2.0 * v_[2] + v_[3]);
-  const Vector velocity = v + w * (a_[0] + 2.0 * a_[1] + 2.0 * a_[2] + a_[3]);
-  q = pin::integrate(model_, q, dq_);
+  velocity_ = v + w * (a_[0] + 2.0 * a_[1] + 2.0 * a_[2] + a_[3]);
+  pin::integrate(model_, q, dq_, q_stage_);
+  q = q_stage_;
   const Status status = kinematics_->solve_passive(q);
   v_active.resize(static_cast<Eigen::Index>(plan.idx_v_active.size()));
-  for (size_t i = 0; i < plan.idx_v_active.size(); ++i) v_active[static_cast<Eigen::Index>(i)] = velocity[plan.idx_v_active[i]];
+  for (size_t i = 0; i < plan.idx_v_active.size(); ++i) v_active[static_cast<Eigen::Index>(i)] = velocity_[plan.idx_v_active[i]];
   return status;
 }
 

@@ -38,7 +38,8 @@ class ProjectedPlant {
   std::vector<ConstraintData, Eigen::aligned_allocator<ConstraintData>> constraint_datas_;
   pinocchio::ProximalSettingsTpl<double> settings_;
   bool free_;
-  Vector tau_, a_[4], v_[4], q_stage_, dq_;
+  // buffers sized at construction: a step allocates nothing but its result
+  Vector tau_, a_[4], v_[4], q_stage_, dq_, velocity_;
 };
 
 }  // namespace parallel_adaptive
