@@ -34,5 +34,5 @@ def step_projected(plant, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: flo
     weights = (dt / 6.0) * RK4_WEIGHTS
     dq = weights.dot(np.array([v, v2, v3, v4]))
     velocity = v + weights.dot(np.array([a1, a2, a3, a4]))
-    q_new = assembly.solve_passive(robot, robot.create_data(), pin.integrate(model, q, dq), check_singularity=False)
+    q_new = assembly.solve_passive(robot, plant.data, pin.integrate(model, q, dq), check_singularity=False)
     return q_new, velocity[robot.idx_v_active]
