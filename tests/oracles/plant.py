@@ -20,8 +20,7 @@ def step_projected(plant, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: flo
     """``(q, v_a)`` after one RK4 step of ``plant`` (a ClosedLoopPlant) from (q, v) under actuator torques tau."""
     robot, tree = plant.robot, plant._tree
     model = robot.model
-    tau_full = np.zeros(model.nv)
-    tau_full[robot.idx_v_actuated] = tau
+    tau_full = tree.torques(tau).copy()
     acceleration = tree.acceleration
     h = 0.5 * dt
     a1 = acceleration(q, v, tau_full).copy()
