@@ -7,9 +7,16 @@
 * The compiled RK4 step of the default plant matches the Python step
   (tests/oracles/plant.py) over 50 steps of a torque-driven motion, to 1e-12.
 * A step that cannot re-assemble raises the Python side's ConvergenceError.
+* The lifted kernel's ``[P | Ṗ]``, Jacobian basis and ``Y1`` match the Python
+  SampleBatch (identification/sample_batch.py, with its anchors and shared ``A_p``).
 """
 
 from __future__ import annotations
+
+import copy as copy_module
+import functools
+import pickle
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -20,6 +27,7 @@ from oracles.plant import step_projected as oracle_step
 
 import parallel_adaptive as pa
 from parallel_adaptive import native
+from parallel_adaptive.description.scenarios import load_scenario, scenario_names
 from parallel_adaptive.kinematics import assembly
 from parallel_adaptive.kinematics import state as ks
 from parallel_adaptive.simulation.plant import ClosedLoopPlant
@@ -27,6 +35,8 @@ from parallel_adaptive.simulation.plant import ClosedLoopPlant
 AGREEMENT = 1e-12
 #: the robots with closures (the serial ones have no residual and no Newton)
 CLOSED = [name for name in ROBOT_NAMES if shipped_robot(name).n_constraints]
+#: the robots with scenarios (an adaptation: uncertain lengths and an inertia model)
+SCENARIO_ROBOTS = [name for name in ROBOT_NAMES if scenario_names(shipped_robot(name))]
 
 
 def _scale(a: np.ndarray) -> float:
@@ -93,3 +103,60 @@ def test_a_step_that_cannot_assemble_raises_the_convergence_error():
     with pytest.raises(pa.ConvergenceError, match=r"forward kinematics of 'five_bar' did not converge: closure "
                        r"residual .* after 60 iterations at q_active = "):
         plant.step_projected(q, np.array([400.0, -400.0]), np.zeros(2), 1e-2)
+
+
+@functools.cache
+def scenario_parametrization(name: str) -> pa.LinearParametrization:
+    """The LinearParametrization of the default scenario of robots/<name> (its nominal robot)."""
+    robot = shipped_robot(name)
+    adaptation = load_scenario(robot).adaptation
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return pa.LinearParametrization(load_scenario(robot).nominal_robot(robot), adaptation.uncertain,
+                                        inertia=adaptation.inertia)
+
+
+@pytest.mark.parametrize("name", SCENARIO_ROBOTS)
+def test_lifted_kernel_matches_the_python_batch(name):
+    """``[P | Ṗ]``, the Jacobian basis and ``Y1`` against SampleBatch (its own modes: anchors, shared ``A_p``)."""
+    parametrization = scenario_parametrization(name)
+    robot, batch = parametrization.robot, parametrization._batch
+    rng = np.random.default_rng(3)
+    for q in assembled_configurations(robot, count=3):
+        v = robot.velocity(q, rng.standard_normal(robot.n_active))
+        w, w_dot = rng.standard_normal(robot.n_active), rng.standard_normal(robot.n_active)
+        evaluation = parametrization.evaluate(q, v)
+        dependency, bases = batch.evaluate(q, v)
+        Y = batch.regressor(q, v, dependency, w, w_dot)
+        if parametrization.adapted_map is not None:
+            Y = Y.dot(parametrization.adapted_map)
+        pairs = [(evaluation.dependency, dependency),
+                 (parametrization.dynamic_regressor(q, v, w, w_dot, evaluation=evaluation), Y)]
+        if bases is not None:
+            pairs.append((evaluation.jacobian_bases, bases))
+        for compiled, python in pairs:
+            np.testing.assert_allclose(compiled, python, rtol=0.0, atol=AGREEMENT * _scale(python))
+
+
+def test_the_regressor_follows_the_evaluation_it_is_given():
+    """An evaluation of another state than the kernel's last one is evaluated again, not mixed up."""
+    parametrization = scenario_parametrization("five_bar")
+    robot = parametrization.robot
+    first, second = assembled_configurations(robot, count=2)
+    v = np.zeros(robot.nv)
+    w = np.ones(robot.n_active)
+    at_first = parametrization.evaluate(first, v)
+    expected = parametrization.dynamic_regressor(first, v, w, w, evaluation=at_first).copy()
+    parametrization.evaluate(second, v)
+    np.testing.assert_array_equal(parametrization.dynamic_regressor(first, v, w, w, evaluation=at_first), expected)
+    assert not np.allclose(parametrization.dynamic_regressor(second, v, w, w), expected)
+
+
+def test_a_parametrization_copies_and_pickles_without_its_kernel():
+    parametrization = scenario_parametrization("five_bar")
+    robot = parametrization.robot
+    q, v = robot.default_configuration(), np.zeros(robot.nv)
+    w = np.ones(robot.n_active)
+    expected = parametrization.dynamic_regressor(q, v, w, w)
+    for copy in (copy_module.deepcopy(parametrization), pickle.loads(pickle.dumps(parametrization))):
+        np.testing.assert_array_equal(copy.dynamic_regressor(q, v, w, w), expected)

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import validation
+from .. import native, validation
 from ..exceptions import InvalidInputError
 from ..kinematics import state as ks
 from .base_parameters import BaseParameters
@@ -114,6 +114,7 @@ class LinearParametrization:
         self.lifting: Lifting = construction.lifting
         self.base: BaseParameters = construction.base
         self._batch = construction.batch
+        self._kernel = self._evaluated = None
         self.report: ParametrizationReport = construction.report
         self.adapted: tuple[str, ...] | None = None
         self.adapted_map: np.ndarray | None = None
@@ -315,8 +316,40 @@ class LinearParametrization:
         """
         if check:
             q, v = self._check_state(q, v)
-        dependency, bases = self._batch.evaluate(q, v)
-        return ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
+        kernel = self._evaluate(q, v)
+        batch = self._batch
+        dependency = kernel.dependency().reshape(batch.K, batch.nv, 2 * batch.na)
+        bases = None if not batch.task_dim else kernel.bases().reshape(-1, 2, batch.task_dim, batch.na)
+        evaluation = ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
+        self._evaluated = evaluation
+        return evaluation
+
+    @property
+    def kernel(self):
+        """The compiled lifted regressors (:mod:`parallel_adaptive.native`), made at the first use.
+
+        It holds the sample models' data: a copy of the parametrization makes its own.
+        """
+        if self._kernel is None:
+            self._kernel = native.lifted_kernel([s.robot for s in self.lifting.samples], self._batch.regressor_plan(),
+                                                self.adapted_map)
+        return self._kernel
+
+    def _evaluate(self, q: np.ndarray, v: np.ndarray):
+        """The kernel evaluated at (q, v): every sample's ``P``, ``Ṗ``, ``J_T``, ``J̇_T`` and the basis."""
+        kernel = self.kernel
+        status = kernel.evaluate(q, v)
+        if status != native.OK:
+            raise np.linalg.LinAlgError(
+                f"the closed-loop kinematics of a sample model of '{self.robot.name}' failed at q = {q} "
+                f"(status {status}: a singular or non-finite A_p)"
+            )
+        return kernel
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        state["_kernel"] = state["_evaluated"] = None  # compiled objects are rebuilt on use
+        return state
 
     def lifted_dynamic_regressor(self, q: ArrayLike, v: ArrayLike, w: ArrayLike, w_dot: ArrayLike,
                                  evaluation: ParametrizationEvaluation | None = None) -> np.ndarray:
@@ -345,8 +378,10 @@ class LinearParametrization:
         if check:
             w = validation.check_vector(w, self.robot.n_active, "w")
             w_dot = validation.check_vector(w_dot, self.robot.n_active, "w_dot")
-        regressor = self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
-        return regressor if self.adapted_map is None else regressor.dot(self.adapted_map)
+        if evaluation is not self._evaluated:  # the kernel holds another state's kinematics
+            self._evaluate(evaluation.q, evaluation.v)
+            self._evaluated = evaluation
+        return self.kernel.regressor(w, w_dot)
 
     def task_jacobian_basis(self, q: ArrayLike, v: ArrayLike | None = None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``.

@@ -186,6 +186,23 @@ class SampleBatch:
         # Pᵀ Y of every sample, laid out (n_active, K, used) so that it flattens in place
         self._PtY = np.empty((self.na, self.K, used.size))
 
+    def regressor_plan(self) -> dict[str, object]:
+        """What the compiled regressor needs of this batch (:func:`parallel_adaptive.native.lifted_kernel`).
+
+        Returns:
+            ``trees`` (the models of the torque-regressor calls), ``kept_q``, ``kept_v``
+            (their joints' indices in the full vectors, empty for the full tree),
+            ``used`` (the regressor columns that ``G`` reads), ``G`` (one matrix
+            (K · used, r), or one per row of the regressor) and ``basis_map`` (k+1, K),
+            from the samples' ``J_T`` to the basis ``[J_0 … J_k]``.
+        """
+        kept_q, kept_v = ([], []) if self._kept is None else (self._kept[0].tolist(), self._kept[1].tolist())
+        columns = self._Y.shape[2]
+        used = list(range(columns)) if self._columns_used is None else self._columns_used.tolist()
+        G = [np.ascontiguousarray(g) for g in self._G] if self._per_row else [np.ascontiguousarray(self._G)]
+        return {"trees": self.regressor_models, "kept_q": kept_q, "kept_v": kept_v, "used": used, "G": G,
+                "basis_map": np.ascontiguousarray(self.affine_pinv)}
+
     def _make_views(self) -> None:
         """The views that the per-step path writes through and reads back, made from their buffers.
 

@@ -42,7 +42,8 @@ set_target_properties(pinocchio_default PROPERTIES
     "PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION;BOOST_MPL_LIMIT_LIST_SIZE=30;BOOST_MPL_LIMIT_VECTOR_SIZE=30;BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS;BOOST_FUSION_INVOKE_MAX_ARITY=12"
   INTERFACE_LINK_LIBRARIES "${CMEEL_PREFIX}/lib/libboost_serialization.so")
 
-nanobind_add_module(kernels NB_STATIC NOMINSIZE src/module.cpp src/closed_loop.cpp src/plant.cpp)
+nanobind_add_module(kernels NB_STATIC NOMINSIZE src/module.cpp src/closed_loop.cpp src/plant.cpp src/lifted.cpp
+                    src/law.cpp src/run.cpp)
 target_include_directories(kernels PRIVATE src)
 target_link_libraries(kernels PRIVATE pinocchio_default)
 # the libraries are those `import pinocchio` has loaded already; found by soname at import

@@ -106,3 +106,21 @@ def closed_loop_kernel(model: ClosedLoopModel):
 def projected_plant(dynamics: pin.Model, model: ClosedLoopModel):
     """The compiled RK4 step with projection: accelerations on ``dynamics``, kinematics of ``model``."""
     return extension().ProjectedPlant(dynamics.saveToString(), closed_loop_kernel(model))
+
+
+def lifted_kernel(samples: list[ClosedLoopModel], plan: dict, adapted_map=None):
+    """The compiled lifted regressors of a parametrization's sample models.
+
+    Args:
+        samples: The sample models (the lifting's robots), one closed-loop kernel each.
+        plan: Their batch's :meth:`~parallel_adaptive.identification.sample_batch.SampleBatch.regressor_plan`.
+        adapted_map: ``T`` (n_base, n_dynamic), or None for the base parameters.
+    """
+    import numpy as np
+
+    adapted = np.zeros((0, 0)) if adapted_map is None else np.ascontiguousarray(adapted_map, dtype=float)
+    return extension().LiftedKernel(
+        [closed_loop_kernel(sample) for sample in samples], plan["basis_map"],
+        [model.saveToString() for model in plan["trees"]], plan["kept_q"], plan["kept_v"], plan["used"], plan["G"],
+        adapted,
+    )

@@ -67,6 +67,8 @@ class ClosedLoopKernel {
 
   const pinocchio::Model& model() const { return model_; }
   const Plan& plan() const { return plan_; }
+  // a frame's placement as the last evaluation left it (the plan's frames are placed)
+  const pinocchio::SE3& frame_placement(int frame) const { return data_.oMf[static_cast<size_t>(frame)]; }
 
   // results of the last evaluation
   Matrix A, Adot, P, Pdot, J_T, J_T_dot;

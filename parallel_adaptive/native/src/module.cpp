@@ -13,7 +13,10 @@
 #include <pinocchio/serialization.hpp>
 
 #include "closed_loop.hpp"
+#include "lifted.hpp"
+#include "law.hpp"
 #include "plant.hpp"
+#include "run.hpp"
 
 namespace nb = nanobind;
 using namespace parallel_adaptive;
@@ -54,6 +57,37 @@ std::shared_ptr<ClosedLoopKernel> make_kernel(
   plan.has_task = has_task;
   plan.singularity_tolerance = singularity_tolerance;
   return std::make_shared<ClosedLoopKernel>(model_from_text(model_text), std::move(plan));
+}
+
+std::shared_ptr<LiftedKernel> make_lifted(std::vector<std::shared_ptr<ClosedLoopKernel>> samples,
+                                          const Matrix& basis_map, const std::vector<std::string>& tree_texts,
+                                          const Indices& kept_q, const Indices& kept_v, const Indices& used,
+                                          const std::vector<Matrix>& G, const Matrix& adapted) {
+  std::vector<pinocchio::Model> trees;
+  for (const std::string& text : tree_texts) trees.push_back(model_from_text(text));
+  return std::make_shared<LiftedKernel>(std::move(samples), basis_map, trees, kept_q, kept_v, used, G, adapted);
+}
+
+// [P | Ṗ] of every sample, stacked (K nv, 2 n_active)
+Matrix dependency(const LiftedKernel& k) {
+  const Eigen::Index nv = k.sample(0).P.rows(), na = k.n_active();
+  Matrix out(k.n_samples() * nv, 2 * na);
+  for (int s = 0; s < k.n_samples(); ++s) {
+    out.block(s * nv, 0, nv, na) = k.sample(s).P;
+    out.block(s * nv, na, nv, na) = k.sample(s).Pdot;
+  }
+  return out;
+}
+
+// [J_i, J̇_i] for i = 0 … k, stacked ((k+1) 2 task, n_active)
+Matrix bases(const LiftedKernel& k) {
+  const Eigen::Index task = k.task_dim(), na = k.n_active();
+  Matrix out(static_cast<Eigen::Index>(k.basis.size()) * 2 * task, na);
+  for (size_t i = 0; i < k.basis.size(); ++i) {
+    out.middleRows(static_cast<Eigen::Index>(2 * i) * task, task) = k.basis[i];
+    out.middleRows(static_cast<Eigen::Index>(2 * i + 1) * task, task) = k.basis_rate[i];
+  }
+  return out;
 }
 
 }  // namespace
@@ -106,4 +140,78 @@ NB_MODULE(kernels, m) {
            nb::arg("q"), nb::arg("v"), nb::arg("tau"), nb::arg("dt"))
       .def("acceleration",
            [](ProjectedPlant& p, const Vector& q, const Vector& v, const Vector& tau) { return Vector(p.acceleration(q, v, tau)); });
+
+  nb::class_<LiftedKernel>(m, "LiftedKernel")
+      .def(nb::new_(&make_lifted), nb::arg("samples"), nb::arg("basis_map"), nb::arg("tree_texts"), nb::arg("kept_q"),
+           nb::arg("kept_v"), nb::arg("used"), nb::arg("G"), nb::arg("adapted"))
+      .def("evaluate", [](LiftedKernel& k, const Vector& q, const Vector& v) { return static_cast<int>(k.evaluate(q, v)); },
+           nb::arg("q"), nb::arg("v"))
+      .def("regressor", [](LiftedKernel& k, const Vector& w, const Vector& w_dot) { return Matrix(k.regressor(w, w_dot)); },
+           nb::arg("w"), nb::arg("w_dot"))
+      .def("dependency", &dependency)
+      .def("bases", &bases)
+      .def_prop_ro("n_samples", &LiftedKernel::n_samples);
+
+  nb::class_<AdaptiveLaw>(m, "AdaptiveLaw")
+      .def(nb::new_([](std::shared_ptr<LiftedKernel> lifted, double alpha, const Matrix& Kp, const Matrix& Kv,
+                       const Matrix& K, const Matrix& Gamma1, const Vector& gamma7, double tolerance) {
+             return std::make_shared<AdaptiveLaw>(std::move(lifted), LawGains{alpha, Kp, Kv, K, Gamma1, gamma7}, tolerance);
+           }),
+           nb::arg("lifted"), nb::arg("alpha"), nb::arg("Kp"), nb::arg("Kv"), nb::arg("K"), nb::arg("Gamma1"),
+           nb::arg("gamma7"), nb::arg("jacobian_tolerance"))
+      .def("compute",
+           [](AdaptiveLaw& law, const Vector& q, const Vector& v, const Vector& x, const Vector& x_dot,
+              const Vector& x_d, const Vector& xd_dot, const Vector& xd_ddot, const Vector& theta) {
+             return static_cast<int>(law.compute(q, v, x, x_dot, x_d, xd_dot, xd_ddot, theta));
+           },
+           nb::arg("q"), nb::arg("v"), nb::arg("x"), nb::arg("x_dot"), nb::arg("x_d"), nb::arg("xd_dot"),
+           nb::arg("xd_ddot"), nb::arg("theta"))
+      .def_ro("tau", &AdaptiveLaw::tau)
+      .def_ro("rate", &AdaptiveLaw::rate)
+      .def_ro("e", &AdaptiveLaw::e)
+      .def_ro("rho", &AdaptiveLaw::rho)
+      .def_ro("qr_dot", &AdaptiveLaw::qr_dot)
+      .def_ro("qr_ddot", &AdaptiveLaw::qr_ddot)
+      .def_ro("bound", &AdaptiveLaw::bound);
+
+  nb::class_<ClosedLoopRun>(m, "ClosedLoopRun")
+      .def(nb::new_([](std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
+                       std::shared_ptr<AdaptiveLaw> law, int ee_frame, const Indices& task_codes) {
+             return std::make_shared<ClosedLoopRun>(std::move(plant), std::move(measured), std::move(law), ee_frame,
+                                                    task_codes);
+           }),
+           nb::arg("plant"), nb::arg("measured"), nb::arg("law"), nb::arg("ee_frame"), nb::arg("task_codes"))
+      .def("run",
+           [](ClosedLoopRun& r, const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
+              const RowMatrix& xd_dot, const RowMatrix& xd_ddot, double dt, double control_period, int n_steps, int hold,
+              int record_every, const Vector& limit, const Vector& lower, const Vector& upper) {
+             RunSettings settings{dt, control_period, n_steps, hold, record_every, limit, lower, upper};
+             nb::gil_scoped_release release;
+             return static_cast<int>(r.run(q0, v_active0, theta0, x_d, xd_dot, xd_ddot, settings));
+           },
+           nb::arg("q0"), nb::arg("v_active0"), nb::arg("theta0"), nb::arg("x_d"), nb::arg("xd_dot"), nb::arg("xd_ddot"),
+           nb::arg("dt"), nb::arg("control_period"), nb::arg("n_steps"), nb::arg("hold"), nb::arg("record_every"),
+           nb::arg("limit"), nb::arg("lower"), nb::arg("upper"))
+      .def_ro("step", &ClosedLoopRun::step)
+      .def_ro("bound", &ClosedLoopRun::bound)
+      .def_ro("q", &ClosedLoopRun::q)
+      .def_ro("theta", &ClosedLoopRun::theta)
+      .def_prop_ro("records", [](const ClosedLoopRun& r) {
+        const Records& d = r.records;
+        const Eigen::Index n = d.count;
+        nb::dict out;
+        out["t"] = Vector(d.t.head(n));
+        out["q"] = RowMatrix(d.q.topRows(n));
+        out["v"] = RowMatrix(d.v.topRows(n));
+        out["x"] = RowMatrix(d.x.topRows(n));
+        out["x_dot"] = RowMatrix(d.x_dot.topRows(n));
+        out["tau"] = RowMatrix(d.tau.topRows(n));
+        out["x_desired"] = RowMatrix(d.x_desired.topRows(n));
+        out["estimates"] = RowMatrix(d.estimates.topRows(n));
+        out["e"] = RowMatrix(d.e.topRows(n));
+        out["rho"] = RowMatrix(d.rho.topRows(n));
+        out["qd_dot"] = RowMatrix(d.qd_dot.topRows(n));
+        out["qd_ddot"] = RowMatrix(d.qd_ddot.topRows(n));
+        return out;
+      });
 }

@@ -1,0 +1,141 @@
+#include "lifted.hpp"
+
+#include <pinocchio/algorithm/regressor.hpp>
+
+namespace parallel_adaptive {
+
+namespace pin = pinocchio;
+
+RegressorTree::RegressorTree(const pin::Model& tree) : model(tree), twin(tree), data(tree) {
+  twin.gravity.setZero();
+  for (size_t j = 1; j < model.joints.size(); ++j) {
+    const std::string kind = model.joints[j].shortname();
+    const int start = model.joints[j].idx_v();
+    if (kind == "JointModelSpherical") angular.push_back(start);
+    else if (kind == "JointModelPlanar") planar.push_back(start);
+    else if (kind == "JointModelFreeFlyer") free.push_back(start);
+  }
+}
+
+void RegressorTree::correct(const Vector& v, const Vector& w_r, Vector& a_r) const {
+  for (const int i : angular)  // ½ ω_v × ω_w
+    a_r.segment<3>(i) += 0.5 * v.segment<3>(i).cross(w_r.segment<3>(i));
+  for (const int i : planar) {  // (v_x, v_y, ω_z): the linear part of the motion cross product
+    const double ax = v[i], ay = v[i + 1], az = v[i + 2], bx = w_r[i], by = w_r[i + 1], bz = w_r[i + 2];
+    a_r[i] += 0.5 * (bz * ay - az * by);
+    a_r[i + 1] += 0.5 * (az * bx - bz * ax);
+  }
+  for (const int i : free) {  // (linear, angular) in the joint's frame
+    const Eigen::Vector3d av = v.segment<3>(i + 3), lv = v.segment<3>(i);
+    const Eigen::Vector3d aw = w_r.segment<3>(i + 3), lw = w_r.segment<3>(i);
+    a_r.segment<3>(i) += 0.5 * (av.cross(lw) + lv.cross(aw));
+    a_r.segment<3>(i + 3) += 0.5 * av.cross(aw);
+  }
+}
+
+LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
+                           const std::vector<pin::Model>& trees, Indices kept_q, Indices kept_v, Indices used,
+                           std::vector<Matrix> G, Matrix adapted)
+    : samples_(std::move(samples)), basis_map_(std::move(basis_map)), kept_q_(std::move(kept_q)),
+      kept_v_(std::move(kept_v)), used_(std::move(used)), adapted_(std::move(adapted)) {
+  for (const Matrix& g : G) G_.push_back(g.sparseView());
+  const ClosedLoopKernel& first = *samples_.front();
+  const int nv = first.model().nv;
+  na_ = static_cast<int>(first.plan().idx_v_active.size());
+  task_ = first.plan().has_task ? static_cast<int>(first.J_T.rows()) : 0;
+  for (const pin::Model& tree : trees) trees_.emplace_back(tree);
+  nv_tree_ = trees_.empty() ? nv : trees_.front().model.nv;
+  basis.assign(static_cast<size_t>(basis_map_.rows()), Matrix::Zero(task_, na_));
+  basis_rate = basis;
+  q_ = Vector::Zero(first.model().nq);
+  v_ = Vector::Zero(nv);
+  w_r_ = Vector::Zero(nv);
+  a_r_ = Vector::Zero(nv);
+  q_tree_ = Vector::Zero(trees_.empty() ? 0 : trees_.front().model.nq);
+  v_tree_ = w_r_tree_ = a_r_tree_ = first_ = second_ = zero_ = Vector::Zero(nv_tree_);
+  const Eigen::Index columns = trees_.empty() ? 0 : 10 * (trees_.front().model.njoints - 1);
+  Y_ = Matrix::Zero(nv_tree_, columns);
+  Y_used_ = Matrix::Zero(nv_tree_, static_cast<Eigen::Index>(used_.size()));
+  P_tree_ = Matrix::Zero(nv_tree_, na_);
+  PtY_ = Matrix::Zero(na_, static_cast<Eigen::Index>(samples_.size() * used_.size()));
+  const Eigen::Index r = G_.empty() ? 0 : G_.front().cols();
+  Yb_ = Matrix::Zero(na_, r);
+  Y1_ = Matrix::Zero(na_, adapted_.size() ? adapted_.cols() : r);
+}
+
+Status LiftedKernel::evaluate(const Vector& q, const Vector& v) {
+  q_ = q;
+  v_ = v;
+  for (auto& sample : samples_) {
+    const Status status = sample->compute_state(q, v, false);
+    if (status != Status::ok) return status;
+  }
+  if (!task_) return Status::ok;
+  for (Eigen::Index i = 0; i < basis_map_.rows(); ++i) {
+    Matrix& J = basis[static_cast<size_t>(i)];
+    Matrix& dJ = basis_rate[static_cast<size_t>(i)];
+    J.setZero();
+    dJ.setZero();
+    for (size_t s = 0; s < samples_.size(); ++s) {
+      const double c = basis_map_(i, static_cast<Eigen::Index>(s));
+      J += c * samples_[s]->J_T;
+      dJ += c * samples_[s]->J_T_dot;
+    }
+  }
+  return Status::ok;
+}
+
+const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
+  const bool reduced = !kept_v_.empty();
+  const Eigen::Index n_used = static_cast<Eigen::Index>(used_.size());
+  if (reduced) {
+    for (size_t i = 0; i < kept_q_.size(); ++i) q_tree_[static_cast<Eigen::Index>(i)] = q_[kept_q_[i]];
+    for (size_t i = 0; i < kept_v_.size(); ++i) v_tree_[static_cast<Eigen::Index>(i)] = v_[kept_v_[i]];
+  }
+  const Vector& q = reduced ? q_tree_ : q_;
+  const Vector& v = reduced ? v_tree_ : v_;
+  for (size_t s = 0; s < samples_.size(); ++s) {
+    const ClosedLoopKernel& sample = *samples_[s];
+    RegressorTree& tree = trees_[s];
+    w_r_.noalias() = sample.P * w;  // w_r = P w, a_r = P ẇ + Ṗ w
+    a_r_.noalias() = sample.P * w_dot;
+    a_r_.noalias() += sample.Pdot * w;
+    if (reduced) {
+      for (size_t i = 0; i < kept_v_.size(); ++i) {
+        const Eigen::Index j = static_cast<Eigen::Index>(i);
+        w_r_tree_[j] = w_r_[kept_v_[i]];
+        a_r_tree_[j] = a_r_[kept_v_[i]];
+        P_tree_.row(j) = sample.P.row(kept_v_[i]);
+      }
+    } else {
+      w_r_tree_ = w_r_;
+      a_r_tree_ = a_r_;
+      P_tree_ = sample.P;
+    }
+    tree.correct(v, w_r_tree_, a_r_tree_);
+    // Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g
+    first_ = 0.5 * (v + w_r_tree_);
+    second_ = 0.5 * (v - w_r_tree_);
+    Y_ = pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
+    Y_ -= pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
+    for (Eigen::Index c = 0; c < n_used; ++c) Y_used_.col(c) = Y_.col(used_[static_cast<size_t>(c)]);
+    PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P_tree_.transpose() * Y_used_;
+  }
+  // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)
+  for (Eigen::Index i = 0; i < na_; ++i) {
+    const Eigen::SparseMatrix<double>& G = G_[G_.size() == 1 ? 0 : static_cast<size_t>(i)];
+    for (Eigen::Index j = 0; j < G.outerSize(); ++j) {
+      double sum = 0.0;
+      for (Eigen::SparseMatrix<double>::InnerIterator it(G, j); it; ++it) sum += PtY_(i, it.index()) * it.value();
+      Yb_(i, j) = sum;
+    }
+  }
+  if (adapted_.size()) {
+    Y1_.noalias() = Yb_ * adapted_;
+  } else {
+    Y1_ = Yb_;
+  }
+  return Y1_;
+}
+
+}  // namespace parallel_adaptive

@@ -1,0 +1,67 @@
+// The lifted regressors of a parametrization: its sample models evaluated at the measured state.
+//
+// The per-step work of parallel_adaptive/identification/sample_batch.py on the same sample
+// models, made by the Python LinearParametrization and handed over at construction: each
+// sample's closed-loop state (a ClosedLoopKernel per sample), the task-Jacobian basis
+// [J_0 … J_k] fitted over the samples, and the base-parameter regressor
+// Σ_s P_sᵀ Y_SL,s G_s with the Slotine–Li regressors by polarization.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/SparseCore>
+
+#include "closed_loop.hpp"
+
+namespace parallel_adaptive {
+
+// The gravity-free twin and the joints whose velocity is a twist (model.lie_groups).
+struct RegressorTree {
+  pinocchio::Model model, twin;
+  pinocchio::Data data;
+  Indices angular, planar, free;  // first velocity index of each ball, planar and free-flyer joint
+  explicit RegressorTree(const pinocchio::Model& tree);
+  // a_r += δ(v, w_r): what polarization misses on Lie-group joints
+  void correct(const Vector& v, const Vector& w_r, Vector& a_r) const;
+};
+
+class LiftedKernel {
+ public:
+  // samples: one kernel per sample model; basis_map (k+1, K): from the samples' J_T to the
+  // basis; trees: the models of the regressor calls (one per sample; a smaller tree when
+  // kept_q/kept_v are not empty); used: the tree-regressor columns that G reads; G: one
+  // (K·used, r) matrix, or one per row of the regressor; adapted: T (r, n_dynamic) or empty.
+  LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
+               const std::vector<pinocchio::Model>& trees, Indices kept_q, Indices kept_v, Indices used,
+               std::vector<Matrix> G, Matrix adapted);
+
+  // every sample's P, Ṗ, J_T, J̇_T at (q, v), then the basis [J_i] and its rates [J̇_i]
+  Status evaluate(const Vector& q, const Vector& v);
+  // Y1 (n_active, n_dynamic) for the reference (w, ẇ), at the state of the last evaluate
+  const Matrix& regressor(const Vector& w, const Vector& w_dot);
+
+  int n_samples() const { return static_cast<int>(samples_.size()); }
+  int n_active() const { return na_; }
+  int n_dynamic() const { return static_cast<int>(Y1_.cols()); }
+  int task_dim() const { return task_; }
+  const ClosedLoopKernel& sample(int s) const { return *samples_[static_cast<size_t>(s)]; }
+  const Vector& q() const { return q_; }
+  const Vector& v() const { return v_; }
+
+  std::vector<Matrix> basis, basis_rate;  // (k+1) × (task_dim, n_active): J_i and J̇_i
+
+ private:
+  std::vector<std::shared_ptr<ClosedLoopKernel>> samples_;
+  Matrix basis_map_;
+  std::vector<RegressorTree> trees_;
+  Indices kept_q_, kept_v_, used_;
+  std::vector<Eigen::SparseMatrix<double>> G_;  // column-major: most of G is zero
+  Matrix adapted_;
+  int na_, task_, nv_tree_;
+  // buffers, sized at construction
+  Vector q_, v_, q_tree_, v_tree_, w_r_, a_r_, w_r_tree_, a_r_tree_, first_, second_, zero_;
+  Matrix Y_, Y_used_, P_tree_, PtY_, Yb_, Y1_;
+};
+
+}  // namespace parallel_adaptive

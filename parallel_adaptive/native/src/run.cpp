@@ -1,0 +1,128 @@
+#include "run.hpp"
+
+#include <cmath>
+
+namespace parallel_adaptive {
+
+namespace {
+
+bool finite(const Vector& x) { return x.allFinite(); }
+
+}  // namespace
+
+ClosedLoopRun::ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
+                             std::shared_ptr<AdaptiveLaw> law, int ee_frame, Indices task_codes)
+    : plant_(std::move(plant)), measured_(std::move(measured)), law_(std::move(law)), ee_frame_(ee_frame),
+      task_codes_(std::move(task_codes)) {
+  const int task = static_cast<int>(task_codes_.size());
+  x_ = x_dot_ = xd_ = xd_dot_ = xd_ddot_ = Vector::Zero(task);
+  const Plan& plan = measured_->plan();
+  v_active_ = Vector::Zero(static_cast<Eigen::Index>(plan.idx_v_active.size()));
+  tau_ = Vector::Zero(static_cast<Eigen::Index>(plan.idx_v_actuated.size()));
+  v = Vector::Zero(measured_->model().nv);
+}
+
+// v = P v_a, ẋ = J_T v_a and x at q, with σ_min(A_p) checked (ClosedLoopPlant.measure)
+Status ClosedLoopRun::measure(const Vector& v_active) {
+  const Status status = measured_->compute_positions(q, true);
+  bound = measured_->sigma_bound;
+  if (status != Status::ok) return status;
+  v.noalias() = measured_->P * v_active;
+  x_dot_.noalias() = measured_->J_T * v_active;
+  const pinocchio::SE3& placement = measured_->frame_placement(ee_frame_);
+  const auto& R = placement.rotation();
+  for (size_t i = 0; i < task_codes_.size(); ++i) {
+    const int code = task_codes_[i];
+    double value;
+    if (code < 3) value = placement.translation()[code];
+    else if (code == 3) value = std::atan2(R(2, 1), R(1, 1));
+    else if (code == 4) value = std::atan2(R(0, 2), R(0, 0));
+    else value = std::atan2(R(1, 0), R(0, 0));
+    x_[static_cast<Eigen::Index>(i)] = value;
+  }
+  return Status::ok;
+}
+
+void ClosedLoopRun::record(const RunSettings& settings, int control) {
+  Records& r = records;
+  const int i = r.count++;
+  r.t[i] = step * settings.dt;
+  r.q.row(i) = q;
+  r.v.row(i) = v;
+  r.x.row(i) = x_;
+  r.x_dot.row(i) = x_dot_;
+  r.tau.row(i) = tau_;
+  if (control >= 0) {
+    const AdaptiveLaw& law = *law_;
+    r.estimates.row(i) = estimates_;
+    r.e.row(i) = law.e;
+    r.rho.row(i) = law.rho;
+    r.qd_dot.row(i) = law.qr_dot;
+    r.qd_ddot.row(i) = law.qr_ddot;
+  }
+}
+
+RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
+                             const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings) {
+  AdaptiveLaw& law = *law_;
+  const int n_records = settings.n_steps / settings.record_every + 1;
+  const int task = static_cast<int>(task_codes_.size());
+  const Eigen::Index nq = q0.size(), nv = measured_->model().nv, na = v_active0.size();
+  const Eigen::Index n_tau = tau_.size(), n_state = theta0.size();
+  records.t = Vector::Zero(n_records);
+  records.q = RowMatrix::Zero(n_records, nq);
+  records.v = RowMatrix::Zero(n_records, nv);
+  records.x = records.x_dot = records.x_desired = RowMatrix::Zero(n_records, task);
+  records.tau = RowMatrix::Zero(n_records, n_tau);
+  records.estimates = RowMatrix::Zero(n_records, n_state);
+  records.e = RowMatrix::Zero(n_records, task);
+  records.rho = records.qd_dot = records.qd_ddot = RowMatrix::Zero(n_records, na);
+  records.count = 0;
+  q = q0;
+  theta = theta0;
+  v_active_ = v_active0;
+  tau_.setZero();
+  step = 0;
+  Status status = measure(v_active_);
+  if (status != Status::ok) return RunStatus::parallel_singular;
+  const double orientation = measured_->orientation;
+  const bool clip = settings.limit.size() > 0, project = settings.lower.size() > 0;
+  int control = -1;  // the index of the last control instant
+  while (true) {
+    if (step % settings.hold == 0 || step == settings.n_steps) {
+      ++control;
+      estimates_ = theta;
+      xd_ = x_d.row(control).transpose();
+      xd_dot_ = xd_dot.row(control).transpose();
+      xd_ddot_ = xd_ddot.row(control).transpose();
+      status = law.compute(q, v, x_, x_dot_, xd_, xd_dot_, xd_ddot_, theta);
+      if (status == Status::singular) {
+        bound = law.bound;
+        return RunStatus::task_singular;
+      }
+      if (status != Status::ok) return RunStatus::evaluation_failed;
+      // the estimates advance over the period (zero-order hold), then into their box
+      theta += settings.control_period * law.rate;
+      if (project) theta = theta.cwiseMax(settings.lower).cwiseMin(settings.upper);
+      for (Eigen::Index j = 0; j < n_tau; ++j) {
+        const double value = law.tau[j];
+        tau_[j] = clip ? std::min(std::max(value, -settings.limit[j]), settings.limit[j]) : value;
+      }
+    }
+    if (step % settings.record_every == 0) {
+      record(settings, control);
+      records.x_desired.row(records.count - 1) = x_d.row(control);
+    }
+    if (step == settings.n_steps) return RunStatus::completed;
+    if (!finite(tau_)) return RunStatus::torque_not_finite;
+    status = plant_->step(q, v, tau_, settings.dt, v_active_);
+    if (status != Status::ok) return RunStatus::not_converged;
+    if (!finite(v_active_)) return RunStatus::velocity_not_finite;
+    ++step;
+    status = measure(v_active_);
+    if (status != Status::ok) return RunStatus::parallel_singular;
+    if (measured_->orientation != orientation) return RunStatus::orientation_lost;
+  }
+}
+
+}  // namespace parallel_adaptive

@@ -1,0 +1,71 @@
+// A whole closed-loop run in C++: the adaptive law sampled and held, the plant stepped, the run recorded.
+//
+// The loop of parallel_adaptive/simulation/loop.py and stepper.py for a compiled law and the
+// default plant, with the reference sampled beforehand at the control instants. It returns
+// to Python once, at the end or at the step where the run stopped.
+#pragma once
+
+#include <memory>
+
+#include "law.hpp"
+#include "plant.hpp"
+
+namespace parallel_adaptive {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Why a run stopped (simulation.loop's statuses, with the cause).
+enum class RunStatus {
+  completed = 0,
+  task_singular = 1,      // the law's Ĵ (bound in `bound`)
+  parallel_singular = 2,  // σ_min(A_p) of a measured state below tolerance (bound in `bound`)
+  orientation_lost = 3,   // det(A_p) changed sign during a step
+  not_converged = 4,      // the passive coordinates could not be solved after a step
+  torque_not_finite = 5,
+  velocity_not_finite = 6,
+  evaluation_failed = 7   // the law's kinematics at a measured state (a sample model's A_p)
+};
+
+struct RunSettings {
+  double dt = 1e-3, control_period = 1e-3;
+  int n_steps = 0, hold = 1, record_every = 1;
+  Vector limit;         // per actuator, or empty
+  Vector lower, upper;  // the estimates' box, or empty
+};
+
+// Everything a run recorded, one row per recorded sample (simulation.results.SimulationResult).
+struct Records {
+  Vector t;
+  RowMatrix q, v, x, x_dot, tau, x_desired, estimates, e, rho, qd_dot, qd_ddot;
+  int count = 0;
+};
+
+class ClosedLoopRun {
+ public:
+  // task_codes: per task coordinate, 0/1/2 for x/y/z, 3/4/5 for roll/pitch/yaw of the frame ee_frame
+  ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
+                std::shared_ptr<AdaptiveLaw> law, int ee_frame, Indices task_codes);
+
+  // The run from (q0, v_a0) with the estimates theta0 and the reference at the control instants
+  // (rows: one per control instant, in order); returns why it stopped, at step `step`.
+  RunStatus run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
+                const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings);
+
+  Records records;
+  int step = 0;
+  double bound = 0.0;
+  Vector q, v, theta;  // the state where the run stopped, and the estimates
+
+ private:
+  Status measure(const Vector& v_active);
+  void record(const RunSettings& settings, int control);
+
+  std::shared_ptr<ProjectedPlant> plant_;
+  std::shared_ptr<ClosedLoopKernel> measured_;
+  std::shared_ptr<AdaptiveLaw> law_;
+  int ee_frame_;
+  Indices task_codes_;
+  Vector x_, x_dot_, xd_, xd_dot_, xd_ddot_, v_active_, tau_, estimates_;
+};
+
+}  // namespace parallel_adaptive
