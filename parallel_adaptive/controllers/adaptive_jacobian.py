@@ -68,6 +68,15 @@ class AdaptiveJacobian(AdaptiveTaskController):
         self.ld, self.lk = check_gain(ld, "ld"), check_gain(lk, "lk")
         super().__init__(parametrization, theta1_0, theta7_0, projection, jacobian_tolerance)
 
+    def reset(self, robot, measurement, reference) -> None:
+        """As for the base class, then the compiled law with these gains."""
+        super().reset(robot, measurement, reference)
+        self.compile_law()
+
+    def law_gains(self) -> tuple:
+        """``(α, K_p, K_v, k I, L_d I, L_k)``."""
+        return self.alpha, self.kp, self.kv, self.k * np.eye(self.robot.n_active), self.ld * np.eye(self.n1), self.lk
+
     def theta7_rate(self, Y7t: np.ndarray, e: np.ndarray, e_dot: np.ndarray) -> np.ndarray:
         """``dθ̂_k/dt = L_k Y7ᵀ (K_v Δẋ + K_p Δx)``."""
         return self.lk * Y7t.dot(self.kv.dot(e_dot) + self.kp.dot(e))
@@ -82,6 +91,8 @@ class AdaptiveJacobian(AdaptiveTaskController):
         Raises:
             SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
         """
+        if self.law is not None:
+            return self.compiled_output(measurement, sample)
         evaluation, e, e_dot, J_hat, Y7, qr_dot, qr_ddot, rate7 = self.reference_kinematics(measurement, sample,
                                                                                             self.alpha)
         s = evaluation.v_active - qr_dot

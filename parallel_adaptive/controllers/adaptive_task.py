@@ -16,10 +16,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import native
 from ..exceptions import InvalidInputError
 from ..identification.parametrization import LinearParametrization
 from ..validation import check_vector, short_repr
-from .base import Projection, inverse_task_jacobian, pose_task_error
+from .base import Projection, inverse_task_jacobian, pose_task_error, task_singularity
 from .checks import check_gain, check_reference
 from .interface import Controller, ControlOutput, MeasuredState
 from .redundancy import Allocation, Posture, check_task_size, null_space_acceleration, null_space_velocity
@@ -66,7 +67,13 @@ class AdaptiveTaskController(Controller):
         n1: Number of dynamic estimates: ``state[:n1]`` is θ̂1, ``state[n1:]`` θ̂7.
         projection: The box of the estimates, or None.
         jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
+        law: The compiled law (:mod:`parallel_adaptive.native`) that ``compute`` runs, made
+            at each reset; None for a pose task, a redundant task or redundant actuation,
+            which run the law in Python (and before a reset).
     """
+
+    #: whether a reset makes the compiled law (the Python one serves as the tests' oracle when False)
+    compiled = True
 
     def __init__(self, parametrization: LinearParametrization, theta1_0: ArrayLike | None = None,
                  theta7_0: ArrayLike | None = None, projection: float | Projection | None = None,
@@ -92,6 +99,7 @@ class AdaptiveTaskController(Controller):
         self.jacobian_tolerance = float(jacobian_tolerance)
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
         self._weights = np.ones(1 + self.theta7_0.size)
+        self.law = None
 
     @staticmethod
     def _projection(projection, nominal1, nominal7):
@@ -140,6 +148,56 @@ class AdaptiveTaskController(Controller):
         check_reference(robot, reference, measurement.q, self.name)
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
         self.posture.reset(measurement.q)
+        self.law = None
+
+    @property
+    def compilable(self) -> bool:
+        """Whether the compiled law covers this task: a vector task of n_active coordinates, no redundant actuation."""
+        robot = self.robot
+        return not (robot.pose_task or self.redundant_task or robot.redundantly_actuated)
+
+    def law_gains(self) -> tuple:
+        """The compiled law's ``(α, K_p, K_v, K, Γ1, γ7)``; to be provided by subclasses (src/law.hpp)."""
+        raise NotImplementedError
+
+    def compile_law(self) -> None:
+        """Make the compiled law with the gains of this run: call at the end of a subclass's reset."""
+        if not (self.compiled and self.compilable):
+            return
+        alpha, Kp, Kv, K, Gamma1, gamma7 = self.law_gains()
+        k = self.theta7_0.size
+        self.law = native.extension().AdaptiveLaw(
+            self.parametrization.kernel, float(alpha), np.ascontiguousarray(Kp, dtype=float),
+            np.ascontiguousarray(Kv, dtype=float), np.ascontiguousarray(K, dtype=float),
+            np.ascontiguousarray(Gamma1, dtype=float), np.broadcast_to(np.asarray(gamma7, dtype=float), (k,)).copy(),
+            self.jacobian_tolerance,
+        )
+
+    def compiled_output(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
+        """The compiled law at one measurement: torques, estimate rates and signals.
+
+        The signals are ``e``, ``rho``, ``qd_dot`` and ``qd_ddot``, as in Python.
+
+        Raises:
+            SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
+        """
+        law = self.law
+        status = law.compute(measurement.q, measurement.v, measurement.x, measurement.x_dot, sample.position,
+                             sample.velocity, sample.acceleration, self.state)
+        if status != native.OK:
+            if status == native.SINGULAR:
+                raise task_singularity(law.bound, self.jacobian_tolerance, measurement.q)
+            raise np.linalg.LinAlgError(
+                f"the closed-loop kinematics of a sample model of '{self.robot.name}' failed at q = {measurement.q} "
+                f"(status {status}: a singular or non-finite A_p)"
+            )
+        return ControlOutput(tau=law.tau, state_derivative=law.rate,
+                             signals={"e": law.e, "rho": law.rho, "qd_dot": law.qr_dot, "qd_ddot": law.qr_ddot})
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        state["law"] = None  # a compiled object: made again at the next reset
+        return state
 
     def advance(self, output: ControlOutput, period: float) -> None:
         """Integrate the estimates over one control period, then project them into the box if any."""

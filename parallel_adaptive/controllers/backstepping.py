@@ -111,12 +111,21 @@ class AdaptiveBackstepping(AdaptiveTaskController):
                                         measurement.q, self.theta1_0, self.theta7_0)
             except InvalidInputError:
                 self.scaled = None
-            return
-        self.scaled = scaled = scale_gains(self.gains, self.parametrization, measurement.q, self.theta1_0,
-                                           self.theta7_0)
-        self.k1 = scaled.k1
-        self._P, self._K2 = scaled.P, scaled.K2
-        self._gamma1, self._gamma7 = -scaled.gamma1, scaled.gamma7
+        else:
+            self.scaled = scaled = scale_gains(self.gains, self.parametrization, measurement.q, self.theta1_0,
+                                               self.theta7_0)
+            self.k1 = scaled.k1
+            self._P, self._K2 = scaled.P, scaled.K2
+            self._gamma1, self._gamma7 = -scaled.gamma1, scaled.gamma7
+        self.compile_law()
+
+    def law_gains(self) -> tuple:
+        """``(k1, P, 0, K2, Γ1, Γ7)``; with the raw gains ``(k1, I, 0, k2 I, I/β1, 1/β2)``."""
+        m, n = self.robot.task_dim, self.robot.n_active
+        if self._P is None:
+            return (self.k1, np.eye(m), np.zeros((m, m)), self.k2 * np.eye(n), np.eye(self.n1) / self.beta1,
+                    self._gamma7)
+        return self.k1, self._P, np.zeros((m, m)), self._K2, -self._gamma1, self._gamma7
 
     def check_period(self, period: float) -> SamplingMargin | None:
         """Warn when the control period puts the sampled loop near instability (docs/gains.md).
@@ -172,6 +181,8 @@ class AdaptiveBackstepping(AdaptiveTaskController):
         Raises:
             SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
         """
+        if self.law is not None:
+            return self.compiled_output(measurement, sample)
         evaluation, e, e_dot, J_hat, Y7, qd_dot, qd_ddot, theta7_rate = self.reference_kinematics(measurement,
                                                                                                   sample, self.k1)
         rho = evaluation.v_active - qd_dot

@@ -88,12 +88,17 @@ def inverse_task_jacobian(J: np.ndarray, tolerance: float, q: ArrayLike) -> np.n
     else:
         inverse, bound = inverse_with_bound(J)
     if bound < tolerance:
-        raise SingularityError(
-            "task", bound, np.asarray(q, dtype=float), tolerance,
-            reason=f"the estimated task Jacobian is singular: 1/|J^-1|_F = {bound:.3e} < {tolerance:.1e} "
-            "(a lower bound of its sigma_min)",
-        )
+        raise task_singularity(bound, tolerance, q)
     return inverse
+
+
+def task_singularity(bound: float, tolerance: float, q: ArrayLike) -> SingularityError:
+    """The error of an estimated task Jacobian whose bound ``1/‖J⁻¹‖_F`` is below ``tolerance``, at ``q``."""
+    return SingularityError(
+        "task", bound, np.asarray(q, dtype=float), tolerance,
+        reason=f"the estimated task Jacobian is singular: 1/|J^-1|_F = {bound:.3e} < {tolerance:.1e} "
+        "(a lower bound of its sigma_min)",
+    )
 
 
 def solve_task_jacobian(J: np.ndarray, rhs: np.ndarray, tolerance: float, q: ArrayLike) -> np.ndarray:

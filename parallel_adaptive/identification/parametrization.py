@@ -321,7 +321,7 @@ class LinearParametrization:
         dependency = kernel.dependency().reshape(batch.K, batch.nv, 2 * batch.na)
         bases = None if not batch.task_dim else kernel.bases().reshape(-1, 2, batch.task_dim, batch.na)
         evaluation = ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
-        self._evaluated = evaluation
+        self._evaluated = (evaluation, kernel.evaluations)
         return evaluation
 
     @property
@@ -378,10 +378,12 @@ class LinearParametrization:
         if check:
             w = validation.check_vector(w, self.robot.n_active, "w")
             w_dot = validation.check_vector(w_dot, self.robot.n_active, "w_dot")
-        if evaluation is not self._evaluated:  # the kernel holds another state's kinematics
+        kernel = self.kernel
+        if self._evaluated is None or self._evaluated[0] is not evaluation \
+                or self._evaluated[1] != kernel.evaluations:  # the kernel holds another state's kinematics
             self._evaluate(evaluation.q, evaluation.v)
-            self._evaluated = evaluation
-        return self.kernel.regressor(w, w_dot)
+            self._evaluated = (evaluation, kernel.evaluations)
+        return kernel.regressor(w, w_dot)
 
     def task_jacobian_basis(self, q: ArrayLike, v: ArrayLike | None = None) -> np.ndarray:
         """``[J_0, J_1, …, J_k]`` (k+1, task_dim, n_active) with ``J_T = J_0 + Σ ℓ_i J_i``.

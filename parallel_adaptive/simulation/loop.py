@@ -19,6 +19,7 @@ from ..exceptions import ConvergenceError, SingularityError
 from ..kinematics.robot import ParallelRobot
 from ..references import ReferenceSample
 from .checks import Reference, RunSettings, check_run
+from .compiled import compiled_loop, run_compiled
 from .plant import Measurement
 from .recorder import Recorder
 from .results import SimulationResult
@@ -118,8 +119,12 @@ def simulate(
                                 seed, stream_to, on_sample)
     stepper = Stepper(robot, controller, reference, plant, settings)
     recorder = Recorder(robot, controller, plant, settings)
+    loop = compiled_loop(robot, stepper, settings)
     try:
-        status, message = _run(stepper, recorder, settings)
+        if loop is not None:
+            status, message = run_compiled(loop, stepper, recorder, settings)
+        else:
+            status, message = _run(stepper, recorder, settings)
     except (SingularityError, ConvergenceError, np.linalg.LinAlgError, FloatingPointError) as error:
         status, message = stepper.stopped_by(error)
     except BaseException as error:

@@ -166,7 +166,7 @@ class ClosedLoopPlant:
                 armature = float(np.mean(diagonal[diagonal > 0.0]))
         self._tree = TreeDynamics(robot, lock_armature=armature)
         #: the compiled RK4 step with projection, on the tree of the accelerations
-        self._compiled = native.projected_plant(self._tree.model, robot) if self.projected else None
+        self.compiled = native.projected_plant(self._tree.model, robot) if self.projected else None
 
     def assemble(self, q_active: np.ndarray, q_guess: np.ndarray, check_singularity: bool = True) -> np.ndarray:
         """Full configuration (nq,) for active coordinates (n_active,), warm-started at q_guess (nq,)."""
@@ -253,7 +253,7 @@ class ClosedLoopPlant:
             return self.step(q, v_active, tau, dt)
         if v is None:
             v = ks.compute_positions(self.robot, self.data, kin.check_configuration(self.robot, q))[0] @ v_active
-        status, q_new, v_new, iterations, residual = self._compiled.step(q, v, tau, dt)
+        status, q_new, v_new, iterations, residual = self.compiled.step(q, v, tau, dt)
         if status != native.OK:
             raise assembly.convergence_error(self.robot, residual, iterations, q_new[self.robot.idx_q_active])
         return q_new, v_new

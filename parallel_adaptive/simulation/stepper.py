@@ -145,14 +145,18 @@ class Stepper:
         if plant.measured.orientation != self.orientation:
             # det(A_p) changed sign: the step went through a parallel singularity,
             # where the closed-loop model (and the real mechanism's control) breaks down
-            robot = self.robot
-            sigma_min = ks.passive_sigma_min(robot, plant.measured)
-            raise SingularityError(
-                "parallel", sigma_min, q, robot.singularity_tolerance,
-                reason=f"det(A_p) changed sign during the step before t = {step * dt:.4f} s, the assembly "
-                f"mode was lost (sigma_min(A_p) = {sigma_min:.3e} after it)",
-            )
+            raise self.orientation_error(q)
         return None
+
+    def orientation_error(self, q: np.ndarray) -> SingularityError:
+        """The error of a step into ``q`` (this step's, measured) across which det(A_p) changed sign."""
+        robot = self.robot
+        sigma_min = ks.passive_sigma_min(robot, self.plant.measured)
+        return SingularityError(
+            "parallel", sigma_min, q, robot.singularity_tolerance,
+            reason=f"det(A_p) changed sign during the step before t = {self.step * self.settings.dt:.4f} s, the "
+            f"assembly mode was lost (sigma_min(A_p) = {sigma_min:.3e} after it)",
+        )
 
     def stopped_by(self, error: Exception) -> tuple[str, str]:
         """The status and message of a run that the error stopped at this step.

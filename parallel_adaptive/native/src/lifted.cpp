@@ -64,6 +64,7 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
 }
 
 Status LiftedKernel::evaluate(const Vector& q, const Vector& v) {
+  ++evaluations;
   q_ = q;
   v_ = v;
   for (auto& sample : samples_) {

@@ -50,6 +50,7 @@ class LiftedKernel {
   const Vector& v() const { return v_; }
 
   std::vector<Matrix> basis, basis_rate;  // (k+1) × (task_dim, n_active): J_i and J̇_i
+  long evaluations = 0;  // how many evaluate calls: which state the buffers hold
 
  private:
   std::vector<std::shared_ptr<ClosedLoopKernel>> samples_;

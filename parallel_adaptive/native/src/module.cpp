@@ -150,7 +150,8 @@ NB_MODULE(kernels, m) {
            nb::arg("w"), nb::arg("w_dot"))
       .def("dependency", &dependency)
       .def("bases", &bases)
-      .def_prop_ro("n_samples", &LiftedKernel::n_samples);
+      .def_prop_ro("n_samples", &LiftedKernel::n_samples)
+      .def_ro("evaluations", &LiftedKernel::evaluations);
 
   nb::class_<AdaptiveLaw>(m, "AdaptiveLaw")
       .def(nb::new_([](std::shared_ptr<LiftedKernel> lifted, double alpha, const Matrix& Kp, const Matrix& Kv,
@@ -166,12 +167,12 @@ NB_MODULE(kernels, m) {
            },
            nb::arg("q"), nb::arg("v"), nb::arg("x"), nb::arg("x_dot"), nb::arg("x_d"), nb::arg("xd_dot"),
            nb::arg("xd_ddot"), nb::arg("theta"))
-      .def_ro("tau", &AdaptiveLaw::tau)
-      .def_ro("rate", &AdaptiveLaw::rate)
-      .def_ro("e", &AdaptiveLaw::e)
-      .def_ro("rho", &AdaptiveLaw::rho)
-      .def_ro("qr_dot", &AdaptiveLaw::qr_dot)
-      .def_ro("qr_ddot", &AdaptiveLaw::qr_ddot)
+      .def_prop_ro("tau", [](const AdaptiveLaw& law) { return Vector(law.tau); })
+      .def_prop_ro("rate", [](const AdaptiveLaw& law) { return Vector(law.rate); })
+      .def_prop_ro("e", [](const AdaptiveLaw& law) { return Vector(law.e); })
+      .def_prop_ro("rho", [](const AdaptiveLaw& law) { return Vector(law.rho); })
+      .def_prop_ro("qr_dot", [](const AdaptiveLaw& law) { return Vector(law.qr_dot); })
+      .def_prop_ro("qr_ddot", [](const AdaptiveLaw& law) { return Vector(law.qr_ddot); })
       .def_ro("bound", &AdaptiveLaw::bound);
 
   nb::class_<ClosedLoopRun>(m, "ClosedLoopRun")
@@ -193,9 +194,15 @@ NB_MODULE(kernels, m) {
            nb::arg("dt"), nb::arg("control_period"), nb::arg("n_steps"), nb::arg("hold"), nb::arg("record_every"),
            nb::arg("limit"), nb::arg("lower"), nb::arg("upper"))
       .def_ro("step", &ClosedLoopRun::step)
+      .def_ro("controls", &ClosedLoopRun::controls)
       .def_ro("bound", &ClosedLoopRun::bound)
       .def_ro("q", &ClosedLoopRun::q)
       .def_ro("theta", &ClosedLoopRun::theta)
+      .def_ro("v", &ClosedLoopRun::v)
+      .def_ro("q_last", &ClosedLoopRun::q_last)
+      .def_ro("tau", &ClosedLoopRun::tau)
+      .def_ro("iterations", &ClosedLoopRun::iterations)
+      .def_ro("residual", &ClosedLoopRun::residual)
       .def_prop_ro("records", [](const ClosedLoopRun& r) {
         const Records& d = r.records;
         const Eigen::Index n = d.count;

@@ -83,6 +83,7 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
   v_active_ = v_active0;
   tau_.setZero();
   step = 0;
+  controls = 0;
   Status status = measure(v_active_);
   if (status != Status::ok) return RunStatus::parallel_singular;
   const double orientation = measured_->orientation;
@@ -101,6 +102,7 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
         return RunStatus::task_singular;
       }
       if (status != Status::ok) return RunStatus::evaluation_failed;
+      ++controls;
       // the estimates advance over the period (zero-order hold), then into their box
       theta += settings.control_period * law.rate;
       if (project) theta = theta.cwiseMax(settings.lower).cwiseMin(settings.upper);
@@ -115,7 +117,10 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
     }
     if (step == settings.n_steps) return RunStatus::completed;
     if (!finite(tau_)) return RunStatus::torque_not_finite;
+    q_last = q;
     status = plant_->step(q, v, tau_, settings.dt, v_active_);
+    iterations = plant_->kinematics().iterations;
+    residual = plant_->kinematics().residual_norm;
     if (status != Status::ok) return RunStatus::not_converged;
     if (!finite(v_active_)) return RunStatus::velocity_not_finite;
     ++step;

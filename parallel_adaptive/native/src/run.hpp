@@ -53,8 +53,12 @@ class ClosedLoopRun {
 
   Records records;
   int step = 0;
+  int controls = 0;  // the law's evaluations that were applied
   double bound = 0.0;
   Vector q, v, theta;  // the state where the run stopped, and the estimates
+  Vector q_last, tau;  // the last assembled configuration (before a failed step), the held torques
+  int iterations = 0;  // Newton's iterations and residual of the last re-assembly
+  double residual = 0.0;
 
  private:
   Status measure(const Vector& v_active);
@@ -65,7 +69,8 @@ class ClosedLoopRun {
   std::shared_ptr<AdaptiveLaw> law_;
   int ee_frame_;
   Indices task_codes_;
-  Vector x_, x_dot_, xd_, xd_dot_, xd_ddot_, v_active_, tau_, estimates_;
+  Vector x_, x_dot_, xd_, xd_dot_, xd_ddot_, v_active_, estimates_;
+  Vector& tau_ = tau;
 };
 
 }  // namespace parallel_adaptive

@@ -1,0 +1,109 @@
+"""A whole run in C++: the compiled law and the default plant, without returning to Python per step.
+
+``simulate`` takes this loop (:class:`~parallel_adaptive.native` ``ClosedLoopRun``) when
+every part of the run is compiled: a controller whose reset made a compiled law (the
+adaptive laws on a vector task, :attr:`~parallel_adaptive.controllers.adaptive_task.AdaptiveTaskController.law`),
+the default plant with its compiled step, and nothing that Python must see at each step
+(sensor noise, ``on_sample``, the energy, a streamed result). The reference is sampled
+beforehand at the control instants. The run's result, status and message are those of
+the Python loop (:mod:`.stepper`), which remains the loop of every other run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import native
+from ..controllers.base import task_singularity
+from ..exceptions import SingularityError
+from ..kinematics import assembly
+from ..kinematics.robot import ParallelRobot
+from .checks import RunSettings, check_sample
+from .recorder import Recorder
+from .stepper import Stepper
+
+#: the codes of the task coordinates in the compiled measurement (src/run.hpp)
+_TASK_CODES = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
+#: RunStatus of src/run.hpp
+(COMPLETED, TASK_SINGULAR, PARALLEL_SINGULAR, ORIENTATION_LOST, NOT_CONVERGED, TORQUE_NOT_FINITE,
+ VELOCITY_NOT_FINITE, EVALUATION_FAILED) = range(8)
+
+
+def compiled_loop(robot: ParallelRobot, stepper: Stepper, settings: RunSettings):
+    """The compiled loop of this run, or None when some part of it must run in Python."""
+    law = getattr(stepper.controller, "law", None)
+    plant = stepper.plant
+    if (law is None or settings.integrator != "rk4" or plant.compiled is None or settings.noise is not None
+            or settings.on_sample is not None or settings.record_energy or settings.parts is not None
+            or settings.sample_reference is None or robot.pose_task):
+        return None
+    return native.extension().ClosedLoopRun(
+        plant.compiled, native.closed_loop_kernel(robot), law, int(robot.ee_frame_id),
+        [_TASK_CODES[name] for name in robot.task_coordinates],
+    )
+
+
+def _reference_rows(stepper: Stepper, settings: RunSettings) -> tuple[np.ndarray, ...]:
+    """The reference's position, velocity and acceleration at every control instant (rows, in order)."""
+    steps = list(range(0, settings.n_steps + 1, settings.hold))
+    if steps[-1] != settings.n_steps:
+        steps.append(settings.n_steps)
+    samples = [settings.sample_reference(step * settings.dt) for step in steps]
+    check_sample(samples[0], stepper.robot, stepper.reference)
+    return tuple(np.array([getattr(s, name) for s in samples], dtype=float)
+                 for name in ("position", "velocity", "acceleration"))
+
+
+def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettings) -> tuple[str, str]:
+    """Run the whole loop in C++, record it, and leave the controller and stepper where it stopped.
+
+    Returns:
+        The run's status and message, as the Python loop gives them.
+
+    Raises:
+        SingularityError, ConvergenceError, numpy.linalg.LinAlgError: Where the Python
+            loop raises them (``simulate`` turns them into the status).
+    """
+    controller = stepper.controller
+    positions, velocities, accelerations = _reference_rows(stepper, settings)
+    projection = controller.projection
+    lower, upper = (np.zeros(0), np.zeros(0)) if projection is None else (projection.lower, projection.upper)
+    limit = np.zeros(0) if settings.limit is None else np.broadcast_to(settings.limit, (stepper.robot.n_actuators,))
+    status = loop.run(settings.q0, settings.v_active0, controller.state, positions, velocities, accelerations,
+                      settings.dt, settings.control_period, settings.n_steps, settings.hold, settings.record_every,
+                      np.array(limit, dtype=float), lower, upper)
+    recorder.result.record_many(loop.records)
+    controller.state = loop.theta.copy()
+    controller.time += loop.controls * settings.control_period
+    stepper.step = loop.step
+    if recorder.bar is not None:
+        recorder.bar.update(loop.step)
+    return _outcome(status, loop, stepper, settings)
+
+
+def _outcome(status: int, loop, stepper: Stepper, settings: RunSettings) -> tuple[str, str]:
+    """The status and message of the loop's end, or the error the Python loop raises there."""
+    robot, plant, step, dt = stepper.robot, stepper.plant, loop.step, settings.dt
+    if status == COMPLETED:
+        return "completed", ""
+    if status == TORQUE_NOT_FINITE:
+        return "diverged", f"non-finite torque at t = {step * dt:.4f} s: {loop.tau}"
+    if status == VELOCITY_NOT_FINITE:
+        return "diverged", f"non-finite velocity at t = {(step + 1) * dt:.4f} s"
+    if status == TASK_SINGULAR:
+        raise task_singularity(loop.bound, stepper.controller.jacobian_tolerance, loop.q)
+    if status == PARALLEL_SINGULAR:  # the measurement's check raises its error
+        plant.measure(step * dt, loop.q, np.zeros(robot.n_active))
+        raise SingularityError("parallel", loop.bound, loop.q, robot.singularity_tolerance,
+                               reason=f"sigma_min(A_p) bound {loop.bound:.3e} at the measured state")
+    if status == NOT_CONVERGED:
+        stepper.measurement = plant.measure(step * dt, loop.q_last, np.zeros(robot.n_active))
+        raise assembly.convergence_error(robot, loop.residual, loop.iterations, loop.q[robot.idx_q_active])
+    if status == ORIENTATION_LOST:
+        stepper.measurement = plant.measure(step * dt, loop.q, np.zeros(robot.n_active))
+        raise stepper.orientation_error(loop.q)
+    raise np.linalg.LinAlgError(
+        f"the closed-loop kinematics of a sample model of '{robot.name}' failed at q = {loop.q} "
+        f"(a singular or non-finite A_p)"
+    )
+
