@@ -9,6 +9,9 @@
 * A step that cannot re-assemble raises the Python side's ConvergenceError.
 * The lifted kernel's ``[P | Ṗ]``, Jacobian basis and ``Y1`` match the Python
   SampleBatch (identification/sample_batch.py, with its anchors and shared ``A_p``).
+* The compiled adaptive laws match their Python per-step code (``compiled = False``)
+  to 1e-12, and a compiled whole run matches the Python loop (tests monkeypatch
+  ``compiled_loop``) sample by sample, including where and why it stops.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from oracles.plant import step_projected as oracle_step
 import parallel_adaptive as pa
 from parallel_adaptive import native
 from parallel_adaptive.description.scenarios import load_scenario, scenario_names
+from parallel_adaptive.experiments.reproduce import make_controller
 from parallel_adaptive.kinematics import assembly
 from parallel_adaptive.kinematics import state as ks
 from parallel_adaptive.simulation.plant import ClosedLoopPlant
@@ -160,3 +164,99 @@ def test_a_parametrization_copies_and_pickles_without_its_kernel():
     expected = parametrization.dynamic_regressor(q, v, w, w)
     for copy in (copy_module.deepcopy(parametrization), pickle.loads(pickle.dumps(parametrization))):
         np.testing.assert_array_equal(copy.dynamic_regressor(q, v, w, w), expected)
+
+
+#: the robots whose adaptive laws run compiled: a vector task of n_active coordinates, no redundant actuation
+COMPILED_LAWS = [name for name in SCENARIO_ROBOTS
+                 if not shipped_robot(name).pose_task and shipped_robot(name).task_dim == shipped_robot(name).n_active
+                 and not shipped_robot(name).redundantly_actuated]
+LAWS = ["backstepping", "adaptive-jacobian"]
+
+
+def _scenario_controller(name: str, kind: str, **options):
+    truth = shipped_robot(name)
+    scenario = load_scenario(truth)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        controller, _ = make_controller(kind, truth, scenario, options)
+    return truth, scenario, controller
+
+
+@pytest.mark.parametrize("kind", LAWS)
+@pytest.mark.parametrize("name", COMPILED_LAWS)
+def test_the_compiled_law_matches_the_python_law(name, kind):
+    """Torques, estimate rates and signals of one step, compiled and in Python, at moving states and estimates."""
+    truth, scenario, controller = _scenario_controller(name, kind)
+    plant = ClosedLoopPlant(truth)
+    rng = np.random.default_rng(11)
+    q0 = scenario.initial_configuration(truth)
+    controller.reset(truth, plant.measure(0.0, q0, np.zeros(truth.n_active)), scenario.reference)
+    assert controller.law is not None
+    law = controller.law
+    for q in assembled_configurations(truth, count=3):
+        measurement = plant.measure(0.3, q, rng.standard_normal(truth.n_active))
+        sample = scenario.reference.evaluate(0.3)
+        controller.state = controller.state * (1.0 + 0.1 * rng.standard_normal(controller.state.size))
+        controller.law = law
+        compiled = controller.compute(measurement, sample)
+        controller.law = None
+        python = controller.compute(measurement, sample)
+        pairs = [(compiled.tau, python.tau), (compiled.state_derivative, python.state_derivative)]
+        pairs += [(compiled.signals[key], python.signals[key]) for key in python.signals]
+        assert compiled.signals.keys() == python.signals.keys()
+        for a, b in pairs:
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=AGREEMENT * _scale(b))
+
+
+def _python_loop(monkeypatch):
+    from parallel_adaptive.simulation import loop
+
+    monkeypatch.setattr(loop, "compiled_loop", lambda *args: None)
+
+
+def _both_runs(monkeypatch, name, kind, duration, options=None, **settings):
+    results = []
+    for compiled in (True, False):
+        truth, scenario, controller = _scenario_controller(name, kind, **(options or {}))
+        with monkeypatch.context() as patch:
+            if not compiled:
+                _python_loop(patch)
+            result = pa.simulate(truth, controller, scenario.reference, duration, 1e-3,
+                                 q0=scenario.initial_configuration(truth), progress=False, **settings)
+        results.append((result, controller))
+    return results
+
+
+@pytest.mark.parametrize(("name", "kind", "settings"), [
+    ("five_bar", "backstepping", {}),
+    ("five_bar", "adaptive-jacobian", {"record_every": 7, "control_period": 2e-3}),
+    ("three_rrr", "backstepping", {"torque_limit": 0.05}),  # saturated: it loses the assembly mode at 0.235 s
+    ("delta", "adaptive-jacobian", {}),
+])
+def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, settings):
+    """The whole recorded run, its status and message, the signals, and the final estimates and time, to 1e-10."""
+    (compiled, c_controller), (python, p_controller) = _both_runs(monkeypatch, name, kind, 0.4, **settings)
+    assert compiled.status == python.status
+    assert compiled.message == python.message
+    for field in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "estimates"):
+        a, b = getattr(compiled, field), getattr(python, field)
+        assert a.shape == b.shape
+        np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-10 * _scale(b), err_msg=field)
+    assert compiled.signals.keys() == python.signals.keys()
+    for key, value in python.signals.items():
+        np.testing.assert_allclose(compiled.signals[key], value, rtol=0.0, atol=1e-10 * _scale(value), err_msg=key)
+    np.testing.assert_allclose(c_controller.state, p_controller.state, rtol=0.0,
+                               atol=1e-10 * _scale(p_controller.state))
+    assert c_controller.time == pytest.approx(p_controller.time, abs=1e-12)
+
+
+def test_a_compiled_run_stops_at_a_singular_estimate_like_the_python_loop(monkeypatch):
+    """A tolerance on Ĵ's bound that the run crosses: the same status, message and samples kept."""
+    options = {"jacobian_tolerance": 0.0}
+    truth, scenario, controller = _scenario_controller("five_bar", "backstepping")
+    bound = 1.0 / np.linalg.norm(np.linalg.inv(truth.task_jacobian(scenario.initial_configuration(truth))))
+    options["jacobian_tolerance"] = 3.0 * bound  # far above the start's bound: the first sample stops the run
+    (compiled, _), (python, _) = _both_runs(monkeypatch, "five_bar", "backstepping", 0.2, options)
+    assert compiled.status == python.status == "singularity"
+    assert compiled.message == python.message
+    assert compiled.t.shape == python.t.shape

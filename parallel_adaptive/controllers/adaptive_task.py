@@ -32,6 +32,10 @@ if TYPE_CHECKING:
     from ..references import Reference, ReferenceSample
 
 
+#: the Python per-step methods that the compiled law stands for (a subclass overriding one keeps Python)
+_PER_STEP_METHODS = ("compute", "theta7_rate", "reference_kinematics", "_rate1", "_redundant", "_pose_kinematics")
+
+
 def parametrization_robot(parametrization: object, controller: str) -> ParallelRobot:
     """The model robot of a LinearParametrization, or a clear error for anything else.
 
@@ -152,9 +156,19 @@ class AdaptiveTaskController(Controller):
 
     @property
     def compilable(self) -> bool:
-        """Whether the compiled law covers this task: a vector task of n_active coordinates, no redundant actuation."""
+        """Whether the compiled law computes this controller's law.
+
+        It covers a vector task of n_active coordinates without redundant actuation,
+        and only the library's laws: a subclass that overrides a per-step method
+        (``compute``, ``theta7_rate``, ``reference_kinematics`` or a law's private
+        helpers) runs its own Python code.
+        """
         robot = self.robot
-        return not (robot.pose_task or self.redundant_task or robot.redundantly_actuated)
+        if robot.pose_task or self.redundant_task or robot.redundantly_actuated:
+            return False
+        cls = type(self)
+        owner = next(c for c in cls.__mro__ if "law_gains" in c.__dict__)
+        return all(getattr(cls, name, None) is getattr(owner, name, None) for name in _PER_STEP_METHODS)
 
     def law_gains(self) -> tuple:
         """The compiled law's ``(α, K_p, K_v, K, Γ1, γ7)``; to be provided by subclasses (src/law.hpp)."""
@@ -196,8 +210,14 @@ class AdaptiveTaskController(Controller):
 
     def __getstate__(self) -> dict[str, object]:
         state = self.__dict__.copy()
-        state["law"] = None  # a compiled object: made again at the next reset
+        state["law"] = self.law is not None  # a compiled object: a copy makes its own
         return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        compiled = state.pop("law")
+        self.__dict__.update(state, law=None)
+        if compiled:
+            self.compile_law()
 
     def advance(self, output: ControlOutput, period: float) -> None:
         """Integrate the estimates over one control period, then project them into the box if any."""

@@ -33,3 +33,26 @@ def evaluate(par, q, v) -> ParametrizationEvaluation:
         bases = np.stack([basis, rate_basis], axis=1)
     return ParametrizationEvaluation(q=q, v=v, v_active=v[par.robot.idx_v_active],
                                      dependency=np.concatenate([Ps, Pdots], axis=2), jacobian_bases=bases)
+
+
+class BatchedPython:
+    """A parametrization whose per-step calls are the Python SampleBatch's, not the compiled kernel's.
+
+    ``evaluate`` and ``dynamic_regressor`` are those of the package before the compiled
+    path (identification/sample_batch.py, with its anchors and shared ``A_p``); a
+    controller built on it with ``compiled = False`` runs the whole Python per-step
+    code: the oracle of the compiled step, and the path it is timed against.
+    """
+
+    def __init__(self, parametrization):  # the parametrization's state, shared; no construction again
+        self.__dict__.update(parametrization.__dict__)
+        self._parametrization = parametrization
+
+    def evaluate(self, q, v, check: bool = True) -> ParametrizationEvaluation:
+        dependency, bases = self._batch.evaluate(q, v)
+        return ParametrizationEvaluation(q, v, v[self.robot.idx_v_active], dependency, bases)
+
+    def dynamic_regressor(self, q, v, w, w_dot, evaluation=None, check: bool = True):
+        evaluation = evaluation or self.evaluate(q, v)
+        Y = self._batch.regressor(evaluation.q, evaluation.v, evaluation.dependency, w, w_dot)
+        return Y if self.adapted_map is None else Y.dot(self.adapted_map)

@@ -195,6 +195,15 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
   return Status::ok;
 }
 
+void ClosedLoopKernel::pinocchio_calls(const Vector& q, const Vector& v) {
+  pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
+  for (size_t s = 0; s < plan_.frames.size(); ++s) {
+    const auto frame = static_cast<pin::FrameIndex>(plan_.frames[s]);
+    pin::getFrameJacobian(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, J_[s]);
+    pin::getFrameJacobianTimeVariation(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, dJ_[s]);
+  }
+}
+
 Status ClosedLoopKernel::compute_positions(const Vector& q, bool check) {
   pin::computeJointJacobians(model_, data_, q);
   frame_jacobians(false);

@@ -62,6 +62,8 @@ class ClosedLoopKernel {
   Status compute_positions(const Vector& q, bool check);
   // The closure errors at q (state.closure_residual after framesForwardKinematics).
   const Vector& closure_residual(const Vector& q);
+  // the Pinocchio calls of compute_state alone (for the benchmarks' floor)
+  void pinocchio_calls(const Vector& q, const Vector& v);
   // Newton on the passive coordinates (assembly.solve_passive, no singularity check).
   Status solve_passive(Vector& q, double max_step = 0.5);
 

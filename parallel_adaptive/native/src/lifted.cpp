@@ -86,6 +86,15 @@ Status LiftedKernel::evaluate(const Vector& q, const Vector& v) {
   return Status::ok;
 }
 
+void LiftedKernel::pinocchio_calls() {
+  for (auto& sample : samples_) sample->pinocchio_calls(q_, v_);
+  const Vector& q = kept_v_.empty() ? q_ : q_tree_;
+  for (RegressorTree& tree : trees_) {
+    pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
+    pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
+  }
+}
+
 const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
   const bool reduced = !kept_v_.empty();
   const Eigen::Index n_used = static_cast<Eigen::Index>(used_.size());

@@ -41,6 +41,9 @@ class LiftedKernel {
   // Y1 (n_active, n_dynamic) for the reference (w, ẇ), at the state of the last evaluate
   const Matrix& regressor(const Vector& w, const Vector& w_dot);
 
+  // the Pinocchio calls of evaluate and regressor alone, at the last state (for the benchmarks' floor)
+  void pinocchio_calls();
+
   int n_samples() const { return static_cast<int>(samples_.size()); }
   int n_active() const { return na_; }
   int n_dynamic() const { return static_cast<int>(Y1_.cols()); }

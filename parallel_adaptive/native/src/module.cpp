@@ -148,6 +148,7 @@ NB_MODULE(kernels, m) {
            nb::arg("q"), nb::arg("v"))
       .def("regressor", [](LiftedKernel& k, const Vector& w, const Vector& w_dot) { return Matrix(k.regressor(w, w_dot)); },
            nb::arg("w"), nb::arg("w_dot"))
+      .def("pinocchio_calls", &LiftedKernel::pinocchio_calls)
       .def("dependency", &dependency)
       .def("bases", &bases)
       .def_prop_ro("n_samples", &LiftedKernel::n_samples)
