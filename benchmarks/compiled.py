@@ -118,7 +118,7 @@ def campaign_rates(runs: int, duration: float) -> dict:
             executor="serial", progress=False, report=False))
         elapsed = time.process_time() - start
         rates[compiled] = {"cpu_s": elapsed, "runs_per_minute": 60.0 * runs / elapsed,
-                           "completed": int(sum(1 for r in result.runs if r.status == "completed"))}
+                           "completed": int(sum(1 for row in result.rows if row["status"] == "completed"))}
     return {"runs": runs, "duration": duration, "compiled": rates[True], "python": rates[False],
             "ratio": rates[True]["runs_per_minute"] / rates[False]["runs_per_minute"]}
 
@@ -132,7 +132,8 @@ def main(argv: list[str] | None = None) -> dict:
     warnings.simplefilter("ignore")
     steps = [step_comparison(name, budget) for name in ROBOTS]
     five = next(s for s in steps if s["robot"] == "five_bar")
-    print("| robot | compiled step [µs] | Python step [µs] | ratio | Pinocchio floor [µs] | / five-bar's step | difference |")
+    print("| robot | compiled step [µs] | Python step [µs] | ratio | Pinocchio floor [µs] | / five-bar's step "
+          "| difference |")
     print("|---|---|---|---|---|---|---|")
     for s in steps:
         print(f"| {s['robot']} | {s['compiled_us']:.1f} | {s['python_us']:.1f} | {s['ratio']:.2f} × | "

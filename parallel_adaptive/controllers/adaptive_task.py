@@ -205,8 +205,9 @@ class AdaptiveTaskController(Controller):
                 f"the closed-loop kinematics of a sample model of '{self.robot.name}' failed at q = {measurement.q} "
                 f"(status {status}: a singular or non-finite A_p)"
             )
-        return ControlOutput(tau=law.tau, state_derivative=law.rate,
-                             signals={"e": law.e, "rho": law.rho, "qd_dot": law.qr_dot, "qd_ddot": law.qr_ddot})
+        tau, rate, e, rho, qr_dot, qr_ddot = law.outputs()
+        return ControlOutput(tau=tau, state_derivative=rate,
+                             signals={"e": e, "rho": rho, "qd_dot": qr_dot, "qd_ddot": qr_ddot})
 
     def __getstate__(self) -> dict[str, object]:
         state = self.__dict__.copy()

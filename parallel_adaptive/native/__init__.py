@@ -9,7 +9,11 @@ same ``pin.Model`` and the same plan of rows as the Python side
 * the closure residual and the damped Newton of
   :func:`parallel_adaptive.kinematics.assembly.solve_passive`;
 * the default plant's RK4 step (``constraintDynamics``, then the projection) of
-  :meth:`parallel_adaptive.simulation.plant.ClosedLoopPlant.step_projected`.
+  :meth:`parallel_adaptive.simulation.plant.ClosedLoopPlant.step_projected`;
+* the lifted regressors of a :class:`~parallel_adaptive.LinearParametrization`
+  (``LiftedKernel``: every sample model's state, the Jacobian basis, ``Y1``);
+* the adaptive laws on a vector task (``AdaptiveLaw``) and a whole closed-loop run
+  (``ClosedLoopRun``, :mod:`parallel_adaptive.simulation.compiled`).
 
 The model reaches C++ through Pinocchio's serialization (``pin.Model.saveToString``),
 so there is one source of truth. Every buffer is allocated once, in the kernel.

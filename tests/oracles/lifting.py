@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from parallel_adaptive.identification.parametrization import ParametrizationEvaluation
+from parallel_adaptive.identification.parametrization import LinearParametrization, ParametrizationEvaluation
 
 from . import kinematics
 
@@ -35,7 +35,7 @@ def evaluate(par, q, v) -> ParametrizationEvaluation:
                                      dependency=np.concatenate([Ps, Pdots], axis=2), jacobian_bases=bases)
 
 
-class BatchedPython:
+class BatchedPython(LinearParametrization):
     """A parametrization whose per-step calls are the Python SampleBatch's, not the compiled kernel's.
 
     ``evaluate`` and ``dynamic_regressor`` are those of the package before the compiled

@@ -168,6 +168,11 @@ NB_MODULE(kernels, m) {
            },
            nb::arg("q"), nb::arg("v"), nb::arg("x"), nb::arg("x_dot"), nb::arg("x_d"), nb::arg("xd_dot"),
            nb::arg("xd_ddot"), nb::arg("theta"))
+      .def("outputs",
+           [](const AdaptiveLaw& law) {
+             return std::make_tuple(Vector(law.tau), Vector(law.rate), Vector(law.e), Vector(law.rho),
+                                    Vector(law.qr_dot), Vector(law.qr_ddot));
+           })
       .def_prop_ro("tau", [](const AdaptiveLaw& law) { return Vector(law.tau); })
       .def_prop_ro("rate", [](const AdaptiveLaw& law) { return Vector(law.rate); })
       .def_prop_ro("e", [](const AdaptiveLaw& law) { return Vector(law.e); })
