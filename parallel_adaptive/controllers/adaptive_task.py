@@ -201,10 +201,7 @@ class AdaptiveTaskController(Controller):
         if status != native.OK:
             if status == native.SINGULAR:
                 raise task_singularity(law.bound, self.jacobian_tolerance, measurement.q)
-            raise np.linalg.LinAlgError(
-                f"the closed-loop kinematics of a sample model of '{self.robot.name}' failed at q = {measurement.q} "
-                f"(status {status}: a singular or non-finite A_p)"
-            )
+            raise native.sample_failure(self.robot.name, measurement.q)
         tau, rate, e, rho, qr_dot, qr_ddot = law.outputs()
         return ControlOutput(tau=tau, state_derivative=rate,
                              signals={"e": e, "rho": rho, "qd_dot": qr_dot, "qd_ddot": qr_ddot})

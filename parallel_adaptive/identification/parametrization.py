@@ -340,10 +340,7 @@ class LinearParametrization:
         kernel = self.kernel
         status = kernel.evaluate(q, v)
         if status != native.OK:
-            raise np.linalg.LinAlgError(
-                f"the closed-loop kinematics of a sample model of '{self.robot.name}' failed at q = {q} "
-                f"(status {status}: a singular or non-finite A_p)"
-            )
+            raise native.sample_failure(self.robot.name, q)
         return kernel
 
     def __getstate__(self) -> dict[str, object]:

@@ -77,6 +77,19 @@ else:
 OK, SINGULAR, NOT_CONVERGED, NOT_FINITE = 0, 1, 2, 3
 
 
+def sample_failure(robot: str, q) -> Exception:
+    """The error of a lifted kernel whose sample models could not be evaluated at ``q``.
+
+    A singular or non-finite ``A_p``: a ``numpy.linalg.LinAlgError``, which ``simulate``
+    reports as a divergence.
+    """
+    import numpy as np
+
+    return np.linalg.LinAlgError(
+        f"the closed-loop kinematics of a sample model of '{robot}' failed at q = {q} (a singular or non-finite A_p)"
+    )
+
+
 def extension():
     """The compiled module, or a clear error when the package was not built.
 

@@ -102,8 +102,5 @@ def _outcome(status: int, loop, stepper: Stepper, settings: RunSettings) -> tupl
     if status == ORIENTATION_LOST:
         stepper.measurement = plant.measure(step * dt, loop.q, np.zeros(robot.n_active))
         raise stepper.orientation_error(loop.q)
-    raise np.linalg.LinAlgError(
-        f"the closed-loop kinematics of a sample model of '{robot.name}' failed at q = {loop.q} "
-        f"(a singular or non-finite A_p)"
-    )
+    raise native.sample_failure(robot.name, loop.q)
 

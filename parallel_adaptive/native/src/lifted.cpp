@@ -107,20 +107,23 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
   for (size_t s = 0; s < samples_.size(); ++s) {
     const ClosedLoopKernel& sample = *samples_[s];
     RegressorTree& tree = trees_[s];
-    w_r_.noalias() = sample.P * w;  // w_r = P w, a_r = P ẇ + Ṗ w
-    a_r_.noalias() = sample.P * w_dot;
-    a_r_.noalias() += sample.Pdot * w;
+    // w_r = P w, a_r = P ẇ + Ṗ w, in the regressor tree's coordinates
+    const Matrix* P = &sample.P;
     if (reduced) {
+      w_r_.noalias() = sample.P * w;
+      a_r_.noalias() = sample.P * w_dot;
+      a_r_.noalias() += sample.Pdot * w;
       for (size_t i = 0; i < kept_v_.size(); ++i) {
         const Eigen::Index j = static_cast<Eigen::Index>(i);
         w_r_tree_[j] = w_r_[kept_v_[i]];
         a_r_tree_[j] = a_r_[kept_v_[i]];
         P_tree_.row(j) = sample.P.row(kept_v_[i]);
       }
+      P = &P_tree_;
     } else {
-      w_r_tree_ = w_r_;
-      a_r_tree_ = a_r_;
-      P_tree_ = sample.P;
+      w_r_tree_.noalias() = sample.P * w;
+      a_r_tree_.noalias() = sample.P * w_dot;
+      a_r_tree_.noalias() += sample.Pdot * w;
     }
     tree.correct(v, w_r_tree_, a_r_tree_);
     // Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g
@@ -129,7 +132,7 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
     Y_ = pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
     Y_ -= pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
     for (Eigen::Index c = 0; c < n_used; ++c) Y_used_.col(c) = Y_.col(used_[static_cast<size_t>(c)]);
-    PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P_tree_.transpose() * Y_used_;
+    PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P->transpose() * Y_used_;
   }
   // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)
   for (Eigen::Index i = 0; i < na_; ++i) {

@@ -4,12 +4,6 @@
 
 namespace parallel_adaptive {
 
-namespace {
-
-bool finite(const Vector& x) { return x.allFinite(); }
-
-}  // namespace
-
 ClosedLoopRun::ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
                              std::shared_ptr<AdaptiveLaw> law, int ee_frame, Indices task_codes)
     : plant_(std::move(plant)), measured_(std::move(measured)), law_(std::move(law)), ee_frame_(ee_frame),
@@ -116,13 +110,13 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
       records.x_desired.row(records.count - 1) = x_d.row(control);
     }
     if (step == settings.n_steps) return RunStatus::completed;
-    if (!finite(tau_)) return RunStatus::torque_not_finite;
+    if (!tau_.allFinite()) return RunStatus::torque_not_finite;
     q_last = q;
     status = plant_->step(q, v, tau_, settings.dt, v_active_);
     iterations = plant_->kinematics().iterations;
     residual = plant_->kinematics().residual_norm;
     if (status != Status::ok) return RunStatus::not_converged;
-    if (!finite(v_active_)) return RunStatus::velocity_not_finite;
+    if (!v_active_.allFinite()) return RunStatus::velocity_not_finite;
     ++step;
     status = measure(v_active_);
     if (status != Status::ok) return RunStatus::parallel_singular;
