@@ -13,6 +13,9 @@ namespace parallel_adaptive {
 
 namespace pin = pinocchio;
 
+// The matrices here are small: their products are taken coefficient by coefficient
+// (lazyProduct), without the packing of a large matrix product.
+
 namespace {
 
 constexpr double kFkTolerance = 1e-12;  // assembly.FK_TOLERANCE
@@ -34,6 +37,12 @@ void place_frame(const pin::Model& model, pin::Data& data, int frame) {
   data.oMf[static_cast<size_t>(frame)] = data.oMi[f.parentJoint] * f.placement;
 }
 
+// the six rows of slot s in a stack of frame Jacobians, and their three angular rows
+Eigen::Block<Matrix> slot(Matrix& stack, size_t s) { return stack.middleRows(6 * static_cast<Eigen::Index>(s), 6); }
+Eigen::Block<const Matrix> angular(const Matrix& stack, size_t s) {
+  return stack.middleRows(6 * static_cast<Eigen::Index>(s) + 3, 3);
+}
+
 }  // namespace
 
 ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
@@ -41,8 +50,6 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
   const int nv = model_.nv;
   const int na = static_cast<int>(plan_.idx_v_active.size());
   const size_t n_frames = plan_.frames.size();
-  J_.assign(n_frames, Matrix::Zero(6, nv));
-  dJ_.assign(n_frames, Matrix::Zero(6, nv));
   stacked_ = Matrix::Zero(6 * static_cast<Eigen::Index>(n_frames), nv);
   stacked_rate_ = stacked_;
   A = Matrix::Zero(plan_.n_constraints, nv);
@@ -53,10 +60,11 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
   Pdot = Matrix::Zero(nv, na);
   residual_ = Vector::Zero(plan_.n_constraints);
   const Eigen::Index m = plan_.n_constraints, np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
+  selection_ = plan_.selection.sparseView();
+  closure_selection_ = plan_.closure_selection.sparseView();
   const Eigen::Index rows = plan_.selection.rows();
   X_ = Matrix::Zero(rows, nv);
   Xd_ = Matrix::Zero(rows, nv);
-  closure_stacked_ = Matrix::Zero(6 * static_cast<Eigen::Index>(plan_.closure_frames.size()), nv);
   Ap_ = Matrix::Zero(m, np);
   Ap_inv_ = Matrix::Zero(np, m);
   newton_jacobian_ = Matrix::Zero(m, np);
@@ -81,22 +89,18 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
 }
 
 void ClosedLoopKernel::frame_jacobians(bool rate) {
+  // each slot's Jacobian straight into its rows of the stack; the calls write the columns of
+  // the frame's support only, and the others stay the zeros they were made with
   const size_t n = plan_.frames.size();
   for (size_t s = 0; s < n; ++s) {
     const int frame = plan_.frames[s];
-    J_[s].setZero();
-    pin::getFrameJacobian(model_, data_, static_cast<pin::FrameIndex>(frame), pin::LOCAL_WORLD_ALIGNED, J_[s]);
+    const auto id = static_cast<pin::FrameIndex>(frame);
+    pin::getFrameJacobian(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
     place_frame(model_, data_, frame);
-    stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6) = J_[s];
-    if (rate) {
-      dJ_[s].setZero();
-      pin::getFrameJacobianTimeVariation(model_, data_, static_cast<pin::FrameIndex>(frame),
-                                         pin::LOCAL_WORLD_ALIGNED, dJ_[s]);
-      stacked_rate_.middleRows(6 * static_cast<Eigen::Index>(s), 6) = dJ_[s];
-    }
+    if (rate) pin::getFrameJacobianTimeVariation(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_rate_, s));
   }
-  X_.noalias() = plan_.selection * stacked_;
-  if (rate) Xd_.noalias() = plan_.selection * stacked_rate_;
+  X_.noalias() = selection_ * stacked_;
+  if (rate) Xd_.noalias() = selection_ * stacked_rate_;
 }
 
 void ClosedLoopKernel::closure_rows(const Vector* v) {
@@ -108,14 +112,14 @@ void ClosedLoopKernel::closure_rows(const Vector* v) {
   for (const RotationSlot& slot : plan_.rotation_slots) {
     const auto& R2 = data_.oMf[static_cast<size_t>(plan_.frames[static_cast<size_t>(slot.slot2)])].rotation();
     const size_t s1 = static_cast<size_t>(slot.slot1), s2 = static_cast<size_t>(slot.slot2);
-    dw_ = J_[s1].bottomRows(3) - J_[s2].bottomRows(3);
+    dw_ = angular(stacked_, s1) - angular(stacked_, s2);
     rotation_rows_.noalias() = R2.transpose() * dw_;
     if (rate) {
-      const Eigen::Vector3d w2 = J_[s2].bottomRows(3) * (*v);
+      const Eigen::Vector3d w2 = angular(stacked_, s2) * (*v);
       const Eigen::Matrix3d w2_skew = pin::skew(w2);
       // R₂ᵀ(ω̇₁ − ω̇₂ − [ω₂]× (ω₁ − ω₂)), in the buffers once their rows are used
       rotation_rate_.noalias() = w2_skew * dw_;
-      dw_ = dJ_[s1].bottomRows(3) - dJ_[s2].bottomRows(3) - rotation_rate_;
+      dw_ = angular(stacked_rate_, s1) - angular(stacked_rate_, s2) - rotation_rate_;
       rotation_rate_.noalias() = R2.transpose() * dw_;
     }
     for (size_t k = 0; k < slot.rows.size(); ++k) {
@@ -168,7 +172,7 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
 void ClosedLoopKernel::dependency_rows() {
   // P_p = −A_p⁻¹ A_d on the passive rows of P
   for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad_.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
-  Pp_.noalias() = -Ap_inv_ * Ad_;
+  Pp_.noalias() = -Ap_inv_.lazyProduct(Ad_);
   for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
 }
 
@@ -182,15 +186,15 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
     const Status status = passive_inverse(check);
     if (status != Status::ok) return status;
     dependency_rows();
-    AdotP_.noalias() = Adot * P;
-    Pdot_p_.noalias() = -Ap_inv_ * AdotP_;
+    AdotP_.noalias() = Adot.lazyProduct(P);
+    Pdot_p_.noalias() = -Ap_inv_.lazyProduct(AdotP_);
     for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
   }
   if (plan_.has_task) {
     const Eigen::Index task = X_.rows() - plan_.n_translation;
-    J_T.noalias() = X_.bottomRows(task) * P;
-    J_T_dot.noalias() = Xd_.bottomRows(task) * P;
-    J_T_dot.noalias() += X_.bottomRows(task) * Pdot;
+    J_T.noalias() = X_.bottomRows(task).lazyProduct(P);
+    J_T_dot.noalias() = Xd_.bottomRows(task).lazyProduct(P);
+    J_T_dot.noalias() += X_.bottomRows(task).lazyProduct(Pdot);
   }
   return Status::ok;
 }
@@ -199,8 +203,8 @@ void ClosedLoopKernel::pinocchio_calls(const Vector& q, const Vector& v) {
   pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
   for (size_t s = 0; s < plan_.frames.size(); ++s) {
     const auto frame = static_cast<pin::FrameIndex>(plan_.frames[s]);
-    pin::getFrameJacobian(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, J_[s]);
-    pin::getFrameJacobianTimeVariation(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, dJ_[s]);
+    pin::getFrameJacobian(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
+    pin::getFrameJacobianTimeVariation(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, slot(stacked_rate_, s));
   }
 }
 
@@ -214,7 +218,7 @@ Status ClosedLoopKernel::compute_positions(const Vector& q, bool check) {
     if (status != Status::ok) return status;
     dependency_rows();
   }
-  if (plan_.has_task) J_T.noalias() = X_.bottomRows(X_.rows() - plan_.n_translation) * P;
+  if (plan_.has_task) J_T.noalias() = X_.bottomRows(X_.rows() - plan_.n_translation).lazyProduct(P);
   return Status::ok;
 }
 
@@ -244,14 +248,12 @@ const Vector& ClosedLoopKernel::closure_residual(const Vector& q) {
 void ClosedLoopKernel::constraint_rows_passive() {
   // A from the closure frames' Jacobians (state.constraint_rows), passive columns
   const size_t n = plan_.closure_frames.size();
-  for (size_t s = 0; s < n; ++s) {
-    J_[s].setZero();
+  for (size_t s = 0; s < n; ++s) {  // the closure frames are the first slots
     pin::getFrameJacobian(model_, data_, static_cast<pin::FrameIndex>(plan_.closure_frames[s]),
-                          pin::LOCAL_WORLD_ALIGNED, J_[s]);
+                          pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
     place_frame(model_, data_, plan_.closure_frames[s]);
-    closure_stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6) = J_[s];
   }
-  X_.topRows(plan_.n_translation).noalias() = plan_.closure_selection * closure_stacked_;
+  X_.topRows(plan_.n_translation).noalias() = closure_selection_ * stacked_.topRows(6 * static_cast<Eigen::Index>(n));
   closure_rows(nullptr);
   const Eigen::Index np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
   for (Eigen::Index j = 0; j < np; ++j) newton_jacobian_.col(j) = A.col(plan_.idx_v_passive[static_cast<size_t>(j)]);

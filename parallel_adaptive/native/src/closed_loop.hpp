@@ -10,12 +10,15 @@
 #include <vector>
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 #include <pinocchio/multibody.hpp>
 
 namespace parallel_adaptive {
 
 using Matrix = Eigen::MatrixXd;
 using Vector = Eigen::VectorXd;
+// a read-only vector argument: a Vector or a NumPy array, not copied
+using VectorRef = Eigen::Ref<const Vector>;
 using Indices = std::vector<int>;
 
 // A compiled loop closure (model.closed_loop.Closure).
@@ -88,10 +91,12 @@ class ClosedLoopKernel {
   pinocchio::Model model_;
   pinocchio::Data data_;
   Plan plan_;
+  // the plan's selections, sparse: each row reads one or two rows of the frame Jacobians
+  Eigen::SparseMatrix<double, Eigen::RowMajor> selection_, closure_selection_;
   // every buffer is sized once, at construction: an evaluation allocates nothing on the
   // regular path (a singular A_p's SVD and a non-square one's pseudo-inverse do)
-  std::vector<Matrix> J_, dJ_;  // per slot, (6, nv)
-  Matrix stacked_, stacked_rate_, closure_stacked_, X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_;
+  Matrix stacked_, stacked_rate_;  // the frame Jacobians and their rates, slot by slot (6 n_frames, nv)
+  Matrix X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_;
   Matrix Ad_, Pp_, AdotP_, Pdot_p_;            // (m, n_active), (n_passive, n_active), ...
   Eigen::Matrix<double, 3, Eigen::Dynamic> dw_, rotation_rows_, rotation_rate_;  // (3, nv)
   Eigen::PartialPivLU<Matrix> lu_, newton_lu_;

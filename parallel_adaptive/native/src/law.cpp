@@ -21,8 +21,9 @@ AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, d
   Y1t_rho_ = Vector::Zero(n1_);
 }
 
-Status AdaptiveLaw::compute(const Vector& q, const Vector& v, const Vector& x, const Vector& x_dot, const Vector& x_d,
-                            const Vector& xd_dot, const Vector& xd_ddot, const Vector& theta) {
+Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
+                            const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot,
+                            const VectorRef& theta) {
   LiftedKernel& lifted = *lifted_;
   const Status status = lifted.evaluate(q, v);
   if (status != Status::ok) return status;

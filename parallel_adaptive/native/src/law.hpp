@@ -28,8 +28,8 @@ class AdaptiveLaw {
   AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance);
 
   // The law at (q, v, x, ẋ) and the reference (x_d, ẋ_d, ẍ_d), with the estimates θ = [θ̂1, θ̂7].
-  Status compute(const Vector& q, const Vector& v, const Vector& x, const Vector& x_dot, const Vector& x_d,
-                 const Vector& xd_dot, const Vector& xd_ddot, const Vector& theta);
+  Status compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
+                 const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta);
 
   const LiftedKernel& lifted() const { return *lifted_; }
   int n_state() const { return static_cast<int>(rate.size()); }

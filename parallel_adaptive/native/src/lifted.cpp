@@ -63,12 +63,12 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
   Y1_ = Matrix::Zero(na_, adapted_.size() ? adapted_.cols() : r);
 }
 
-Status LiftedKernel::evaluate(const Vector& q, const Vector& v) {
+Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
   ++evaluations;
   q_ = q;
   v_ = v;
   for (auto& sample : samples_) {
-    const Status status = sample->compute_state(q, v, false);
+    const Status status = sample->compute_state(q_, v_, false);
     if (status != Status::ok) return status;
   }
   if (!task_) return Status::ok;
@@ -132,7 +132,7 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
     Y_ = pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
     Y_ -= pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
     for (Eigen::Index c = 0; c < n_used; ++c) Y_used_.col(c) = Y_.col(used_[static_cast<size_t>(c)]);
-    PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P->transpose() * Y_used_;
+    PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P->transpose().lazyProduct(Y_used_);
   }
   // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)
   for (Eigen::Index i = 0; i < na_; ++i) {

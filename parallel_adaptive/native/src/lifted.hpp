@@ -37,7 +37,7 @@ class LiftedKernel {
                std::vector<Matrix> G, Matrix adapted);
 
   // every sample's P, Ṗ, J_T, J̇_T at (q, v), then the basis [J_i] and its rates [J̇_i]
-  Status evaluate(const Vector& q, const Vector& v);
+  Status evaluate(const VectorRef& q, const VectorRef& v);
   // Y1 (n_active, n_dynamic) for the reference (w, ẇ), at the state of the last evaluate
   const Matrix& regressor(const Vector& w, const Vector& w_dot);
 

@@ -144,7 +144,7 @@ NB_MODULE(kernels, m) {
   nb::class_<LiftedKernel>(m, "LiftedKernel")
       .def(nb::new_(&make_lifted), nb::arg("samples"), nb::arg("basis_map"), nb::arg("tree_texts"), nb::arg("kept_q"),
            nb::arg("kept_v"), nb::arg("used"), nb::arg("G"), nb::arg("adapted"))
-      .def("evaluate", [](LiftedKernel& k, const Vector& q, const Vector& v) { return static_cast<int>(k.evaluate(q, v)); },
+      .def("evaluate", [](LiftedKernel& k, const VectorRef& q, const VectorRef& v) { return static_cast<int>(k.evaluate(q, v)); },
            nb::arg("q"), nb::arg("v"))
       .def("regressor", [](LiftedKernel& k, const Vector& w, const Vector& w_dot) { return Matrix(k.regressor(w, w_dot)); },
            nb::arg("w"), nb::arg("w_dot"))
@@ -162,8 +162,8 @@ NB_MODULE(kernels, m) {
            nb::arg("lifted"), nb::arg("alpha"), nb::arg("Kp"), nb::arg("Kv"), nb::arg("K"), nb::arg("Gamma1"),
            nb::arg("gamma7"), nb::arg("jacobian_tolerance"))
       .def("compute",
-           [](AdaptiveLaw& law, const Vector& q, const Vector& v, const Vector& x, const Vector& x_dot,
-              const Vector& x_d, const Vector& xd_dot, const Vector& xd_ddot, const Vector& theta) {
+           [](AdaptiveLaw& law, const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
+              const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta) {
              return static_cast<int>(law.compute(q, v, x, x_dot, x_d, xd_dot, xd_ddot, theta));
            },
            nb::arg("q"), nb::arg("v"), nb::arg("x"), nb::arg("x_dot"), nb::arg("x_d"), nb::arg("xd_dot"),
