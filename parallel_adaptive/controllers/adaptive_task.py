@@ -186,6 +186,10 @@ class AdaptiveTaskController(Controller):
             np.ascontiguousarray(Gamma1, dtype=float), np.broadcast_to(np.asarray(gamma7, dtype=float), (k,)).copy(),
             self.jacobian_tolerance,
         )
+        # its outputs come in one array: tau, the estimates' rates, e, rho, q̇_r, q̈_r
+        sizes = np.cumsum([0, self.robot.n_active, self.state.size, self.robot.task_dim] + [self.robot.n_active] * 3)
+        self._output_size = int(sizes[-1])
+        self._output_parts = [slice(int(a), int(b)) for a, b in zip(sizes[:-1], sizes[1:], strict=True)]
 
     def compiled_output(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
         """The compiled law at one measurement: torques, estimate rates and signals.
@@ -195,14 +199,14 @@ class AdaptiveTaskController(Controller):
         Raises:
             SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
         """
-        law = self.law
+        law, out = self.law, np.empty(self._output_size)
         status = law.compute(measurement.q, measurement.v, measurement.x, measurement.x_dot, sample.position,
-                             sample.velocity, sample.acceleration, self.state)
+                             sample.velocity, sample.acceleration, self.state, out)
         if status != native.OK:
             if status == native.SINGULAR:
                 raise task_singularity(law.bound, self.jacobian_tolerance, measurement.q)
             raise native.sample_failure(self.robot.name, measurement.q)
-        tau, rate, e, rho, qr_dot, qr_ddot = law.outputs()
+        tau, rate, e, rho, qr_dot, qr_ddot = (out[part] for part in self._output_parts)
         return ControlOutput(tau=tau, state_derivative=rate,
                              signals={"e": e, "rho": rho, "qd_dot": qr_dot, "qd_ddot": qr_ddot})
 

@@ -70,4 +70,11 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   return Status::ok;
 }
 
+void AdaptiveLaw::write_outputs(double* out) const {
+  for (const Vector* part : {&tau, &rate, &e, &rho, &qr_dot, &qr_ddot}) {
+    Eigen::Map<Vector>(out, part->size()) = *part;
+    out += part->size();
+  }
+}
+
 }  // namespace parallel_adaptive

@@ -33,6 +33,10 @@ class AdaptiveLaw {
 
   const LiftedKernel& lifted() const { return *lifted_; }
   int n_state() const { return static_cast<int>(rate.size()); }
+  // the sizes of tau, rate, e, rho, q̇_r, q̈_r, the order of write_outputs
+  int output_size() const { return static_cast<int>(tau.size() + rate.size() + e.size() + 3 * rho.size()); }
+  // tau, rate, e, rho, q̇_r and q̈_r one after the other, into out (output_size())
+  void write_outputs(double* out) const;
 
   // results of the last compute
   Vector tau, rate, e, e_dot, rho, qr_dot, qr_ddot;

@@ -1,10 +1,12 @@
 // Python bindings of the compiled per-step path (parallel_adaptive.native).
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <tuple>
 #include <vector>
 
 #include <nanobind/eigen/dense.h>
+#include <nanobind/ndarray.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
@@ -163,16 +165,17 @@ NB_MODULE(kernels, m) {
            nb::arg("gamma7"), nb::arg("jacobian_tolerance"))
       .def("compute",
            [](AdaptiveLaw& law, const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
-              const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta) {
-             return static_cast<int>(law.compute(q, v, x, x_dot, x_d, xd_dot, xd_ddot, theta));
+              const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta,
+              nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu> out) {
+             if (static_cast<int>(out.shape(0)) != law.output_size())
+               throw std::invalid_argument("out must hold output_size values");
+             const Status status = law.compute(q, v, x, x_dot, x_d, xd_dot, xd_ddot, theta);
+             if (status == Status::ok) law.write_outputs(out.data());
+             return static_cast<int>(status);
            },
            nb::arg("q"), nb::arg("v"), nb::arg("x"), nb::arg("x_dot"), nb::arg("x_d"), nb::arg("xd_dot"),
-           nb::arg("xd_ddot"), nb::arg("theta"))
-      .def("outputs",
-           [](const AdaptiveLaw& law) {
-             return std::make_tuple(Vector(law.tau), Vector(law.rate), Vector(law.e), Vector(law.rho),
-                                    Vector(law.qr_dot), Vector(law.qr_ddot));
-           })
+           nb::arg("xd_ddot"), nb::arg("theta"), nb::arg("out"))
+      .def_prop_ro("output_size", &AdaptiveLaw::output_size)
       .def_prop_ro("tau", [](const AdaptiveLaw& law) { return Vector(law.tau); })
       .def_prop_ro("rate", [](const AdaptiveLaw& law) { return Vector(law.rate); })
       .def_prop_ro("e", [](const AdaptiveLaw& law) { return Vector(law.e); })
