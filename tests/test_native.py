@@ -166,9 +166,9 @@ def test_a_parametrization_copies_and_pickles_without_its_kernel():
         np.testing.assert_array_equal(copy.dynamic_regressor(q, v, w, w), expected)
 
 
-#: the robots whose adaptive laws run compiled: a vector task of n_active coordinates, no redundant actuation
+#: the robots whose adaptive laws run compiled: a task of n_active coordinates (vector or pose), no redundant actuation
 COMPILED_LAWS = [name for name in SCENARIO_ROBOTS
-                 if not shipped_robot(name).pose_task and shipped_robot(name).task_dim == shipped_robot(name).n_active
+                 if shipped_robot(name).task_dim == shipped_robot(name).n_active
                  and not shipped_robot(name).redundantly_actuated]
 LAWS = ["backstepping", "adaptive-jacobian"]
 
@@ -232,6 +232,7 @@ def _both_runs(monkeypatch, name, kind, duration, options=None, **settings):
     ("five_bar", "adaptive-jacobian", {"record_every": 7, "control_period": 2e-3}),
     ("three_rrr", "backstepping", {"torque_limit": 0.05}),  # saturated: it loses the assembly mode at 0.235 s
     ("delta", "adaptive-jacobian", {}),
+    ("stewart", "backstepping", {}),  # a pose task: x holds (p, quaternion)
 ])
 def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, settings):
     """The whole recorded run, its status and message, the signals, and the final estimates and time, to 1e-10."""

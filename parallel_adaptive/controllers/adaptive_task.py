@@ -19,6 +19,7 @@ import numpy as np
 from .. import native
 from ..exceptions import InvalidInputError
 from ..identification.parametrization import LinearParametrization
+from ..kinematics.pose import placement_vector
 from ..validation import check_vector, short_repr
 from .base import Projection, inverse_task_jacobian, pose_task_error, task_singularity
 from .checks import check_gain, check_reference
@@ -72,8 +73,8 @@ class AdaptiveTaskController(Controller):
         projection: The box of the estimates, or None.
         jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
         law: The compiled law (:mod:`parallel_adaptive.native`) that ``compute`` runs, made
-            at each reset; None for a pose task, a redundant task or redundant actuation,
-            which run the law in Python (and before a reset).
+            at each reset; None for a redundant task or redundant actuation, which run
+            the law in Python (and before a reset).
     """
 
     #: whether a reset makes the compiled law (the Python one serves as the tests' oracle when False)
@@ -158,13 +159,13 @@ class AdaptiveTaskController(Controller):
     def compilable(self) -> bool:
         """Whether the compiled law computes this controller's law.
 
-        It covers a vector task of n_active coordinates without redundant actuation,
-        and only the library's laws: a subclass that overrides a per-step method
-        (``compute``, ``theta7_rate``, ``reference_kinematics`` or a law's private
-        helpers) runs its own Python code.
+        It covers a vector or pose task of n_active coordinates without redundant
+        actuation, and only the library's laws: a subclass that overrides a per-step
+        method (``compute``, ``theta7_rate``, ``reference_kinematics`` or a law's
+        private helpers) runs its own Python code.
         """
         robot = self.robot
-        if robot.pose_task or self.redundant_task or robot.redundantly_actuated:
+        if self.redundant_task or robot.redundantly_actuated:
             return False
         cls = type(self)
         owner = next(c for c in cls.__mro__ if "law_gains" in c.__dict__)
@@ -184,7 +185,7 @@ class AdaptiveTaskController(Controller):
             self.parametrization.kernel, float(alpha), np.ascontiguousarray(Kp, dtype=float),
             np.ascontiguousarray(Kv, dtype=float), np.ascontiguousarray(K, dtype=float),
             np.ascontiguousarray(Gamma1, dtype=float), np.broadcast_to(np.asarray(gamma7, dtype=float), (k,)).copy(),
-            self.jacobian_tolerance,
+            self.jacobian_tolerance, bool(self.robot.pose_task),
         )
         # its outputs come in one array: tau, the estimates' rates, e, rho, q̇_r, q̈_r
         sizes = np.cumsum([0, self.robot.n_active, self.state.size, self.robot.task_dim] + [self.robot.n_active] * 3)
@@ -200,7 +201,8 @@ class AdaptiveTaskController(Controller):
             SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
         """
         law, out = self.law, np.empty(self._output_size)
-        status = law.compute(measurement.q, measurement.v, measurement.x, measurement.x_dot, sample.position,
+        position = placement_vector(sample.position) if self.robot.pose_task else sample.position
+        status = law.compute(measurement.q, measurement.v, measurement.x, measurement.x_dot, position,
                              sample.velocity, sample.acceleration, self.state, out)
         if status != native.OK:
             if status == native.SINGULAR:

@@ -12,17 +12,19 @@ the Python loop (:mod:`.stepper`), which remains the loop of every other run.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from .. import native
 from ..controllers.base import task_singularity
 from ..exceptions import SingularityError
 from ..kinematics import assembly
+from ..kinematics.pose import placement_vector
 from ..kinematics.robot import ParallelRobot
 from .checks import RunSettings, check_sample
 from .recorder import Recorder
 from .stepper import Stepper
 
-#: the codes of the task coordinates in the compiled measurement (src/run.hpp)
+#: the codes of the task coordinates in the compiled measurement (src/run.hpp; none for a pose)
 _TASK_CODES = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
 #: RunStatus of src/run.hpp
 (COMPLETED, TASK_SINGULAR, PARALLEL_SINGULAR, ORIENTATION_LOST, NOT_CONVERGED, TORQUE_NOT_FINITE,
@@ -35,12 +37,11 @@ def compiled_loop(robot: ParallelRobot, stepper: Stepper, settings: RunSettings)
     plant = stepper.plant
     if (law is None or settings.integrator != "rk4" or plant.compiled is None or settings.noise is not None
             or settings.on_sample is not None or settings.record_energy or settings.parts is not None
-            or settings.sample_reference is None or robot.pose_task):
+            or settings.sample_reference is None):
         return None
-    return native.extension().ClosedLoopRun(
-        plant.compiled, native.closed_loop_kernel(robot), law, int(robot.ee_frame_id),
-        [_TASK_CODES[name] for name in robot.task_coordinates],
-    )
+    codes = [] if robot.pose_task else [_TASK_CODES[name] for name in robot.task_coordinates]
+    return native.extension().ClosedLoopRun(plant.compiled, native.closed_loop_kernel(robot), law,
+                                            int(robot.ee_frame_id), codes)
 
 
 def _reference_rows(stepper: Stepper, settings: RunSettings) -> tuple[np.ndarray, ...]:
@@ -50,8 +51,9 @@ def _reference_rows(stepper: Stepper, settings: RunSettings) -> tuple[np.ndarray
         steps.append(settings.n_steps)
     samples = [settings.sample_reference(step * settings.dt) for step in steps]
     check_sample(samples[0], stepper.robot, stepper.reference)
-    return tuple(np.array([getattr(s, name) for s in samples], dtype=float)
-                 for name in ("position", "velocity", "acceleration"))
+    positions = [placement_vector(s.position) if isinstance(s.position, pin.SE3) else s.position for s in samples]
+    return (np.array(positions, dtype=float), *(np.array([getattr(s, name) for s in samples], dtype=float)
+                                               for name in ("velocity", "acceleration")))
 
 
 def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettings) -> tuple[str, str]:

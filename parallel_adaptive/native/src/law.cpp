@@ -2,23 +2,75 @@
 
 #include <cmath>
 
+#include <pinocchio/spatial.hpp>
+
 namespace parallel_adaptive {
 
-AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance)
-    : lifted_(std::move(lifted)), gains_(std::move(gains)), tolerance_(jacobian_tolerance) {
+namespace {
+
+constexpr double kSeriesAngle = 0.25;  // pose.SERIES_ANGLE
+
+// c(θ) and c'(θ)/θ of W = I − ½[e]× + c [e]ײ (pose._coefficients)
+void log_coefficients(double angle, double& c, double& d) {
+  if (angle < kSeriesAngle) {
+    const double s = angle * angle;
+    c = 1.0 / 12.0 + s * (1.0 / 720.0 + s * (1.0 / 30240.0 + s / 1209600.0));
+    d = 1.0 / 360.0 + s * (1.0 / 7560.0 + s * (1.0 / 201600.0 + s / 5987520.0));
+    return;
+  }
+  const double s = angle * angle;
+  const double cot = 1.0 / std::tan(0.5 * angle);
+  c = 1.0 / s - cot / (2.0 * angle);
+  const double cos = std::cos(angle);
+  d = -2.0 / (s * s) + 0.5 / s + cot / (2.0 * s * angle) + cos / (2.0 * s * (1.0 - cos));
+}
+
+// the rotation of a pose vector (p, quaternion x, y, z, w), its quaternion normalized
+Eigen::Matrix3d rotation(const VectorRef& x) {
+  return Eigen::Quaterniond(x[6], x[3], x[4], x[5]).normalized().toRotationMatrix();
+}
+
+}  // namespace
+
+AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose)
+    : lifted_(std::move(lifted)), gains_(std::move(gains)), tolerance_(jacobian_tolerance), pose_(pose) {
   na_ = lifted_->n_active();
   task_ = lifted_->task_dim();
   n1_ = lifted_->n_dynamic();
   k_ = static_cast<int>(lifted_->basis.size()) - 1;
   idx_v_active_ = lifted_->sample(0).plan().idx_v_active;
-  J_ = J_dot_ = Matrix::Zero(task_, na_);
+  J_ = J_dot_ = J_e_ = Matrix::Zero(task_, na_);
   J_inv_ = Matrix::Zero(na_, task_);
   lu_ = Eigen::PartialPivLU<Matrix>(task_);
   tau = rho = qr_dot = qr_ddot = v_active_ = Vector::Zero(na_);
-  e = e_dot = weighted_ = u_ = J_dot_qr_ = basis_v_ = basis_qr_ = Vector::Zero(task_);
+  e = e_dot = weighted_ = nu_ = nu_dot_ = u_ = J_dot_qr_ = basis_v_ = basis_qr_ = Vector::Zero(task_);
   rate = Vector::Zero(n1_ + k_);
   rate7_ = Vector::Zero(k_);
   Y1t_rho_ = Vector::Zero(n1_);
+  W_.setIdentity();
+  W_dot_.setZero();
+}
+
+void AdaptiveLaw::pose_error(const VectorRef& x, const VectorRef& x_dot, const VectorRef& x_d,
+                             const VectorRef& xd_dot, const VectorRef& xd_ddot) {
+  const Eigen::Matrix3d R = rotation(x), R_d = rotation(x_d);
+  e.head<3>() = x.head<3>() - x_d.head<3>();
+  const Eigen::Vector3d e_R = pinocchio::log3(Eigen::Matrix3d(R * R_d.transpose()));
+  e.tail<3>() = e_R;
+  double c, d;
+  log_coefficients(e_R.norm(), c, d);
+  const Eigen::Matrix3d S = pinocchio::skew(e_R);
+  W_ = Eigen::Matrix3d::Identity() - 0.5 * S + c * S * S;
+  const Eigen::Vector3d omega_d = xd_dot.tail<3>();
+  nu_.head<3>() = xd_dot.head<3>();
+  nu_.tail<3>() = W_.transpose() * omega_d;
+  e_dot.head<3>() = x_dot.head<3>() - xd_dot.head<3>();
+  e_dot.tail<3>() = W_ * x_dot.tail<3>() - nu_.tail<3>();
+  const Eigen::Vector3d e_R_dot = e_dot.tail<3>();
+  const Eigen::Matrix3d Sd = pinocchio::skew(e_R_dot);
+  W_dot_ = -0.5 * Sd + (d * e_R.dot(e_R_dot)) * S * S + c * (S * Sd + Sd * S);
+  nu_dot_.head<3>() = xd_ddot.head<3>();
+  nu_dot_.tail<3>() = W_dot_.transpose() * omega_d + W_.transpose() * xd_ddot.tail<3>();
 }
 
 Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
@@ -36,16 +88,24 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
     J_ += c * lifted.basis[static_cast<size_t>(i + 1)];
     J_dot_ += c * lifted.basis_rate[static_cast<size_t>(i + 1)];
   }
-  e = x - x_d;
-  e_dot = x_dot - xd_dot;
-  lu_.compute(J_);
+  J_e_ = J_;
+  if (pose_) {
+    pose_error(x, x_dot, x_d, xd_dot, xd_ddot);
+    J_e_.bottomRows<3>() = W_ * J_.bottomRows<3>();
+  } else {
+    e = x - x_d;
+    e_dot = x_dot - xd_dot;
+    nu_ = xd_dot;
+    nu_dot_ = xd_ddot;
+  }
+  lu_.compute(J_e_);
   J_inv_ = lu_.inverse();
   const double norm = J_inv_.norm();
   bound = std::isfinite(norm) && norm > 0.0 ? 1.0 / norm : 0.0;
   if (!(bound >= tolerance_)) return Status::singular;
-  u_ = xd_dot - gains_.alpha * e;
+  u_ = nu_ - gains_.alpha * e;
   qr_dot.noalias() = J_inv_ * u_;
-  // dθ̂7/dt = γ7 ∘ Y7ᵀ(K_p e + K_v ė), row i of Y7ᵀ being J_i v_a
+  // dθ̂7/dt = γ7 ∘ (B Y7)ᵀ(K_p e + K_v ė), row i of Y7ᵀ being J_i v_a
   weighted_.noalias() = gains_.Kp * e;
   weighted_.noalias() += gains_.Kv * e_dot;
   // (dĴ/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
@@ -53,16 +113,21 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   for (int i = 0; i < k_; ++i) {
     const Matrix& Ji = lifted.basis[static_cast<size_t>(i + 1)];
     basis_v_.noalias() = Ji * v_active_;
+    if (pose_) basis_v_.tail<3>() = (W_ * basis_v_.tail<3>()).eval();
     basis_qr_.noalias() = Ji * qr_dot;
     rate7_[i] = gains_.gamma7[i] * basis_v_.dot(weighted_);
     J_dot_qr_ += rate7_[i] * basis_qr_;
   }
-  u_ = xd_ddot - gains_.alpha * e_dot - J_dot_qr_;
+  if (pose_) {  // d(B Ĵ)/dt q̇_r = B (dĴ/dt) q̇_r + [0; Ẇ Ĵ_ω q̇_r]
+    const Eigen::Vector3d angular = J_.bottomRows<3>() * qr_dot;
+    J_dot_qr_.tail<3>() = (W_ * J_dot_qr_.tail<3>() + W_dot_ * angular).eval();
+  }
+  u_ = nu_dot_ - gains_.alpha * e_dot - J_dot_qr_;
   qr_ddot.noalias() = J_inv_ * u_;
   rho = v_active_ - qr_dot;
   const Matrix& Y1 = lifted.regressor(qr_dot, qr_ddot);
   tau.noalias() = Y1 * theta.head(n1_);
-  tau.noalias() -= J_.transpose() * weighted_;
+  tau.noalias() -= J_e_.transpose() * weighted_;
   tau.noalias() -= gains_.K * rho;
   Y1t_rho_.noalias() = Y1.transpose() * rho;
   rate.head(n1_).noalias() = -gains_.Gamma1 * Y1t_rho_;

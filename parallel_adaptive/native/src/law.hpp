@@ -4,9 +4,13 @@
 // adaptive_jacobian.py for a task of as many coordinates as the independent ones (one
 // law with the matrices of either):
 //
-//   e = x − x_d,  q̇_r = Ĵ⁻¹(ẋ_d − α e),  q̈_r = Ĵ⁻¹(ẍ_d − α ė − (dĴ/dt) q̇_r),  ρ = q̇_a − q̇_r
-//   τ = Y1(q̇_r, q̈_r) θ̂1 − Ĵᵀ(K_p e + K_v ė) − K ρ
-//   dθ̂1/dt = −Γ1 Y1ᵀ ρ,   dθ̂7/dt = γ7 ∘ Y7ᵀ(K_p e + K_v ė)
+//   q̇_r = Ĵ_e⁻¹(ν − α e),  q̈_r = Ĵ_e⁻¹(ν̇ − α ė − (dĴ_e/dt) q̇_r),  ρ = q̇_a − q̇_r
+//   τ = Y1(q̇_r, q̈_r) θ̂1 − Ĵ_eᵀ(K_p e + K_v ė) − K ρ
+//   dθ̂1/dt = −Γ1 Y1ᵀ ρ,   dθ̂7/dt = γ7 ∘ (B Y7)ᵀ(K_p e + K_v ė)
+//
+// For a vector task e = x − x_d, ν = ẋ_d and B = I. For a pose task (kinematics/pose.py),
+// x and x_d are (p, quaternion x, y, z, w), ẋ the twist (ṗ, ω), e = (p − p_d, log3(R R_dᵀ)),
+// B = blockdiag(I, W) with W = J_l⁻¹(e_R), ν = (ṗ_d, Wᵀω_d), and Ĵ_e = B Ĵ.
 #pragma once
 
 #include <memory>
@@ -25,7 +29,7 @@ struct LawGains {
 
 class AdaptiveLaw {
  public:
-  AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance);
+  AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose);
 
   // The law at (q, v, x, ẋ) and the reference (x_d, ẋ_d, ẍ_d), with the estimates θ = [θ̂1, θ̂7].
   Status compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
@@ -40,16 +44,22 @@ class AdaptiveLaw {
 
   // results of the last compute
   Vector tau, rate, e, e_dot, rho, qr_dot, qr_ddot;
-  double bound = 0.0;  // 1/‖Ĵ⁻¹‖_F, a lower bound of σ_min(Ĵ)
+  double bound = 0.0;  // 1/‖Ĵ_e⁻¹‖_F, a lower bound of σ_min(Ĵ_e)
 
  private:
+  // e, ė, ν, ν̇, W and Ẇ of a pose task (kinematics.pose.pose_error)
+  void pose_error(const VectorRef& x, const VectorRef& x_dot, const VectorRef& x_d, const VectorRef& xd_dot,
+                  const VectorRef& xd_ddot);
+
   std::shared_ptr<LiftedKernel> lifted_;
   LawGains gains_;
   double tolerance_;
+  bool pose_;
   int n1_, k_, na_, task_;
-  Matrix J_, J_dot_, J_inv_;
+  Matrix J_, J_dot_, J_e_, J_inv_;
   Eigen::PartialPivLU<Matrix> lu_;
-  Vector v_active_, weighted_, u_, rate7_, J_dot_qr_, basis_v_, basis_qr_, Y1t_rho_;
+  Vector v_active_, weighted_, nu_, nu_dot_, u_, rate7_, J_dot_qr_, basis_v_, basis_qr_, Y1t_rho_;
+  Eigen::Matrix3d W_, W_dot_;
   Indices idx_v_active_;
 };
 

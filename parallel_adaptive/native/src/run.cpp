@@ -8,8 +8,10 @@ ClosedLoopRun::ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_
                              std::shared_ptr<AdaptiveLaw> law, int ee_frame, Indices task_codes)
     : plant_(std::move(plant)), measured_(std::move(measured)), law_(std::move(law)), ee_frame_(ee_frame),
       task_codes_(std::move(task_codes)) {
-  const int task = static_cast<int>(task_codes_.size());
-  x_ = x_dot_ = xd_ = xd_dot_ = xd_ddot_ = Vector::Zero(task);
+  const bool pose = task_codes_.empty();
+  const int task = static_cast<int>(measured_->J_T.rows());
+  x_ = xd_ = Vector::Zero(pose ? 7 : task);
+  x_dot_ = xd_dot_ = xd_ddot_ = Vector::Zero(task);
   const Plan& plan = measured_->plan();
   v_active_ = Vector::Zero(static_cast<Eigen::Index>(plan.idx_v_active.size()));
   tau_ = Vector::Zero(static_cast<Eigen::Index>(plan.idx_v_actuated.size()));
@@ -25,6 +27,11 @@ Status ClosedLoopRun::measure(const Vector& v_active) {
   x_dot_.noalias() = measured_->J_T * v_active;
   const pinocchio::SE3& placement = measured_->frame_placement(ee_frame_);
   const auto& R = placement.rotation();
+  if (task_codes_.empty()) {  // a pose: (p, quaternion x, y, z, w)
+    x_.head<3>() = placement.translation();
+    x_.tail<4>() = Eigen::Quaterniond(R).coeffs();
+    return Status::ok;
+  }
   for (size_t i = 0; i < task_codes_.size(); ++i) {
     const int code = task_codes_[i];
     double value;
@@ -60,13 +67,14 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
                              const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings) {
   AdaptiveLaw& law = *law_;
   const int n_records = settings.n_steps / settings.record_every + 1;
-  const int task = static_cast<int>(task_codes_.size());
+  const Eigen::Index values = x_.size(), task = x_dot_.size();
   const Eigen::Index nq = q0.size(), nv = measured_->model().nv, na = v_active0.size();
   const Eigen::Index n_tau = tau_.size(), n_state = theta0.size();
   records.t = Vector::Zero(n_records);
   records.q = RowMatrix::Zero(n_records, nq);
   records.v = RowMatrix::Zero(n_records, nv);
-  records.x = records.x_dot = records.x_desired = RowMatrix::Zero(n_records, task);
+  records.x = records.x_desired = RowMatrix::Zero(n_records, values);
+  records.x_dot = RowMatrix::Zero(n_records, task);
   records.tau = RowMatrix::Zero(n_records, n_tau);
   records.estimates = RowMatrix::Zero(n_records, n_state);
   records.e = RowMatrix::Zero(n_records, task);

@@ -42,7 +42,8 @@ struct Records {
 
 class ClosedLoopRun {
  public:
-  // task_codes: per task coordinate, 0/1/2 for x/y/z, 3/4/5 for roll/pitch/yaw of the frame ee_frame
+  // task_codes: per task coordinate, 0/1/2 for x/y/z, 3/4/5 for roll/pitch/yaw of the frame ee_frame;
+  // empty for a pose task, whose x is (p, quaternion x, y, z, w)
   ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
                 std::shared_ptr<AdaptiveLaw> law, int ee_frame, Indices task_codes);
 
