@@ -166,10 +166,8 @@ def test_a_parametrization_copies_and_pickles_without_its_kernel():
         np.testing.assert_array_equal(copy.dynamic_regressor(q, v, w, w), expected)
 
 
-#: the robots whose adaptive laws run compiled: a task of n_active coordinates (vector or pose), no redundant actuation
-COMPILED_LAWS = [name for name in SCENARIO_ROBOTS
-                 if shipped_robot(name).task_dim == shipped_robot(name).n_active
-                 and not shipped_robot(name).redundantly_actuated]
+#: the robots whose adaptive laws run compiled: vector and pose tasks, redundant ones too; no redundant actuation
+COMPILED_LAWS = [name for name in SCENARIO_ROBOTS if not shipped_robot(name).redundantly_actuated]
 LAWS = ["backstepping", "adaptive-jacobian"]
 
 

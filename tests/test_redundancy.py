@@ -45,6 +45,7 @@ from parallel_adaptive.description.scenarios import load_scenario
 from parallel_adaptive.dynamics import reduced as dyn
 from parallel_adaptive.dynamics.actuation import actuation_matrix, minimum_norm_torques
 from parallel_adaptive.kinematics import state as ks
+from parallel_adaptive.simulation import ClosedLoopPlant
 
 ROBOT = "redundant_five_bar"
 UNCERTAIN = ["l1_1", "l1_2"]  # of the 3-RRR
@@ -187,6 +188,31 @@ def test_redundant_task_reference_acceleration_is_exact(planar_rrr):
     qd_dot, qd_ddot = result.signals["qd_dot"], result.signals["qd_ddot"]
     difference = np.abs((qd_dot[2:] - qd_dot[:-2]) / (2.0 * h) - qd_ddot[1:-1]) / np.max(np.abs(qd_ddot))
     assert np.max(difference[20:]) <= 1e-3
+
+
+@pytest.mark.parametrize("law", [AdaptiveBackstepping, pa.AdaptiveJacobian])
+def test_the_compiled_redundant_law_matches_the_python_law(planar_rrr, law):
+    """The null-space reference motion of the compiled law against its Python code, at moving states, 1e-12."""
+    truth, nominal = planar_rrr
+    controller = law(LinearParametrization(nominal, UNCERTAIN, inertia="rods"))
+    plant = ClosedLoopPlant(truth)
+    q0 = truth.default_configuration()
+    reference = Circle(truth.end_effector(q0), 0.02, omega=3.0)
+    controller.reset(truth, plant.measure(0.0, q0, np.zeros(truth.n_active)), reference)
+    compiled = controller.law
+    assert compiled is not None
+    rng = np.random.default_rng(5)
+    for t in (0.1, 0.2, 0.3):
+        q = truth.forward_kinematics(q0[truth.idx_q_active] + rng.uniform(-0.05, 0.05, truth.n_active), q0)
+        measurement = plant.measure(t, q, rng.standard_normal(truth.n_active))
+        controller.state = controller.state * (1.0 + 0.1 * rng.standard_normal(controller.state.size))
+        controller.law = compiled
+        fast = controller.compute(measurement, reference.evaluate(t))
+        controller.law = None
+        slow = controller.compute(measurement, reference.evaluate(t))
+        for a, b in [(fast.tau, slow.tau), (fast.state_derivative, slow.state_derivative),
+                     *((fast.signals[key], slow.signals[key]) for key in slow.signals)]:
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-12 * max(1.0, np.abs(b).max()))
 
 
 def test_redundant_task_settles_keeps_v_falling_and_returns_to_the_posture(planar_rrr):

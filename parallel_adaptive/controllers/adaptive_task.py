@@ -73,8 +73,8 @@ class AdaptiveTaskController(Controller):
         projection: The box of the estimates, or None.
         jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
         law: The compiled law (:mod:`parallel_adaptive.native`) that ``compute`` runs, made
-            at each reset; None for a redundant task or redundant actuation, which run
-            the law in Python (and before a reset).
+            at each reset; None with redundant actuation, which runs the law in Python
+            (and before a reset).
     """
 
     #: whether a reset makes the compiled law (the Python one serves as the tests' oracle when False)
@@ -159,13 +159,12 @@ class AdaptiveTaskController(Controller):
     def compilable(self) -> bool:
         """Whether the compiled law computes this controller's law.
 
-        It covers a vector or pose task of n_active coordinates without redundant
+        It covers vector and pose tasks, redundant ones included, without redundant
         actuation, and only the library's laws: a subclass that overrides a per-step
         method (``compute``, ``theta7_rate``, ``reference_kinematics`` or a law's
         private helpers) runs its own Python code.
         """
-        robot = self.robot
-        if self.redundant_task or robot.redundantly_actuated:
+        if self.robot.redundantly_actuated:
             return False
         cls = type(self)
         owner = next(c for c in cls.__mro__ if "law_gains" in c.__dict__)
@@ -187,6 +186,8 @@ class AdaptiveTaskController(Controller):
             np.ascontiguousarray(Gamma1, dtype=float), np.broadcast_to(np.asarray(gamma7, dtype=float), (k,)).copy(),
             self.jacobian_tolerance, bool(self.robot.pose_task),
         )
+        if self.redundant_task:
+            self.law.set_posture(self.posture.target)
         # its outputs come in one array: tau, the estimates' rates, e, rho, q̇_r, q̈_r
         sizes = np.cumsum([0, self.robot.n_active, self.state.size, self.robot.task_dim] + [self.robot.n_active] * 3)
         self._output_size = int(sizes[-1])

@@ -39,9 +39,13 @@ AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, d
   n1_ = lifted_->n_dynamic();
   k_ = static_cast<int>(lifted_->basis.size()) - 1;
   idx_v_active_ = lifted_->sample(0).plan().idx_v_active;
-  J_ = J_dot_ = J_e_ = Matrix::Zero(task_, na_);
+  redundant_ = task_ < na_;
+  J_ = J_dot_ = J_e_ = J_e_dot_ = Matrix::Zero(task_, na_);
   J_inv_ = Matrix::Zero(na_, task_);
+  gram_ = gram_inv_ = Matrix::Zero(task_, task_);
   lu_ = Eigen::PartialPivLU<Matrix>(task_);
+  posture_ = zeta_ = joint_buffer_ = Vector::Zero(na_);
+  task_buffer_ = task_buffer2_ = Vector::Zero(task_);
   tau = rho = qr_dot = qr_ddot = v_active_ = Vector::Zero(na_);
   e = e_dot = weighted_ = nu_ = nu_dot_ = u_ = J_dot_qr_ = basis_v_ = basis_qr_ = Vector::Zero(task_);
   rate = Vector::Zero(n1_ + k_);
@@ -98,32 +102,33 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
     nu_ = xd_dot;
     nu_dot_ = xd_ddot;
   }
-  lu_.compute(J_e_);
-  J_inv_ = lu_.inverse();
-  const double norm = J_inv_.norm();
-  bound = std::isfinite(norm) && norm > 0.0 ? 1.0 / norm : 0.0;
-  if (!(bound >= tolerance_)) return Status::singular;
+  if (!invert()) return Status::singular;
   u_ = nu_ - gains_.alpha * e;
-  qr_dot.noalias() = J_inv_ * u_;
   // dθ̂7/dt = γ7 ∘ (B Y7)ᵀ(K_p e + K_v ė), row i of Y7ᵀ being J_i v_a
   weighted_.noalias() = gains_.Kp * e;
   weighted_.noalias() += gains_.Kv * e_dot;
-  // (dĴ/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
-  J_dot_qr_.noalias() = J_dot_ * qr_dot;
   for (int i = 0; i < k_; ++i) {
-    const Matrix& Ji = lifted.basis[static_cast<size_t>(i + 1)];
-    basis_v_.noalias() = Ji * v_active_;
+    basis_v_.noalias() = lifted.basis[static_cast<size_t>(i + 1)] * v_active_;
     if (pose_) basis_v_.tail<3>() = (W_ * basis_v_.tail<3>()).eval();
-    basis_qr_.noalias() = Ji * qr_dot;
     rate7_[i] = gains_.gamma7[i] * basis_v_.dot(weighted_);
-    J_dot_qr_ += rate7_[i] * basis_qr_;
   }
-  if (pose_) {  // d(B Ĵ)/dt q̇_r = B (dĴ/dt) q̇_r + [0; Ẇ Ĵ_ω q̇_r]
-    const Eigen::Vector3d angular = J_.bottomRows<3>() * qr_dot;
-    J_dot_qr_.tail<3>() = (W_ * J_dot_qr_.tail<3>() + W_dot_ * angular).eval();
+  if (redundant_) {
+    redundant_reference(q);
+  } else {
+    qr_dot.noalias() = J_inv_ * u_;
+    // (dĴ/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
+    J_dot_qr_.noalias() = J_dot_ * qr_dot;
+    for (int i = 0; i < k_; ++i) {
+      basis_qr_.noalias() = lifted.basis[static_cast<size_t>(i + 1)] * qr_dot;
+      J_dot_qr_ += rate7_[i] * basis_qr_;
+    }
+    if (pose_) {  // d(B Ĵ)/dt q̇_r = B (dĴ/dt) q̇_r + [0; Ẇ Ĵ_ω q̇_r]
+      const Eigen::Vector3d angular = J_.bottomRows<3>() * qr_dot;
+      J_dot_qr_.tail<3>() = (W_ * J_dot_qr_.tail<3>() + W_dot_ * angular).eval();
+    }
+    u_ = nu_dot_ - gains_.alpha * e_dot - J_dot_qr_;
+    qr_ddot.noalias() = J_inv_ * u_;
   }
-  u_ = nu_dot_ - gains_.alpha * e_dot - J_dot_qr_;
-  qr_ddot.noalias() = J_inv_ * u_;
   rho = v_active_ - qr_dot;
   const Matrix& Y1 = lifted.regressor(qr_dot, qr_ddot);
   tau.noalias() = Y1 * theta.head(n1_);
@@ -133,6 +138,50 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   rate.head(n1_).noalias() = -gains_.Gamma1 * Y1t_rho_;
   rate.tail(k_) = rate7_;
   return Status::ok;
+}
+
+bool AdaptiveLaw::invert() {
+  if (redundant_) {  // Ĵ⁺ = Ĵᵀ(ĴĴᵀ)⁻¹, with (1/‖(ĴĴᵀ)⁻¹‖_F)^½ ≤ σ_min(Ĵ)
+    gram_.noalias() = J_e_ * J_e_.transpose();
+    lu_.compute(gram_);
+    gram_inv_ = lu_.inverse();
+    J_inv_.noalias() = J_e_.transpose() * gram_inv_;
+    const double norm = gram_inv_.norm();
+    bound = std::isfinite(norm) && norm > 0.0 ? std::sqrt(1.0 / norm) : 0.0;
+  } else {
+    lu_.compute(J_e_);
+    J_inv_ = lu_.inverse();
+    const double norm = J_inv_.norm();
+    bound = std::isfinite(norm) && norm > 0.0 ? 1.0 / norm : 0.0;
+  }
+  return bound >= tolerance_;
+}
+
+void AdaptiveLaw::redundant_reference(const VectorRef& q) {
+  const LiftedKernel& lifted = *lifted_;
+  const Indices& idx_q = lifted.sample(0).plan().idx_q_active;
+  // dĴ_e/dt = B (J̇_0 + Σ θ̂7_i J̇_i + Σ (dθ̂7_i/dt) J_i) (+ [0; Ẇ Ĵ_ω] for a pose)
+  J_e_dot_ = J_dot_;
+  for (int i = 0; i < k_; ++i) J_e_dot_ += rate7_[i] * lifted.basis[static_cast<size_t>(i + 1)];
+  if (pose_) J_e_dot_.bottomRows<3>() = (W_ * J_e_dot_.bottomRows<3>() + W_dot_ * J_.bottomRows<3>()).eval();
+  // ζ = −α(q_a − q_a*), ζ̇ = −α v_a;  q̇_r = Ĵ⁺u + ζ − Ĵ⁺(Ĵζ)
+  for (int i = 0; i < na_; ++i) zeta_[i] = -gains_.alpha * (q[idx_q[static_cast<size_t>(i)]] - posture_[i]);
+  task_buffer_.noalias() = J_e_ * zeta_;
+  qr_dot.noalias() = J_inv_ * u_;
+  qr_dot += zeta_;
+  qr_dot.noalias() -= J_inv_ * task_buffer_;
+  // w = ζ̇ + (dĴ/dt)ᵀ Ĵ⁺ᵀ Ĵ⁺ (u − Ĵζ), and q̈_r = Ĵ⁺(u̇ − (dĴ/dt) q̇_r) + w − Ĵ⁺(Ĵ w)
+  task_buffer_ = u_ - task_buffer_;
+  joint_buffer_.noalias() = J_inv_ * task_buffer_;
+  task_buffer2_.noalias() = J_inv_.transpose() * joint_buffer_;
+  joint_buffer_.noalias() = J_e_dot_.transpose() * task_buffer2_;
+  joint_buffer_ -= gains_.alpha * v_active_;
+  task_buffer_.noalias() = J_e_ * joint_buffer_;
+  qr_ddot = joint_buffer_;
+  qr_ddot.noalias() -= J_inv_ * task_buffer_;
+  task_buffer_ = nu_dot_ - gains_.alpha * e_dot;
+  task_buffer_.noalias() -= J_e_dot_ * qr_dot;
+  qr_ddot.noalias() += J_inv_ * task_buffer_;
 }
 
 void AdaptiveLaw::write_outputs(double* out) const {

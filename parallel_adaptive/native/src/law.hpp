@@ -8,6 +8,9 @@
 //   τ = Y1(q̇_r, q̈_r) θ̂1 − Ĵ_eᵀ(K_p e + K_v ė) − K ρ
 //   dθ̂1/dt = −Γ1 Y1ᵀ ρ,   dθ̂7/dt = γ7 ∘ (B Y7)ᵀ(K_p e + K_v ė)
 //
+// For a task smaller than the independent coordinates (controllers/redundancy.py), Ĵ_e⁻¹ is
+// Ĵ_e⁺ = Ĵ_eᵀ(Ĵ_eĴ_eᵀ)⁻¹ and the null space follows the posture ζ = −α(q_a − q_a*):
+//   q̇_r = Ĵ_e⁺(ν − α e) + N ζ,  q̈_r = Ĵ_e⁺(ν̇ − α ė − (dĴ_e/dt) q̇_r) + N(ζ̇ + (dĴ_e/dt)ᵀ(Ĵ_eĴ_eᵀ)⁻¹(ν − α e − Ĵ_e ζ)).
 // For a vector task e = x − x_d, ν = ẋ_d and B = I. For a pose task (kinematics/pose.py),
 // x and x_d are (p, quaternion x, y, z, w), ẋ the twist (ṗ, ω), e = (p − p_d, log3(R R_dᵀ)),
 // B = blockdiag(I, W) with W = J_l⁻¹(e_R), ν = (ṗ_d, Wᵀω_d), and Ĵ_e = B Ĵ.
@@ -35,6 +38,9 @@ class AdaptiveLaw {
   Status compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
                  const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta);
 
+  // the posture q_a* of a redundant task (the active coordinates of the run's start)
+  void set_posture(const VectorRef& q_active) { posture_ = q_active; }
+
   const LiftedKernel& lifted() const { return *lifted_; }
   int n_state() const { return static_cast<int>(rate.size()); }
   // the sizes of tau, rate, e, rho, q̇_r, q̈_r, the order of write_outputs
@@ -50,15 +56,21 @@ class AdaptiveLaw {
   // e, ė, ν, ν̇, W and Ẇ of a pose task (kinematics.pose.pose_error)
   void pose_error(const VectorRef& x, const VectorRef& x_dot, const VectorRef& x_d, const VectorRef& xd_dot,
                   const VectorRef& xd_ddot);
+  // Ĵ_e⁻¹ (or Ĵ_e⁺) and its bound; false below the tolerance
+  bool invert();
+  // q̇_r and q̈_r of a redundant task, from u = ν − α e
+  void redundant_reference(const VectorRef& q);
 
   std::shared_ptr<LiftedKernel> lifted_;
   LawGains gains_;
   double tolerance_;
   bool pose_;
+  bool redundant_;
   int n1_, k_, na_, task_;
-  Matrix J_, J_dot_, J_e_, J_inv_;
+  Matrix J_, J_dot_, J_e_, J_inv_, gram_, gram_inv_, J_e_dot_;
   Eigen::PartialPivLU<Matrix> lu_;
   Vector v_active_, weighted_, nu_, nu_dot_, u_, rate7_, J_dot_qr_, basis_v_, basis_qr_, Y1t_rho_;
+  Vector posture_, zeta_, task_buffer_, task_buffer2_, joint_buffer_;
   Eigen::Matrix3d W_, W_dot_;
   Indices idx_v_active_;
 };

@@ -177,6 +177,7 @@ NB_MODULE(kernels, m) {
            nb::arg("q"), nb::arg("v"), nb::arg("x"), nb::arg("x_dot"), nb::arg("x_d"), nb::arg("xd_dot"),
            nb::arg("xd_ddot"), nb::arg("theta"), nb::arg("out"))
       .def_prop_ro("output_size", &AdaptiveLaw::output_size)
+      .def("set_posture", &AdaptiveLaw::set_posture, nb::arg("q_active"))
       .def_prop_ro("tau", [](const AdaptiveLaw& law) { return Vector(law.tau); })
       .def_prop_ro("rate", [](const AdaptiveLaw& law) { return Vector(law.rate); })
       .def_prop_ro("e", [](const AdaptiveLaw& law) { return Vector(law.e); })
