@@ -10,7 +10,8 @@
 * The lifted kernel's ``[P | Ṗ]``, Jacobian basis and ``Y1`` match the Python
   SampleBatch (identification/sample_batch.py, with its anchors and shared ``A_p``).
 * The compiled adaptive laws match their Python per-step code (``compiled = False``)
-  to 1e-12, and a compiled whole run matches the Python loop (tests monkeypatch
+  to 1e-12 on every robot (vector and pose tasks, a redundant task, redundant
+  actuation), and a compiled whole run matches the Python loop (tests monkeypatch
   ``compiled_loop``) sample by sample, including where and why it stops.
 """
 
@@ -166,8 +167,8 @@ def test_a_parametrization_copies_and_pickles_without_its_kernel():
         np.testing.assert_array_equal(copy.dynamic_regressor(q, v, w, w), expected)
 
 
-#: the robots whose adaptive laws run compiled: vector and pose tasks, redundant ones too; no redundant actuation
-COMPILED_LAWS = [name for name in SCENARIO_ROBOTS if not shipped_robot(name).redundantly_actuated]
+#: the robots whose adaptive laws run compiled: all (vector and pose tasks, redundant tasks, redundant actuation)
+COMPILED_LAWS = SCENARIO_ROBOTS
 LAWS = ["backstepping", "adaptive-jacobian"]
 
 
@@ -231,6 +232,8 @@ def _both_runs(monkeypatch, name, kind, duration, options=None, **settings):
     ("three_rrr", "backstepping", {"torque_limit": 0.05}),  # saturated: it loses the assembly mode at 0.235 s
     ("delta", "adaptive-jacobian", {}),
     ("stewart", "backstepping", {}),  # a pose task: x holds (p, quaternion)
+    ("panda", "backstepping", {}),  # a redundant pose task
+    ("redundant_five_bar", "backstepping", {}),  # three actuators, minimum-norm torques
 ])
 def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, settings):
     """The whole recorded run, its status and message, the signals, and the final estimates and time, to 1e-10."""

@@ -73,8 +73,7 @@ class AdaptiveTaskController(Controller):
         projection: The box of the estimates, or None.
         jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
         law: The compiled law (:mod:`parallel_adaptive.native`) that ``compute`` runs, made
-            at each reset; None with redundant actuation, which runs the law in Python
-            (and before a reset).
+            at each reset (None before, or with ``compiled = False``).
     """
 
     #: whether a reset makes the compiled law (the Python one serves as the tests' oracle when False)
@@ -159,13 +158,11 @@ class AdaptiveTaskController(Controller):
     def compilable(self) -> bool:
         """Whether the compiled law computes this controller's law.
 
-        It covers vector and pose tasks, redundant ones included, without redundant
-        actuation, and only the library's laws: a subclass that overrides a per-step
-        method (``compute``, ``theta7_rate``, ``reference_kinematics`` or a law's
-        private helpers) runs its own Python code.
+        It covers vector and pose tasks, redundant tasks and redundant actuation, but
+        only the library's laws: a subclass that overrides a per-step method
+        (``compute``, ``theta7_rate``, ``reference_kinematics`` or a law's private
+        helpers) runs its own Python code.
         """
-        if self.robot.redundantly_actuated:
-            return False
         cls = type(self)
         owner = next(c for c in cls.__mro__ if "law_gains" in c.__dict__)
         return all(getattr(cls, name, None) is getattr(owner, name, None) for name in _PER_STEP_METHODS)
@@ -185,11 +182,12 @@ class AdaptiveTaskController(Controller):
             np.ascontiguousarray(Kv, dtype=float), np.ascontiguousarray(K, dtype=float),
             np.ascontiguousarray(Gamma1, dtype=float), np.broadcast_to(np.asarray(gamma7, dtype=float), (k,)).copy(),
             self.jacobian_tolerance, bool(self.robot.pose_task),
+            native.closed_loop_kernel(self.robot) if self.robot.redundantly_actuated else None,
         )
         if self.redundant_task:
             self.law.set_posture(self.posture.target)
         # its outputs come in one array: tau, the estimates' rates, e, rho, q̇_r, q̈_r
-        sizes = np.cumsum([0, self.robot.n_active, self.state.size, self.robot.task_dim] + [self.robot.n_active] * 3)
+        sizes = np.cumsum([0, self.robot.n_actuators, self.state.size, self.robot.task_dim] + [self.robot.n_active] * 3)
         self._output_size = int(sizes[-1])
         self._output_parts = [slice(int(a), int(b)) for a, b in zip(sizes[:-1], sizes[1:], strict=True)]
 

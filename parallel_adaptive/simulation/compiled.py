@@ -2,7 +2,7 @@
 
 ``simulate`` takes this loop (:class:`~parallel_adaptive.native` ``ClosedLoopRun``) when
 every part of the run is compiled: a controller whose reset made a compiled law (the
-adaptive laws on a vector task, :attr:`~parallel_adaptive.controllers.adaptive_task.AdaptiveTaskController.law`),
+adaptive laws, :attr:`~parallel_adaptive.controllers.adaptive_task.AdaptiveTaskController.law`),
 the default plant with its compiled step, and nothing that Python must see at each step
 (sensor noise, ``on_sample``, the energy, a streamed result). The reference is sampled
 beforehand at the control instants. The run's result, status and message are those of

@@ -32,8 +32,10 @@ Eigen::Matrix3d rotation(const VectorRef& x) {
 
 }  // namespace
 
-AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose)
-    : lifted_(std::move(lifted)), gains_(std::move(gains)), tolerance_(jacobian_tolerance), pose_(pose) {
+AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose,
+                         std::shared_ptr<ClosedLoopKernel> allocation)
+    : lifted_(std::move(lifted)), allocation_(std::move(allocation)), gains_(std::move(gains)),
+      tolerance_(jacobian_tolerance), pose_(pose) {
   na_ = lifted_->n_active();
   task_ = lifted_->task_dim();
   n1_ = lifted_->n_dynamic();
@@ -46,7 +48,13 @@ AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, d
   lu_ = Eigen::PartialPivLU<Matrix>(task_);
   posture_ = zeta_ = joint_buffer_ = Vector::Zero(na_);
   task_buffer_ = task_buffer2_ = Vector::Zero(task_);
-  tau = rho = qr_dot = qr_ddot = v_active_ = Vector::Zero(na_);
+  rho = qr_dot = qr_ddot = v_active_ = force_ = force_solution_ = Vector::Zero(na_);
+  const Eigen::Index n_actuators =
+      allocation_ ? static_cast<Eigen::Index>(allocation_->plan().idx_v_actuated.size()) : na_;
+  tau = Vector::Zero(n_actuators);
+  W_act_ = Matrix::Zero(n_actuators, na_);
+  WtW_ = Matrix::Zero(na_, na_);
+  llt_ = Eigen::LLT<Matrix>(na_);
   e = e_dot = weighted_ = nu_ = nu_dot_ = u_ = J_dot_qr_ = basis_v_ = basis_qr_ = Vector::Zero(task_);
   rate = Vector::Zero(n1_ + k_);
   rate7_ = Vector::Zero(k_);
@@ -131,9 +139,10 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   }
   rho = v_active_ - qr_dot;
   const Matrix& Y1 = lifted.regressor(qr_dot, qr_ddot);
-  tau.noalias() = Y1 * theta.head(n1_);
-  tau.noalias() -= J_e_.transpose() * weighted_;
-  tau.noalias() -= gains_.K * rho;
+  force_.noalias() = Y1 * theta.head(n1_);
+  force_.noalias() -= J_e_.transpose() * weighted_;
+  force_.noalias() -= gains_.K * rho;
+  allocate(q);
   Y1t_rho_.noalias() = Y1.transpose() * rho;
   rate.head(n1_).noalias() = -gains_.Gamma1 * Y1t_rho_;
   rate.tail(k_) = rate7_;
@@ -182,6 +191,20 @@ void AdaptiveLaw::redundant_reference(const VectorRef& q) {
   task_buffer_ = nu_dot_ - gains_.alpha * e_dot;
   task_buffer_.noalias() -= J_e_dot_ * qr_dot;
   qr_ddot.noalias() += J_inv_ * task_buffer_;
+}
+
+void AdaptiveLaw::allocate(const VectorRef& q) {
+  if (!allocation_) {
+    tau = force_;
+    return;
+  }
+  allocation_->compute_positions(q, false);
+  const Indices& actuated = allocation_->plan().idx_v_actuated;
+  for (size_t i = 0; i < actuated.size(); ++i) W_act_.row(static_cast<Eigen::Index>(i)) = allocation_->P.row(actuated[i]);
+  WtW_.noalias() = W_act_.transpose() * W_act_;  // I + W_rᵀW_r: positive definite
+  llt_.compute(WtW_);
+  force_solution_ = llt_.solve(force_);
+  tau.noalias() = W_act_ * force_solution_;
 }
 
 void AdaptiveLaw::write_outputs(double* out) const {

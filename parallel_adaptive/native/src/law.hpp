@@ -11,6 +11,8 @@
 // For a task smaller than the independent coordinates (controllers/redundancy.py), Ĵ_e⁻¹ is
 // Ĵ_e⁺ = Ĵ_eᵀ(Ĵ_eĴ_eᵀ)⁻¹ and the null space follows the posture ζ = −α(q_a − q_a*):
 //   q̇_r = Ĵ_e⁺(ν − α e) + N ζ,  q̈_r = Ĵ_e⁺(ν̇ − α ė − (dĴ_e/dt) q̇_r) + N(ζ̇ + (dĴ_e/dt)ᵀ(Ĵ_eĴ_eᵀ)⁻¹(ν − α e − Ĵ_e ζ)).
+// With redundant actuation the law's generalized force f is distributed by minimum norm,
+// τ = W(WᵀW)⁻¹f with W = S_act P of the model (dynamics/actuation.py).
 // For a vector task e = x − x_d, ν = ẋ_d and B = I. For a pose task (kinematics/pose.py),
 // x and x_d are (p, quaternion x, y, z, w), ẋ the twist (ṗ, ω), e = (p − p_d, log3(R R_dᵀ)),
 // B = blockdiag(I, W) with W = J_l⁻¹(e_R), ν = (ṗ_d, Wᵀω_d), and Ĵ_e = B Ĵ.
@@ -32,7 +34,9 @@ struct LawGains {
 
 class AdaptiveLaw {
  public:
-  AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose);
+  // allocation: the model's kernel with redundant actuation (its P gives W), else null
+  AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose,
+              std::shared_ptr<ClosedLoopKernel> allocation);
 
   // The law at (q, v, x, ẋ) and the reference (x_d, ẋ_d, ẍ_d), with the estimates θ = [θ̂1, θ̂7].
   Status compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
@@ -60,8 +64,11 @@ class AdaptiveLaw {
   bool invert();
   // q̇_r and q̈_r of a redundant task, from u = ν − α e
   void redundant_reference(const VectorRef& q);
+  // τ from the generalized force f (itself without redundant actuation)
+  void allocate(const VectorRef& q);
 
   std::shared_ptr<LiftedKernel> lifted_;
+  std::shared_ptr<ClosedLoopKernel> allocation_;
   LawGains gains_;
   double tolerance_;
   bool pose_;
@@ -70,7 +77,9 @@ class AdaptiveLaw {
   Matrix J_, J_dot_, J_e_, J_inv_, gram_, gram_inv_, J_e_dot_;
   Eigen::PartialPivLU<Matrix> lu_;
   Vector v_active_, weighted_, nu_, nu_dot_, u_, rate7_, J_dot_qr_, basis_v_, basis_qr_, Y1t_rho_;
-  Vector posture_, zeta_, task_buffer_, task_buffer2_, joint_buffer_;
+  Vector posture_, zeta_, task_buffer_, task_buffer2_, joint_buffer_, force_, force_solution_;
+  Matrix W_act_, WtW_;
+  Eigen::LLT<Matrix> llt_;
   Eigen::Matrix3d W_, W_dot_;
   Indices idx_v_active_;
 };

@@ -158,12 +158,13 @@ NB_MODULE(kernels, m) {
 
   nb::class_<AdaptiveLaw>(m, "AdaptiveLaw")
       .def(nb::new_([](std::shared_ptr<LiftedKernel> lifted, double alpha, const Matrix& Kp, const Matrix& Kv,
-                       const Matrix& K, const Matrix& Gamma1, const Vector& gamma7, double tolerance, bool pose) {
+                       const Matrix& K, const Matrix& Gamma1, const Vector& gamma7, double tolerance, bool pose,
+                       std::shared_ptr<ClosedLoopKernel> allocation) {
              return std::make_shared<AdaptiveLaw>(std::move(lifted), LawGains{alpha, Kp, Kv, K, Gamma1, gamma7}, tolerance,
-                                                  pose);
+                                                  pose, std::move(allocation));
            }),
            nb::arg("lifted"), nb::arg("alpha"), nb::arg("Kp"), nb::arg("Kv"), nb::arg("K"), nb::arg("Gamma1"),
-           nb::arg("gamma7"), nb::arg("jacobian_tolerance"), nb::arg("pose"))
+           nb::arg("gamma7"), nb::arg("jacobian_tolerance"), nb::arg("pose"), nb::arg("allocation").none())
       .def("compute",
            [](AdaptiveLaw& law, const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
               const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta,
