@@ -207,6 +207,29 @@ def test_the_compiled_law_matches_the_python_law(name, kind):
             np.testing.assert_allclose(a, b, rtol=0.0, atol=AGREEMENT * _scale(b))
 
 
+@pytest.mark.parametrize("kind", ["computed-torque", "pd-gravity"])
+@pytest.mark.parametrize("name", SCENARIO_ROBOTS)
+def test_the_compiled_baselines_match_their_python_code(name, kind):
+    """Computed torque and PD + gravity on the nominal model: torques and the error signal, 1e-12."""
+    truth, scenario, controller = _scenario_controller(name, kind)
+    plant = ClosedLoopPlant(truth)
+    rng = np.random.default_rng(13)
+    q0 = scenario.initial_configuration(truth)
+    controller.reset(truth, plant.measure(0.0, q0, np.zeros(truth.n_active)), scenario.reference)
+    law = controller.law
+    assert law is not None
+    for q in assembled_configurations(truth, count=3):
+        measurement = plant.measure(0.3, q, rng.standard_normal(truth.n_active))
+        sample = scenario.reference.evaluate(0.3)
+        controller.law = law
+        compiled = controller.compute(measurement, sample)
+        controller.law = None
+        python = controller.compute(measurement, sample)
+        assert compiled.state_derivative.shape == python.state_derivative.shape == (0,)
+        for a, b in [(compiled.tau, python.tau), (compiled.signals["e"], python.signals["e"])]:
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=AGREEMENT * _scale(b))
+
+
 def _python_loop(monkeypatch):
     from parallel_adaptive.simulation import loop
 
@@ -234,6 +257,8 @@ def _both_runs(monkeypatch, name, kind, duration, options=None, **settings):
     ("stewart", "backstepping", {}),  # a pose task: x holds (p, quaternion)
     ("panda", "backstepping", {}),  # a redundant pose task
     ("redundant_five_bar", "backstepping", {}),  # three actuators, minimum-norm torques
+    ("five_bar", "computed-torque", {}),
+    ("stewart", "pd-gravity", {}),
 ])
 def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, settings):
     """The whole recorded run, its status and message, the signals, and the final estimates and time, to 1e-10."""
@@ -242,13 +267,16 @@ def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, setting
     assert compiled.message == python.message
     for field in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "estimates"):
         a, b = getattr(compiled, field), getattr(python, field)
+        if b is None:  # no estimates: a baseline
+            assert a is None
+            continue
         assert a.shape == b.shape
         np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-10 * _scale(b), err_msg=field)
     assert compiled.signals.keys() == python.signals.keys()
     for key, value in python.signals.items():
         np.testing.assert_allclose(compiled.signals[key], value, rtol=0.0, atol=1e-10 * _scale(value), err_msg=key)
     np.testing.assert_allclose(c_controller.state, p_controller.state, rtol=0.0,
-                               atol=1e-10 * _scale(p_controller.state))
+                               atol=1e-10 * _scale(p_controller.state) if p_controller.state.size else 0.0)
     assert c_controller.time == pytest.approx(p_controller.time, abs=1e-12)
 
 

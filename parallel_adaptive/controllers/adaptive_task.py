@@ -19,10 +19,10 @@ import numpy as np
 from .. import native
 from ..exceptions import InvalidInputError
 from ..identification.parametrization import LinearParametrization
-from ..kinematics.pose import placement_vector
 from ..validation import check_vector, short_repr
-from .base import Projection, inverse_task_jacobian, pose_task_error, task_singularity
+from .base import Projection, inverse_task_jacobian, pose_task_error
 from .checks import check_gain, check_reference
+from .compiled import CompiledLaw
 from .interface import Controller, ControlOutput, MeasuredState
 from .redundancy import Allocation, Posture, check_task_size, null_space_acceleration, null_space_velocity
 
@@ -31,10 +31,6 @@ if TYPE_CHECKING:
 
     from ..kinematics.robot import ParallelRobot
     from ..references import Reference, ReferenceSample
-
-
-#: the Python per-step methods that the compiled law stands for (a subclass overriding one keeps Python)
-_PER_STEP_METHODS = ("compute", "theta7_rate", "reference_kinematics", "_rate1", "_redundant", "_pose_kinematics")
 
 
 def parametrization_robot(parametrization: object, controller: str) -> ParallelRobot:
@@ -55,7 +51,7 @@ def parametrization_robot(parametrization: object, controller: str) -> ParallelR
     return parametrization.robot
 
 
-class AdaptiveTaskController(Controller):
+class AdaptiveTaskController(CompiledLaw, Controller):
     """What the adaptive task-space laws share: the estimates, ``Ĵ_T`` and the exact reference motion.
 
     A law subclasses it, provides :meth:`theta7_rate` and its ``compute``, and calls
@@ -72,12 +68,11 @@ class AdaptiveTaskController(Controller):
         n1: Number of dynamic estimates: ``state[:n1]`` is θ̂1, ``state[n1:]`` θ̂7.
         projection: The box of the estimates, or None.
         jacobian_tolerance: σ_min of ``Ĵ_T`` below which a SingularityError stops the run.
-        law: The compiled law (:mod:`parallel_adaptive.native`) that ``compute`` runs, made
-            at each reset (None before, or with ``compiled = False``).
+        law: The compiled law (:mod:`parallel_adaptive.native`, src/law.hpp) that ``compute``
+            runs, made at each reset (:class:`~parallel_adaptive.controllers.compiled.CompiledLaw`).
     """
 
-    #: whether a reset makes the compiled law (the Python one serves as the tests' oracle when False)
-    compiled = True
+    per_step_methods = ("compute", "theta7_rate", "reference_kinematics", "_rate1", "_redundant", "_pose_kinematics")
 
     def __init__(self, parametrization: LinearParametrization, theta1_0: ArrayLike | None = None,
                  theta7_0: ArrayLike | None = None, projection: float | Projection | None = None,
@@ -152,75 +147,28 @@ class AdaptiveTaskController(Controller):
         check_reference(robot, reference, measurement.q, self.name)
         self.state = np.concatenate([self.theta1_0, self.theta7_0])
         self.posture.reset(measurement.q)
-        self.law = None
-
-    @property
-    def compilable(self) -> bool:
-        """Whether the compiled law computes this controller's law.
-
-        It covers vector and pose tasks, redundant tasks and redundant actuation, but
-        only the library's laws: a subclass that overrides a per-step method
-        (``compute``, ``theta7_rate``, ``reference_kinematics`` or a law's private
-        helpers) runs its own Python code.
-        """
-        cls = type(self)
-        owner = next(c for c in cls.__mro__ if "law_gains" in c.__dict__)
-        return all(getattr(cls, name, None) is getattr(owner, name, None) for name in _PER_STEP_METHODS)
+        self.law = None  # the subclass's reset compiles the law with its gains
 
     def law_gains(self) -> tuple:
         """The compiled law's ``(α, K_p, K_v, K, Γ1, γ7)``; to be provided by subclasses (src/law.hpp)."""
         raise NotImplementedError
 
-    def compile_law(self) -> None:
-        """Make the compiled law with the gains of this run: call at the end of a subclass's reset."""
-        if not (self.compiled and self.compilable):
-            return
+    def make_law(self):
+        """The compiled adaptive law with this run's gains (src/law.hpp)."""
         alpha, Kp, Kv, K, Gamma1, gamma7 = self.law_gains()
         k = self.theta7_0.size
-        self.law = native.extension().AdaptiveLaw(
+        return native.extension().AdaptiveLaw(
             self.parametrization.kernel, float(alpha), np.ascontiguousarray(Kp, dtype=float),
             np.ascontiguousarray(Kv, dtype=float), np.ascontiguousarray(K, dtype=float),
             np.ascontiguousarray(Gamma1, dtype=float), np.broadcast_to(np.asarray(gamma7, dtype=float), (k,)).copy(),
             self.jacobian_tolerance, bool(self.robot.pose_task),
             native.closed_loop_kernel(self.robot) if self.robot.redundantly_actuated else None,
         )
-        if self.redundant_task:
-            self.law.set_posture(self.posture.target)
-        # its outputs come in one array: tau, the estimates' rates, e, rho, q̇_r, q̈_r
-        sizes = np.cumsum([0, self.robot.n_actuators, self.state.size, self.robot.task_dim] + [self.robot.n_active] * 3)
-        self._output_size = int(sizes[-1])
-        self._output_parts = [slice(int(a), int(b)) for a, b in zip(sizes[:-1], sizes[1:], strict=True)]
 
-    def compiled_output(self, measurement: MeasuredState, sample: ReferenceSample) -> ControlOutput:
-        """The compiled law at one measurement: torques, estimate rates and signals.
-
-        The signals are ``e``, ``rho``, ``qd_dot`` and ``qd_ddot``, as in Python.
-
-        Raises:
-            SingularityError: ``Ĵ_T`` is singular (below ``jacobian_tolerance``).
-        """
-        law, out = self.law, np.empty(self._output_size)
-        position = placement_vector(sample.position) if self.robot.pose_task else sample.position
-        status = law.compute(measurement.q, measurement.v, measurement.x, measurement.x_dot, position,
-                             sample.velocity, sample.acceleration, self.state, out)
-        if status != native.OK:
-            if status == native.SINGULAR:
-                raise task_singularity(law.bound, self.jacobian_tolerance, measurement.q)
-            raise native.sample_failure(self.robot.name, measurement.q)
-        tau, rate, e, rho, qr_dot, qr_ddot = (out[part] for part in self._output_parts)
-        return ControlOutput(tau=tau, state_derivative=rate,
-                             signals={"e": e, "rho": rho, "qd_dot": qr_dot, "qd_ddot": qr_ddot})
-
-    def __getstate__(self) -> dict[str, object]:
-        state = self.__dict__.copy()
-        state["law"] = self.law is not None  # a compiled object: a copy makes its own
-        return state
-
-    def __setstate__(self, state: dict[str, object]) -> None:
-        compiled = state.pop("law")
-        self.__dict__.update(state, law=None)
-        if compiled:
-            self.compile_law()
+    def signal_sizes(self) -> list[tuple[str, int]]:
+        """``e``, ``rho``, ``qd_dot``, ``qd_ddot``."""
+        n = self.robot.n_active
+        return [("e", self.robot.task_dim), ("rho", n), ("qd_dot", n), ("qd_ddot", n)]
 
     def advance(self, output: ControlOutput, period: float) -> None:
         """Integrate the estimates over one control period, then project them into the box if any."""

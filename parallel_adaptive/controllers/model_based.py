@@ -7,12 +7,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .. import validation
+from .. import native, validation
 from ..exceptions import InvalidInputError
 from ..kinematics import state as ks
 from ..kinematics.robot import ParallelRobot
 from .base import inverse_task_jacobian, pose_task_error, solve_task_jacobian
 from .checks import check_gain, check_reference
+from .compiled import CompiledLaw
 from .interface import Controller, ControlOutput, MeasuredState
 from .redundancy import Allocation, Posture, check_task_size, null_space_velocity
 
@@ -20,8 +21,12 @@ if TYPE_CHECKING:
     from ..references import Reference, ReferenceSample
 
 
-class _ModelController(Controller):
+class _ModelController(CompiledLaw, Controller):
     """Shared set-up of the fixed-model baselines: gains, a model, one evaluation per step."""
+
+    #: the compiled law's kind (src/model_law.hpp)
+    law_kind = -1
+    per_step_methods = ("compute", "_kinematics", "_errors")
 
     def __init__(self, robot: ParallelRobot, kp: float, kd: float) -> None:
         super().__init__()
@@ -50,6 +55,17 @@ class _ModelController(Controller):
             raise InvalidInputError(f"the controller was built for '{self.robot.name}', not '{robot.name}'")
         check_reference(robot, reference, measurement.q, self.name)
         self.posture.reset(measurement.q)
+        self.compile_law()
+
+
+    def make_law(self):
+        """The compiled law of this baseline on its model (src/model_law.hpp)."""
+        return native.extension().ModelLaw(native.closed_loop_kernel(self.robot), self.law_kind, float(self.kp),
+                                           float(self.kd), bool(self.robot.pose_task))
+
+    def signal_sizes(self) -> list[tuple[str, int]]:
+        """``e``."""
+        return [("e", self.robot.task_dim)]
 
     def _kinematics(self, measurement: MeasuredState):
         """``P``, ``Ṗ``, ``J_T`` and ``J̇_T v_a`` of the controller's model, in one pass."""
@@ -87,6 +103,7 @@ class ComputedTorque(_ModelController):
     """
 
     name = "computed-torque"
+    law_kind = 0
 
     def __init__(self, robot: ParallelRobot, kp: float = 100.0, kd: float = 20.0) -> None:
         super().__init__(robot, kp, kd)
@@ -101,6 +118,8 @@ class ComputedTorque(_ModelController):
             SingularityError: The model's state is parallel-singular, or its task
                 Jacobian is (σ_min below 1e-9).
         """
+        if self.law is not None:
+            return self.compiled_output(measurement, sample)
         P, Pdot, J_T, drift, v_active = self._kinematics(measurement)
         if self.robot.pose_task:
             # ë = Ḃ ẋ + B (J_T v̇_a + J̇_T v_a) − ν̇_d = −k_d ė − k_p e
@@ -144,6 +163,7 @@ class PDGravity(_ModelController):
     """
 
     name = "pd-gravity"
+    law_kind = 1
 
     def __init__(self, robot: ParallelRobot, kp: float = 50.0, kd: float = 5.0) -> None:
         super().__init__(robot, kp, kd)
@@ -156,6 +176,8 @@ class PDGravity(_ModelController):
         Raises:
             SingularityError: The model's state is parallel-singular.
         """
+        if self.law is not None:
+            return self.compiled_output(measurement, sample)
         P, _, J_T, _, _ = self._kinematics(measurement)
         if self.robot.pose_task:  # the error Jacobian B J_T, the gradient of ½|e|²
             error = pose_task_error(measurement, sample)

@@ -43,7 +43,7 @@ set_target_properties(pinocchio_default PROPERTIES
   INTERFACE_LINK_LIBRARIES "${CMEEL_PREFIX}/lib/libboost_serialization.so")
 
 nanobind_add_module(kernels NB_STATIC NOMINSIZE src/module.cpp src/closed_loop.cpp src/plant.cpp src/lifted.cpp
-                    src/law.cpp src/run.cpp)
+                    src/law.cpp src/run.cpp src/task_law.cpp src/model_law.cpp)
 target_include_directories(kernels PRIVATE src)
 target_link_libraries(kernels PRIVATE pinocchio_default)
 # the libraries are those `import pinocchio` has loaded already; found by soname at import

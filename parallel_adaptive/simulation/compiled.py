@@ -11,11 +11,12 @@ the Python loop (:mod:`.stepper`), which remains the loop of every other run.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
 from .. import native
-from ..controllers.base import task_singularity
 from ..exceptions import SingularityError
 from ..kinematics import assembly
 from ..kinematics.pose import placement_vector
@@ -27,8 +28,8 @@ from .stepper import Stepper
 #: the codes of the task coordinates in the compiled measurement (src/run.hpp; none for a pose)
 _TASK_CODES = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
 #: RunStatus of src/run.hpp
-(COMPLETED, TASK_SINGULAR, PARALLEL_SINGULAR, ORIENTATION_LOST, NOT_CONVERGED, TORQUE_NOT_FINITE,
- VELOCITY_NOT_FINITE, EVALUATION_FAILED) = range(8)
+(COMPLETED, LAW_FAILED, PARALLEL_SINGULAR, ORIENTATION_LOST, NOT_CONVERGED, TORQUE_NOT_FINITE,
+ VELOCITY_NOT_FINITE) = range(7)
 
 
 def compiled_loop(robot: ParallelRobot, stepper: Stepper, settings: RunSettings):
@@ -68,13 +69,13 @@ def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettin
     """
     controller = stepper.controller
     positions, velocities, accelerations = _reference_rows(stepper, settings)
-    projection = controller.projection
+    projection = getattr(controller, "projection", None)  # the estimates' box of an adaptive law
     lower, upper = (np.zeros(0), np.zeros(0)) if projection is None else (projection.lower, projection.upper)
     limit = np.zeros(0) if settings.limit is None else np.broadcast_to(settings.limit, (stepper.robot.n_actuators,))
     status = loop.run(settings.q0, settings.v_active0, controller.state, positions, velocities, accelerations,
                       settings.dt, settings.control_period, settings.n_steps, settings.hold, settings.record_every,
                       np.array(limit, dtype=float), lower, upper)
-    recorder.result.record_many(loop.records)
+    recorder.result.record_many(loop.records, controller.signal_slices())
     controller.state = loop.theta.copy()
     controller.time += loop.controls * settings.control_period
     stepper.step = loop.step
@@ -92,8 +93,12 @@ def _outcome(status: int, loop, stepper: Stepper, settings: RunSettings) -> tupl
         return "diverged", f"non-finite torque at t = {step * dt:.4f} s: {loop.tau}"
     if status == VELOCITY_NOT_FINITE:
         return "diverged", f"non-finite velocity at t = {(step + 1) * dt:.4f} s"
-    if status == TASK_SINGULAR:
-        raise task_singularity(loop.bound, stepper.controller.jacobian_tolerance, loop.q)
+    if status == LAW_FAILED:  # the law's Python code raises its error at this state
+        t = step * dt
+        stepper.controller.python_output(plant.measure(t, loop.q, loop.v[robot.idx_v_active]),
+                                         settings.sample_reference(t))
+        raise SingularityError("task", loop.bound, loop.q, math.nan,
+                               reason=f"the compiled law {stepper.controller.name} could not be evaluated")
     if status == PARALLEL_SINGULAR:  # the measurement's check raises its error
         plant.measure(step * dt, loop.q, np.zeros(robot.n_active))
         raise SingularityError("parallel", loop.bound, loop.q, robot.singularity_tolerance,
@@ -104,5 +109,5 @@ def _outcome(status: int, loop, stepper: Stepper, settings: RunSettings) -> tupl
     if status == ORIENTATION_LOST:
         stepper.measurement = plant.measure(step * dt, loop.q, np.zeros(robot.n_active))
         raise stepper.orientation_error(loop.q)
-    raise native.sample_failure(robot.name, loop.q)
+    raise ValueError(f"unknown status {status} of the compiled loop")
 

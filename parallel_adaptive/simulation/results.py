@@ -174,25 +174,26 @@ class SimulationResult:
             self.estimates[i] = estimates
         self._count = i + 1
 
-    def record_many(self, records: dict[str, np.ndarray]) -> None:
+    def record_many(self, records: dict[str, np.ndarray], signals: dict[str, slice]) -> None:
         """Record a block of samples at once (a compiled run's).
 
         Args:
-            records: Arrays of ``t``, ``q``, ``v``, ``x``, ``x_dot``, ``tau``, ``x_desired``
-                and ``estimates`` by name, one row per sample, and of the signals ``e``,
-                ``rho``, ``qd_dot`` and ``qd_ddot``.
+            records: Arrays of ``t``, ``q``, ``v``, ``x``, ``x_dot``, ``tau``, ``x_desired``,
+                ``estimates`` and ``signals`` by name, one row per sample.
+            signals: Where each named signal lies in a row of ``records["signals"]``.
         """
         i, n = self._count, records["t"].shape[0]
         for name in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "estimates"):
             target = getattr(self, name)
             if target is not None:
                 target[i:i + n] = records[name]
-        for name in ("e", "rho", "qd_dot", "qd_ddot"):
+        for name, part in signals.items():
+            value = records["signals"][:, part]
             array = self.signals.get(name)
             if array is None:
-                array = self.signals[name] = self._empty(f"signal_{name}", (self.t.shape[0], records[name].shape[1]))
+                array = self.signals[name] = self._empty(f"signal_{name}", (self.t.shape[0], value.shape[1]))
                 array[:] = np.nan
-            array[i:i + n] = records[name]
+            array[i:i + n] = value
         self._count = i + n
 
     def finish(self, status: str, message: str) -> SimulationResult:

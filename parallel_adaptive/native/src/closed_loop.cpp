@@ -4,6 +4,7 @@
 #include <limits>
 
 #include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
@@ -198,6 +199,12 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
   }
   return Status::ok;
 }
+
+const Vector& ClosedLoopKernel::rnea(const Vector& q, const Vector& v, const Vector& a) {
+  return pin::rnea(model_, data_, q, v, a);
+}
+
+const Vector& ClosedLoopKernel::gravity(const Vector& q) { return pin::computeGeneralizedGravity(model_, data_, q); }
 
 void ClosedLoopKernel::pinocchio_calls(const Vector& q, const Vector& v) {
   pin::computeJointJacobiansTimeVariation(model_, data_, q, v);

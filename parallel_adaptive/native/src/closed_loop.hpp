@@ -65,6 +65,9 @@ class ClosedLoopKernel {
   Status compute_positions(const Vector& q, bool check);
   // The closure errors at q (state.closure_residual after framesForwardKinematics).
   const Vector& closure_residual(const Vector& q);
+  // RNEA τ(q, v, a) and the gravity torques g(q) of the tree, on the kernel's data
+  const Vector& rnea(const Vector& q, const Vector& v, const Vector& a);
+  const Vector& gravity(const Vector& q);
   // the Pinocchio calls of compute_state alone (for the benchmarks' floor)
   void pinocchio_calls(const Vector& q, const Vector& v);
   // Newton on the passive coordinates (assembly.solve_passive, no singularity check).

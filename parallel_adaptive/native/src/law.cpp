@@ -2,40 +2,12 @@
 
 #include <cmath>
 
-#include <pinocchio/spatial.hpp>
-
 namespace parallel_adaptive {
-
-namespace {
-
-constexpr double kSeriesAngle = 0.25;  // pose.SERIES_ANGLE
-
-// c(θ) and c'(θ)/θ of W = I − ½[e]× + c [e]ײ (pose._coefficients)
-void log_coefficients(double angle, double& c, double& d) {
-  if (angle < kSeriesAngle) {
-    const double s = angle * angle;
-    c = 1.0 / 12.0 + s * (1.0 / 720.0 + s * (1.0 / 30240.0 + s / 1209600.0));
-    d = 1.0 / 360.0 + s * (1.0 / 7560.0 + s * (1.0 / 201600.0 + s / 5987520.0));
-    return;
-  }
-  const double s = angle * angle;
-  const double cot = 1.0 / std::tan(0.5 * angle);
-  c = 1.0 / s - cot / (2.0 * angle);
-  const double cos = std::cos(angle);
-  d = -2.0 / (s * s) + 0.5 / s + cot / (2.0 * s * angle) + cos / (2.0 * s * (1.0 - cos));
-}
-
-// the rotation of a pose vector (p, quaternion x, y, z, w), its quaternion normalized
-Eigen::Matrix3d rotation(const VectorRef& x) {
-  return Eigen::Quaterniond(x[6], x[3], x[4], x[5]).normalized().toRotationMatrix();
-}
-
-}  // namespace
 
 AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose,
                          std::shared_ptr<ClosedLoopKernel> allocation)
     : lifted_(std::move(lifted)), allocation_(std::move(allocation)), gains_(std::move(gains)),
-      tolerance_(jacobian_tolerance), pose_(pose) {
+      tolerance_(jacobian_tolerance), is_pose_(pose) {
   na_ = lifted_->n_active();
   task_ = lifted_->task_dim();
   n1_ = lifted_->n_dynamic();
@@ -48,41 +20,17 @@ AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, d
   lu_ = Eigen::PartialPivLU<Matrix>(task_);
   posture_ = zeta_ = joint_buffer_ = Vector::Zero(na_);
   task_buffer_ = task_buffer2_ = Vector::Zero(task_);
-  rho = qr_dot = qr_ddot = v_active_ = force_ = force_solution_ = Vector::Zero(na_);
-  const Eigen::Index n_actuators =
-      allocation_ ? static_cast<Eigen::Index>(allocation_->plan().idx_v_actuated.size()) : na_;
-  tau = Vector::Zero(n_actuators);
-  W_act_ = Matrix::Zero(n_actuators, na_);
-  WtW_ = Matrix::Zero(na_, na_);
-  llt_ = Eigen::LLT<Matrix>(na_);
+  rho = qr_dot = qr_ddot = v_active_ = force_ = Vector::Zero(na_);
+  tau = Vector::Zero(na_);
+  if (allocation_) {
+    const Indices& actuated = allocation_->plan().idx_v_actuated;
+    tau = Vector::Zero(static_cast<Eigen::Index>(actuated.size()));
+    minimum_norm_ = MinimumNorm(actuated, na_);
+  }
   e = e_dot = weighted_ = nu_ = nu_dot_ = u_ = J_dot_qr_ = basis_v_ = basis_qr_ = Vector::Zero(task_);
   rate = Vector::Zero(n1_ + k_);
   rate7_ = Vector::Zero(k_);
   Y1t_rho_ = Vector::Zero(n1_);
-  W_.setIdentity();
-  W_dot_.setZero();
-}
-
-void AdaptiveLaw::pose_error(const VectorRef& x, const VectorRef& x_dot, const VectorRef& x_d,
-                             const VectorRef& xd_dot, const VectorRef& xd_ddot) {
-  const Eigen::Matrix3d R = rotation(x), R_d = rotation(x_d);
-  e.head<3>() = x.head<3>() - x_d.head<3>();
-  const Eigen::Vector3d e_R = pinocchio::log3(Eigen::Matrix3d(R * R_d.transpose()));
-  e.tail<3>() = e_R;
-  double c, d;
-  log_coefficients(e_R.norm(), c, d);
-  const Eigen::Matrix3d S = pinocchio::skew(e_R);
-  W_ = Eigen::Matrix3d::Identity() - 0.5 * S + c * S * S;
-  const Eigen::Vector3d omega_d = xd_dot.tail<3>();
-  nu_.head<3>() = xd_dot.head<3>();
-  nu_.tail<3>() = W_.transpose() * omega_d;
-  e_dot.head<3>() = x_dot.head<3>() - xd_dot.head<3>();
-  e_dot.tail<3>() = W_ * x_dot.tail<3>() - nu_.tail<3>();
-  const Eigen::Vector3d e_R_dot = e_dot.tail<3>();
-  const Eigen::Matrix3d Sd = pinocchio::skew(e_R_dot);
-  W_dot_ = -0.5 * Sd + (d * e_R.dot(e_R_dot)) * S * S + c * (S * Sd + Sd * S);
-  nu_dot_.head<3>() = xd_ddot.head<3>();
-  nu_dot_.tail<3>() = W_dot_.transpose() * omega_d + W_.transpose() * xd_ddot.tail<3>();
 }
 
 Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
@@ -101,9 +49,13 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
     J_dot_ += c * lifted.basis_rate[static_cast<size_t>(i + 1)];
   }
   J_e_ = J_;
-  if (pose_) {
-    pose_error(x, x_dot, x_d, xd_dot, xd_ddot);
-    J_e_.bottomRows<3>() = W_ * J_.bottomRows<3>();
+  if (is_pose_) {
+    pose_.compute(x, x_dot, x_d, xd_dot, xd_ddot);
+    e = pose_.e;
+    e_dot = pose_.e_dot;
+    nu_ = pose_.nu;
+    nu_dot_ = pose_.nu_dot;
+    J_e_.bottomRows<3>() = pose_.W * J_.bottomRows<3>();
   } else {
     e = x - x_d;
     e_dot = x_dot - xd_dot;
@@ -117,7 +69,7 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   weighted_.noalias() += gains_.Kv * e_dot;
   for (int i = 0; i < k_; ++i) {
     basis_v_.noalias() = lifted.basis[static_cast<size_t>(i + 1)] * v_active_;
-    if (pose_) basis_v_.tail<3>() = (W_ * basis_v_.tail<3>()).eval();
+    if (is_pose_) basis_v_.tail<3>() = (pose_.W * basis_v_.tail<3>()).eval();
     rate7_[i] = gains_.gamma7[i] * basis_v_.dot(weighted_);
   }
   if (redundant_) {
@@ -130,9 +82,9 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
       basis_qr_.noalias() = lifted.basis[static_cast<size_t>(i + 1)] * qr_dot;
       J_dot_qr_ += rate7_[i] * basis_qr_;
     }
-    if (pose_) {  // d(B Ĵ)/dt q̇_r = B (dĴ/dt) q̇_r + [0; Ẇ Ĵ_ω q̇_r]
+    if (is_pose_) {  // d(B Ĵ)/dt q̇_r = B (dĴ/dt) q̇_r + [0; Ẇ Ĵ_ω q̇_r]
       const Eigen::Vector3d angular = J_.bottomRows<3>() * qr_dot;
-      J_dot_qr_.tail<3>() = (W_ * J_dot_qr_.tail<3>() + W_dot_ * angular).eval();
+      J_dot_qr_.tail<3>() = (pose_.W * J_dot_qr_.tail<3>() + pose_.W_dot * angular).eval();
     }
     u_ = nu_dot_ - gains_.alpha * e_dot - J_dot_qr_;
     qr_ddot.noalias() = J_inv_ * u_;
@@ -172,7 +124,7 @@ void AdaptiveLaw::redundant_reference(const VectorRef& q) {
   // dĴ_e/dt = B (J̇_0 + Σ θ̂7_i J̇_i + Σ (dθ̂7_i/dt) J_i) (+ [0; Ẇ Ĵ_ω] for a pose)
   J_e_dot_ = J_dot_;
   for (int i = 0; i < k_; ++i) J_e_dot_ += rate7_[i] * lifted.basis[static_cast<size_t>(i + 1)];
-  if (pose_) J_e_dot_.bottomRows<3>() = (W_ * J_e_dot_.bottomRows<3>() + W_dot_ * J_.bottomRows<3>()).eval();
+  if (is_pose_) J_e_dot_.bottomRows<3>() = (pose_.W * J_e_dot_.bottomRows<3>() + pose_.W_dot * J_.bottomRows<3>()).eval();
   // ζ = −α(q_a − q_a*), ζ̇ = −α v_a;  q̇_r = Ĵ⁺u + ζ − Ĵ⁺(Ĵζ)
   for (int i = 0; i < na_; ++i) zeta_[i] = -gains_.alpha * (q[idx_q[static_cast<size_t>(i)]] - posture_[i]);
   task_buffer_.noalias() = J_e_ * zeta_;
@@ -199,16 +151,11 @@ void AdaptiveLaw::allocate(const VectorRef& q) {
     return;
   }
   allocation_->compute_positions(q, false);
-  const Indices& actuated = allocation_->plan().idx_v_actuated;
-  for (size_t i = 0; i < actuated.size(); ++i) W_act_.row(static_cast<Eigen::Index>(i)) = allocation_->P.row(actuated[i]);
-  WtW_.noalias() = W_act_.transpose() * W_act_;  // I + W_rᵀW_r: positive definite
-  llt_.compute(WtW_);
-  force_solution_ = llt_.solve(force_);
-  tau.noalias() = W_act_ * force_solution_;
+  minimum_norm_.torques(allocation_->P, force_, tau);
 }
 
-void AdaptiveLaw::write_outputs(double* out) const {
-  for (const Vector* part : {&tau, &rate, &e, &rho, &qr_dot, &qr_ddot}) {
+void AdaptiveLaw::write_signals(double* out) const {
+  for (const Vector* part : {&e, &rho, &qr_dot, &qr_ddot}) {
     Eigen::Map<Vector>(out, part->size()) = *part;
     out += part->size();
   }

@@ -21,6 +21,7 @@
 #include <memory>
 
 #include "lifted.hpp"
+#include "task_law.hpp"
 
 namespace parallel_adaptive {
 
@@ -32,7 +33,7 @@ struct LawGains {
   Vector gamma7;     // (k,)
 };
 
-class AdaptiveLaw {
+class AdaptiveLaw : public TaskLaw {
  public:
   // allocation: the model's kernel with redundant actuation (its P gives W), else null
   AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, double jacobian_tolerance, bool pose,
@@ -40,26 +41,22 @@ class AdaptiveLaw {
 
   // The law at (q, v, x, ẋ) and the reference (x_d, ẋ_d, ẍ_d), with the estimates θ = [θ̂1, θ̂7].
   Status compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
-                 const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta);
+                 const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot,
+                 const VectorRef& theta) override;
+  // e, ρ, q̇_r, q̈_r
+  int signal_size() const override { return static_cast<int>(e.size() + 3 * rho.size()); }
+  void write_signals(double* out) const override;
 
   // the posture q_a* of a redundant task (the active coordinates of the run's start)
   void set_posture(const VectorRef& q_active) { posture_ = q_active; }
 
   const LiftedKernel& lifted() const { return *lifted_; }
   int n_state() const { return static_cast<int>(rate.size()); }
-  // the sizes of tau, rate, e, rho, q̇_r, q̈_r, the order of write_outputs
-  int output_size() const { return static_cast<int>(tau.size() + rate.size() + e.size() + 3 * rho.size()); }
-  // tau, rate, e, rho, q̇_r and q̈_r one after the other, into out (output_size())
-  void write_outputs(double* out) const;
 
-  // results of the last compute
-  Vector tau, rate, e, e_dot, rho, qr_dot, qr_ddot;
-  double bound = 0.0;  // 1/‖Ĵ_e⁻¹‖_F, a lower bound of σ_min(Ĵ_e)
+  // results of the last compute (and tau, rate; bound = 1/‖Ĵ_e⁻¹‖_F, a lower bound of σ_min(Ĵ_e))
+  Vector e, e_dot, rho, qr_dot, qr_ddot;
 
  private:
-  // e, ė, ν, ν̇, W and Ẇ of a pose task (kinematics.pose.pose_error)
-  void pose_error(const VectorRef& x, const VectorRef& x_dot, const VectorRef& x_d, const VectorRef& xd_dot,
-                  const VectorRef& xd_ddot);
   // Ĵ_e⁻¹ (or Ĵ_e⁺) and its bound; false below the tolerance
   bool invert();
   // q̇_r and q̈_r of a redundant task, from u = ν − α e
@@ -71,16 +68,15 @@ class AdaptiveLaw {
   std::shared_ptr<ClosedLoopKernel> allocation_;
   LawGains gains_;
   double tolerance_;
-  bool pose_;
+  bool is_pose_;
+  PoseError pose_;
   bool redundant_;
   int n1_, k_, na_, task_;
   Matrix J_, J_dot_, J_e_, J_inv_, gram_, gram_inv_, J_e_dot_;
   Eigen::PartialPivLU<Matrix> lu_;
   Vector v_active_, weighted_, nu_, nu_dot_, u_, rate7_, J_dot_qr_, basis_v_, basis_qr_, Y1t_rho_;
-  Vector posture_, zeta_, task_buffer_, task_buffer2_, joint_buffer_, force_, force_solution_;
-  Matrix W_act_, WtW_;
-  Eigen::LLT<Matrix> llt_;
-  Eigen::Matrix3d W_, W_dot_;
+  Vector posture_, zeta_, task_buffer_, task_buffer2_, joint_buffer_, force_;
+  MinimumNorm minimum_norm_;
   Indices idx_v_active_;
 };
 

@@ -17,6 +17,7 @@
 #include "closed_loop.hpp"
 #include "lifted.hpp"
 #include "law.hpp"
+#include "model_law.hpp"
 #include "plant.hpp"
 #include "run.hpp"
 
@@ -156,17 +157,9 @@ NB_MODULE(kernels, m) {
       .def_prop_ro("n_samples", &LiftedKernel::n_samples)
       .def_ro("evaluations", &LiftedKernel::evaluations);
 
-  nb::class_<AdaptiveLaw>(m, "AdaptiveLaw")
-      .def(nb::new_([](std::shared_ptr<LiftedKernel> lifted, double alpha, const Matrix& Kp, const Matrix& Kv,
-                       const Matrix& K, const Matrix& Gamma1, const Vector& gamma7, double tolerance, bool pose,
-                       std::shared_ptr<ClosedLoopKernel> allocation) {
-             return std::make_shared<AdaptiveLaw>(std::move(lifted), LawGains{alpha, Kp, Kv, K, Gamma1, gamma7}, tolerance,
-                                                  pose, std::move(allocation));
-           }),
-           nb::arg("lifted"), nb::arg("alpha"), nb::arg("Kp"), nb::arg("Kv"), nb::arg("K"), nb::arg("Gamma1"),
-           nb::arg("gamma7"), nb::arg("jacobian_tolerance"), nb::arg("pose"), nb::arg("allocation").none())
+  nb::class_<TaskLaw>(m, "TaskLaw")
       .def("compute",
-           [](AdaptiveLaw& law, const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
+           [](TaskLaw& law, const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
               const VectorRef& x_d, const VectorRef& xd_dot, const VectorRef& xd_ddot, const VectorRef& theta,
               nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu> out) {
              if (static_cast<int>(out.shape(0)) != law.output_size())
@@ -177,19 +170,30 @@ NB_MODULE(kernels, m) {
            },
            nb::arg("q"), nb::arg("v"), nb::arg("x"), nb::arg("x_dot"), nb::arg("x_d"), nb::arg("xd_dot"),
            nb::arg("xd_ddot"), nb::arg("theta"), nb::arg("out"))
-      .def_prop_ro("output_size", &AdaptiveLaw::output_size)
-      .def("set_posture", &AdaptiveLaw::set_posture, nb::arg("q_active"))
-      .def_prop_ro("tau", [](const AdaptiveLaw& law) { return Vector(law.tau); })
-      .def_prop_ro("rate", [](const AdaptiveLaw& law) { return Vector(law.rate); })
-      .def_prop_ro("e", [](const AdaptiveLaw& law) { return Vector(law.e); })
-      .def_prop_ro("rho", [](const AdaptiveLaw& law) { return Vector(law.rho); })
-      .def_prop_ro("qr_dot", [](const AdaptiveLaw& law) { return Vector(law.qr_dot); })
-      .def_prop_ro("qr_ddot", [](const AdaptiveLaw& law) { return Vector(law.qr_ddot); })
-      .def_ro("bound", &AdaptiveLaw::bound);
+      .def_prop_ro("output_size", &TaskLaw::output_size)
+      .def_ro("bound", &TaskLaw::bound);
+
+  nb::class_<AdaptiveLaw, TaskLaw>(m, "AdaptiveLaw")
+      .def(nb::new_([](std::shared_ptr<LiftedKernel> lifted, double alpha, const Matrix& Kp, const Matrix& Kv,
+                       const Matrix& K, const Matrix& Gamma1, const Vector& gamma7, double tolerance, bool pose,
+                       std::shared_ptr<ClosedLoopKernel> allocation) {
+             return std::make_shared<AdaptiveLaw>(std::move(lifted), LawGains{alpha, Kp, Kv, K, Gamma1, gamma7}, tolerance,
+                                                  pose, std::move(allocation));
+           }),
+           nb::arg("lifted"), nb::arg("alpha"), nb::arg("Kp"), nb::arg("Kv"), nb::arg("K"), nb::arg("Gamma1"),
+           nb::arg("gamma7"), nb::arg("jacobian_tolerance"), nb::arg("pose"), nb::arg("allocation").none())
+      .def("set_posture", &AdaptiveLaw::set_posture, nb::arg("q_active"));
+
+  nb::class_<ModelLaw, TaskLaw>(m, "ModelLaw")
+      .def(nb::new_([](std::shared_ptr<ClosedLoopKernel> model, int kind, double kp, double kd, bool pose) {
+             return std::make_shared<ModelLaw>(std::move(model), kind, kp, kd, pose);
+           }),
+           nb::arg("model"), nb::arg("kind"), nb::arg("kp"), nb::arg("kd"), nb::arg("pose"))
+      .def("set_posture", &ModelLaw::set_posture, nb::arg("q_active"));
 
   nb::class_<ClosedLoopRun>(m, "ClosedLoopRun")
       .def(nb::new_([](std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
-                       std::shared_ptr<AdaptiveLaw> law, int ee_frame, const Indices& task_codes) {
+                       std::shared_ptr<TaskLaw> law, int ee_frame, const Indices& task_codes) {
              return std::make_shared<ClosedLoopRun>(std::move(plant), std::move(measured), std::move(law), ee_frame,
                                                     task_codes);
            }),
@@ -227,10 +231,7 @@ NB_MODULE(kernels, m) {
         out["tau"] = RowMatrix(d.tau.topRows(n));
         out["x_desired"] = RowMatrix(d.x_desired.topRows(n));
         out["estimates"] = RowMatrix(d.estimates.topRows(n));
-        out["e"] = RowMatrix(d.e.topRows(n));
-        out["rho"] = RowMatrix(d.rho.topRows(n));
-        out["qd_dot"] = RowMatrix(d.qd_dot.topRows(n));
-        out["qd_ddot"] = RowMatrix(d.qd_ddot.topRows(n));
+        out["signals"] = RowMatrix(d.signals.topRows(n));
         return out;
       });
 }

@@ -5,7 +5,7 @@
 namespace parallel_adaptive {
 
 ClosedLoopRun::ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
-                             std::shared_ptr<AdaptiveLaw> law, int ee_frame, Indices task_codes)
+                             std::shared_ptr<TaskLaw> law, int ee_frame, Indices task_codes)
     : plant_(std::move(plant)), measured_(std::move(measured)), law_(std::move(law)), ee_frame_(ee_frame),
       task_codes_(std::move(task_codes)) {
   const bool pose = task_codes_.empty();
@@ -54,21 +54,17 @@ void ClosedLoopRun::record(const RunSettings& settings, int control) {
   r.x_dot.row(i) = x_dot_;
   r.tau.row(i) = tau_;
   if (control >= 0) {
-    const AdaptiveLaw& law = *law_;
     r.estimates.row(i) = estimates_;
-    r.e.row(i) = law.e;
-    r.rho.row(i) = law.rho;
-    r.qd_dot.row(i) = law.qr_dot;
-    r.qd_ddot.row(i) = law.qr_ddot;
+    law_->write_signals(r.signals.row(i).data());
   }
 }
 
 RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
                              const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings) {
-  AdaptiveLaw& law = *law_;
+  TaskLaw& law = *law_;
   const int n_records = settings.n_steps / settings.record_every + 1;
   const Eigen::Index values = x_.size(), task = x_dot_.size();
-  const Eigen::Index nq = q0.size(), nv = measured_->model().nv, na = v_active0.size();
+  const Eigen::Index nq = q0.size(), nv = measured_->model().nv;
   const Eigen::Index n_tau = tau_.size(), n_state = theta0.size();
   records.t = Vector::Zero(n_records);
   records.q = RowMatrix::Zero(n_records, nq);
@@ -77,8 +73,7 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
   records.x_dot = RowMatrix::Zero(n_records, task);
   records.tau = RowMatrix::Zero(n_records, n_tau);
   records.estimates = RowMatrix::Zero(n_records, n_state);
-  records.e = RowMatrix::Zero(n_records, task);
-  records.rho = records.qd_dot = records.qd_ddot = RowMatrix::Zero(n_records, na);
+  records.signals = RowMatrix::Zero(n_records, law.signal_size());
   records.count = 0;
   q = q0;
   theta = theta0;
@@ -99,11 +94,10 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
       xd_dot_ = xd_dot.row(control).transpose();
       xd_ddot_ = xd_ddot.row(control).transpose();
       status = law.compute(q, v, x_, x_dot_, xd_, xd_dot_, xd_ddot_, theta);
-      if (status == Status::singular) {
+      if (status != Status::ok) {  // the Python code of the law raises its error at this state
         bound = law.bound;
-        return RunStatus::task_singular;
+        return RunStatus::law_failed;
       }
-      if (status != Status::ok) return RunStatus::evaluation_failed;
       ++controls;
       // the estimates advance over the period (zero-order hold), then into their box
       theta += settings.control_period * law.rate;

@@ -7,7 +7,7 @@
 
 #include <memory>
 
-#include "law.hpp"
+#include "task_law.hpp"
 #include "plant.hpp"
 
 namespace parallel_adaptive {
@@ -17,13 +17,12 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 // Why a run stopped (simulation.loop's statuses, with the cause).
 enum class RunStatus {
   completed = 0,
-  task_singular = 1,      // the law's Ĵ (bound in `bound`)
+  law_failed = 1,         // the law could not be evaluated (a singular Jacobian, a singular model)
   parallel_singular = 2,  // σ_min(A_p) of a measured state below tolerance (bound in `bound`)
   orientation_lost = 3,   // det(A_p) changed sign during a step
   not_converged = 4,      // the passive coordinates could not be solved after a step
   torque_not_finite = 5,
-  velocity_not_finite = 6,
-  evaluation_failed = 7   // the law's kinematics at a measured state (a sample model's A_p)
+  velocity_not_finite = 6
 };
 
 struct RunSettings {
@@ -36,7 +35,7 @@ struct RunSettings {
 // Everything a run recorded, one row per recorded sample (simulation.results.SimulationResult).
 struct Records {
   Vector t;
-  RowMatrix q, v, x, x_dot, tau, x_desired, estimates, e, rho, qd_dot, qd_ddot;
+  RowMatrix q, v, x, x_dot, tau, x_desired, estimates, signals;  // signals: the law's, one after the other
   int count = 0;
 };
 
@@ -45,7 +44,7 @@ class ClosedLoopRun {
   // task_codes: per task coordinate, 0/1/2 for x/y/z, 3/4/5 for roll/pitch/yaw of the frame ee_frame;
   // empty for a pose task, whose x is (p, quaternion x, y, z, w)
   ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
-                std::shared_ptr<AdaptiveLaw> law, int ee_frame, Indices task_codes);
+                std::shared_ptr<TaskLaw> law, int ee_frame, Indices task_codes);
 
   // The run from (q0, v_a0) with the estimates theta0 and the reference at the control instants
   // (rows: one per control instant, in order); returns why it stopped, at step `step`.
@@ -67,7 +66,7 @@ class ClosedLoopRun {
 
   std::shared_ptr<ProjectedPlant> plant_;
   std::shared_ptr<ClosedLoopKernel> measured_;
-  std::shared_ptr<AdaptiveLaw> law_;
+  std::shared_ptr<TaskLaw> law_;
   int ee_frame_;
   Indices task_codes_;
   Vector x_, x_dot_, xd_, xd_dot_, xd_ddot_, v_active_, estimates_;
