@@ -1,13 +1,12 @@
 """The compiled per-step path against the Python one it replaced, in one run.
 
-For every robot whose adaptive laws run compiled (a vector task of n_active
-coordinates, no redundant actuation), this script times in alternating runs (µs per
+For every robot with a scenario, this script times in alternating runs (µs per
 call, CPU medians):
 
 * the backstepping step, compiled (``AdaptiveBackstepping.compute`` with its compiled
   law) against the Python per-step code (``compiled = False`` on the Python
   SampleBatch, ``tests/oracles/lifting.BatchedPython``), with the largest difference
-  of their torques;
+  of their torques, and the computed-torque step compiled against its Python code;
 * the Pinocchio floor: the Pinocchio calls of the compiled step alone (every sample's
   ``computeJointJacobiansTimeVariation`` and frame Jacobians, two torque-regressor
   calls per sample), made from C++ on the same data;
@@ -46,7 +45,7 @@ import parallel_adaptive as pa  # noqa: E402
 from parallel_adaptive.simulation import ClosedLoopPlant  # noqa: E402
 from parallel_adaptive.simulation import loop as simulation_loop  # noqa: E402
 
-ROBOTS = ("five_bar", "three_rrr", "delta", "delta_ss", "double_pendulum")
+ROBOTS = ("five_bar", "three_rrr", "delta", "delta_ss", "double_pendulum", "stewart", "panda", "redundant_five_bar")
 DT = 1e-3
 
 
@@ -62,17 +61,23 @@ def step_comparison(name: str, budget: Budget) -> dict:
     compiled = pa.AdaptiveBackstepping(parametrization)
     python = pa.AdaptiveBackstepping(BatchedPython(parametrization))
     python.compiled = False
-    for controller in (compiled, python):
+    nominal = scenario.nominal_robot(robot)
+    torque_c, torque_p = pa.ComputedTorque(nominal), pa.ComputedTorque(nominal)
+    torque_p.compiled = False
+    for controller in (compiled, python, torque_c, torque_p):
         controller.reset(robot, measurement, scenario.reference)
-    assert compiled.law is not None and python.law is None
+    assert compiled.law is not None and python.law is None and torque_c.law is not None and torque_p.law is None
     kernel = parametrization.kernel
-    fast, slow, floor = measure(lambda: compiled.compute(measurement, sample),
-                                lambda: python.compute(measurement, sample),
-                                kernel.pinocchio_calls, budget=budget)
+    fast, slow, floor, ct_fast, ct_slow = measure(
+        lambda: compiled.compute(measurement, sample), lambda: python.compute(measurement, sample),
+        kernel.pinocchio_calls, lambda: torque_c.compute(measurement, sample),
+        lambda: torque_p.compute(measurement, sample), budget=budget)
     tau_c, tau_p = compiled.compute(measurement, sample).tau, python.compute(measurement, sample).tau
     return {"robot": name, "compiled_us": fast.cpu_median, "python_us": slow.cpu_median,
             "ratio": _ratio(slow, fast, "cpu"), "pinocchio_floor_us": floor.cpu_median,
-            "largest_difference": float(np.abs(tau_c - tau_p).max() / np.abs(tau_p).max())}
+            "largest_difference": float(np.abs(tau_c - tau_p).max() / np.abs(tau_p).max()),
+            "computed_torque_compiled_us": ct_fast.cpu_median, "computed_torque_python_us": ct_slow.cpu_median,
+            "computed_torque_ratio": _ratio(ct_slow, ct_fast, "cpu")}
 
 
 def _with_loop(compiled: bool, call):
@@ -132,13 +137,14 @@ def main(argv: list[str] | None = None) -> dict:
     warnings.simplefilter("ignore")
     steps = [step_comparison(name, budget) for name in ROBOTS]
     five = next(s for s in steps if s["robot"] == "five_bar")
-    print("| robot | compiled step [µs] | Python step [µs] | ratio | Pinocchio floor [µs] | / five-bar's step "
-          "| difference |")
-    print("|---|---|---|---|---|---|---|")
+    print("| robot | backstepping compiled [µs] | Python [µs] | ratio | Pinocchio floor [µs] | / five-bar's "
+          "| difference | computed torque compiled [µs] | Python [µs] | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for s in steps:
         print(f"| {s['robot']} | {s['compiled_us']:.1f} | {s['python_us']:.1f} | {s['ratio']:.2f} × | "
               f"{s['pinocchio_floor_us']:.1f} | {s['compiled_us'] / five['compiled_us']:.2f} × | "
-              f"{s['largest_difference']:.1e} |")
+              f"{s['largest_difference']:.1e} | {s['computed_torque_compiled_us']:.1f} | "
+              f"{s['computed_torque_python_us']:.1f} | {s['computed_torque_ratio']:.2f} × |")
     run = closed_loop_runs(10.0, 3 if not args.quick else 1)
     print(f"\n10 s five-bar closed loop: compiled loop {run['compiled_cpu_s']:.3f} s CPU "
           f"(runs {', '.join(f'{t:.3f}' for t in run['compiled_runs_s'])}; real-time factor "

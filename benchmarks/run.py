@@ -421,6 +421,7 @@ def benchmark_robot(name: str, budget: Budget) -> dict:
         ("backstepping step: one system per row", "row_supports=True", "row_supports=False", full),
     ):
         slow_controller = pa.AdaptiveBackstepping(slower)
+        slow_controller.compiled = False  # the Python per-step code on the slower parametrization
         slow_controller.reset(robot, measurement, scenario.reference)
         comparisons.append(_comparison(
             label, fast_name, steps["step_backstepping"],
@@ -599,7 +600,7 @@ def evaluate_targets(robots: dict, drift: dict | None, run: dict | None, ratios:
     if five is not None:
         step = five["timings"]["step_backstepping"]["cpu_median"]
         plant = five["timings"]["plant_step"]["cpu_median"]
-        add("five-bar backstepping step", "≤ 100 µs", step, "µs", step <= 100.0)
+        add("five-bar backstepping step (compiled)", "≤ 20 µs", step, "µs", step <= 20.0)
         add("five-bar RK4 plant step", "≤ 80 µs", plant, "µs", plant <= 80.0)
         for other, limit in RATIO_TARGETS.items():
             if ratios and other in ratios:
@@ -625,10 +626,10 @@ def evaluate_targets(robots: dict, drift: dict | None, run: dict | None, ratios:
         residual = drift["plants"][0]["closure_residual"]
         add(f"closure of the default plant over {drift['duration']:g} s", "≤ 1e-10", residual, "", residual <= 1e-10)
     if run is not None:
-        add(f"{run['duration']:g} s closed-loop run, CPU time", "≤ 2 s (RTF ≥ 5)", run["cpu_s"], "s",
-            run["cpu_s"] <= 0.2 * run["duration"])
-        add(f"{run['duration']:g} s closed-loop run, wall time", "≤ 2 s (RTF ≥ 5)", run["wall_s"], "s",
-            run["wall_s"] <= 0.2 * run["duration"])
+        add(f"{run['duration']:g} s closed-loop run, CPU time", "≤ 0.5 s (RTF ≥ 20)", run["cpu_s"], "s",
+            run["cpu_s"] <= 0.05 * run["duration"])
+        add(f"{run['duration']:g} s closed-loop run, wall time", "≤ 0.5 s (RTF ≥ 20)", run["wall_s"], "s",
+            run["wall_s"] <= 0.05 * run["duration"])
     return targets
 
 

@@ -12,8 +12,10 @@ same ``pin.Model`` and the same plan of rows as the Python side
   :meth:`parallel_adaptive.simulation.plant.ClosedLoopPlant.step_projected`;
 * the lifted regressors of a :class:`~parallel_adaptive.LinearParametrization`
   (``LiftedKernel``: every sample model's state, the Jacobian basis, ``Y1``);
-* the adaptive laws on a vector task (``AdaptiveLaw``) and a whole closed-loop run
-  (``ClosedLoopRun``, :mod:`parallel_adaptive.simulation.compiled`).
+* the adaptive laws (``AdaptiveLaw``) and the model-based baselines (``ModelLaw``), on
+  vector and pose tasks, redundant tasks and redundant actuation
+  (:mod:`parallel_adaptive.controllers.compiled`);
+* a whole closed-loop run (``ClosedLoopRun``, :mod:`parallel_adaptive.simulation.compiled`).
 
 The model reaches C++ through Pinocchio's serialization (``pin.Model.saveToString``),
 so there is one source of truth. Every buffer is allocated once, in the kernel.
