@@ -18,8 +18,8 @@ loops: runs per minute.
 
 Usage::
 
-    python benchmarks/compiled.py              # about 2 minutes on a shared 2-core machine
-    python benchmarks/compiled.py --quick      # about 40 s
+    python benchmarks/compiled.py              # about 5 minutes on a shared 2-core machine
+    python benchmarks/compiled.py --quick      # about 2 minutes
     python benchmarks/compiled.py --json benchmarks/results/compiled.json
 """
 
