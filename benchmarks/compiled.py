@@ -14,7 +14,8 @@ call, CPU medians):
 then a 10 s closed-loop run of the five-bar (set point, backstepping, 1 kHz control,
 RK4 plant at 1 ms) with the compiled loop and with the Python loop, and a campaign
 (five-bar, backstepping, perturbed lengths and masses, serial executor) with both
-loops: runs per minute.
+loops, each run building its parametrization, and with the compiled loop and the
+runs sharing one (the default): runs per minute.
 
 Usage::
 
@@ -42,6 +43,7 @@ from oracles.lifting import BatchedPython  # noqa: E402
 from run import Budget, _ratio, measure, scenario_parametrization  # noqa: E402
 
 import parallel_adaptive as pa  # noqa: E402
+from parallel_adaptive.experiments.campaigns import runner as campaign_runner  # noqa: E402
 from parallel_adaptive.simulation import ClosedLoopPlant  # noqa: E402
 from parallel_adaptive.simulation import loop as simulation_loop  # noqa: E402
 
@@ -114,18 +116,25 @@ def closed_loop_runs(duration: float, repeat: int) -> dict:
 
 
 def campaign_rates(runs: int, duration: float) -> dict:
-    """Runs per minute (CPU) of one serial campaign, with the compiled loop and with the Python loop."""
+    """Runs per minute (CPU) of one serial campaign: Python loop and compiled loop, each run building its
+    parametrization, then the compiled loop with the runs sharing it (the campaigns' default)."""
+    original = campaign_runner._parametrizations
     rates = {}
-    for compiled in (True, False):
+    for label, compiled, shared in (("python", False, False), ("compiled", True, False),
+                                    ("compiled_shared", True, True)):
+        campaign_runner._parametrizations = original if shared else dict
+        original().clear()
         start = time.process_time()
-        result = _with_loop(compiled, lambda: pa.run_campaign(
-            "five_bar", runs, "backstepping", perturb="lengths=0.05,masses=0.1", duration=duration,
-            executor="serial", progress=False, report=False))
+        try:
+            result = _with_loop(compiled, lambda: pa.run_campaign(
+                "five_bar", runs, "backstepping", perturb="lengths=0.05,masses=0.1", duration=duration,
+                executor="serial", progress=False, report=False))
+        finally:
+            campaign_runner._parametrizations = original
         elapsed = time.process_time() - start
-        rates[compiled] = {"cpu_s": elapsed, "runs_per_minute": 60.0 * runs / elapsed,
-                           "completed": int(sum(1 for row in result.rows if row["status"] == "completed"))}
-    return {"runs": runs, "duration": duration, "compiled": rates[True], "python": rates[False],
-            "ratio": rates[True]["runs_per_minute"] / rates[False]["runs_per_minute"]}
+        rates[label] = {"cpu_s": elapsed, "runs_per_minute": 60.0 * runs / elapsed,
+                        "completed": int(sum(1 for row in result.rows if row["status"] == "completed"))}
+    return {"runs": runs, "duration": duration, **rates}
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -151,9 +160,10 @@ def main(argv: list[str] | None = None) -> dict:
           f"{run['real_time_factor']:.0f}), Python loop {run['python_cpu_s']:.3f} s ({run['ratio']:.1f} ×); "
           f"final |e| {run['final_error_compiled']:.2e} / {run['final_error_python']:.2e}")
     campaign = campaign_rates(4 if args.quick else 8, 2.0)
-    print(f"campaign of {campaign['runs']} five-bar runs of {campaign['duration']:g} s, serial: "
-          f"{campaign['compiled']['runs_per_minute']:.0f} runs/min compiled, "
-          f"{campaign['python']['runs_per_minute']:.0f} runs/min Python loop ({campaign['ratio']:.1f} ×)")
+    print(f"campaign of {campaign['runs']} five-bar runs of {campaign['duration']:g} s, serial, runs per minute: "
+          f"Python loop {campaign['python']['runs_per_minute']:.0f}, compiled loop "
+          f"{campaign['compiled']['runs_per_minute']:.0f}, compiled loop with a shared parametrization "
+          f"{campaign['compiled_shared']['runs_per_minute']:.0f}")
     figures = {"steps": steps, "closed_loop": run, "campaign": campaign}
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -124,6 +124,19 @@ def test_same_seed_same_rows_and_each_run_reproducible_alone(serial_rows):
     assert other[0]["length_l11"] != serial_rows[0]["length_l11"]
 
 
+def test_runs_share_one_parametrization_and_give_the_bits_of_their_own(serial_rows, monkeypatch):
+    """The runs of a thread reuse the controllers' parametrization (one nominal model): the same rows
+    as runs that each build their own."""
+    from parallel_adaptive.experiments.campaigns import runner
+
+    cache = runner._parametrizations()
+    cache.clear()
+    _same_bits(_campaign().rows, serial_rows)
+    assert len(cache) == 1  # both controllers, every run: one model, one set of uncertain lengths
+    monkeypatch.setattr(runner, "_parametrizations", lambda: {})
+    _same_bits(_campaign().rows, serial_rows)
+
+
 # -- executors ------------------------------------------------------------------------
 def test_local_process_pool_gives_the_same_bits(serial_rows):
     result = _campaign(executor="local", workers=2)

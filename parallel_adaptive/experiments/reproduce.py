@@ -82,8 +82,13 @@ class Run:
     parametrization: LinearParametrization | None = None
 
 
+#: How many parametrizations a cache of :func:`make_controller` keeps (the oldest goes first).
+PARAMETRIZATION_CACHE_SIZE = 4
+
+
 def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario, options: dict[str, Any] | None = None,
-                    adapted: Iterable[str] | None = None) -> tuple[Controller, LinearParametrization | None]:
+                    adapted: Iterable[str] | None = None,
+                    parametrizations: dict | None = None) -> tuple[Controller, LinearParametrization | None]:
     """A controller of the given kind that knows only the scenario's nominal model.
 
     The backstepping law gets the scale-free default :class:`~parallel_adaptive.Gains`,
@@ -100,6 +105,9 @@ def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario, options
         options: Keyword arguments of the controller's class.
         adapted: Lifted parameters the adaptive controllers adapt as θ1
             (``LinearParametrization(adapted=...)``); the base parameters if None.
+        parametrizations: A cache of parametrizations by their model and settings,
+            filled and reused (a campaign's runs share one nominal model); None to
+            build one. A parametrization holds buffers: one cache per thread.
 
     Returns:
         ``(controller, parametrization)``; the parametrization is None for the
@@ -118,7 +126,17 @@ def make_controller(kind: str, truth: ParallelRobot, scenario: Scenario, options
     if not controller.adaptive:
         return controller.cls(nominal, **gains), None
     adaptation = scenario.adaptation
-    parametrization = LinearParametrization(nominal, adaptation.uncertain, inertia=adaptation.inertia, adapted=adapted)
+    adapted = None if adapted is None else tuple(adapted)
+    key = (str(nominal.description.path), tuple(sorted(nominal.parameters.items())),
+           tuple(sorted(nominal.masses.items())), tuple(adaptation.uncertain), adaptation.inertia, adapted)
+    parametrization = None if parametrizations is None else parametrizations.get(key)
+    if parametrization is None:
+        parametrization = LinearParametrization(nominal, adaptation.uncertain, inertia=adaptation.inertia,
+                                                adapted=adapted)
+        if parametrizations is not None:
+            if len(parametrizations) >= PARAMETRIZATION_CACHE_SIZE:
+                parametrizations.pop(next(iter(parametrizations)))
+            parametrizations[key] = parametrization
     return controller.cls(parametrization, **gains), parametrization
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import re
+import threading
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -268,6 +269,21 @@ def timed_out_after(row: dict[str, Any]) -> float | None:
     return float(match.group(1)) if match else None
 
 
+_LOCAL = threading.local()
+
+
+def _parametrizations() -> dict:
+    """This thread's cache of parametrizations: a campaign's runs share the controllers' nominal model.
+
+    Building the parametrization is most of a short run's time; its construction is
+    seeded, so a run gives the same result with a cached one.
+    """
+    cache = getattr(_LOCAL, "parametrizations", None)
+    if cache is None:
+        cache = _LOCAL.parametrizations = {}
+    return cache
+
+
 def _simulate(spec: CampaignSpec, label: str, seed: int, row: dict[str, Any], stages: _Stages) -> SimulationResult:
     """The body of :func:`simulate_run`: fills ``row`` stage by stage; the result."""
     from ...analysis.metrics import compute_metrics
@@ -292,7 +308,8 @@ def _simulate(spec: CampaignSpec, label: str, seed: int, row: dict[str, Any], st
     choice = spec.controller(label)
     options = dict(choice.options)
     time_constant = options.pop("velocity_filter", None)
-    controller, parametrization = make_controller(choice.kind, truth, scenario, options)
+    controller, parametrization = make_controller(choice.kind, truth, scenario, options,
+                                                  parametrizations=_parametrizations())
     if time_constant is not None:
         from ...controllers.measurement import FilteredTaskVelocity
 
