@@ -31,6 +31,7 @@ from oracles.plant import step_projected as oracle_step
 
 import parallel_adaptive as pa
 from parallel_adaptive import native
+from parallel_adaptive.controllers.faults import ActuatorFault
 from parallel_adaptive.description.scenarios import load_scenario, scenario_names
 from parallel_adaptive.experiments.reproduce import make_controller
 from parallel_adaptive.kinematics import assembly
@@ -236,10 +237,12 @@ def _python_loop(monkeypatch):
     monkeypatch.setattr(loop, "compiled_loop", lambda *args: None)
 
 
-def _both_runs(monkeypatch, name, kind, duration, options=None, **settings):
+def _both_runs(monkeypatch, name, kind, duration, options=None, fault=None, **settings):
     results = []
     for compiled in (True, False):
         truth, scenario, controller = _scenario_controller(name, kind, **(options or {}))
+        if fault is not None:
+            controller = ActuatorFault(controller, *fault)
         with monkeypatch.context() as patch:
             if not compiled:
                 _python_loop(patch)
@@ -259,6 +262,9 @@ def _both_runs(monkeypatch, name, kind, duration, options=None, **settings):
     ("redundant_five_bar", "backstepping", {}),  # three actuators, minimum-norm torques
     ("five_bar", "computed-torque", {}),
     ("stewart", "pd-gravity", {}),
+    ("five_bar", "backstepping", {"sensor_noise": {"q": 1e-4, "v": 1e-3, "x": 1e-5, "x_dot": 1e-4}, "seed": 3}),
+    ("stewart", "backstepping", {"sensor_noise": {"q": 1e-5, "x": 1e-6}, "seed": 1}),  # noise on a quaternion
+    ("three_rrr", "adaptive-jacobian", {"fault": (0.2, 0.5)}),  # the torques halved from 0.2 s on
 ])
 def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, settings):
     """The whole recorded run, its status and message, the signals, and the final estimates and time, to 1e-10."""

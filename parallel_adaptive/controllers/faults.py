@@ -82,6 +82,11 @@ class ActuatorFault(ControllerWrapper):
         self._joints = tuple(robot.actuated_joints)
         self.controller.reset(robot, measurement, reference)
 
+    @property
+    def gain_vector(self) -> np.ndarray | None:
+        """The gains per actuated joint of this run (n_actuators,), None before a reset."""
+        return self._gain_vector
+
     def compute(self, measurement: MeasuredState, sample: ReferenceSample | None) -> ControlOutput:
         """The wrapped controller's output, its torques scaled by the gains from the fault's time on.
 

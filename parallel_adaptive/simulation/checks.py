@@ -157,23 +157,53 @@ def _noise_model(spec, robot, seed):
             raise InvalidInputError(f"sensor_noise['{name}'] must be a non-negative number, got {sigma!r}")
     if not spec:
         return None
-    rng = np.random.default_rng(seed)
-    model = robot.model
+    return SensorNoise(spec, robot, seed)
 
-    def add(measurement):
-        noisy = {}
-        for name in ("q", "v", "x", "x_dot"):
-            value = getattr(measurement, name)
-            sigma = spec.get(name, 0.0)
-            if not sigma:
-                noisy[name] = value
-            elif name == "q":  # on the configuration manifold: a ball joint's quaternion stays a unit one
-                noisy[name] = pin.integrate(model, value, sigma * rng.standard_normal(model.nv))
+
+class SensorNoise:
+    """White measurement noise: ``noise(measurement)`` is the measurement the controller sees.
+
+    Each call draws, in this order, the noise of ``q`` (nv components in the tangent
+    space, applied with ``pin.integrate``), ``v``, ``x`` and ``x_dot``, for those with a
+    standard deviation; :meth:`block` draws the same values for many calls at once.
+
+    Args:
+        spec: Standard deviations by signal name.
+        robot: The simulated robot.
+        seed: Seed of the generator.
+    """
+
+    NAMES = ("q", "v", "x", "x_dot")
+
+    def __init__(self, spec: dict, robot: ParallelRobot, seed: int | None) -> None:
+        self.spec = {name: float(spec[name]) for name in self.NAMES if spec.get(name, 0.0)}
+        self.rng = np.random.default_rng(seed)
+        self.model = robot.model
+        self.sizes = {"q": robot.nv, "v": robot.nv, "x": robot.task_value_dim, "x_dot": robot.task_dim}
+
+    def __call__(self, measurement: Measurement) -> Measurement:
+        """The measurement with this call's noise (a new one)."""
+        noisy = {name: getattr(measurement, name) for name in self.NAMES}
+        for name, sigma in self.spec.items():
+            value = noisy[name]
+            if name == "q":  # on the configuration manifold: a ball joint's quaternion stays a unit one
+                noisy[name] = pin.integrate(self.model, value, sigma * self.rng.standard_normal(self.model.nv))
             else:
-                noisy[name] = value + sigma * rng.standard_normal(value.shape)
+                noisy[name] = value + sigma * self.rng.standard_normal(value.shape)
         return Measurement(measurement.t, noisy["q"], noisy["v"], noisy["x"], noisy["x_dot"])
 
-    return add
+    def block(self, count: int) -> dict[str, np.ndarray]:
+        """The noise of the next ``count`` calls at once, the values the calls would draw.
+
+        Returns:
+            (count, size) arrays by signal name, the standard deviations applied (for
+            ``q``, the tangent noise).
+        """
+        sizes = [self.sizes[name] for name in self.spec]
+        draws = self.rng.standard_normal((count, sum(sizes)))
+        edges = np.cumsum([0, *sizes])
+        return {name: sigma * draws[:, a:b]
+                for (name, sigma), a, b in zip(self.spec.items(), edges[:-1], edges[1:], strict=True)}
 
 
 def _check_steps(duration, dt) -> int:

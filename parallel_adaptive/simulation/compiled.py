@@ -1,10 +1,11 @@
 """A whole run in C++: the compiled law and the default plant, without returning to Python per step.
 
 ``simulate`` takes this loop (:class:`~parallel_adaptive.native` ``ClosedLoopRun``) when
-every part of the run is compiled: a controller whose reset made a compiled law (the
-adaptive laws, :attr:`~parallel_adaptive.controllers.adaptive_task.AdaptiveTaskController.law`),
-the default plant with its compiled step, and nothing that Python must see at each step
-(sensor noise, ``on_sample``, the energy, a streamed result). The reference is sampled
+every part of the run is compiled: a controller whose reset made a compiled law
+(:class:`~parallel_adaptive.controllers.compiled.CompiledLaw`), perhaps with an actuator
+fault, the default plant with its compiled step, and nothing that Python must see at
+each step (``on_sample``, the energy, a streamed result). The sensor noise is drawn
+beforehand, the same values as the Python loop draws. The reference is sampled
 beforehand at the control instants. The run's result, status and message are those of
 the Python loop (:mod:`.stepper`), which remains the loop of every other run.
 """
@@ -17,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import native
+from ..controllers.faults import ActuatorFault
 from ..exceptions import SingularityError
 from ..kinematics import assembly
 from ..kinematics.pose import placement_vector
@@ -32,13 +34,20 @@ _TASK_CODES = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
  VELOCITY_NOT_FINITE) = range(7)
 
 
+def _law_controller(controller):
+    """``(controller, fault)``: the controller whose compiled law runs, and the fault wrapped around it or None."""
+    if isinstance(controller, ActuatorFault):
+        return controller.controller, controller
+    return controller, None
+
+
 def compiled_loop(robot: ParallelRobot, stepper: Stepper, settings: RunSettings):
     """The compiled loop of this run, or None when some part of it must run in Python."""
-    law = getattr(stepper.controller, "law", None)
+    controller, _ = _law_controller(stepper.controller)
+    law = getattr(controller, "law", None)
     plant = stepper.plant
-    if (law is None or settings.integrator != "rk4" or plant.compiled is None or settings.noise is not None
-            or settings.on_sample is not None or settings.record_energy or settings.parts is not None
-            or settings.sample_reference is None):
+    if (law is None or settings.integrator != "rk4" or plant.compiled is None or settings.on_sample is not None
+            or settings.record_energy or settings.parts is not None or settings.sample_reference is None):
         return None
     codes = [] if robot.pose_task else [_TASK_CODES[name] for name in robot.task_coordinates]
     return native.extension().ClosedLoopRun(plant.compiled, native.closed_loop_kernel(robot), law,
@@ -67,14 +76,18 @@ def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettin
         SingularityError, ConvergenceError, numpy.linalg.LinAlgError: Where the Python
             loop raises them (``simulate`` turns them into the status).
     """
-    controller = stepper.controller
+    controller, fault = _law_controller(stepper.controller)
     positions, velocities, accelerations = _reference_rows(stepper, settings)
     projection = getattr(controller, "projection", None)  # the estimates' box of an adaptive law
     lower, upper = (np.zeros(0), np.zeros(0)) if projection is None else (projection.lower, projection.upper)
     limit = np.zeros(0) if settings.limit is None else np.broadcast_to(settings.limit, (stepper.robot.n_actuators,))
+    noise = {} if settings.noise is None else settings.noise.block(len(positions))
+    none = np.zeros((0, 0))
     status = loop.run(settings.q0, settings.v_active0, controller.state, positions, velocities, accelerations,
                       settings.dt, settings.control_period, settings.n_steps, settings.hold, settings.record_every,
-                      np.array(limit, dtype=float), lower, upper)
+                      np.array(limit, dtype=float), lower, upper, 0.0 if fault is None else fault.time,
+                      np.zeros(0) if fault is None else np.array(fault.gain_vector, dtype=float),
+                      *(noise.get(name, none) for name in ("q", "v", "x", "x_dot")))
     recorder.result.record_many(loop.records, controller.signal_slices())
     controller.state = loop.theta.copy()
     controller.time += loop.controls * settings.control_period
@@ -93,12 +106,12 @@ def _outcome(status: int, loop, stepper: Stepper, settings: RunSettings) -> tupl
         return "diverged", f"non-finite torque at t = {step * dt:.4f} s: {loop.tau}"
     if status == VELOCITY_NOT_FINITE:
         return "diverged", f"non-finite velocity at t = {(step + 1) * dt:.4f} s"
-    if status == LAW_FAILED:  # the law's Python code raises its error at this state
+    if status == LAW_FAILED:  # the law's Python code raises its error at this state (the true measurement)
         t = step * dt
-        stepper.controller.python_output(plant.measure(t, loop.q, loop.v[robot.idx_v_active]),
-                                         settings.sample_reference(t))
+        controller, _ = _law_controller(stepper.controller)
+        controller.python_output(plant.measure(t, loop.q, loop.v[robot.idx_v_active]), settings.sample_reference(t))
         raise SingularityError("task", loop.bound, loop.q, math.nan,
-                               reason=f"the compiled law {stepper.controller.name} could not be evaluated")
+                               reason=f"the compiled law {controller.name} could not be evaluated")
     if status == PARALLEL_SINGULAR:  # the measurement's check raises its error
         plant.measure(step * dt, loop.q, np.zeros(robot.n_active))
         raise SingularityError("parallel", loop.bound, loop.q, robot.singularity_tolerance,

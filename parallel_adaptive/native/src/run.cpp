@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <pinocchio/algorithm/joint-configuration.hpp>
+
 namespace parallel_adaptive {
 
 ClosedLoopRun::ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_ptr<ClosedLoopKernel> measured,
@@ -16,6 +18,10 @@ ClosedLoopRun::ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_
   v_active_ = Vector::Zero(static_cast<Eigen::Index>(plan.idx_v_active.size()));
   tau_ = Vector::Zero(static_cast<Eigen::Index>(plan.idx_v_actuated.size()));
   v = Vector::Zero(measured_->model().nv);
+  q_seen_ = Vector::Zero(measured_->model().nq);
+  v_seen_ = dq_ = Vector::Zero(measured_->model().nv);
+  x_seen_ = x_;
+  x_dot_seen_ = x_dot_;
 }
 
 // v = P v_a, ẋ = J_T v_a and x at q, with σ_min(A_p) checked (ClosedLoopPlant.measure)
@@ -59,6 +65,17 @@ void ClosedLoopRun::record(const RunSettings& settings, int control) {
   }
 }
 
+namespace {
+
+// the value, or the value plus its noise at a control instant, in buffer
+const Vector* noisy(const Vector& value, const RowMatrix& noise, int control, Vector& buffer) {
+  if (!noise.rows()) return &value;
+  buffer = value + noise.row(control).transpose();
+  return &buffer;
+}
+
+}  // namespace
+
 RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
                              const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings) {
   TaskLaw& law = *law_;
@@ -93,7 +110,17 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
       xd_ = x_d.row(control).transpose();
       xd_dot_ = xd_dot.row(control).transpose();
       xd_ddot_ = xd_ddot.row(control).transpose();
-      status = law.compute(q, v, x_, x_dot_, xd_, xd_dot_, xd_ddot_, theta);
+      // the measurement the law sees: the true one, or with this instant's sensor noise
+      const Vector* q_seen = &q;
+      if (settings.noise_q.rows()) {
+        dq_ = settings.noise_q.row(control).transpose();
+        pinocchio::integrate(measured_->model(), q, dq_, q_seen_);
+        q_seen = &q_seen_;
+      }
+      const Vector* v_seen = noisy(v, settings.noise_v, control, v_seen_);
+      const Vector* x_seen = noisy(x_, settings.noise_x, control, x_seen_);
+      const Vector* x_dot_seen = noisy(x_dot_, settings.noise_x_dot, control, x_dot_seen_);
+      status = law.compute(*q_seen, *v_seen, *x_seen, *x_dot_seen, xd_, xd_dot_, xd_ddot_, theta);
       if (status != Status::ok) {  // the Python code of the law raises its error at this state
         bound = law.bound;
         return RunStatus::law_failed;
@@ -102,8 +129,9 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
       // the estimates advance over the period (zero-order hold), then into their box
       theta += settings.control_period * law.rate;
       if (project) theta = theta.cwiseMax(settings.lower).cwiseMin(settings.upper);
+      const bool fault = settings.fault_gains.size() > 0 && step * settings.dt >= settings.fault_time;
       for (Eigen::Index j = 0; j < n_tau; ++j) {
-        const double value = law.tau[j];
+        const double value = fault ? settings.fault_gains[j] * law.tau[j] : law.tau[j];
         tau_[j] = clip ? std::min(std::max(value, -settings.limit[j]), settings.limit[j]) : value;
       }
     }

@@ -30,6 +30,11 @@ struct RunSettings {
   int n_steps = 0, hold = 1, record_every = 1;
   Vector limit;         // per actuator, or empty
   Vector lower, upper;  // the estimates' box, or empty
+  double fault_time = 0.0;  // from this time on the torques are scaled by fault_gains (empty: no fault)
+  Vector fault_gains;
+  // the sensor noise the law sees, one row per control instant (no rows: none): the tangent
+  // noise of q (applied with integrate), and the noise added to v, x and ẋ
+  RowMatrix noise_q, noise_v, noise_x, noise_x_dot;
 };
 
 // Everything a run recorded, one row per recorded sample (simulation.results.SimulationResult).
@@ -70,6 +75,7 @@ class ClosedLoopRun {
   int ee_frame_;
   Indices task_codes_;
   Vector x_, x_dot_, xd_, xd_dot_, xd_ddot_, v_active_, estimates_;
+  Vector q_seen_, v_seen_, x_seen_, x_dot_seen_, dq_;  // the measurement the law sees
   Vector& tau_ = tau;
 };
 
