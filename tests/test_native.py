@@ -32,6 +32,7 @@ from oracles.plant import step_projected as oracle_step
 import parallel_adaptive as pa
 from parallel_adaptive import native
 from parallel_adaptive.controllers.faults import ActuatorFault
+from parallel_adaptive.controllers.measurement import FilteredTaskVelocity
 from parallel_adaptive.description.scenarios import load_scenario, scenario_names
 from parallel_adaptive.experiments.reproduce import make_controller
 from parallel_adaptive.kinematics import assembly
@@ -237,10 +238,12 @@ def _python_loop(monkeypatch):
     monkeypatch.setattr(loop, "compiled_loop", lambda *args: None)
 
 
-def _both_runs(monkeypatch, name, kind, duration, options=None, fault=None, **settings):
+def _both_runs(monkeypatch, name, kind, duration, options=None, fault=None, velocity_filter=None, **settings):
     results = []
     for compiled in (True, False):
         truth, scenario, controller = _scenario_controller(name, kind, **(options or {}))
+        if velocity_filter is not None:
+            controller = FilteredTaskVelocity(controller, velocity_filter)
         if fault is not None:
             controller = ActuatorFault(controller, *fault)
         with monkeypatch.context() as patch:
@@ -265,6 +268,9 @@ def _both_runs(monkeypatch, name, kind, duration, options=None, fault=None, **se
     ("five_bar", "backstepping", {"sensor_noise": {"q": 1e-4, "v": 1e-3, "x": 1e-5, "x_dot": 1e-4}, "seed": 3}),
     ("stewart", "backstepping", {"sensor_noise": {"q": 1e-5, "x": 1e-6}, "seed": 1}),  # noise on a quaternion
     ("three_rrr", "adaptive-jacobian", {"fault": (0.2, 0.5)}),  # the torques halved from 0.2 s on
+    ("five_bar", "backstepping", {"velocity_filter": 0.005, "fault": (0.1, 0.8),  # ẋ filtered from noisy x
+                                  "sensor_noise": {"x": 1e-5}, "seed": 2}),
+    ("three_rrr", "backstepping", {"velocity_filter": 0.0}),  # the bare difference, with the yaw angle
 ])
 def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, settings):
     """The whole recorded run, its status and message, the signals, and the final estimates and time, to 1e-10."""
@@ -283,6 +289,8 @@ def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, setting
         np.testing.assert_allclose(compiled.signals[key], value, rtol=0.0, atol=1e-10 * _scale(value), err_msg=key)
     np.testing.assert_allclose(c_controller.state, p_controller.state, rtol=0.0,
                                atol=1e-10 * _scale(p_controller.state) if p_controller.state.size else 0.0)
+    while hasattr(c_controller, "controller"):  # the wrapped controllers keep the time
+        c_controller, p_controller = c_controller.controller, p_controller.controller
     assert c_controller.time == pytest.approx(p_controller.time, abs=1e-12)
 
 
@@ -296,3 +304,35 @@ def test_a_compiled_run_stops_at_a_singular_estimate_like_the_python_loop(monkey
     assert compiled.status == python.status == "singularity"
     assert compiled.message == python.message
     assert compiled.t.shape == python.t.shape
+
+
+def test_a_compiled_run_calls_on_sample_like_the_python_loop(monkeypatch):
+    """At every recorded sample, with the true measurement and the last control instant's reference sample;
+    an exception it raises ends the run and reaches the caller."""
+    calls = {True: [], False: []}
+    for compiled in (True, False):
+        truth, scenario, controller = _scenario_controller("five_bar", "backstepping")
+
+        def on_sample(measurement, sample, out=calls[compiled]):
+            out.append(np.concatenate([[measurement.t], measurement.q, measurement.x, sample.position]))
+
+        with monkeypatch.context() as patch:
+            if not compiled:
+                _python_loop(patch)
+            pa.simulate(truth, controller, scenario.reference, 0.05, 1e-3, q0=scenario.initial_configuration(truth),
+                        progress=False, record_every=3, control_period=2e-3, on_sample=on_sample)
+    assert len(calls[True]) == len(calls[False]) == 17
+    np.testing.assert_allclose(np.array(calls[True]), np.array(calls[False]), rtol=0.0, atol=1e-12)
+
+    class Stop(Exception):
+        pass
+
+    def stop(measurement, sample):
+        if measurement.t > 0.02:
+            raise Stop
+
+    truth, scenario, controller = _scenario_controller("five_bar", "backstepping")
+    with pytest.raises(Stop):
+        pa.simulate(truth, controller, scenario.reference, 0.05, 1e-3, q0=scenario.initial_configuration(truth),
+                    progress=False, on_sample=stop)
+

@@ -3,8 +3,9 @@
 ``simulate`` takes this loop (:class:`~parallel_adaptive.native` ``ClosedLoopRun``) when
 every part of the run is compiled: a controller whose reset made a compiled law
 (:class:`~parallel_adaptive.controllers.compiled.CompiledLaw`), perhaps with an actuator
-fault, the default plant with its compiled step, and nothing that Python must see at
-each step (``on_sample``, the energy, a streamed result). The sensor noise is drawn
+fault and a filtered task velocity, the default plant with its compiled step, and no
+energy or streamed result to record. The loop calls ``on_sample`` at every recorded
+sample, as the Python loop does. The sensor noise is drawn
 beforehand, the same values as the Python loop draws. The reference is sampled
 beforehand at the control instants. The run's result, status and message are those of
 the Python loop (:mod:`.stepper`), which remains the loop of every other run.
@@ -19,11 +20,13 @@ import pinocchio as pin
 
 from .. import native
 from ..controllers.faults import ActuatorFault
+from ..controllers.measurement import FilteredTaskVelocity
 from ..exceptions import SingularityError
 from ..kinematics import assembly
 from ..kinematics.pose import placement_vector
 from ..kinematics.robot import ParallelRobot
 from .checks import RunSettings, check_sample
+from .plant import Measurement
 from .recorder import Recorder
 from .stepper import Stepper
 
@@ -35,35 +38,42 @@ _TASK_CODES = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
 
 
 def _law_controller(controller):
-    """``(controller, fault)``: the controller whose compiled law runs, and the fault wrapped around it or None."""
+    """``(controller, fault, filter)``: the controller whose compiled law runs, and its wrappers.
+
+    The actuator fault and the velocity filter around it are None when absent; a fault
+    goes outside a filter, as campaigns wrap them.
+    """
+    fault = velocity_filter = None
     if isinstance(controller, ActuatorFault):
-        return controller.controller, controller
-    return controller, None
+        fault, controller = controller, controller.controller
+    if isinstance(controller, FilteredTaskVelocity):
+        velocity_filter, controller = controller, controller.controller
+    return controller, fault, velocity_filter
 
 
 def compiled_loop(robot: ParallelRobot, stepper: Stepper, settings: RunSettings):
     """The compiled loop of this run, or None when some part of it must run in Python."""
-    controller, _ = _law_controller(stepper.controller)
+    controller, _, _ = _law_controller(stepper.controller)
     law = getattr(controller, "law", None)
     plant = stepper.plant
-    if (law is None or settings.integrator != "rk4" or plant.compiled is None or settings.on_sample is not None
-            or settings.record_energy or settings.parts is not None or settings.sample_reference is None):
+    if (law is None or settings.integrator != "rk4" or plant.compiled is None or settings.record_energy
+            or settings.parts is not None or settings.sample_reference is None):
         return None
     codes = [] if robot.pose_task else [_TASK_CODES[name] for name in robot.task_coordinates]
     return native.extension().ClosedLoopRun(plant.compiled, native.closed_loop_kernel(robot), law,
                                             int(robot.ee_frame_id), codes)
 
 
-def _reference_rows(stepper: Stepper, settings: RunSettings) -> tuple[np.ndarray, ...]:
-    """The reference's position, velocity and acceleration at every control instant (rows, in order)."""
+def _reference_rows(stepper: Stepper, settings: RunSettings) -> tuple:
+    """The reference's samples at every control instant, and their positions, velocities and accelerations (rows)."""
     steps = list(range(0, settings.n_steps + 1, settings.hold))
     if steps[-1] != settings.n_steps:
         steps.append(settings.n_steps)
     samples = [settings.sample_reference(step * settings.dt) for step in steps]
     check_sample(samples[0], stepper.robot, stepper.reference)
     positions = [placement_vector(s.position) if isinstance(s.position, pin.SE3) else s.position for s in samples]
-    return (np.array(positions, dtype=float), *(np.array([getattr(s, name) for s in samples], dtype=float)
-                                               for name in ("velocity", "acceleration")))
+    return (samples, np.array(positions, dtype=float),
+            *(np.array([getattr(s, name) for s in samples], dtype=float) for name in ("velocity", "acceleration")))
 
 
 def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettings) -> tuple[str, str]:
@@ -76,8 +86,12 @@ def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettin
         SingularityError, ConvergenceError, numpy.linalg.LinAlgError: Where the Python
             loop raises them (``simulate`` turns them into the status).
     """
-    controller, fault = _law_controller(stepper.controller)
-    positions, velocities, accelerations = _reference_rows(stepper, settings)
+    controller, fault, velocity_filter = _law_controller(stepper.controller)
+    samples, positions, velocities, accelerations = _reference_rows(stepper, settings)
+    on_sample = None
+    if settings.on_sample is not None:  # called from the loop at every recorded sample, as the Python loop does
+        def on_sample(step, control, q, v, x, x_dot):
+            settings.on_sample(Measurement(step * settings.dt, q, v, x, x_dot), samples[control])
     projection = getattr(controller, "projection", None)  # the estimates' box of an adaptive law
     lower, upper = (np.zeros(0), np.zeros(0)) if projection is None else (projection.lower, projection.upper)
     limit = np.zeros(0) if settings.limit is None else np.broadcast_to(settings.limit, (stepper.robot.n_actuators,))
@@ -87,8 +101,14 @@ def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettin
                       settings.dt, settings.control_period, settings.n_steps, settings.hold, settings.record_every,
                       np.array(limit, dtype=float), lower, upper, 0.0 if fault is None else fault.time,
                       np.zeros(0) if fault is None else np.array(fault.gain_vector, dtype=float),
-                      *(noise.get(name, none) for name in ("q", "v", "x", "x_dot")))
-    recorder.result.record_many(loop.records, controller.signal_slices())
+                      *(noise.get(name, none) for name in ("q", "v", "x", "x_dot")),
+                      -1.0 if velocity_filter is None else velocity_filter.time_constant,
+                      [int(i) for i in stepper.robot.units.angle_rows], on_sample)
+    signals = controller.signal_slices()
+    if velocity_filter is not None:  # the filter's estimate, after the law's signals
+        end = max(part.stop for part in signals.values())
+        signals["x_dot_filtered"] = slice(end, end + stepper.robot.task_dim)
+    recorder.result.record_many(loop.records, signals)
     controller.state = loop.theta.copy()
     controller.time += loop.controls * settings.control_period
     stepper.step = loop.step
@@ -108,7 +128,7 @@ def _outcome(status: int, loop, stepper: Stepper, settings: RunSettings) -> tupl
         return "diverged", f"non-finite velocity at t = {(step + 1) * dt:.4f} s"
     if status == LAW_FAILED:  # the law's Python code raises its error at this state (the true measurement)
         t = step * dt
-        controller, _ = _law_controller(stepper.controller)
+        controller, _, _ = _law_controller(stepper.controller)
         controller.python_output(plant.measure(t, loop.q, loop.v[robot.idx_v_active]), settings.sample_reference(t))
         raise SingularityError("task", loop.bound, loop.q, math.nan,
                                reason=f"the compiled law {controller.name} could not be evaluated")

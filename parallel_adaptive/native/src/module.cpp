@@ -203,17 +203,29 @@ NB_MODULE(kernels, m) {
               const RowMatrix& xd_dot, const RowMatrix& xd_ddot, double dt, double control_period, int n_steps, int hold,
               int record_every, const Vector& limit, const Vector& lower, const Vector& upper, double fault_time,
               const Vector& fault_gains, const RowMatrix& noise_q, const RowMatrix& noise_v, const RowMatrix& noise_x,
-              const RowMatrix& noise_x_dot) {
-             RunSettings settings{dt,          control_period, n_steps, hold,    record_every, limit,      lower,
-                                  upper,       fault_time,     fault_gains, noise_q, noise_v,      noise_x,
-                                  noise_x_dot};
+              const RowMatrix& noise_x_dot, double filter_time_constant, const Indices& filter_angles,
+              nb::object on_sample) {
+             RunSettings settings{dt,          control_period, n_steps,     hold,    record_every,
+                                  limit,       lower,          upper,       fault_time, fault_gains,
+                                  noise_q,     noise_v,        noise_x,     noise_x_dot, filter_time_constant,
+                                  filter_angles};
+             r.on_record = nullptr;
+             if (!on_sample.is_none()) {  // on_sample(step, control, q, v, x, x_dot), with the interpreter held
+               r.on_record = [&r, on_sample](int control) {
+                 nb::gil_scoped_acquire acquire;
+                 on_sample(r.step, control, Vector(r.q), Vector(r.v), Vector(r.x()), Vector(r.x_dot()));
+               };
+             }
              nb::gil_scoped_release release;
-             return static_cast<int>(r.run(q0, v_active0, theta0, x_d, xd_dot, xd_ddot, settings));
+             const RunStatus status = r.run(q0, v_active0, theta0, x_d, xd_dot, xd_ddot, settings);
+             r.on_record = nullptr;
+             return static_cast<int>(status);
            },
            nb::arg("q0"), nb::arg("v_active0"), nb::arg("theta0"), nb::arg("x_d"), nb::arg("xd_dot"), nb::arg("xd_ddot"),
            nb::arg("dt"), nb::arg("control_period"), nb::arg("n_steps"), nb::arg("hold"), nb::arg("record_every"),
            nb::arg("limit"), nb::arg("lower"), nb::arg("upper"), nb::arg("fault_time"), nb::arg("fault_gains"),
-           nb::arg("noise_q"), nb::arg("noise_v"), nb::arg("noise_x"), nb::arg("noise_x_dot"))
+           nb::arg("noise_q"), nb::arg("noise_v"), nb::arg("noise_x"), nb::arg("noise_x_dot"),
+           nb::arg("filter_time_constant"), nb::arg("filter_angles"), nb::arg("on_sample").none())
       .def_ro("step", &ClosedLoopRun::step)
       .def_ro("controls", &ClosedLoopRun::controls)
       .def_ro("bound", &ClosedLoopRun::bound)

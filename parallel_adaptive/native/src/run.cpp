@@ -20,8 +20,30 @@ ClosedLoopRun::ClosedLoopRun(std::shared_ptr<ProjectedPlant> plant, std::shared_
   v = Vector::Zero(measured_->model().nv);
   q_seen_ = Vector::Zero(measured_->model().nq);
   v_seen_ = dq_ = Vector::Zero(measured_->model().nv);
-  x_seen_ = x_;
-  x_dot_seen_ = x_dot_;
+  x_seen_ = last_x_ = difference_ = x_;
+  x_dot_seen_ = estimate_ = x_dot_;
+}
+
+void ClosedLoopRun::filter(const RunSettings& settings, double t, const Vector& x) {
+  if (has_last_ && t > last_t_) {
+    const double step = t - last_t_;
+    difference_ = x - last_x_;
+    for (const int i : settings.filter_angles) {  // NumPy's remainder(d + π, 2π) − π
+      const double period = 2.0 * M_PI;
+      double mod = std::fmod(difference_[i] + M_PI, period);
+      if (mod != 0.0 && mod < 0.0) mod += period;
+      if (mod == 0.0) mod = std::copysign(0.0, period);
+      difference_[i] = mod - M_PI;
+    }
+    const double tau = settings.filter_time_constant;
+    const double a = tau > 0.0 ? std::exp(-step / tau) : 0.0;
+    estimate_ = a * estimate_ + (1.0 - a) * (difference_ / step);
+  }
+  if (!has_last_ || t > last_t_) {
+    last_t_ = t;
+    last_x_ = x;
+    has_last_ = true;
+  }
 }
 
 // v = P v_a, ẋ = J_T v_a and x at q, with σ_min(A_p) checked (ClosedLoopPlant.measure)
@@ -62,6 +84,8 @@ void ClosedLoopRun::record(const RunSettings& settings, int control) {
   if (control >= 0) {
     r.estimates.row(i) = estimates_;
     law_->write_signals(r.signals.row(i).data());
+    if (r.signals.cols() > law_->signal_size())  // the filter's estimate, recorded as x_dot_filtered
+      r.signals.row(i).tail(estimate_.size()) = estimate_.transpose();
   }
 }
 
@@ -90,7 +114,9 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
   records.x_dot = RowMatrix::Zero(n_records, task);
   records.tau = RowMatrix::Zero(n_records, n_tau);
   records.estimates = RowMatrix::Zero(n_records, n_state);
-  records.signals = RowMatrix::Zero(n_records, law.signal_size());
+  const bool filtered = settings.filter_time_constant >= 0.0;
+  records.signals = RowMatrix::Zero(n_records, law.signal_size() + (filtered ? task : 0));
+  estimate_.setZero();
   records.count = 0;
   q = q0;
   theta = theta0;
@@ -101,6 +127,10 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
   Status status = measure(v_active_);
   if (status != Status::ok) return RunStatus::parallel_singular;
   const double orientation = measured_->orientation;
+  // the filter starts at rest on the true first measurement (its reset's, before any noise)
+  last_t_ = 0.0;
+  last_x_ = x_;
+  has_last_ = true;
   const bool clip = settings.limit.size() > 0, project = settings.lower.size() > 0;
   int control = -1;  // the index of the last control instant
   while (true) {
@@ -120,6 +150,10 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
       const Vector* v_seen = noisy(v, settings.noise_v, control, v_seen_);
       const Vector* x_seen = noisy(x_, settings.noise_x, control, x_seen_);
       const Vector* x_dot_seen = noisy(x_dot_, settings.noise_x_dot, control, x_dot_seen_);
+      if (settings.filter_time_constant >= 0.0) {  // the law sees the estimate of ẋ from the seen x
+        filter(settings, step * settings.dt, *x_seen);
+        x_dot_seen = &estimate_;
+      }
       status = law.compute(*q_seen, *v_seen, *x_seen, *x_dot_seen, xd_, xd_dot_, xd_ddot_, theta);
       if (status != Status::ok) {  // the Python code of the law raises its error at this state
         bound = law.bound;
@@ -138,6 +172,7 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
     if (step % settings.record_every == 0) {
       record(settings, control);
       records.x_desired.row(records.count - 1) = x_d.row(control);
+      if (on_record) on_record(control);
     }
     if (step == settings.n_steps) return RunStatus::completed;
     if (!tau_.allFinite()) return RunStatus::torque_not_finite;

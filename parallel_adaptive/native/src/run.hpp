@@ -5,6 +5,7 @@
 // to Python once, at the end or at the step where the run stopped.
 #pragma once
 
+#include <functional>
 #include <memory>
 
 #include "task_law.hpp"
@@ -35,6 +36,10 @@ struct RunSettings {
   // the sensor noise the law sees, one row per control instant (no rows: none): the tangent
   // noise of q (applied with integrate), and the noise added to v, x and ẋ
   RowMatrix noise_q, noise_v, noise_x, noise_x_dot;
+  // ẋ estimated from the seen x (controllers/measurement.py): the filter's time constant
+  // (negative: the law sees the measured ẋ) and the angle rows, differenced modulo 2π
+  double filter_time_constant = -1.0;
+  Indices filter_angles;
 };
 
 // Everything a run recorded, one row per recorded sample (simulation.results.SimulationResult).
@@ -57,16 +62,23 @@ class ClosedLoopRun {
                 const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings);
 
   Records records;
+  // called after each recorded sample with the index of the last control instant (the caller's
+  // on_sample); an exception it throws ends the run and propagates
+  std::function<void(int control)> on_record;
   int step = 0;
   int controls = 0;  // the law's evaluations that were applied
   double bound = 0.0;
   Vector q, v, theta;  // the state where the run stopped, and the estimates
   Vector q_last, tau;  // the last assembled configuration (before a failed step), the held torques
+  const Vector& x() const { return x_; }          // the measured task values and rates at this step
+  const Vector& x_dot() const { return x_dot_; }
   int iterations = 0;  // Newton's iterations and residual of the last re-assembly
   double residual = 0.0;
 
  private:
   Status measure(const Vector& v_active);
+  // the filter's estimate of ẋ from the seen x at time t (FilteredTaskVelocity._filtered)
+  void filter(const RunSettings& settings, double t, const Vector& x);
   void record(const RunSettings& settings, int control);
 
   std::shared_ptr<ProjectedPlant> plant_;
@@ -76,6 +88,9 @@ class ClosedLoopRun {
   Indices task_codes_;
   Vector x_, x_dot_, xd_, xd_dot_, xd_ddot_, v_active_, estimates_;
   Vector q_seen_, v_seen_, x_seen_, x_dot_seen_, dq_;  // the measurement the law sees
+  Vector estimate_, last_x_, difference_;  // the filter's state
+  double last_t_ = 0.0;
+  bool has_last_ = false;
   Vector& tau_ = tau;
 };
 
