@@ -336,3 +336,20 @@ def test_a_compiled_run_calls_on_sample_like_the_python_loop(monkeypatch):
         pa.simulate(truth, controller, scenario.reference, 0.05, 1e-3, q0=scenario.initial_configuration(truth),
                     progress=False, on_sample=stop)
 
+
+
+def test_ctrl_c_stops_a_compiled_run():
+    """The loop checks for signals every thousand steps: an interrupt ends a long run at once."""
+    import _thread
+    import threading
+
+    truth, scenario, controller = _scenario_controller("five_bar", "backstepping")
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):  # 300 s of simulated time: far more than 0.3 s of computing
+            pa.simulate(truth, controller, scenario.reference, 300.0, 1e-3, q0=scenario.initial_configuration(truth),
+                        progress=False, record_every=1000)
+    finally:
+        timer.cancel()
+    assert controller.law is not None

@@ -216,6 +216,10 @@ NB_MODULE(kernels, m) {
                  on_sample(r.step, control, Vector(r.q), Vector(r.v), Vector(r.x()), Vector(r.x_dot()));
                };
              }
+             r.on_poll = [] {  // Ctrl-C and other signals reach the run within a thousand steps
+               nb::gil_scoped_acquire acquire;
+               if (PyErr_CheckSignals() != 0) throw nb::python_error();
+             };
              nb::gil_scoped_release release;
              const RunStatus status = r.run(q0, v_active0, theta0, x_d, xd_dot, xd_ddot, settings);
              r.on_record = nullptr;

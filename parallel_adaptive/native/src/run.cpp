@@ -175,6 +175,7 @@ RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Ve
       if (on_record) on_record(control);
     }
     if (step == settings.n_steps) return RunStatus::completed;
+    if (on_poll && step % kPollSteps == 0) on_poll();
     if (!tau_.allFinite()) return RunStatus::torque_not_finite;
     q_last = q;
     status = plant_->step(q, v, tau_, settings.dt, v_active_);

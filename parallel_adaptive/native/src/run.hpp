@@ -65,6 +65,9 @@ class ClosedLoopRun {
   // called after each recorded sample with the index of the last control instant (the caller's
   // on_sample); an exception it throws ends the run and propagates
   std::function<void(int control)> on_record;
+  // called every kPollSteps plant steps (the caller's check for an interrupt); may throw likewise
+  std::function<void()> on_poll;
+  static constexpr int kPollSteps = 1000;
   int step = 0;
   int controls = 0;  // the law's evaluations that were applied
   double bound = 0.0;
