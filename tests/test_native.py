@@ -169,7 +169,7 @@ def test_a_parametrization_copies_and_pickles_without_its_kernel():
         np.testing.assert_array_equal(copy.dynamic_regressor(q, v, w, w), expected)
 
 
-#: the robots whose adaptive laws run compiled: all (vector and pose tasks, redundant tasks, redundant actuation)
+#: the robots whose laws run compiled: all (vector and pose tasks, redundant tasks, redundant actuation)
 COMPILED_LAWS = SCENARIO_ROBOTS
 LAWS = ["backstepping", "adaptive-jacobian"]
 
@@ -183,10 +183,10 @@ def _scenario_controller(name: str, kind: str, **options):
     return truth, scenario, controller
 
 
-@pytest.mark.parametrize("kind", LAWS)
+@pytest.mark.parametrize("kind", [*LAWS, "computed-torque", "pd-gravity"])
 @pytest.mark.parametrize("name", COMPILED_LAWS)
 def test_the_compiled_law_matches_the_python_law(name, kind):
-    """Torques, estimate rates and signals of one step, compiled and in Python, at moving states and estimates."""
+    """Torques, state rates and signals of one step, compiled and in Python, at moving states (and estimates)."""
     truth, scenario, controller = _scenario_controller(name, kind)
     plant = ClosedLoopPlant(truth)
     rng = np.random.default_rng(11)
@@ -206,29 +206,6 @@ def test_the_compiled_law_matches_the_python_law(name, kind):
         pairs += [(compiled.signals[key], python.signals[key]) for key in python.signals]
         assert compiled.signals.keys() == python.signals.keys()
         for a, b in pairs:
-            np.testing.assert_allclose(a, b, rtol=0.0, atol=AGREEMENT * _scale(b))
-
-
-@pytest.mark.parametrize("kind", ["computed-torque", "pd-gravity"])
-@pytest.mark.parametrize("name", SCENARIO_ROBOTS)
-def test_the_compiled_baselines_match_their_python_code(name, kind):
-    """Computed torque and PD + gravity on the nominal model: torques and the error signal, 1e-12."""
-    truth, scenario, controller = _scenario_controller(name, kind)
-    plant = ClosedLoopPlant(truth)
-    rng = np.random.default_rng(13)
-    q0 = scenario.initial_configuration(truth)
-    controller.reset(truth, plant.measure(0.0, q0, np.zeros(truth.n_active)), scenario.reference)
-    law = controller.law
-    assert law is not None
-    for q in assembled_configurations(truth, count=3):
-        measurement = plant.measure(0.3, q, rng.standard_normal(truth.n_active))
-        sample = scenario.reference.evaluate(0.3)
-        controller.law = law
-        compiled = controller.compute(measurement, sample)
-        controller.law = None
-        python = controller.compute(measurement, sample)
-        assert compiled.state_derivative.shape == python.state_derivative.shape == (0,)
-        for a, b in [(compiled.tau, python.tau), (compiled.signals["e"], python.signals["e"])]:
             np.testing.assert_allclose(a, b, rtol=0.0, atol=AGREEMENT * _scale(b))
 
 

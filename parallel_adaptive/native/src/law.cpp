@@ -15,9 +15,7 @@ AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, d
   idx_v_active_ = lifted_->sample(0).plan().idx_v_active;
   redundant_ = task_ < na_;
   J_ = J_dot_ = J_e_ = J_e_dot_ = Matrix::Zero(task_, na_);
-  J_inv_ = Matrix::Zero(na_, task_);
-  gram_ = gram_inv_ = Matrix::Zero(task_, task_);
-  lu_ = Eigen::PartialPivLU<Matrix>(task_);
+  inverse_ = TaskInverse(task_, na_);
   posture_ = zeta_ = joint_buffer_ = Vector::Zero(na_);
   task_buffer_ = task_buffer2_ = Vector::Zero(task_);
   rho = qr_dot = qr_ddot = v_active_ = force_ = Vector::Zero(na_);
@@ -62,7 +60,8 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
     nu_ = xd_dot;
     nu_dot_ = xd_ddot;
   }
-  if (!invert()) return Status::singular;
+  bound = inverse_.compute(J_e_);
+  if (!(bound >= tolerance_)) return Status::singular;
   u_ = nu_ - gains_.alpha * e;
   // dθ̂7/dt = γ7 ∘ (B Y7)ᵀ(K_p e + K_v ė), row i of Y7ᵀ being J_i v_a
   weighted_.noalias() = gains_.Kp * e;
@@ -75,7 +74,7 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   if (redundant_) {
     redundant_reference(q);
   } else {
-    qr_dot.noalias() = J_inv_ * u_;
+    qr_dot.noalias() = inverse_.inverse * u_;
     // (dĴ/dt) q̇_r = (J̇_0 + Σ θ̂7_i J̇_i) q̇_r + Σ (dθ̂7_i/dt) J_i q̇_r
     J_dot_qr_.noalias() = J_dot_ * qr_dot;
     for (int i = 0; i < k_; ++i) {
@@ -87,7 +86,7 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
       J_dot_qr_.tail<3>() = (pose_.W * J_dot_qr_.tail<3>() + pose_.W_dot * angular).eval();
     }
     u_ = nu_dot_ - gains_.alpha * e_dot - J_dot_qr_;
-    qr_ddot.noalias() = J_inv_ * u_;
+    qr_ddot.noalias() = inverse_.inverse * u_;
   }
   rho = v_active_ - qr_dot;
   const Matrix& Y1 = lifted.regressor(qr_dot, qr_ddot);
@@ -101,23 +100,6 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   return Status::ok;
 }
 
-bool AdaptiveLaw::invert() {
-  if (redundant_) {  // Ĵ⁺ = Ĵᵀ(ĴĴᵀ)⁻¹, with (1/‖(ĴĴᵀ)⁻¹‖_F)^½ ≤ σ_min(Ĵ)
-    gram_.noalias() = J_e_ * J_e_.transpose();
-    lu_.compute(gram_);
-    gram_inv_ = lu_.inverse();
-    J_inv_.noalias() = J_e_.transpose() * gram_inv_;
-    const double norm = gram_inv_.norm();
-    bound = std::isfinite(norm) && norm > 0.0 ? std::sqrt(1.0 / norm) : 0.0;
-  } else {
-    lu_.compute(J_e_);
-    J_inv_ = lu_.inverse();
-    const double norm = J_inv_.norm();
-    bound = std::isfinite(norm) && norm > 0.0 ? 1.0 / norm : 0.0;
-  }
-  return bound >= tolerance_;
-}
-
 void AdaptiveLaw::redundant_reference(const VectorRef& q) {
   const LiftedKernel& lifted = *lifted_;
   const Indices& idx_q = lifted.sample(0).plan().idx_q_active;
@@ -128,21 +110,21 @@ void AdaptiveLaw::redundant_reference(const VectorRef& q) {
   // ζ = −α(q_a − q_a*), ζ̇ = −α v_a;  q̇_r = Ĵ⁺u + ζ − Ĵ⁺(Ĵζ)
   for (int i = 0; i < na_; ++i) zeta_[i] = -gains_.alpha * (q[idx_q[static_cast<size_t>(i)]] - posture_[i]);
   task_buffer_.noalias() = J_e_ * zeta_;
-  qr_dot.noalias() = J_inv_ * u_;
+  qr_dot.noalias() = inverse_.inverse * u_;
   qr_dot += zeta_;
-  qr_dot.noalias() -= J_inv_ * task_buffer_;
+  qr_dot.noalias() -= inverse_.inverse * task_buffer_;
   // w = ζ̇ + (dĴ/dt)ᵀ Ĵ⁺ᵀ Ĵ⁺ (u − Ĵζ), and q̈_r = Ĵ⁺(u̇ − (dĴ/dt) q̇_r) + w − Ĵ⁺(Ĵ w)
   task_buffer_ = u_ - task_buffer_;
-  joint_buffer_.noalias() = J_inv_ * task_buffer_;
-  task_buffer2_.noalias() = J_inv_.transpose() * joint_buffer_;
+  joint_buffer_.noalias() = inverse_.inverse * task_buffer_;
+  task_buffer2_.noalias() = inverse_.inverse.transpose() * joint_buffer_;
   joint_buffer_.noalias() = J_e_dot_.transpose() * task_buffer2_;
   joint_buffer_ -= gains_.alpha * v_active_;
   task_buffer_.noalias() = J_e_ * joint_buffer_;
   qr_ddot = joint_buffer_;
-  qr_ddot.noalias() -= J_inv_ * task_buffer_;
+  qr_ddot.noalias() -= inverse_.inverse * task_buffer_;
   task_buffer_ = nu_dot_ - gains_.alpha * e_dot;
   task_buffer_.noalias() -= J_e_dot_ * qr_dot;
-  qr_ddot.noalias() += J_inv_ * task_buffer_;
+  qr_ddot.noalias() += inverse_.inverse * task_buffer_;
 }
 
 void AdaptiveLaw::allocate(const VectorRef& q) {

@@ -57,8 +57,6 @@ class AdaptiveLaw : public TaskLaw {
   Vector e, e_dot, rho, qr_dot, qr_ddot;
 
  private:
-  // Ĵ_e⁻¹ (or Ĵ_e⁺) and its bound; false below the tolerance
-  bool invert();
   // q̇_r and q̈_r of a redundant task, from u = ν − α e
   void redundant_reference(const VectorRef& q);
   // τ from the generalized force f (itself without redundant actuation)
@@ -72,8 +70,8 @@ class AdaptiveLaw : public TaskLaw {
   PoseError pose_;
   bool redundant_;
   int n1_, k_, na_, task_;
-  Matrix J_, J_dot_, J_e_, J_inv_, gram_, gram_inv_, J_e_dot_;
-  Eigen::PartialPivLU<Matrix> lu_;
+  Matrix J_, J_dot_, J_e_, J_e_dot_;
+  TaskInverse inverse_;  // Ĵ_e⁻¹, or Ĵ_e⁺ for a redundant task
   Vector v_active_, weighted_, nu_, nu_dot_, u_, rate7_, J_dot_qr_, basis_v_, basis_qr_, Y1t_rho_;
   Vector posture_, zeta_, task_buffer_, task_buffer2_, joint_buffer_, force_;
   MinimumNorm minimum_norm_;

@@ -26,9 +26,8 @@ ModelLaw::ModelLaw(std::shared_ptr<ClosedLoopKernel> model, int kind, double kp,
   a_ = v_vector_ = Vector::Zero(nv);
   q_vector_ = Vector::Zero(model_->model().nq);
   J_ = Matrix::Zero(task_, na_);
-  J_inv_ = Matrix::Zero(na_, task_);
-  gram_ = gram_inv_ = Matrix::Zero(task_, task_);
-  lu_ = Eigen::PartialPivLU<Matrix>(redundant_ ? task_ : na_);
+  inverse_ = TaskInverse(task_, na_);
+  lu_ = Eigen::PartialPivLU<Matrix>(na_);
   svd_ = Eigen::JacobiSVD<Matrix>(task_, na_);
 }
 
@@ -42,20 +41,15 @@ bool ModelLaw::task_acceleration(const VectorRef& q) {
     return true;
   }
   // J_e⁺ with the Gram bound (base.inverse_task_jacobian), and the posture in the null space
-  gram_.noalias() = J_ * J_.transpose();
-  lu_.compute(gram_);
-  gram_inv_ = lu_.inverse();
-  J_inv_.noalias() = J_.transpose() * gram_inv_;
-  const double norm = gram_inv_.norm();
-  bound = std::isfinite(norm) && norm > 0.0 ? std::sqrt(1.0 / norm) : 0.0;
+  bound = inverse_.compute(J_);
   if (!(bound >= kTaskTolerance)) return false;
   const Indices& idx_q = model_->plan().idx_q_active;
   for (int i = 0; i < na_; ++i)
     null_[i] = -kp_ * (q[idx_q[static_cast<size_t>(i)]] - posture_[i]) - kd_ * v_active_[i];
-  a_active_.noalias() = J_inv_ * rhs_;
+  a_active_.noalias() = inverse_.inverse * rhs_;
   a_active_ += null_;
   task_buffer_.noalias() = J_ * null_;
-  a_active_.noalias() -= J_inv_ * task_buffer_;
+  a_active_.noalias() -= inverse_.inverse * task_buffer_;
   return true;
 }
 

@@ -44,7 +44,8 @@ class ModelLaw : public TaskLaw {
   int na_, task_;
   PoseError pose_;
   MinimumNorm minimum_norm_;
-  Matrix J_, J_inv_, gram_, gram_inv_;
+  Matrix J_;
+  TaskInverse inverse_;  // J_e⁺ of a redundant task
   Eigen::PartialPivLU<Matrix> lu_;
   Eigen::JacobiSVD<Matrix> svd_;
   Vector v_active_, rhs_, drift_, a_active_, a_, force_, posture_, null_, task_buffer_, q_vector_, v_vector_;

@@ -50,6 +50,25 @@ void MinimumNorm::torques(const Matrix& P, const Vector& force, Vector& tau) {
   tau.noalias() = W_ * solution_;
 }
 
+TaskInverse::TaskInverse(Eigen::Index rows, Eigen::Index cols)
+    : inverse(Matrix::Zero(cols, rows)), gram_(Matrix::Zero(rows, rows)), gram_inv_(gram_), lu_(rows) {}
+
+double TaskInverse::compute(const Matrix& J) {
+  double norm;
+  if (J.rows() < J.cols()) {
+    gram_.noalias() = J * J.transpose();
+    lu_.compute(gram_);
+    gram_inv_ = lu_.inverse();
+    inverse.noalias() = J.transpose() * gram_inv_;
+    norm = gram_inv_.norm();
+    return std::isfinite(norm) && norm > 0.0 ? std::sqrt(1.0 / norm) : 0.0;
+  }
+  lu_.compute(J);
+  inverse = lu_.inverse();
+  norm = inverse.norm();
+  return std::isfinite(norm) && norm > 0.0 ? 1.0 / norm : 0.0;
+}
+
 PoseError::PoseError() : e(Vector::Zero(6)), e_dot(Vector::Zero(6)), nu(Vector::Zero(6)), nu_dot(Vector::Zero(6)) {
   W.setIdentity();
   W_dot.setZero();

@@ -42,6 +42,22 @@ class MinimumNorm {
   Vector solution_;
 };
 
+// Ĵ⁻¹ of a square task Jacobian, or Ĵ⁺ = Ĵᵀ(ĴĴᵀ)⁻¹ of a wide one, with the lower bound of
+// σ_min(Ĵ) of base.inverse_task_jacobian: 1/‖Ĵ⁻¹‖_F, or (1/‖(ĴĴᵀ)⁻¹‖_F)^½.
+class TaskInverse {
+ public:
+  TaskInverse() = default;
+  TaskInverse(Eigen::Index rows, Eigen::Index cols);
+  // the inverse of J into `inverse`; returns the bound (0 when J is singular)
+  double compute(const Matrix& J);
+
+  Matrix inverse;
+
+ private:
+  Matrix gram_, gram_inv_;
+  Eigen::PartialPivLU<Matrix> lu_;
+};
+
 // The pose error of kinematics/pose.py: e = (p − p_d, log3(R R_dᵀ)), ė = Bẋ − ν, with
 // B = blockdiag(I, W), W = J_l⁻¹(e_R), ν = (ṗ_d, Wᵀω_d), and the rates Ẇ and ν̇.
 // x and x_d are (p, quaternion x, y, z, w), ẋ the twist (ṗ, ω).
