@@ -145,6 +145,45 @@ def test_lifted_kernel_matches_the_python_batch(name):
             np.testing.assert_allclose(compiled, python, rtol=0.0, atol=AGREEMENT * _scale(python))
 
 
+def _tree_of_every_joint_kind() -> pin.Model:
+    """A tree with every Pinocchio joint (those whose motion subspace moves too), random bodies."""
+    rng = np.random.default_rng(0)
+    model = pin.Model()
+    joints = [pin.JointModelRX(), pin.JointModelUniversal(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])),
+              pin.JointModelSpherical(), pin.JointModelSphericalZYX(), pin.JointModelFreeFlyer(),
+              pin.JointModelPlanar(), pin.JointModelTranslation(),
+              pin.JointModelHelicalUnaligned(np.array([0.6, 0.0, 0.8]), 0.1),
+              pin.JointModelRevoluteUnaligned(0.0, 0.6, 0.8), pin.JointModelPrismaticUnaligned(0.8, 0.6, 0.0),
+              pin.JointModelRUBY(), pin.JointModelEllipsoid(0.1, 0.2, 0.3), pin.JointModelComposite(pin.JointModelRZ())]
+    parents = [0, 1, 2, 1, 4, 0, 6, 7, 3, 9, 10, 11, 5]
+    for k, (joint, parent) in enumerate(zip(joints, parents, strict=True)):
+        placement = pin.SE3(pin.exp3(rng.standard_normal(3)), rng.standard_normal(3))
+        index = model.addJoint(parent, joint, placement, f"joint_{k}")
+        model.appendBodyToJoint(index, pin.Inertia.Random(), pin.SE3.Identity())
+    return model
+
+
+def test_the_one_pass_slotine_li_regressor_is_pinocchios_two_calls():
+    """The kernel's one-pass regressor against polarization by Pinocchio's torque regressor, any joint."""
+    model = _tree_of_every_joint_kind()
+    twin = pin.Model(model)
+    twin.gravity.setZero()
+    data, twin_data = model.createData(), twin.createData()
+    rng = np.random.default_rng(1)
+    one_pass = native.extension().slotine_li_regressor
+    for _ in range(3):
+        q = pin.integrate(model, pin.neutral(model), rng.standard_normal(model.nv))
+        v, w_r, a_r = rng.standard_normal((3, model.nv))
+        expected = pin.computeJointTorqueRegressor(model, data, q, (v + w_r) / 2, a_r).copy()
+        expected -= pin.computeJointTorqueRegressor(twin, twin_data, q, (v - w_r) / 2, np.zeros(model.nv))
+        used = sorted(rng.choice(expected.shape[1], 40, replace=False).tolist())
+        for columns in (used, list(range(expected.shape[1]))):
+            np.testing.assert_allclose(one_pass(model.saveToString(), q, v, w_r, a_r, columns), expected[:, columns],
+                                       rtol=0.0, atol=AGREEMENT * _scale(expected))
+    with pytest.raises(ValueError, match="sorted"):
+        one_pass(model.saveToString(), q, v, w_r, a_r, [3, 2])
+
+
 def test_the_regressor_follows_the_evaluation_it_is_given():
     """An evaluation of another state than the kernel's last one is evaluated again, not mixed up."""
     parametrization = scenario_parametrization("five_bar")

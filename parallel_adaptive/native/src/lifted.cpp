@@ -1,10 +1,73 @@
 #include "lifted.hpp"
 
+#include <type_traits>
+
 #include <pinocchio/algorithm/regressor.hpp>
+#include <pinocchio/multibody/visitor.hpp>
 
 namespace parallel_adaptive {
 
 namespace pin = pinocchio;
+
+namespace {
+
+using Motions = std::vector<pin::Motion>;
+
+// Forward pass: data.v = V (of v), W (of w_r), data.a_gf = A, the difference of the two
+// calls' body accelerations (gravity once, at the root)
+struct SlotineLiForward : pin::fusion::JointUnaryVisitorBase<SlotineLiForward> {
+  typedef boost::fusion::vector<const pin::Model&, pin::Data&, Motions&, const Vector&, const Vector&,
+                                const Vector&, const Vector&, const Vector&, const Vector&>
+      ArgsType;
+
+  template <typename JointModel>
+  static void algo(const pin::JointModelBase<JointModel>& jmodel,
+                   pin::JointDataBase<typename JointModel::JointDataDerived>& jdata, const pin::Model& model,
+                   pin::Data& data, Motions& W, const Vector& q, const Vector& v, const Vector& w, const Vector& a,
+                   const Vector& half_sum, const Vector& half_difference) {
+    const pin::JointIndex i = jmodel.id();
+    const pin::JointIndex parent = model.parents[i];
+    jmodel.calc(jdata.derived(), q, v);
+    data.liMi[i] = model.jointPlacements[i] * jdata.M();
+    const pin::Motion vJ(jdata.v());
+    const pin::Motion wJ(jdata.S() * jmodel.jointVelocitySelector(w));
+    data.v[i] = vJ;
+    W[i] = wJ;
+    if (parent > 0) {
+      data.v[i] += data.liMi[i].actInv(data.v[parent]);
+      W[i] += data.liMi[i].actInv(W[parent]);
+    }
+    pin::Motion& A = data.a_gf[i];
+    A = jdata.S() * jmodel.jointVelocitySelector(a);
+    A += 0.5 * ((data.v[i] ^ wJ) + (W[i] ^ vJ));  // ½(V × S w + W × S v): v_i × S u₁ − v_i × S u₂
+    A += data.liMi[i].actInv(data.a_gf[parent]);
+    using Bias = typename JointModel::JointDataDerived::Bias_t;
+    if constexpr (!std::is_same<Bias, pin::MotionZeroTpl<double, 0>>::value) {  // c(u₁) − c(u₂)
+      jmodel.calc(jdata.derived(), q, half_sum);
+      const pin::Motion c1(jdata.c());
+      jmodel.calc(jdata.derived(), q, half_difference);
+      A += c1;
+      A -= pin::Motion(jdata.c());
+    }
+  }
+};
+
+// Backward step: the joint's rows of a body's used columns, which then move to the parent's frame
+struct SlotineLiBackward : pin::fusion::JointUnaryVisitorBase<SlotineLiBackward> {
+  typedef Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 10> Block;
+  typedef boost::fusion::vector<const pin::Model&, pin::Data&, Block&, Matrix&, const Eigen::Index&> ArgsType;
+
+  template <typename JointModel>
+  static void algo(const pin::JointModelBase<JointModel>& jmodel,
+                   pin::JointDataBase<typename JointModel::JointDataDerived>& jdata, const pin::Model& model,
+                   pin::Data& data, Block& projected, Matrix& Y, const Eigen::Index& offset) {
+    const pin::JointIndex i = jmodel.id();
+    Y.block(jmodel.idx_v(), offset, jmodel.nv(), projected.cols()).noalias() = jdata.S().transpose() * projected;
+    if (model.parents[i] > 0) pin::forceSet::se3Action(data.liMi[i], projected, projected);
+  }
+};
+
+}  // namespace
 
 RegressorTree::RegressorTree(const pin::Model& tree) : model(tree), twin(tree), data(tree) {
   twin.gravity.setZero();
@@ -33,6 +96,47 @@ void RegressorTree::correct(const Vector& v, const Vector& w_r, Vector& a_r) con
   }
 }
 
+void RegressorTree::use_columns(const Indices& used) {
+  const size_t n = static_cast<size_t>(model.njoints);
+  local.assign(n, Indices());
+  offset.assign(n, 0);
+  for (size_t c = 0; c < used.size(); ++c) {
+    if (used[c] < 0 || used[c] >= 10 * (model.njoints - 1) || (c > 0 && used[c] <= used[c - 1]))
+      throw std::invalid_argument("the used regressor columns must be sorted and within the tree's");
+    const size_t joint = static_cast<size_t>(used[c] / 10 + 1);
+    if (local[joint].empty()) offset[joint] = static_cast<int>(c);
+    local[joint].push_back(used[c] % 10);
+  }
+  W.assign(n, pin::Motion::Zero());
+  half_sum = half_difference = Vector::Zero(model.nv);
+}
+
+void RegressorTree::slotine_li(const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r, Matrix& Y) {
+  data.v[0].setZero();
+  W[0].setZero();
+  data.a_gf[0] = -model.gravity;
+  half_sum = 0.5 * (v + w_r);
+  half_difference = 0.5 * (v - w_r);
+  SlotineLiForward::ArgsType forward(model, data, W, q, v, w_r, a_r, half_sum, half_difference);
+  for (pin::JointIndex i = 1; i < static_cast<pin::JointIndex>(model.njoints); ++i)
+    SlotineLiForward::run(model.joints[i], data.joints[i], forward);
+  Y.setZero();
+  for (pin::JointIndex i = static_cast<pin::JointIndex>(model.njoints) - 1; i > 0; --i) {
+    const Indices& columns = local[i];
+    if (columns.empty()) continue;
+    const pin::Motion& V = data.v[i];
+    pin::bodyRegressor(pin::Motion(0.5 * (V + W[i])), data.a_gf[i], body);
+    pin::bodyRegressor(pin::Motion(0.5 * (V - W[i])), pin::Motion::Zero(), body_twin);
+    projected.resize(6, static_cast<Eigen::Index>(columns.size()));
+    for (size_t c = 0; c < columns.size(); ++c)
+      projected.col(static_cast<Eigen::Index>(c)) = body.col(columns[c]) - body_twin.col(columns[c]);
+    const Eigen::Index start = offset[i];
+    SlotineLiBackward::ArgsType backward(model, data, projected, Y, start);
+    for (pin::JointIndex j = i; j > 0; j = model.parents[j])
+      SlotineLiBackward::run(model.joints[j], data.joints[j], backward);
+  }
+}
+
 LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
                            const std::vector<pin::Model>& trees, Indices kept_q, Indices kept_v, Indices used,
                            std::vector<Matrix> G, Matrix adapted)
@@ -43,7 +147,10 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
   const int nv = first.model().nv;
   na_ = static_cast<int>(first.plan().idx_v_active.size());
   task_ = first.plan().has_task ? static_cast<int>(first.J_T.rows()) : 0;
-  for (const pin::Model& tree : trees) trees_.emplace_back(tree);
+  for (const pin::Model& tree : trees) {
+    trees_.emplace_back(tree);
+    trees_.back().use_columns(used_);
+  }
   nv_tree_ = trees_.empty() ? nv : trees_.front().model.nv;
   basis.assign(static_cast<size_t>(basis_map_.rows()), Matrix::Zero(task_, na_));
   basis_rate = basis;
@@ -90,8 +197,12 @@ void LiftedKernel::pinocchio_calls() {
   for (auto& sample : samples_) sample->pinocchio_calls(q_, v_);
   const Vector& q = kept_v_.empty() ? q_ : q_tree_;
   for (RegressorTree& tree : trees_) {
-    pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
-    pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
+    if (two_calls) {
+      pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
+      pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
+    } else {
+      tree.slotine_li(q, kept_v_.empty() ? v_ : v_tree_, w_r_tree_, a_r_tree_, Y_used_);
+    }
   }
 }
 
@@ -127,11 +238,15 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
     }
     tree.correct(v, w_r_tree_, a_r_tree_);
     // Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g
-    first_ = 0.5 * (v + w_r_tree_);
-    second_ = 0.5 * (v - w_r_tree_);
-    Y_ = pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
-    Y_ -= pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
-    for (Eigen::Index c = 0; c < n_used; ++c) Y_used_.col(c) = Y_.col(used_[static_cast<size_t>(c)]);
+    if (two_calls) {
+      first_ = 0.5 * (v + w_r_tree_);
+      second_ = 0.5 * (v - w_r_tree_);
+      Y_ = pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
+      Y_ -= pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
+      for (Eigen::Index c = 0; c < n_used; ++c) Y_used_.col(c) = Y_.col(used_[static_cast<size_t>(c)]);
+    } else {
+      tree.slotine_li(q, v, w_r_tree_, a_r_tree_, Y_used_);
+    }
     PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P->transpose().lazyProduct(Y_used_);
   }
   // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)

@@ -16,7 +16,16 @@
 
 namespace parallel_adaptive {
 
-// The gravity-free twin and the joints whose velocity is a twist (model.lie_groups).
+// A tree of the regressor calls: the Slotine–Li regressor in one pass, on the columns used.
+//
+// Polarization gives Y_SL = Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) from two of
+// Pinocchio's torque-regressor calls (Y₀ without gravity). slotine_li computes the same
+// difference in one forward and one backward pass: the body velocities of v and w_r are
+// linear, so the two calls' body accelerations differ by S a_r + ½(V × S w + W × S v)
+// (plus the joint bias c(u₁) − c(u₂) where the motion subspace moves) and their body
+// regressors by B((V + W)/2, A) − B((V − W)/2, 0); only the columns G reads are projected
+// onto the ancestors' joints. The twin (Y₀'s model) is kept for the two-call form, which
+// the tests compare against.
 struct RegressorTree {
   pinocchio::Model model, twin;
   pinocchio::Data data;
@@ -24,6 +33,17 @@ struct RegressorTree {
   explicit RegressorTree(const pinocchio::Model& tree);
   // a_r += δ(v, w_r): what polarization misses on Lie-group joints
   void correct(const Vector& v, const Vector& w_r, Vector& a_r) const;
+  // the columns `used` (sorted, of the 10·(njoints − 1) of the tree's regressor) of the output
+  void use_columns(const Indices& used);
+  // Y (nv, used) = the used columns of Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0)
+  void slotine_li(const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r, Matrix& Y);
+
+  std::vector<Indices> local;  // per joint: its body's used columns among its 10
+  Indices offset;              // per joint: where they start in the output
+  std::vector<pinocchio::Motion> W;  // body velocities of w_r
+  Vector half_sum, half_difference;  // (v ± w_r)/2, for joints with a bias
+  Eigen::Matrix<double, 6, 10> body, body_twin;
+  Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 10> projected;
 };
 
 class LiftedKernel {
@@ -41,7 +61,8 @@ class LiftedKernel {
   // Y1 (n_active, n_dynamic) for the reference (w, ẇ), at the state of the last evaluate
   const Matrix& regressor(const Vector& w, const Vector& w_dot);
 
-  // the Pinocchio calls of evaluate and regressor alone, at the last state (for the benchmarks' floor)
+  // the rigid-body passes of evaluate and regressor alone (Pinocchio's calls and the
+  // one-pass Slotine–Li regressor), at the last state: the benchmarks' floor
   void pinocchio_calls();
 
   int n_samples() const { return static_cast<int>(samples_.size()); }
@@ -54,6 +75,7 @@ class LiftedKernel {
 
   std::vector<Matrix> basis, basis_rate;  // (k+1) × (task_dim, n_active): J_i and J̇_i
   long evaluations = 0;  // how many evaluate calls: which state the buffers hold
+  bool two_calls = false;  // the Slotine–Li regressor from two Pinocchio calls instead of one pass
 
  private:
   std::vector<std::shared_ptr<ClosedLoopKernel>> samples_;

@@ -144,6 +144,22 @@ NB_MODULE(kernels, m) {
       .def("acceleration",
            [](ProjectedPlant& p, const Vector& q, const Vector& v, const Vector& tau) { return Vector(p.acceleration(q, v, tau)); });
 
+  m.def("slotine_li_regressor",
+        [](const std::string& model_text, const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r,
+           const Indices& used) {
+          RegressorTree tree(model_from_text(model_text));
+          if (q.size() != tree.model.nq || v.size() != tree.model.nv || w_r.size() != tree.model.nv ||
+              a_r.size() != tree.model.nv)
+            throw std::invalid_argument("q needs the model's nq entries, v, w_r and a_r its nv");
+          tree.use_columns(used);
+          Matrix Y = Matrix::Zero(tree.model.nv, static_cast<Eigen::Index>(used.size()));
+          tree.slotine_li(q, v, w_r, a_r, Y);
+          return Y;
+        },
+        nb::arg("model_text"), nb::arg("q"), nb::arg("v"), nb::arg("w_r"), nb::arg("a_r"), nb::arg("used"),
+        "The columns `used` (sorted) of Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) in one pass: the "
+        "Slotine–Li regressor of the lifted kernel, before its Lie-group correction of a_r");
+
   nb::class_<LiftedKernel>(m, "LiftedKernel")
       .def(nb::new_(&make_lifted), nb::arg("samples"), nb::arg("basis_map"), nb::arg("tree_texts"), nb::arg("kept_q"),
            nb::arg("kept_v"), nb::arg("used"), nb::arg("G"), nb::arg("adapted"))
@@ -155,7 +171,10 @@ NB_MODULE(kernels, m) {
       .def("dependency", &dependency)
       .def("bases", &bases)
       .def_prop_ro("n_samples", &LiftedKernel::n_samples)
-      .def_ro("evaluations", &LiftedKernel::evaluations);
+      .def_ro("evaluations", &LiftedKernel::evaluations)
+      .def_rw("two_calls", &LiftedKernel::two_calls,
+              "compute the Slotine–Li regressor from two Pinocchio torque-regressor calls (polarization) "
+              "instead of one pass");
 
   nb::class_<TaskLaw>(m, "TaskLaw")
       .def("compute",
