@@ -147,14 +147,19 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
     Ap_inv_ = svd.matrixV() * inverse.asDiagonal() * svd.matrixU().transpose();
   };
   bool inverted = false;
+  solve_with_lu_ = false;
   if (plan_.square) {
     lu_.compute(Ap_);
-    Ap_inv_ = lu_.inverse();
     const double det = lu_.determinant();
+    orientation = det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
+    if (!check && det != 0.0 && std::isfinite(det)) {  // P_p and Ṗ_p by the factors, no inverse, no bound
+      solve_with_lu_ = true;
+      return Status::ok;
+    }
+    Ap_inv_ = lu_.inverse();
     inverted = det != 0.0 && std::isfinite(det) && Ap_inv_.allFinite();
     const double norm = inverted ? Ap_inv_.norm() : 0.0;
     sigma_bound = norm > 0.0 && std::isfinite(norm) ? 1.0 / norm : 0.0;
-    orientation = det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
     if (!check) {
       if (!inverted) pseudo_inverse();
       return Status::ok;
@@ -173,7 +178,12 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
 void ClosedLoopKernel::dependency_rows() {
   // P_p = −A_p⁻¹ A_d on the passive rows of P
   for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad_.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
-  Pp_.noalias() = -Ap_inv_.lazyProduct(Ad_);
+  if (solve_with_lu_) {
+    Pp_.noalias() = lu_.solve(Ad_);
+    Pp_ = -Pp_;
+  } else {
+    Pp_.noalias() = -Ap_inv_.lazyProduct(Ad_);
+  }
   for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
 }
 
@@ -188,7 +198,12 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
     if (status != Status::ok) return status;
     dependency_rows();
     AdotP_.noalias() = Adot.lazyProduct(P);
-    Pdot_p_.noalias() = -Ap_inv_.lazyProduct(AdotP_);
+    if (solve_with_lu_) {
+      Pdot_p_.noalias() = lu_.solve(AdotP_);
+      Pdot_p_ = -Pdot_p_;
+    } else {
+      Pdot_p_.noalias() = -Ap_inv_.lazyProduct(AdotP_);
+    }
     for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
   }
   if (plan_.has_task) {

@@ -80,6 +80,7 @@ class ClosedLoopKernel {
 
   // results of the last evaluation
   Matrix A, Adot, P, Pdot, J_T, J_T_dot;
+  // sigma_bound: 1/‖A_p⁻¹‖_F, a lower bound of σ_min(A_p), computed by the evaluations that check
   double sigma_bound = 0.0, orientation = 0.0;
   int iterations = 0;
   double residual_norm = 0.0;
@@ -88,6 +89,7 @@ class ClosedLoopKernel {
   void frame_jacobians(bool rate);
   void closure_rows(const Vector* v);
   Status passive_inverse(bool check);
+  bool solve_with_lu_ = false;  // P_p, Ṗ_p from lu_ (unchecked, square, regular) rather than Ap_inv_
   void constraint_rows_passive();
   void dependency_rows();
 
