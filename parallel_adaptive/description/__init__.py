@@ -5,6 +5,8 @@
 :mod:`~parallel_adaptive.description.values`, the YAML through
 :mod:`~parallel_adaptive.description.yaml_loader`, the scenarios checked by
 :mod:`~parallel_adaptive.description.scenarios`);
-:mod:`~parallel_adaptive.description.blueprint` compiles it to a Pinocchio tree;
+:mod:`~parallel_adaptive.description.blueprint` compiles it to a Pinocchio tree
+(:mod:`~parallel_adaptive.description.notes` notes what the reading let pass, for the
+errors of a robot that then does not assemble);
 :mod:`~parallel_adaptive.description.urdf_writer` writes the shipped robots' URDFs.
 """

@@ -16,8 +16,9 @@ import numpy as np
 import pinocchio as pin
 import yourdfpy
 
-from ..exceptions import DescriptionError, NameNotFoundError
+from ..exceptions import DescriptionError, NameNotFoundError, ParallelAdaptiveError
 from .conversions import convert_joints
+from .notes import annotate, reading_notes
 from .specs import RobotDescription, RodSpec
 from .urdf_checks import (
     INERTIA_TOLERANCE,
@@ -170,14 +171,20 @@ class Blueprint:
         link_names: Names of every link.
         massive_links: Links whose mass can be set: those with an inertia, and rods.
         urdf_parameters: The URDF's value of every kinematic parameter [m].
+        notes: What the reading let pass that may explain why the robot does not
+            assemble (skipped conversions, unlisted closure frames; see
+            :mod:`~parallel_adaptive.description.notes`); :meth:`annotate` appends
+            them to an error.
     """
 
     def __init__(self, description: RobotDescription) -> None:
         self.description = description
         xml, urdfs = compose_urdf(description)
         source = description.urdf if description.urdf is not None and not description.legs else description.path
-        model = convert_joints(build_model(xml, source), description.conversions, description.path)
+        tree = build_model(xml, source)
+        model = convert_joints(tree, description.conversions, description.path)
         check_frame_names(model, source)
+        self.notes = reading_notes(tree, model, description)
         self.link_inertias = _link_inertias(model, urdfs, description)
         self.link_names = sorted({f.name for f in model.frames if f.type == pin.FrameType.BODY})
         #: Links whose mass can be set: those with an inertia in the URDF, and rods.
@@ -202,6 +209,14 @@ class Blueprint:
         self.model = model
         self.urdf_parameters = {name: self._read_parameter(name) for name in description.parameters}
         self._check_urdf_parameter_set()
+
+    def annotate(self, error: ParallelAdaptiveError) -> ParallelAdaptiveError:
+        """``error`` (a robot of this blueprint that does not assemble) with :attr:`notes` appended to its message.
+
+        The error itself is returned, its message changed once; without notes it is
+        unchanged.
+        """
+        return annotate(error, self.notes)
 
     # -- parameter bindings -------------------------------------------------
     def _target(self, model: pin.Model, binding, name: str):

@@ -40,8 +40,18 @@ def joint_model(conversion: JointConversion) -> pin.JointModel:
     raise ValueError(f"no Pinocchio joint for conversion {kind!r}")  # the reader admits no other
 
 
+def closest(name: str, names: list[str]) -> str | None:
+    """The name of ``names`` closest to ``name``, if one is close (difflib's matching)."""
+    close = difflib.get_close_matches(name, names, n=1)
+    return close[0] if close else None
+
+
 def _existing(model: pin.Model, conversions: tuple[JointConversion, ...], path: Path) -> list[JointConversion]:
-    """The conversions of joints of the tree; a missing required one raises, others warn."""
+    """The conversions of joints of the tree; a missing required one raises, others warn.
+
+    The skipped ones are noted by :func:`~parallel_adaptive.description.notes.reading_notes`
+    too, for the errors of a robot that then does not assemble.
+    """
     names = list(model.names)[1:]
     fixed = {f.name for f in model.frames if f.type == pin.FrameType.FIXED_JOINT}
     existing = []
@@ -50,8 +60,8 @@ def _existing(model: pin.Model, conversions: tuple[JointConversion, ...], path: 
             existing.append(conversion)
             continue
         if not conversion.required:
-            close = difflib.get_close_matches(conversion.joint, names, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            close = closest(conversion.joint, names)
+            hint = f" (did you mean '{close}'?)" if close else ""
             warnings.warn(f'{path.name}: joint_name lists "{conversion.joint}", which is not a moving joint of the '
                           f"URDF{hint}; it is skipped, as the example-parallel-robots loader does", UserWarning,
                           stacklevel=4)

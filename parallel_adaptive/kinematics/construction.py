@@ -169,10 +169,23 @@ def check_task_angles(robot: ClosedLoopModel, data: ClosedLoopData, q: np.ndarra
 
 def unclosed_loops_error(robot: ClosedLoopModel, data: ClosedLoopData, error: ConvergenceError,
                          ) -> ConvergenceError:
-    """The error when no configuration near the guess closes the loops, naming the worst closure."""
+    """The error when no configuration near the guess closes the loops, naming the worst closure.
+
+    When the least-squares fit does close them, the loops are not to blame: the
+    error says so, and blames the forward kinematics at the guess's actuation.
+    """
     # the least-squares fit of the closures, run long enough to settle: the worst closure is the suspect
     result = assembly.close_loops_newton(robot, data, initial_guess(robot), max_step=0.2,
                                          max_iterations=5 * assembly.FK_MAX_ITERATIONS)
+    if result.converged:
+        return ConvergenceError(
+            f"the least-squares fit of the closures of '{robot.name}' closes its loops from its initial guess "
+            f"(closure residual {result.residual:.3g}, every joint moved), though Newton on every joint, from the "
+            f"guess and from 8 perturbations of it, does not: the loops are not to blame, the forward kinematics "
+            f"at the guess's actuation fails ({error}); check the actuation (the actuated joints and the mobility "
+            f"they leave) and initial_guess (nearer an assembly in the mode wanted)",
+            result.residual, result.iterations,
+        )
     ks.compute_placements(robot, data, result.q)
     residual = ks.closure_residual(robot, data)
     worst, start = None, 0

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..description.blueprint import Blueprint
-from ..exceptions import InvalidInputError
+from ..exceptions import ConvergenceError, InvalidInputError, MobilityError
 from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
 from ..validation import check_configuration, check_vector
 from . import assembly, construction, idle
@@ -124,9 +124,15 @@ class ParallelRobot(ClosedLoopModel):
     def _check_assembly(self, find_idle: bool) -> None:
         """Assemble the default configuration, lock the idle motions and check the mobility there.
 
-        See :func:`~parallel_adaptive.kinematics.construction.check_assembly`.
+        See :func:`~parallel_adaptive.kinematics.construction.check_assembly`. Its
+        mobility and convergence errors carry the notes of the sidecar's reading
+        (:meth:`~parallel_adaptive.description.blueprint.Blueprint.annotate`).
         """
-        self._default_q = construction.check_assembly(self, self._data, find_idle, self._lock)
+        try:
+            self._default_q = construction.check_assembly(self, self._data, find_idle, self._lock)
+        except (MobilityError, ConvergenceError) as error:
+            self._blueprint.annotate(error)
+            raise
 
     def _lock(self, locked: np.ndarray) -> ClosedLoopData:
         """Hold the velocity coordinates ``locked`` still: the model without them as passives; its new data."""
