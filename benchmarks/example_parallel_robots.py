@@ -17,13 +17,18 @@ with the same constructs (tests/test_mechanisms.py).
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-import parallel_adaptive as pa
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import checkout  # noqa: F401,E402  (this checkout's parallel_adaptive)
+
+import parallel_adaptive as pa  # noqa: E402
 
 
 def check(path: Path, duration: float, speed: float, gravity: bool) -> str:
