@@ -7,9 +7,9 @@ call, CPU medians):
   law) against the Python per-step code (``compiled = False`` on the Python
   SampleBatch, ``tests/oracles/lifting.BatchedPython``), with the largest difference
   of their torques, and the computed-torque step compiled against its Python code;
-* the Pinocchio floor: the Pinocchio calls of the compiled step alone (every sample's
-  ``computeJointJacobiansTimeVariation`` and frame Jacobians, two torque-regressor
-  calls per sample), made from C++ on the same data;
+* the Pinocchio floor: the rigid-body passes of the compiled step alone (every sample's
+  ``computeJointJacobiansTimeVariation`` and frame Jacobians, and its one-pass
+  Slotine–Li regressor), made from C++ on the same data;
 
 then a 10 s closed-loop run of the five-bar (set point, backstepping, 1 kHz control,
 RK4 plant at 1 ms) with the compiled loop and with the Python loop, and a campaign
