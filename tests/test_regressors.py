@@ -21,6 +21,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -35,7 +37,7 @@ from parallel_adaptive import (
 )
 from parallel_adaptive.dynamics import reduced as dyn
 from parallel_adaptive.dynamics import regressors
-from parallel_adaptive.identification.base_parameters import GAP_MARGIN, split_at_gap
+from parallel_adaptive.identification.base_parameters import GAP_MARGIN, nearest_fractions, split_at_gap
 from parallel_adaptive.model.closed_loop import ClosedLoopModel
 from parallel_adaptive.model.lie_groups import LieGroupCorrection
 
@@ -592,3 +594,11 @@ def test_the_sampling_of_a_parametrization_passes_its_own_state_check():
     off = pin.integrate(robot.model, robot.default_configuration(), np.full(robot.nv, 0.8))
     with pytest.raises(InvalidInputError, match="q is off the mechanism"):
         par.evaluate(off, np.zeros(robot.nv))
+
+
+def test_the_relations_snap_to_the_fractions_python_finds():
+    """The base relations' snapping: the nearest fraction of denominator ≤ 24 is Fraction.limit_denominator's."""
+    rng = np.random.default_rng(4)
+    values = np.concatenate([3.0 * rng.standard_normal(5000), [1 / 3, -2 / 7 + 1e-9, 0.5, 5 / 24, 1e-12, 0.0, -1.0]])
+    expected = [float(Fraction(x).limit_denominator(24)) for x in values.tolist()]
+    np.testing.assert_array_equal(nearest_fractions(values.reshape(3, -1), 24).ravel(), expected)

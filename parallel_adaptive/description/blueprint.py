@@ -130,24 +130,30 @@ def rod_inertia(mass: float, start: np.ndarray, end: np.ndarray) -> pin.Inertia:
     return pin.Inertia(mass, 0.5 * (start + end), inertia)
 
 
-def _move_frame(model: pin.Model, frame_id: int, axis: int, value: float) -> None:
-    """Set one translation component of a frame's placement, carrying its attached frames along.
+def _frames_moved_with(model: pin.Model, frame_id: int) -> tuple[int, ...]:
+    """A frame and the frames attached through it on its joint (the link of a fixed joint, for instance)."""
+    joint = model.frames[frame_id].parentJoint
+    moved = [frame_id]
+    for index in range(frame_id + 1, len(model.frames)):
+        f = model.frames[index]
+        if f.parentFrame in moved and f.parentJoint == joint:
+            moved.append(index)
+    return tuple(moved)
 
-    The frames attached through it (the link of a fixed joint, for instance) move
-    with it.
+
+def _move_frame(model: pin.Model, frames: tuple[int, ...], axis: int, value: float) -> None:
+    """Set one translation component of the placement of ``frames[0]``, carrying ``frames[1:]`` along.
+
+    ``frames`` is :func:`_frames_moved_with` of the frame (of a model of the same structure).
     """
-    frame = model.frames[frame_id]
-    old = frame.placement.copy()
+    old = model.frames[frames[0]].placement.copy()
     new = old.copy()
     new.translation[axis] = value
     shift = new * old.inverse()
-    moved = {frame_id}
-    for index in range(frame_id, len(model.frames)):
+    for index in frames:
         f = model.frames[index]
-        if index == frame_id or (f.parentFrame in moved and f.parentJoint == frame.parentJoint):
-            moved.add(index)
-            f.placement = shift * f.placement
-            model.frames[index] = f
+        f.placement = shift * f.placement
+        model.frames[index] = f
 
 
 class Blueprint:
@@ -207,6 +213,11 @@ class Blueprint:
                           pin.FrameType.OP_FRAME)
             )
         self.model = model
+        # what build looks up, by name, on the structure every built model shares
+        self._frame_ids: dict[str, int] = {}
+        for index, frame in enumerate(model.frames):
+            self._frame_ids.setdefault(frame.name, index)
+        self._targets: dict[str, tuple] = {}
         self.urdf_parameters = {name: self._read_parameter(name) for name in description.parameters}
         self._check_urdf_parameter_set()
 
@@ -233,10 +244,26 @@ class Blueprint:
             raise NameNotFoundError("frame", binding.target, [f.name for f in model.frames], where)
         return "frame", find_frame(model, binding.target)
 
+    def _frame_id(self, model: pin.Model, name: str) -> int:
+        """The id of frame ``name`` (:func:`~parallel_adaptive.description.urdf_checks.find_frame`), cached."""
+        index = self._frame_ids.get(name)
+        if index is not None and model.nframes == self.model.nframes and model.frames[index].name == name:
+            return index
+        return find_frame(model, name)
+
+    def _bindings(self, name: str) -> tuple:
+        """``(binding, kind, index, moved frames)`` of each placement bound to parameter ``name`` (cached)."""
+        if name not in self._targets:
+            targets = []
+            for binding in self.description.parameters[name]:
+                kind, index = self._target(self.model, binding, name)
+                targets.append((binding, kind, index, _frames_moved_with(self.model, index) if kind == "frame" else ()))
+            self._targets[name] = tuple(targets)
+        return self._targets[name]
+
     def _read_parameter(self, name: str) -> float:
         values = []
-        for binding in self.description.parameters[name]:
-            kind, index = self._target(self.model, binding, name)
+        for binding, kind, index, _ in self._bindings(name):
             placement = self.model.jointPlacements[index] if kind == "joint" else self.model.frames[index].placement
             values.append(placement.translation[binding.axis] / binding.scale)
         if max(values) - min(values) > 1e-9 * max(1.0, abs(values[0])):
@@ -286,14 +313,13 @@ class Blueprint:
         """
         model = pin.Model(self.model)
         for name, value in lengths.items():
-            for binding in self.description.parameters[name]:
-                kind, index = self._target(model, binding, name)
+            for binding, kind, index, frames in self._bindings(name):
                 if kind == "joint":
                     placement = model.jointPlacements[index].copy()
                     placement.translation[binding.axis] = binding.scale * value
                     model.jointPlacements[index] = placement
                 else:
-                    _move_frame(model, index, binding.axis, binding.scale * value)
+                    _move_frame(model, frames, binding.axis, binding.scale * value)
         inertias = [pin.Inertia.Zero() for _ in range(model.njoints)]
         rods = {rod.link: rod for rod in self.description.rods}
         for link, (joint, inertia) in self.link_inertias.items():
@@ -315,7 +341,7 @@ class Blueprint:
                     raise DescriptionError(
                         self.description.path, f"rod '{link}' has no mass in the URDF nor in the parameter set", "rods"
                     )
-                joint = model.frames[find_frame(model, link)].parentJoint
+                joint = model.frames[self._frame_id(model, link)].parentJoint
                 start, end = self.rod_points(model, rods[link])
                 inertias[joint] = inertias[joint] + rod_inertia(masses[link], start, end)
         for joint in range(model.njoints):
@@ -336,12 +362,12 @@ class Blueprint:
         where = f"{self.description.path.name}, rod '{rod.link}'"
         if not model.existFrame(rod.link):
             raise NameNotFoundError("link", rod.link, self.link_names, where)
-        joint = model.frames[find_frame(model, rod.link)].parentJoint
+        joint = model.frames[self._frame_id(model, rod.link)].parentJoint
         points = []
         for name in (rod.start, rod.end):
             if not model.existFrame(name):
                 raise NameNotFoundError("frame", name, [f.name for f in model.frames], where)
-            frame = model.frames[find_frame(model, name)]
+            frame = model.frames[self._frame_id(model, name)]
             if frame.parentJoint == joint:
                 points.append(frame.placement.translation.copy())
             elif model.parents[frame.parentJoint] == joint and np.allclose(frame.placement.translation, 0.0):

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 
 import numpy as np
 
@@ -195,13 +194,25 @@ def _relations(W: np.ndarray, columns: np.ndarray, dependent: np.ndarray) -> tup
     K = np.linalg.lstsq(W_ind, W_dep, rcond=None)[0]
     K[np.abs(K) < 1e-9 * max(1.0, float(np.abs(K).max(initial=0.0)))] = 0.0  # round-off, not relations
     residual = float(np.abs(W_ind @ K - W_dep).max() / scale)
-    simple = np.array([float(Fraction(x).limit_denominator(RELATION_DENOMINATOR)) for x in K.ravel().tolist()])
-    simple = simple.reshape(K.shape)
+    simple = nearest_fractions(K, RELATION_DENOMINATOR)
     snapped = np.where(np.abs(simple - K) <= 1e-6 * np.maximum(1.0, np.abs(K)), simple, K)
     snapped_residual = float(np.abs(W_ind @ snapped - W_dep).max() / scale)
     if snapped_residual <= 2.0 * residual + 1e-15:
         return snapped, snapped_residual
     return K, residual
+
+
+def nearest_fractions(values: np.ndarray, denominator: int) -> np.ndarray:
+    """Each entry's nearest fraction ``p/d`` with ``1 ≤ d ≤ denominator``, as a float.
+
+    What ``Fraction(x).limit_denominator(denominator)`` gives, for all entries at
+    once: for each ``d`` the nearest such fraction is ``round(x d)/d``, and the
+    nearest of those is kept.
+    """
+    d = np.arange(1, denominator + 1, dtype=float).reshape((-1,) + (1,) * values.ndim)
+    candidates = np.round(values * d) / d
+    best = np.abs(candidates - values).argmin(axis=0)
+    return np.take_along_axis(candidates, best[None], axis=0)[0]
 
 
 def _base_name(row: np.ndarray, lifted_names) -> str:
