@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
 from .base_parameters import BaseParameters, base_maps, reduce_to_base
@@ -93,6 +94,12 @@ def construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tole
               row_supports: bool) -> Construction:
     """Fit, check and reduce the lifting of a setup, and choose its fast paths (module docstring).
 
+    Its linear algebra runs on one BLAS thread: the systems are small (the Delta's
+    relations are a 228 × 114 least-squares problem, 3 ms on one thread), and more
+    threads only add their start-up and, when another process holds a core, their
+    waits (up to a second for that problem on a busy two-core machine); the results
+    do not depend on the machine's thread count either.
+
     Args:
         setup: The nominal robot, the uncertain lengths, the inertial model, the spread and the seed.
         degree: Polynomial degree of the lifting; the lowest exact of 1..3 if None.
@@ -107,6 +114,12 @@ def construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tole
     Warns:
         UserWarning: An uncertain length does not change ``J_T`` at measured joint values.
     """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _construct(setup, degree, n_samples, rank_tolerance, row_supports)
+
+
+def _construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tolerance: float,
+               row_supports: bool) -> Construction:
     try:
         lifting, residual = fit_lifting(setup, degree)
     except ParametrizationError as error:
@@ -127,7 +140,7 @@ def construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tole
             f"uncertain parameter(s) {', '.join(check.without_effect)} of '{setup.robot.name}' do not change J_T at "
             "measured joint values: Y7 has nothing to adapt them from, and their kinematic estimates will "
             "not move (their effect on the dynamics, if any, is still adapted through Y1); "
-            "par.report.kinematic_without_effect lists them", UserWarning, stacklevel=3,
+            "par.report.kinematic_without_effect lists them", UserWarning, stacklevel=4,
         )
     base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
     pruning = prune_monomials(setup, lifting, base, rank_tolerance)
