@@ -191,8 +191,9 @@ def _anchors(setup: LiftingSetup, lifting: Lifting) -> Anchors:
     k = len(setup.uncertain)
     nominal = setup.nominal_lengths
     lengths = np.vstack([nominal, nominal * (1.0 + setup.spread * np.eye(k))])
-    return Anchors(tuple(setup.variant(point).model for point in lengths),
-                   tuple(s.data.pin for s in lifting.samples[: k + 1]), lengths)
+    robots = tuple(setup.variant(point) for point in lengths)
+    return Anchors(tuple(robot.model for robot in robots), tuple(s.data.pin for s in lifting.samples[: k + 1]),
+                   lengths, robots)
 
 
 def choose_kinematics(setup: LiftingSetup, lifting: Lifting) -> KinematicsChoice:

@@ -42,7 +42,7 @@ import pinocchio as pin
 from ..dynamics.regressors import gravity_free, polarized_regressor
 from ..linalg import solve
 from ..model.lie_groups import LieGroupCorrection
-from .sample_batch_maps import fetch_plan, regressor_trees, row_map, shared_passive_maps, skew_rows
+from .sample_batch_maps import fetch_plan, regressor_trees, row_map, same_chain, shared_passive_maps, skew_rows
 from .sample_batch_modes import EVERY_SAMPLE, Anchors, KinematicsMode
 
 if TYPE_CHECKING:
@@ -194,14 +194,27 @@ class SampleBatch:
             (their joints' indices in the full vectors, empty for the full tree),
             ``used`` (the regressor columns that ``G`` reads), ``G`` (one matrix
             (K · used, r), or one per row of the regressor) and ``basis_map`` (k+1, K),
-            from the samples' ``J_T`` to the basis ``[J_0 … J_k]``.
+            from the samples' ``J_T`` to the basis ``[J_0 … J_k]``. With a shared
+            passive block, also ``anchors`` (the anchors' closed-loop models),
+            ``mix`` (K, k+1), ``anchor_basis`` (k+1, k+1) from the anchors' ``J_T``
+            to the basis, and ``moved``: for each anchor, the slots of the frames
+            (``robot.frames``) its length moves.
         """
         kept_q, kept_v = ([], []) if self._kept is None else (self._kept[0].tolist(), self._kept[1].tolist())
         columns = self._Y.shape[2]
         used = list(range(columns)) if self._columns_used is None else self._columns_used.tolist()
         G = [np.ascontiguousarray(g) for g in self._G] if self._per_row else [np.ascontiguousarray(self._G)]
-        return {"trees": self.regressor_models, "kept_q": kept_q, "kept_v": kept_v, "used": used, "G": G,
+        plan = {"trees": self.regressor_models, "kept_q": kept_q, "kept_v": kept_v, "used": used, "G": G,
                 "basis_map": np.ascontiguousarray(self.affine_pinv)}
+        anchors = self.mode.anchors
+        if self.shared_passive and anchors.robots:
+            first = anchors.models[0]
+            frames = [int(f) for f in anchors.robots[0].frames]
+            plan.update(anchors=list(anchors.robots), mix=np.ascontiguousarray(self.mix),
+                        anchor_basis=np.ascontiguousarray(self.basis_map),
+                        moved=[[] if a == 0 else [s for s, f in enumerate(frames) if not same_chain(first, model, f)]
+                               for a, model in enumerate(anchors.models)])
+        return plan
 
     def _make_views(self) -> None:
         """The views that the per-step path writes through and reads back, made from their buffers.

@@ -25,11 +25,13 @@ class Anchors:
         datas: One ``pin.Data`` per anchor (scratch space: it may be a sample
             model's, filled again by the regressor calls after the kinematics).
         lengths: Their uncertain lengths (k+1, k); ``[1 ℓ]`` must be invertible.
+        robots: The anchors' closed-loop models, for the compiled kernel (empty if not given).
     """
 
     models: tuple[pin.Model, ...]
     datas: tuple[pin.Data, ...]
     lengths: np.ndarray
+    robots: tuple = ()
 
 
 @dataclass(frozen=True, eq=False)

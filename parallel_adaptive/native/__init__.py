@@ -138,8 +138,10 @@ def lifted_kernel(samples: list[ClosedLoopModel], plan: dict, adapted_map=None):
     import numpy as np
 
     adapted = np.zeros((0, 0)) if adapted_map is None else np.ascontiguousarray(adapted_map, dtype=float)
+    anchors = [closed_loop_kernel(anchor) for anchor in plan.get("anchors", ())]
+    empty = np.zeros((0, 0))
     return extension().LiftedKernel(
         [closed_loop_kernel(sample) for sample in samples], plan["basis_map"],
         [model.saveToString() for model in plan["trees"]], plan["kept_q"], plan["kept_v"], plan["used"], plan["G"],
-        adapted,
+        adapted, anchors, plan.get("mix", empty), plan.get("anchor_basis", empty), plan.get("moved", []),
     )

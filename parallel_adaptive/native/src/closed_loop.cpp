@@ -178,13 +178,74 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
 void ClosedLoopKernel::dependency_rows() {
   // P_p = −A_p⁻¹ A_d on the passive rows of P
   for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad_.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
-  if (solve_with_lu_) {
+  if (solve_with_lu_) {  // an unchecked evaluation: the factors, no inverse
     Pp_.noalias() = lu_.solve(Ad_);
     Pp_ = -Pp_;
   } else {
     Pp_.noalias() = -Ap_inv_.lazyProduct(Ad_);
   }
   for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
+}
+
+void ClosedLoopKernel::dependency_by_factors(const Eigen::PartialPivLU<Matrix>& lu) {
+  for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad_.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
+  Pp_.noalias() = lu.solve(Ad_);
+  Pp_ = -Pp_;
+  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
+  AdotP_.noalias() = Adot.lazyProduct(P);
+  Pdot_p_.noalias() = lu.solve(AdotP_);
+  Pdot_p_ = -Pdot_p_;
+  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
+}
+
+void ClosedLoopKernel::task_rows() {
+  const Eigen::Index task = X_.rows() - plan_.n_translation;
+  J_T.noalias() = X_.bottomRows(task).lazyProduct(P);
+  J_T_dot.noalias() = Xd_.bottomRows(task).lazyProduct(P);
+  J_T_dot.noalias() += X_.bottomRows(task).lazyProduct(Pdot);
+}
+
+Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
+                                              const std::vector<char>& moved) {
+  if (!nominal.solve_with_lu_ || moved.size() != plan_.frames.size()) return compute_state(q, v, false);
+  bool any = false;
+  for (const char m : moved) any = any || m;
+  if (any) pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
+  for (size_t s = 0; s < plan_.frames.size(); ++s) {
+    const int frame = plan_.frames[s];
+    const auto id = static_cast<pin::FrameIndex>(frame);
+    const Eigen::Index row = 6 * static_cast<Eigen::Index>(s);
+    if (moved[s]) {
+      pin::getFrameJacobian(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
+      place_frame(model_, data_, frame);
+      pin::getFrameJacobianTimeVariation(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_rate_, s));
+    } else {
+      stacked_.middleRows(row, 6) = nominal.stacked_.middleRows(row, 6);
+      stacked_rate_.middleRows(row, 6) = nominal.stacked_rate_.middleRows(row, 6);
+      data_.oMf[static_cast<size_t>(frame)] = nominal.data_.oMf[static_cast<size_t>(frame)];
+    }
+  }
+  X_.noalias() = selection_ * stacked_;
+  Xd_.noalias() = selection_ * stacked_rate_;
+  P = P_identity_;
+  Pdot.setZero();
+  if (plan_.n_constraints) {
+    closure_rows(&v);
+    dependency_by_factors(nominal.lu_);
+    orientation = nominal.orientation;
+  }
+  if (plan_.has_task) task_rows();
+  return Status::ok;
+}
+
+void ClosedLoopKernel::pinocchio_calls_moved(const Vector& q, const Vector& v, const std::vector<char>& moved) {
+  pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
+  for (size_t s = 0; s < plan_.frames.size() && s < moved.size(); ++s) {
+    if (!moved[s]) continue;
+    const auto frame = static_cast<pin::FrameIndex>(plan_.frames[s]);
+    pin::getFrameJacobian(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
+    pin::getFrameJacobianTimeVariation(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, slot(stacked_rate_, s));
+  }
 }
 
 Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool check) {
@@ -196,22 +257,16 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
     closure_rows(&v);
     const Status status = passive_inverse(check);
     if (status != Status::ok) return status;
-    dependency_rows();
-    AdotP_.noalias() = Adot.lazyProduct(P);
     if (solve_with_lu_) {
-      Pdot_p_.noalias() = lu_.solve(AdotP_);
-      Pdot_p_ = -Pdot_p_;
+      dependency_by_factors(lu_);
     } else {
+      dependency_rows();
+      AdotP_.noalias() = Adot.lazyProduct(P);
       Pdot_p_.noalias() = -Ap_inv_.lazyProduct(AdotP_);
+      for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
     }
-    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
   }
-  if (plan_.has_task) {
-    const Eigen::Index task = X_.rows() - plan_.n_translation;
-    J_T.noalias() = X_.bottomRows(task).lazyProduct(P);
-    J_T_dot.noalias() = Xd_.bottomRows(task).lazyProduct(P);
-    J_T_dot.noalias() += X_.bottomRows(task).lazyProduct(Pdot);
-  }
+  if (plan_.has_task) task_rows();
   return Status::ok;
 }
 

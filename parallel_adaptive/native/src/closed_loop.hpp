@@ -68,8 +68,17 @@ class ClosedLoopKernel {
   // RNEA τ(q, v, a) and the gravity torques g(q) of the tree, on the kernel's data
   const Vector& rnea(const Vector& q, const Vector& v, const Vector& a);
   const Vector& gravity(const Vector& q);
+  // compute_state (unchecked) of a model whose lengths differ from `nominal`'s (evaluated
+  // at the same state) only where they move the frames of the slots flagged in `moved`, and
+  // leave A_p and Ȧ_p unchanged (a shared passive block): the other slots' rows are the
+  // nominal's, and P_p, Ṗ_p are solved with its factors of A_p. Without such factors (a
+  // singular or non-square A_p) the model is evaluated in full.
+  Status compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
+                              const std::vector<char>& moved);
   // the Pinocchio calls of compute_state alone (for the benchmarks' floor)
   void pinocchio_calls(const Vector& q, const Vector& v);
+  // those of compute_state_shared: the Jacobian pass and the moved slots' frame Jacobians
+  void pinocchio_calls_moved(const Vector& q, const Vector& v, const std::vector<char>& moved);
   // Newton on the passive coordinates (assembly.solve_passive, no singularity check).
   Status solve_passive(Vector& q, double max_step = 0.5);
 
@@ -92,6 +101,10 @@ class ClosedLoopKernel {
   bool solve_with_lu_ = false;  // P_p, Ṗ_p from lu_ (unchecked, square, regular) rather than Ap_inv_
   void constraint_rows_passive();
   void dependency_rows();
+  // P_p, Ṗ_p from A, Ȧ with the factors `lu` of A_p, written into P, Ṗ
+  void dependency_by_factors(const Eigen::PartialPivLU<Matrix>& lu);
+  // J_T = X_task P, J̇_T = Ẋ_task P + X_task Ṗ
+  void task_rows();
 
   pinocchio::Model model_;
   pinocchio::Data data_;

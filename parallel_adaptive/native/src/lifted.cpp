@@ -1,5 +1,6 @@
 #include "lifted.hpp"
 
+#include <stdexcept>
 #include <type_traits>
 
 #include <pinocchio/algorithm/regressor.hpp>
@@ -139,9 +140,29 @@ void RegressorTree::slotine_li(const Vector& q, const Vector& v, const Vector& w
 
 LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
                            const std::vector<pin::Model>& trees, Indices kept_q, Indices kept_v, Indices used,
-                           std::vector<Matrix> G, Matrix adapted)
-    : samples_(std::move(samples)), basis_map_(std::move(basis_map)), kept_q_(std::move(kept_q)),
-      kept_v_(std::move(kept_v)), used_(std::move(used)), adapted_(std::move(adapted)) {
+                           std::vector<Matrix> G, Matrix adapted, std::vector<std::shared_ptr<ClosedLoopKernel>> anchors,
+                           Matrix mix, Matrix anchor_basis, const std::vector<Indices>& moved)
+    : samples_(std::move(samples)), anchors_(std::move(anchors)), basis_map_(std::move(basis_map)),
+      mix_(std::move(mix)), kept_q_(std::move(kept_q)), kept_v_(std::move(kept_v)), used_(std::move(used)),
+      adapted_(std::move(adapted)) {
+  if (!anchors_.empty()) {
+    const Eigen::Index n = static_cast<Eigen::Index>(anchors_.size());
+    if (mix_.rows() != static_cast<Eigen::Index>(samples_.size()) || mix_.cols() != n || anchor_basis.rows() != n ||
+        anchor_basis.cols() != n || moved.size() != anchors_.size())
+      throw std::invalid_argument("anchors need a mix (K, k+1), a basis map (k+1, k+1) and moved slots per anchor");
+    basis_map_ = std::move(anchor_basis);
+    const size_t n_frames = anchors_.front()->plan().frames.size();
+    for (const Indices& slots : moved) {
+      std::vector<char> flags(n_frames, 0);
+      for (const int s : slots) {
+        if (s < 0 || static_cast<size_t>(s) >= n_frames) throw std::invalid_argument("a moved slot is not a frame slot");
+        flags[static_cast<size_t>(s)] = 1;
+      }
+      moved_.push_back(std::move(flags));
+    }
+    P_mix_.assign(samples_.size(), anchors_.front()->P);
+    Pdot_mix_.assign(samples_.size(), anchors_.front()->Pdot);
+  }
   for (const Matrix& g : G) G_.push_back(g.sparseView());
   const ClosedLoopKernel& first = *samples_.front();
   const int nv = first.model().nv;
@@ -174,9 +195,30 @@ Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
   ++evaluations;
   q_ = q;
   v_ = v;
-  for (auto& sample : samples_) {
-    const Status status = sample->compute_state(q_, v_, false);
+  const auto& evaluated = anchors_.empty() ? samples_ : anchors_;
+  if (anchors_.empty()) {
+    for (auto& sample : samples_) {
+      const Status status = sample->compute_state(q_, v_, false);
+      if (status != Status::ok) return status;
+    }
+  } else {
+    const ClosedLoopKernel& nominal = *anchors_.front();
+    Status status = anchors_.front()->compute_state(q_, v_, false);
+    for (size_t a = 1; a < anchors_.size() && status == Status::ok; ++a)
+      status = anchors_[a]->compute_state_shared(q_, v_, nominal, moved_[a]);
     if (status != Status::ok) return status;
+    // P and Ṗ are affine in the lengths when A_p is shared: each sample's is its mix of the anchors'
+    for (size_t s = 0; s < samples_.size(); ++s) {
+      Matrix& P = P_mix_[s];
+      Matrix& Pdot = Pdot_mix_[s];
+      P.setZero();
+      Pdot.setZero();
+      for (size_t a = 0; a < anchors_.size(); ++a) {
+        const double c = mix_(static_cast<Eigen::Index>(s), static_cast<Eigen::Index>(a));
+        P += c * anchors_[a]->P;
+        Pdot += c * anchors_[a]->Pdot;
+      }
+    }
   }
   if (!task_) return Status::ok;
   for (Eigen::Index i = 0; i < basis_map_.rows(); ++i) {
@@ -184,17 +226,22 @@ Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
     Matrix& dJ = basis_rate[static_cast<size_t>(i)];
     J.setZero();
     dJ.setZero();
-    for (size_t s = 0; s < samples_.size(); ++s) {
+    for (size_t s = 0; s < evaluated.size(); ++s) {
       const double c = basis_map_(i, static_cast<Eigen::Index>(s));
-      J += c * samples_[s]->J_T;
-      dJ += c * samples_[s]->J_T_dot;
+      J += c * evaluated[s]->J_T;
+      dJ += c * evaluated[s]->J_T_dot;
     }
   }
   return Status::ok;
 }
 
 void LiftedKernel::pinocchio_calls() {
-  for (auto& sample : samples_) sample->pinocchio_calls(q_, v_);
+  if (anchors_.empty()) {
+    for (auto& sample : samples_) sample->pinocchio_calls(q_, v_);
+  } else {
+    anchors_.front()->pinocchio_calls(q_, v_);
+    for (size_t a = 1; a < anchors_.size(); ++a) anchors_[a]->pinocchio_calls_moved(q_, v_, moved_[a]);
+  }
   const Vector& q = kept_v_.empty() ? q_ : q_tree_;
   for (RegressorTree& tree : trees_) {
     if (two_calls) {
@@ -216,25 +263,26 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
   const Vector& q = reduced ? q_tree_ : q_;
   const Vector& v = reduced ? v_tree_ : v_;
   for (size_t s = 0; s < samples_.size(); ++s) {
-    const ClosedLoopKernel& sample = *samples_[s];
+    const Matrix& P_s = dependency(static_cast<int>(s));
+    const Matrix& Pdot_s = dependency_rate(static_cast<int>(s));
     RegressorTree& tree = trees_[s];
     // w_r = P w, a_r = P ẇ + Ṗ w, in the regressor tree's coordinates
-    const Matrix* P = &sample.P;
+    const Matrix* P = &P_s;
     if (reduced) {
-      w_r_.noalias() = sample.P * w;
-      a_r_.noalias() = sample.P * w_dot;
-      a_r_.noalias() += sample.Pdot * w;
+      w_r_.noalias() = P_s * w;
+      a_r_.noalias() = P_s * w_dot;
+      a_r_.noalias() += Pdot_s * w;
       for (size_t i = 0; i < kept_v_.size(); ++i) {
         const Eigen::Index j = static_cast<Eigen::Index>(i);
         w_r_tree_[j] = w_r_[kept_v_[i]];
         a_r_tree_[j] = a_r_[kept_v_[i]];
-        P_tree_.row(j) = sample.P.row(kept_v_[i]);
+        P_tree_.row(j) = P_s.row(kept_v_[i]);
       }
       P = &P_tree_;
     } else {
-      w_r_tree_.noalias() = sample.P * w;
-      a_r_tree_.noalias() = sample.P * w_dot;
-      a_r_tree_.noalias() += sample.Pdot * w;
+      w_r_tree_.noalias() = P_s * w;
+      a_r_tree_.noalias() = P_s * w_dot;
+      a_r_tree_.noalias() += Pdot_s * w;
     }
     tree.correct(v, w_r_tree_, a_r_tree_);
     // Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g

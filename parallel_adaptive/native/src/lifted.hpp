@@ -52,9 +52,16 @@ class LiftedKernel {
   // basis; trees: the models of the regressor calls (one per sample; a smaller tree when
   // kept_q/kept_v are not empty); used: the tree-regressor columns that G reads; G: one
   // (K·used, r) matrix, or one per row of the regressor; adapted: T (r, n_dynamic) or empty.
+  //
+  // anchors (optional): k+1 models whose closed-loop states stand for the samples' (a shared
+  // A_p: the uncertain lengths move only the active columns of A): the first is evaluated
+  // in full, the others by ClosedLoopKernel::compute_state_shared with the slots `moved`
+  // (one list per anchor, the first's empty); the samples' P, Ṗ are `mix` (K, k+1) of the
+  // anchors', exactly, and the basis is `anchor_basis` (k+1, k+1) of the anchors' J_T.
   LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
                const std::vector<pinocchio::Model>& trees, Indices kept_q, Indices kept_v, Indices used,
-               std::vector<Matrix> G, Matrix adapted);
+               std::vector<Matrix> G, Matrix adapted, std::vector<std::shared_ptr<ClosedLoopKernel>> anchors = {},
+               Matrix mix = Matrix(), Matrix anchor_basis = Matrix(), const std::vector<Indices>& moved = {});
 
   // every sample's P, Ṗ, J_T, J̇_T at (q, v), then the basis [J_i] and its rates [J̇_i]
   Status evaluate(const VectorRef& q, const VectorRef& v);
@@ -70,6 +77,14 @@ class LiftedKernel {
   int n_dynamic() const { return static_cast<int>(Y1_.cols()); }
   int task_dim() const { return task_; }
   const ClosedLoopKernel& sample(int s) const { return *samples_[static_cast<size_t>(s)]; }
+  // sample s's P and Ṗ at the last evaluation (mixed from the anchors when there are)
+  const Matrix& dependency(int s) const {
+    return anchors_.empty() ? samples_[static_cast<size_t>(s)]->P : P_mix_[static_cast<size_t>(s)];
+  }
+  const Matrix& dependency_rate(int s) const {
+    return anchors_.empty() ? samples_[static_cast<size_t>(s)]->Pdot : Pdot_mix_[static_cast<size_t>(s)];
+  }
+  int n_anchors() const { return static_cast<int>(anchors_.size()); }
   const Vector& q() const { return q_; }
   const Vector& v() const { return v_; }
 
@@ -78,8 +93,10 @@ class LiftedKernel {
   bool two_calls = false;  // the Slotine–Li regressor from two Pinocchio calls instead of one pass
 
  private:
-  std::vector<std::shared_ptr<ClosedLoopKernel>> samples_;
-  Matrix basis_map_;
+  std::vector<std::shared_ptr<ClosedLoopKernel>> samples_, anchors_;
+  Matrix basis_map_, mix_;
+  std::vector<std::vector<char>> moved_;  // per anchor, per slot of the plan's frames
+  std::vector<Matrix> P_mix_, Pdot_mix_;  // the samples' P, Ṗ with anchors
   std::vector<RegressorTree> trees_;
   Indices kept_q_, kept_v_, used_;
   std::vector<Eigen::SparseMatrix<double>> G_;  // column-major: most of G is zero

@@ -65,10 +65,13 @@ std::shared_ptr<ClosedLoopKernel> make_kernel(
 std::shared_ptr<LiftedKernel> make_lifted(std::vector<std::shared_ptr<ClosedLoopKernel>> samples,
                                           const Matrix& basis_map, const std::vector<std::string>& tree_texts,
                                           const Indices& kept_q, const Indices& kept_v, const Indices& used,
-                                          const std::vector<Matrix>& G, const Matrix& adapted) {
+                                          const std::vector<Matrix>& G, const Matrix& adapted,
+                                          std::vector<std::shared_ptr<ClosedLoopKernel>> anchors, const Matrix& mix,
+                                          const Matrix& anchor_basis, const std::vector<Indices>& moved) {
   std::vector<pinocchio::Model> trees;
   for (const std::string& text : tree_texts) trees.push_back(model_from_text(text));
-  return std::make_shared<LiftedKernel>(std::move(samples), basis_map, trees, kept_q, kept_v, used, G, adapted);
+  return std::make_shared<LiftedKernel>(std::move(samples), basis_map, trees, kept_q, kept_v, used, G, adapted,
+                                        std::move(anchors), mix, anchor_basis, moved);
 }
 
 // [P | Ṗ] of every sample, stacked (K nv, 2 n_active)
@@ -76,8 +79,8 @@ Matrix dependency(const LiftedKernel& k) {
   const Eigen::Index nv = k.sample(0).P.rows(), na = k.n_active();
   Matrix out(k.n_samples() * nv, 2 * na);
   for (int s = 0; s < k.n_samples(); ++s) {
-    out.block(s * nv, 0, nv, na) = k.sample(s).P;
-    out.block(s * nv, na, nv, na) = k.sample(s).Pdot;
+    out.block(s * nv, 0, nv, na) = k.dependency(s);
+    out.block(s * nv, na, nv, na) = k.dependency_rate(s);
   }
   return out;
 }
@@ -162,7 +165,9 @@ NB_MODULE(kernels, m) {
 
   nb::class_<LiftedKernel>(m, "LiftedKernel")
       .def(nb::new_(&make_lifted), nb::arg("samples"), nb::arg("basis_map"), nb::arg("tree_texts"), nb::arg("kept_q"),
-           nb::arg("kept_v"), nb::arg("used"), nb::arg("G"), nb::arg("adapted"))
+           nb::arg("kept_v"), nb::arg("used"), nb::arg("G"), nb::arg("adapted"),
+           nb::arg("anchors") = std::vector<std::shared_ptr<ClosedLoopKernel>>(), nb::arg("mix") = Matrix(),
+           nb::arg("anchor_basis") = Matrix(), nb::arg("moved") = std::vector<Indices>())
       .def("evaluate", [](LiftedKernel& k, const VectorRef& q, const VectorRef& v) { return static_cast<int>(k.evaluate(q, v)); },
            nb::arg("q"), nb::arg("v"))
       .def("regressor", [](LiftedKernel& k, const Vector& w, const Vector& w_dot) { return Matrix(k.regressor(w, w_dot)); },
@@ -171,6 +176,7 @@ NB_MODULE(kernels, m) {
       .def("dependency", &dependency)
       .def("bases", &bases)
       .def_prop_ro("n_samples", &LiftedKernel::n_samples)
+      .def_prop_ro("n_anchors", &LiftedKernel::n_anchors)
       .def_ro("evaluations", &LiftedKernel::evaluations)
       .def_rw("two_calls", &LiftedKernel::two_calls,
               "compute the Slotine–Li regressor from two Pinocchio torque-regressor calls (polarization) "
