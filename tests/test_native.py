@@ -8,7 +8,9 @@
   (tests/oracles/plant.py) over 50 steps of a torque-driven motion, to 1e-12.
 * A step that cannot re-assemble raises the Python side's ConvergenceError.
 * The lifted kernel's ``[P | Ṗ]``, Jacobian basis and ``Y1`` match the Python
-  SampleBatch (identification/sample_batch.py, with its anchors and shared ``A_p``).
+  SampleBatch (identification/sample_batch.py, with its anchors and shared ``A_p``,
+  which the kernel then evaluates too), and its one-pass Slotine–Li regressor matches
+  Pinocchio's two torque-regressor calls on a tree of every joint kind.
 * The compiled adaptive laws match their Python per-step code (``compiled = False``)
   to 1e-12 on every robot (vector and pose tasks, a redundant task, redundant
   actuation), and a compiled whole run matches the Python loop (tests monkeypatch
@@ -128,6 +130,8 @@ def test_lifted_kernel_matches_the_python_batch(name):
     """``[P | Ṗ]``, the Jacobian basis and ``Y1`` against SampleBatch (its own modes: anchors, shared ``A_p``)."""
     parametrization = scenario_parametrization(name)
     robot, batch = parametrization.robot, parametrization._batch
+    # the kernel evaluates the batch's anchors when they share A_p, else every sample
+    assert parametrization.kernel.n_anchors == (len(batch.mode.anchors.models) if batch.shared_passive else 0)
     rng = np.random.default_rng(3)
     for q in assembled_configurations(robot, count=3):
         v = robot.velocity(q, rng.standard_normal(robot.n_active))
