@@ -14,7 +14,7 @@ import pytest
 import yaml
 from conftest import ROBOT_NAMES, ROBOTS_DIR, assembled_configurations, shipped_robot
 
-from parallel_adaptive import load_robot
+from parallel_adaptive import DescriptionError, InvalidInputError, load_robot
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 FIVE_BAR_SIDECAR = yaml.safe_load((ROBOTS_DIR / "five_bar" / "five_bar.yaml").read_text())
@@ -271,3 +271,18 @@ def test_double_pendulum_in_closed_form(pendulum, l1):
 
 def test_discovery_finds_the_shipped_robots():
     assert {"five_bar", "double_pendulum"} <= set(ROBOT_NAMES)
+
+
+def test_a_shipped_name_loads_the_shipped_robot_where_a_folder_has_that_name(tmp_path, monkeypatch):
+    """A campaign's output folder called five_bar does not shadow the shipped five-bar; ./five_bar is the folder."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "five_bar").mkdir()
+    (tmp_path / "five_bar" / "runs.csv").write_text("run\n")
+    with pytest.warns(UserWarning, match=r"'five_bar' is a shipped robot and also an entry of the current folder"):
+        robot = load_robot("five_bar")
+    assert robot.name == "five_bar" and robot.n_active == 2
+    with pytest.raises(DescriptionError, match="holds no single sidecar"):
+        load_robot("./five_bar")
+    for bad in (5, None, ""):
+        with pytest.raises(InvalidInputError, match="a robot is the name of a shipped robot or the path of a sidecar"):
+            load_robot(bad)

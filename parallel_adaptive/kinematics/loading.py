@@ -11,6 +11,8 @@ checks new values;
 from __future__ import annotations
 
 import importlib.util
+import os
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -36,8 +38,32 @@ ROBOTS_DIR = _robots_dir()
 
 
 def find_sidecar(name_or_path: str | Path) -> Path:
-    """Resolve a robot name in robots/ or a path to a sidecar (or its folder)."""
+    """Resolve a robot name in robots/ or a path to a sidecar (or its folder).
+
+    A plain name (no folder, no suffix) of a shipped robot is that robot, even where
+    the current folder has an entry of that name (a campaign's output folder, say):
+    give ``./name`` for the local one. Anything else is a path.
+
+    Raises:
+        InvalidInputError: Neither a string nor a path.
+        NameNotFoundError: No shipped robot and no file of that name.
+        DescriptionError: A folder without a single sidecar.
+    """
+    if not isinstance(name_or_path, (str, os.PathLike)) or str(name_or_path) == "":
+        raise InvalidInputError(
+            f"a robot is the name of a shipped robot or the path of a sidecar (a str or a path), got "
+            f"{name_or_path!r}"
+        )
     path = Path(name_or_path)
+    text = str(name_or_path)
+    plain = len(path.parts) == 1 and not path.suffix and text not in (".", "..") and "/" not in text
+    if plain and (ROBOTS_DIR / text).is_dir():
+        if path.exists():
+            warnings.warn(
+                f"'{text}' is a shipped robot and also an entry of the current folder; the shipped robot is "
+                f"loaded (give ./{text} to load the local one)", UserWarning, stacklevel=3,
+            )
+        return find_sidecar(ROBOTS_DIR / text)
     if path.suffix in (".yaml", ".yml") or path.is_file():
         return path
     if path.is_dir():
