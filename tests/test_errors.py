@@ -380,6 +380,17 @@ def test_singular_guess_with_the_right_actuators(write_sidecar):
         load_robot(path)
 
 
+def test_a_singular_zero_pose_without_initial_guess_asks_for_one(write_sidecar):
+    """Without initial_guess the guess is the zero pose, singular here: the message says so, not 'change'."""
+    path = write_sidecar(lambda d: d.pop("initial_guess"))
+    with pytest.raises(
+        ConvergenceError,
+        match=r"the default configuration does not assemble from the zero pose of its joints \(five_bar\.yaml "
+        r"gives no initial_guess\): give initial_guess \(away from singular poses",
+    ):
+        load_robot(path)
+
+
 # -- arrays ------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("q_active", "message"),

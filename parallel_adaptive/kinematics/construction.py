@@ -107,10 +107,17 @@ def _cause_of(robot: ClosedLoopModel, data: ClosedLoopData, error: Exception, fi
                                  coupled=idle.coupled_actuators(robot, A), redundant=idle.redundant_choice(robot, A))
     if mobility != held:
         return MobilityError(mobility, robot.n_active, robot.model.nv, rank)
+    description = robot.description
+    if description.initial_guess:
+        where, remedy = f"from the initial_guess of {description.path.name}", "change initial_guess"
+    else:
+        nearest = ", nor as the assembly nearest the URDF's zero pose" if description.lenient else ""
+        where = f"from the zero pose of its joints{nearest} ({description.path.name} gives no initial_guess)"
+        remedy = "give initial_guess"
     error.args = (
         f"{error}; the actuated joints match the mobility ({mobility}), but the default configuration "
-        f"does not assemble from the initial_guess of {robot.description.path.name}: change initial_guess (away "
-        "from singular poses such as a leg stretched straight, nearer an assembly in the mode wanted)",
+        f"does not assemble {where}: {remedy} (away from singular poses such as a leg stretched straight, "
+        "nearer an assembly in the mode wanted)",
     )
     return error
 
