@@ -6,16 +6,17 @@ command line (an unknown option, a missing or malformed argument) as
 ``error: <message> (see <command> --help)``, without the usage block. Outputs
 (``--out``) are checked before any work; an output that still cannot be written
 at the end goes, with the ones after it, to a new folder in the temporary
-directory, which the error line names.
+directory, which the error line names. Output read by a program that stops
+early (``... | head -1``) ends the command quietly, with status 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
@@ -168,11 +169,11 @@ def _simulate(args: argparse.Namespace) -> int:
     from .description.scenarios import load_scenario
     from .experiments.reproduce import run
     from .kinematics.robot import load_robot
+    from .simulation.results import result_path
 
     if args.duration is not None and not args.duration > 0:
         raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
-    out = Path(args.out) if Path(args.out).suffix == ".npz" else Path(args.out).with_suffix(".npz")
-    check_output_file(out, "--out")
+    out = check_output_file(result_path(args.out, "--out"), "--out")
     if args.plot:
         check_output_file(out.with_suffix(".png"), "--plot")
     truth = load_robot(args.robot, parameters=args.parameters)
@@ -256,13 +257,23 @@ def _reproduce(args: argparse.Namespace) -> int:
         for group in dict.fromkeys(groups.get(row["controller"], "comparison") for row in rows):
             print(f"{group}:")
             print(format_metrics_text([row for row in rows if groups.get(row["controller"], "comparison") == group]))
-    print(f"written to   {args.out}/ (figures *.png, metrics.csv, metrics.md, metrics.json, details.json, runs *.npz)")
+    print(f"written to   {args.out}/ ({_reproduce_outputs(args)})")
     if args.doc is not None:
         from .experiments.results_doc import write_results_doc
 
         written = write_results_doc(args.out, args.doc)
         print(f"doc          {written[0]} (its data and figures: {', '.join(str(p) for p in written[1:])})")
     return 0
+
+
+def _reproduce_outputs(args: argparse.Namespace) -> str:
+    """What ``reproduce`` wrote into its folder, for the summary line."""
+    written = ["figures *.png", "metrics.csv", "metrics.md", "metrics.json", "details.json"]
+    if args.long:
+        written.append("long_metrics.json")
+    if args.save_runs != "none":
+        written.append(f"runs *.npz ({'every run' if args.save_runs == 'all' else f'the {args.save_runs} group'})")
+    return ", ".join(written)
 
 
 def _add_run_commands(commands: argparse._SubParsersAction[_Parser]) -> None:
@@ -276,7 +287,7 @@ def _add_run_commands(commands: argparse._SubParsersAction[_Parser]) -> None:
                                "nominal parameter set")
     simulate.add_argument("--scenario", default=None, help="scenario of the sidecar (default: its scenarios.default)")
     simulate.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the scenario's)")
-    simulate.add_argument("--out", required=True, help="result file to write (.npz)")
+    simulate.add_argument("--out", required=True, help="result file to write (.npz, added when the name has no suffix)")
     simulate.add_argument("--plot", action="store_true", help="also write an overview figure next to it (.png)")
     simulate.add_argument("--parameters", default="actual", help="parameter set of the true plant (default: actual)")
     simulate.add_argument("--meshcat", action="store_true",
@@ -367,7 +378,8 @@ def main(argv: list[str] | None = None) -> int:
 
     Returns:
         0 on success, 2 after an error of the library's family, 130 after an
-        interruption (Ctrl-C; ``view`` is stopped that way and returns 0).
+        interruption (Ctrl-C; ``view`` is stopped that way and returns 0), 1
+        when the reader of stdout went away (``... | head -1``), without a message.
 
     Raises:
         SystemExit: A malformed command line (status 2), or ``--help`` (status 0).
@@ -377,12 +389,30 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         getattr(args, "command_parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
-        return args.run(args)
+        status = args.run(args)
+        sys.stdout.flush()  # here, so that a closed pipe is told apart below, not at exit
     except ParallelAdaptiveError as error:
         print(f"error: {one_line(error)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
+        _silence_stdout()
+        return 1
+    return status
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device, so that Python's flush at exit does not fail on a closed pipe.
+
+    As the Python documentation recommends for ``BrokenPipeError`` (see the ``signal``
+    module's "Note on SIGPIPE").
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # no file descriptor (a replaced sys.stdout): nothing to flush there
+        pass
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ from ..files import check_output_file
 from ..kinematics.robot import ParallelRobot
 from ..references import ReferenceSample
 from .plant import ClosedLoopPlant, Measurement
+from .results import result_path
 
 INTEGRATORS = ("rk4", "rk4-reduced", "solve_ivp")
 
@@ -114,7 +115,7 @@ def check_run(robot: ParallelRobot, controller: Controller | Callable, reference
     limit = _check_torque_limit(torque_limit, robot)
     parts = None
     if stream_to is not None:
-        stream_to = check_output_file(Path(stream_to).with_suffix(".npz"), "stream_to")
+        stream_to = check_output_file(result_path(stream_to, "stream_to"), "stream_to")
         parts = stream_to.with_name(stream_to.name + ".parts")
     settings = RunSettings(
         n_steps=n_steps, dt=dt, integrator=integrator, stateful=stateful, control_period=control_period, hold=hold,

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ParallelAdaptiveError
+from ..exceptions import InvalidInputError, ParallelAdaptiveError
 from ..files import OutputError, atomic_file
 from ..kinematics.pose import placement_vector, pose_errors
 from ..model.closed_loop import POSE
@@ -248,15 +248,19 @@ class SimulationResult:
     def save(self, path: str | Path) -> Path:
         """Write an .npz file atomically (see :func:`parallel_adaptive.files.atomic_file`).
 
+        Args:
+            path: The file to write: ``.npz`` is added when it has no suffix (see
+                :func:`result_path`).
+
         Returns:
-            The path written (``.npz`` added when missing).
+            The path written.
 
         Raises:
-            OutputError: The file cannot be written; an older file there is kept.
+            OutputError: The file cannot be written (``path`` is a folder, say); an
+                older file there is kept.
+            InvalidInputError: ``path`` has another suffix than ``.npz``.
         """
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_suffix(".npz")
+        path = result_path(path, "path")
         arrays = {name: getattr(self, name) for name in _ARRAYS if getattr(self, name) is not None}
         header = {"status": self.status, "message": self.message, "meta": self.meta, "format": FORMAT}
         arrays.update({f"signal_{name}": value for name, value in self.signals.items()})
@@ -264,6 +268,28 @@ class SimulationResult:
         with atomic_file(path) as stream:
             np.savez_compressed(stream, **arrays)
         return path
+
+
+def result_path(path: str | os.PathLike[str], option: str) -> Path:
+    """The file a result given as ``path`` goes to: ``path``, with ``.npz`` added when it has no suffix.
+
+    Args:
+        path: The file asked for.
+        option: How the user named it (e.g. ``"--out"``, ``"stream_to"``), for the message.
+
+    Raises:
+        OutputError: ``path`` is an existing folder.
+        InvalidInputError: ``path`` has a suffix other than ``.npz`` (e.g. ``run.txt``).
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(path, f"{option} {path}: is a folder; give the path of a file to write")
+    if path.suffix == ".npz":
+        return path
+    if path.suffix:
+        raise InvalidInputError(f"{option} {path}: a result file ends in .npz, not {path.suffix}; give "
+                                f"{path.with_suffix('.npz')} (or {path}.npz to keep the whole name)")
+    return path.with_suffix(".npz")
 
 
 def _empty_in_memory(name, shape):

@@ -164,6 +164,7 @@ def open_executor(executor: str | cf.Executor | Client | None = None, workers: i
         ExecutorError: Unknown executor, Dask not installed, or a scheduler that does
             not answer (or has no worker) within ``connect_timeout``.
     """
+    check_executor(executor)
     if executor is None or executor == "local":
         size = check_workers(workers) or available_cores()
         size = min(size, n_tasks) if n_tasks else size
@@ -177,20 +178,45 @@ def open_executor(executor: str | cf.Executor | Client | None = None, workers: i
     if _is_dask_client(executor):
         return ExecutorHandle(executor.get_executor(pure=False), f"Dask cluster at {executor.scheduler.address}",
                               _no_close)
-    if isinstance(executor, cf.Executor):
-        return ExecutorHandle(executor, type(executor).__name__, _no_close)
-    raise ExecutorError(
-        f"unknown executor {executor!r}; use 'local', 'serial', 'dask://HOST:PORT', a distributed.Client "
-        "or a concurrent.futures.Executor"
-    )
+    return ExecutorHandle(executor, type(executor).__name__, _no_close)
 
 
-def _dask(text: str, timeout: float) -> ExecutorHandle:
-    """A client of the Dask scheduler at ``dask://HOST:PORT`` (or ``tcp://HOST:PORT``)."""
+def check_executor(executor: object) -> None:
+    """Check the ``executor`` argument's form, before anything is written; nothing is started or reached.
+
+    Args:
+        executor: As for :func:`open_executor`.
+
+    Raises:
+        ExecutorError: Not one of the executors :func:`open_executor` takes, or a Dask
+            address that is not ``dask://HOST:PORT``.
+    """
+    if isinstance(executor, str) and executor.startswith(_DASK_SCHEMES):
+        _dask_address(executor)
+        return
+    if isinstance(executor, str):
+        known = executor in ("local", "serial")
+    else:
+        known = executor is None or _is_dask_client(executor) or isinstance(executor, cf.Executor)
+    if not known:
+        raise ExecutorError(
+            f"unknown executor {executor!r}; use 'local', 'serial', 'dask://HOST:PORT', a distributed.Client "
+            "or a concurrent.futures.Executor"
+        )
+
+
+def _dask_address(text: str) -> tuple[str, str, str]:
+    """``(tcp://HOST:PORT, HOST, PORT)`` of ``dask://HOST:PORT`` (or ``tcp://HOST:PORT``)."""
     address = "tcp://" + text.split("://", 1)[1]
     host, _, port = address[len("tcp://"):].rpartition(":")
     if not host or not port.isdigit():
         raise ExecutorError(f"executor {text!r}: expected dask://HOST:PORT, e.g. dask://127.0.0.1:8786", address)
+    return address, host, port
+
+
+def _dask(text: str, timeout: float) -> ExecutorHandle:
+    """A client of the Dask scheduler at ``dask://HOST:PORT`` (or ``tcp://HOST:PORT``)."""
+    address, host, port = _dask_address(text)
     try:
         import distributed
     except ImportError as error:

@@ -13,10 +13,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ...exceptions import InvalidInputError, NameNotFoundError
 from ...files import OutputError
 from .draws import FaultSpec, Perturbation, Range
 from .errors import ExecutorError, RobotChangedError
-from .executors import CONNECT_TIMEOUT, ExecutorHandle, check_workers, open_executor
+from .executors import CONNECT_TIMEOUT, ExecutorHandle, check_executor, check_workers, open_executor
 from .identity import robot_identity
 from .runner import check_run_timeout, columns, run_one, timed_out_after
 from .spec import CampaignSpec, ControllerSpec, make_spec
@@ -30,6 +31,8 @@ if TYPE_CHECKING:
 
 #: A run of a campaign: ``(run id, controller label)``.
 _Task = tuple[int, str]
+#: Columns of ``runs.csv`` that hold text.
+_TEXT_COLUMNS = ("controller", "status", "reason")
 
 
 @dataclass
@@ -46,6 +49,7 @@ class CampaignResult:
         executor: Description of where the runs executed.
         report: ``report.md``, when written.
         figures: The report's PNG figures.
+        columns: The columns of ``runs.csv``; those of the rows if empty.
     """
 
     spec: CampaignSpec
@@ -56,27 +60,45 @@ class CampaignResult:
     executor: str
     report: Path | None = None
     figures: list[Path] = field(default_factory=list)
+    columns: list[str] = field(default_factory=list)
 
     def of(self, controller: str) -> list[dict[str, Any]]:
         """The rows of one controller (by label), by run id.
 
         Args:
             controller: A label of ``spec.labels``.
+
+        Raises:
+            NameNotFoundError: ``controller`` is not a label of the campaign (the
+                message lists them).
         """
+        if controller not in self.spec.labels:
+            raise NameNotFoundError("controller", controller, self.spec.labels, "this campaign")
         return [row for row in self.rows if row["controller"] == controller]
 
     def values(self, column: str, controller: str | None = None) -> np.ndarray:
         """One column as floats, for one controller or all rows.
 
         Args:
-            column: A column of ``runs.csv`` (e.g. ``"rms_error"``, in SI units).
+            column: A numeric column of ``runs.csv`` (e.g. ``"rms_error"``, in SI units).
             controller: A controller's label; every row if None.
 
         Returns:
             The values (n,), in the rows' order (NaN where a run has none).
+
+        Raises:
+            NameNotFoundError: ``column`` is not a column of the campaign, or
+                ``controller`` not one of its labels (the message lists them).
+            InvalidInputError: ``column`` holds text (``controller``, ``status``, ``reason``).
         """
+        known = self.columns or list(dict.fromkeys(name for row in self.rows for name in row))
+        if column not in known:
+            raise NameNotFoundError("column", column, known, "this campaign's runs.csv")
+        if column in _TEXT_COLUMNS:
+            raise InvalidInputError(f"column '{column}' holds text, not numbers; read it from the rows "
+                                    "(result.rows or result.of(controller))")
         rows = self.rows if controller is None else self.of(controller)
-        return np.array([float(row[column]) for row in rows])
+        return np.array([float(row.get(column, math.nan)) for row in rows])
 
     def success_rate(self, controller: str | None = None) -> float:
         """Fraction of runs that completed with final |e| below the tolerance.
@@ -86,6 +108,10 @@ class CampaignResult:
 
         Returns:
             The fraction in [0, 1], NaN without rows.
+
+        Raises:
+            NameNotFoundError: ``controller`` is not a label of the campaign (the
+                message lists them).
         """
         rows = self.rows if controller is None else self.of(controller)
         return sum(row["success"] for row in rows) / len(rows) if rows else math.nan
@@ -165,6 +191,7 @@ def run_campaign(robot: str | Path | ParallelRobot, runs: int,
     from ...kinematics.robot import load_robot
 
     check_workers(workers)
+    check_executor(executor)
     run_timeout = check_run_timeout(run_timeout)
     spec = make_spec(robot, runs, controllers, scenario, perturb, noise, fault, torque_limit, duration, seed,
                      around, dt, tolerance)
@@ -179,10 +206,18 @@ def run_campaign(robot: str | Path | ParallelRobot, runs: int,
     skipped = len(wanted) - len(pending)
     if skipped:
         say(f"resuming    {skipped} of {len(wanted)} runs already in {folder.runs_path}")
-    description, lost = "nothing to run", []
+    description, lost, handle = "nothing to run", [], None
     if pending:
         handle = open_executor(executor, workers, len(pending), connect_timeout)
         description = handle.description
+    if folder is not None:  # only once the executor is there: a refused campaign writes nothing
+        try:
+            folder.write(finished)
+        except BaseException:
+            if handle is not None:
+                handle.close(True)
+            raise
+    if pending:
         say(f"executor    {description}: {len(pending)} runs")
         lost = _execute(spec, pending, handle, folder, finished, (len(wanted), skipped, progress),
                         (run_timeout, identity))
@@ -190,7 +225,7 @@ def run_campaign(robot: str | Path | ParallelRobot, runs: int,
     rows = sorted((finished[task] for task in wanted if task in finished),
                   key=lambda row: (row["run"], order[row["controller"]]))
     result = CampaignResult(spec, rows, Path(out_dir) if out_dir is not None else None,
-                            len(pending) - len(lost), skipped, description)
+                            len(pending) - len(lost), skipped, description, columns=names)
     if folder is not None and report and rows:
         from .report import write_report
 
@@ -226,13 +261,13 @@ def _lost_error(lost: list[tuple[_Task, Exception]], rows: list[dict[str, Any]],
 
 def _open(folder: CampaignFolder, spec: CampaignSpec, run_timeout: float | None,
           say: Callable[[str], None]) -> dict[_Task, dict[str, Any]]:
-    """The rows already in the folder, less the runs that timed out with a shorter timeout than now."""
+    """The rows already in the folder (nothing written yet), less the runs that timed out with a shorter timeout."""
 
     def redo(row: dict[str, Any]) -> bool:
         timeout = timed_out_after(row)
         return row["run"] < spec.runs and timeout is not None and (run_timeout is None or timeout < run_timeout)
 
-    finished = folder.open(redo=redo)
+    finished = folder.read(redo=redo)
     if folder.redone:
         now = f"with a shorter run timeout than now ({format_number(run_timeout)} s)" if run_timeout else \
             "(no run timeout now)"

@@ -91,14 +91,16 @@ class CampaignFolder:
         self._stream = None
         self._writer = None
         self._kept = 0  # rows in runs.csv
-        #: Rows dropped by the last :meth:`open` to be done again.
+        self._stored_runs = 0  # runs recorded in campaign.json when read
+        #: Rows dropped by the last :meth:`read` (or :meth:`open`) to be done again.
         self.redone = 0
 
     def open(self, redo: Callable[[dict[str, Any]], bool] | None = None) -> dict[tuple[int, str], dict[str, Any]]:
         """Check or write ``campaign.json``; the finished rows by ``(run, controller)``.
 
-        ``runs.csv`` is rewritten with the rows kept (a torn last line dropped), and
-        ``campaign.json`` records the larger of the two numbers of runs.
+        :meth:`read`, then :meth:`write` of the rows kept: ``runs.csv`` is rewritten
+        with them (a torn last line dropped), and ``campaign.json`` records the larger
+        of the two numbers of runs.
 
         Args:
             redo: ``redo(row)`` is True for a recorded run to do again (one that timed
@@ -113,29 +115,54 @@ class CampaignFolder:
                 files that are not a campaign's.
             OutputError: The folder cannot be written.
         """
+        rows = self.read(redo)
+        self.write(rows)
+        return rows
+
+    def read(self, redo: Callable[[dict[str, Any]], bool] | None = None) -> dict[tuple[int, str], dict[str, Any]]:
+        """Check the folder and read its finished rows, writing nothing (see :meth:`open`).
+
+        Args:
+            redo: ``redo(row)`` is True for a recorded run to do again: it is left out.
+
+        Returns:
+            The rows kept, by ``(run id, controller label)``.
+
+        Raises:
+            CampaignFolderError, OutputError: As for :meth:`open`.
+        """
         if self.path.exists() and not self.path.is_dir():
             raise CampaignFolderError(self.path, f"{self.path} is a file; --out must be a folder")
         check_output_folder(self.path, "--out")
-        self.path.mkdir(parents=True, exist_ok=True)
-        stored_runs = 0
+        self._stored_runs = 0
         if self.spec_path.exists():
-            stored_runs = self._check_spec()
+            self._stored_runs = self._check_spec()
         elif self.runs_path.exists():
             raise CampaignFolderError(
                 self.path, f"{self.path} holds a {RUNS_FILE} but no {SPEC_FILE}, so it cannot be resumed; "
                 "choose another output folder or remove it",
             )
-        values = self.spec.to_dict()
-        values["runs"] = max(values["runs"], stored_runs)
-        stored = {"format": _FORMAT, "spec": values, "robot": self.robot}
-        write_text(self.spec_path, json.dumps(stored, indent=1) + "\n", newline="")
         rows = self._read_rows()
         if redo is not None:
             kept = {task: row for task, row in rows.items() if not redo(row)}
             self.redone, rows = len(rows) - len(kept), kept
+        return rows
+
+    def write(self, rows: dict[tuple[int, str], dict[str, Any]]) -> None:
+        """Write ``campaign.json`` and ``runs.csv`` with ``rows`` (after :meth:`read`), making the folder.
+
+        Args:
+            rows: The rows :meth:`read` returned.
+
+        Raises:
+            OutputError: The folder cannot be written.
+        """
+        values = self.spec.to_dict()
+        values["runs"] = max(values["runs"], self._stored_runs)
+        stored = {"format": _FORMAT, "spec": values, "robot": self.robot}
+        write_text(self.spec_path, json.dumps(stored, indent=1) + "\n", newline="")
         write_text(self.runs_path, self._csv_text(rows.values()), newline="")
         self._kept = len(rows)
-        return rows
 
     def _check_spec(self) -> int:
         """Compare with the stored spec; returns its number of runs."""
