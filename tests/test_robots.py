@@ -286,3 +286,10 @@ def test_a_shipped_name_loads_the_shipped_robot_where_a_folder_has_that_name(tmp
     for bad in (5, None, ""):
         with pytest.raises(InvalidInputError, match="a robot is the name of a shipped robot or the path of a sidecar"):
             load_robot(bad)
+
+
+def test_a_urdf_instead_of_its_sidecar_is_refused_naming_the_sidecar():
+    urdf = ROBOTS_DIR / "five_bar" / "five_bar.urdf"
+    with pytest.raises(DescriptionError, match=r"a URDF was given: load_robot takes the YAML sidecar that names it "
+                                               r"\(.*five_bar\.yaml beside it\)"):
+        load_robot(urdf)

@@ -47,7 +47,7 @@ def find_sidecar(name_or_path: str | Path) -> Path:
     Raises:
         InvalidInputError: Neither a string nor a path.
         NameNotFoundError: No shipped robot and no file of that name.
-        DescriptionError: A folder without a single sidecar.
+        DescriptionError: A folder without a single sidecar, or a URDF instead of its sidecar.
     """
     if not isinstance(name_or_path, (str, os.PathLike)) or str(name_or_path) == "":
         raise InvalidInputError(
@@ -64,6 +64,11 @@ def find_sidecar(name_or_path: str | Path) -> Path:
                 f"loaded (give ./{text} to load the local one)", UserWarning, stacklevel=3,
             )
         return find_sidecar(ROBOTS_DIR / text)
+    if path.suffix.lower() == ".urdf":
+        beside = sorted(path.parent.glob("*.yaml")) + sorted(path.parent.glob("*.yml")) if path.parent.is_dir() else []
+        hint = f" ({', '.join(str(p) for p in beside)} beside it)" if beside else ""
+        raise DescriptionError(path, f"a URDF was given: load_robot takes the YAML sidecar that names it{hint}, "
+                                     "or a robot's name (docs/description_format.md)")
     if path.suffix in (".yaml", ".yml") or path.is_file():
         return path
     if path.is_dir():
