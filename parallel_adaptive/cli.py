@@ -219,7 +219,7 @@ def _live_view(robot: ParallelRobot, scenario: Scenario,
         viewer.show_target(reference.target)
     else:
         duration = args.duration or scenario.duration
-        viewer.show_path(np.array([reference.evaluate(t).position for t in np.linspace(0.0, duration, 400)]))
+        viewer.show_path([reference.evaluate(t).position for t in np.linspace(0.0, duration, 400)])  # SE3s of a pose
     last = [-1.0]
 
     def on_sample(measurement: Measurement, sample: ReferenceSample | None) -> None:

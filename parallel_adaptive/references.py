@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import InvalidInputError
-from .validation import check_finite_scalar, check_numbers, short_repr
+from .validation import check_finite_scalar, check_numbers, check_placement, short_repr
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -77,6 +77,10 @@ class SetPoint:
         x: The target task coordinates (task_dim,) [m, rad], or a ``pin.SE3``
             placement for a robot whose task is the full pose.
 
+    Raises:
+        InvalidInputError: ``x`` is not a non-empty finite vector, or a ``pin.SE3``
+            whose rotation is not a rotation matrix (orthonormal, determinant +1).
+
     Attributes:
         target: The target, a float vector (task_dim,) or a ``pin.SE3`` (a copy).
         pose: Whether the target is a placement.
@@ -85,9 +89,7 @@ class SetPoint:
     def __init__(self, x: ArrayLike | pin.SE3) -> None:
         self.pose = isinstance(x, pin.SE3)
         if self.pose:
-            if not (np.all(np.isfinite(x.rotation)) and np.all(np.isfinite(x.translation))):
-                raise InvalidInputError(f"x must be a finite pin.SE3 placement, got {x}")
-            self.target = pin.SE3(x)
+            self.target = check_placement(x, "x", "a SetPoint")
             zero = np.zeros(6)
         else:
             self.target = _vector(x, "x")
@@ -120,16 +122,25 @@ class Circle:
     task coordinates stay at the centre's values.
 
     Args:
-        center: Centre (task_dim,) [m].
+        center: Centre (task_dim,) [m], at least two coordinates.
         radius: Radius [m], positive.
         omega: Angular rate [rad/s].
         phase: Angle at t = 0 [rad].
         axes: Indices of the two task coordinates that span the circle's plane.
+
+    Raises:
+        InvalidInputError: ``center`` is not a finite vector of at least 2 numbers, the
+            radius is not positive, or ``axes`` are not two distinct indices into ``center``.
     """
 
     def __init__(self, center: ArrayLike, radius: float, omega: float = 1.0, phase: float = 0.0,
                  axes: tuple[int, int] | list[int] = (0, 1)) -> None:
         self.center = _vector(center, "center")
+        if self.center.size < 2:
+            raise InvalidInputError(
+                f"center must have at least 2 task coordinates, the circle's plane, got {self.center.tolist()}; "
+                "a task of one coordinate has no circle (use a SetPoint, or a reference of your own)"
+            )
         self.radius = check_finite_scalar(radius, "radius")
         if self.radius <= 0:
             raise InvalidInputError(f"radius must be a positive number, got {radius!r}")
@@ -181,6 +192,10 @@ class PoseCircle:
         phase: Angle on the circle at t = 0 [rad].
         axes: The two world axes (0, 1, 2) that span the circle's plane.
 
+    Raises:
+        InvalidInputError: ``start`` is not a finite ``pin.SE3`` whose rotation is a
+            rotation matrix, or another argument is out of range.
+
     Attributes:
         pose: Always True: its samples are placements.
     """
@@ -190,9 +205,7 @@ class PoseCircle:
     def __init__(self, start: pin.SE3, radius: float, omega: float = 1.0,
                  angular_velocity: ArrayLike = (0.0, 0.0, 0.0), phase: float = 0.0,
                  axes: tuple[int, int] | list[int] = (0, 1)) -> None:
-        if not isinstance(start, pin.SE3):
-            raise InvalidInputError(f"start must be a pin.SE3 placement (pin.SE3(R, p)), got {short_repr(start)}")
-        self.start = pin.SE3(start)
+        self.start = check_placement(start, "start", "a PoseCircle")
         self.radius = check_finite_scalar(radius, "radius")
         if self.radius < 0:
             raise InvalidInputError(f"radius must be a non-negative number, got {radius!r}")

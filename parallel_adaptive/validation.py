@@ -9,14 +9,20 @@ the ``check_*`` functions raise :class:`~parallel_adaptive.InvalidInputError`.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Protocol, TypeGuard
+from typing import Protocol, TypeGuard
 
 import numpy as np
+import pinocchio as pin
 
 from .exceptions import InvalidInputError
 
-if TYPE_CHECKING:
-    import pinocchio as pin
+#: Largest deviation from unit norm of a configuration's quaternions (and the
+#: ``(cos, sin)`` pairs of continuous joints) that :func:`check_configuration` accepts.
+NORM_TOLERANCE = 1e-9
+
+#: Largest entry of ``|RᵀR − I|``, and largest ``|det R − 1|``, of a rotation matrix
+#: that :func:`check_placement` accepts (the entries are dimensionless: relative).
+ROTATION_TOLERANCE = 1e-9
 
 
 class HasTree(Protocol):
@@ -148,9 +154,13 @@ def check_positive(value: object, name: str) -> float:
 
 
 def check_configuration(model: HasTree, q: object) -> np.ndarray:
-    """A configuration of ``model``'s tree (nq,), finite.
+    """A configuration of ``model``'s tree (nq,), finite, on the configuration manifold.
 
-    Only the shape and finiteness are checked, not that the loops close.
+    The shape, finiteness and the unit norm of the joints that live on a Lie group
+    (a spherical or free-flyer joint's quaternion, a continuous or planar joint's
+    ``(cos, sin)``; to :data:`NORM_TOLERANCE`) are checked, not that the loops close.
+    The public functions that take a ``q`` call it; the per-step paths, which feed
+    configurations they integrated on the manifold, skip it.
 
     Args:
         model: The model whose ``tree.nq`` gives the size.
@@ -160,6 +170,70 @@ def check_configuration(model: HasTree, q: object) -> np.ndarray:
         ``q`` as a float vector (nq,).
 
     Raises:
-        InvalidInputError: Not numbers, another size, or NaN or infinite entries.
+        InvalidInputError: Not numbers, another size, NaN or infinite entries, or a
+            quaternion (``(cos, sin)`` pair) whose norm is not 1.
     """
-    return check_vector(q, model.tree.nq, "q")
+    tree = model.tree
+    q = check_vector(q, tree.nq, "q")
+    if tree.nq != tree.nv and not pin.isNormalized(tree, q, NORM_TOLERANCE):
+        raise InvalidInputError(_unnormalized(tree, q))
+    return q
+
+
+def _unnormalized(tree: pin.Model, q: np.ndarray) -> str:
+    """The message of a configuration whose Lie-group joints are not all of unit norm, naming them."""
+    bad = []
+    for joint in tree.joints[1:]:
+        if joint.nq == joint.nv:
+            continue
+        part = slice(joint.idx_q, joint.idx_q + joint.nq)
+        alone = pin.neutral(tree)
+        alone[part] = q[part]
+        if not pin.isNormalized(tree, alone, NORM_TOLERANCE):
+            kind = joint.shortname()
+            unit = ("quaternion (x, y, z, w)" if "Spherical" in kind or "FreeFlyer" in kind
+                    else "(cos, sin)" if "Unbounded" in kind or "Planar" in kind else "Lie-group coordinates")
+            values = ", ".join(f"{x:.6g}" for x in q[part])
+            bad.append(f'"{tree.names[joint.id]}" ({kind}, q[{part.start}:{part.stop}] = [{values}]: its {unit} '
+                       "must have norm 1)")
+    return (
+        f"q is off the configuration manifold at joint{'s' * (len(bad) != 1)} {'; '.join(bad)}, to "
+        f"{NORM_TOLERANCE:.0e}; normalise it with pin.normalize(robot.model, q)"
+    )
+
+
+def check_placement(value: object, name: str, where: str = "") -> pin.SE3:
+    """A pose target: a finite ``pin.SE3`` whose rotation is one (copied), or a clear error.
+
+    ``pin.SE3(R, p)`` takes any matrix ``R``; a target built from a matrix that is
+    not a rotation would be "reached" by a placement that is not one either. The
+    rotation must be orthonormal with determinant +1, to :data:`ROTATION_TOLERANCE`.
+
+    Args:
+        value: The target given.
+        name: Its name in the message (``"x"``, ``"start"``).
+        where: What it is for, e.g. ``"the pose task of 'ur5'"``; may be empty.
+
+    Returns:
+        A copy of the placement.
+
+    Raises:
+        InvalidInputError: It is not a ``pin.SE3``, holds non-finite numbers, or its
+            rotation is not a rotation matrix.
+    """
+    target = f"{name} for {where}" if where else name
+    if not isinstance(value, pin.SE3):
+        raise InvalidInputError(f"{target} must be a pin.SE3 placement (pin.SE3(R, p)), got {short_repr(value)}")
+    rotation = value.rotation
+    if not (np.all(np.isfinite(rotation)) and np.all(np.isfinite(value.translation))):
+        raise InvalidInputError(f"{target} must be a finite pin.SE3, got {value}")
+    defect = float(np.max(np.abs(rotation.T.dot(rotation) - np.eye(3))))
+    determinant = float(np.linalg.det(rotation))
+    if not (defect <= ROTATION_TOLERANCE and abs(determinant - 1.0) <= ROTATION_TOLERANCE):
+        raise InvalidInputError(
+            f"{target} must be a pin.SE3 whose rotation is a rotation matrix (orthonormal with determinant +1, "
+            f"to {ROTATION_TOLERANCE:.0e}), got R = {np.round(rotation, 6).tolist()} with max |RᵀR − I| = "
+            f"{defect:.3g} and det R = {determinant:.6g}; build R with pin.rpy.rpyToMatrix, pin.exp3 or "
+            "pin.Quaternion(...).normalized().matrix()"
+        )
+    return pin.SE3(value)

@@ -15,6 +15,7 @@ imported from here too.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
@@ -28,6 +29,7 @@ from .series import (
     FINAL_FRACTION,
     SETTLING_TOLERANCE,
     actuated_indices,
+    check_result,
     error_norm,
     final_window,
     integral,
@@ -290,23 +292,48 @@ def _base_errors(result, truth, parametrization) -> dict[str, float]:
             "theta1_base_relative_error": float(final / scale) if scale else math.nan}
 
 
-def compute_metrics(result: SimulationResult, truth: ParallelRobot | None = None,
+def _check_truth(result: SimulationResult, truth: object) -> None:
+    """Refuse a true robot (a ``ParallelRobot``) that is not the one the run simulated."""
+    name, recorded = getattr(truth, "name", None), result.meta.get("robot")
+    nq = getattr(truth, "nq", None)
+    q = getattr(result, "q", None)
+    width = np.shape(q)[1] if np.ndim(q) == 2 else None
+    if isinstance(name, str) and isinstance(recorded, str) and name != recorded:
+        raise InvalidInputError(
+            f"truth is the robot '{name}', but the run simulated '{recorded}' (result.meta['robot']); pass the "
+            "robot the run simulated, with its true parameters"
+        )
+    if isinstance(nq, int) and width is not None and width != nq:
+        raise InvalidInputError(
+            f"truth '{name}' has configurations of {nq} coordinates, but the run recorded q with {width}; pass the "
+            "robot the run simulated, with its true parameters"
+        )
+
+
+def compute_metrics(result: SimulationResult | str | os.PathLike[str], truth: ParallelRobot | None = None,
                     parametrization: LinearParametrization | None = None, beta1: float | None = None,
                     beta2: float | None = None, settling_tolerance: float = SETTLING_TOLERANCE) -> Metrics:
     """Summarise a run in one :class:`Metrics` record.
 
     Args:
-        result: The recorded run.
-        truth: The true robot; with ``parametrization``, the parameter errors and V
-            at the ends of the run are filled in.
+        result: The recorded run, or the path of a saved one (read by ``pa.load_result``).
+        truth: The true robot: the one the run simulated, with its true parameters;
+            with ``parametrization``, the parameter errors and V at the ends of the
+            run are filled in.
         parametrization: The adaptive controller's LinearParametrization.
         beta1: Weight of θ̃1 in V (see :func:`lyapunov`); from the result if None.
         beta2: Weight of θ̃7 in V; from the result if None.
         settling_tolerance: Error band of the settling time [m].
 
     Raises:
-        InvalidInputError: The run recorded no samples.
+        InvalidInputError: ``result`` is neither a result nor a path, the run recorded
+            no samples, or ``truth`` is another robot than the run's (its name or its
+            number of coordinates differs).
+        ResultFileError: The path is not a readable result file.
     """
+    result = check_result(result, "compute_metrics")
+    if truth is not None:
+        _check_truth(result, truth)
     t = np.asarray(result.t, dtype=float)
     if t.size == 0:
         raise InvalidInputError("the run recorded no samples")

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..files import check_output_file, check_output_folder, save_figure
 from .metrics import actuated_indices, error_norm, orientation_error, result_units
+from .series import check_result
 
 if TYPE_CHECKING:
     from ..simulation.results import SimulationResult
@@ -214,7 +215,8 @@ def plot_paper_figures(results: dict[str, SimulationResult], scenario_name: str,
     return paths
 
 
-def plot_result(result: SimulationResult, path: str | Path, name: str | None = None, dpi: int = 100) -> Path:
+def plot_result(result: SimulationResult | str | Path, path: str | Path, name: str | None = None,
+                dpi: int = 100) -> Path:
     """A one-page overview of one run: path, |e|, |ṗ|, active coordinates, rates, efforts.
 
     Axes are labelled in the units of the robot's task and actuators; a task with
@@ -222,7 +224,7 @@ def plot_result(result: SimulationResult, path: str | Path, name: str | None = N
     a robot with prismatic and revolute actuators names each one's unit in the legends.
 
     Args:
-        result: The run.
+        result: The run, or the path of a saved one (read by ``pa.load_result``).
         path: The PNG file to write.
         name: The run's name in the title and legend; the controller's by default.
         dpi: Resolution of the PNG file.
@@ -231,8 +233,11 @@ def plot_result(result: SimulationResult, path: str | Path, name: str | None = N
         The PNG file written (``.png`` replaces another suffix).
 
     Raises:
+        InvalidInputError: ``result`` is neither a result nor a path.
+        ResultFileError: The path is not a readable result file.
         OutputError: The file cannot be written (checked before drawing).
     """
+    result = check_result(result, "plot_result")
     path = Path(path)
     if path.suffix != ".png":
         path = path.with_suffix(".png")

@@ -11,12 +11,14 @@ trapezoidal integral, total variation, settling time and the final window.
 from __future__ import annotations
 
 import math
+import os
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..exceptions import ParallelAdaptiveError
+from ..exceptions import InvalidInputError, ParallelAdaptiveError
 from ..model.units import Units
+from ..validation import short_repr
 
 if TYPE_CHECKING:
     from ..simulation.results import SimulationResult
@@ -25,6 +27,30 @@ if TYPE_CHECKING:
 SETTLING_TOLERANCE = 1e-3
 #: Fraction of the run, at its end, over which the "final" error statistics are taken.
 FINAL_FRACTION = 0.2
+
+
+def check_result(result: object, function: str) -> SimulationResult:
+    """The run a function is given: a result, or the one saved at a path (read by ``pa.load_result``).
+
+    Args:
+        result: A :class:`~parallel_adaptive.SimulationResult` (any object with its
+            ``t``, ``tau`` and ``meta``), or the path (str or path) of a saved one.
+        function: The function's name, for the message.
+
+    Raises:
+        InvalidInputError: ``result`` is neither.
+        ResultFileError: The path is not a readable result file (see ``pa.load_result``).
+    """
+    if isinstance(result, str | os.PathLike):
+        from ..simulation.results import load_result
+
+        return load_result(result)
+    if not all(hasattr(result, name) for name in ("t", "tau", "meta")):
+        raise InvalidInputError(
+            f"{function}() takes a SimulationResult (from pa.simulate, or pa.load_result(path)) or the path of "
+            f"a saved one, got {type(result).__name__} {short_repr(result)}"
+        )
+    return result
 
 
 def actuated_indices(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:

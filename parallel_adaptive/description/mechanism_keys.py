@@ -41,6 +41,9 @@ POSE_TASK = "pose"
 
 CLOSURE_TYPES = ("planar_point", "point", "revolute", "weld", "rows")
 
+#: The keys of a closure beyond name, frames and type, each with the one type that reads it.
+CLOSURE_TYPE_KEYS = {"plane": "planar_point", "axis": "revolute", "rows": "rows"}
+
 #: Pinocchio joints a URDF joint can be turned into (``joints``): a ball joint
 #: (quaternion configuration, or ZYX Euler angles), a universal joint of two axes, a
 #: joint locked at its neutral value, a 3-D translation, a planar joint and a free flyer.
@@ -112,6 +115,15 @@ def _closure(item: Any, index: int, path: Path) -> ClosureSpec:
             path, f"unknown closure type {kind!r}; types are: {', '.join(CLOSURE_TYPES)}", f"{key}.type"
         )
     rows, axis = _closure_rows(item, kind, path, key)
+    for extra, owner in CLOSURE_TYPE_KEYS.items():
+        if extra in item and kind != owner:
+            own = [name for name, of in CLOSURE_TYPE_KEYS.items() if of == kind]
+            takes = f"{own[0]} besides name, frames and type" if own else "name, frames and type only"
+            default = "" if "type" in item else f" (without a type it is point: give type: {owner})"
+            raise DescriptionError(
+                path, f"{extra} is given for {owner} closures only, not {kind}; a {kind} closure takes "
+                f"{takes}{default}", f"{key}.{extra}",
+            )
     name = item.get("name", f"closure{index}")
     return ClosureSpec(name=string(name, path, f"{key}.name"), frames=frames, kind=kind, rows=rows, axis=axis)
 

@@ -32,7 +32,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInputError
-from ..validation import short_repr
 
 #: Below this angle [rad] the log-Jacobian coefficients use their Taylor series.
 SERIES_ANGLE = 0.25
@@ -51,26 +50,6 @@ def vector_placement(x: np.ndarray) -> pin.SE3:
     if not norm > 0:
         raise InvalidInputError(f"a pose vector (x, y, z, qx, qy, qz, qw) needs a non-zero quaternion, got {x}")
     return pin.XYZQUATToSE3(np.concatenate([x[:3], quaternion / norm]))
-
-
-def check_placement(value: object, name: str, where: str) -> pin.SE3:
-    """A pose target: a ``pin.SE3`` (copied), or a clear error naming the value.
-
-    Args:
-        value: The target given.
-        name: Its name in the message (``"x"``, ``"the set point"``).
-        where: What it is for, e.g. ``"the pose task of 'ur5'"``.
-
-    Raises:
-        InvalidInputError: It is not a ``pin.SE3`` or holds non-finite numbers.
-    """
-    if not isinstance(value, pin.SE3):
-        raise InvalidInputError(
-            f"{name} for {where} must be a pin.SE3 placement (pin.SE3(R, p)), got {short_repr(value)}"
-        )
-    if not (np.all(np.isfinite(value.rotation)) and np.all(np.isfinite(value.translation))):
-        raise InvalidInputError(f"{name} for {where} must be a finite pin.SE3, got {value}")
-    return pin.SE3(value)
 
 
 def _coefficients(angle: float) -> tuple[float, float]:

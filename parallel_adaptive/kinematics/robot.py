@@ -20,12 +20,11 @@ import pinocchio as pin
 from ..description.blueprint import Blueprint
 from ..exceptions import ConvergenceError, InvalidInputError, MobilityError
 from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
-from ..validation import check_configuration, check_vector
+from ..validation import check_configuration, check_placement, check_vector
 from . import assembly, construction, idle
 from . import state as ks
 from .compilation import compile_closure, end_effector_frame, joint_layout
 from .loading import ROBOTS_DIR, changed_parameters, find_sidecar, load_blueprint, parameter_values
-from .pose import check_placement
 from .state import ConstraintJacobianSplit, SingularityMargins
 
 if TYPE_CHECKING:
@@ -44,6 +43,12 @@ class ParallelRobot(ClosedLoopModel):
     Its methods are thin wrappers of those functions on an internal data, so one
     robot's methods must not be called from two threads at once; functions called
     with a data per thread may share the robot (see docs/architecture.md).
+
+    The methods that take a configuration ``q`` raise
+    :class:`~parallel_adaptive.InvalidInputError` for one of another size, with NaN
+    or infinite entries, or whose quaternions are not of unit norm
+    (:func:`~parallel_adaptive.validation.check_configuration`; ``pin.normalize``
+    puts one back on the manifold).
 
     Args:
         blueprint: The compiled description.
@@ -267,7 +272,8 @@ class ParallelRobot(ClosedLoopModel):
             q_guess: Starting configuration (nq,); the default configuration if None.
 
         Raises:
-            InvalidInputError: ``x`` is not a target of the task (see :meth:`check_task_target`).
+            InvalidInputError: ``x`` is not a target of the task (see :meth:`check_task_target`),
+                or ``q_guess`` is not a configuration (see :func:`~parallel_adaptive.validation.check_configuration`).
             ParallelAdaptiveError: The robot has no end-effector.
             UnreachableTargetError: No assembled configuration reaches ``x`` from the guess.
             SingularityError: The solution is at a parallel singularity.
@@ -281,7 +287,9 @@ class ParallelRobot(ClosedLoopModel):
         """A task target of this robot: a ``pin.SE3`` for a pose task, else a vector (task_dim,).
 
         Raises:
-            InvalidInputError: A pose task's target that is not a ``pin.SE3``, or a
+            InvalidInputError: A pose task's target that is not a finite ``pin.SE3``
+                whose rotation is a rotation matrix (orthonormal, determinant +1; see
+                :func:`~parallel_adaptive.validation.check_placement`), or a
                 ``pin.SE3`` (or a vector of the wrong size) for a vector task.
         """
         where = f"the {'pose task' if self.pose_task else 'task'} of '{self.name}'"

@@ -43,7 +43,7 @@ from .. import validation
 from ..exceptions import InvalidInputError
 from . import process as process
 from .meshcat_objects import meshcat_object
-from .motion import Motion, check_motion
+from .motion import Motion, check_motion, check_points, check_task_values
 from .network import NetworkExposureWarning, exposure_warning, is_loopback
 from .scene import (
     END_EFFECTOR_COLOR,
@@ -58,6 +58,8 @@ from .scene import (
 )
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from numpy.typing import ArrayLike
 
     from ..kinematics.robot import ParallelRobot
@@ -232,29 +234,23 @@ class Viewer:
         pin.forwardKinematics(self.robot.model, self._data, q)
         return pin.updateFramePlacement(self.robot.model, self._data, self.robot.ee_frame_id).translation.copy()
 
-    def task_points(self, x: ArrayLike, fill: ArrayLike | None = None) -> np.ndarray:
-        """World points (N, 3) of task coordinates ``x`` (task_dim,) or (N, task_dim).
+    def task_points(self, x: ArrayLike | pin.SE3 | Sequence[pin.SE3],
+                    fill: ArrayLike | None = None) -> np.ndarray:
+        """World points (N, 3) of task coordinates ``x`` (task_value_dim,) or (N, task_value_dim).
 
         The x, y, z task coordinates set the point; the others come from ``fill``
         ((3,) or (N, 3)), by default the end-effector's current position. Rotation
-        coordinates (roll, pitch, yaw) are not drawn.
+        coordinates (roll, pitch, yaw) are not drawn. For a pose task ``x`` is a
+        ``pin.SE3`` or a list of them, or their 7-vectors ``(p, quaternion)``
+        (as a result's ``x_desired``); only the origin is drawn.
+
+        Raises:
+            InvalidInputError: ``x`` has the wrong shape or is not finite, is a
+                ``pin.SE3`` for a vector task, or a ``pin.SE3`` that is not a placement
+                (:meth:`~parallel_adaptive.ParallelRobot.check_task_target`).
         """
         robot = self.robot
-        if robot.task_dim == 0:
-            raise InvalidInputError(f"robot '{robot.name}' has no task coordinates (no end_effector in its sidecar)")
-        try:
-            x = np.asarray(x, dtype=float)
-        except (TypeError, ValueError) as error:
-            raise InvalidInputError(f"task coordinates must be numbers, got {x!r}") from error
-        shape = x.shape
-        x = x.reshape(1, -1) if x.ndim == 1 else x
-        width = robot.task_value_dim  # a pose's 7-vector (p, quaternion): its first three columns are drawn
-        if x.ndim != 2 or x.shape[1] != width or x.shape[0] == 0:
-            raise InvalidInputError(
-                f"task coordinates ({', '.join(robot.task_coordinates)}) must have shape ({width},) or "
-                f"(N, {width}), got shape {shape}")
-        if not np.all(np.isfinite(x)):
-            raise InvalidInputError("task coordinates hold NaN or infinite values")
+        x = check_task_values(robot, x)
         fill = self.end_effector_position() if fill is None else np.asarray(fill, dtype=float)
         points = np.array(np.broadcast_to(fill, (x.shape[0], 3)))
         for column, row in enumerate(robot.task_rows):
@@ -262,8 +258,11 @@ class Viewer:
                 points[:, row] = x[:, column]
         return points
 
-    def show_target(self, x: ArrayLike | None) -> None:
-        """Mark task coordinates ``x`` (task_dim,) with a purple sphere; None removes it."""
+    def show_target(self, x: ArrayLike | pin.SE3 | None) -> None:
+        """Mark task coordinates ``x`` (task_dim,) with a purple sphere; None removes it.
+
+        For a pose task ``x`` is a ``pin.SE3`` (or its 7-vector); its origin is marked.
+        """
         node = self._node("target")
         if x is None:
             node.delete()
@@ -274,8 +273,11 @@ class Viewer:
         node.set_object(mg.Sphere(0.035 * self._size), mg.MeshPhongMaterial(color=TARGET_COLOR, opacity=0.6))
         node.set_transform(translation(point))
 
-    def show_path(self, points: ArrayLike | None, fill: ArrayLike | None = None) -> None:
-        """Draw a reference path through task coordinates ``points`` (N, task_dim); None removes it."""
+    def show_path(self, points: ArrayLike | Sequence[pin.SE3] | None, fill: ArrayLike | None = None) -> None:
+        """Draw a reference path through task coordinates ``points`` (N, task_dim); None removes it.
+
+        For a pose task ``points`` is a list of ``pin.SE3`` (or their 7-vectors (N, 7)).
+        """
         self._line("path", None if points is None else self.task_points(points, fill), TARGET_COLOR)
 
     def _line(self, name: str, points, color: int) -> None:
@@ -360,10 +362,15 @@ class Viewer:
         """Point the camera at world points (N, 3) [m], all in view; the robot if None.
 
         Args:
-            points: The points to keep in view.
+            points: The points to keep in view, (3,) for one.
             margin: How much wider than the points the view is (1: just fits).
+
+        Raises:
+            InvalidInputError: ``points`` is not finite numbers of shape (3,) or (N, 3),
+                or ``margin`` is not a positive number.
         """
-        points = self._robot_points() if points is None else np.atleast_2d(np.asarray(points, dtype=float))
+        margin = validation.check_positive(margin, "margin")
+        points = self._robot_points() if points is None else check_points(points)
         scene = points @ self._rotation.T
         centre = 0.5 * (scene.max(axis=0) + scene.min(axis=0))
         direction = view_direction(scene)
