@@ -19,8 +19,24 @@ def _listing(names: Iterable[str]) -> str:
     return ", ".join(str(name) for name in names)
 
 
+def _rebuilt(cls: type, args: tuple, state: dict) -> ParallelAdaptiveError:
+    """An error of the family as it was pickled: its message and attributes, its constructor not run again."""
+    error = cls.__new__(cls, *args)
+    error.args = args
+    error.__dict__.update(state)
+    return error
+
+
 class ParallelAdaptiveError(Exception):
-    """Base class of every error raised by parallel_adaptive."""
+    """Base class of every error raised by parallel_adaptive.
+
+    The errors pickle with their message and attributes (a run's error raised in a
+    campaign's worker process reaches the parent whole), although their constructors
+    take other arguments than the message.
+    """
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(self.__dict__))
 
 
 class DescriptionError(ParallelAdaptiveError):

@@ -6,6 +6,7 @@ copied and its sidecar edited. Messages are checked, since users read them.
 
 from __future__ import annotations
 
+import pickle
 import re
 import shutil
 import subprocess
@@ -27,6 +28,7 @@ from parallel_adaptive import (
     UnreachableTargetError,
     load_robot,
 )
+from parallel_adaptive.exceptions import ViewerError
 
 FIVE_BAR = ROBOTS_DIR / "five_bar"
 SIDECAR = yaml.safe_load((FIVE_BAR / "five_bar.yaml").read_text())
@@ -559,3 +561,24 @@ def test_cli_info_prints_the_robot():
     assert re.search(r"^DOF\s+2\s", result.stdout, re.MULTILINE)
     assert re.search(r"^active\s+A, E$", result.stdout, re.MULTILINE)
     assert re.search(r"^summary\s+Planar five-bar linkage \(paper Fig\. 1\), two actuated", result.stdout, re.MULTILINE)
+
+
+def test_every_error_of_the_family_pickles_with_its_message_and_attributes():
+    """A campaign's process and dask workers send a run's error back pickled: it must survive whole."""
+    errors = [
+        ConvergenceError("no convergence", 0.5, 7), UnreachableTargetError("too far", 0.1, 3),
+        DescriptionError("robots/a/a.yaml", "a key is wrong", "closures.c"),
+        NameNotFoundError("robot", "fiv_bar", ["five_bar", "delta"], "robots/"),
+        MobilityError(2, 1, 4, 2, free_joints=["B"], n_free=1),
+        SingularityError("parallel", 1e-9, np.arange(3.0), 1e-6), ViewerError("no port", "127.0.0.1", 7000),
+        InvalidInputError("x must be finite"),
+    ]
+    for error in errors:
+        error.add_note("a note")
+        copy = pickle.loads(pickle.dumps(error))
+        assert type(copy) is type(error) and str(copy) == str(error) and copy.args == error.args
+        assert copy.__notes__ == ["a note"]
+        for name, value in vars(error).items():
+            same = np.array_equal(getattr(copy, name), value) if isinstance(value, np.ndarray) else \
+                getattr(copy, name) == value
+            assert same, name
