@@ -65,6 +65,19 @@ def test_a_pose_target_that_is_not_a_rotation_is_refused(stewart):
     stewart.check_task_target(nearly)
 
 
+def test_a_reference_of_ones_own_whose_first_pose_is_not_a_rotation_is_refused(stewart):
+    """A user's reference object is not checked per step, but its first sample is."""
+    M = _not_a_rotation(stewart)
+
+    class Bad:
+        def evaluate(self, t):
+            return pa.ReferenceSample(M, np.zeros(6), np.zeros(6))
+
+    with pytest.raises(InvalidInputError, match=r"^the position for the reference .* at t = 0 s must be a pin.SE3 "
+                                                r"whose rotation is a rotation matrix"):
+        pa.simulate(stewart, lambda t, q, v: np.zeros(6), Bad(), 0.01, progress=False)
+
+
 # -- 2. a quaternion of q that is not of unit norm -------------------------------------
 def test_a_configuration_with_a_non_unit_quaternion_is_refused(stewart):
     q = stewart.default_configuration()

@@ -332,6 +332,7 @@ def check_sample(sample: ReferenceSample, robot: ParallelRobot, reference: Refer
                 f"{who} gives the position {kin.short_repr(sample.position)} at t = 0 s; the task of "
                 f"'{robot.name}' is the full pose, so it must be a pin.SE3 placement"
             )
+        kin.check_placement(sample.position, "the position", f"{who} at t = 0 s")
         coordinates = "6 finite numbers, the twist (linear, angular) or its rate in world axes of the pose task"
         names = ("velocity", "acceleration")
     elif isinstance(sample.position, pin.SE3):
