@@ -8,11 +8,28 @@ Subclasses carry the offending values as attributes.
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     import numpy as np
+
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def outside_stacklevel() -> int:
+    """The ``stacklevel`` of a ``warnings.warn`` in the calling function that names the caller's code.
+
+    That is the first frame outside parallel_adaptive, however deep in the package
+    the warning is raised (through ``load_robot``, ``with_parameters`` or ``simulate``);
+    the outermost frame of the package when there is none (``python -m parallel_adaptive``).
+    """
+    frame, level = sys._getframe(1), 1
+    while frame.f_back is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE):
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def _listing(names: Iterable[str]) -> str:

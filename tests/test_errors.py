@@ -11,6 +11,7 @@ import re
 import shutil
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -21,6 +22,7 @@ from parallel_adaptive import (
     ConvergenceError,
     DescriptionError,
     InvalidInputError,
+    LinearParametrization,
     MobilityError,
     NameNotFoundError,
     ParallelAdaptiveError,
@@ -582,3 +584,15 @@ def test_every_error_of_the_family_pickles_with_its_message_and_attributes():
             same = np.array_equal(getattr(copy, name), value) if isinstance(value, np.ndarray) else \
                 getattr(copy, name) == value
             assert same, name
+
+
+def test_warnings_name_the_callers_line_however_deep_they_are_raised(tmp_path, monkeypatch):
+    """A warning of the library points at the code that called it, not at the package's internals."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "five_bar").mkdir()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        robot = load_robot("five_bar")  # the shipped robot, though a folder here has its name
+        LinearParametrization(robot, ["l0"], inertia="rods")  # l0 does not change J_T
+    assert len(caught) == 2
+    assert all(warning.filename == __file__ for warning in caught), [(w.filename, w.lineno) for w in caught]

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..exceptions import InvalidInputError, SamplingWarning
+from ..exceptions import InvalidInputError, SamplingWarning, outside_stacklevel
 from .adaptive_task import AdaptiveTaskController
 from .checks import check_gain
 from .gains import Gains, SamplingMargin, ScaledGains, raw_gains, sampling_margin, scale_gains
@@ -155,7 +155,7 @@ class AdaptiveBackstepping(AdaptiveTaskController):
                 f"shortest period at which its sampled loop is unstable ({margin.critical:.3g} s, linearized at the "
                 f"start); sample at {1.0 / margin.safe_period:.3g} Hz or faster (control_period <= "
                 f"{margin.safe_period:.3g} s), {remedy}",
-                SamplingWarning, stacklevel=3,
+                SamplingWarning, stacklevel=outside_stacklevel(),
             )
         return margin
 

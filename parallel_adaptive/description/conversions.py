@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from ..exceptions import DescriptionError, NameNotFoundError
+from ..exceptions import DescriptionError, NameNotFoundError, outside_stacklevel
 from .specs import JointConversion
 
 _REVOLUTES = (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ)
@@ -64,7 +64,7 @@ def _existing(model: pin.Model, conversions: tuple[JointConversion, ...], path: 
             hint = f" (did you mean '{close}'?)" if close else ""
             warnings.warn(f'{path.name}: joint_name lists "{conversion.joint}", which is not a moving joint of the '
                           f"URDF{hint}; it is skipped, as the example-parallel-robots loader does", UserWarning,
-                          stacklevel=4)
+                          stacklevel=outside_stacklevel())
             continue
         if conversion.joint in fixed:
             raise DescriptionError(

@@ -19,7 +19,7 @@ import warnings
 
 import pinocchio as pin
 
-from ..exceptions import ParallelAdaptiveError
+from ..exceptions import ParallelAdaptiveError, outside_stacklevel
 from .conversions import closest
 from .specs import RobotDescription
 
@@ -109,7 +109,7 @@ def reading_notes(tree: pin.Model, model: pin.Model, description: RobotDescripti
         if pairs:
             warnings.warn(f"{description.path.name}: the URDF has closure frames {', '.join(pairs)} that "
                           "closed_loop does not list; their loop is left open (list them in closed_loop, with their "
-                          "type, if they close a loop)", UserWarning, stacklevel=3)
+                          "type, if they close a loop)", UserWarning, stacklevel=outside_stacklevel())
             notes.append(f"the URDF has closure frames {_listing(pairs)} that closed_loop does not list, so their "
                          "loop is left open")
     return tuple(notes)

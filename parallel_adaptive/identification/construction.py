@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError
+from ..exceptions import InvalidInputError, NameNotFoundError, ParametrizationError, outside_stacklevel
 from .base_parameters import BaseParameters, base_maps, reduce_to_base
 from .lifting import Lifting, LiftingSetup, fit_lifting, monomial_name, sample_batch
 from .lifting_checks import (
@@ -140,7 +140,7 @@ def _construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tol
             f"uncertain parameter(s) {', '.join(check.without_effect)} of '{setup.robot.name}' do not change J_T at "
             "measured joint values: Y7 has nothing to adapt them from, and their kinematic estimates will "
             "not move (their effect on the dynamics, if any, is still adapted through Y1); "
-            "par.report.kinematic_without_effect lists them", UserWarning, stacklevel=4,
+            "par.report.kinematic_without_effect lists them", UserWarning, stacklevel=outside_stacklevel(),
         )
     base = reduce_to_base(setup, lifting, kinematics.batch, n_samples, rank_tolerance)
     pruning = prune_monomials(setup, lifting, base, rank_tolerance)

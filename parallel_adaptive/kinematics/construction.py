@@ -19,7 +19,14 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ConvergenceError, DescriptionError, MobilityError, NameNotFoundError, SingularityError
+from ..exceptions import (
+    ConvergenceError,
+    DescriptionError,
+    MobilityError,
+    NameNotFoundError,
+    SingularityError,
+    outside_stacklevel,
+)
 from ..model.closed_loop import ClosedLoopData, ClosedLoopModel
 from . import assembly, idle
 from . import state as ks
@@ -73,7 +80,7 @@ def _lock_dangling(robot: ClosedLoopModel, data: ClosedLoopData, find_idle: bool
         warnings.warn(
             f"{robot.description.path.name}: passive joint(s) {', '.join(dangling)} carry no closure frame and "
             "no end-effector, so nothing determines them; they are locked at their initial values (the "
-            "example-parallel-robots loader leaves them free)", UserWarning, stacklevel=5,
+            "example-parallel-robots loader leaves them free)", UserWarning, stacklevel=outside_stacklevel(),
         )
         return lock(np.concatenate([robot.idx_v_locked, idle.velocity_indices(robot.model, dangling)]))
     raise DescriptionError(

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..description.blueprint import Blueprint
 from ..description.sidecar import load_description
-from ..exceptions import DescriptionError, InvalidInputError, NameNotFoundError
+from ..exceptions import DescriptionError, InvalidInputError, NameNotFoundError, outside_stacklevel
 from ..validation import check_finite_scalar
 
 
@@ -61,7 +61,7 @@ def find_sidecar(name_or_path: str | Path) -> Path:
         if path.exists():
             warnings.warn(
                 f"'{text}' is a shipped robot and also an entry of the current folder; the shipped robot is "
-                f"loaded (give ./{text} to load the local one)", UserWarning, stacklevel=3,
+                f"loaded (give ./{text} to load the local one)", UserWarning, stacklevel=outside_stacklevel(),
             )
         return find_sidecar(ROBOTS_DIR / text)
     if path.suffix.lower() == ".urdf":

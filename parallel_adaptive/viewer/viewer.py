@@ -40,7 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import validation
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, outside_stacklevel
 from . import process as process
 from .meshcat_objects import meshcat_object
 from .motion import Motion, check_motion, check_points, check_task_values
@@ -140,7 +140,7 @@ class Viewer:
             self.close()
             raise
         if not is_loopback(host):
-            warnings.warn(exposure_warning(host, self.port), NetworkExposureWarning, stacklevel=2)
+            warnings.warn(exposure_warning(host, self.port), NetworkExposureWarning, stacklevel=outside_stacklevel())
         if open:
             webbrowser.open(self.url(), new=2)
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import pinocchio as pin
 
-from ..exceptions import DescriptionError
+from ..exceptions import DescriptionError, outside_stacklevel
 from ..native_output import call_quietly, native_errors, one_line
 
 if TYPE_CHECKING:
@@ -154,7 +154,7 @@ def urdf_visuals(robot: ParallelRobot) -> pin.GeometryModel | None:
     xml, missing = _confined_urdf(robot, xml)
     if missing:
         warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded (missing mesh file(s): "
-                      f"{'; '.join(missing)}); drawing its joints and rods only", stacklevel=3)
+                      f"{'; '.join(missing)}); drawing its joints and rods only", stacklevel=outside_stacklevel())
         return None
     try:
         geometry, output = call_quietly(pin.buildGeomFromUrdfString, robot.model, xml, pin.GeometryType.VISUAL,
@@ -162,12 +162,12 @@ def urdf_visuals(robot: ParallelRobot) -> pin.GeometryModel | None:
     except Exception as error:  # Pinocchio raises RuntimeError or ValueError for unreadable meshes
         reason = "; ".join([_geometry_failure(error), *native_errors(getattr(error, "native_output", ""))])
         warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded ({reason}); drawing its joints and rods "
-                      "only", stacklevel=3)
+                      "only", stacklevel=outside_stacklevel())
         return None
     errors = native_errors(output)
     if errors:
         warnings.warn(f"the URDF visuals of '{robot.name}' cannot be loaded (Pinocchio's URDF parser: "
-                      f"{'; '.join(errors)}); drawing its joints and rods only", stacklevel=3)
+                      f"{'; '.join(errors)}); drawing its joints and rods only", stacklevel=outside_stacklevel())
         return None
     return geometry
 
