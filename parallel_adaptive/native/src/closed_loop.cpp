@@ -79,6 +79,7 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
   if (plan_.square && np) {
     lu_ = Eigen::PartialPivLU<Matrix>(np);
     newton_lu_ = Eigen::PartialPivLU<Matrix>(np);
+    identity_ = Matrix::Identity(np, np);
   }
   step_ = Vector::Zero(np);
   dv_ = Vector::Zero(nv);
@@ -130,7 +131,19 @@ void ClosedLoopKernel::closure_rows(const Vector* v) {
   }
 }
 
+void ClosedLoopKernel::pseudo_inverse() {
+  Eigen::JacobiSVD<Matrix> svd(Ap_, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Vector& s = svd.singularValues();
+  const double cutoff = 1e-15 * (s.size() ? s.maxCoeff() : 0.0);
+  Vector inverse = Vector::Zero(s.size());
+  for (Eigen::Index i = 0; i < s.size(); ++i) inverse[i] = s[i] > cutoff ? 1.0 / s[i] : 0.0;
+  Ap_inv_ = svd.matrixV() * inverse.asDiagonal() * svd.matrixU().transpose();
+  solve_with_lu_ = false;
+}
+
 Status ClosedLoopKernel::passive_inverse(bool check) {
+  // unchecked: P_p, Ṗ_p from the LU factors (or a pseudo-inverse), σ bound and orientation
+  // left as the last checked evaluation set them; checked: A_p⁻¹, its bound and det's sign
   const Eigen::Index np = static_cast<Eigen::Index>(plan_.idx_v_passive.size());
   for (Eigen::Index j = 0; j < np; ++j) Ap_.col(j) = A.col(plan_.idx_v_passive[static_cast<size_t>(j)]);
   auto sigma_min = [&]() {
@@ -138,32 +151,25 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
     Eigen::JacobiSVD<Matrix> svd(Ap_);
     return svd.singularValues().size() ? svd.singularValues().minCoeff() : 0.0;
   };
-  auto pseudo_inverse = [&]() {
-    Eigen::JacobiSVD<Matrix> svd(Ap_, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Vector& s = svd.singularValues();
-    const double cutoff = 1e-15 * (s.size() ? s.maxCoeff() : 0.0);
-    Vector inverse = Vector::Zero(s.size());
-    for (Eigen::Index i = 0; i < s.size(); ++i) inverse[i] = s[i] > cutoff ? 1.0 / s[i] : 0.0;
-    Ap_inv_ = svd.matrixV() * inverse.asDiagonal() * svd.matrixU().transpose();
-  };
   bool inverted = false;
   solve_with_lu_ = false;
   if (plan_.square) {
     lu_.compute(Ap_);
     const double det = lu_.determinant();
-    orientation = det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
-    if (!check && det != 0.0 && std::isfinite(det)) {  // P_p and Ṗ_p by the factors, no inverse, no bound
-      solve_with_lu_ = true;
+    const bool regular = det != 0.0 && std::isfinite(det);
+    if (!check) {
+      if (regular) {
+        solve_with_lu_ = true;
+      } else {
+        pseudo_inverse();
+      }
       return Status::ok;
     }
-    Ap_inv_ = lu_.inverse();
-    inverted = det != 0.0 && std::isfinite(det) && Ap_inv_.allFinite();
+    orientation = det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
+    Ap_inv_.noalias() = lu_.solve(identity_);  // the inverse into its buffer: no allocation
+    inverted = regular && Ap_inv_.allFinite();
     const double norm = inverted ? Ap_inv_.norm() : 0.0;
     sigma_bound = norm > 0.0 && std::isfinite(norm) ? 1.0 / norm : 0.0;
-    if (!check) {
-      if (!inverted) pseudo_inverse();
-      return Status::ok;
-    }
     if (sigma_bound >= plan_.singularity_tolerance) return Status::ok;
   } else if (!check) {
     pseudo_inverse();
@@ -232,13 +238,16 @@ Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, 
   if (plan_.n_constraints) {
     closure_rows(&v);
     dependency_by_factors(nominal.lu_);
-    orientation = nominal.orientation;
+    if (!(Pp_.allFinite() && Pdot_p_.allFinite())) return compute_state(q, v, false);  // factors that overflow
   }
   if (plan_.has_task) task_rows();
   return Status::ok;
 }
 
 void ClosedLoopKernel::pinocchio_calls_moved(const Vector& q, const Vector& v, const std::vector<char>& moved) {
+  bool any = false;
+  for (const char m : moved) any = any || m;
+  if (!any) return;
   pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
   for (size_t s = 0; s < plan_.frames.size() && s < moved.size(); ++s) {
     if (!moved[s]) continue;
@@ -259,7 +268,9 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
     if (status != Status::ok) return status;
     if (solve_with_lu_) {
       dependency_by_factors(lu_);
-    } else {
+      if (!(Pp_.allFinite() && Pdot_p_.allFinite())) pseudo_inverse();  // factors that overflow
+    }
+    if (!solve_with_lu_) {
       dependency_rows();
       AdotP_.noalias() = Adot.lazyProduct(P);
       Pdot_p_.noalias() = -Ap_inv_.lazyProduct(AdotP_);
@@ -294,6 +305,10 @@ Status ClosedLoopKernel::compute_positions(const Vector& q, bool check) {
     const Status status = passive_inverse(check);
     if (status != Status::ok) return status;
     dependency_rows();
+    if (solve_with_lu_ && !Pp_.allFinite()) {  // factors that overflow
+      pseudo_inverse();
+      dependency_rows();
+    }
   }
   if (plan_.has_task) J_T.noalias() = X_.bottomRows(X_.rows() - plan_.n_translation).lazyProduct(P);
   return Status::ok;

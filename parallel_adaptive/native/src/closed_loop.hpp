@@ -89,7 +89,8 @@ class ClosedLoopKernel {
 
   // results of the last evaluation
   Matrix A, Adot, P, Pdot, J_T, J_T_dot;
-  // sigma_bound: 1/‖A_p⁻¹‖_F, a lower bound of σ_min(A_p), computed by the evaluations that check
+  // sigma_bound: 1/‖A_p⁻¹‖_F, a lower bound of σ_min(A_p), and orientation: the sign of
+  // det(A_p), both set by the evaluations that check (the others leave them)
   double sigma_bound = 0.0, orientation = 0.0;
   int iterations = 0;
   double residual_norm = 0.0;
@@ -98,6 +99,7 @@ class ClosedLoopKernel {
   void frame_jacobians(bool rate);
   void closure_rows(const Vector* v);
   Status passive_inverse(bool check);
+  void pseudo_inverse();        // Ap_inv_ by SVD (a singular or non-square A_p); allocates
   bool solve_with_lu_ = false;  // P_p, Ṗ_p from lu_ (unchecked, square, regular) rather than Ap_inv_
   void constraint_rows_passive();
   void dependency_rows();
@@ -114,7 +116,7 @@ class ClosedLoopKernel {
   // every buffer is sized once, at construction: an evaluation allocates nothing on the
   // regular path (a singular A_p's SVD and a non-square one's pseudo-inverse do)
   Matrix stacked_, stacked_rate_;  // the frame Jacobians and their rates, slot by slot (6 n_frames, nv)
-  Matrix X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_;
+  Matrix X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_, identity_;  // identity_: (n_passive, n_passive)
   Matrix Ad_, Pp_, AdotP_, Pdot_p_;            // (m, n_active), (n_passive, n_active), ...
   Eigen::Matrix<double, 3, Eigen::Dynamic> dw_, rotation_rows_, rotation_rate_;  // (3, nv)
   Eigen::PartialPivLU<Matrix> lu_, newton_lu_;
