@@ -28,6 +28,8 @@ def outside_stacklevel() -> int:
     """
     frame, level = sys._getframe(1), 1
     while frame.f_back is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE):
+        if frame.f_back.f_code.co_filename.startswith("<frozen"):  # runpy under python -m parallel_adaptive
+            break
         frame, level = frame.f_back, level + 1
     return level
 

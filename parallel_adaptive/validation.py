@@ -175,7 +175,8 @@ def check_configuration(model: HasTree, q: object) -> np.ndarray:
     """
     tree = model.tree
     q = check_vector(q, tree.nq, "q")
-    if tree.nq != tree.nv and not pin.isNormalized(tree, q, NORM_TOLERANCE):
+    # Pinocchio compares the squared norm: |‖u‖² − 1| ≤ 2 ε is |‖u‖ − 1| ≤ ε to first order
+    if tree.nq != tree.nv and not pin.isNormalized(tree, q, 2.0 * NORM_TOLERANCE):
         raise InvalidInputError(_unnormalized(tree, q))
     return q
 
@@ -189,7 +190,7 @@ def _unnormalized(tree: pin.Model, q: np.ndarray) -> str:
         part = slice(joint.idx_q, joint.idx_q + joint.nq)
         alone = pin.neutral(tree)
         alone[part] = q[part]
-        if not pin.isNormalized(tree, alone, NORM_TOLERANCE):
+        if not pin.isNormalized(tree, alone, 2.0 * NORM_TOLERANCE):
             kind = joint.shortname()
             unit = ("quaternion (x, y, z, w)" if "Spherical" in kind or "FreeFlyer" in kind
                     else "(cos, sin)" if "Unbounded" in kind or "Planar" in kind else "Lie-group coordinates")

@@ -602,3 +602,21 @@ def test_the_relations_snap_to_the_fractions_python_finds():
     values = np.concatenate([3.0 * rng.standard_normal(5000), [1 / 3, -2 / 7 + 1e-9, 0.5, 5 / 24, 1e-12, 0.0, -1.0]])
     expected = [float(Fraction(x).limit_denominator(24)) for x in values.tolist()]
     np.testing.assert_array_equal(nearest_fractions(values.reshape(3, -1), 24).ravel(), expected)
+
+
+def test_constructions_in_threads_restore_the_blas_threads_when_all_are_done():
+    """The one-thread BLAS limit of overlapping constructions is lifted once, by the last to finish."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from threadpoolctl import threadpool_info
+
+    def blas_threads():
+        return [pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"]
+
+    before = blas_threads()
+    robot = nominal("five_bar")
+    with ThreadPoolExecutor(3) as pool:
+        for _ in range(2):
+            list(pool.map(lambda names: LinearParametrization(robot, names, inertia="rods"),
+                          [["l11"], ["l21"], ["l11", "l21"]]))
+    assert blas_threads() == before

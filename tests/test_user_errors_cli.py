@@ -28,6 +28,7 @@ from parallel_adaptive.cli import main
 from parallel_adaptive.experiments import reproduce as reproduce_module
 from parallel_adaptive.experiments.campaigns import ExecutorError, run_campaign
 from parallel_adaptive.files import OutputError
+from parallel_adaptive.simulation.results import result_path
 
 DT = 1e-3
 CAMPAIGN = dict(duration=0.02, executor="serial", progress=False, report=False)
@@ -194,3 +195,9 @@ def test_main_stops_quietly_when_stdout_breaks(monkeypatch, capsys):
     monkeypatch.setattr("parallel_adaptive.cli._info", broken)
     assert main(["info", "five_bar"]) == 1  # capsys's stdout has no file descriptor to point elsewhere
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize(("name", "written"), [("run_dt0.001", "run_dt0.001.npz"), ("sweep_k1.5", "sweep_k1.5.npz"),
+                                              ("run.NPZ", "run.npz"), ("run", "run.npz"), ("run.npz", "run.npz")])
+def test_a_result_name_with_a_number_keeps_it_and_gains_npz(tmp_path, name, written):
+    assert result_path(tmp_path / name, "--out") == tmp_path / written

@@ -18,8 +18,10 @@ is a :class:`Construction`.
 
 from __future__ import annotations
 
+import threading
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -94,11 +96,11 @@ def construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tole
               row_supports: bool) -> Construction:
     """Fit, check and reduce the lifting of a setup, and choose its fast paths (module docstring).
 
-    Its linear algebra runs on one BLAS thread: the systems are small (the Delta's
-    relations are a 228 × 114 least-squares problem, 3 ms on one thread), and more
-    threads only add their start-up and, when another process holds a core, their
-    waits (up to a second for that problem on a busy two-core machine); the results
-    do not depend on the machine's thread count either.
+    In the main thread its linear algebra runs on one BLAS thread: the systems are
+    small (the Delta's relations are a 228 × 114 least-squares problem, 3 ms on one
+    thread), and more threads only add their start-up and, when another process holds
+    a core, their waits (up to a second for that problem on a busy two-core machine).
+    In other threads the limit, which is process-wide, is not touched.
 
     Args:
         setup: The nominal robot, the uncertain lengths, the inertial model, the spread and the seed.
@@ -114,8 +116,23 @@ def construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tole
     Warns:
         UserWarning: An uncertain length does not change ``J_T`` at measured joint values.
     """
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _one_blas_thread():
         return _construct(setup, degree, n_samples, rank_tolerance, row_supports)
+
+
+@contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """BLAS on one thread for a construction in the main thread; other threads are left alone.
+
+    The limit is process-wide, and a limit set and lifted by overlapping constructions
+    in threads (a campaign's thread executor) can leave the process on one thread.
+    A process pool's workers construct in their main thread.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
 
 
 def _construct(setup: LiftingSetup, degree: int | None, n_samples: int, rank_tolerance: float,

@@ -273,6 +273,9 @@ class SimulationResult:
 def result_path(path: str | os.PathLike[str], option: str) -> Path:
     """The file a result given as ``path`` goes to: ``path``, with ``.npz`` added when it has no suffix.
 
+    A name whose last dot starts a number (``run_dt0.001``, ``sweep_k1.5``) has no
+    suffix: ``.npz`` is added after it. ``.NPZ`` is ``.npz``.
+
     Args:
         path: The file asked for.
         option: How the user named it (e.g. ``"--out"``, ``"stream_to"``), for the message.
@@ -284,12 +287,13 @@ def result_path(path: str | os.PathLike[str], option: str) -> Path:
     path = Path(path)
     if path.is_dir():
         raise OutputError(path, f"{option} {path}: is a folder; give the path of a file to write")
-    if path.suffix == ".npz":
-        return path
-    if path.suffix:
-        raise InvalidInputError(f"{option} {path}: a result file ends in .npz, not {path.suffix}; give "
+    suffix = path.suffix
+    if suffix.lower() == ".npz":
+        return path.with_suffix(".npz")
+    if suffix and not suffix[1:].isdigit():
+        raise InvalidInputError(f"{option} {path}: a result file ends in .npz, not {suffix}; give "
                                 f"{path.with_suffix('.npz')} (or {path}.npz to keep the whole name)")
-    return path.with_suffix(".npz")
+    return path.with_name(path.name + ".npz")
 
 
 def _empty_in_memory(name, shape):
