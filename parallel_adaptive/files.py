@@ -55,9 +55,6 @@ class OutputError(ParallelAdaptiveError, OSError):
     def __str__(self) -> str:  # OSError would format its arguments otherwise
         return self.args[0]
 
-    def __reduce__(self) -> tuple[type[OutputError], tuple[str, str, str | None]]:
-        return type(self), (self.path, self.args[0], self.fallback)
-
 
 def reason_of(error: OSError) -> str:
     """What went wrong in a failed file-system call, without the path (e.g. "No space left on device")."""

@@ -31,6 +31,7 @@ from parallel_adaptive import (
     load_robot,
 )
 from parallel_adaptive.exceptions import ViewerError
+from parallel_adaptive.files import OutputError
 
 FIVE_BAR = ROBOTS_DIR / "five_bar"
 SIDECAR = yaml.safe_load((FIVE_BAR / "five_bar.yaml").read_text())
@@ -573,7 +574,7 @@ def test_every_error_of_the_family_pickles_with_its_message_and_attributes():
         NameNotFoundError("robot", "fiv_bar", ["five_bar", "delta"], "robots/"),
         MobilityError(2, 1, 4, 2, free_joints=["B"], n_free=1),
         SingularityError("parallel", 1e-9, np.arange(3.0), 1e-6), ViewerError("no port", "127.0.0.1", 7000),
-        InvalidInputError("x must be finite"),
+        InvalidInputError("x must be finite"), OutputError("out/run.npz", "out/run.npz: cannot write", "/tmp/fallback"),
     ]
     for error in errors:
         error.add_note("a note")
