@@ -1,5 +1,6 @@
 #include "closed_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -181,27 +182,30 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
   return Status::ok;
 }
 
-void ClosedLoopKernel::dependency_rows() {
-  // P_p = −A_p⁻¹ A_d on the passive rows of P
+bool ClosedLoopKernel::dependency_rows(const Eigen::PartialPivLU<Matrix>* lu, bool rate) {
+  // P_p = −A_p⁻¹ A_d and Ṗ_p = −A_p⁻¹ Ȧ P, by the factors `lu` or (null) by Ap_inv_
+  auto solve = [&](const Matrix& rhs, Matrix& out) {
+    if (lu) {
+      out.noalias() = lu->solve(rhs);
+      out = -out;
+    } else {
+      out.noalias() = -Ap_inv_.lazyProduct(rhs);
+    }
+  };
   for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad_.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
-  if (solve_with_lu_) {  // an unchecked evaluation: the factors, no inverse
-    Pp_.noalias() = lu_.solve(Ad_);
-    Pp_ = -Pp_;
-  } else {
-    Pp_.noalias() = -Ap_inv_.lazyProduct(Ad_);
-  }
+  solve(Ad_, Pp_);
   for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
+  if (!rate) return Pp_.allFinite();
+  AdotP_.noalias() = Adot.lazyProduct(P);
+  solve(AdotP_, Pdot_p_);
+  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
+  return Pp_.allFinite() && Pdot_p_.allFinite();
 }
 
-void ClosedLoopKernel::dependency_by_factors(const Eigen::PartialPivLU<Matrix>& lu) {
-  for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) Ad_.col(static_cast<Eigen::Index>(j)) = A.col(plan_.idx_v_active[j]);
-  Pp_.noalias() = lu.solve(Ad_);
-  Pp_ = -Pp_;
-  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) P.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
-  AdotP_.noalias() = Adot.lazyProduct(P);
-  Pdot_p_.noalias() = lu.solve(AdotP_);
-  Pdot_p_ = -Pdot_p_;
-  for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
+void ClosedLoopKernel::passive_rows(bool rate) {
+  if (dependency_rows(solve_with_lu_ ? &lu_ : nullptr, rate) || !solve_with_lu_) return;
+  pseudo_inverse();  // factors that overflow
+  dependency_rows(nullptr, rate);
 }
 
 void ClosedLoopKernel::task_rows() {
@@ -214,9 +218,8 @@ void ClosedLoopKernel::task_rows() {
 Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
                                               const std::vector<char>& moved) {
   if (!nominal.solve_with_lu_ || moved.size() != plan_.frames.size()) return compute_state(q, v, false);
-  bool any = false;
-  for (const char m : moved) any = any || m;
-  if (any) pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
+  if (std::find(moved.begin(), moved.end(), 1) != moved.end())
+    pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
   for (size_t s = 0; s < plan_.frames.size(); ++s) {
     const int frame = plan_.frames[s];
     const auto id = static_cast<pin::FrameIndex>(frame);
@@ -237,17 +240,14 @@ Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, 
   Pdot.setZero();
   if (plan_.n_constraints) {
     closure_rows(&v);
-    dependency_by_factors(nominal.lu_);
-    if (!(Pp_.allFinite() && Pdot_p_.allFinite())) return compute_state(q, v, false);  // factors that overflow
+    if (!dependency_rows(&nominal.lu_, true)) return compute_state(q, v, false);  // factors that overflow
   }
   if (plan_.has_task) task_rows();
   return Status::ok;
 }
 
 void ClosedLoopKernel::pinocchio_calls_moved(const Vector& q, const Vector& v, const std::vector<char>& moved) {
-  bool any = false;
-  for (const char m : moved) any = any || m;
-  if (!any) return;
+  if (std::find(moved.begin(), moved.end(), 1) == moved.end()) return;
   pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
   for (size_t s = 0; s < plan_.frames.size() && s < moved.size(); ++s) {
     if (!moved[s]) continue;
@@ -266,16 +266,7 @@ Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool ch
     closure_rows(&v);
     const Status status = passive_inverse(check);
     if (status != Status::ok) return status;
-    if (solve_with_lu_) {
-      dependency_by_factors(lu_);
-      if (!(Pp_.allFinite() && Pdot_p_.allFinite())) pseudo_inverse();  // factors that overflow
-    }
-    if (!solve_with_lu_) {
-      dependency_rows();
-      AdotP_.noalias() = Adot.lazyProduct(P);
-      Pdot_p_.noalias() = -Ap_inv_.lazyProduct(AdotP_);
-      for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) Pdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
-    }
+    passive_rows(true);
   }
   if (plan_.has_task) task_rows();
   return Status::ok;
@@ -304,11 +295,7 @@ Status ClosedLoopKernel::compute_positions(const Vector& q, bool check) {
     closure_rows(nullptr);
     const Status status = passive_inverse(check);
     if (status != Status::ok) return status;
-    dependency_rows();
-    if (solve_with_lu_ && !Pp_.allFinite()) {  // factors that overflow
-      pseudo_inverse();
-      dependency_rows();
-    }
+    passive_rows(false);
   }
   if (plan_.has_task) J_T.noalias() = X_.bottomRows(X_.rows() - plan_.n_translation).lazyProduct(P);
   return Status::ok;

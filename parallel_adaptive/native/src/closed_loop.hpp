@@ -102,9 +102,12 @@ class ClosedLoopKernel {
   void pseudo_inverse();        // Ap_inv_ by SVD (a singular or non-square A_p); allocates
   bool solve_with_lu_ = false;  // P_p, Ṗ_p from lu_ (unchecked, square, regular) rather than Ap_inv_
   void constraint_rows_passive();
-  void dependency_rows();
-  // P_p, Ṗ_p from A, Ȧ with the factors `lu` of A_p, written into P, Ṗ
-  void dependency_by_factors(const Eigen::PartialPivLU<Matrix>& lu);
+  // P_p (and with `rate` Ṗ_p) from A, Ȧ into P, Ṗ, by the factors `lu` of A_p or (null)
+  // Ap_inv_; false if they are not finite
+  bool dependency_rows(const Eigen::PartialPivLU<Matrix>* lu, bool rate);
+  // dependency_rows after passive_inverse: by lu_ when it stands for the inverse, and by
+  // the pseudo-inverse when its factors overflow
+  void passive_rows(bool rate);
   // J_T = X_task P, J̇_T = Ẋ_task P + X_task Ṗ
   void task_rows();
 

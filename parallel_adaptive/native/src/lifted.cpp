@@ -68,10 +68,16 @@ struct SlotineLiBackward : pin::fusion::JointUnaryVisitorBase<SlotineLiBackward>
   }
 };
 
+// out = Σ_j weights(row, j) · kernels[j]'s `member` (P, Ṗ, J_T or J̇_T)
+void combine(Matrix& out, const Matrix& weights, Eigen::Index row,
+             const std::vector<std::shared_ptr<ClosedLoopKernel>>& kernels, Matrix ClosedLoopKernel::*member) {
+  out.setZero();
+  for (size_t j = 0; j < kernels.size(); ++j) out += weights(row, static_cast<Eigen::Index>(j)) * ((*kernels[j]).*member);
+}
+
 }  // namespace
 
-RegressorTree::RegressorTree(const pin::Model& tree) : model(tree), twin(tree), data(tree) {
-  twin.gravity.setZero();
+RegressorTree::RegressorTree(const pin::Model& tree) : model(tree), data(tree) {
   for (size_t j = 1; j < model.joints.size(); ++j) {
     const std::string kind = model.joints[j].shortname();
     const int start = model.joints[j].idx_v();
@@ -180,9 +186,7 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
   w_r_ = Vector::Zero(nv);
   a_r_ = Vector::Zero(nv);
   q_tree_ = Vector::Zero(trees_.empty() ? 0 : trees_.front().model.nq);
-  v_tree_ = w_r_tree_ = a_r_tree_ = first_ = second_ = zero_ = Vector::Zero(nv_tree_);
-  const Eigen::Index columns = trees_.empty() ? 0 : 10 * (trees_.front().model.njoints - 1);
-  Y_ = Matrix::Zero(nv_tree_, columns);
+  v_tree_ = w_r_tree_ = a_r_tree_ = Vector::Zero(nv_tree_);
   Y_used_ = Matrix::Zero(nv_tree_, static_cast<Eigen::Index>(used_.size()));
   P_tree_ = Matrix::Zero(nv_tree_, na_);
   PtY_ = Matrix::Zero(na_, static_cast<Eigen::Index>(samples_.size() * used_.size()));
@@ -209,28 +213,15 @@ Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
     if (status != Status::ok) return status;
     // P and Ṗ are affine in the lengths when A_p is shared: each sample's is its mix of the anchors'
     for (size_t s = 0; s < samples_.size(); ++s) {
-      Matrix& P = P_mix_[s];
-      Matrix& Pdot = Pdot_mix_[s];
-      P.setZero();
-      Pdot.setZero();
-      for (size_t a = 0; a < anchors_.size(); ++a) {
-        const double c = mix_(static_cast<Eigen::Index>(s), static_cast<Eigen::Index>(a));
-        P += c * anchors_[a]->P;
-        Pdot += c * anchors_[a]->Pdot;
-      }
+      const Eigen::Index row = static_cast<Eigen::Index>(s);
+      combine(P_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::P);
+      combine(Pdot_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::Pdot);
     }
   }
   if (!task_) return Status::ok;
   for (Eigen::Index i = 0; i < basis_map_.rows(); ++i) {
-    Matrix& J = basis[static_cast<size_t>(i)];
-    Matrix& dJ = basis_rate[static_cast<size_t>(i)];
-    J.setZero();
-    dJ.setZero();
-    for (size_t s = 0; s < evaluated.size(); ++s) {
-      const double c = basis_map_(i, static_cast<Eigen::Index>(s));
-      J += c * evaluated[s]->J_T;
-      dJ += c * evaluated[s]->J_T_dot;
-    }
+    combine(basis[static_cast<size_t>(i)], basis_map_, i, evaluated, &ClosedLoopKernel::J_T);
+    combine(basis_rate[static_cast<size_t>(i)], basis_map_, i, evaluated, &ClosedLoopKernel::J_T_dot);
   }
   return Status::ok;
 }
@@ -243,14 +234,7 @@ void LiftedKernel::pinocchio_calls() {
     for (size_t a = 1; a < anchors_.size(); ++a) anchors_[a]->pinocchio_calls_moved(q_, v_, moved_[a]);
   }
   const Vector& q = kept_v_.empty() ? q_ : q_tree_;
-  for (RegressorTree& tree : trees_) {
-    if (two_calls) {
-      pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
-      pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
-    } else {
-      tree.slotine_li(q, kept_v_.empty() ? v_ : v_tree_, w_r_tree_, a_r_tree_, Y_used_);
-    }
-  }
+  for (RegressorTree& tree : trees_) tree.slotine_li(q, kept_v_.empty() ? v_ : v_tree_, w_r_tree_, a_r_tree_, Y_used_);
 }
 
 const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
@@ -286,15 +270,7 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
     }
     tree.correct(v, w_r_tree_, a_r_tree_);
     // Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g
-    if (two_calls) {
-      first_ = 0.5 * (v + w_r_tree_);
-      second_ = 0.5 * (v - w_r_tree_);
-      Y_ = pin::computeJointTorqueRegressor(tree.model, tree.data, q, first_, a_r_tree_);
-      Y_ -= pin::computeJointTorqueRegressor(tree.twin, tree.data, q, second_, zero_);
-      for (Eigen::Index c = 0; c < n_used; ++c) Y_used_.col(c) = Y_.col(used_[static_cast<size_t>(c)]);
-    } else {
-      tree.slotine_li(q, v, w_r_tree_, a_r_tree_, Y_used_);
-    }
+    tree.slotine_li(q, v, w_r_tree_, a_r_tree_, Y_used_);
     PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P->transpose().lazyProduct(Y_used_);
   }
   // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)

@@ -24,10 +24,9 @@ namespace parallel_adaptive {
 // linear, so the two calls' body accelerations differ by S a_r + ½(V × S w + W × S v)
 // (plus the joint bias c(u₁) − c(u₂) where the motion subspace moves) and their body
 // regressors by B((V + W)/2, A) − B((V − W)/2, 0); only the columns G reads are projected
-// onto the ancestors' joints. The twin (Y₀'s model) is kept for the two-call form, which
-// the tests compare against.
+// onto the ancestors' joints (tests/test_native.py compares it with the two calls).
 struct RegressorTree {
-  pinocchio::Model model, twin;
+  pinocchio::Model model;
   pinocchio::Data data;
   Indices angular, planar, free;  // first velocity index of each ball, planar and free-flyer joint
   explicit RegressorTree(const pinocchio::Model& tree);
@@ -90,7 +89,6 @@ class LiftedKernel {
 
   std::vector<Matrix> basis, basis_rate;  // (k+1) × (task_dim, n_active): J_i and J̇_i
   long evaluations = 0;  // how many evaluate calls: which state the buffers hold
-  bool two_calls = false;  // the Slotine–Li regressor from two Pinocchio calls instead of one pass
 
  private:
   std::vector<std::shared_ptr<ClosedLoopKernel>> samples_, anchors_;
@@ -103,8 +101,8 @@ class LiftedKernel {
   Matrix adapted_;
   int na_, task_, nv_tree_;
   // buffers, sized at construction
-  Vector q_, v_, q_tree_, v_tree_, w_r_, a_r_, w_r_tree_, a_r_tree_, first_, second_, zero_;
-  Matrix Y_, Y_used_, P_tree_, PtY_, Yb_, Y1_;
+  Vector q_, v_, q_tree_, v_tree_, w_r_, a_r_, w_r_tree_, a_r_tree_;
+  Matrix Y_used_, P_tree_, PtY_, Yb_, Y1_;
 };
 
 }  // namespace parallel_adaptive

@@ -177,10 +177,7 @@ NB_MODULE(kernels, m) {
       .def("bases", &bases)
       .def_prop_ro("n_samples", &LiftedKernel::n_samples)
       .def_prop_ro("n_anchors", &LiftedKernel::n_anchors)
-      .def_ro("evaluations", &LiftedKernel::evaluations)
-      .def_rw("two_calls", &LiftedKernel::two_calls,
-              "compute the Slotine–Li regressor from two Pinocchio torque-regressor calls (polarization) "
-              "instead of one pass");
+      .def_ro("evaluations", &LiftedKernel::evaluations);
 
   nb::class_<TaskLaw>(m, "TaskLaw")
       .def("compute",
