@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
@@ -43,6 +44,29 @@ void place_frame(const pin::Model& model, pin::Data& data, int frame) {
 Eigen::Block<Matrix> slot(Matrix& stack, size_t s) { return stack.middleRows(6 * static_cast<Eigen::Index>(s), 6); }
 Eigen::Block<const Matrix> angular(const Matrix& stack, size_t s) {
   return stack.middleRows(6 * static_cast<Eigen::Index>(s) + 3, 3);
+}
+
+// out = scale · A⁻¹ rhs by the factors of `lu` (P A = L U), column by column: for the small
+// systems here, substitution is several times cheaper than Eigen's blocked triangular solves
+void lu_solve(const Eigen::PartialPivLU<Matrix>& lu, const Matrix& rhs, Matrix& out, double scale) {
+  const Matrix& LU = lu.matrixLU();
+  const auto& permutation = lu.permutationP().indices();
+  const Eigen::Index n = LU.rows();
+  for (Eigen::Index c = 0; c < rhs.cols(); ++c) {
+    double* x = out.col(c).data();
+    for (Eigen::Index i = 0; i < n; ++i) x[permutation[i]] = scale * rhs(i, c);
+    for (Eigen::Index j = 0; j < n; ++j) {  // L, unit lower triangular, by columns
+      const double xj = x[j];
+      const double* column = LU.col(j).data();
+      for (Eigen::Index i = j + 1; i < n; ++i) x[i] -= column[i] * xj;
+    }
+    for (Eigen::Index j = n - 1; j >= 0; --j) {  // U, by columns
+      const double* column = LU.col(j).data();
+      const double xj = x[j] / column[j];
+      x[j] = xj;
+      for (Eigen::Index i = 0; i < j; ++i) x[i] -= column[i] * xj;
+    }
+  }
 }
 
 }  // namespace
@@ -106,13 +130,16 @@ void ClosedLoopKernel::frame_jacobians(bool rate) {
   if (rate) Xd_.noalias() = selection_ * stacked_rate_;
 }
 
-void ClosedLoopKernel::closure_rows(const Vector* v) {
+void ClosedLoopKernel::closure_rows(const Vector* v, const SharedSlots* shared) {
   const bool rate = v != nullptr;
   for (int i = 0; i < plan_.n_translation; ++i) {
+    if (shared && !shared->row_moved[static_cast<size_t>(i)]) continue;
     A.row(plan_.translation_order[static_cast<size_t>(i)]) = X_.row(i);
     if (rate) Adot.row(plan_.translation_order[static_cast<size_t>(i)]) = Xd_.row(i);
   }
-  for (const RotationSlot& slot : plan_.rotation_slots) {
+  for (size_t r = 0; r < plan_.rotation_slots.size(); ++r) {
+    const RotationSlot& slot = plan_.rotation_slots[r];
+    if (shared && !shared->rotation_moved[r]) continue;
     const auto& R2 = data_.oMf[static_cast<size_t>(plan_.frames[static_cast<size_t>(slot.slot2)])].rotation();
     const size_t s1 = static_cast<size_t>(slot.slot1), s2 = static_cast<size_t>(slot.slot2);
     dw_ = angular(stacked_, s1) - angular(stacked_, s2);
@@ -167,7 +194,7 @@ Status ClosedLoopKernel::passive_inverse(bool check) {
       return Status::ok;
     }
     orientation = det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
-    Ap_inv_.noalias() = lu_.solve(identity_);  // the inverse into its buffer: no allocation
+    lu_solve(lu_, identity_, Ap_inv_, 1.0);  // the inverse into its buffer: no allocation
     inverted = regular && Ap_inv_.allFinite();
     const double norm = inverted ? Ap_inv_.norm() : 0.0;
     sigma_bound = norm > 0.0 && std::isfinite(norm) ? 1.0 / norm : 0.0;
@@ -186,8 +213,7 @@ bool ClosedLoopKernel::dependency_rows(const Eigen::PartialPivLU<Matrix>* lu, bo
   // P_p = −A_p⁻¹ A_d and Ṗ_p = −A_p⁻¹ Ȧ P, by the factors `lu` or (null) by Ap_inv_
   auto solve = [&](const Matrix& rhs, Matrix& out) {
     if (lu) {
-      out.noalias() = lu->solve(rhs);
-      out = -out;
+      lu_solve(*lu, rhs, out, -1.0);
     } else {
       out.noalias() = -Ap_inv_.lazyProduct(rhs);
     }
@@ -215,46 +241,92 @@ void ClosedLoopKernel::task_rows() {
   J_T_dot.noalias() += X_.bottomRows(task).lazyProduct(Pdot);
 }
 
-Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
-                                              const std::vector<char>& moved) {
-  if (!nominal.solve_with_lu_ || moved.size() != plan_.frames.size()) return compute_state(q, v, false);
-  if (std::find(moved.begin(), moved.end(), 1) != moved.end())
-    pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
-  for (size_t s = 0; s < plan_.frames.size(); ++s) {
-    const int frame = plan_.frames[s];
-    const auto id = static_cast<pin::FrameIndex>(frame);
-    const Eigen::Index row = 6 * static_cast<Eigen::Index>(s);
-    if (moved[s]) {
-      pin::getFrameJacobian(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
-      place_frame(model_, data_, frame);
-      pin::getFrameJacobianTimeVariation(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_rate_, s));
-    } else {
-      stacked_.middleRows(row, 6) = nominal.stacked_.middleRows(row, 6);
-      stacked_rate_.middleRows(row, 6) = nominal.stacked_rate_.middleRows(row, 6);
-      data_.oMf[static_cast<size_t>(frame)] = nominal.data_.oMf[static_cast<size_t>(frame)];
+SharedSlots ClosedLoopKernel::shared_slots(const std::vector<char>& moved) const {
+  if (moved.size() != plan_.frames.size()) throw std::invalid_argument("one moved flag per frame slot");
+  SharedSlots shared{moved, {}, {}, std::vector<char>(static_cast<size_t>(selection_.rows()), 0),
+                     std::vector<char>(plan_.rotation_slots.size(), 0), {}};
+  std::vector<char> support(static_cast<size_t>(model_.njoints), 0);
+  for (size_t s = 0; s < moved.size(); ++s) {
+    if (!moved[s]) continue;
+    const pin::JointIndex joint = model_.frames[static_cast<size_t>(plan_.frames[s])].parentJoint;
+    for (const pin::JointIndex j : model_.supports[joint]) support[j] = 1;
+  }
+  for (int j = 1; j < model_.njoints; ++j)  // a parent's index is below its children's
+    if (support[static_cast<size_t>(j)]) shared.joints.push_back(j);
+  for (Eigen::Index r = 0; r < selection_.outerSize(); ++r) {
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(selection_, r); it; ++it) {
+      if (moved[static_cast<size_t>(it.col() / 6)]) {
+        shared.rows.push_back(static_cast<int>(r));
+        shared.row_moved[static_cast<size_t>(r)] = 1;
+        break;
+      }
     }
   }
-  X_.noalias() = selection_ * stacked_;
-  Xd_.noalias() = selection_ * stacked_rate_;
+  for (size_t r = 0; r < plan_.rotation_slots.size(); ++r) {
+    const RotationSlot& slot = plan_.rotation_slots[r];
+    if (!moved[static_cast<size_t>(slot.slot1)] && !moved[static_cast<size_t>(slot.slot2)]) continue;
+    shared.rotation_moved[r] = 1;
+    for (const int s : {slot.slot1, slot.slot2}) {
+      if (!moved[static_cast<size_t>(s)] && std::find(shared.copied.begin(), shared.copied.end(), s) == shared.copied.end())
+        shared.copied.push_back(s);
+    }
+  }
+  return shared;
+}
+
+void ClosedLoopKernel::moved_jacobians(const Vector& q, const Vector& v, const SharedSlots& shared) {
+  // computeJointJacobiansTimeVariation's step on the supporting joints only: the moved
+  // slots' Jacobians read nothing else
+  using Pass = pin::impl::JointJacobiansTimeVariationForwardStep<double, 0, pin::JointCollectionDefaultTpl, Vector, Vector>;
+  const Pass::ArgsType args(model_, data_, q, v);
+  for (const int j : shared.joints) Pass::run(model_.joints[static_cast<size_t>(j)], data_.joints[static_cast<size_t>(j)], args);
+  for (size_t s = 0; s < plan_.frames.size(); ++s) {
+    if (!shared.moved[s]) continue;
+    const int frame = plan_.frames[s];
+    const auto id = static_cast<pin::FrameIndex>(frame);
+    pin::getFrameJacobian(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
+    place_frame(model_, data_, frame);
+    pin::getFrameJacobianTimeVariation(model_, data_, id, pin::LOCAL_WORLD_ALIGNED, slot(stacked_rate_, s));
+  }
+}
+
+Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
+                                              const SharedSlots& shared) {
+  if (!nominal.solve_with_lu_ || shared.moved.size() != plan_.frames.size()) return compute_state(q, v, false);
+  moved_jacobians(q, v, shared);
+  // X and Ẋ are the nominal's but in the rows that read a moved slot
+  X_ = nominal.X_;
+  Xd_ = nominal.Xd_;
+  for (const int r : shared.rows) {
+    X_.row(r).setZero();
+    Xd_.row(r).setZero();
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(selection_, r); it; ++it) {
+      const bool own = shared.moved[static_cast<size_t>(it.col() / 6)];
+      X_.row(r) += it.value() * (own ? stacked_ : nominal.stacked_).row(it.col());
+      Xd_.row(r) += it.value() * (own ? stacked_rate_ : nominal.stacked_rate_).row(it.col());
+    }
+  }
+  for (const int s : shared.copied) {  // what the rotation rows read of the slots not moved
+    const size_t k = static_cast<size_t>(s);
+    slot(stacked_, k) = nominal.stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
+    slot(stacked_rate_, k) = nominal.stacked_rate_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
+    const size_t frame = static_cast<size_t>(plan_.frames[k]);
+    data_.oMf[frame] = nominal.data_.oMf[frame];
+  }
   P = P_identity_;
   Pdot.setZero();
   if (plan_.n_constraints) {
-    closure_rows(&v);
+    A = nominal.A;
+    Adot = nominal.Adot;
+    closure_rows(&v, &shared);
     if (!dependency_rows(&nominal.lu_, true)) return compute_state(q, v, false);  // factors that overflow
   }
   if (plan_.has_task) task_rows();
   return Status::ok;
 }
 
-void ClosedLoopKernel::pinocchio_calls_moved(const Vector& q, const Vector& v, const std::vector<char>& moved) {
-  if (std::find(moved.begin(), moved.end(), 1) == moved.end()) return;
-  pin::computeJointJacobiansTimeVariation(model_, data_, q, v);
-  for (size_t s = 0; s < plan_.frames.size() && s < moved.size(); ++s) {
-    if (!moved[s]) continue;
-    const auto frame = static_cast<pin::FrameIndex>(plan_.frames[s]);
-    pin::getFrameJacobian(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, slot(stacked_, s));
-    pin::getFrameJacobianTimeVariation(model_, data_, frame, pin::LOCAL_WORLD_ALIGNED, slot(stacked_rate_, s));
-  }
+void ClosedLoopKernel::pinocchio_calls_moved(const Vector& q, const Vector& v, const SharedSlots& shared) {
+  moved_jacobians(q, v, shared);
 }
 
 Status ClosedLoopKernel::compute_state(const Vector& q, const Vector& v, bool check) {

@@ -52,6 +52,17 @@ struct Plan {
   double singularity_tolerance;
 };
 
+// What compute_state_shared reads of a model whose lengths move only some frame slots
+// (ClosedLoopKernel::shared_slots): those slots, the joints that support them, and the rows
+// of the stacked selection X that read them.
+struct SharedSlots {
+  std::vector<char> moved;  // per slot of the plan's frames
+  Indices joints;           // the moved slots' supporting joints, parents first
+  Indices rows;             // the rows of X (and Ẋ) that read a moved slot
+  std::vector<char> row_moved, rotation_moved;  // per row of X, per rotation slot: reads a moved slot
+  Indices copied;  // the slots not moved that a rotation slot reads with a moved one
+};
+
 // Outcome of a state evaluation that may meet a singularity.
 enum class Status { ok = 0, singular = 1, not_converged = 2, not_finite = 3 };
 
@@ -73,12 +84,16 @@ class ClosedLoopKernel {
   // leave A_p and Ȧ_p unchanged (a shared passive block): the other slots' rows are the
   // nominal's, and P_p, Ṗ_p are solved with its factors of A_p. Without such factors (a
   // singular or non-square A_p) the model is evaluated in full.
+  // Only the moved slots' supporting joints are passed through, and only the rows of X
+  // that read them recomputed (`shared`, from shared_slots).
   Status compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
-                              const std::vector<char>& moved);
+                              const SharedSlots& shared);
+  // the slots flagged in `moved` (one flag per slot), their joints and rows
+  SharedSlots shared_slots(const std::vector<char>& moved) const;
   // the Pinocchio calls of compute_state alone (for the benchmarks' floor)
   void pinocchio_calls(const Vector& q, const Vector& v);
-  // those of compute_state_shared: the Jacobian pass and the moved slots' frame Jacobians
-  void pinocchio_calls_moved(const Vector& q, const Vector& v, const std::vector<char>& moved);
+  // those of compute_state_shared: the moved slots' joints and frame Jacobians
+  void pinocchio_calls_moved(const Vector& q, const Vector& v, const SharedSlots& shared);
   // Newton on the passive coordinates (assembly.solve_passive, no singularity check).
   Status solve_passive(Vector& q, double max_step = 0.5);
 
@@ -97,7 +112,12 @@ class ClosedLoopKernel {
 
  private:
   void frame_jacobians(bool rate);
-  void closure_rows(const Vector* v);
+  // the time-variation pass of computeJointJacobiansTimeVariation on `joints` alone, and
+  // the moved slots' frame Jacobians and rates
+  void moved_jacobians(const Vector& q, const Vector& v, const SharedSlots& shared);
+  // A (and with v, Ȧ) from X and the stacked rotations; with `shared`, the rows that read a
+  // moved slot alone
+  void closure_rows(const Vector* v, const SharedSlots* shared = nullptr);
   Status passive_inverse(bool check);
   void pseudo_inverse();        // Ap_inv_ by SVD (a singular or non-square A_p); allocates
   bool solve_with_lu_ = false;  // P_p, Ṗ_p from lu_ (unchecked, square, regular) rather than Ap_inv_

@@ -29,6 +29,9 @@ AdaptiveLaw::AdaptiveLaw(std::shared_ptr<LiftedKernel> lifted, LawGains gains, d
   rate = Vector::Zero(n1_ + k_);
   rate7_ = Vector::Zero(k_);
   Y1t_rho_ = Vector::Zero(n1_);
+  const Matrix& G = gains_.Gamma1;
+  if (G.size() && G.rows() == G.cols() && (G - Matrix(G.diagonal().asDiagonal())).cwiseAbs().maxCoeff() == 0.0)
+    gamma1_diagonal_ = G.diagonal();
 }
 
 Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const VectorRef& x, const VectorRef& x_dot,
@@ -95,7 +98,11 @@ Status AdaptiveLaw::compute(const VectorRef& q, const VectorRef& v, const Vector
   force_.noalias() -= gains_.K * rho;
   allocate(q);
   Y1t_rho_.noalias() = Y1.transpose() * rho;
-  rate.head(n1_).noalias() = -gains_.Gamma1 * Y1t_rho_;
+  if (gamma1_diagonal_.size()) {
+    rate.head(n1_) = -gamma1_diagonal_.cwiseProduct(Y1t_rho_);
+  } else {
+    rate.head(n1_).noalias() = -gains_.Gamma1 * Y1t_rho_;
+  }
   rate.tail(k_) = rate7_;
   return Status::ok;
 }

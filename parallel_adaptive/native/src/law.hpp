@@ -72,6 +72,8 @@ class AdaptiveLaw : public TaskLaw {
   int n1_, k_, na_, task_;
   Matrix J_, J_dot_, J_e_, J_e_dot_;
   TaskInverse inverse_;  // Ĵ_e⁻¹, or Ĵ_e⁺ for a redundant task
+  // Γ1's diagonal when it is diagonal (dθ̂1/dt is then an element-wise product), else empty
+  Vector gamma1_diagonal_;
   Vector v_active_, weighted_, nu_, nu_dot_, u_, rate7_, J_dot_qr_, basis_v_, basis_qr_, Y1t_rho_;
   Vector posture_, zeta_, task_buffer_, task_buffer2_, joint_buffer_, force_;
   MinimumNorm minimum_norm_;

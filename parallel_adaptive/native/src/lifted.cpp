@@ -158,13 +158,13 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
       throw std::invalid_argument("anchors need a mix (K, k+1), a basis map (k+1, k+1) and moved slots per anchor");
     basis_map_ = std::move(anchor_basis);
     const size_t n_frames = anchors_.front()->plan().frames.size();
-    for (const Indices& slots : moved) {
+    for (size_t a = 0; a < moved.size(); ++a) {
       std::vector<char> flags(n_frames, 0);
-      for (const int s : slots) {
+      for (const int s : moved[a]) {
         if (s < 0 || static_cast<size_t>(s) >= n_frames) throw std::invalid_argument("a moved slot is not a frame slot");
         flags[static_cast<size_t>(s)] = 1;
       }
-      moved_.push_back(std::move(flags));
+      moved_.push_back(anchors_[a]->shared_slots(flags));
     }
     P_mix_.assign(samples_.size(), anchors_.front()->P);
     Pdot_mix_.assign(samples_.size(), anchors_.front()->Pdot);

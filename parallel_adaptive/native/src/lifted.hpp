@@ -93,7 +93,7 @@ class LiftedKernel {
  private:
   std::vector<std::shared_ptr<ClosedLoopKernel>> samples_, anchors_;
   Matrix basis_map_, mix_;
-  std::vector<std::vector<char>> moved_;  // per anchor, per slot of the plan's frames
+  std::vector<SharedSlots> moved_;  // per anchor: the slots its lengths move, their joints and rows
   std::vector<Matrix> P_mix_, Pdot_mix_;  // the samples' P, Ṗ with anchors
   std::vector<RegressorTree> trees_;
   Indices kept_q_, kept_v_, used_;
