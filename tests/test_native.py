@@ -168,7 +168,11 @@ def _tree_of_every_joint_kind() -> pin.Model:
 
 
 def test_the_one_pass_slotine_li_regressor_is_pinocchios_two_calls():
-    """The kernel's one-pass regressor against polarization by Pinocchio's torque regressor, any joint."""
+    """The kernel's one-pass regressor against polarization by Pinocchio's torque regressor, any joint.
+
+    The kernel forms ``Pᵀ Y`` without ``Y``: with ``P = I`` that is ``Y`` itself, and with a
+    random ``P`` the projection of Pinocchio's rows.
+    """
     model = _tree_of_every_joint_kind()
     twin = pin.Model(model)
     twin.gravity.setZero()
@@ -181,11 +185,16 @@ def test_the_one_pass_slotine_li_regressor_is_pinocchios_two_calls():
         expected = pin.computeJointTorqueRegressor(model, data, q, (v + w_r) / 2, a_r).copy()
         expected -= pin.computeJointTorqueRegressor(twin, twin_data, q, (v - w_r) / 2, np.zeros(model.nv))
         used = sorted(rng.choice(expected.shape[1], 40, replace=False).tolist())
+        projection = rng.standard_normal((model.nv, 3))
         for columns in (used, list(range(expected.shape[1]))):
-            np.testing.assert_allclose(one_pass(model.saveToString(), q, v, w_r, a_r, columns), expected[:, columns],
-                                       rtol=0.0, atol=AGREEMENT * _scale(expected))
+            for P in (np.eye(model.nv), projection):
+                np.testing.assert_allclose(one_pass(model.saveToString(), q, v, w_r, a_r, columns, P),
+                                           P.T @ expected[:, columns], rtol=0.0,
+                                           atol=AGREEMENT * _scale(P.T @ expected))
     with pytest.raises(ValueError, match="sorted"):
-        one_pass(model.saveToString(), q, v, w_r, a_r, [3, 2])
+        one_pass(model.saveToString(), q, v, w_r, a_r, [3, 2], projection)
+    with pytest.raises(ValueError, match="nv rows"):
+        one_pass(model.saveToString(), q, v, w_r, a_r, used, projection[1:])
 
 
 def test_the_regressor_follows_the_evaluation_it_is_given():

@@ -98,6 +98,9 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
   Pp_ = Matrix::Zero(np, na);
   AdotP_ = Matrix::Zero(m, na);
   Pdot_p_ = Matrix::Zero(np, na);
+  dA_ = dAdot_ = Matrix::Zero(m, na);
+  dP = dPdot = Matrix::Zero(nv, na);
+  dX_row_ = dXd_row_ = Eigen::RowVectorXd::Zero(nv);
   dw_.setZero(3, nv);
   rotation_rows_.setZero(3, nv);
   rotation_rate_.setZero(3, nv);
@@ -111,7 +114,7 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
   q_next_ = Vector::Zero(model_.nq);
   if (plan_.has_task) {
     J_T = Matrix::Zero(rows - plan_.n_translation, na);
-    J_T_dot = J_T;
+    J_T_dot = dJ_T = dJ_T_dot = J_T;
   }
 }
 
@@ -244,7 +247,7 @@ void ClosedLoopKernel::task_rows() {
 SharedSlots ClosedLoopKernel::shared_slots(const std::vector<char>& moved) const {
   if (moved.size() != plan_.frames.size()) throw std::invalid_argument("one moved flag per frame slot");
   SharedSlots shared{moved, {}, {}, std::vector<char>(static_cast<size_t>(selection_.rows()), 0),
-                     std::vector<char>(plan_.rotation_slots.size(), 0), {}};
+                     std::vector<char>(plan_.rotation_slots.size(), 0), {}, {}, {}};
   std::vector<char> support(static_cast<size_t>(model_.njoints), 0);
   for (size_t s = 0; s < moved.size(); ++s) {
     if (!moved[s]) continue;
@@ -270,6 +273,11 @@ SharedSlots ClosedLoopKernel::shared_slots(const std::vector<char>& moved) const
       if (!moved[static_cast<size_t>(s)] && std::find(shared.copied.begin(), shared.copied.end(), s) == shared.copied.end())
         shared.copied.push_back(s);
     }
+    for (size_t k = 0; k < slot.rows.size(); ++k) shared.constraint_rows.push_back(slot.row + static_cast<int>(k));
+  }
+  for (const int r : shared.rows) {
+    if (r < plan_.n_translation) shared.constraint_rows.push_back(plan_.translation_order[static_cast<size_t>(r)]);
+    else shared.task_rows.push_back(r - plan_.n_translation);
   }
   return shared;
 }
@@ -290,13 +298,21 @@ void ClosedLoopKernel::moved_jacobians(const Vector& q, const Vector& v, const S
   }
 }
 
-Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
-                                              const SharedSlots& shared) {
-  if (!nominal.solve_with_lu_ || shared.moved.size() != plan_.frames.size()) return compute_state(q, v, false);
+void ClosedLoopKernel::compute_difference(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
+                                          const SharedSlots& shared) {
+  const Eigen::Index task = plan_.has_task ? J_T.rows() : 0;
+  if (!nominal.solve_with_lu_ || shared.moved.size() != plan_.frames.size()) {
+    compute_state(q, v, false);  // no factors to share: in full
+    dP = P - nominal.P;
+    dPdot = Pdot - nominal.Pdot;
+    if (task) {
+      dJ_T = J_T - nominal.J_T;
+      dJ_T_dot = J_T_dot - nominal.J_T_dot;
+    }
+    return;
+  }
   moved_jacobians(q, v, shared);
-  // X and Ẋ are the nominal's but in the rows that read a moved slot
-  X_ = nominal.X_;
-  Xd_ = nominal.Xd_;
+  // this model's rows of X and Ẋ that read a moved slot (the others are the nominal's)
   for (const int r : shared.rows) {
     X_.row(r).setZero();
     Xd_.row(r).setZero();
@@ -306,23 +322,50 @@ Status ClosedLoopKernel::compute_state_shared(const Vector& q, const Vector& v, 
       Xd_.row(r) += it.value() * (own ? stacked_rate_ : nominal.stacked_rate_).row(it.col());
     }
   }
-  for (const int s : shared.copied) {  // what the rotation rows read of the slots not moved
-    const size_t k = static_cast<size_t>(s);
-    slot(stacked_, k) = nominal.stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
-    slot(stacked_rate_, k) = nominal.stacked_rate_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
-    const size_t frame = static_cast<size_t>(plan_.frames[k]);
-    data_.oMf[frame] = nominal.data_.oMf[frame];
-  }
-  P = P_identity_;
-  Pdot.setZero();
+  const Eigen::Index na = static_cast<Eigen::Index>(plan_.idx_v_active.size());
+  dP.setZero();
+  dPdot.setZero();
   if (plan_.n_constraints) {
-    A = nominal.A;
-    Adot = nominal.Adot;
-    closure_rows(&v, &shared);
-    if (!dependency_rows(&nominal.lu_, true)) return compute_state(q, v, false);  // factors that overflow
+    for (const int s : shared.copied) {  // what the rotation rows read of the slots not moved
+      const size_t k = static_cast<size_t>(s);
+      slot(stacked_, k) = nominal.stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
+      slot(stacked_rate_, k) = nominal.stacked_rate_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
+      const size_t frame = static_cast<size_t>(plan_.frames[k]);
+      data_.oMf[frame] = nominal.data_.oMf[frame];
+    }
+    closure_rows(&v, &shared);  // the rows of A, Ȧ that read a moved slot
+    dA_.setZero();
+    dAdot_.setZero();
+    for (const int r : shared.constraint_rows) {
+      for (Eigen::Index j = 0; j < na; ++j) {
+        const int column = plan_.idx_v_active[static_cast<size_t>(j)];
+        dA_(r, j) = A(r, column) - nominal.A(r, column);
+        dAdot_(r, j) = Adot(r, column) - nominal.Adot(r, column);
+      }
+    }
+    lu_solve(nominal.lu_, dA_, Pp_, -1.0);  // dP_p = −A_p⁻¹ dA_a
+    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) dP.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
+    AdotP_.noalias() = nominal.Adot.lazyProduct(dP);  // Ȧ_p dP_p: dP's active rows are zero
+    AdotP_ += dAdot_;
+    lu_solve(nominal.lu_, AdotP_, Pdot_p_, -1.0);
+    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i)
+      dPdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
   }
-  if (plan_.has_task) task_rows();
-  return Status::ok;
+  P = nominal.P + dP;
+  Pdot = nominal.Pdot + dPdot;
+  if (!task) return;
+  const auto X_task = nominal.X_.bottomRows(task), Xd_task = nominal.Xd_.bottomRows(task);
+  dJ_T.noalias() = X_task.lazyProduct(dP);
+  dJ_T_dot.noalias() = X_task.lazyProduct(dPdot);
+  dJ_T_dot.noalias() += Xd_task.lazyProduct(dP);
+  for (const int r : shared.task_rows) {  // dX_T (P + dP) and dX_T (Ṗ + dṖ) + dẊ_T (P + dP)
+    const Eigen::Index row = plan_.n_translation + r;
+    dX_row_ = X_.row(row) - nominal.X_.row(row);
+    dXd_row_ = Xd_.row(row) - nominal.Xd_.row(row);
+    dJ_T.row(r).noalias() += dX_row_.lazyProduct(P);
+    dJ_T_dot.row(r).noalias() += dX_row_.lazyProduct(Pdot);
+    dJ_T_dot.row(r).noalias() += dXd_row_.lazyProduct(P);
+  }
 }
 
 void ClosedLoopKernel::pinocchio_calls_moved(const Vector& q, const Vector& v, const SharedSlots& shared) {

@@ -52,15 +52,17 @@ struct Plan {
   double singularity_tolerance;
 };
 
-// What compute_state_shared reads of a model whose lengths move only some frame slots
+// What compute_difference reads of a model whose lengths move only some frame slots
 // (ClosedLoopKernel::shared_slots): those slots, the joints that support them, and the rows
-// of the stacked selection X that read them.
+// of the stacked selection X and of A that read them.
 struct SharedSlots {
   std::vector<char> moved;  // per slot of the plan's frames
   Indices joints;           // the moved slots' supporting joints, parents first
   Indices rows;             // the rows of X (and Ẋ) that read a moved slot
   std::vector<char> row_moved, rotation_moved;  // per row of X, per rotation slot: reads a moved slot
   Indices copied;  // the slots not moved that a rotation slot reads with a moved one
+  Indices constraint_rows;  // the rows of A that read a moved slot
+  Indices task_rows;        // the task rows (of J_T) that read a moved slot
 };
 
 // Outcome of a state evaluation that may meet a singularity.
@@ -79,20 +81,23 @@ class ClosedLoopKernel {
   // RNEA τ(q, v, a) and the gravity torques g(q) of the tree, on the kernel's data
   const Vector& rnea(const Vector& q, const Vector& v, const Vector& a);
   const Vector& gravity(const Vector& q);
-  // compute_state (unchecked) of a model whose lengths differ from `nominal`'s (evaluated
-  // at the same state) only where they move the frames of the slots flagged in `moved`, and
-  // leave A_p and Ȧ_p unchanged (a shared passive block): the other slots' rows are the
-  // nominal's, and P_p, Ṗ_p are solved with its factors of A_p. Without such factors (a
-  // singular or non-square A_p) the model is evaluated in full.
-  // Only the moved slots' supporting joints are passed through, and only the rows of X
-  // that read them recomputed (`shared`, from shared_slots).
-  Status compute_state_shared(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
-                              const SharedSlots& shared);
+  // The differences dP, dṖ, dJ_T, dJ̇_T of this model's state from `nominal`'s (evaluated
+  // unchecked at the same state), for a model whose lengths differ from the nominal's only
+  // where they move the frames of the slots in `shared` (from shared_slots), and leave A_p
+  // and Ȧ_p unchanged (a shared passive block). Only the moved slots' supporting joints are
+  // passed through and only the rows that read them formed; with dA_a, dȦ_a those rows'
+  // changes,
+  //   dP_p = −A_p⁻¹ dA_a,   dṖ_p = −A_p⁻¹ (dȦ_a + Ȧ_p dP_p),
+  //   dJ_T = X_T dP + dX_T (P + dP),   dJ̇_T = X_T dṖ + Ẋ_T dP + dX_T (Ṗ + dṖ) + dẊ_T (P + dP),
+  // exactly, by the nominal's factors of A_p. Without such factors (a singular or
+  // non-square A_p) the model is evaluated in full and the differences taken.
+  void compute_difference(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
+                          const SharedSlots& shared);
   // the slots flagged in `moved` (one flag per slot), their joints and rows
   SharedSlots shared_slots(const std::vector<char>& moved) const;
   // the Pinocchio calls of compute_state alone (for the benchmarks' floor)
   void pinocchio_calls(const Vector& q, const Vector& v);
-  // those of compute_state_shared: the moved slots' joints and frame Jacobians
+  // those of compute_difference: the moved slots' joints and frame Jacobians
   void pinocchio_calls_moved(const Vector& q, const Vector& v, const SharedSlots& shared);
   // Newton on the passive coordinates (assembly.solve_passive, no singularity check).
   Status solve_passive(Vector& q, double max_step = 0.5);
@@ -104,6 +109,8 @@ class ClosedLoopKernel {
 
   // results of the last evaluation
   Matrix A, Adot, P, Pdot, J_T, J_T_dot;
+  // results of the last compute_difference
+  Matrix dP, dPdot, dJ_T, dJ_T_dot;
   // sigma_bound: 1/‖A_p⁻¹‖_F, a lower bound of σ_min(A_p), and orientation: the sign of
   // det(A_p), both set by the evaluations that check (the others leave them)
   double sigma_bound = 0.0, orientation = 0.0;
@@ -141,6 +148,8 @@ class ClosedLoopKernel {
   Matrix stacked_, stacked_rate_;  // the frame Jacobians and their rates, slot by slot (6 n_frames, nv)
   Matrix X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_, identity_;  // identity_: (n_passive, n_passive)
   Matrix Ad_, Pp_, AdotP_, Pdot_p_;            // (m, n_active), (n_passive, n_active), ...
+  Matrix dA_, dAdot_;                          // (m, n_active): compute_difference's changed rows
+  Eigen::RowVectorXd dX_row_, dXd_row_;        // (nv): a task row's change
   Eigen::Matrix<double, 3, Eigen::Dynamic> dw_, rotation_rows_, rotation_rate_;  // (3, nv)
   Eigen::PartialPivLU<Matrix> lu_, newton_lu_;
   Vector residual_, step_, dv_, q_next_;

@@ -14,57 +14,46 @@ namespace {
 
 using Motions = std::vector<pin::Motion>;
 
-// Forward pass: data.v = V (of v), W (of w_r), data.a_gf = A, the difference of the two
-// calls' body accelerations (gravity once, at the root)
+// Forward pass: data.v = V (of v), tree.W (of w_r), tree.U (of P's columns), data.a_gf = A,
+// the difference of the two calls' body accelerations (gravity once, at the root)
 struct SlotineLiForward : pin::fusion::JointUnaryVisitorBase<SlotineLiForward> {
-  typedef boost::fusion::vector<const pin::Model&, pin::Data&, Motions&, const Vector&, const Vector&,
-                                const Vector&, const Vector&, const Vector&, const Vector&>
+  typedef boost::fusion::vector<RegressorTree&, const Vector&, const Vector&, const Vector&, const Vector&,
+                                const Matrix&>
       ArgsType;
 
   template <typename JointModel>
   static void algo(const pin::JointModelBase<JointModel>& jmodel,
-                   pin::JointDataBase<typename JointModel::JointDataDerived>& jdata, const pin::Model& model,
-                   pin::Data& data, Motions& W, const Vector& q, const Vector& v, const Vector& w, const Vector& a,
-                   const Vector& half_sum, const Vector& half_difference) {
+                   pin::JointDataBase<typename JointModel::JointDataDerived>& jdata, RegressorTree& tree,
+                   const Vector& q, const Vector& v, const Vector& w, const Vector& a, const Matrix& P) {
+    const pin::Model& model = tree.model;
+    pin::Data& data = tree.data;
     const pin::JointIndex i = jmodel.id();
     const pin::JointIndex parent = model.parents[i];
     jmodel.calc(jdata.derived(), q, v);
     data.liMi[i] = model.jointPlacements[i] * jdata.M();
     const pin::Motion vJ(jdata.v());
     const pin::Motion wJ(jdata.S() * jmodel.jointVelocitySelector(w));
+    auto& U = tree.U[i];
+    U.noalias() = jdata.S().matrix() * P.middleRows(jmodel.idx_v(), jmodel.nv());
     data.v[i] = vJ;
-    W[i] = wJ;
+    tree.W[i] = wJ;
     if (parent > 0) {
       data.v[i] += data.liMi[i].actInv(data.v[parent]);
-      W[i] += data.liMi[i].actInv(W[parent]);
+      tree.W[i] += data.liMi[i].actInv(tree.W[parent]);
+      pin::motionSet::se3ActionInverse<pin::ADDTO>(data.liMi[i], tree.U[parent], U);
     }
     pin::Motion& A = data.a_gf[i];
     A = jdata.S() * jmodel.jointVelocitySelector(a);
-    A += 0.5 * ((data.v[i] ^ wJ) + (W[i] ^ vJ));  // ½(V × S w + W × S v): v_i × S u₁ − v_i × S u₂
+    A += 0.5 * ((data.v[i] ^ wJ) + (tree.W[i] ^ vJ));  // ½(V × S w + W × S v): v_i × S u₁ − v_i × S u₂
     A += data.liMi[i].actInv(data.a_gf[parent]);
     using Bias = typename JointModel::JointDataDerived::Bias_t;
     if constexpr (!std::is_same<Bias, pin::MotionZeroTpl<double, 0>>::value) {  // c(u₁) − c(u₂)
-      jmodel.calc(jdata.derived(), q, half_sum);
+      jmodel.calc(jdata.derived(), q, tree.half_sum);
       const pin::Motion c1(jdata.c());
-      jmodel.calc(jdata.derived(), q, half_difference);
+      jmodel.calc(jdata.derived(), q, tree.half_difference);
       A += c1;
       A -= pin::Motion(jdata.c());
     }
-  }
-};
-
-// Backward step: the joint's rows of a body's used columns, which then move to the parent's frame
-struct SlotineLiBackward : pin::fusion::JointUnaryVisitorBase<SlotineLiBackward> {
-  typedef Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 10> Block;
-  typedef boost::fusion::vector<const pin::Model&, pin::Data&, Block&, Matrix&, const Eigen::Index&> ArgsType;
-
-  template <typename JointModel>
-  static void algo(const pin::JointModelBase<JointModel>& jmodel,
-                   pin::JointDataBase<typename JointModel::JointDataDerived>& jdata, const pin::Model& model,
-                   pin::Data& data, Block& projected, Matrix& Y, const Eigen::Index& offset) {
-    const pin::JointIndex i = jmodel.id();
-    Y.block(jmodel.idx_v(), offset, jmodel.nv(), projected.cols()).noalias() = jdata.S().transpose() * projected;
-    if (model.parents[i] > 0) pin::forceSet::se3Action(data.liMi[i], projected, projected);
   }
 };
 
@@ -73,6 +62,15 @@ void combine(Matrix& out, const Matrix& weights, Eigen::Index row,
              const std::vector<std::shared_ptr<ClosedLoopKernel>>& kernels, Matrix ClosedLoopKernel::*member) {
   out.setZero();
   for (size_t j = 0; j < kernels.size(); ++j) out += weights(row, static_cast<Eigen::Index>(j)) * ((*kernels[j]).*member);
+}
+
+// the same of anchors given by the first one's `member` and the others' differences from it:
+// Σ_j w_j X_j = (Σ_j w_j) X_0 + Σ_{j>0} w_j (X_j − X_0)
+void combine_differences(Matrix& out, const Matrix& weights, Eigen::Index row,
+                         const std::vector<std::shared_ptr<ClosedLoopKernel>>& anchors, Matrix ClosedLoopKernel::*member,
+                         Matrix ClosedLoopKernel::*difference) {
+  out = weights.row(row).sum() * ((*anchors.front()).*member);
+  for (size_t j = 1; j < anchors.size(); ++j) out += weights(row, static_cast<Eigen::Index>(j)) * ((*anchors[j]).*difference);
 }
 
 }  // namespace
@@ -103,7 +101,7 @@ void RegressorTree::correct(const Vector& v, const Vector& w_r, Vector& a_r) con
   }
 }
 
-void RegressorTree::use_columns(const Indices& used) {
+void RegressorTree::use_columns(const Indices& used, int projections) {
   const size_t n = static_cast<size_t>(model.njoints);
   local.assign(n, Indices());
   offset.assign(n, 0);
@@ -115,20 +113,21 @@ void RegressorTree::use_columns(const Indices& used) {
     local[joint].push_back(used[c] % 10);
   }
   W.assign(n, pin::Motion::Zero());
+  U.assign(n, Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, projections));
   half_sum = half_difference = Vector::Zero(model.nv);
 }
 
-void RegressorTree::slotine_li(const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r, Matrix& Y) {
+void RegressorTree::slotine_li(const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r, const Matrix& P,
+                               Eigen::Ref<Matrix> PtY) {
   data.v[0].setZero();
   W[0].setZero();
   data.a_gf[0] = -model.gravity;
   half_sum = 0.5 * (v + w_r);
   half_difference = 0.5 * (v - w_r);
-  SlotineLiForward::ArgsType forward(model, data, W, q, v, w_r, a_r, half_sum, half_difference);
+  SlotineLiForward::ArgsType forward(*this, q, v, w_r, a_r, P);
   for (pin::JointIndex i = 1; i < static_cast<pin::JointIndex>(model.njoints); ++i)
     SlotineLiForward::run(model.joints[i], data.joints[i], forward);
-  Y.setZero();
-  for (pin::JointIndex i = static_cast<pin::JointIndex>(model.njoints) - 1; i > 0; --i) {
+  for (pin::JointIndex i = 1; i < static_cast<pin::JointIndex>(model.njoints); ++i) {
     const Indices& columns = local[i];
     if (columns.empty()) continue;
     const pin::Motion& V = data.v[i];
@@ -137,10 +136,7 @@ void RegressorTree::slotine_li(const Vector& q, const Vector& v, const Vector& w
     projected.resize(6, static_cast<Eigen::Index>(columns.size()));
     for (size_t c = 0; c < columns.size(); ++c)
       projected.col(static_cast<Eigen::Index>(c)) = body.col(columns[c]) - body_twin.col(columns[c]);
-    const Eigen::Index start = offset[i];
-    SlotineLiBackward::ArgsType backward(model, data, projected, Y, start);
-    for (pin::JointIndex j = i; j > 0; j = model.parents[j])
-      SlotineLiBackward::run(model.joints[j], data.joints[j], backward);
+    PtY.middleCols(offset[i], projected.cols()).noalias() = U[i].transpose() * projected;
   }
 }
 
@@ -176,7 +172,7 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
   task_ = first.plan().has_task ? static_cast<int>(first.J_T.rows()) : 0;
   for (const pin::Model& tree : trees) {
     trees_.emplace_back(tree);
-    trees_.back().use_columns(used_);
+    trees_.back().use_columns(used_, na_);
   }
   nv_tree_ = trees_.empty() ? nv : trees_.front().model.nv;
   basis.assign(static_cast<size_t>(basis_map_.rows()), Matrix::Zero(task_, na_));
@@ -187,7 +183,6 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
   a_r_ = Vector::Zero(nv);
   q_tree_ = Vector::Zero(trees_.empty() ? 0 : trees_.front().model.nq);
   v_tree_ = w_r_tree_ = a_r_tree_ = Vector::Zero(nv_tree_);
-  Y_used_ = Matrix::Zero(nv_tree_, static_cast<Eigen::Index>(used_.size()));
   P_tree_ = Matrix::Zero(nv_tree_, na_);
   PtY_ = Matrix::Zero(na_, static_cast<Eigen::Index>(samples_.size() * used_.size()));
   const Eigen::Index r = G_.empty() ? 0 : G_.front().cols();
@@ -199,7 +194,6 @@ Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
   ++evaluations;
   q_ = q;
   v_ = v;
-  const auto& evaluated = anchors_.empty() ? samples_ : anchors_;
   if (anchors_.empty()) {
     for (auto& sample : samples_) {
       const Status status = sample->compute_state(q_, v_, false);
@@ -207,21 +201,26 @@ Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
     }
   } else {
     const ClosedLoopKernel& nominal = *anchors_.front();
-    Status status = anchors_.front()->compute_state(q_, v_, false);
-    for (size_t a = 1; a < anchors_.size() && status == Status::ok; ++a)
-      status = anchors_[a]->compute_state_shared(q_, v_, nominal, moved_[a]);
+    const Status status = anchors_.front()->compute_state(q_, v_, false);
     if (status != Status::ok) return status;
+    for (size_t a = 1; a < anchors_.size(); ++a) anchors_[a]->compute_difference(q_, v_, nominal, moved_[a]);
     // P and Ṗ are affine in the lengths when A_p is shared: each sample's is its mix of the anchors'
     for (size_t s = 0; s < samples_.size(); ++s) {
       const Eigen::Index row = static_cast<Eigen::Index>(s);
-      combine(P_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::P);
-      combine(Pdot_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::Pdot);
+      combine_differences(P_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::P, &ClosedLoopKernel::dP);
+      combine_differences(Pdot_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::Pdot, &ClosedLoopKernel::dPdot);
     }
   }
   if (!task_) return Status::ok;
   for (Eigen::Index i = 0; i < basis_map_.rows(); ++i) {
-    combine(basis[static_cast<size_t>(i)], basis_map_, i, evaluated, &ClosedLoopKernel::J_T);
-    combine(basis_rate[static_cast<size_t>(i)], basis_map_, i, evaluated, &ClosedLoopKernel::J_T_dot);
+    const size_t k = static_cast<size_t>(i);
+    if (anchors_.empty()) {
+      combine(basis[k], basis_map_, i, samples_, &ClosedLoopKernel::J_T);
+      combine(basis_rate[k], basis_map_, i, samples_, &ClosedLoopKernel::J_T_dot);
+    } else {
+      combine_differences(basis[k], basis_map_, i, anchors_, &ClosedLoopKernel::J_T, &ClosedLoopKernel::dJ_T);
+      combine_differences(basis_rate[k], basis_map_, i, anchors_, &ClosedLoopKernel::J_T_dot, &ClosedLoopKernel::dJ_T_dot);
+    }
   }
   return Status::ok;
 }
@@ -234,7 +233,11 @@ void LiftedKernel::pinocchio_calls() {
     for (size_t a = 1; a < anchors_.size(); ++a) anchors_[a]->pinocchio_calls_moved(q_, v_, moved_[a]);
   }
   const Vector& q = kept_v_.empty() ? q_ : q_tree_;
-  for (RegressorTree& tree : trees_) tree.slotine_li(q, kept_v_.empty() ? v_ : v_tree_, w_r_tree_, a_r_tree_, Y_used_);
+  const Eigen::Index n_used = static_cast<Eigen::Index>(used_.size());
+  for (size_t s = 0; s < trees_.size(); ++s)
+    trees_[s].slotine_li(q, kept_v_.empty() ? v_ : v_tree_, w_r_tree_, a_r_tree_,
+                         kept_v_.empty() ? dependency(static_cast<int>(s)) : P_tree_,
+                         PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used));
 }
 
 const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
@@ -269,9 +272,8 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
       a_r_tree_.noalias() += Pdot_s * w;
     }
     tree.correct(v, w_r_tree_, a_r_tree_);
-    // Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) = M a_r + C(q, v) w_r + g
-    tree.slotine_li(q, v, w_r_tree_, a_r_tree_, Y_used_);
-    PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used).noalias() = P->transpose().lazyProduct(Y_used_);
+    // Pᵀ(Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0)) = Pᵀ(M a_r + C(q, v) w_r + g)
+    tree.slotine_li(q, v, w_r_tree_, a_r_tree_, *P, PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used));
   }
   // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)
   for (Eigen::Index i = 0; i < na_; ++i) {

@@ -16,15 +16,18 @@
 
 namespace parallel_adaptive {
 
-// A tree of the regressor calls: the Slotine–Li regressor in one pass, on the columns used.
+// A tree of the regressor calls: the Slotine–Li regressor in one pass, projected, on the columns used.
 //
 // Polarization gives Y_SL = Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) from two of
-// Pinocchio's torque-regressor calls (Y₀ without gravity). slotine_li computes the same
-// difference in one forward and one backward pass: the body velocities of v and w_r are
-// linear, so the two calls' body accelerations differ by S a_r + ½(V × S w + W × S v)
-// (plus the joint bias c(u₁) − c(u₂) where the motion subspace moves) and their body
-// regressors by B((V + W)/2, A) − B((V − W)/2, 0); only the columns G reads are projected
-// onto the ancestors' joints (tests/test_native.py compares it with the two calls).
+// Pinocchio's torque-regressor calls (Y₀ without gravity). slotine_li computes Pᵀ Y_SL in
+// one forward pass: the body velocities of v and w_r are linear, so the two calls' body
+// accelerations differ by S a_r + ½(V × S w + W × S v) (plus the joint bias c(u₁) − c(u₂)
+// where the motion subspace moves) and their body regressors by B((V + W)/2, A) −
+// B((V − W)/2, 0). Row j of Y holds S_jᵀ of the body regressors of j's subtree, moved to
+// j's frame, so Pᵀ Y's columns of body b are U_bᵀ B_b, with U_b = Σ_{j supports b} X_{b←j}
+// S_j P_j the body velocities of P's columns: they travel forward with V and W, and no
+// backward pass is needed. Only the columns G reads are formed (tests/test_native.py
+// compares it with the two calls).
 struct RegressorTree {
   pinocchio::Model model;
   pinocchio::Data data;
@@ -32,14 +35,18 @@ struct RegressorTree {
   explicit RegressorTree(const pinocchio::Model& tree);
   // a_r += δ(v, w_r): what polarization misses on Lie-group joints
   void correct(const Vector& v, const Vector& w_r, Vector& a_r) const;
-  // the columns `used` (sorted, of the 10·(njoints − 1) of the tree's regressor) of the output
-  void use_columns(const Indices& used);
-  // Y (nv, used) = the used columns of Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0)
-  void slotine_li(const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r, Matrix& Y);
+  // the columns `used` (sorted, of the 10·(njoints − 1) of the tree's regressor) of the
+  // output, projected on `projections` columns
+  void use_columns(const Indices& used, int projections);
+  // PtY (projections, used) = Pᵀ times the used columns of Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0),
+  // with P (nv, projections)
+  void slotine_li(const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r, const Matrix& P,
+                  Eigen::Ref<Matrix> PtY);
 
   std::vector<Indices> local;  // per joint: its body's used columns among its 10
   Indices offset;              // per joint: where they start in the output
   std::vector<pinocchio::Motion> W;  // body velocities of w_r
+  std::vector<Eigen::Matrix<double, 6, Eigen::Dynamic>> U;  // body velocities of P's columns
   Vector half_sum, half_difference;  // (v ± w_r)/2, for joints with a bias
   Eigen::Matrix<double, 6, 10> body, body_twin;
   Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 10> projected;
@@ -54,7 +61,7 @@ class LiftedKernel {
   //
   // anchors (optional): k+1 models whose closed-loop states stand for the samples' (a shared
   // A_p: the uncertain lengths move only the active columns of A): the first is evaluated
-  // in full, the others by ClosedLoopKernel::compute_state_shared with the slots `moved`
+  // in full, the others by ClosedLoopKernel::compute_difference with the slots `moved`
   // (one list per anchor, the first's empty); the samples' P, Ṗ are `mix` (K, k+1) of the
   // anchors', exactly, and the basis is `anchor_basis` (k+1, k+1) of the anchors' J_T.
   LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
@@ -102,7 +109,7 @@ class LiftedKernel {
   int na_, task_, nv_tree_;
   // buffers, sized at construction
   Vector q_, v_, q_tree_, v_tree_, w_r_, a_r_, w_r_tree_, a_r_tree_;
-  Matrix Y_used_, P_tree_, PtY_, Yb_, Y1_;
+  Matrix P_tree_, PtY_, Yb_, Y1_;
 };
 
 }  // namespace parallel_adaptive

@@ -149,19 +149,21 @@ NB_MODULE(kernels, m) {
 
   m.def("slotine_li_regressor",
         [](const std::string& model_text, const Vector& q, const Vector& v, const Vector& w_r, const Vector& a_r,
-           const Indices& used) {
+           const Indices& used, const Matrix& P) {
           RegressorTree tree(model_from_text(model_text));
           if (q.size() != tree.model.nq || v.size() != tree.model.nv || w_r.size() != tree.model.nv ||
               a_r.size() != tree.model.nv)
             throw std::invalid_argument("q needs the model's nq entries, v, w_r and a_r its nv");
-          tree.use_columns(used);
-          Matrix Y = Matrix::Zero(tree.model.nv, static_cast<Eigen::Index>(used.size()));
-          tree.slotine_li(q, v, w_r, a_r, Y);
-          return Y;
+          if (P.rows() != tree.model.nv) throw std::invalid_argument("P needs the model's nv rows");
+          tree.use_columns(used, static_cast<int>(P.cols()));
+          Matrix PtY = Matrix::Zero(P.cols(), static_cast<Eigen::Index>(used.size()));
+          tree.slotine_li(q, v, w_r, a_r, P, PtY);
+          return PtY;
         },
         nb::arg("model_text"), nb::arg("q"), nb::arg("v"), nb::arg("w_r"), nb::arg("a_r"), nb::arg("used"),
-        "The columns `used` (sorted) of Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) in one pass: the "
-        "Slotine–Li regressor of the lifted kernel, before its Lie-group correction of a_r");
+        nb::arg("P"),
+        "Pᵀ times the columns `used` (sorted) of Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0) in one "
+        "pass: the Slotine–Li regressor of the lifted kernel, before its Lie-group correction of a_r");
 
   nb::class_<LiftedKernel>(m, "LiftedKernel")
       .def(nb::new_(&make_lifted), nb::arg("samples"), nb::arg("basis_map"), nb::arg("tree_texts"), nb::arg("kept_q"),
