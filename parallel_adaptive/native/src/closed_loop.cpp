@@ -53,15 +53,15 @@ void lu_solve(const Eigen::PartialPivLU<Matrix>& lu, const Matrix& rhs, Matrix& 
   const auto& permutation = lu.permutationP().indices();
   const Eigen::Index n = LU.rows();
   for (Eigen::Index c = 0; c < rhs.cols(); ++c) {
-    double* x = out.col(c).data();
+    double* __restrict x = out.col(c).data();
     for (Eigen::Index i = 0; i < n; ++i) x[permutation[i]] = scale * rhs(i, c);
     for (Eigen::Index j = 0; j < n; ++j) {  // L, unit lower triangular, by columns
       const double xj = x[j];
-      const double* column = LU.col(j).data();
+      const double* __restrict column = LU.col(j).data();
       for (Eigen::Index i = j + 1; i < n; ++i) x[i] -= column[i] * xj;
     }
     for (Eigen::Index j = n - 1; j >= 0; --j) {  // U, by columns
-      const double* column = LU.col(j).data();
+      const double* __restrict column = LU.col(j).data();
       const double xj = x[j] / column[j];
       x[j] = xj;
       for (Eigen::Index i = 0; i < j; ++i) x[i] -= column[i] * xj;
@@ -100,7 +100,8 @@ ClosedLoopKernel::ClosedLoopKernel(const pin::Model& model, Plan plan)
   Pdot_p_ = Matrix::Zero(np, na);
   dA_ = dAdot_ = Matrix::Zero(m, na);
   dP = dPdot = Matrix::Zero(nv, na);
-  dX_row_ = dXd_row_ = Eigen::RowVectorXd::Zero(nv);
+  dstack_ = dstack_rate_ = stacked_;
+  dX_ = dXd_ = X_;
   dw_.setZero(3, nv);
   rotation_rows_.setZero(3, nv);
   rotation_rate_.setZero(3, nv);
@@ -244,7 +245,7 @@ void ClosedLoopKernel::task_rows() {
   J_T_dot.noalias() += X_.bottomRows(task).lazyProduct(Pdot);
 }
 
-SharedSlots ClosedLoopKernel::shared_slots(const std::vector<char>& moved) const {
+SharedSlots ClosedLoopKernel::shared_slots(const std::vector<char>& moved, const ClosedLoopKernel* nominal) const {
   if (moved.size() != plan_.frames.size()) throw std::invalid_argument("one moved flag per frame slot");
   SharedSlots shared{moved, {}, {}, std::vector<char>(static_cast<size_t>(selection_.rows()), 0),
                      std::vector<char>(plan_.rotation_slots.size(), 0), {}, {}, {}};
@@ -279,7 +280,78 @@ SharedSlots ClosedLoopKernel::shared_slots(const std::vector<char>& moved) const
     if (r < plan_.n_translation) shared.constraint_rows.push_back(plan_.translation_order[static_cast<size_t>(r)]);
     else shared.task_rows.push_back(r - plan_.n_translation);
   }
+  if (nominal) compare_placements(*nominal, shared);
   return shared;
+}
+
+void ClosedLoopKernel::compare_placements(const ClosedLoopKernel& nominal, SharedSlots& shared) const {
+  // the changes: joint placements and the plan's frame placements whose translation alone differs
+  const pin::Model& other = nominal.model_;
+  if (other.njoints != model_.njoints || other.nframes != model_.nframes || other.nv != model_.nv) return;
+  std::vector<int> joint_change(static_cast<size_t>(model_.njoints), -1);
+  for (int j = 1; j < model_.njoints; ++j) {
+    const pin::SE3 &mine = model_.jointPlacements[static_cast<size_t>(j)], &theirs = other.jointPlacements[static_cast<size_t>(j)];
+    if (other.parents[static_cast<size_t>(j)] != model_.parents[static_cast<size_t>(j)] ||
+        other.joints[static_cast<size_t>(j)].shortname() != model_.joints[static_cast<size_t>(j)].shortname() ||
+        mine.rotation() != theirs.rotation())
+      return;
+    if (mine.translation() == theirs.translation()) continue;
+    joint_change[static_cast<size_t>(j)] = static_cast<int>(shared.changes.size());
+    shared.carriers.push_back(static_cast<int>(model_.parents[static_cast<size_t>(j)]));
+    shared.changes.push_back(mine.translation() - theirs.translation());
+  }
+  std::vector<int> column_joint(static_cast<size_t>(model_.nv), 0);
+  for (int j = 1; j < model_.njoints; ++j)
+    for (int k = 0; k < model_.joints[static_cast<size_t>(j)].nv(); ++k)
+      column_joint[static_cast<size_t>(model_.joints[static_cast<size_t>(j)].idx_v() + k)] = j;
+  const size_t n = plan_.frames.size();
+  shared.columns.assign(n, Indices());
+  shared.applies.assign(n, std::vector<Indices>());
+  std::vector<char> feeds_task(n, 0);
+  for (Eigen::Index r = plan_.n_translation; r < selection_.outerSize(); ++r)
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(selection_, r); it; ++it)
+      feeds_task[static_cast<size_t>(it.col() / 6)] = 1;
+  for (size_t s = 0; s < n; ++s) {
+    const pin::Frame &mine = model_.frames[static_cast<size_t>(plan_.frames[s])], &theirs = other.frames[static_cast<size_t>(plan_.frames[s])];
+    if (mine.parentJoint != theirs.parentJoint || mine.placement.rotation() != theirs.placement.rotation()) return;
+    const bool frame_moved = mine.placement.translation() != theirs.placement.translation();
+    if (!shared.moved[s]) {
+      if (frame_moved) return;  // a frame not flagged that moves: not these slots' model
+      continue;
+    }
+    // the changes that move f: its own placement's and its supporting joints'
+    Indices chain;
+    if (frame_moved) {
+      chain.push_back(static_cast<int>(shared.changes.size()));
+      shared.carriers.push_back(static_cast<int>(mine.parentJoint));
+      shared.changes.push_back(mine.placement.translation() - theirs.placement.translation());
+    }
+    const auto& supports = model_.supports[mine.parentJoint];
+    for (const pin::JointIndex j : supports)
+      if (joint_change[j] >= 0) chain.push_back(joint_change[j]);
+    for (const pin::JointIndex j : supports) {
+      if (j == 0) continue;
+      for (int k = 0; k < model_.joints[j].nv(); ++k) {
+        const int column = model_.joints[j].idx_v() + k;
+        const bool active = std::find(plan_.idx_v_active.begin(), plan_.idx_v_active.end(), column) != plan_.idx_v_active.end();
+        if (!feeds_task[s] && !active) continue;  // the closure rows need the active columns alone
+        // the changes that move f but not column k's joint
+        const auto& column_supports = model_.supports[static_cast<size_t>(column_joint[static_cast<size_t>(column)])];
+        Indices applies;
+        for (const int c : chain) {
+          const bool moves_column = std::any_of(column_supports.begin(), column_supports.end(), [&](pin::JointIndex i) {
+            return joint_change[i] == c;
+          });
+          if (!moves_column) applies.push_back(c);
+        }
+        shared.columns[s].push_back(column);
+        shared.applies[s].push_back(std::move(applies));
+      }
+    }
+  }
+  shared.d.assign(shared.changes.size(), Eigen::Vector3d::Zero());
+  shared.d_rate = shared.d;
+  shared.translations = true;
 }
 
 void ClosedLoopKernel::moved_jacobians(const Vector& q, const Vector& v, const SharedSlots& shared) {
@@ -298,6 +370,44 @@ void ClosedLoopKernel::moved_jacobians(const Vector& q, const Vector& v, const S
   }
 }
 
+void ClosedLoopKernel::translated_rows(const ClosedLoopKernel& nominal, const SharedSlots& shared) {
+  const pin::Data& data = nominal.data_;  // the nominal's joint pass: rotations and angular velocities
+  for (size_t c = 0; c < shared.changes.size(); ++c) {
+    const size_t carrier = static_cast<size_t>(shared.carriers[c]);
+    if (carrier == 0) {
+      shared.d[c] = shared.changes[c];
+      shared.d_rate[c].setZero();
+    } else {
+      shared.d[c].noalias() = data.oMi[carrier].rotation() * shared.changes[c];
+      shared.d_rate[c] = data.ov[carrier].angular().cross(shared.d[c]);
+    }
+  }
+  for (size_t s = 0; s < plan_.frames.size(); ++s) {
+    const Indices& columns = shared.columns[s];
+    const Eigen::Index row = 6 * static_cast<Eigen::Index>(s);
+    for (size_t i = 0; i < columns.size(); ++i) {
+      Eigen::Vector3d D = Eigen::Vector3d::Zero(), D_rate = Eigen::Vector3d::Zero();
+      for (const int c : shared.applies[s][i]) {
+        D += shared.d[static_cast<size_t>(c)];
+        D_rate += shared.d_rate[static_cast<size_t>(c)];
+      }
+      const Eigen::Index k = columns[i];
+      const Eigen::Vector3d w = nominal.stacked_.block<3, 1>(row + 3, k), w_rate = nominal.stacked_rate_.block<3, 1>(row + 3, k);
+      dstack_.block<3, 1>(row, k) = w.cross(D);
+      dstack_rate_.block<3, 1>(row, k) = w_rate.cross(D) + w.cross(D_rate);
+    }
+  }
+  for (const int r : shared.rows) {
+    dX_.row(r).setZero();
+    dXd_.row(r).setZero();
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(selection_, r); it; ++it) {
+      if (!shared.moved[static_cast<size_t>(it.col() / 6)]) continue;  // unchanged
+      dX_.row(r) += it.value() * dstack_.row(it.col());
+      dXd_.row(r) += it.value() * dstack_rate_.row(it.col());
+    }
+  }
+}
+
 void ClosedLoopKernel::compute_difference(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
                                           const SharedSlots& shared) {
   const Eigen::Index task = plan_.has_task ? J_T.rows() : 0;
@@ -311,38 +421,56 @@ void ClosedLoopKernel::compute_difference(const Vector& q, const Vector& v, cons
     }
     return;
   }
-  moved_jacobians(q, v, shared);
-  // this model's rows of X and Ẋ that read a moved slot (the others are the nominal's)
-  for (const int r : shared.rows) {
-    X_.row(r).setZero();
-    Xd_.row(r).setZero();
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(selection_, r); it; ++it) {
-      const bool own = shared.moved[static_cast<size_t>(it.col() / 6)];
-      X_.row(r) += it.value() * (own ? stacked_ : nominal.stacked_).row(it.col());
-      Xd_.row(r) += it.value() * (own ? stacked_rate_ : nominal.stacked_rate_).row(it.col());
+  const Eigen::Index na = static_cast<Eigen::Index>(plan_.idx_v_active.size());
+  dA_.setZero();
+  dAdot_.setZero();
+  if (shared.translations) {
+    // the rows' changes in closed form; the rotation rows do not change
+    translated_rows(nominal, shared);
+    for (const int r : shared.rows) {
+      if (r >= plan_.n_translation) continue;
+      const int row = plan_.translation_order[static_cast<size_t>(r)];
+      for (Eigen::Index j = 0; j < na; ++j) {
+        const int column = plan_.idx_v_active[static_cast<size_t>(j)];
+        dA_(row, j) = dX_(r, column);
+        dAdot_(row, j) = dXd_(r, column);
+      }
+    }
+  } else {
+    // this model's rows of X, Ẋ that read a moved slot, by its own joint pass (the others are the nominal's)
+    moved_jacobians(q, v, shared);
+    for (const int r : shared.rows) {
+      X_.row(r).setZero();
+      Xd_.row(r).setZero();
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(selection_, r); it; ++it) {
+        const bool own = shared.moved[static_cast<size_t>(it.col() / 6)];
+        X_.row(r) += it.value() * (own ? stacked_ : nominal.stacked_).row(it.col());
+        Xd_.row(r) += it.value() * (own ? stacked_rate_ : nominal.stacked_rate_).row(it.col());
+      }
+      dX_.row(r) = X_.row(r) - nominal.X_.row(r);
+      dXd_.row(r) = Xd_.row(r) - nominal.Xd_.row(r);
+    }
+    if (plan_.n_constraints) {
+      for (const int s : shared.copied) {  // what the rotation rows read of the slots not moved
+        const size_t k = static_cast<size_t>(s);
+        slot(stacked_, k) = nominal.stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
+        slot(stacked_rate_, k) = nominal.stacked_rate_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
+        const size_t frame = static_cast<size_t>(plan_.frames[k]);
+        data_.oMf[frame] = nominal.data_.oMf[frame];
+      }
+      closure_rows(&v, &shared);  // the rows of A, Ȧ that read a moved slot
+      for (const int r : shared.constraint_rows) {
+        for (Eigen::Index j = 0; j < na; ++j) {
+          const int column = plan_.idx_v_active[static_cast<size_t>(j)];
+          dA_(r, j) = A(r, column) - nominal.A(r, column);
+          dAdot_(r, j) = Adot(r, column) - nominal.Adot(r, column);
+        }
+      }
     }
   }
-  const Eigen::Index na = static_cast<Eigen::Index>(plan_.idx_v_active.size());
   dP.setZero();
   dPdot.setZero();
   if (plan_.n_constraints) {
-    for (const int s : shared.copied) {  // what the rotation rows read of the slots not moved
-      const size_t k = static_cast<size_t>(s);
-      slot(stacked_, k) = nominal.stacked_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
-      slot(stacked_rate_, k) = nominal.stacked_rate_.middleRows(6 * static_cast<Eigen::Index>(s), 6);
-      const size_t frame = static_cast<size_t>(plan_.frames[k]);
-      data_.oMf[frame] = nominal.data_.oMf[frame];
-    }
-    closure_rows(&v, &shared);  // the rows of A, Ȧ that read a moved slot
-    dA_.setZero();
-    dAdot_.setZero();
-    for (const int r : shared.constraint_rows) {
-      for (Eigen::Index j = 0; j < na; ++j) {
-        const int column = plan_.idx_v_active[static_cast<size_t>(j)];
-        dA_(r, j) = A(r, column) - nominal.A(r, column);
-        dAdot_(r, j) = Adot(r, column) - nominal.Adot(r, column);
-      }
-    }
     lu_solve(nominal.lu_, dA_, Pp_, -1.0);  // dP_p = −A_p⁻¹ dA_a
     for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) dP.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
     AdotP_.noalias() = nominal.Adot.lazyProduct(dP);  // Ȧ_p dP_p: dP's active rows are zero
@@ -360,11 +488,9 @@ void ClosedLoopKernel::compute_difference(const Vector& q, const Vector& v, cons
   dJ_T_dot.noalias() += Xd_task.lazyProduct(dP);
   for (const int r : shared.task_rows) {  // dX_T (P + dP) and dX_T (Ṗ + dṖ) + dẊ_T (P + dP)
     const Eigen::Index row = plan_.n_translation + r;
-    dX_row_ = X_.row(row) - nominal.X_.row(row);
-    dXd_row_ = Xd_.row(row) - nominal.Xd_.row(row);
-    dJ_T.row(r).noalias() += dX_row_.lazyProduct(P);
-    dJ_T_dot.row(r).noalias() += dX_row_.lazyProduct(Pdot);
-    dJ_T_dot.row(r).noalias() += dXd_row_.lazyProduct(P);
+    dJ_T.row(r).noalias() += dX_.row(row).lazyProduct(P);
+    dJ_T_dot.row(r).noalias() += dX_.row(row).lazyProduct(Pdot);
+    dJ_T_dot.row(r).noalias() += dXd_.row(row).lazyProduct(P);
   }
 }
 

@@ -63,6 +63,19 @@ struct SharedSlots {
   Indices copied;  // the slots not moved that a rotation slot reads with a moved one
   Indices constraint_rows;  // the rows of A that read a moved slot
   Indices task_rows;        // the task rows (of J_T) that read a moved slot
+  // When the model differs from the nominal's by translations of placements alone
+  // (ClosedLoopKernel::compare_placements), the moved frames' Jacobians differ in closed
+  // form: a frame f displaced by D_fk relative to the axis of column k has
+  //   d(J_f)_k = [ω_k × D_fk; 0],   d(J̇_f)_k = [ω̇_k × D_fk + ω_k × Ḋ_fk; 0],
+  // with D_fk the sum of the changes d_c = R_c δ_c (Ḋ = ω_c × d_c) that move f but not
+  // column k's joint, R_c and ω_c the rotation and angular velocity of the body that carries
+  // change c: no Pinocchio pass is needed, and the rotation rows do not change.
+  bool translations = false;
+  Indices carriers;                       // per change: the joint whose frame carries it (0: the world)
+  std::vector<Eigen::Vector3d> changes;   // per change: δ_c, in that joint's frame
+  std::vector<Indices> columns;           // per slot: the columns whose difference is needed
+  std::vector<std::vector<Indices>> applies;  // per slot, per such column: the changes in D_fk
+  mutable std::vector<Eigen::Vector3d> d, d_rate;  // per change: d_c and its rate, at the last evaluation
 };
 
 // Outcome of a state evaluation that may meet a singularity.
@@ -93,8 +106,9 @@ class ClosedLoopKernel {
   // non-square A_p) the model is evaluated in full and the differences taken.
   void compute_difference(const Vector& q, const Vector& v, const ClosedLoopKernel& nominal,
                           const SharedSlots& shared);
-  // the slots flagged in `moved` (one flag per slot), their joints and rows
-  SharedSlots shared_slots(const std::vector<char>& moved) const;
+  // the slots flagged in `moved` (one flag per slot), their joints and rows, and with
+  // `nominal` the changes of placements when they are translations alone
+  SharedSlots shared_slots(const std::vector<char>& moved, const ClosedLoopKernel* nominal = nullptr) const;
   // the Pinocchio calls of compute_state alone (for the benchmarks' floor)
   void pinocchio_calls(const Vector& q, const Vector& v);
   // those of compute_difference: the moved slots' joints and frame Jacobians
@@ -122,6 +136,10 @@ class ClosedLoopKernel {
   // the time-variation pass of computeJointJacobiansTimeVariation on `joints` alone, and
   // the moved slots' frame Jacobians and rates
   void moved_jacobians(const Vector& q, const Vector& v, const SharedSlots& shared);
+  // the changes of the moved slots' Jacobians and of the rows that read them, in closed form
+  void translated_rows(const ClosedLoopKernel& nominal, const SharedSlots& shared);
+  // the changes of placements that are translations alone, into `shared`
+  void compare_placements(const ClosedLoopKernel& nominal, SharedSlots& shared) const;
   // A (and with v, Ȧ) from X and the stacked rotations; with `shared`, the rows that read a
   // moved slot alone
   void closure_rows(const Vector* v, const SharedSlots* shared = nullptr);
@@ -149,7 +167,7 @@ class ClosedLoopKernel {
   Matrix X_, Xd_, Ap_, Ap_inv_, P_identity_, newton_jacobian_, identity_;  // identity_: (n_passive, n_passive)
   Matrix Ad_, Pp_, AdotP_, Pdot_p_;            // (m, n_active), (n_passive, n_active), ...
   Matrix dA_, dAdot_;                          // (m, n_active): compute_difference's changed rows
-  Eigen::RowVectorXd dX_row_, dXd_row_;        // (nv): a task row's change
+  Matrix dstack_, dstack_rate_, dX_, dXd_;     // the moved slots' and rows' changes
   Eigen::Matrix<double, 3, Eigen::Dynamic> dw_, rotation_rows_, rotation_rate_;  // (3, nv)
   Eigen::PartialPivLU<Matrix> lu_, newton_lu_;
   Vector residual_, step_, dv_, q_next_;

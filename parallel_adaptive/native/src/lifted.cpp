@@ -57,6 +57,39 @@ struct SlotineLiForward : pin::fusion::JointUnaryVisitorBase<SlotineLiForward> {
   }
 };
 
+// D = B((V + W)/2, A) − B((V − W)/2, 0), B being Pinocchio's bodyRegressor: its terms
+// quadratic in the velocity polarize, each product of two entries x_i x_j becoming
+// ½(V_i W_j + W_i V_j), and its terms linear in the acceleration keep A
+void polarized_body_regressor(const pin::Motion& V, const pin::Motion& W, const pin::Motion& A,
+                              Eigen::Matrix<double, 6, 10>& D) {
+  const Eigen::Vector3d a = V.angular(), b = W.angular();
+  const auto p = [&](int i, int j) { return 0.5 * (a[i] * b[j] + b[i] * a[j]); };
+  D.setZero();
+  // mass: the linear acceleration A_v + ½(ω_V × v_W + ω_W × v_V)
+  const Eigen::Vector3d acc = A.linear() + 0.5 * (a.cross(W.linear()) + b.cross(V.linear()));
+  D.block<3, 1>(0, 0) = acc;
+  // first moments: [ω]×² polarized, ½(a bᵀ + b aᵀ) − (a·b) I, plus [A_ω]×; and −[acc]×
+  Eigen::Matrix3d S = 0.5 * (a * b.transpose() + b * a.transpose());
+  S.diagonal().array() -= a.dot(b);
+  D.block<3, 3>(0, 1) = S + pin::skew(A.angular());
+  D.block<3, 3>(3, 1) = pin::skew(-acc);
+  // rotational inertia: ω × (I ω) polarized, plus I A_ω (Pinocchio's crossBigL and addBigL)
+  auto L = D.block<3, 6>(3, 4);
+  L << 0.0, -p(2, 0), -p(2, 1), p(1, 0), p(1, 1) - p(2, 2), p(2, 1),
+       p(2, 0), p(2, 1), 0.0, p(2, 2) - p(0, 0), -p(1, 0), -p(2, 0),
+       -p(1, 0), p(0, 0) - p(1, 1), p(1, 0), -p(2, 1), p(2, 0), 0.0;
+  const Eigen::Vector3d w = A.angular();
+  L(0, 0) += w[0];
+  L(0, 1) += w[1];
+  L(0, 3) += w[2];
+  L(1, 1) += w[0];
+  L(1, 2) += w[1];
+  L(1, 4) += w[2];
+  L(2, 3) += w[0];
+  L(2, 4) += w[1];
+  L(2, 5) += w[2];
+}
+
 // out = Σ_j weights(row, j) · kernels[j]'s `member` (P, Ṗ, J_T or J̇_T)
 void combine(Matrix& out, const Matrix& weights, Eigen::Index row,
              const std::vector<std::shared_ptr<ClosedLoopKernel>>& kernels, Matrix ClosedLoopKernel::*member) {
@@ -130,12 +163,9 @@ void RegressorTree::slotine_li(const Vector& q, const Vector& v, const Vector& w
   for (pin::JointIndex i = 1; i < static_cast<pin::JointIndex>(model.njoints); ++i) {
     const Indices& columns = local[i];
     if (columns.empty()) continue;
-    const pin::Motion& V = data.v[i];
-    pin::bodyRegressor(pin::Motion(0.5 * (V + W[i])), data.a_gf[i], body);
-    pin::bodyRegressor(pin::Motion(0.5 * (V - W[i])), pin::Motion::Zero(), body_twin);
+    polarized_body_regressor(data.v[i], W[i], data.a_gf[i], body);
     projected.resize(6, static_cast<Eigen::Index>(columns.size()));
-    for (size_t c = 0; c < columns.size(); ++c)
-      projected.col(static_cast<Eigen::Index>(c)) = body.col(columns[c]) - body_twin.col(columns[c]);
+    for (size_t c = 0; c < columns.size(); ++c) projected.col(static_cast<Eigen::Index>(c)) = body.col(columns[c]);
     PtY.middleCols(offset[i], projected.cols()).noalias() = U[i].transpose() * projected;
   }
 }
@@ -160,7 +190,7 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
         if (s < 0 || static_cast<size_t>(s) >= n_frames) throw std::invalid_argument("a moved slot is not a frame slot");
         flags[static_cast<size_t>(s)] = 1;
       }
-      moved_.push_back(anchors_[a]->shared_slots(flags));
+      moved_.push_back(anchors_[a]->shared_slots(flags, anchors_.front().get()));
     }
     P_mix_.assign(samples_.size(), anchors_.front()->P);
     Pdot_mix_.assign(samples_.size(), anchors_.front()->Pdot);

@@ -22,12 +22,12 @@ namespace parallel_adaptive {
 // Pinocchio's torque-regressor calls (Y₀ without gravity). slotine_li computes Pᵀ Y_SL in
 // one forward pass: the body velocities of v and w_r are linear, so the two calls' body
 // accelerations differ by S a_r + ½(V × S w + W × S v) (plus the joint bias c(u₁) − c(u₂)
-// where the motion subspace moves) and their body regressors by B((V + W)/2, A) −
-// B((V − W)/2, 0). Row j of Y holds S_jᵀ of the body regressors of j's subtree, moved to
-// j's frame, so Pᵀ Y's columns of body b are U_bᵀ B_b, with U_b = Σ_{j supports b} X_{b←j}
-// S_j P_j the body velocities of P's columns: they travel forward with V and W, and no
-// backward pass is needed. Only the columns G reads are formed (tests/test_native.py
-// compares it with the two calls).
+// where the motion subspace moves), and their body regressors by B((V + W)/2, A) −
+// B((V − W)/2, 0), which polarizing B's quadratic terms forms at once. Row j of Y holds
+// S_jᵀ of the body regressors of j's subtree, moved to j's frame, so Pᵀ Y's columns of
+// body b are U_bᵀ B_b, with U_b = Σ_{j supports b} X_{b←j} S_j P_j the body velocities of
+// P's columns: they travel forward with V and W, and no backward pass is needed. Only the
+// columns G reads are formed (tests/test_native.py compares it with the two calls).
 struct RegressorTree {
   pinocchio::Model model;
   pinocchio::Data data;
@@ -48,7 +48,7 @@ struct RegressorTree {
   std::vector<pinocchio::Motion> W;  // body velocities of w_r
   std::vector<Eigen::Matrix<double, 6, Eigen::Dynamic>> U;  // body velocities of P's columns
   Vector half_sum, half_difference;  // (v ± w_r)/2, for joints with a bias
-  Eigen::Matrix<double, 6, 10> body, body_twin;
+  Eigen::Matrix<double, 6, 10> body;  // B((V + W)/2, A) − B((V − W)/2, 0) of one body
   Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 10> projected;
 };
 
