@@ -149,6 +149,35 @@ def test_lifted_kernel_matches_the_python_batch(name):
             np.testing.assert_allclose(compiled, python, rtol=0.0, atol=AGREEMENT * _scale(python))
 
 
+@pytest.mark.parametrize("name", [name for name in SCENARIO_ROBOTS if name in ("five_bar", "delta", "stewart",
+                                                                             "three_rrr", "redundant_five_bar")])
+def test_the_anchors_differences_in_closed_form_match_their_own_joint_pass(name):
+    """Both forms of the shared anchors against SampleBatch: the closed form, and each anchor's own pass."""
+    parametrization = scenario_parametrization(name)
+    robot, batch = parametrization.robot, parametrization._batch
+    samples, plan = [s.robot for s in parametrization.lifting.samples], batch.regressor_plan()
+    closed = native.lifted_kernel(samples, plan, parametrization.adapted_map)
+    own = native.lifted_kernel(samples, plan, parametrization.adapted_map, closed_form=False)
+    # the shipped robots' lengths translate placements: every anchor but the nominal one takes the closed form
+    assert closed.n_anchors >= 2 and closed.n_closed_form == closed.n_anchors - 1 and own.n_closed_form == 0
+    rng = np.random.default_rng(5)
+    for q in assembled_configurations(robot, count=2):
+        v = robot.velocity(q, rng.standard_normal(robot.n_active))
+        w, w_dot = rng.standard_normal(robot.n_active), rng.standard_normal(robot.n_active)
+        dependency, bases = batch.evaluate(q, v)
+        Y = batch.regressor(q, v, dependency, w, w_dot)
+        if parametrization.adapted_map is not None:
+            Y = Y.dot(parametrization.adapted_map)
+        for kernel in (closed, own):
+            assert kernel.evaluate(q, v) == native.OK
+            pairs = [(kernel.dependency(), dependency.reshape(kernel.dependency().shape)),
+                     (kernel.regressor(w, w_dot), Y)]
+            if bases is not None:
+                pairs.append((kernel.bases(), bases.reshape(kernel.bases().shape)))
+            for compiled, python in pairs:
+                np.testing.assert_allclose(compiled, python, rtol=0.0, atol=AGREEMENT * _scale(python))
+
+
 def _tree_of_every_joint_kind() -> pin.Model:
     """A tree with every Pinocchio joint (those whose motion subspace moves too), random bodies."""
     rng = np.random.default_rng(0)

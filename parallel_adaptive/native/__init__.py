@@ -127,13 +127,16 @@ def projected_plant(dynamics: pin.Model, model: ClosedLoopModel):
     return extension().ProjectedPlant(dynamics.saveToString(), closed_loop_kernel(model))
 
 
-def lifted_kernel(samples: list[ClosedLoopModel], plan: dict, adapted_map=None):
+def lifted_kernel(samples: list[ClosedLoopModel], plan: dict, adapted_map=None, closed_form: bool = True):
     """The compiled lifted regressors of a parametrization's sample models.
 
     Args:
         samples: The sample models (the lifting's robots), one closed-loop kernel each.
         plan: Their batch's :meth:`~parallel_adaptive.identification.sample_batch.SampleBatch.regressor_plan`.
         adapted_map: ``T`` (n_base, n_dynamic), or None for the base parameters.
+        closed_form: Whether the anchors whose lengths translate placements alone take
+            their differences from the nominal state in closed form (src/closed_loop.hpp,
+            ``SharedSlots``); False evaluates their moved frames by their own joint pass.
     """
     import numpy as np
 
@@ -144,4 +147,5 @@ def lifted_kernel(samples: list[ClosedLoopModel], plan: dict, adapted_map=None):
         [closed_loop_kernel(sample) for sample in samples], plan["basis_map"],
         [model.saveToString() for model in plan["trees"]], plan["kept_q"], plan["kept_v"], plan["used"], plan["G"],
         adapted, anchors, plan.get("mix", empty), plan.get("anchor_basis", empty), plan.get("moved", []),
+        closed_form,
     )

@@ -173,7 +173,7 @@ void RegressorTree::slotine_li(const Vector& q, const Vector& v, const Vector& w
 LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
                            const std::vector<pin::Model>& trees, Indices kept_q, Indices kept_v, Indices used,
                            std::vector<Matrix> G, Matrix adapted, std::vector<std::shared_ptr<ClosedLoopKernel>> anchors,
-                           Matrix mix, Matrix anchor_basis, const std::vector<Indices>& moved)
+                           Matrix mix, Matrix anchor_basis, const std::vector<Indices>& moved, bool closed_form)
     : samples_(std::move(samples)), anchors_(std::move(anchors)), basis_map_(std::move(basis_map)),
       mix_(std::move(mix)), kept_q_(std::move(kept_q)), kept_v_(std::move(kept_v)), used_(std::move(used)),
       adapted_(std::move(adapted)) {
@@ -190,7 +190,7 @@ LiftedKernel::LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> sample
         if (s < 0 || static_cast<size_t>(s) >= n_frames) throw std::invalid_argument("a moved slot is not a frame slot");
         flags[static_cast<size_t>(s)] = 1;
       }
-      moved_.push_back(anchors_[a]->shared_slots(flags, anchors_.front().get()));
+      moved_.push_back(anchors_[a]->shared_slots(flags, closed_form ? anchors_.front().get() : nullptr));
     }
     P_mix_.assign(samples_.size(), anchors_.front()->P);
     Pdot_mix_.assign(samples_.size(), anchors_.front()->Pdot);

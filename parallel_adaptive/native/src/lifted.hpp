@@ -7,6 +7,7 @@
 // Σ_s P_sᵀ Y_SL,s G_s with the Slotine–Li regressors by polarization.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -67,7 +68,8 @@ class LiftedKernel {
   LiftedKernel(std::vector<std::shared_ptr<ClosedLoopKernel>> samples, Matrix basis_map,
                const std::vector<pinocchio::Model>& trees, Indices kept_q, Indices kept_v, Indices used,
                std::vector<Matrix> G, Matrix adapted, std::vector<std::shared_ptr<ClosedLoopKernel>> anchors = {},
-               Matrix mix = Matrix(), Matrix anchor_basis = Matrix(), const std::vector<Indices>& moved = {});
+               Matrix mix = Matrix(), Matrix anchor_basis = Matrix(), const std::vector<Indices>& moved = {},
+               bool closed_form = true);
 
   // every sample's P, Ṗ, J_T, J̇_T at (q, v), then the basis [J_i] and its rates [J̇_i]
   Status evaluate(const VectorRef& q, const VectorRef& v);
@@ -91,6 +93,12 @@ class LiftedKernel {
     return anchors_.empty() ? samples_[static_cast<size_t>(s)]->Pdot : Pdot_mix_[static_cast<size_t>(s)];
   }
   int n_anchors() const { return static_cast<int>(anchors_.size()); }
+  // the anchors (after the nominal one) whose differences take the closed form (their lengths
+  // translate placements alone)
+  int n_closed_form() const {
+    if (moved_.size() < 2) return 0;
+    return static_cast<int>(std::count_if(moved_.begin() + 1, moved_.end(), [](const SharedSlots& s) { return s.translations; }));
+  }
   const Vector& q() const { return q_; }
   const Vector& v() const { return v_; }
 

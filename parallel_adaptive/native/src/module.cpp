@@ -67,11 +67,12 @@ std::shared_ptr<LiftedKernel> make_lifted(std::vector<std::shared_ptr<ClosedLoop
                                           const Indices& kept_q, const Indices& kept_v, const Indices& used,
                                           const std::vector<Matrix>& G, const Matrix& adapted,
                                           std::vector<std::shared_ptr<ClosedLoopKernel>> anchors, const Matrix& mix,
-                                          const Matrix& anchor_basis, const std::vector<Indices>& moved) {
+                                          const Matrix& anchor_basis, const std::vector<Indices>& moved,
+                                          bool closed_form) {
   std::vector<pinocchio::Model> trees;
   for (const std::string& text : tree_texts) trees.push_back(model_from_text(text));
   return std::make_shared<LiftedKernel>(std::move(samples), basis_map, trees, kept_q, kept_v, used, G, adapted,
-                                        std::move(anchors), mix, anchor_basis, moved);
+                                        std::move(anchors), mix, anchor_basis, moved, closed_form);
 }
 
 // [P | Ṗ] of every sample, stacked (K nv, 2 n_active)
@@ -169,7 +170,7 @@ NB_MODULE(kernels, m) {
       .def(nb::new_(&make_lifted), nb::arg("samples"), nb::arg("basis_map"), nb::arg("tree_texts"), nb::arg("kept_q"),
            nb::arg("kept_v"), nb::arg("used"), nb::arg("G"), nb::arg("adapted"),
            nb::arg("anchors") = std::vector<std::shared_ptr<ClosedLoopKernel>>(), nb::arg("mix") = Matrix(),
-           nb::arg("anchor_basis") = Matrix(), nb::arg("moved") = std::vector<Indices>())
+           nb::arg("anchor_basis") = Matrix(), nb::arg("moved") = std::vector<Indices>(), nb::arg("closed_form") = true)
       .def("evaluate", [](LiftedKernel& k, const VectorRef& q, const VectorRef& v) { return static_cast<int>(k.evaluate(q, v)); },
            nb::arg("q"), nb::arg("v"))
       .def("regressor", [](LiftedKernel& k, const Vector& w, const Vector& w_dot) { return Matrix(k.regressor(w, w_dot)); },
@@ -179,6 +180,7 @@ NB_MODULE(kernels, m) {
       .def("bases", &bases)
       .def_prop_ro("n_samples", &LiftedKernel::n_samples)
       .def_prop_ro("n_anchors", &LiftedKernel::n_anchors)
+      .def_prop_ro("n_closed_form", &LiftedKernel::n_closed_form)
       .def_ro("evaluations", &LiftedKernel::evaluations);
 
   nb::class_<TaskLaw>(m, "TaskLaw")
