@@ -601,7 +601,7 @@ def evaluate_targets(robots: dict, drift: dict | None, run: dict | None, ratios:
         step = five["timings"]["step_backstepping"]["cpu_median"]
         plant = five["timings"]["plant_step"]["cpu_median"]
         add("five-bar backstepping step (compiled)", "≤ 20 µs", step, "µs", step <= 20.0)
-        add("five-bar RK4 plant step", "≤ 80 µs", plant, "µs", plant <= 80.0)
+        add("five-bar RK4 plant step", "≤ 15 µs", plant, "µs", plant <= 15.0)
         for other, limit in RATIO_TARGETS.items():
             if ratios and other in ratios:
                 ratio = ratios[other]["ratio_cpu"]
