@@ -260,7 +260,8 @@ void LiftedKernel::pinocchio_calls() {
     for (auto& sample : samples_) sample->pinocchio_calls(q_, v_);
   } else {
     anchors_.front()->pinocchio_calls(q_, v_);
-    for (size_t a = 1; a < anchors_.size(); ++a) anchors_[a]->pinocchio_calls_moved(q_, v_, moved_[a]);
+    for (size_t a = 1; a < anchors_.size(); ++a)  // the closed form makes no pass of its own
+      if (!moved_[a].translations) anchors_[a]->pinocchio_calls_moved(q_, v_, moved_[a]);
   }
   const Vector& q = kept_v_.empty() ? q_ : q_tree_;
   const Eigen::Index n_used = static_cast<Eigen::Index>(used_.size());
