@@ -267,18 +267,28 @@ NB_MODULE(kernels, m) {
       .def_ro("iterations", &ClosedLoopRun::iterations)
       .def_ro("residual", &ClosedLoopRun::residual)
       .def_prop_ro("records", [](const ClosedLoopRun& r) {
+        // read-only views of the run's records (which the run object keeps alive), not copies:
+        // a long run's records are the size of its result, and the caller copies them once
         const Records& d = r.records;
-        const Eigen::Index n = d.count;
+        const size_t n = static_cast<size_t>(d.count);
+        const nb::handle owner = nb::find(&r);
+        using View = nb::ndarray<nb::numpy, const double>;
+        const auto rows = [&](const RowMatrix& m) {
+          const size_t shape[2] = {n, static_cast<size_t>(m.cols())};
+          if (!n || !m.cols()) return nb::cast(RowMatrix(m.topRows(static_cast<Eigen::Index>(n))));
+          return nb::cast(View(m.data(), 2, shape, owner));
+        };
         nb::dict out;
-        out["t"] = Vector(d.t.head(n));
-        out["q"] = RowMatrix(d.q.topRows(n));
-        out["v"] = RowMatrix(d.v.topRows(n));
-        out["x"] = RowMatrix(d.x.topRows(n));
-        out["x_dot"] = RowMatrix(d.x_dot.topRows(n));
-        out["tau"] = RowMatrix(d.tau.topRows(n));
-        out["x_desired"] = RowMatrix(d.x_desired.topRows(n));
-        out["estimates"] = RowMatrix(d.estimates.topRows(n));
-        out["signals"] = RowMatrix(d.signals.topRows(n));
+        const size_t length[1] = {n};
+        out["t"] = n ? nb::cast(View(d.t.data(), 1, length, owner)) : nb::cast(Vector(0));
+        out["q"] = rows(d.q);
+        out["v"] = rows(d.v);
+        out["x"] = rows(d.x);
+        out["x_dot"] = rows(d.x_dot);
+        out["tau"] = rows(d.tau);
+        out["x_desired"] = rows(d.x_desired);
+        out["estimates"] = rows(d.estimates);
+        out["signals"] = rows(d.signals);
         return out;
       });
 }
