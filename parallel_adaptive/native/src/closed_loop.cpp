@@ -48,11 +48,15 @@ Eigen::Block<const Matrix> angular(const Matrix& stack, size_t s) {
 
 // out = scale · A⁻¹ rhs by the factors of `lu` (P A = L U), column by column: for the small
 // systems here, substitution is several times cheaper than Eigen's blocked triangular solves
-void lu_solve(const Eigen::PartialPivLU<Matrix>& lu, const Matrix& rhs, Matrix& out, double scale) {
+// (with `columns`, those columns alone)
+void lu_solve(const Eigen::PartialPivLU<Matrix>& lu, const Matrix& rhs, Matrix& out, double scale,
+              const Indices* columns = nullptr) {
   const Matrix& LU = lu.matrixLU();
   const auto& permutation = lu.permutationP().indices();
   const Eigen::Index n = LU.rows();
-  for (Eigen::Index c = 0; c < rhs.cols(); ++c) {
+  const Eigen::Index n_columns = columns ? static_cast<Eigen::Index>(columns->size()) : rhs.cols();
+  for (Eigen::Index k = 0; k < n_columns; ++k) {
+    const Eigen::Index c = columns ? (*columns)[static_cast<size_t>(k)] : k;
     double* __restrict x = out.col(c).data();
     for (Eigen::Index i = 0; i < n; ++i) x[permutation[i]] = scale * rhs(i, c);
     for (Eigen::Index j = 0; j < n; ++j) {  // L, unit lower triangular, by columns
@@ -280,6 +284,9 @@ SharedSlots ClosedLoopKernel::shared_slots(const std::vector<char>& moved, const
     if (r < plan_.n_translation) shared.constraint_rows.push_back(plan_.translation_order[static_cast<size_t>(r)]);
     else shared.task_rows.push_back(r - plan_.n_translation);
   }
+  const int na = static_cast<int>(plan_.idx_v_active.size());
+  for (int j = 0; j < na; ++j) shared.active.push_back(j);
+  shared.task_active = shared.active;
   if (nominal) compare_placements(*nominal, shared);
   return shared;
 }
@@ -352,6 +359,18 @@ void ClosedLoopKernel::compare_placements(const ClosedLoopKernel& nominal, Share
   shared.d.assign(shared.changes.size(), Eigen::Vector3d::Zero());
   shared.d_rate = shared.d;
   shared.translations = true;
+  // the rotation rows do not change: dA_a's columns are the active ones that a moved slot's
+  // translation rows change, those of joints that carry it and not the changes that move it
+  shared.active.clear();
+  for (size_t j = 0; j < plan_.idx_v_active.size(); ++j) {
+    const int column = plan_.idx_v_active[j];
+    bool changes = false;
+    for (size_t s = 0; s < n && !changes; ++s)
+      for (size_t i = 0; i < shared.columns[s].size() && !changes; ++i)
+        changes = shared.columns[s][i] == column && !shared.applies[s][i].empty();
+    if (changes) shared.active.push_back(static_cast<int>(j));
+  }
+  if (shared.task_rows.empty()) shared.task_active = shared.active;  // dJ_T = X_T dP alone
 }
 
 void ClosedLoopKernel::moved_jacobians(const Vector& q, const Vector& v, const SharedSlots& shared) {
@@ -468,24 +487,34 @@ void ClosedLoopKernel::compute_difference(const Vector& q, const Vector& v, cons
       }
     }
   }
+  // column by column on the columns dA_a, dȦ_a may change: dP, dṖ are zero in the others
   dP.setZero();
   dPdot.setZero();
   if (plan_.n_constraints) {
-    lu_solve(nominal.lu_, dA_, Pp_, -1.0);  // dP_p = −A_p⁻¹ dA_a
-    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) dP.row(plan_.idx_v_passive[i]) = Pp_.row(static_cast<Eigen::Index>(i));
-    AdotP_.noalias() = nominal.Adot.lazyProduct(dP);  // Ȧ_p dP_p: dP's active rows are zero
-    AdotP_ += dAdot_;
-    lu_solve(nominal.lu_, AdotP_, Pdot_p_, -1.0);
-    for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i)
-      dPdot.row(plan_.idx_v_passive[i]) = Pdot_p_.row(static_cast<Eigen::Index>(i));
+    const Indices& columns = shared.active;
+    lu_solve(nominal.lu_, dA_, Pp_, -1.0, &columns);  // dP_p = −A_p⁻¹ dA_a
+    for (const int j : columns)
+      for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i) dP(plan_.idx_v_passive[i], j) = Pp_(static_cast<Eigen::Index>(i), j);
+    for (const int j : columns) {  // Ȧ_p dP_p: dP's active rows are zero
+      AdotP_.col(j).noalias() = nominal.Adot.lazyProduct(dP.col(j));
+      AdotP_.col(j) += dAdot_.col(j);
+    }
+    lu_solve(nominal.lu_, AdotP_, Pdot_p_, -1.0, &columns);
+    for (const int j : columns)
+      for (size_t i = 0; i < plan_.idx_v_passive.size(); ++i)
+        dPdot(plan_.idx_v_passive[i], j) = Pdot_p_(static_cast<Eigen::Index>(i), j);
   }
   P = nominal.P + dP;
   Pdot = nominal.Pdot + dPdot;
   if (!task) return;
   const auto X_task = nominal.X_.bottomRows(task), Xd_task = nominal.Xd_.bottomRows(task);
-  dJ_T.noalias() = X_task.lazyProduct(dP);
-  dJ_T_dot.noalias() = X_task.lazyProduct(dPdot);
-  dJ_T_dot.noalias() += Xd_task.lazyProduct(dP);
+  dJ_T.setZero();
+  dJ_T_dot.setZero();
+  for (const int j : shared.active) {
+    dJ_T.col(j).noalias() = X_task.lazyProduct(dP.col(j));
+    dJ_T_dot.col(j).noalias() = X_task.lazyProduct(dPdot.col(j));
+    dJ_T_dot.col(j).noalias() += Xd_task.lazyProduct(dP.col(j));
+  }
   for (const int r : shared.task_rows) {  // dX_T (P + dP) and dX_T (Ṗ + dṖ) + dẊ_T (P + dP)
     const Eigen::Index row = plan_.n_translation + r;
     dJ_T.row(r).noalias() += dX_.row(row).lazyProduct(P);

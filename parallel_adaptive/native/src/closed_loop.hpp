@@ -63,6 +63,9 @@ struct SharedSlots {
   Indices copied;  // the slots not moved that a rotation slot reads with a moved one
   Indices constraint_rows;  // the rows of A that read a moved slot
   Indices task_rows;        // the task rows (of J_T) that read a moved slot
+  // the active columns (0 … n_active − 1) where dA_a, dȦ_a, and so dP, dṖ, may be nonzero,
+  // and those where dJ_T, dJ̇_T may be: all of them unless the closed form below tells
+  Indices active, task_active;
   // When the model differs from the nominal's by translations of placements alone
   // (ClosedLoopKernel::compare_placements), the moved frames' Jacobians differ in closed
   // form: a frame f displaced by D_fk relative to the axis of column k has

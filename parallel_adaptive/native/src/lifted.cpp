@@ -98,12 +98,18 @@ void combine(Matrix& out, const Matrix& weights, Eigen::Index row,
 }
 
 // the same of anchors given by the first one's `member` and the others' differences from it:
-// Σ_j w_j X_j = (Σ_j w_j) X_0 + Σ_{j>0} w_j (X_j − X_0)
+// Σ_j w_j X_j = (Σ_j w_j) X_0 + Σ_{j>0} w_j (X_j − X_0), on the columns where X_j − X_0 may
+// be nonzero (`columns` of the anchor's shared slots)
 void combine_differences(Matrix& out, const Matrix& weights, Eigen::Index row,
                          const std::vector<std::shared_ptr<ClosedLoopKernel>>& anchors, Matrix ClosedLoopKernel::*member,
-                         Matrix ClosedLoopKernel::*difference) {
+                         Matrix ClosedLoopKernel::*difference, const std::vector<SharedSlots>& shared,
+                         Indices SharedSlots::*columns) {
   out = weights.row(row).sum() * ((*anchors.front()).*member);
-  for (size_t j = 1; j < anchors.size(); ++j) out += weights(row, static_cast<Eigen::Index>(j)) * ((*anchors[j]).*difference);
+  for (size_t j = 1; j < anchors.size(); ++j) {
+    const double w = weights(row, static_cast<Eigen::Index>(j));
+    const Matrix& d = (*anchors[j]).*difference;
+    for (const int c : shared[j].*columns) out.col(c) += w * d.col(c);
+  }
 }
 
 }  // namespace
@@ -237,8 +243,10 @@ Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
     // P and Ṗ are affine in the lengths when A_p is shared: each sample's is its mix of the anchors'
     for (size_t s = 0; s < samples_.size(); ++s) {
       const Eigen::Index row = static_cast<Eigen::Index>(s);
-      combine_differences(P_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::P, &ClosedLoopKernel::dP);
-      combine_differences(Pdot_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::Pdot, &ClosedLoopKernel::dPdot);
+      combine_differences(P_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::P, &ClosedLoopKernel::dP, moved_,
+                          &SharedSlots::active);
+      combine_differences(Pdot_mix_[s], mix_, row, anchors_, &ClosedLoopKernel::Pdot, &ClosedLoopKernel::dPdot, moved_,
+                          &SharedSlots::active);
     }
   }
   if (!task_) return Status::ok;
@@ -248,8 +256,10 @@ Status LiftedKernel::evaluate(const VectorRef& q, const VectorRef& v) {
       combine(basis[k], basis_map_, i, samples_, &ClosedLoopKernel::J_T);
       combine(basis_rate[k], basis_map_, i, samples_, &ClosedLoopKernel::J_T_dot);
     } else {
-      combine_differences(basis[k], basis_map_, i, anchors_, &ClosedLoopKernel::J_T, &ClosedLoopKernel::dJ_T);
-      combine_differences(basis_rate[k], basis_map_, i, anchors_, &ClosedLoopKernel::J_T_dot, &ClosedLoopKernel::dJ_T_dot);
+      combine_differences(basis[k], basis_map_, i, anchors_, &ClosedLoopKernel::J_T, &ClosedLoopKernel::dJ_T, moved_,
+                          &SharedSlots::task_active);
+      combine_differences(basis_rate[k], basis_map_, i, anchors_, &ClosedLoopKernel::J_T_dot,
+                          &ClosedLoopKernel::dJ_T_dot, moved_, &SharedSlots::task_active);
     }
   }
   return Status::ok;
@@ -306,9 +316,23 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
     // Pᵀ(Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0)) = Pᵀ(M a_r + C(q, v) w_r + g)
     tree.slotine_li(q, v, w_r_tree_, a_r_tree_, *P, PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used));
   }
-  // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)
-  for (Eigen::Index i = 0; i < na_; ++i) {
-    const Eigen::SparseMatrix<double>& G = G_[G_.size() == 1 ? 0 : static_cast<size_t>(i)];
+  // Yb = Σ_s P_sᵀ Y_s G_s: PtY times G (the same one for every row, or its own per row)
+  if (G_.size() == 1) {
+    const Eigen::SparseMatrix<double>& G = G_.front();
+    const Eigen::Index na = na_;
+    const double* __restrict PtY = PtY_.data();
+    for (Eigen::Index j = 0; j < G.outerSize(); ++j) {
+      double* __restrict y = Yb_.col(j).data();
+      for (Eigen::Index i = 0; i < na; ++i) y[i] = 0.0;
+      for (Eigen::SparseMatrix<double>::InnerIterator it(G, j); it; ++it) {
+        const double* __restrict column = PtY + it.index() * na;
+        const double value = it.value();
+        for (Eigen::Index i = 0; i < na; ++i) y[i] += column[i] * value;
+      }
+    }
+  }
+  for (Eigen::Index i = 0; i < na_ && G_.size() > 1; ++i) {
+    const Eigen::SparseMatrix<double>& G = G_[static_cast<size_t>(i)];
     for (Eigen::Index j = 0; j < G.outerSize(); ++j) {
       double sum = 0.0;
       for (Eigen::SparseMatrix<double>::InnerIterator it(G, j); it; ++it) sum += PtY_(i, it.index()) * it.value();
