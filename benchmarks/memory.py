@@ -7,7 +7,7 @@ as the run goes (``stream_to``). Each process reports:
 
 * the size of the result arrays it returns (``SimulationResult.nbytes``);
 * the growth of its anonymous memory (``RssAnon`` in ``/proc/self/status``) from
-  just before the run, sampled once per simulated second during the run and once
+  just before the run, sampled every 10 ms during the run by a thread and once
   after it, with the result still held;
 * the growth of its peak resident set (``VmHWM``), which also counts the pages of
   the memory-mapped files a streamed run writes;
@@ -26,6 +26,7 @@ import json
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -61,19 +62,21 @@ def measure(mode: str, duration: float) -> dict:
     simulate(0.1)  # warm-up: imports, caches, first allocations
     anon_before, peak_before = _status("RssAnon"), _status("VmHWM")
     largest = [anon_before]
-    every = max(1, round(1.0 / (run.DT * options["record_every"])))  # once per simulated second
-    count = [0]
+    done = threading.Event()
 
-    def sample(_measurement, _reference):
-        count[0] += 1
-        if count[0] % every == 0:
+    def poll():  # a thread, so that the run takes its usual path (no on_sample)
+        while not done.wait(0.01):
             largest[0] = max(largest[0], _status("RssAnon"))
 
+    watcher = threading.Thread(target=poll, daemon=True)
     with tempfile.TemporaryDirectory() as directory:
         extra = {"stream_to": Path(directory) / "run.npz"} if mode == "stream" else {}
+        watcher.start()
         start = time.process_time()
-        result = simulate(duration, on_sample=sample, **extra)
+        result = simulate(duration, **extra)
         cpu = time.process_time() - start
+        done.set()
+        watcher.join()
         after = _status("RssAnon")
     return {
         "mode": mode, "duration_s": duration, "record_every": options["record_every"], "status": result.status,

@@ -352,6 +352,37 @@ def test_a_compiled_run_matches_the_python_loop(monkeypatch, name, kind, setting
     assert c_controller.time == pytest.approx(p_controller.time, abs=1e-12)
 
 
+def test_a_compiled_result_takes_the_loops_records_as_its_arrays(monkeypatch, tmp_path):
+    """They outlive the loop, are writable, pickle and save like a Python loop's; a loop runs once."""
+    import gc
+
+    from parallel_adaptive.simulation import compiled as compiled_module
+    from parallel_adaptive.simulation import loop as loop_module
+
+    calls = []
+
+    def keep(*args):
+        calls.append(args)
+        return compiled_module.run_compiled(*args)
+
+    monkeypatch.setattr(loop_module, "run_compiled", keep)
+    (compiled, _), (python, _) = _both_runs(monkeypatch, "five_bar", "backstepping", 0.1)
+    with pytest.raises(RuntimeError, match="runs once"):  # a second run would overwrite this result's arrays
+        compiled_module.run_compiled(*calls[0])
+    calls.clear()
+    gc.collect()
+    compiled.save(tmp_path / "run.npz")
+    for result in (compiled, pickle.loads(pickle.dumps(compiled)), pa.load_result(tmp_path / "run.npz")):
+        for field in ("t", "q", "x", "tau", "estimates"):
+            np.testing.assert_allclose(getattr(result, field), getattr(python, field), rtol=0.0,
+                                       atol=1e-10 * _scale(getattr(python, field)), err_msg=field)
+        for key, value in python.signals.items():
+            np.testing.assert_allclose(result.signals[key], value, rtol=0.0, atol=1e-10 * _scale(value))
+    assert compiled.q.flags.writeable and compiled.signals["rho"].flags.writeable
+    compiled.q[0] += 1.0
+    np.testing.assert_allclose(compiled.q[0] - 1.0, python.q[0], rtol=0.0, atol=1e-10)
+
+
 def test_a_compiled_run_stops_at_a_singular_estimate_like_the_python_loop(monkeypatch):
     """A tolerance on Ĵ's bound that the run crosses: the same status, message and samples kept."""
     options = {"jacobian_tolerance": 0.0}

@@ -5,9 +5,10 @@ every part of the run is compiled: a controller whose reset made a compiled law
 (:class:`~parallel_adaptive.controllers.compiled.CompiledLaw`), perhaps with an actuator
 fault and a filtered task velocity, the default plant with its compiled step, and no
 energy or streamed result to record. The loop calls ``on_sample`` at every recorded
-sample, as the Python loop does. The sensor noise is drawn
-beforehand, the same values as the Python loop draws. The reference is sampled
-beforehand at the control instants. The run's result, status and message are those of
+sample, as the Python loop does (with the reference sampled again at the last control
+instant). The sensor noise is drawn beforehand, the same values as the Python loop
+draws. The reference is sampled beforehand at the control instants, into three arrays;
+the result takes the loop's records as its arrays. The run's result, status and message are those of
 the Python loop (:mod:`.stepper`), which remains the loop of every other run.
 """
 
@@ -64,16 +65,26 @@ def compiled_loop(robot: ParallelRobot, stepper: Stepper, settings: RunSettings)
                                             int(robot.ee_frame_id), codes)
 
 
+def _control_steps(settings: RunSettings):
+    """The plant steps of the control instants: every ``hold`` steps, and the run's end."""
+    held = range(0, settings.n_steps + 1, settings.hold)
+    return held if held[-1] == settings.n_steps else [*held, settings.n_steps]
+
+
 def _reference_rows(stepper: Stepper, settings: RunSettings) -> tuple:
-    """The reference's samples at every control instant, and their positions, velocities and accelerations (rows)."""
-    steps = list(range(0, settings.n_steps + 1, settings.hold))
-    if steps[-1] != settings.n_steps:
-        steps.append(settings.n_steps)
-    samples = [settings.sample_reference(step * settings.dt) for step in steps]
-    check_sample(samples[0], stepper.robot, stepper.reference)
-    positions = [placement_vector(s.position) if isinstance(s.position, pin.SE3) else s.position for s in samples]
-    return (samples, np.array(positions, dtype=float),
-            *(np.array([getattr(s, name) for s in samples], dtype=float) for name in ("velocity", "acceleration")))
+    """The reference's positions, velocities and accelerations at every control instant (rows)."""
+    steps = _control_steps(settings)
+    rows = None
+    for i, step in enumerate(steps):
+        sample = settings.sample_reference(step * settings.dt)
+        position = placement_vector(sample.position) if isinstance(sample.position, pin.SE3) else sample.position
+        values = (position, sample.velocity, sample.acceleration)
+        if rows is None:
+            check_sample(sample, stepper.robot, stepper.reference)
+            rows = [np.empty((len(steps), np.size(value))) for value in values]
+        for row, value in zip(rows, values, strict=True):
+            row[i] = value
+    return tuple(rows)
 
 
 def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettings) -> tuple[str, str]:
@@ -87,11 +98,14 @@ def run_compiled(loop, stepper: Stepper, recorder: Recorder, settings: RunSettin
             loop raises them (``simulate`` turns them into the status).
     """
     controller, fault, velocity_filter = _law_controller(stepper.controller)
-    samples, positions, velocities, accelerations = _reference_rows(stepper, settings)
+    positions, velocities, accelerations = _reference_rows(stepper, settings)
     on_sample = None
     if settings.on_sample is not None:  # called from the loop at every recorded sample, as the Python loop does
-        def on_sample(step, control, q, v, x, x_dot):
-            settings.on_sample(Measurement(step * settings.dt, q, v, x, x_dot), samples[control])
+        steps = _control_steps(settings)
+
+        def on_sample(step, control, q, v, x, x_dot):  # the last control instant's sample, sampled again
+            settings.on_sample(Measurement(step * settings.dt, q, v, x, x_dot),
+                               settings.sample_reference(steps[control] * settings.dt))
     projection = getattr(controller, "projection", None)  # the estimates' box of an adaptive law
     lower, upper = (np.zeros(0), np.zeros(0)) if projection is None else (projection.lower, projection.upper)
     limit = np.zeros(0) if settings.limit is None else np.broadcast_to(settings.limit, (stepper.robot.n_actuators,))

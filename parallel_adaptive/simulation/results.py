@@ -177,12 +177,22 @@ class SimulationResult:
     def record_many(self, records: dict[str, np.ndarray], signals: dict[str, slice]) -> None:
         """Record a block of samples at once (a compiled run's).
 
+        A result in memory with no samples yet takes the block's arrays as its own
+        (views, not copies: a long run is held once); otherwise they are copied in.
+
         Args:
             records: Arrays of ``t``, ``q``, ``v``, ``x``, ``x_dot``, ``tau``, ``x_desired``,
                 ``estimates`` and ``signals`` by name, one row per sample.
             signals: Where each named signal lies in a row of ``records["signals"]``.
         """
         i, n = self._count, records["t"].shape[0]
+        if i == 0 and self._empty is _empty_in_memory and not self.signals:
+            for name in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "estimates"):
+                if getattr(self, name) is not None:
+                    setattr(self, name, records[name])
+            self.signals = {name: records["signals"][:, part] for name, part in signals.items()}
+            self._count = n
+            return
         for name in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "estimates"):
             target = getattr(self, name)
             if target is not None:

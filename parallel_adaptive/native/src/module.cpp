@@ -225,12 +225,15 @@ NB_MODULE(kernels, m) {
            }),
            nb::arg("plant"), nb::arg("measured"), nb::arg("law"), nb::arg("ee_frame"), nb::arg("task_codes"))
       .def("run",
-           [](ClosedLoopRun& r, const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
-              const RowMatrix& xd_dot, const RowMatrix& xd_ddot, double dt, double control_period, int n_steps, int hold,
+           [](ClosedLoopRun& r, const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowsRef& x_d,
+              const RowsRef& xd_dot, const RowsRef& xd_ddot, double dt, double control_period, int n_steps, int hold,
               int record_every, const Vector& limit, const Vector& lower, const Vector& upper, double fault_time,
               const Vector& fault_gains, const RowMatrix& noise_q, const RowMatrix& noise_v, const RowMatrix& noise_x,
               const RowMatrix& noise_x_dot, double filter_time_constant, const Indices& filter_angles,
               nb::object on_sample) {
+             // the records are handed over as views, which a second run would overwrite
+             if (r.started) throw std::runtime_error("a ClosedLoopRun runs once; make another for the next run");
+             r.started = true;
              RunSettings settings{dt,          control_period, n_steps,     hold,    record_every,
                                   limit,       lower,          upper,       fault_time, fault_gains,
                                   noise_q,     noise_v,        noise_x,     noise_x_dot, filter_time_constant,
@@ -266,14 +269,14 @@ NB_MODULE(kernels, m) {
       .def_ro("tau", &ClosedLoopRun::tau)
       .def_ro("iterations", &ClosedLoopRun::iterations)
       .def_ro("residual", &ClosedLoopRun::residual)
-      .def_prop_ro("records", [](const ClosedLoopRun& r) {
-        // read-only views of the run's records (which the run object keeps alive), not copies:
-        // a long run's records are the size of its result, and the caller copies them once
-        const Records& d = r.records;
+      .def_prop_ro("records", [](ClosedLoopRun& r) {
+        // views of the run's records (which the run object keeps alive), not copies: a long
+        // run's records are the size of its result, which takes them as its arrays
+        Records& d = r.records;
         const size_t n = static_cast<size_t>(d.count);
         const nb::handle owner = nb::find(&r);
-        using View = nb::ndarray<nb::numpy, const double>;
-        const auto rows = [&](const RowMatrix& m) {
+        using View = nb::ndarray<nb::numpy, double>;
+        const auto rows = [&](RowMatrix& m) {
           const size_t shape[2] = {n, static_cast<size_t>(m.cols())};
           if (!n || !m.cols()) return nb::cast(RowMatrix(m.topRows(static_cast<Eigen::Index>(n))));
           return nb::cast(View(m.data(), 2, shape, owner));

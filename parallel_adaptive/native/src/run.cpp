@@ -100,22 +100,25 @@ const Vector* noisy(const Vector& value, const RowMatrix& noise, int control, Ve
 
 }  // namespace
 
-RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
-                             const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings) {
+RunStatus ClosedLoopRun::run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowsRef& x_d,
+                             const RowsRef& xd_dot, const RowsRef& xd_ddot, const RunSettings& settings) {
   TaskLaw& law = *law_;
   const int n_records = settings.n_steps / settings.record_every + 1;
   const Eigen::Index values = x_.size(), task = x_dot_.size();
   const Eigen::Index nq = q0.size(), nv = measured_->model().nv;
   const Eigen::Index n_tau = tau_.size(), n_state = theta0.size();
-  records.t = Vector::Zero(n_records);
-  records.q = RowMatrix::Zero(n_records, nq);
-  records.v = RowMatrix::Zero(n_records, nv);
-  records.x = records.x_desired = RowMatrix::Zero(n_records, values);
-  records.x_dot = RowMatrix::Zero(n_records, task);
-  records.tau = RowMatrix::Zero(n_records, n_tau);
-  records.estimates = RowMatrix::Zero(n_records, n_state);
+  // sized for the whole run, not written beforehand: a row's pages are touched when it is
+  // recorded, so a run that stops early holds what it recorded
+  records.t.resize(n_records);
+  records.q.resize(n_records, nq);
+  records.v.resize(n_records, nv);
+  records.x.resize(n_records, values);
+  records.x_desired.resize(n_records, values);
+  records.x_dot.resize(n_records, task);
+  records.tau.resize(n_records, n_tau);
+  records.estimates.resize(n_records, n_state);
   const bool filtered = settings.filter_time_constant >= 0.0;
-  records.signals = RowMatrix::Zero(n_records, law.signal_size() + (filtered ? task : 0));
+  records.signals.resize(n_records, law.signal_size() + (filtered ? task : 0));
   estimate_.setZero();
   records.count = 0;
   q = q0;

@@ -14,6 +14,8 @@
 namespace parallel_adaptive {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+// rows read in place: a C-contiguous NumPy array is not copied
+using RowsRef = Eigen::Ref<const RowMatrix>;
 
 // Why a run stopped (simulation.loop's statuses, with the cause).
 enum class RunStatus {
@@ -58,10 +60,11 @@ class ClosedLoopRun {
 
   // The run from (q0, v_a0) with the estimates theta0 and the reference at the control instants
   // (rows: one per control instant, in order); returns why it stopped, at step `step`.
-  RunStatus run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowMatrix& x_d,
-                const RowMatrix& xd_dot, const RowMatrix& xd_ddot, const RunSettings& settings);
+  RunStatus run(const Vector& q0, const Vector& v_active0, const Vector& theta0, const RowsRef& x_d,
+                const RowsRef& xd_dot, const RowsRef& xd_ddot, const RunSettings& settings);
 
   Records records;
+  bool started = false;  // whether run was called (the bindings run it once)
   // called after each recorded sample with the index of the last control instant (the caller's
   // on_sample); an exception it throws ends the run and propagates
   std::function<void(int control)> on_record;
