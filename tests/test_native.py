@@ -430,9 +430,12 @@ def test_a_compiled_run_calls_on_sample_like_the_python_loop(monkeypatch):
 def test_ctrl_c_stops_a_compiled_run():
     """The loop checks for signals every thousand steps: an interrupt ends a long run at once."""
     import _thread
+    import signal
     import threading
 
     truth, scenario, controller = _scenario_controller("five_bar", "backstepping")
+    # Python's handler, whatever this process inherited (a background job starts with SIGINT ignored)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, _thread.interrupt_main)
     timer.start()
     try:
@@ -441,4 +444,5 @@ def test_ctrl_c_stops_a_compiled_run():
                         progress=False, record_every=1000)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert controller.law is not None
