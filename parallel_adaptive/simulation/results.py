@@ -26,6 +26,8 @@ if TYPE_CHECKING:  # for the type hints only
     from .plant import Measurement
 
 _ARRAYS = ("t", "q", "v", "x", "x_dot", "x_desired", "tau", "energy", "estimates")
+#: the arrays a compiled run records (all but the energy)
+_COMPILED_ARRAYS = tuple(name for name in _ARRAYS if name != "energy")
 
 
 @dataclass
@@ -187,13 +189,13 @@ class SimulationResult:
         """
         i, n = self._count, records["t"].shape[0]
         if i == 0 and self._empty is _empty_in_memory and not self.signals:
-            for name in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "estimates"):
+            for name in _COMPILED_ARRAYS:
                 if getattr(self, name) is not None:
                     setattr(self, name, records[name])
             self.signals = {name: records["signals"][:, part] for name, part in signals.items()}
             self._count = n
             return
-        for name in ("t", "q", "v", "x", "x_dot", "tau", "x_desired", "estimates"):
+        for name in _COMPILED_ARRAYS:
             target = getattr(self, name)
             if target is not None:
                 target[i:i + n] = records[name]

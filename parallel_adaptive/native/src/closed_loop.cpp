@@ -449,7 +449,7 @@ void ClosedLoopKernel::compute_difference(const Vector& q, const Vector& v, cons
     for (const int r : shared.rows) {
       if (r >= plan_.n_translation) continue;
       const int row = plan_.translation_order[static_cast<size_t>(r)];
-      for (Eigen::Index j = 0; j < na; ++j) {
+      for (const int j : shared.active) {
         const int column = plan_.idx_v_active[static_cast<size_t>(j)];
         dA_(row, j) = dX_(r, column);
         dAdot_(row, j) = dXd_(r, column);

@@ -316,23 +316,9 @@ const Matrix& LiftedKernel::regressor(const Vector& w, const Vector& w_dot) {
     // Pᵀ(Y(q, (v + w_r)/2, a_r) − Y₀(q, (v − w_r)/2, 0)) = Pᵀ(M a_r + C(q, v) w_r + g)
     tree.slotine_li(q, v, w_r_tree_, a_r_tree_, *P, PtY_.middleCols(static_cast<Eigen::Index>(s) * n_used, n_used));
   }
-  // Yb = Σ_s P_sᵀ Y_s G_s: PtY times G (the same one for every row, or its own per row)
-  if (G_.size() == 1) {
-    const Eigen::SparseMatrix<double>& G = G_.front();
-    const Eigen::Index na = na_;
-    const double* __restrict PtY = PtY_.data();
-    for (Eigen::Index j = 0; j < G.outerSize(); ++j) {
-      double* __restrict y = Yb_.col(j).data();
-      for (Eigen::Index i = 0; i < na; ++i) y[i] = 0.0;
-      for (Eigen::SparseMatrix<double>::InnerIterator it(G, j); it; ++it) {
-        const double* __restrict column = PtY + it.index() * na;
-        const double value = it.value();
-        for (Eigen::Index i = 0; i < na; ++i) y[i] += column[i] * value;
-      }
-    }
-  }
-  for (Eigen::Index i = 0; i < na_ && G_.size() > 1; ++i) {
-    const Eigen::SparseMatrix<double>& G = G_[static_cast<size_t>(i)];
+  // Yb = Σ_s P_sᵀ Y_s G_s: row i times its G (the same one for every row, or its own)
+  for (Eigen::Index i = 0; i < na_; ++i) {
+    const Eigen::SparseMatrix<double>& G = G_[G_.size() == 1 ? 0 : static_cast<size_t>(i)];
     for (Eigen::Index j = 0; j < G.outerSize(); ++j) {
       double sum = 0.0;
       for (Eigen::SparseMatrix<double>::InnerIterator it(G, j); it; ++it) sum += PtY_(i, it.index()) * it.value();
